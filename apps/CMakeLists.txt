@@ -1,0 +1,14 @@
+# Every cmd_*.cpp adds one subcommand through CommandRegistrar.
+file(GLOB DKVINS_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(dkvins main.cpp ${DKVINS_COMMAND_SOURCES})
+target_include_directories(dkvins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(dkvins PRIVATE ${DKVINS_WARNINGS})
+# Link every module that exists; commands use what they need.
+foreach(m IN LISTS DKVINS_MODULES)
+  if(TARGET dkvins_${m})
+    target_link_libraries(dkvins PRIVATE dkvins_${m})
+  endif()
+endforeach()
+target_link_libraries(dkvins PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json)
+# The CLI sits at the top of the build tree: build/dkvins
+set_target_properties(dkvins PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

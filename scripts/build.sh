@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Configures and builds dkvins. Usage: scripts/build.sh [release|asan]  (default release)
+# release -> build/, asan -> build-asan/ (AddressSanitizer + UndefinedBehaviorSanitizer).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+flavor=${1:-release}
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
+case "$flavor" in
+  release) dir=build; flags=(-DCMAKE_BUILD_TYPE=Release) ;;
+  asan) dir=build-asan; flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DDKVINS_SANITIZE=ON -DDKVINS_BUILD_BENCH=OFF) ;;
+  *) echo "usage: $0 [release|asan]" >&2; exit 2 ;;
+esac
+generator=()
+command -v ninja >/dev/null && generator=(-G Ninja)
+cmake -S . -B "$dir" "${generator[@]}" -DDKVINS_WERROR=ON "${flags[@]}" >/dev/null
+cmake --build "$dir" -j "$(nproc)"

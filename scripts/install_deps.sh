@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs everything dkvins needs from Debian 12 packages. Idempotent, non-interactive.
+set -euo pipefail
+PACKAGES=(
+  build-essential cmake ninja-build ccache git pkg-config
+  libeigen3-dev libceres-dev libopencv-dev libyaml-cpp-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
+  libspdlog-dev libfmt-dev nlohmann-json3-dev
+  python3-numpy python3-matplotlib
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install_deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO="sudo"
+echo "install_deps: installing ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

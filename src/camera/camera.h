@@ -1,0 +1,64 @@
+// Camera models: pinhole + radial-tangential (EuRoC) and pinhole + equidistant
+// (Kannala-Brandt: TUM-VI, UZH-FPV).
+//
+// Frames: camera looks along +z, x right, y down. "Normalized coordinates" are
+// (x/z, y/z) of the undistorted ray; "pixels" are raw image coordinates (with distortion).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "core/lie.h"
+#include "core/types.h"
+
+namespace dkvins {
+
+enum class DistortionModel { kNone, kRadialTangential, kEquidistant };
+
+// "none", "radial-tangential" (also "radtan"), "equidistant" (also "kannala-brandt", "fisheye").
+DistortionModel ParseDistortionModel(const std::string& name);  // throws ConfigError
+std::string ToString(DistortionModel m);
+
+struct CameraIntrinsics {
+  int width = 752;
+  int height = 480;
+  double fx = 458.654, fy = 457.296, cx = 367.215, cy = 248.375;
+  DistortionModel distortion = DistortionModel::kRadialTangential;
+  // radtan: k1 k2 p1 p2; equidistant: k1 k2 k3 k4; none: empty
+  std::vector<double> coeffs = {-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05};
+  std::string Check() const;  // "" if valid
+  bool operator==(const CameraIntrinsics& o) const;
+};
+
+class Camera {
+ public:
+  Camera();  // EuRoC cam0 defaults
+  explicit Camera(const CameraIntrinsics& intrinsics);  // throws ConfigError when Check() fails
+
+  const CameraIntrinsics& intrinsics() const { return k_; }
+  int width() const { return k_.width; }
+  int height() const { return k_.height; }
+  Mat3 K() const;
+
+  // Point in the camera frame -> raw pixel. Returns false if z <= 0 (behind) or the
+  // distortion is outside its valid range. J (optional) = d uv / d p_C.
+  bool Project(const Vec3& p_C, Vec2* uv, Mat23* J = nullptr) const;
+  // Raw pixel -> unit bearing in the camera frame. False if the iteration fails.
+  bool Unproject(const Vec2& uv, Vec3* bearing) const;
+  // Raw pixel -> normalized undistorted coordinates (x/z, y/z). False if z <= 0 or failure.
+  bool UndistortToNormalized(const Vec2& uv, Vec2* xy) const;
+  // Normalized undistorted coordinates -> raw pixel (distort + K). J (optional) = d uv / d xy.
+  bool DistortFromNormalized(const Vec2& xy, Vec2* uv, Mat2* J = nullptr) const;
+  bool InImage(const Vec2& uv, double border = 0.0) const;
+
+ private:
+  CameraIntrinsics k_;
+};
+
+// A camera with its pose in the body (IMU) frame.
+struct CameraCalibration {
+  Camera camera;
+  SE3 T_B_C;          // camera -> body
+  double rate_hz = 20.0;
+};
+
+}  // namespace dkvins

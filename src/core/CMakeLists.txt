@@ -1,0 +1,3 @@
+dkvins_module(core
+  SOURCES lie.cpp config.cpp log.cpp diagnostics.cpp measurements.cpp
+  DEPS Eigen3::Eigen yaml-cpp spdlog::spdlog fmt::fmt Threads::Threads)

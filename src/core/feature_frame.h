@@ -1,0 +1,32 @@
+// Tracked observations of one (stereo) image frame: what any front-end hands the back-end.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/time.h"
+#include "core/types.h"
+
+namespace dkvins {
+
+using FeatureId = std::uint64_t;
+
+struct TrackedFeature {
+  FeatureId id = 0;        // stable across frames for one physical point
+  Vec2 uv0 = Vec2::Zero();  // left (cam0) pixel, raw (distorted) image
+  Vec2 xy0 = Vec2::Zero();  // left normalized undistorted coordinates (x/z, y/z)
+  bool has_right = false;
+  Vec2 uv1 = Vec2::Zero();  // right (cam1) pixel
+  Vec2 xy1 = Vec2::Zero();  // right normalized undistorted coordinates
+  int track_length = 1;     // number of frames this id has been seen in, this one included
+};
+
+struct FeatureFrame {
+  Timestamp t = 0;
+  std::vector<TrackedFeature> features;
+  // Front-end bookkeeping for stats (not used by the estimator).
+  int num_new = 0;
+  int num_rejected_ransac = 0;
+  int num_rejected_epipolar = 0;
+};
+
+}  // namespace dkvins

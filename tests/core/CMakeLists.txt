@@ -1,0 +1,1 @@
+dkvins_test(core SOURCES lie_test.cpp config_test.cpp bounded_queue_test.cpp DEPS dkvins_core)
