@@ -2,7 +2,20 @@
 // (Kannala-Brandt: TUM-VI, UZH-FPV).
 //
 // Frames: camera looks along +z, x right, y down. "Normalized coordinates" are
-// (x/z, y/z) of the undistorted ray; "pixels" are raw image coordinates (with distortion).
+// (x/z, y/z) of the undistorted ray; "pixels" are raw image coordinates (with distortion),
+// integer values at pixel centres.
+//
+// Models (OpenCV conventions):
+//  radtan (k1 k2 p1 p2): r2 = x^2 + y^2, xd = x (1 + k1 r2 + k2 r2^2) + 2 p1 x y + p2 (r2 + 2 x^2),
+//                        yd = y (1 + k1 r2 + k2 r2^2) + p1 (r2 + 2 y^2) + 2 p2 x y.
+//  equidistant (Kannala-Brandt k1..k4): theta = angle to the optical axis,
+//                        theta_d = theta (1 + k1 th^2 + k2 th^4 + k3 th^6 + k4 th^8),
+//                        (xd, yd) = theta_d * (x, y) / |(x, y)|.
+//  u = fx xd + cx, v = fy yd + cy.
+// Valid range: the distortion must be monotone in the radius (radtan: in r, equidistant: in
+// theta); points beyond the first fold are rejected (Project/Unproject return false).
+// Equidistant: Project/Unproject also handle rays with theta >= 90 deg (z <= 0) while theta is in
+// the valid range (fisheye lenses see past 90 deg); UndistortToNormalized needs z > 0.
 #pragma once
 #include <string>
 #include <vector>
@@ -39,8 +52,9 @@ class Camera {
   int height() const { return k_.height; }
   Mat3 K() const;
 
-  // Point in the camera frame -> raw pixel. Returns false if z <= 0 (behind) or the
-  // distortion is outside its valid range. J (optional) = d uv / d p_C.
+  // Point in the camera frame -> raw pixel. Returns false if z <= 0 (behind; equidistant: if
+  // theta is beyond the valid range) or the distortion is outside its valid range.
+  // J (optional) = d uv / d p_C.
   bool Project(const Vec3& p_C, Vec2* uv, Mat23* J = nullptr) const;
   // Raw pixel -> unit bearing in the camera frame. False if the iteration fails.
   bool Unproject(const Vec2& uv, Vec3* bearing) const;
@@ -48,10 +62,16 @@ class Camera {
   bool UndistortToNormalized(const Vec2& uv, Vec2* xy) const;
   // Normalized undistorted coordinates -> raw pixel (distort + K). J (optional) = d uv / d xy.
   bool DistortFromNormalized(const Vec2& xy, Vec2* uv, Mat2* J = nullptr) const;
+  // border <= u <= width-1-border and the same for v.
   bool InImage(const Vec2& uv, double border = 0.0) const;
+  // Largest valid undistorted radius^2 (radtan; +inf if unbounded) / angle theta (equidistant).
+  double max_valid_r2() const { return max_r2_; }
+  double max_valid_theta() const { return max_theta_; }
 
  private:
   CameraIntrinsics k_;
+  double max_r2_ = 0.0;     // radtan/none: largest r^2 with monotone radial distortion
+  double max_theta_ = 0.0;  // equidistant: largest theta with monotone theta_d(theta)
 };
 
 // A camera with its pose in the body (IMU) frame.
