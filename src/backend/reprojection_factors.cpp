@@ -1,0 +1,195 @@
+#include "backend/reprojection_factors.h"
+
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "backend/parameter_blocks.h"
+#include "core/error.h"
+#include "core/lie.h"
+
+namespace dkvins::backend {
+
+std::string ReprojectionNoise::Check() const {
+  if (!(std::isfinite(focal_px) && focal_px > 0))
+    return fmt::format("reprojection noise: focal_px must be > 0 (got {})", focal_px);
+  if (!(std::isfinite(sigma_px) && sigma_px > 0))
+    return fmt::format("reprojection noise: sigma_px must be > 0 (got {})", sigma_px);
+  return "";
+}
+
+double ReprojectionNoise::SqrtInformation() const {
+  const std::string err = Check();
+  if (!err.empty()) throw ConfigError(err);
+  return focal_px / sigma_px;
+}
+
+namespace {
+
+using Mat36 = Eigen::Matrix<double, 3, 6>;
+using RowMat27 = Eigen::Matrix<double, 2, 7, Eigen::RowMajor>;
+
+struct Rigid {
+  Mat3 R;
+  Vec3 t;
+};
+
+Rigid RigidFromBlock(const double* p) {
+  const SE3 T = PoseFromBlock(p);
+  return {T.R(), T.t()};
+}
+
+// Homogeneous transfer h = rho * p_Cc (see header) and its derivatives with respect to the
+// tangent of every input: pose_i, pose_j, T_B_C0, T_B_Cc (d_t, d_phi each) and rho.
+struct Transfer {
+  Vec3 h;
+  Mat36 d_pose_i, d_pose_j, d_ex0, d_exc;
+  Vec3 d_rho;
+};
+
+Transfer ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, const Rigid& Tc, double rho,
+                         const Vec2& xy_i, bool want_jacobians) {
+  const Vec3 u(xy_i.x(), xy_i.y(), 1.0);
+  const Vec3 hBi = T0.R * u + rho * T0.t;
+  const Vec3 hW = Ti.R * hBi + rho * Ti.t;
+  const Vec3 hBj = Tj.R.transpose() * (hW - rho * Tj.t);
+  Transfer out;
+  out.h = Tc.R.transpose() * (hBj - rho * Tc.t);
+  if (!want_jacobians) return out;
+  const Mat3 Rc_t = Tc.R.transpose();
+  const Mat3 Rcj = Rc_t * Tj.R.transpose();  // world -> camera c of frame j (rotation)
+  // Right perturbation R Exp(d_phi): d(R v)/d_phi = -R [v]x; d(R^T v)/d_phi = [R^T v]x.
+  out.d_pose_i.leftCols<3>() = rho * Rcj;
+  out.d_pose_i.rightCols<3>() = -Rcj * Ti.R * Hat(hBi);
+  out.d_pose_j.leftCols<3>() = -rho * Rcj;
+  out.d_pose_j.rightCols<3>() = Rc_t * Hat(hBj);
+  out.d_ex0.leftCols<3>() = rho * Rcj * Ti.R;
+  out.d_ex0.rightCols<3>() = -Rcj * Ti.R * T0.R * Hat(u);
+  out.d_exc.leftCols<3>() = -rho * Rc_t;
+  out.d_exc.rightCols<3>() = Hat(out.h);
+  out.d_rho = Rc_t * (Tj.R.transpose() * (Ti.R * T0.t + Ti.t - Tj.t) - Tc.t);
+  return out;
+}
+
+// Residual from h; returns false (and a finite, clamped residual) for an invalid point.
+// d_r_d_h is filled only for a valid point.
+bool Project(const Vec3& h, double rho, const Vec2& xy_j, double sqrt_info, double* residual, Mat23* d_r_d_h) {
+  const double bound = kMinCosine * std::max(h.norm(), 1e-12);
+  const bool valid = rho >= 0.0 && h.z() > bound && std::isfinite(h.z());
+  const double z = std::isfinite(h.z()) ? std::max(h.z(), bound) : bound;
+  Eigen::Map<Vec2> r(residual);
+  if (std::isfinite(h.x()) && std::isfinite(h.y())) {
+    r = sqrt_info * (Vec2(h.x() / z, h.y() / z) - xy_j);
+  } else {
+    r.setConstant(sqrt_info / kMinCosine);
+  }
+  if (valid && d_r_d_h) {
+    const double iz = 1.0 / z;
+    *d_r_d_h << iz, 0, -h.x() * iz * iz, 0, iz, -h.y() * iz * iz;
+    *d_r_d_h *= sqrt_info;
+  }
+  return valid;
+}
+
+void FillPoseJacobian(double* jac, bool valid, const Mat23& d_r_d_h, const Mat36& d_h) {
+  if (!jac) return;
+  Eigen::Map<RowMat27> J(jac);
+  J.setZero();
+  if (valid) J.leftCols<6>() = d_r_d_h * d_h;
+}
+
+void FillRhoJacobian(double* jac, bool valid, const Mat23& d_r_d_h, const Vec3& d_h) {
+  if (!jac) return;
+  Eigen::Map<Vec2> J(jac);
+  if (valid) {
+    J = d_r_d_h * d_h;
+  } else {
+    J.setZero();
+  }
+}
+
+bool AnyJacobian(double** jacobians, int n) {
+  if (!jacobians) return false;
+  for (int k = 0; k < n; ++k)
+    if (jacobians[k]) return true;
+  return false;
+}
+
+const Rigid kIdentity{Mat3::Identity(), Vec3::Zero()};
+
+}  // namespace
+
+ProjectionTwoFrameOneCamFactor::ProjectionTwoFrameOneCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
+    : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
+
+bool ProjectionTwoFrameOneCamFactor::Evaluate(double const* const* parameters, double* residuals,
+                                              double** jacobians) const {
+  const Rigid Ti = RigidFromBlock(parameters[0]);
+  const Rigid Tj = RigidFromBlock(parameters[1]);
+  const Rigid Tbc = RigidFromBlock(parameters[2]);
+  const double rho = parameters[3][0];
+  const bool want = AnyJacobian(jacobians, 4);
+  const Transfer tr = ComputeTransfer(Ti, Tj, Tbc, Tbc, rho, xy_i_, want);
+  Mat23 d_r_d_h = Mat23::Zero();
+  const bool valid = Project(tr.h, rho, xy_j_, sqrt_info_, residuals, &d_r_d_h);
+  if (!want) return true;
+  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
+  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
+  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0 + tr.d_exc);  // same extrinsic at both ends
+  FillRhoJacobian(jacobians[3], valid, d_r_d_h, tr.d_rho);
+  return true;
+}
+
+ProjectionTwoFrameTwoCamFactor::ProjectionTwoFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
+    : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
+
+bool ProjectionTwoFrameTwoCamFactor::Evaluate(double const* const* parameters, double* residuals,
+                                              double** jacobians) const {
+  const Rigid Ti = RigidFromBlock(parameters[0]);
+  const Rigid Tj = RigidFromBlock(parameters[1]);
+  const Rigid T0 = RigidFromBlock(parameters[2]);
+  const Rigid T1 = RigidFromBlock(parameters[3]);
+  const double rho = parameters[4][0];
+  const bool want = AnyJacobian(jacobians, 5);
+  const Transfer tr = ComputeTransfer(Ti, Tj, T0, T1, rho, xy_i_, want);
+  Mat23 d_r_d_h = Mat23::Zero();
+  const bool valid = Project(tr.h, rho, xy_j_, sqrt_info_, residuals, &d_r_d_h);
+  if (!want) return true;
+  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
+  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
+  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0);
+  FillPoseJacobian(jacobians[3], valid, d_r_d_h, tr.d_exc);
+  FillRhoJacobian(jacobians[4], valid, d_r_d_h, tr.d_rho);
+  return true;
+}
+
+ProjectionOneFrameTwoCamFactor::ProjectionOneFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
+    : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
+
+bool ProjectionOneFrameTwoCamFactor::Evaluate(double const* const* parameters, double* residuals,
+                                              double** jacobians) const {
+  const Rigid T0 = RigidFromBlock(parameters[0]);
+  const Rigid T1 = RigidFromBlock(parameters[1]);
+  const double rho = parameters[2][0];
+  const bool want = AnyJacobian(jacobians, 3);
+  const Transfer tr = ComputeTransfer(kIdentity, kIdentity, T0, T1, rho, xy_i_, want);
+  Mat23 d_r_d_h = Mat23::Zero();
+  const bool valid = Project(tr.h, rho, xy_j_, sqrt_info_, residuals, &d_r_d_h);
+  if (!want) return true;
+  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_ex0);
+  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_exc);
+  FillRhoJacobian(jacobians[2], valid, d_r_d_h, tr.d_rho);
+  return true;
+}
+
+double FeatureDepthInTarget(const double* pose_i, const double* pose_j, const double* T_B_C0, const double* T_B_Cc,
+                            double inv_depth, const Vec2& xy_i) {
+  const Transfer tr = ComputeTransfer(RigidFromBlock(pose_i), RigidFromBlock(pose_j), RigidFromBlock(T_B_C0),
+                                      RigidFromBlock(T_B_Cc), inv_depth, xy_i, false);
+  if (inv_depth == 0.0)
+    return tr.h.z() >= 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+  return tr.h.z() / inv_depth;
+}
+
+}  // namespace dkvins::backend

@@ -1,0 +1,90 @@
+// Visual reprojection factors on inverse depth (parameter layout: backend/parameter_blocks.h).
+//
+// A feature is anchored in the left camera C0 of frame i with normalized coordinates
+// xy_i and inverse depth rho: p_Ci = (x_i, y_i, 1) / rho. It is transferred to the observing
+// camera c of frame j,
+//     p_Cj = T_B_Cc^-1 * T_W_Bj^-1 * T_W_Bi * T_B_C0 * p_Ci,
+// and the residual lives in the normalized image plane of that camera:
+//     r = sqrt_info * (p_Cj.xy / p_Cj.z - xy_j),   sqrt_info = focal_px / sigma_px.
+//
+// Why the normalized plane (not the unit-sphere tangent plane): the front end hands over
+// undistorted normalized coordinates of pinhole-like cameras (EuRoC: < 90 deg FOV), where
+// one normalized unit is ~focal pixels everywhere in the image, so sqrt_info = f / sigma
+// whitens the residual to "pixels over sigma". The sphere residual only pays off for
+// fisheye lenses with > 120 deg FOV.
+//
+// The transfer is computed in homogeneous inverse-depth form (Civera et al., "Inverse
+// Depth Parametrization for Monocular SLAM", T-RO 2008): h = rho * p_Cj
+//     h = R_CjCi * (x_i, y_i, 1) + rho * t_CjCi,
+// which has the same projection as p_Cj for rho > 0 and stays finite at rho = 0 (a point
+// at infinity). A point is valid when rho >= 0 and h lies in front of the observing camera
+// (h.z > kMinCosine * |h|). For an invalid point the factor returns a finite residual computed
+// with h.z clamped to that bound and zero Jacobians, so a solver step that pushes a point
+// behind a camera raises the cost and gets rejected, and nothing ever turns into NaN.
+//
+// Jacobians: 7-column pose / extrinsic Jacobians hold d r / d(d_t, d_phi) in their first
+// six columns (tangent of PoseManifold) and a zero 7th column.
+#pragma once
+#include <string>
+
+#include <ceres/sized_cost_function.h>
+
+#include "core/types.h"
+
+namespace dkvins::backend {
+
+// Image-noise model for the reprojection factors.
+struct ReprojectionNoise {
+  double focal_px = 460.0;  // focal length the normalized residual is scaled by
+  double sigma_px = 1.5;    // feature position standard deviation in pixels
+  std::string Check() const;  // "" when valid, else a readable reason
+  // focal_px / sigma_px; throws ConfigError when Check() fails.
+  double SqrtInformation() const;
+};
+
+// Cosine bound of the "in front of the camera" test (about 89.94 deg off the optical axis).
+constexpr double kMinCosine = 1e-3;
+
+// Feature anchored in frame i's left camera, observed in frame j's left camera.
+// Parameters: pose_i (7), pose_j (7), T_B_C0 (7), inv_depth (1).
+class ProjectionTwoFrameOneCamFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
+ public:
+  ProjectionTwoFrameOneCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Vec2 xy_i_, xy_j_;
+  double sqrt_info_;
+};
+
+// Feature anchored in frame i's left camera, observed in frame j's right camera.
+// Parameters: pose_i (7), pose_j (7), T_B_C0 (7), T_B_C1 (7), inv_depth (1).
+class ProjectionTwoFrameTwoCamFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1> {
+ public:
+  ProjectionTwoFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Vec2 xy_i_, xy_j_;
+  double sqrt_info_;
+};
+
+// Feature anchored in frame i's left camera, observed in the right camera of the same frame
+// (the body pose cancels). Parameters: T_B_C0 (7), T_B_C1 (7), inv_depth (1).
+class ProjectionOneFrameTwoCamFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {
+ public:
+  ProjectionOneFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Vec2 xy_i_, xy_j_;
+  double sqrt_info_;
+};
+
+// Depth of the anchored feature in the observing camera (p_Cj.z); +-inf for rho == 0 (sign of
+// the viewing direction), <= 0 when behind the camera. Poses as 7-blocks; pass the
+// same pointer twice for pose_i == pose_j or T_B_C0 == T_B_C1. For outlier rejection.
+double FeatureDepthInTarget(const double* pose_i, const double* pose_j, const double* T_B_C0,
+                            const double* T_B_Cc, double inv_depth, const Vec2& xy_i);
+
+}  // namespace dkvins::backend

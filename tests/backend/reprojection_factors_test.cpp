@@ -1,0 +1,236 @@
+#include "backend/reprojection_factors.h"
+
+#include <array>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "backend/parameter_blocks.h"
+#include "backend/pose_manifold.h"
+#include "core/error.h"
+#include "core/lie.h"
+#include "support/numeric_diff.h"
+
+namespace dkvins::backend {
+namespace {
+
+using test::NumericJacobian;
+using Block = std::vector<double>;
+
+constexpr double kSqrtInfo = 460.0 / 1.5;
+
+// A random but realistic stereo-inertial configuration: two body poses ~0.5 m / ~0.2 rad
+// apart, EuRoC-like camera extrinsics (camera looking forward, 11 cm stereo baseline), a
+// landmark 1.5..12 m in front of the anchor camera and visible from the target camera.
+struct Scene {
+  SE3 T_W_Bi, T_W_Bj, T_B_C0, T_B_C1;
+  Vec2 xy_i;
+  double rho = 0;
+};
+
+SE3 RandomPose(std::mt19937& rng, double trans_sigma, double rot_sigma) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  return SE3(so3::ExpQuat(rot_sigma * Vec3(n(rng), n(rng), n(rng))),
+             trans_sigma * Vec3(n(rng), n(rng), n(rng)));
+}
+
+Vec3 PointInCamera(const Scene& s, const SE3& T_W_B, const SE3& T_B_C) {
+  const Vec3 p_C0 = Vec3(s.xy_i.x(), s.xy_i.y(), 1.0) / s.rho;
+  const Vec3 p_W = s.T_W_Bi * (s.T_B_C0 * p_C0);
+  return (T_W_B * T_B_C).Inverse() * p_W;
+}
+
+Scene RandomScene(std::mt19937& rng) {
+  std::uniform_real_distribution<double> uxy(-0.5, 0.5), udepth(1.5, 12.0);
+  // Camera z forward = body x; small random deviations around it.
+  const Mat3 R_B_C = (Mat3() << 0, 0, 1, -1, 0, 0, 0, -1, 0).finished();
+  Scene s;
+  for (;;) {
+    s.T_W_Bi = RandomPose(rng, 2.0, 1.0);
+    s.T_W_Bj = s.T_W_Bi * RandomPose(rng, 0.3, 0.1);
+    s.T_B_C0 = SE3(R_B_C, Vec3(0.05, -0.05, 0.02)) * RandomPose(rng, 0.01, 0.02);
+    s.T_B_C1 = s.T_B_C0 * SE3(so3::ExpQuat(Vec3(0.003, -0.002, 0.001)), Vec3(0.11, 0.001, -0.002));
+    s.xy_i = Vec2(uxy(rng), uxy(rng));
+    s.rho = 1.0 / udepth(rng);
+    if (PointInCamera(s, s.T_W_Bj, s.T_B_C0).z() > 0.5 && PointInCamera(s, s.T_W_Bj, s.T_B_C1).z() > 0.5 &&
+        PointInCamera(s, s.T_W_Bi, s.T_B_C1).z() > 0.5)
+      return s;
+  }
+}
+
+Vec2 Normalized(const Vec3& p) { return p.head<2>() / p.z(); }
+
+Block ToBlock(const SE3& T) {
+  Block b(7);
+  PoseToBlock(T, b.data());
+  return b;
+}
+
+Eigen::VectorXd EvaluateResidual(const ceres::CostFunction& f, const std::vector<Block>& blocks) {
+  std::vector<const double*> ptrs;
+  for (const Block& b : blocks) ptrs.push_back(b.data());
+  Eigen::VectorXd r(f.num_residuals());
+  EXPECT_TRUE(f.Evaluate(ptrs.data(), r.data(), nullptr));
+  return r;
+}
+
+// Checks every Jacobian block against central differences: pose-like (7) blocks through
+// PoseManifold::Plus on the tangent (7th column must be zero), scalars by plain perturbation.
+void CheckJacobians(const ceres::CostFunction& f, const std::vector<Block>& blocks, double tol) {
+  const int m = f.num_residuals();
+  std::vector<const double*> ptrs;
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J;
+  std::vector<double*> jptrs;
+  for (const Block& b : blocks) {
+    ptrs.push_back(b.data());
+    J.emplace_back(m, static_cast<int>(b.size()));
+  }
+  for (auto& j : J) jptrs.push_back(j.data());
+  Eigen::VectorXd r(m);
+  ASSERT_TRUE(f.Evaluate(ptrs.data(), r.data(), jptrs.data()));
+  PoseManifold manifold;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const bool pose = blocks[k].size() == 7;
+    const int dim = pose ? 6 : static_cast<int>(blocks[k].size());
+    auto fun = [&](const Eigen::VectorXd& d) {
+      std::vector<Block> moved = blocks;
+      if (pose) {
+        manifold.Plus(blocks[k].data(), d.data(), moved[k].data());
+      } else {
+        for (int i = 0; i < dim; ++i) moved[k][i] += d(i);
+      }
+      return EvaluateResidual(f, moved);
+    };
+    const double eps = pose ? 1e-6 : 1e-7 * std::max(1.0, std::abs(blocks[k][0]));
+    const Eigen::MatrixXd Jn = NumericJacobian(fun, dim, eps);
+    const Eigen::MatrixXd Ja = J[k].leftCols(dim);
+    EXPECT_LT((Ja - Jn).norm(), tol * std::max(1.0, Jn.norm())) << "block " << k << "\nanalytic\n"
+                                                                   << Ja << "\nnumeric\n"
+                                                                   << Jn;
+    if (pose) {
+      EXPECT_EQ(J[k].col(6).norm(), 0.0) << "7th column of block " << k;
+    }
+  }
+}
+
+TEST(ReprojectionNoise, DefaultsAndCheck) {
+  ReprojectionNoise n;
+  EXPECT_EQ(n.Check(), "");
+  EXPECT_DOUBLE_EQ(n.SqrtInformation(), 460.0 / 1.5);
+  n.sigma_px = 0;
+  EXPECT_NE(n.Check().find("sigma_px"), std::string::npos);
+  EXPECT_THROW(n.SqrtInformation(), ConfigError);
+  n = ReprojectionNoise{};
+  n.focal_px = -3;
+  EXPECT_NE(n.Check().find("focal_px"), std::string::npos);
+}
+
+TEST(ProjectionTwoFrameOneCam, ZeroResidualAndJacobians) {
+  std::mt19937 rng(11);
+  for (int seed = 0; seed < 20; ++seed) {
+    const Scene s = RandomScene(rng);
+    const Vec2 xy_j = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0));
+    ProjectionTwoFrameOneCamFactor f(s.xy_i, xy_j, kSqrtInfo);
+    std::vector<Block> blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}};
+    EXPECT_LT(EvaluateResidual(f, blocks).norm(), 1e-9);
+    CheckJacobians(f, blocks, 1e-6);
+    // Away from the exact observation the Jacobians must still match.
+    ProjectionTwoFrameOneCamFactor g(s.xy_i, xy_j + Vec2(0.01, -0.02), kSqrtInfo);
+    EXPECT_GT(EvaluateResidual(g, blocks).norm(), 1.0);
+    CheckJacobians(g, blocks, 1e-6);
+  }
+}
+
+TEST(ProjectionTwoFrameTwoCam, ZeroResidualAndJacobians) {
+  std::mt19937 rng(12);
+  for (int seed = 0; seed < 20; ++seed) {
+    const Scene s = RandomScene(rng);
+    const Vec2 xy_j = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C1));
+    ProjectionTwoFrameTwoCamFactor f(s.xy_i, xy_j, kSqrtInfo);
+    std::vector<Block> blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), ToBlock(s.T_B_C1),
+                                 {s.rho}};
+    EXPECT_LT(EvaluateResidual(f, blocks).norm(), 1e-9);
+    CheckJacobians(f, blocks, 1e-6);
+  }
+}
+
+TEST(ProjectionOneFrameTwoCam, ZeroResidualAndJacobians) {
+  std::mt19937 rng(13);
+  for (int seed = 0; seed < 20; ++seed) {
+    const Scene s = RandomScene(rng);
+    const Vec2 xy_j = Normalized(PointInCamera(s, s.T_W_Bi, s.T_B_C1));
+    ProjectionOneFrameTwoCamFactor f(s.xy_i, xy_j, kSqrtInfo);
+    std::vector<Block> blocks = {ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}};
+    EXPECT_LT(EvaluateResidual(f, blocks).norm(), 1e-9);
+    CheckJacobians(f, blocks, 1e-6);
+    // Pose-independence: the same factor through the two-frame two-cam one with pose_i == pose_j.
+    ProjectionTwoFrameTwoCamFactor g(s.xy_i, xy_j, kSqrtInfo);
+    const std::vector<Block> gb = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bi), ToBlock(s.T_B_C0), ToBlock(s.T_B_C1),
+                                   {s.rho}};
+    EXPECT_LT((EvaluateResidual(g, gb) - EvaluateResidual(f, blocks)).norm(), 1e-9);
+  }
+}
+
+TEST(ProjectionTwoFrameOneCam, ResidualIsWhitenedPixelError) {
+  // One pixel of error in the target image is 1/sigma after whitening.
+  std::mt19937 rng(3);
+  const Scene s = RandomScene(rng);
+  const double f_px = 460.0;
+  const Vec2 xy_j = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)) + Vec2(1.0 / f_px, 0.0);
+  ReprojectionNoise noise;
+  ProjectionTwoFrameOneCamFactor fac(s.xy_i, xy_j, noise.SqrtInformation());
+  const Eigen::VectorXd r =
+      EvaluateResidual(fac, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}});
+  EXPECT_NEAR(r(0), -1.0 / 1.5, 1e-9);
+  EXPECT_NEAR(r(1), 0.0, 1e-9);
+}
+
+TEST(ProjectionTwoFrameOneCam, FiniteAtInfinityAndBehindCamera) {
+  std::mt19937 rng(5);
+  const Scene s = RandomScene(rng);
+  const Vec2 xy_j = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0));
+  ProjectionTwoFrameOneCamFactor f(s.xy_i, xy_j, kSqrtInfo);
+  // rho = 0: a point at infinity is a valid direction with finite residual and Jacobians.
+  std::vector<Block> inf_blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {0.0}};
+  EXPECT_TRUE(EvaluateResidual(f, inf_blocks).allFinite());
+  CheckJacobians(f, inf_blocks, 1e-6);
+  // Negative inverse depth, a point at the target camera centre, and one behind it.
+  const Vec3 c_j = (s.T_W_Bj * s.T_B_C0).t();
+  const SE3 T_W_Ci = s.T_W_Bi * s.T_B_C0;
+  const Vec3 dir_Ci = T_W_Ci.Inverse() * c_j;  // target camera centre seen from anchor camera
+  std::vector<std::pair<Vec2, double>> bad = {{s.xy_i, -s.rho}, {s.xy_i, -1e-9}};
+  if (dir_Ci.z() > 0) bad.push_back({dir_Ci.head<2>() / dir_Ci.z(), 1.0 / dir_Ci.z()});
+  // Behind the target camera: pick a far point straight behind it.
+  const Vec3 behind_W = c_j - 5.0 * (s.T_W_Bj * s.T_B_C0).R().col(2);
+  const Vec3 behind_Ci = T_W_Ci.Inverse() * behind_W;
+  if (behind_Ci.z() > 0) bad.push_back({behind_Ci.head<2>() / behind_Ci.z(), 1.0 / behind_Ci.z()});
+  EXPECT_GE(bad.size(), 3u);
+  for (const auto& [xy, rho] : bad) {
+    ProjectionTwoFrameOneCamFactor g(xy, xy_j, kSqrtInfo);
+    std::vector<Block> blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {rho}};
+    std::vector<const double*> ptrs;
+    for (const Block& b : blocks) ptrs.push_back(b.data());
+    Eigen::Matrix<double, 2, 7, Eigen::RowMajor> J0, J1, J2;
+    Eigen::Vector2d J3;
+    double* jac[4] = {J0.data(), J1.data(), J2.data(), J3.data()};
+    Eigen::Vector2d r;
+    ASSERT_TRUE(g.Evaluate(ptrs.data(), r.data(), jac));
+    EXPECT_TRUE(r.allFinite()) << "rho " << rho;
+    EXPECT_TRUE(J0.allFinite() && J1.allFinite() && J2.allFinite() && J3.allFinite());
+    EXPECT_EQ(J0.norm() + J1.norm() + J2.norm() + J3.norm(), 0.0) << "invalid point must not pull";
+    if (rho > 0) {
+      EXPECT_LE(FeatureDepthInTarget(blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[2].data(), rho, xy),
+                1e-6)
+          << "rho " << rho;
+    }
+  }
+  EXPECT_NEAR(FeatureDepthInTarget(inf_blocks[0].data(), inf_blocks[1].data(), inf_blocks[2].data(),
+                                   inf_blocks[2].data(), s.rho, s.xy_i),
+              PointInCamera(s, s.T_W_Bj, s.T_B_C0).z(), 1e-9);
+}
+
+}  // namespace
+}  // namespace dkvins::backend
