@@ -1,0 +1,341 @@
+#include "io/trajectory_io.h"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/log.h"
+
+namespace dkvins {
+namespace {
+
+std::string Trim(const std::string& s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return s.substr(b, e - b);
+}
+
+std::vector<std::string> SplitWhitespace(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream is(s);
+  std::string tok;
+  while (is >> tok) out.push_back(tok);
+  return out;
+}
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (true) {
+    const size_t pos = s.find(',', start);
+    out.push_back(Trim(s.substr(start, pos == std::string::npos ? std::string::npos : pos - start)));
+    if (pos == std::string::npos) break;
+    start = pos + 1;
+  }
+  // A trailing comma gives an empty last field; drop it.
+  if (out.size() > 1 && out.back().empty()) out.pop_back();
+  return out;
+}
+
+bool ParseDouble(const std::string& text, double* v) {
+  if (text.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  *v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || errno == ERANGE) return false;
+  return std::isfinite(*v);
+}
+
+bool ParseInt64(const std::string& text, Timestamp* v) {
+  if (text.empty()) return false;
+  const char* b = text.data();
+  const char* e = b + text.size();
+  if (*b == '+') ++b;
+  auto [p, ec] = std::from_chars(b, e, *v);
+  return ec == std::errc() && p == e;
+}
+
+std::string ShortestDouble(double v) {
+  char buf[64];
+  auto [p, ec] = std::to_chars(buf, buf + sizeof(buf), v);
+  if (ec != std::errc()) return fmt::format("{:.17g}", v);
+  return std::string(buf, p);
+}
+
+// Collects skipped lines; when there is no Diagnostics object the warnings go to the log.
+class LineReporter {
+ public:
+  LineReporter(const std::string& path, Diagnostics* diag) : path_(path), diag_(diag) {}
+  void Warn(int line, const std::string& msg) {
+    if (diag_) {
+      diag_->Warn(path_, line, msg);
+    } else {
+      spdlog::warn("{}:{}: warning: {}", path_, line, msg);
+    }
+  }
+
+ private:
+  std::string path_;
+  Diagnostics* diag_;
+};
+
+// Reads the file line by line; `parse` returns an error text for a bad line (empty = ok).
+void ForEachDataLine(const std::string& path, Diagnostics* diag,
+                     const std::function<std::string(const std::string&)>& parse) {
+  std::ifstream in(path);
+  if (!in) throw DataError(fmt::format("{}: cannot open trajectory file: {}", path, std::strerror(errno)));
+  LineReporter rep(path, diag);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string t = Trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const std::string err = parse(t);
+    if (!err.empty()) rep.Warn(n, err + ", line skipped");
+  }
+  if (in.bad()) throw DataError(fmt::format("{}:{}: read error", path, n));
+}
+
+// Builds a pose from position and quaternion (w, x, y, z); returns an error text if invalid.
+std::string MakePose(const double* p, double qw, double qx, double qy, double qz, SE3* T) {
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(p[i])) return "non-finite position";
+  const double n = std::sqrt(qw * qw + qx * qx + qy * qy + qz * qz);
+  if (!std::isfinite(n)) return "non-finite quaternion";
+  if (n < 1e-9) return "zero quaternion";
+  *T = SE3(Quat(qw / n, qx / n, qy / n, qz / n), Vec3(p[0], p[1], p[2]));
+  return "";
+}
+
+// Counts duplicated and decreasing timestamps and reports them once.
+void CheckOrder(const std::string& path, Diagnostics* diag, const std::vector<Timestamp>& stamps) {
+  int dup = 0, back = 0;
+  for (size_t i = 1; i < stamps.size(); ++i) {
+    if (stamps[i] == stamps[i - 1]) ++dup;
+    if (stamps[i] < stamps[i - 1]) ++back;
+  }
+  LineReporter rep(path, diag);
+  if (dup) rep.Warn(0, fmt::format("{} duplicated timestamps (kept)", dup));
+  if (back) rep.Warn(0, fmt::format("{} timestamps go backwards (kept in file order)", back));
+}
+
+template <typename T>
+void RequireNonEmpty(const std::string& path, const std::vector<T>& v) {
+  if (v.empty()) throw DataError(fmt::format("{}: no valid pose in file", path));
+}
+
+// Writes through path.tmp + rename so a partial file never carries the final name.
+void WriteAtomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::out | std::ios::trunc);
+    if (!out) throw DataError(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
+    body(out);
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw DataError(fmt::format("{}: write failed", path));
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw DataError(fmt::format("{}: cannot rename {} into place: {}", path, tmp, ec.message()));
+  }
+}
+
+std::optional<std::string> FirstDataLine(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError(fmt::format("{}: cannot open trajectory file: {}", path, std::strerror(errno)));
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::string t = Trim(line);
+    if (!t.empty() && t[0] != '#') return t;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+bool ParseSecondsToNs(const std::string& text, Timestamp* ns) {
+  // value = 0.d1d2d3... * 10^(point + exp); ns keeps (point + exp + 9) digits before rounding.
+  size_t i = 0;
+  bool neg = false;
+  if (i < text.size() && (text[i] == '+' || text[i] == '-')) neg = text[i++] == '-';
+  std::string digits;
+  int point = -1;
+  for (; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c >= '0' && c <= '9') {
+      digits.push_back(c);
+    } else if (c == '.' && point < 0) {
+      point = static_cast<int>(digits.size());
+    } else {
+      break;
+    }
+  }
+  if (digits.empty()) return false;
+  if (point < 0) point = static_cast<int>(digits.size());
+  long exp = 0;
+  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+    ++i;
+    const char* b = text.data() + i;
+    const char* e = text.data() + text.size();
+    if (b < e && *b == '+') ++b;
+    auto [p, ec] = std::from_chars(b, e, exp);
+    if (ec != std::errc() || p != e || exp > 100 || exp < -100) return false;
+    i = text.size();
+  }
+  if (i != text.size()) return false;
+  const long keep = point + exp + 9;  // digits forming the integer ns
+  unsigned long long v = 0;
+  for (long k = 0; k < keep; ++k) {
+    const int d = k < static_cast<long>(digits.size()) ? digits[static_cast<size_t>(k)] - '0' : 0;
+    if (v > (std::numeric_limits<unsigned long long>::max() - 9) / 10) return false;
+    v = v * 10 + static_cast<unsigned>(d);
+  }
+  if (keep >= 0 && keep < static_cast<long>(digits.size()) && digits[static_cast<size_t>(keep)] >= '5') ++v;
+  if (v > static_cast<unsigned long long>(std::numeric_limits<Timestamp>::max())) return false;
+  *ns = neg ? -static_cast<Timestamp>(v) : static_cast<Timestamp>(v);
+  return true;
+}
+
+std::string FormatNsAsSeconds(Timestamp ns) {
+  const bool neg = ns < 0;
+  const unsigned long long a = neg ? 0ULL - static_cast<unsigned long long>(ns) : static_cast<unsigned long long>(ns);
+  return fmt::format("{}{}.{:09d}", neg ? "-" : "", a / 1000000000ULL, a % 1000000000ULL);
+}
+
+Trajectory ReadTumTrajectory(const std::string& path, Diagnostics* diag) {
+  Trajectory traj;
+  ForEachDataLine(path, diag, [&](const std::string& line) -> std::string {
+    const auto tok = SplitWhitespace(line);
+    if (tok.size() != 8) return fmt::format("expected 8 values (t tx ty tz qx qy qz qw), got {}", tok.size());
+    StampedPose sp;
+    if (!ParseSecondsToNs(tok[0], &sp.t)) return fmt::format("bad timestamp '{}'", tok[0]);
+    double v[7];
+    for (int k = 0; k < 7; ++k)
+      if (!ParseDouble(tok[static_cast<size_t>(k) + 1], &v[k]))
+        return fmt::format("bad number '{}' in column {}", tok[static_cast<size_t>(k) + 1], k + 2);
+    const std::string err = MakePose(v, v[6], v[3], v[4], v[5], &sp.T_W_B);
+    if (!err.empty()) return err;
+    traj.push_back(sp);
+    return "";
+  });
+  RequireNonEmpty(path, traj);
+  std::vector<Timestamp> stamps;
+  for (const auto& p : traj) stamps.push_back(p.t);
+  CheckOrder(path, diag, stamps);
+  return traj;
+}
+
+std::vector<GroundTruthState> ReadGroundTruthCsv(const std::string& path, Diagnostics* diag) {
+  std::vector<GroundTruthState> states;
+  ForEachDataLine(path, diag, [&](const std::string& line) -> std::string {
+    const auto tok = SplitComma(line);
+    if (tok.size() != 17 && tok.size() != 8)
+      return fmt::format("expected 17 (or 8) comma-separated columns, got {}", tok.size());
+    GroundTruthState s;
+    if (!ParseInt64(tok[0], &s.t)) return fmt::format("bad timestamp '{}' (integer ns expected)", tok[0]);
+    double v[16] = {0};
+    for (size_t k = 1; k < tok.size(); ++k)
+      if (!ParseDouble(tok[k], &v[k - 1])) return fmt::format("bad number '{}' in column {}", tok[k], k + 1);
+    const std::string err = MakePose(v, v[3], v[4], v[5], v[6], &s.T_W_B);
+    if (!err.empty()) return err;
+    s.v_W = Vec3(v[7], v[8], v[9]);
+    s.gyro_bias = Vec3(v[10], v[11], v[12]);
+    s.accel_bias = Vec3(v[13], v[14], v[15]);
+    states.push_back(s);
+    return "";
+  });
+  RequireNonEmpty(path, states);
+  std::vector<Timestamp> stamps;
+  for (const auto& s : states) stamps.push_back(s.t);
+  CheckOrder(path, diag, stamps);
+  return states;
+}
+
+Trajectory ToTrajectory(const std::vector<GroundTruthState>& states) {
+  Trajectory traj;
+  traj.reserve(states.size());
+  for (const auto& s : states) traj.push_back({s.t, s.T_W_B});
+  return traj;
+}
+
+Trajectory ReadEurocTrajectory(const std::string& path, Diagnostics* diag) {
+  Trajectory traj;
+  ForEachDataLine(path, diag, [&](const std::string& line) -> std::string {
+    const auto tok = SplitComma(line);
+    if (tok.size() < 8) return fmt::format("expected at least 8 comma-separated columns, got {}", tok.size());
+    StampedPose sp;
+    if (!ParseInt64(tok[0], &sp.t)) return fmt::format("bad timestamp '{}' (integer ns expected)", tok[0]);
+    double v[7];
+    for (size_t k = 1; k < 8; ++k)
+      if (!ParseDouble(tok[k], &v[k - 1])) return fmt::format("bad number '{}' in column {}", tok[k], k + 1);
+    const std::string err = MakePose(v, v[3], v[4], v[5], v[6], &sp.T_W_B);
+    if (!err.empty()) return err;
+    traj.push_back(sp);
+    return "";
+  });
+  RequireNonEmpty(path, traj);
+  std::vector<Timestamp> stamps;
+  for (const auto& p : traj) stamps.push_back(p.t);
+  CheckOrder(path, diag, stamps);
+  return traj;
+}
+
+void WriteTumTrajectory(const std::string& path, const Trajectory& traj) {
+  WriteAtomically(path, [&](std::ostream& out) {
+    out << "# timestamp(s) tx ty tz qx qy qz qw\n";
+    for (const auto& p : traj) {
+      const Vec3& t = p.T_W_B.t();
+      const Quat q = p.T_W_B.so3().normalized();
+      out << FormatNsAsSeconds(p.t) << ' ' << ShortestDouble(t.x()) << ' ' << ShortestDouble(t.y()) << ' '
+          << ShortestDouble(t.z()) << ' ' << ShortestDouble(q.x()) << ' ' << ShortestDouble(q.y()) << ' '
+          << ShortestDouble(q.z()) << ' ' << ShortestDouble(q.w()) << '\n';
+    }
+  });
+}
+
+void WriteEurocTrajectory(const std::string& path, const Trajectory& traj) {
+  WriteAtomically(path, [&](std::ostream& out) {
+    out << "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []\n";
+    for (const auto& p : traj) {
+      const Vec3& t = p.T_W_B.t();
+      const Quat q = p.T_W_B.so3().normalized();
+      out << p.t << ',' << ShortestDouble(t.x()) << ',' << ShortestDouble(t.y()) << ',' << ShortestDouble(t.z())
+          << ',' << ShortestDouble(q.w()) << ',' << ShortestDouble(q.x()) << ',' << ShortestDouble(q.y()) << ','
+          << ShortestDouble(q.z()) << '\n';
+    }
+  });
+}
+
+TrajectoryFormat DetectTrajectoryFormat(const std::string& path) {
+  const auto first = FirstDataLine(path);
+  if (first) return first->find(',') != std::string::npos ? TrajectoryFormat::kEurocCsv : TrajectoryFormat::kTum;
+  return std::filesystem::path(path).extension() == ".csv" ? TrajectoryFormat::kEurocCsv : TrajectoryFormat::kTum;
+}
+
+Trajectory ReadTrajectoryAuto(const std::string& path, Diagnostics* diag) {
+  return DetectTrajectoryFormat(path) == TrajectoryFormat::kEurocCsv ? ReadEurocTrajectory(path, diag)
+                                                                    : ReadTumTrajectory(path, diag);
+}
+
+}  // namespace dkvins

@@ -1,0 +1,51 @@
+// Trajectory files: TUM text, EuRoC csv trajectories and EuRoC/ASL ground-truth csv.
+//
+//  * TUM:       `t tx ty tz qx qy qz qw`, t in seconds, whitespace separated; lines starting
+//               with '#' and blank lines are skipped.
+//  * EuRoC csv: `t_ns, px, py, pz, qw, qx, qy, qz[, ...]`, t integer nanoseconds, a '#' header.
+//  * Ground truth csv: the ASL `state_groundtruth_estimate0/data.csv` layout (17 columns:
+//               timestamp, p_RS_R xyz, q_RS wxyz, v_RS_R xyz, b_w xyz, b_a xyz) and the open_vins
+//               variant with header `#time(ns),px,py,pz,qw,...` (same columns). Rows with only
+//               the first 8 columns are accepted (velocity and biases are then zero).
+//
+// Readers skip malformed lines (wrong column count, unparsable numbers, NaN/inf, zero
+// quaternion) with a warning naming file:line in `diag` (or the log when diag is null), and
+// throw DataError when the file cannot be opened or holds no valid pose. Quaternions are
+// normalized. Timestamps are parsed exactly from their decimal text (no double rounding).
+// Writers write `path.tmp` and rename it over `path`, so a file that exists is complete;
+// any failure throws DataError naming the path.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "core/diagnostics.h"
+#include "core/measurements.h"
+#include "core/trajectory.h"
+
+namespace dkvins {
+
+enum class TrajectoryFormat { kTum, kEurocCsv };
+
+Trajectory ReadTumTrajectory(const std::string& path, Diagnostics* diag = nullptr);
+void WriteTumTrajectory(const std::string& path, const Trajectory& traj);
+
+// Reads the pose columns (first 8) of any EuRoC-style csv, including ground-truth files.
+Trajectory ReadEurocTrajectory(const std::string& path, Diagnostics* diag = nullptr);
+void WriteEurocTrajectory(const std::string& path, const Trajectory& traj);
+
+std::vector<GroundTruthState> ReadGroundTruthCsv(const std::string& path, Diagnostics* diag = nullptr);
+Trajectory ToTrajectory(const std::vector<GroundTruthState>& states);
+
+// By content: the first non-comment line holding a ',' means EuRoC csv, otherwise TUM;
+// an empty/comment-only file falls back to the extension (".csv" -> EuRoC csv).
+// Throws DataError when the file cannot be opened.
+TrajectoryFormat DetectTrajectoryFormat(const std::string& path);
+Trajectory ReadTrajectoryAuto(const std::string& path, Diagnostics* diag = nullptr);
+
+// Exact decimal text -> nanoseconds ("1403636580.83856", "1.403715529112143517e+09", "-0.5").
+// Rounds half away from zero at the nanosecond. Returns false on malformed text or overflow.
+bool ParseSecondsToNs(const std::string& text, Timestamp* ns);
+// Nanoseconds -> seconds text with exactly 9 decimals ("1403636580.838560000").
+std::string FormatNsAsSeconds(Timestamp ns);
+
+}  // namespace dkvins
