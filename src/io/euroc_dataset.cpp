@@ -1,0 +1,361 @@
+#include "io/euroc_dataset.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "io/sensor_yaml.h"
+
+namespace dkvins {
+namespace fs = std::filesystem;
+namespace {
+
+std::string Trim(const std::string& s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return s.substr(b, e - b);
+}
+
+std::vector<std::string> SplitComma(const std::string& line) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (true) {
+    const size_t pos = line.find(',', start);
+    out.push_back(Trim(line.substr(start, pos == std::string::npos ? std::string::npos : pos - start)));
+    if (pos == std::string::npos) break;
+    start = pos + 1;
+  }
+  return out;
+}
+
+bool ParseInt64(const std::string& s, Timestamp* v) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  const long long x = std::strtoll(s.c_str(), &end, 10);
+  if (errno != 0 || end != s.c_str() + s.size()) return false;
+  *v = static_cast<Timestamp>(x);
+  return true;
+}
+
+bool ParseDouble(const std::string& s, double* v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  *v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size();
+}
+
+// Calls row(fields, line_number) for every non-empty, non-comment line of a csv file.
+template <typename F>
+void ForEachCsvRow(const std::string& path, F&& row) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path + ": cannot open file");
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    const std::string t = Trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    row(SplitComma(t), n);
+  }
+}
+
+// Reads a numeric row: fields[0] int64 ns timestamp, fields[1..] doubles. Warns and returns
+// false on wrong column count or non-numeric text.
+bool ParseNumericRow(const std::vector<std::string>& f, size_t columns, const std::string& path, int line,
+                     Diagnostics* diag, Timestamp* t, std::vector<double>* values) {
+  if (f.size() != columns) {
+    diag->Warn(path, line, fmt::format("expected {} columns, got {}; row skipped", columns, f.size()));
+    return false;
+  }
+  if (!ParseInt64(f[0], t)) {
+    diag->Warn(path, line, fmt::format("timestamp '{}' is not an integer (ns); row skipped", f[0]));
+    return false;
+  }
+  values->resize(columns - 1);
+  for (size_t i = 1; i < columns; ++i) {
+    if (!ParseDouble(f[i], &(*values)[i - 1])) {
+      diag->Warn(path, line, fmt::format("column {} ('{}') is not a number; row skipped", i + 1, f[i]));
+      return false;
+    }
+    if (!std::isfinite((*values)[i - 1])) {
+      diag->Warn(path, line, fmt::format("column {} is not finite ('{}'); row skipped", i + 1, f[i]));
+      return false;
+    }
+  }
+  return true;
+}
+
+// Drops rows whose stamp does not increase; returns true if t is accepted.
+bool AcceptIncreasing(Timestamp t, Timestamp* last, bool* have_last, const std::string& path, int line,
+                      Diagnostics* diag) {
+  if (*have_last && t <= *last) {
+    diag->Warn(path, line,
+               fmt::format("timestamp {} {} previous {}; row dropped", t, t == *last ? "duplicates" : "is before",
+                           *last));
+    return false;
+  }
+  *last = t;
+  *have_last = true;
+  return true;
+}
+
+struct ImageRow {
+  Timestamp t;
+  std::string path;
+};
+
+std::vector<ImageRow> ReadImageList(const fs::path& cam_dir, Diagnostics* diag) {
+  const std::string csv = (cam_dir / "data.csv").string();
+  if (!fs::exists(csv)) throw DataError(csv + ": missing image list");
+  std::vector<ImageRow> rows;
+  Timestamp last = 0;
+  bool have_last = false;
+  ForEachCsvRow(csv, [&](const std::vector<std::string>& f, int line) {
+    if (f.size() != 2) {
+      diag->Warn(csv, line, fmt::format("expected 2 columns (timestamp, filename), got {}; row skipped", f.size()));
+      return;
+    }
+    Timestamp t;
+    if (!ParseInt64(f[0], &t)) {
+      diag->Warn(csv, line, fmt::format("timestamp '{}' is not an integer (ns); row skipped", f[0]));
+      return;
+    }
+    if (f[1].empty()) {
+      diag->Warn(csv, line, "empty file name; row skipped");
+      return;
+    }
+    if (!AcceptIncreasing(t, &last, &have_last, csv, line, diag)) return;
+    const fs::path img = cam_dir / "data" / f[1];
+    std::error_code ec;
+    if (!fs::is_regular_file(img, ec)) {
+      diag->Warn(csv, line, fmt::format("image file {} is missing; row skipped", img.string()));
+      return;
+    }
+    rows.push_back({t, img.string()});
+  });
+  return rows;
+}
+
+CameraCalibration ReadCameraYaml(const fs::path& cam_dir) {
+  const fs::path yaml = cam_dir / "sensor.yaml";
+  if (!fs::exists(yaml)) throw DataError(yaml.string() + ": missing camera calibration");
+  try {
+    return ReadCameraSensorYaml(yaml.string());
+  } catch (const ConfigError& e) {
+    throw DataError(e.what());
+  }
+}
+
+}  // namespace
+
+std::string EurocReadOptions::Check() const {
+  if (stereo_tolerance_ns < 0) return "stereo_tolerance_ns must be >= 0";
+  if (!(imu_gap_factor > 1.0)) return "imu_gap_factor must be > 1";
+  if (!(max_abs_accel > 0.0) || !(max_abs_gyro > 0.0)) return "max_abs_accel and max_abs_gyro must be positive";
+  return "";
+}
+
+EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& options) {
+  const std::string err = options.Check();
+  if (!err.empty()) throw ConfigError("EurocReadOptions: " + err);
+  fs::path mav0 = fs::path(dir) / "mav0";
+  if (!fs::is_directory(mav0)) mav0 = fs::path(dir);
+  if (!fs::is_directory(mav0 / "cam0"))
+    throw DataError(fmt::format("{}: no mav0/cam0 folder (expected an EuRoC ASL folder)", dir));
+
+  EurocDataset ds;
+  ds.mav0_ = mav0.string();
+  ds.options_ = options;
+  Diagnostics* diag = &ds.diagnostics_;
+
+  // Cameras.
+  ds.cameras_.push_back(ReadCameraYaml(mav0 / "cam0"));
+  const std::vector<ImageRow> left = ReadImageList(mav0 / "cam0", diag);
+  std::vector<ImageRow> right;
+  if (fs::is_directory(mav0 / "cam1")) {
+    ds.cameras_.push_back(ReadCameraYaml(mav0 / "cam1"));
+    right = ReadImageList(mav0 / "cam1", diag);
+  }
+  if (left.empty()) throw DataError((mav0 / "cam0" / "data.csv").string() + ": no usable image rows");
+
+  // Pair by timestamp: nearest cam1 stamp within the tolerance, each used once.
+  std::vector<bool> used(right.size(), false);
+  for (const ImageRow& l : left) {
+    StereoFrameRef f;
+    f.t = l.t;
+    f.left_path = l.path;
+    if (!right.empty()) {
+      auto it = std::lower_bound(right.begin(), right.end(), l.t,
+                                 [](const ImageRow& r, Timestamp t) { return r.t < t; });
+      long best = -1;
+      Timestamp best_dt = options.stereo_tolerance_ns + 1;
+      for (auto c : {it, it == right.begin() ? right.end() : it - 1}) {
+        if (c == right.end()) continue;
+        const Timestamp dt = std::llabs(c->t - l.t);
+        const long idx = static_cast<long>(c - right.begin());
+        if (dt <= options.stereo_tolerance_ns && dt < best_dt && !used[static_cast<size_t>(idx)]) {
+          best = idx;
+          best_dt = dt;
+        }
+      }
+      if (best >= 0) {
+        used[static_cast<size_t>(best)] = true;
+        f.right_path = right[static_cast<size_t>(best)].path;
+        f.has_right = true;
+      } else {
+        diag->Warn((mav0 / "cam1" / "data.csv").string(), 0,
+                   fmt::format("no cam1 image within {} ns of cam0 frame {}; frame kept as mono",
+                               options.stereo_tolerance_ns, l.t));
+      }
+    }
+    ds.frames_.push_back(f);
+  }
+  for (size_t i = 0; i < right.size(); ++i)
+    if (!used[i])
+      diag->Warn((mav0 / "cam1" / "data.csv").string(), 0,
+                 fmt::format("cam1 image at {} has no cam0 partner; ignored", right[i].t));
+
+  // IMU.
+  const fs::path imu_dir = mav0 / "imu0";
+  if (fs::is_directory(imu_dir)) {
+    const fs::path yaml = imu_dir / "sensor.yaml";
+    if (!fs::exists(yaml)) throw DataError(yaml.string() + ": missing IMU calibration");
+    try {
+      const ImuCalibration cal = ReadImuSensorYaml(yaml.string());
+      ds.imu_noise_ = cal.noise;
+      ds.T_B_I_ = cal.T_B_I;
+    } catch (const ConfigError& e) {
+      throw DataError(e.what());
+    }
+    const std::string csv = (imu_dir / "data.csv").string();
+    if (!fs::exists(csv)) throw DataError(csv + ": missing IMU data");
+    ds.has_imu_ = true;
+    const double gap_ns = options.imu_gap_factor * 1e9 / ds.imu_noise_.rate_hz;
+    Timestamp last = 0;
+    bool have_last = false;
+    std::vector<double> v;
+    ForEachCsvRow(csv, [&](const std::vector<std::string>& f, int line) {
+      Timestamp t;
+      if (!ParseNumericRow(f, 7, csv, line, diag, &t, &v)) return;
+      ImuSample s;
+      s.t = t;
+      s.gyro = Vec3(v[0], v[1], v[2]);
+      s.accel = Vec3(v[3], v[4], v[5]);
+      if (s.gyro.cwiseAbs().maxCoeff() > options.max_abs_gyro) {
+        diag->Warn(csv, line, fmt::format("|gyro| component {:.4g} rad/s exceeds {:.4g}; row dropped",
+                                          s.gyro.cwiseAbs().maxCoeff(), options.max_abs_gyro));
+        return;
+      }
+      if (s.accel.cwiseAbs().maxCoeff() > options.max_abs_accel) {
+        diag->Warn(csv, line, fmt::format("|accel| component {:.4g} m/s^2 exceeds {:.4g}; row dropped",
+                                          s.accel.cwiseAbs().maxCoeff(), options.max_abs_accel));
+        return;
+      }
+      const Timestamp prev = last;
+      const bool had_prev = have_last;
+      if (!AcceptIncreasing(t, &last, &have_last, csv, line, diag)) return;
+      if (had_prev && static_cast<double>(t - prev) > gap_ns)
+        diag->Warn(csv, line, fmt::format("IMU gap of {:.1f} ms before this sample (nominal {:.1f} ms)",
+                                          (t - prev) * 1e-6, 1e3 / ds.imu_noise_.rate_hz));
+      ds.imu_.push_back(s);
+    });
+  }
+
+  // Ground truth: ASL data.csv, else the open_vins file; both 17 columns
+  // t, p(3), q(w,x,y,z), v(3), b_w(3), b_a(3).
+  const fs::path gt_dir = mav0 / "state_groundtruth_estimate0";
+  if (options.read_ground_truth && fs::is_directory(gt_dir)) {
+    fs::path gt = gt_dir / "data.csv";
+    if (!fs::exists(gt)) gt = gt_dir / "groundtruth_openvins.csv";
+    if (fs::exists(gt)) {
+      const std::string csv = gt.string();
+      ds.ground_truth_path_ = csv;
+      Timestamp last = 0;
+      bool have_last = false;
+      std::vector<double> v;
+      ForEachCsvRow(csv, [&](const std::vector<std::string>& f, int line) {
+        Timestamp t;
+        if (!ParseNumericRow(f, 17, csv, line, diag, &t, &v)) return;
+        const Quat q(v[3], v[4], v[5], v[6]);
+        if (std::abs(q.norm() - 1.0) > 1e-2) {
+          diag->Warn(csv, line, fmt::format("quaternion norm {:.4f} is not 1; row dropped", q.norm()));
+          return;
+        }
+        if (!AcceptIncreasing(t, &last, &have_last, csv, line, diag)) return;
+        GroundTruthState g;
+        g.t = t;
+        g.T_W_B = SE3(q.normalized(), Vec3(v[0], v[1], v[2]));
+        g.v_W = Vec3(v[7], v[8], v[9]);
+        g.gyro_bias = Vec3(v[10], v[11], v[12]);
+        g.accel_bias = Vec3(v[13], v[14], v[15]);
+        ds.ground_truth_.push_back(g);
+      });
+    }
+  }
+  return ds;
+}
+
+int EurocDataset::NumStereoPairs() const {
+  return static_cast<int>(
+      std::count_if(frames_.begin(), frames_.end(), [](const StereoFrameRef& f) { return f.has_right; }));
+}
+
+cv::Mat LoadGreyImage(const std::string& path, int expected_width, int expected_height, Diagnostics* diag) {
+  auto warn = [&](const std::string& msg) {
+    if (diag)
+      diag->Warn(path, 0, msg);
+    else
+      spdlog::warn("{}: warning: {}", path, msg);
+  };
+  cv::Mat img;
+  try {
+    img = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    warn(std::string("cannot decode image: ") + e.what());
+    return {};
+  }
+  if (img.empty()) {
+    warn("cannot read image (missing, truncated or not an image)");
+    return {};
+  }
+  if (img.cols != expected_width || img.rows != expected_height) {
+    warn(fmt::format("image is {}x{}, calibration says {}x{}", img.cols, img.rows, expected_width, expected_height));
+    return {};
+  }
+  return img;
+}
+
+bool EurocDataset::LoadImages(const StereoFrameRef& frame, cv::Mat* left, cv::Mat* right, Diagnostics* diag) const {
+  const Camera& c0 = cameras_[0].camera;
+  *left = LoadGreyImage(frame.left_path, c0.width(), c0.height(), diag);
+  bool ok = !left->empty();
+  if (right) {
+    right->release();
+    if (frame.has_right && cameras_.size() > 1) {
+      const Camera& c1 = cameras_[1].camera;
+      *right = LoadGreyImage(frame.right_path, c1.width(), c1.height(), diag);
+      ok = ok && !right->empty();
+    }
+  }
+  return ok;
+}
+
+ImuSamples EurocDataset::ImuBetween(Timestamp t0, Timestamp t1) const {
+  auto cmp = [](Timestamp t, const ImuSample& s) { return t < s.t; };
+  auto b = std::upper_bound(imu_.begin(), imu_.end(), t0, cmp);
+  auto e = std::upper_bound(imu_.begin(), imu_.end(), t1, cmp);
+  if (e < b) return {};
+  return ImuSamples(b, e);
+}
+
+}  // namespace dkvins

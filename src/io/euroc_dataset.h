@@ -1,0 +1,81 @@
+// Reader for EuRoC ASL folders (mav0/cam0, cam1, imu0, state_groundtruth_estimate0).
+//
+// Robust to damaged data: malformed csv rows, NaN/Inf or absurd values, duplicate or
+// out-of-order timestamps and rows whose image file is missing are dropped with a warning
+// "file:line: ..." collected in diagnostics(); IMU gaps are reported with their length.
+// Missing essentials (mav0/cam0, its data.csv, any present sensor's sensor.yaml) or a
+// malformed sensor.yaml throw DataError naming the path (and key/line).
+#pragma once
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "camera/camera.h"
+#include "core/diagnostics.h"
+#include "core/lie.h"
+#include "core/measurements.h"
+#include "core/time.h"
+
+namespace dkvins {
+
+struct EurocReadOptions {
+  Timestamp stereo_tolerance_ns = 1'000'000;  // cam0/cam1 stamps closer than this form a pair
+  double imu_gap_factor = 3.0;                // warn when dt > factor * (1 / imu rate_hz)
+  double max_abs_accel = 1e3;                 // m/s^2: larger |component| -> row dropped
+  double max_abs_gyro = 1e2;                  // rad/s
+  bool read_ground_truth = true;
+  std::string Check() const;  // "" when valid
+};
+
+struct StereoFrameRef {
+  Timestamp t = 0;  // cam0 stamp
+  std::string left_path, right_path;
+  bool has_right = false;
+};
+
+class EurocDataset {
+ public:
+  // dir: a folder containing mav0/, or the mav0 folder itself. Throws DataError / ConfigError.
+  static EurocDataset Open(const std::string& dir, const EurocReadOptions& options = {});
+
+  const std::string& mav0_dir() const { return mav0_; }
+  // cam0, then cam1 when present.
+  const std::vector<CameraCalibration>& cameras() const { return cameras_; }
+  bool is_stereo() const { return cameras_.size() > 1; }
+  bool has_imu() const { return has_imu_; }
+  const ImuNoise& imu_noise() const { return imu_noise_; }
+  const SE3& T_B_I() const { return T_B_I_; }
+  const std::vector<StereoFrameRef>& frames() const { return frames_; }  // increasing t
+  int NumStereoPairs() const;
+  const ImuSamples& imu() const { return imu_; }  // strictly increasing t
+  const std::vector<GroundTruthState>& ground_truth() const { return ground_truth_; }
+  const std::string& ground_truth_path() const { return ground_truth_path_; }  // "" if none
+  const Diagnostics& diagnostics() const { return diagnostics_; }
+
+  // Loads the frame's images as 8-bit grey. False (with a warning in *diag if given, else logged)
+  // when an image is unreadable/truncated or its size differs from the calibration resolution.
+  bool LoadImages(const StereoFrameRef& frame, cv::Mat* left, cv::Mat* right, Diagnostics* diag = nullptr) const;
+  // IMU samples with t0 < t <= t1.
+  ImuSamples ImuBetween(Timestamp t0, Timestamp t1) const;
+
+ private:
+  EurocDataset() = default;
+
+  std::string mav0_;
+  EurocReadOptions options_;
+  std::vector<CameraCalibration> cameras_;
+  bool has_imu_ = false;
+  ImuNoise imu_noise_;
+  SE3 T_B_I_;
+  std::vector<StereoFrameRef> frames_;
+  ImuSamples imu_;
+  std::vector<GroundTruthState> ground_truth_;
+  std::string ground_truth_path_;
+  Diagnostics diagnostics_;
+};
+
+// Loads one image as 8-bit grey and checks its size; empty Mat + warning on failure.
+cv::Mat LoadGreyImage(const std::string& path, int expected_width, int expected_height, Diagnostics* diag);
+
+}  // namespace dkvins
