@@ -1,0 +1,17 @@
+#include "frontend/epipolar.h"
+
+#include <cmath>
+#include <limits>
+
+namespace dkvins {
+
+Mat3 EssentialMatrix(const SE3& T_C1_C0) { return Hat(T_C1_C0.t()) * T_C1_C0.R(); }
+
+double EpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, double focal_px) {
+  const Vec3 l = E_10 * Vec3(xy0.x(), xy0.y(), 1.0);
+  const double n = std::hypot(l.x(), l.y());
+  if (!(n > 1e-15)) return std::numeric_limits<double>::infinity();
+  return std::abs(Vec3(xy1.x(), xy1.y(), 1.0).dot(l)) / n * focal_px;
+}
+
+}  // namespace dkvins

@@ -1,0 +1,98 @@
+#include "frontend/frontend_options.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace dkvins {
+
+std::string FrontendOptions::Check() const {
+  if (tracker != "klt") return fmt::format("tracker: unknown tracker '{}' (known: klt)", tracker);
+  if (max_features < 1) return fmt::format("max_features must be >= 1, got {}", max_features);
+  if (!(std::isfinite(min_distance) && min_distance >= 0.0))
+    return fmt::format("min_distance must be a finite number >= 0, got {}", min_distance);
+  if (!(quality_level > 0.0 && quality_level < 1.0))
+    return fmt::format("quality_level must be in (0, 1), got {}", quality_level);
+  if (border_px < 0) return fmt::format("border_px must be >= 0, got {}", border_px);
+  if (klt_window < 3 || klt_window % 2 == 0)
+    return fmt::format("klt_window must be an odd number >= 3, got {}", klt_window);
+  if (pyramid_levels < 0 || pyramid_levels > 8)
+    return fmt::format("pyramid_levels must be in [0, 8], got {}", pyramid_levels);
+  if (klt_max_iterations < 1) return fmt::format("klt_max_iterations must be >= 1, got {}", klt_max_iterations);
+  if (!(klt_epsilon > 0.0 && std::isfinite(klt_epsilon)))
+    return fmt::format("klt_epsilon must be a finite number > 0, got {}", klt_epsilon);
+  if (!(fb_threshold_px > 0.0 && std::isfinite(fb_threshold_px)))
+    return fmt::format("fb_threshold_px must be a finite number > 0, got {}", fb_threshold_px);
+  if (!(ransac_threshold_px > 0.0 && std::isfinite(ransac_threshold_px)))
+    return fmt::format("ransac_threshold_px must be a finite number > 0, got {}", ransac_threshold_px);
+  if (!(ransac_focal_px > 0.0 && std::isfinite(ransac_focal_px)))
+    return fmt::format("ransac_focal_px must be a finite number > 0, got {}", ransac_focal_px);
+  if (!(epipolar_threshold_px > 0.0 && std::isfinite(epipolar_threshold_px)))
+    return fmt::format("epipolar_threshold_px must be a finite number > 0, got {}", epipolar_threshold_px);
+  if (!(clahe_clip_limit > 0.0 && std::isfinite(clahe_clip_limit)))
+    return fmt::format("clahe_clip_limit must be a finite number > 0, got {}", clahe_clip_limit);
+  if (clahe_tiles < 1) return fmt::format("clahe_tiles must be >= 1, got {}", clahe_tiles);
+  return "";
+}
+
+void FrontendOptions::Load(const ConfigNode& n) {
+  n.Get("tracker", &tracker);
+  n.Get("max_features", &max_features);
+  n.Get("min_distance", &min_distance);
+  n.Get("quality_level", &quality_level);
+  n.Get("border_px", &border_px);
+  n.Get("klt_window", &klt_window);
+  n.Get("pyramid_levels", &pyramid_levels);
+  n.Get("klt_max_iterations", &klt_max_iterations);
+  n.Get("klt_epsilon", &klt_epsilon);
+  n.Get("fb_threshold_px", &fb_threshold_px);
+  n.Get("use_ransac", &use_ransac);
+  n.Get("ransac_threshold_px", &ransac_threshold_px);
+  n.Get("ransac_focal_px", &ransac_focal_px);
+  n.Get("stereo", &stereo);
+  n.Get("epipolar_threshold_px", &epipolar_threshold_px);
+  n.Get("equalize", &equalize);
+  n.Get("clahe_clip_limit", &clahe_clip_limit);
+  n.Get("clahe_tiles", &clahe_tiles);
+  n.CheckNoUnknownKeys();
+  const std::string err = Check();
+  if (!err.empty()) {
+    std::string where = n.KeyPath("x");  // "prefix.x" or "x"
+    where.pop_back();
+    throw ConfigError(fmt::format("{}: frontend options{}: {}", n.file(),
+                                  where.empty() ? "" : " '" + where.substr(0, where.size() - 1) + "'", err));
+  }
+}
+
+void FrontendOptions::Save(YAML::Node& n) const {
+  n["tracker"] = tracker;
+  n["max_features"] = max_features;
+  n["min_distance"] = min_distance;
+  n["quality_level"] = quality_level;
+  n["border_px"] = border_px;
+  n["klt_window"] = klt_window;
+  n["pyramid_levels"] = pyramid_levels;
+  n["klt_max_iterations"] = klt_max_iterations;
+  n["klt_epsilon"] = klt_epsilon;
+  n["fb_threshold_px"] = fb_threshold_px;
+  n["use_ransac"] = use_ransac;
+  n["ransac_threshold_px"] = ransac_threshold_px;
+  n["ransac_focal_px"] = ransac_focal_px;
+  n["stereo"] = stereo;
+  n["epipolar_threshold_px"] = epipolar_threshold_px;
+  n["equalize"] = equalize;
+  n["clahe_clip_limit"] = clahe_clip_limit;
+  n["clahe_tiles"] = clahe_tiles;
+}
+
+bool FrontendOptions::operator==(const FrontendOptions& o) const {
+  return tracker == o.tracker && max_features == o.max_features && min_distance == o.min_distance &&
+         quality_level == o.quality_level && border_px == o.border_px && klt_window == o.klt_window &&
+         pyramid_levels == o.pyramid_levels && klt_max_iterations == o.klt_max_iterations &&
+         klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px && use_ransac == o.use_ransac &&
+         ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
+         stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px && equalize == o.equalize &&
+         clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles;
+}
+
+}  // namespace dkvins

@@ -1,0 +1,282 @@
+#include "frontend/klt_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include <fmt/format.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "core/error.h"
+#include "frontend/epipolar.h"
+
+namespace dkvins {
+namespace {
+
+// Uniform grid for exact minimum-distance queries among accepted points.
+class SpacingGrid {
+ public:
+  explicit SpacingGrid(double min_distance) : d_(min_distance), cell_(std::max(min_distance, 1.0)) {}
+  bool Free(const cv::Point2f& p) const {
+    if (d_ <= 0.0) return true;
+    const int cx = Cell(p.x), cy = Cell(p.y);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        auto it = cells_.find(Key(cx + dx, cy + dy));
+        if (it == cells_.end()) continue;
+        for (const cv::Point2f& q : it->second) {
+          const double ex = p.x - q.x, ey = p.y - q.y;
+          if (ex * ex + ey * ey < d_ * d_) return false;
+        }
+      }
+    return true;
+  }
+  void Add(const cv::Point2f& p) {
+    if (d_ > 0.0) cells_[Key(Cell(p.x), Cell(p.y))].push_back(p);
+  }
+
+ private:
+  int Cell(float v) const { return static_cast<int>(std::floor(v / cell_)); }
+  static long long Key(int x, int y) { return (static_cast<long long>(x) << 32) ^ static_cast<unsigned int>(y); }
+  double d_, cell_;
+  std::unordered_map<long long, std::vector<cv::Point2f>> cells_;
+};
+
+Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
+
+}  // namespace
+
+KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& cam0, const CameraCalibration* cam1)
+    : opt_(options), cam0_(cam0.camera) {
+  const std::string err = opt_.Check();
+  if (!err.empty()) throw ConfigError("KltTracker: frontend options: " + err);
+  if (cam1 != nullptr && opt_.stereo) {
+    cam1_ = cam1->camera;
+    stereo_ = true;
+    const SE3 T_C1_C0 = cam1->T_B_C.Inverse() * cam0.T_B_C;
+    E_10_ = EssentialMatrix(T_C1_C0);
+    focal1_ = 0.5 * (cam1_.intrinsics().fx + cam1_.intrinsics().fy);
+  }
+  if (opt_.equalize)
+    clahe_ = cv::createCLAHE(opt_.clahe_clip_limit, cv::Size(opt_.clahe_tiles, opt_.clahe_tiles));
+}
+
+void KltTracker::Reset() {
+  prev_pyr_.clear();
+  prev_.clear();
+  predicted_R_.reset();
+}
+
+cv::Mat KltTracker::Preprocess(const cv::Mat& img, const Camera& cam, const char* which, Timestamp t) const {
+  if (img.empty()) throw DataError(fmt::format("KltTracker: empty {} image at t={} ns", which, t));
+  if (img.cols != cam.width() || img.rows != cam.height())
+    throw DataError(fmt::format("KltTracker: {} image at t={} ns is {}x{}, calibration says {}x{}", which, t,
+                                img.cols, img.rows, cam.width(), cam.height()));
+  if (img.depth() != CV_8U)
+    throw DataError(fmt::format("KltTracker: {} image at t={} ns is not 8-bit (OpenCV depth {})", which, t,
+                                img.depth()));
+  cv::Mat gray;
+  if (img.channels() == 1) {
+    gray = img;
+  } else if (img.channels() == 3) {
+    cv::cvtColor(img, gray, cv::COLOR_BGR2GRAY);
+  } else if (img.channels() == 4) {
+    cv::cvtColor(img, gray, cv::COLOR_BGRA2GRAY);
+  } else {
+    throw DataError(fmt::format("KltTracker: {} image at t={} ns has {} channels (expected 1, 3 or 4)", which, t,
+                                img.channels()));
+  }
+  cv::Mat out;
+  if (clahe_) {
+    clahe_->apply(gray, out);
+  } else {
+    out = gray.data == img.data ? gray.clone() : gray;  // never keep a view of the caller's buffer
+  }
+  return out;
+}
+
+std::vector<cv::Mat> KltTracker::BuildPyramid(const cv::Mat& img) const {
+  std::vector<cv::Mat> pyr;
+  cv::buildOpticalFlowPyramid(img, pyr, cv::Size(opt_.klt_window, opt_.klt_window), opt_.pyramid_levels, true);
+  return pyr;
+}
+
+bool KltTracker::Inside(const cv::Point2f& p, const Camera& cam) const {
+  const double b = opt_.border_px;
+  return std::isfinite(p.x) && std::isfinite(p.y) && p.x >= b && p.y >= b && p.x <= cam.width() - 1 - b &&
+         p.y <= cam.height() - 1 - b;
+}
+
+std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv::Mat>& cur_pyr) {
+  std::vector<Feature> out;
+  if (prev_.empty() || prev_pyr_.empty()) return out;
+  const cv::Size win(opt_.klt_window, opt_.klt_window);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_max_iterations,
+                              opt_.klt_epsilon);
+  std::vector<cv::Point2f> p0(prev_.size()), p1(prev_.size());
+  for (size_t i = 0; i < prev_.size(); ++i) {
+    p0[i] = prev_[i].uv;
+    p1[i] = prev_[i].uv;
+    if (predicted_R_) {  // rotate the bearing and project it: the initial guess for LK
+      const Vec3 r = *predicted_R_ * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
+      Vec2 uv;
+      if (r.z() > 1e-6 && cam0_.DistortFromNormalized(r.head<2>() / r.z(), &uv) && cam0_.InImage(uv))
+        p1[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+    }
+  }
+  std::vector<uchar> st_fwd, st_bwd;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr, p0, p1, st_fwd, err, win, opt_.pyramid_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::vector<cv::Point2f> back = p0;
+  cv::calcOpticalFlowPyrLK(cur_pyr, prev_pyr_, p1, back, st_bwd, err, win, opt_.pyramid_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
+  for (size_t i = 0; i < prev_.size(); ++i) {
+    if (!st_fwd[i] || !st_bwd[i] || !Inside(p1[i], cam0_)) continue;
+    const double dx = back[i].x - p0[i].x, dy = back[i].y - p0[i].y;
+    if (dx * dx + dy * dy > fb2) continue;
+    Feature f = prev_[i];
+    f.prev_xy = f.xy;
+    f.uv = p1[i];
+    if (!cam0_.UndistortToNormalized(ToVec(f.uv), &f.xy)) continue;
+    f.length += 1;
+    out.push_back(f);
+  }
+  return out;
+}
+
+int KltTracker::RejectWithRansac(std::vector<Feature>* after) const {
+  if (!opt_.use_ransac || after->size() < 8) return 0;
+  // Virtual pinhole with focal f centred at the principal point: pixel threshold independent of
+  // the real intrinsics and free of distortion.
+  const double f = opt_.ransac_focal_px, cx = 0.5 * cam0_.width(), cy = 0.5 * cam0_.height();
+  std::vector<cv::Point2f> a, b;
+  a.reserve(after->size());
+  b.reserve(after->size());
+  for (const Feature& ft : *after) {
+    const Vec2& x0 = ft.prev_xy;
+    a.emplace_back(static_cast<float>(f * x0.x() + cx), static_cast<float>(f * x0.y() + cy));
+    b.emplace_back(static_cast<float>(f * ft.xy.x() + cx), static_cast<float>(f * ft.xy.y() + cy));
+  }
+  std::vector<uchar> inlier;
+  const cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, opt_.ransac_threshold_px, 0.99, inlier);
+  if (F.empty() || inlier.size() != after->size()) return 0;  // degenerate: keep all
+  std::vector<Feature> kept;
+  kept.reserve(after->size());
+  for (size_t i = 0; i < after->size(); ++i)
+    if (inlier[i]) kept.push_back((*after)[i]);
+  const int rejected = static_cast<int>(after->size() - kept.size());
+  *after = std::move(kept);
+  return rejected;
+}
+
+int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>* features) {
+  // Longer tracks first: they win the space (ties: older id first, deterministic).
+  std::stable_sort(features->begin(), features->end(), [](const Feature& a, const Feature& b) {
+    return a.length != b.length ? a.length > b.length : a.id < b.id;
+  });
+  SpacingGrid grid(opt_.min_distance);
+  cv::Mat mask(img.size(), CV_8UC1, cv::Scalar(0));
+  const int b = opt_.border_px;
+  if (img.cols > 2 * b && img.rows > 2 * b)
+    mask(cv::Rect(b, b, img.cols - 2 * b, img.rows - 2 * b)).setTo(cv::Scalar(255));
+  const int radius = static_cast<int>(std::ceil(opt_.min_distance));
+  std::vector<Feature> kept;
+  kept.reserve(features->size());
+  for (const Feature& f : *features) {
+    if (static_cast<int>(kept.size()) >= opt_.max_features) break;
+    if (!grid.Free(f.uv)) continue;
+    grid.Add(f.uv);
+    if (radius > 0) cv::circle(mask, cv::Point(cvRound(f.uv.x), cvRound(f.uv.y)), radius, cv::Scalar(0), cv::FILLED);
+    kept.push_back(f);
+  }
+  *features = std::move(kept);
+
+  const int need = opt_.max_features - static_cast<int>(features->size());
+  if (need <= 0) return 0;
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(img, corners, need, opt_.quality_level, opt_.min_distance, mask);
+  int added = 0;
+  for (const cv::Point2f& c : corners) {
+    if (!Inside(c, cam0_) || !grid.Free(c)) continue;
+    Feature f;
+    f.uv = c;
+    if (!cam0_.UndistortToNormalized(ToVec(c), &f.xy)) continue;
+    f.id = next_id_++;
+    f.length = 1;
+    grid.Add(c);
+    features->push_back(f);
+    ++added;
+  }
+  return added;
+}
+
+int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, Timestamp t,
+                            FeatureFrame* out) const {
+  if (out->features.empty()) return 0;
+  const cv::Mat r = Preprocess(right, cam1_, "right", t);
+  const std::vector<cv::Mat> right_pyr = BuildPyramid(r);
+  const cv::Size win(opt_.klt_window, opt_.klt_window);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_max_iterations,
+                              opt_.klt_epsilon);
+  std::vector<cv::Point2f> pl(out->features.size());
+  for (size_t i = 0; i < pl.size(); ++i)
+    pl[i] = cv::Point2f(static_cast<float>(out->features[i].uv0.x()), static_cast<float>(out->features[i].uv0.y()));
+  std::vector<cv::Point2f> pr = pl, back = pl;
+  std::vector<uchar> st_lr, st_rl;
+  std::vector<float> err;
+  cv::calcOpticalFlowPyrLK(left_pyr, right_pyr, pl, pr, st_lr, err, win, opt_.pyramid_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  cv::calcOpticalFlowPyrLK(right_pyr, left_pyr, pr, back, st_rl, err, win, opt_.pyramid_levels, crit,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
+  int rejected = 0;
+  for (size_t i = 0; i < pl.size(); ++i) {
+    if (!st_lr[i] || !st_rl[i] || !Inside(pr[i], cam1_)) continue;
+    const double dx = back[i].x - pl[i].x, dy = back[i].y - pl[i].y;
+    if (dx * dx + dy * dy > fb2) continue;
+    TrackedFeature& f = out->features[i];
+    Vec2 xy1;
+    if (!cam1_.UndistortToNormalized(ToVec(pr[i]), &xy1)) continue;
+    if (EpipolarDistancePx(f.xy0, xy1, E_10_, focal1_) > opt_.epipolar_threshold_px) {
+      ++rejected;
+      continue;
+    }
+    f.has_right = true;
+    f.uv1 = ToVec(pr[i]);
+    f.xy1 = xy1;
+  }
+  return rejected;
+}
+
+FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
+  FeatureFrame out;
+  out.t = t;
+  const cv::Mat img = Preprocess(left, cam0_, "left", t);
+  std::vector<cv::Mat> pyr = BuildPyramid(img);
+
+  std::vector<Feature> features = TrackTemporal(pyr);
+  predicted_R_.reset();
+  out.num_rejected_ransac = RejectWithRansac(&features);
+  out.num_new = EnforceSpacingAndDetect(img, &features);
+
+  out.features.reserve(features.size());
+  for (const Feature& f : features) {
+    TrackedFeature tf;
+    tf.id = f.id;
+    tf.uv0 = ToVec(f.uv);
+    tf.xy0 = f.xy;
+    tf.track_length = f.length;
+    out.features.push_back(tf);
+  }
+  if (stereo_ && !right.empty()) out.num_rejected_epipolar = MatchStereo(pyr, right, t, &out);
+
+  prev_pyr_ = std::move(pyr);
+  prev_ = std::move(features);
+  return out;
+}
+
+}  // namespace dkvins

@@ -1,0 +1,71 @@
+#include "frontend/epipolar.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace dkvins {
+namespace {
+
+// A slightly rotated stereo rig with a 0.11 m mostly-horizontal baseline (EuRoC-like).
+SE3 TestRig() { return SE3(so3::Exp(Vec3(0.01, -0.02, 0.005)), Vec3(-0.11, 0.002, 0.001)); }
+
+Vec2 Normalize(const Vec3& p) { return p.head<2>() / p.z(); }
+
+TEST(Epipolar, EssentialMatrixIsSkewTimesRotation) {
+  const SE3 T = TestRig();
+  const Mat3 E = EssentialMatrix(T);
+  EXPECT_LT((E - Hat(T.t()) * T.R()).norm(), 1e-15);
+  // Rank 2 with two equal singular values |t|.
+  Eigen::JacobiSVD<Mat3> svd(E);
+  EXPECT_NEAR(svd.singularValues()(0), T.t().norm(), 1e-12);
+  EXPECT_NEAR(svd.singularValues()(1), T.t().norm(), 1e-12);
+  EXPECT_NEAR(svd.singularValues()(2), 0.0, 1e-12);
+}
+
+TEST(Epipolar, TrueMatchesHaveZeroDistance) {
+  const SE3 T_C1_C0 = TestRig();
+  const Mat3 E = EssentialMatrix(T_C1_C0);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.6, 0.6), z(0.5, 20.0);
+  for (int i = 0; i < 100; ++i) {
+    const Vec3 p0(u(rng), u(rng), 1.0);
+    const Vec3 P0 = p0 * z(rng);
+    const Vec3 P1 = T_C1_C0 * P0;
+    EXPECT_LT(EpipolarDistancePx(Normalize(P0), Normalize(P1), E, 460.0), 1e-9);
+  }
+}
+
+TEST(Epipolar, DistanceIsPerpendicularOffsetInPixels) {
+  const SE3 T_C1_C0 = TestRig();
+  const Mat3 E = EssentialMatrix(T_C1_C0);
+  const double f = 457.0;
+  const Vec3 P0(0.3, -0.2, 3.0);
+  const Vec2 xy0 = Normalize(P0), xy1 = Normalize(T_C1_C0 * P0);
+  const Vec3 l = E * Vec3(xy0.x(), xy0.y(), 1.0);
+  const Vec2 normal = l.head<2>().normalized();
+  const Vec2 along(-normal.y(), normal.x());
+  for (double d_px : {0.25, 1.0, 3.0, 10.0}) {
+    // Off the line by d_px pixels: distance d_px; along the line: still zero.
+    EXPECT_NEAR(EpipolarDistancePx(xy0, xy1 + normal * (d_px / f), E, f), d_px, 1e-9);
+    EXPECT_NEAR(EpipolarDistancePx(xy0, xy1 - normal * (d_px / f), E, f), d_px, 1e-9);
+    EXPECT_LT(EpipolarDistancePx(xy0, xy1 + along * (d_px / f), E, f), 1e-9);
+  }
+  // Scales linearly with the focal length.
+  EXPECT_NEAR(EpipolarDistancePx(xy0, xy1 + normal * 0.01, E, 2 * f), 2 * f * 0.01, 1e-9);
+}
+
+TEST(Epipolar, PureHorizontalBaselineGivesRowDifference) {
+  // Rectified rig: epipolar lines are image rows, the distance is the row offset.
+  const Mat3 E = EssentialMatrix(SE3(Mat3::Identity(), Vec3(-0.1, 0, 0)));
+  EXPECT_NEAR(EpipolarDistancePx(Vec2(0.1, 0.2), Vec2(0.05, 0.2 + 2.0 / 400.0), E, 400.0), 2.0, 1e-12);
+  EXPECT_NEAR(EpipolarDistancePx(Vec2(0.1, 0.2), Vec2(-0.3, 0.2), E, 400.0), 0.0, 1e-12);
+}
+
+TEST(Epipolar, DegenerateLineIsInfinite) {
+  EXPECT_TRUE(std::isinf(EpipolarDistancePx(Vec2(0.1, 0.2), Vec2(0.1, 0.2), Mat3::Zero(), 400.0)));
+}
+
+}  // namespace
+}  // namespace dkvins

@@ -1,0 +1,95 @@
+#include "frontend/frontend_options.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+
+namespace dkvins {
+namespace {
+
+TEST(FrontendOptions, DefaultsAreVinsLikeAndValid) {
+  const FrontendOptions o;
+  EXPECT_EQ(o.Check(), "");
+  EXPECT_EQ(o.max_features, 150);
+  EXPECT_EQ(o.min_distance, 30.0);
+  EXPECT_EQ(o.ransac_threshold_px, 1.0);
+  EXPECT_EQ(o.klt_window, 21);
+  EXPECT_EQ(o.pyramid_levels, 3);
+  EXPECT_EQ(o.fb_threshold_px, 0.5);
+  EXPECT_EQ(o.epipolar_threshold_px, 1.0);
+  EXPECT_TRUE(o.use_ransac);
+  EXPECT_TRUE(o.stereo);
+  EXPECT_TRUE(o.equalize);
+}
+
+TEST(FrontendOptions, RoundTrip) {
+  FrontendOptions a;
+  a.max_features = 200;
+  a.min_distance = 0.1 + 0.2;
+  a.use_ransac = false;
+  a.stereo = false;
+  a.equalize = false;
+  a.klt_window = 15;
+  a.pyramid_levels = 4;
+  a.fb_threshold_px = 1.0 / 3.0;
+  a.epipolar_threshold_px = 2.5;
+  a.ransac_focal_px = 500.0;
+  YAML::Node n;
+  a.Save(n);
+  FrontendOptions b;
+  b.Load(ConfigNode::LoadString(ToYamlString(n), "round_trip"));
+  EXPECT_TRUE(a == b);
+  EXPECT_FALSE(b == FrontendOptions());
+}
+
+TEST(FrontendOptions, LoadsNestedAndKeepsDefaults) {
+  auto root = ConfigNode::LoadString("frontend:\n  max_features: 80\n  stereo: false\n", "cfg.yaml");
+  FrontendOptions o;
+  o.Load(root.Child("frontend"));
+  EXPECT_EQ(o.max_features, 80);
+  EXPECT_FALSE(o.stereo);
+  EXPECT_EQ(o.min_distance, 30.0);
+}
+
+TEST(FrontendOptions, UnknownKeyIsAnErrorNamingFileAndKey) {
+  auto root = ConfigNode::LoadString("frontend:\n  max_feature: 80\n", "cfg/euroc.yaml");
+  FrontendOptions o;
+  try {
+    o.Load(root.Child("frontend"));
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("cfg/euroc.yaml"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("frontend.max_feature"), std::string::npos) << msg;
+  }
+}
+
+TEST(FrontendOptions, InvalidValuesAreRejected) {
+  FrontendOptions o;
+  o.klt_window = 20;
+  EXPECT_NE(o.Check().find("klt_window"), std::string::npos);
+  o = FrontendOptions();
+  o.max_features = 0;
+  EXPECT_NE(o.Check().find("max_features"), std::string::npos);
+  o = FrontendOptions();
+  o.tracker = "sift9000";
+  EXPECT_NE(o.Check().find("sift9000"), std::string::npos);
+  o = FrontendOptions();
+  o.epipolar_threshold_px = -1;
+  EXPECT_NE(o.Check(), "");
+
+  auto n = ConfigNode::LoadString("fb_threshold_px: -0.5\n", "bad.yaml");
+  try {
+    FrontendOptions p;
+    p.Load(n);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad.yaml"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("fb_threshold_px"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(FrontendOptions().Load(ConfigNode::LoadString("stereo: maybe\n", "t.yaml")), ConfigError);
+}
+
+}  // namespace
+}  // namespace dkvins
