@@ -1,0 +1,304 @@
+#include "io/feature_track_reader.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace dkvins {
+namespace {
+
+std::string Trim(const std::string& s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return s.substr(b, e - b);
+}
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (true) {
+    const size_t pos = line.find(',', start);
+    out.push_back(Trim(line.substr(start, pos == std::string::npos ? std::string::npos : pos - start)));
+    if (pos == std::string::npos) break;
+    start = pos + 1;
+  }
+  return out;
+}
+
+bool ToDouble(const std::string& s, double* v) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  *v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size() && std::isfinite(*v);
+}
+
+bool ToInt(const std::string& s, long long* v) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  *v = std::strtoll(s.c_str(), &end, 10);
+  return errno == 0 && end == s.c_str() + s.size();
+}
+
+// Decimal seconds -> ns without going through a double (a double holds UNIX-epoch seconds only
+// to ~0.2 us): "1403715273.2621431" -> 1403715273262143100. Falls back to strtod for exponents.
+bool SecondsToNs(const std::string& s, Timestamp* t) {
+  double d;
+  if (!ToDouble(s, &d)) return false;
+  const size_t dot = s.find('.');
+  const bool plain = s.find_first_not_of("0123456789.") == std::string::npos && s[0] != '.';
+  if (!plain || d < 0.0) {
+    *t = FromSeconds(d);
+    return true;
+  }
+  long long whole = 0;
+  if (!ToInt(s.substr(0, dot), &whole)) return false;
+  long long frac = 0;
+  if (dot != std::string::npos) {
+    std::string digits = s.substr(dot + 1);
+    const bool round_up = digits.size() > 9 && digits[9] >= '5';
+    digits.resize(9, '0');
+    if (!digits.empty() && !ToInt(digits, &frac)) return false;
+    frac += round_up ? 1 : 0;
+  }
+  *t = static_cast<Timestamp>(whole) * 1'000'000'000 + frac;
+  return true;
+}
+
+struct Columns {
+  int row_type = -1, t_abs = -1, seq = -1, frame_idx = -1, landmark_id = -1, u = -1, v = -1, key = -1, value = -1;
+  int g[3] = {-1, -1, -1}, a[3] = {-1, -1, -1};
+};
+
+}  // namespace
+
+int FeatureTrackLog::NumObservations() const {
+  int n = 0;
+  for (const auto& f : frames) n += static_cast<int>(f.features.size());
+  return n;
+}
+
+FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path + ": cannot open file");
+  FeatureTrackLog log;
+  Diagnostics& diag = log.diagnostics;
+
+  std::string line;
+  int line_no = 0;
+  // Header.
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!Trim(line).empty()) {
+      header = Split(Trim(line));
+      break;
+    }
+  }
+  if (header.empty()) throw DataError(path + ": empty file (no header line)");
+  std::unordered_map<std::string, int> col;
+  for (size_t i = 0; i < header.size(); ++i) col[header[i]] = static_cast<int>(i);
+  const int header_line = line_no;
+  auto need = [&](const std::string& name) {
+    auto it = col.find(name);
+    if (it == col.end()) throw DataError(fmt::format("{}:{}: header has no column '{}'", path, header_line, name));
+    return it->second;
+  };
+  Columns c;
+  c.row_type = need("row_type");
+  c.t_abs = need("t_abs");
+  c.seq = need("seq");
+  c.frame_idx = need("frame_idx");
+  c.landmark_id = need("landmark_id");
+  c.u = need("u_norm");
+  c.v = need("v_norm");
+  c.key = need("key");
+  c.value = need("value");
+  const char* gn[3] = {"gx", "gy", "gz"};
+  const char* an[3] = {"ax", "ay", "az"};
+  for (int i = 0; i < 3; ++i) {
+    c.g[i] = need(gn[i]);
+    c.a[i] = need(an[i]);
+  }
+  const size_t ncols = header.size();
+
+  // Vision rows are collected per frame (run of equal seq), finished when the run ends.
+  struct Obs {
+    FeatureId id;
+    Vec2 xy;
+    int line;
+  };
+  struct PendingFrame {
+    bool active = false;
+    long long seq = 0, frame_idx = 0;
+    double t_abs = 0.0;
+    Timestamp t_ns = 0;
+    int first_line = 0;
+    std::vector<Obs> obs;
+  } cur;
+  std::vector<std::pair<PendingFrame, int>> raw_frames;  // frame + first line
+  auto flush = [&]() {
+    if (cur.active) raw_frames.emplace_back(cur, cur.first_line);
+    cur = PendingFrame{};
+  };
+
+  Timestamp last_imu = 0;
+  bool have_imu = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string t = Trim(line);
+    if (t.empty()) continue;
+    const std::vector<std::string> f = Split(t);
+    if (f.size() != ncols) {
+      diag.Warn(path, line_no, fmt::format("expected {} fields, got {}; row skipped", ncols, f.size()));
+      continue;
+    }
+    const std::string& type = f[static_cast<size_t>(c.row_type)];
+    auto field = [&](int i) -> const std::string& { return f[static_cast<size_t>(i)]; };
+    if (type == "meta") {
+      if (field(c.key).empty()) {
+        diag.Warn(path, line_no, "meta row without a key; skipped");
+        continue;
+      }
+      log.meta[field(c.key)] = field(c.value);
+      continue;
+    }
+    if (type != "imu" && type != "vision_feature") {
+      diag.Error(path, line_no, fmt::format("unknown row_type '{}'; row skipped", type));
+      continue;
+    }
+    double t_abs;
+    Timestamp t_ns;
+    if (!ToDouble(field(c.t_abs), &t_abs) || !SecondsToNs(field(c.t_abs), &t_ns)) {
+      diag.Warn(path, line_no, fmt::format("t_abs '{}' is not a number; row skipped", field(c.t_abs)));
+      continue;
+    }
+    if (type == "imu") {
+      if (cur.active) flush();
+      double g[3], a[3];
+      bool ok = true;
+      for (int i = 0; i < 3 && ok; ++i) {
+        ok = ToDouble(field(c.g[i]), &g[i]) && ToDouble(field(c.a[i]), &a[i]);
+      }
+      if (!ok) {
+        diag.Warn(path, line_no, "imu row with a missing, non-numeric or non-finite reading; row skipped");
+        continue;
+      }
+      ImuSample s;
+      s.t = t_ns;
+      s.gyro = Vec3(g[0], g[1], g[2]);
+      s.accel = Vec3(a[0], a[1], a[2]);
+      if (s.gyro.cwiseAbs().maxCoeff() > 1e2 || s.accel.cwiseAbs().maxCoeff() > 1e3) {
+        diag.Warn(path, line_no, "imu reading out of range (|gyro| > 100 rad/s or |accel| > 1000 m/s^2); row skipped");
+        continue;
+      }
+      if (have_imu && s.t <= last_imu) {
+        diag.Warn(path, line_no, fmt::format("imu time {} does not increase; row dropped", t_abs));
+        continue;
+      }
+      have_imu = true;
+      last_imu = s.t;
+      log.imu.push_back(s);
+      continue;
+    }
+    // vision_feature
+    long long seq, frame_idx, id;
+    double u, v;
+    if (!ToInt(field(c.seq), &seq) || !ToInt(field(c.frame_idx), &frame_idx) || !ToInt(field(c.landmark_id), &id) ||
+        id < 0) {
+      diag.Warn(path, line_no, "vision_feature row with a bad seq, frame_idx or landmark_id; row skipped");
+      continue;
+    }
+    if (!ToDouble(field(c.u), &u) || !ToDouble(field(c.v), &v)) {
+      diag.Warn(path, line_no, "vision_feature row with a missing or non-numeric u_norm/v_norm; row skipped");
+      continue;
+    }
+    if (cur.active && seq != cur.seq) flush();
+    if (!cur.active) {
+      cur.active = true;
+      cur.seq = seq;
+      cur.frame_idx = frame_idx;
+      cur.t_abs = t_abs;
+      cur.t_ns = t_ns;
+      cur.first_line = line_no;
+    } else if (frame_idx != cur.frame_idx || t_ns != cur.t_ns) {
+      diag.Warn(path, line_no,
+                fmt::format("row of frame seq {} has frame_idx {} / t_abs {} but the frame started at line {} with "
+                            "frame_idx {} / t_abs {}; row skipped",
+                            seq, frame_idx, field(c.t_abs), cur.first_line, cur.frame_idx, cur.t_abs));
+      continue;
+    }
+    cur.obs.push_back({static_cast<FeatureId>(id), Vec2(u, v), line_no});
+  }
+  flush();
+
+  // Camera and extrinsics from meta.
+  auto meta_num = [&](const std::string& key) {
+    auto it = log.meta.find(key);
+    double v;
+    if (it == log.meta.end()) throw DataError(fmt::format("{}: missing meta key '{}'", path, key));
+    if (!ToDouble(it->second, &v))
+      throw DataError(fmt::format("{}: meta key '{}' = '{}' is not a number", path, key, it->second));
+    return v;
+  };
+  CameraIntrinsics& k = log.intrinsics;
+  k.distortion = DistortionModel::kNone;
+  k.coeffs.clear();
+  k.fx = meta_num("camera_fx");
+  k.fy = meta_num("camera_fy");
+  k.cx = meta_num("camera_cx");
+  k.cy = meta_num("camera_cy");
+  if (log.meta.count("camera_width")) k.width = static_cast<int>(meta_num("camera_width"));
+  if (log.meta.count("camera_height")) k.height = static_cast<int>(meta_num("camera_height"));
+  const std::string kerr = k.Check();
+  if (!kerr.empty()) throw DataError(fmt::format("{}: meta camera_*: {}", path, kerr));
+  const Quat q(meta_num("T_ci_qw"), meta_num("T_ci_qx"), meta_num("T_ci_qy"), meta_num("T_ci_qz"));
+  if (std::abs(q.norm() - 1.0) > 1e-6)
+    throw DataError(fmt::format("{}: meta T_ci_q* is not a unit quaternion (norm {})", path, q.norm()));
+  log.T_B_C = SE3(q, Vec3(meta_num("T_ci_tx"), meta_num("T_ci_ty"), meta_num("T_ci_tz")));
+  if (log.meta.count("t0_abs") && !SecondsToNs(log.meta["t0_abs"], &log.t0))
+    throw DataError(fmt::format("{}: meta key 't0_abs' = '{}' is not a number", path, log.meta["t0_abs"]));
+
+  // Build frames: sort ids, drop duplicates, count track lengths.
+  std::unordered_map<FeatureId, int> seen;
+  Timestamp last_t = 0;
+  bool have_frame = false;
+  for (auto& [pf, first_line] : raw_frames) {
+    const Timestamp t = pf.t_ns;
+    if (have_frame && t <= last_t) {
+      diag.Warn(path, first_line, fmt::format("frame {} time does not increase; frame dropped", pf.frame_idx));
+      continue;
+    }
+    std::stable_sort(pf.obs.begin(), pf.obs.end(), [](const Obs& a, const Obs& b) { return a.id < b.id; });
+    FeatureFrame fr;
+    fr.t = t;
+    for (size_t i = 0; i < pf.obs.size(); ++i) {
+      const Obs& o = pf.obs[i];
+      if (i > 0 && o.id == pf.obs[i - 1].id) {
+        diag.Warn(path, o.line, fmt::format("landmark {} appears twice in frame {}; row dropped", o.id, pf.frame_idx));
+        continue;
+      }
+      TrackedFeature tf;
+      tf.id = o.id;
+      tf.xy0 = o.xy;
+      tf.uv0 = Vec2(k.fx * o.xy.x() + k.cx, k.fy * o.xy.y() + k.cy);
+      tf.track_length = ++seen[o.id];
+      if (tf.track_length == 1) ++fr.num_new;
+      fr.features.push_back(tf);
+    }
+    have_frame = true;
+    last_t = t;
+    log.frames.push_back(std::move(fr));
+  }
+  return log;
+}
+
+}  // namespace dkvins
