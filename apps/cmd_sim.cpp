@@ -1,0 +1,74 @@
+// dkvins sim: writes a simulated EuRoC ASL sequence (images, IMU, ground truth), or with
+// --features-only the feature-level simulation (no images).
+#include <iostream>
+#include <memory>
+
+#include "command_registry.h"
+#include "core/error.h"
+#include "sim/euroc_writer.h"
+#include "sim/feature_sim.h"
+#include "sim/motion_model.h"
+#include "sim/sim_options.h"
+
+namespace dkvins::app {
+namespace {
+
+struct SimArgs {
+  std::string out;
+  std::string trajectory = "easy";
+  sim::SimOptions o;
+  bool no_noise = false, no_bias = false, no_gravity = false, features_only = false, quiet = false;
+  unsigned seed = 1;
+};
+
+CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
+  auto a = std::make_shared<SimArgs>();
+  CLI::App* c = app.add_subcommand("sim", "Simulate a stereo+IMU sequence in EuRoC ASL format");
+  c->add_option("--out", a->out, "Output folder (gets mav0/...)")->required();
+  c->add_option("--trajectory", a->trajectory, "easy | aggressive | loop")->capture_default_str();
+  c->add_option("--duration", a->o.duration_s, "Duration in seconds")->capture_default_str();
+  c->add_option("--seed", a->seed, "Random seed (scene texture, phases, noise)")->capture_default_str();
+  c->add_flag("--no-noise", a->no_noise, "No IMU noise, no image noise, no pixel noise");
+  c->add_flag("--no-bias", a->no_bias, "Zero IMU biases (no initial bias, no random walk)");
+  c->add_flag("--no-gravity", a->no_gravity, "Accelerometer without gravity (tests only)");
+  c->add_option("--blur", a->o.blur_exposure_ms, "Motion-blur exposure time in ms (0 = off)")->capture_default_str();
+  c->add_option("--blur-samples", a->o.blur_samples, "Sub-frames averaged for motion blur")->capture_default_str();
+  c->add_flag("--low-light", a->o.low_light, "Dark, noisy images");
+  c->add_flag("--exposure-changes", a->o.exposure_changes, "Smoothly varying image gain");
+  c->add_option("--image-noise", a->o.image_noise_sigma, "Image noise sigma in grey levels")->capture_default_str();
+  c->add_option("--threads", a->o.threads, "Render threads (output does not depend on it)")->capture_default_str();
+  c->add_flag("--features-only", a->features_only, "Feature-level simulation only (no images)");
+  c->add_option("--landmarks", a->o.num_landmarks, "Feature mode: number of landmarks")->capture_default_str();
+  c->add_option("--pixel-noise", a->o.pixel_noise_sigma, "Feature mode: pixel noise sigma")->capture_default_str();
+  c->add_option("--outliers", a->o.outlier_fraction, "Feature mode: outlier fraction")->capture_default_str();
+  c->add_flag("--quiet", a->quiet, "No progress output");
+  return [c, a]() -> int {
+    if (!c->parsed()) return 1;
+    sim::SimOptions o = a->o;
+    o.trajectory = sim::ParseTrajectoryKind(a->trajectory);
+    o.seed = a->seed;
+    if (a->no_noise) o.DisableNoise();
+    if (a->no_bias) o.imu_bias = false;
+    if (a->no_gravity) o.imu_gravity = false;
+    o.progress = !a->quiet;
+    if (const std::string e = o.Check(); !e.empty()) throw ConfigError("dkvins sim: " + e);
+    const sim::MotionModel motion(o);
+    if (a->features_only) {
+      const sim::FeatureSequence s = sim::SimulateFeatures(o);
+      sim::WriteFeatureSequence(s, a->out);
+      size_t obs = 0;
+      for (const auto& f : s.frames) obs += f.features.size();
+      std::cout << "wrote " << s.frames.size() << " feature frames (" << obs << " observations), " << s.imu.size()
+                << " IMU samples to " << a->out << "\n";
+      return 0;
+    }
+    const sim::WriteSummary w = sim::WriteEurocSequence(o, a->out);
+    std::cout << "wrote " << w.num_frames << " stereo frames and " << w.num_imu << " IMU samples ("
+              << sim::ToString(o.trajectory) << ", mean speed " << motion.MeanSpeed() << " m/s, max rate "
+              << motion.MaxAngularRate() << " rad/s) to " << a->out << " in " << w.render_seconds << " s\n";
+    return 0;
+  };
+});
+
+}  // namespace
+}  // namespace dkvins::app

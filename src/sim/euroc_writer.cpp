@@ -1,0 +1,148 @@
+#include "sim/euroc_writer.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "sim/euroc_calibration.h"
+#include "sim/euroc_format.h"
+#include "sim/imu_synth.h"
+#include "sim/scene.h"
+
+namespace dkvins::sim {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+void MakeDir(const fs::path& p) {
+  std::error_code ec;
+  fs::create_directories(p, ec);
+  if (ec) throw DataError(p.string() + ": cannot create folder: " + ec.message());
+}
+
+std::uint64_t Mix(std::uint64_t a, std::uint64_t b) {
+  std::uint64_t x = a * 0x9E3779B97F4A7C15ull ^ (b + 0x632BE59BD9B4E019ull + (a << 6) + (a >> 2));
+  x ^= x >> 31;
+  x *= 0xBF58476D1CE4E5B9ull;
+  x ^= x >> 27;
+  return x;
+}
+
+}  // namespace
+
+double ImageGain(const SimOptions& o, double t) {
+  double g = 1.0;
+  if (o.exposure_changes) g *= 1.0 + 0.35 * std::sin(2.0 * kPi * t / 7.0) + 0.15 * std::sin(2.0 * kPi * t / 2.3 + 1.0);
+  if (o.low_light) g *= 0.25;
+  return g;
+}
+
+void RenderFrame(const Renderer& renderer, const MotionModel& motion, const SE3& T_B_C, const SimOptions& o,
+                 double t, std::vector<float>* image) {
+  if (o.blur_exposure_ms <= 0.0 || o.blur_samples <= 1) {
+    renderer.Render(motion.State(t).T_W_B * T_B_C, image);
+    return;
+  }
+  image->assign(static_cast<size_t>(renderer.width()) * renderer.height(), 0.0f);
+  const double exposure = 1e-3 * o.blur_exposure_ms;
+  const int n = o.blur_samples;
+  for (int j = 0; j < n; ++j) {
+    const double tj = std::max(0.0, t + ((j + 0.5) / n - 0.5) * exposure);
+    renderer.Accumulate(motion.State(tj).T_W_B * T_B_C, 1.0f / n, image);
+  }
+}
+
+WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir) {
+  if (const std::string e = o.Check(); !e.empty()) throw ConfigError("simulator options: " + e);
+  const auto t_start = std::chrono::steady_clock::now();
+  const fs::path mav = fs::path(out_dir) / "mav0";
+  for (const char* sub : {"cam0/data", "cam1/data", "imu0", "state_groundtruth_estimate0"}) MakeDir(mav / sub);
+
+  const MotionModel motion(o);
+  std::vector<GroundTruthState> gt;
+  SimOptions oi = o;
+  oi.imu_noise_model.rate_hz = o.imu_rate_hz;
+  const ImuSamples imu = SynthesizeImu(motion, oi, &gt);
+  std::vector<CameraCalibration> cams = EurocStereoRig();
+  for (auto& c : cams) c.rate_hz = o.camera_rate_hz;
+
+  WriteBodyYaml((mav / "body.yaml").string());
+  WriteCameraSensorYaml((mav / "cam0/sensor.yaml").string(), cams[0], "VI-Sensor cam0 (MT9M034), dkvins simulated");
+  WriteCameraSensorYaml((mav / "cam1/sensor.yaml").string(), cams[1], "VI-Sensor cam1 (MT9M034), dkvins simulated");
+  WriteImuSensorYaml((mav / "imu0/sensor.yaml").string(), oi.imu_noise_model, "VI-Sensor IMU (ADIS16448), dkvins simulated");
+  WriteImuCsv((mav / "imu0/data.csv").string(), imu);
+  WriteGroundTruthSensorYaml((mav / "state_groundtruth_estimate0/sensor.yaml").string());
+  WriteGroundTruthCsv((mav / "state_groundtruth_estimate0/data.csv").string(), gt);
+
+  const std::vector<Timestamp> stamps = SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz);
+  WriteCameraCsv((mav / "cam0/data.csv").string(), stamps);
+  WriteCameraCsv((mav / "cam1/data.csv").string(), stamps);
+
+  const Scene scene = Scene::MakeRoom(o.seed, o.texel_size_m);
+  const Renderer r0(scene, cams[0].camera), r1(scene, cams[1].camera);
+  const Renderer* renderers[2] = {&r0, &r1};
+
+  std::atomic<int> next{0}, done{0};
+  std::mutex mu;
+  std::string error;
+  int last_percent = -1;
+  const int n = static_cast<int>(stamps.size());
+  // RLE strategy: ~3x faster than the default filter search at about the same size.
+  const std::vector<int> png_params = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression, cv::IMWRITE_PNG_STRATEGY,
+                                       cv::IMWRITE_PNG_STRATEGY_RLE};
+  auto worker = [&] {
+    std::vector<float> ideal;
+    for (int k = next++; k < n; k = next++) {
+      try {
+        const double t = ToSeconds(stamps[k] - o.start_time);
+        for (int c = 0; c < 2; ++c) {
+          RenderFrame(*renderers[c], motion, cams[c].T_B_C, o, t, &ideal);
+          const double read = o.image_noise_sigma > 0.0 ? (o.low_light ? std::max(3.0, o.image_noise_sigma) : o.image_noise_sigma) : 0.0;
+          const double shot = (o.image_noise_sigma > 0.0 && o.low_light) ? 0.5 : 0.0;
+          std::vector<std::uint8_t> px =
+              ApplySensorModel(ideal, ImageGain(o, t), read, shot, Mix(Mix(o.seed, static_cast<std::uint64_t>(k)), c));
+          const cv::Mat img(renderers[c]->height(), renderers[c]->width(), CV_8UC1, px.data());
+          const fs::path file = mav / (c == 0 ? "cam0/data" : "cam1/data") / (std::to_string(stamps[k]) + ".png");
+          if (!cv::imwrite(file.string(), img, png_params)) throw DataError(file.string() + ": cannot write PNG");
+        }
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (error.empty()) error = e.what();
+        next = n;
+        return;
+      }
+      const int d = ++done;
+      if (o.progress) {
+        std::lock_guard<std::mutex> lock(mu);
+        const int percent = static_cast<int>(100.0 * d / n);
+        if (percent / 5 != last_percent / 5) {
+          last_percent = percent;
+          std::fprintf(stderr, "dkvins sim: %3d%% (%d/%d frames)\n", percent, d, n);
+        }
+      }
+    }
+  };
+  const int num_threads = std::max(1, std::min(o.threads, n));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < num_threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+  if (!error.empty()) throw DataError(error);
+
+  WriteSummary s;
+  s.num_frames = n;
+  s.num_imu = static_cast<int>(imu.size());
+  s.render_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return s;
+}
+
+}  // namespace dkvins::sim

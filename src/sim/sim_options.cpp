@@ -1,0 +1,60 @@
+#include "sim/sim_options.h"
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace dkvins::sim {
+
+TrajectoryKind ParseTrajectoryKind(const std::string& name) {
+  if (name == "easy") return TrajectoryKind::kEasy;
+  if (name == "aggressive") return TrajectoryKind::kAggressive;
+  if (name == "loop") return TrajectoryKind::kLoop;
+  throw ConfigError("unknown trajectory '" + name + "' (expected easy, aggressive or loop)");
+}
+
+std::string ToString(TrajectoryKind kind) {
+  switch (kind) {
+    case TrajectoryKind::kEasy: return "easy";
+    case TrajectoryKind::kAggressive: return "aggressive";
+    case TrajectoryKind::kLoop: return "loop";
+  }
+  return "?";
+}
+
+void SimOptions::DisableNoise() {
+  imu_noise = false;
+  imu_bias = false;
+  image_noise_sigma = 0.0;
+  pixel_noise_sigma = 0.0;
+  outlier_fraction = 0.0;
+}
+
+std::string SimOptions::Check() const {
+  auto finite_pos = [](double v) { return std::isfinite(v) && v > 0.0; };
+  auto finite_nonneg = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (!finite_pos(duration_s) || duration_s > 3600.0) return "duration must be in (0, 3600] s";
+  if (!finite_nonneg(static_s) || !finite_nonneg(blend_s)) return "static_s and blend_s must be >= 0";
+  if (static_s + blend_s >= duration_s) return "duration must be longer than static_s + blend_s";
+  if (start_time < 0) return "start_time must be >= 0";
+  if (!finite_pos(imu_rate_hz) || imu_rate_hz > 10000.0) return "imu_rate_hz must be in (0, 10000]";
+  if (!finite_pos(camera_rate_hz) || camera_rate_hz > imu_rate_hz)
+    return "camera_rate_hz must be in (0, imu_rate_hz]";
+  if (const std::string e = imu_noise_model.Check(); !e.empty()) return "imu noise: " + e;
+  if (!finite_nonneg(initial_gyro_bias_sigma) || !finite_nonneg(initial_accel_bias_sigma))
+    return "initial bias sigmas must be >= 0";
+  if (!finite_nonneg(image_noise_sigma)) return "image_noise_sigma must be >= 0";
+  if (!finite_nonneg(blur_exposure_ms) || blur_exposure_ms >= 1000.0 / camera_rate_hz)
+    return "blur exposure must be >= 0 and shorter than the frame period";
+  if (blur_samples < 1 || blur_samples > 64) return "blur_samples must be in [1, 64]";
+  if (png_compression < 0 || png_compression > 9) return "png_compression must be in [0, 9]";
+  if (threads < 1 || threads > 64) return "threads must be in [1, 64]";
+  if (!finite_pos(texel_size_m) || texel_size_m < 0.001) return "texel_size_m must be >= 0.001 m";
+  if (num_landmarks < 1 || num_landmarks > 1000000) return "num_landmarks must be in [1, 1e6]";
+  if (!finite_nonneg(pixel_noise_sigma)) return "pixel_noise_sigma must be >= 0";
+  if (!std::isfinite(outlier_fraction) || outlier_fraction < 0.0 || outlier_fraction > 1.0)
+    return "outlier_fraction must be in [0, 1]";
+  return "";
+}
+
+}  // namespace dkvins::sim

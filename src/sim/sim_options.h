@@ -1,0 +1,60 @@
+// Options of the simulator (trajectory, IMU, images, feature-level mode).
+#pragma once
+#include <cstdint>
+#include <string>
+
+#include "core/measurements.h"
+#include "core/time.h"
+
+namespace dkvins::sim {
+
+enum class TrajectoryKind {
+  kEasy,        // ~0.7 m/s, gentle rotations (like EuRoC V1_01)
+  kAggressive,  // ~2 m/s, rotations up to ~3 rad/s (like MH_04 / V2_03)
+  kLoop,        // a closed figure traversed 3 times: revisits the start twice
+};
+TrajectoryKind ParseTrajectoryKind(const std::string& name);  // throws ConfigError
+std::string ToString(TrajectoryKind kind);
+
+struct SimOptions {
+  // Motion.
+  TrajectoryKind trajectory = TrajectoryKind::kEasy;
+  double duration_s = 40.0;
+  std::uint32_t seed = 1;
+  double static_s = 1.0;  // motionless start
+  double blend_s = 1.5;   // then a C3 ramp into the motion
+  Timestamp start_time = 1000000000000000000;  // ns of the first sample
+
+  // IMU (EuRoC ADIS16448 densities by default).
+  double imu_rate_hz = 200.0;
+  ImuNoise imu_noise_model;
+  bool imu_gravity = true;  // false: accel = R^T a_W (no gravity), for tests
+  bool imu_noise = true;    // white noise sigma = density * sqrt(rate)
+  bool imu_bias = true;     // initial bias + random walk sigma = rw * sqrt(1/rate) per step
+  double initial_gyro_bias_sigma = 0.003;   // rad/s, per axis
+  double initial_accel_bias_sigma = 0.03;   // m/s^2, per axis
+
+  // Images.
+  double camera_rate_hz = 20.0;
+  double image_noise_sigma = 2.0;  // grey levels, 0 = none
+  double blur_exposure_ms = 0.0;   // motion blur exposure time (0 = off), centred on the stamp
+  int blur_samples = 5;            // sub-frames averaged when blurring
+  bool exposure_changes = false;   // smoothly varying gain over time
+  bool low_light = false;          // dark, noisy images
+  int png_compression = 1;         // 0..9
+  int threads = 2;                 // render threads (output is identical for any count)
+  double texel_size_m = 0.005;     // scene texture resolution
+
+  // Feature-level mode.
+  int num_landmarks = 1500;
+  double pixel_noise_sigma = 0.0;  // px, on the raw pixel; normalized coords follow from it
+  double outlier_fraction = 0.0;   // fraction of observations replaced by random pixels
+
+  bool progress = true;  // percent to stderr
+
+  // Switches off IMU noise and bias and image noise.
+  void DisableNoise();
+  std::string Check() const;  // "" if valid
+};
+
+}  // namespace dkvins::sim
