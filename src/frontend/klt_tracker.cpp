@@ -57,6 +57,7 @@ KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& 
     stereo_ = true;
     const SE3 T_C1_C0 = cam1->T_B_C.Inverse() * cam0.T_B_C;
     E_10_ = EssentialMatrix(T_C1_C0);
+    R_10_ = T_C1_C0.R();
     focal1_ = 0.5 * (cam1_.intrinsics().fx + cam1_.intrinsics().fy);
   }
   if (opt_.equalize)
@@ -225,7 +226,15 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
   std::vector<cv::Point2f> pl(out->features.size());
   for (size_t i = 0; i < pl.size(); ++i)
     pl[i] = cv::Point2f(static_cast<float>(out->features[i].uv0.x()), static_cast<float>(out->features[i].uv0.y()));
+  // Initial guess: where the point would appear at infinite depth (the inter-camera rotation
+  // and the different intrinsics applied); the true match lies at a disparity from there.
   std::vector<cv::Point2f> pr = pl, back = pl;
+  for (size_t i = 0; i < pl.size(); ++i) {
+    const Vec3 ray = R_10_ * Vec3(out->features[i].xy0.x(), out->features[i].xy0.y(), 1.0);
+    Vec2 uv;
+    if (ray.z() > 1e-6 && cam1_.DistortFromNormalized(ray.head<2>() / ray.z(), &uv) && cam1_.InImage(uv))
+      pr[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+  }
   std::vector<uchar> st_lr, st_rl;
   std::vector<float> err;
   cv::calcOpticalFlowPyrLK(left_pyr, right_pyr, pl, pr, st_lr, err, win, opt_.pyramid_levels, crit,

@@ -55,6 +55,7 @@ class KltTracker : public Tracker {
   Camera cam1_;
   bool stereo_ = false;
   Mat3 E_10_ = Mat3::Zero();
+  Mat3 R_10_ = Mat3::Identity();
   double focal1_ = 1.0;
   cv::Ptr<cv::CLAHE> clahe_;
 

@@ -215,6 +215,52 @@ TEST(KltTracker, PredictedRotationIsUsedAsInitialGuess) {
   EXPECT_GE(run(true), 60);
 }
 
+// The camera translates sideways in front of two background planes (left half at 2 m: 10 px
+// shift, right half at 4 m: 5 px; two planes so the fundamental matrix is unique) while a
+// 200x150 "object" moves vertically, against the horizontal epipolar lines: F-matrix RANSAC
+// removes the object's tracks and keeps the background.
+TEST(KltTracker, RansacRejectsIndependentlyMovingObject) {
+  const BlobTexture bg(21), obj(22);
+  const cv::Rect box(120, 180, 200, 150);
+  const cv::Rect right_half(kW / 2, 0, kW - kW / 2, kH);
+  auto shifted = [](const BlobTexture& tex, double dx, double dy) {
+    Mat3 H = Mat3::Identity();
+    H(0, 2) = dx;
+    H(1, 2) = dy;
+    return View(tex, H);
+  };
+  cv::Mat img0 = shifted(bg, 0, 0);
+  shifted(obj, 0, 0)(box).copyTo(img0(box));
+  cv::Mat img1 = shifted(bg, 10, 0);
+  shifted(bg, 5, 0)(right_half).copyTo(img1(right_half));
+  shifted(obj, 0, 5)(box).copyTo(img1(box));
+  const cv::Rect inner(box.x + 15, box.y + 15, box.width - 30, box.height - 30);
+  for (bool ransac : {true, false}) {
+    FrontendOptions o = MonoOptions();
+    o.use_ransac = ransac;
+    KltTracker tracker(o, PinholeCalibration(), nullptr);
+    const FeatureFrame f0 = tracker.Track(0, img0, cv::Mat());
+    const FeatureFrame f1 = tracker.Track(1, img1, cv::Mat());
+    const auto m0 = ById(f0);
+    int obj_tracked = 0, bg_tracked = 0, obj_before = 0;
+    for (const auto& t : f0.features) obj_before += inner.contains(cv::Point(t.uv0.x(), t.uv0.y()));
+    for (const auto& t : f1.features) {
+      if (!m0.count(t.id)) continue;
+      const Vec2 p = m0.at(t.id).uv0;
+      (inner.contains(cv::Point(p.x(), p.y())) ? obj_tracked : bg_tracked)++;
+    }
+    ASSERT_GE(obj_before, 8);
+    if (ransac) {
+      EXPECT_EQ(obj_tracked, 0);
+      EXPECT_GE(f1.num_rejected_ransac, obj_before);
+      EXPECT_GE(bg_tracked, 80);
+    } else {
+      EXPECT_GE(obj_tracked, obj_before - 2);
+      EXPECT_EQ(f1.num_rejected_ransac, 0);
+    }
+  }
+}
+
 TEST(KltTracker, BlackFrameGivesNoFeaturesThenRedetects) {
   const BlobTexture big(2);
   KltTracker tracker(MonoOptions(), PinholeCalibration(), nullptr);
