@@ -1,0 +1,253 @@
+#include "backend/marginalization.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include "backend/parameter_blocks.h"
+#include "backend/pose_manifold.h"
+#include "core/error.h"
+#include "core/lie.h"
+
+namespace dkvins::backend {
+
+namespace {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+bool IsPoseBlock(int size) { return size == kPoseSize; }
+int TangentSizeOf(int size) { return IsPoseBlock(size) ? kPoseTangentSize : size; }
+
+// Symmetric pseudo-inverse with eigenvalues <= eps treated as zero.
+Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& A, double eps) {
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (A + A.transpose()));
+  const Eigen::VectorXd l = es.eigenvalues();
+  Eigen::VectorXd inv(l.size());
+  for (int i = 0; i < l.size(); ++i) inv(i) = l(i) > eps ? 1.0 / l(i) : 0.0;
+  return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+
+// Folds a robust loss into residual and Jacobians the way Ceres' Corrector does, so that
+// J~^T r~ = rho' J^T r and J~^T J~ = J^T (rho' I + 2 rho'' r r^T) J (rho'' > 0 only).
+void ApplyLoss(const ceres::LossFunction& loss, Eigen::VectorXd& r, std::vector<RowMatrix>& J) {
+  const double s = r.squaredNorm();
+  double rho[3];
+  loss.Evaluate(s, rho);
+  if (!(rho[1] > 0.0)) {  // no information left (e.g. beyond a redescending loss' cutoff)
+    r.setZero();
+    for (RowMatrix& j : J) j.setZero();
+    return;
+  }
+  const double sqrt_rho1 = std::sqrt(rho[1]);
+  double alpha = 0.0;
+  if (s > 0.0 && rho[2] > 0.0) alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
+  for (RowMatrix& j : J) {
+    if (alpha != 0.0) {
+      j = sqrt_rho1 * (j - (alpha / s) * r * (r.transpose() * j));
+    } else {
+      j *= sqrt_rho1;
+    }
+  }
+  r *= sqrt_rho1 / (1.0 - alpha);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- MarginalizationPrior
+
+void MarginalizationPrior::Remap(const std::unordered_map<const double*, double*>& old_to_new) {
+  std::vector<double*> remapped;
+  remapped.reserve(blocks_.size());
+  std::unordered_set<const double*> seen;
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const auto it = old_to_new.find(blocks_[k]);
+    if (it == old_to_new.end())
+      throw Error(fmt::format("marginalization prior: kept block {} (address {}, size {}) is missing from the "
+                              "address map; map it to itself to keep it",
+                              k, static_cast<const void*>(blocks_[k]), sizes_[k]));
+    if (!it->second) throw Error(fmt::format("marginalization prior: kept block {} is mapped to null", k));
+    if (!seen.insert(it->second).second)
+      throw Error(fmt::format("marginalization prior: two kept blocks are mapped to the same address {}",
+                              static_cast<const void*>(it->second)));
+    remapped.push_back(it->second);
+  }
+  blocks_ = std::move(remapped);
+}
+
+Eigen::VectorXd MarginalizationPrior::TangentDelta(double const* const* values) const {
+  Eigen::VectorXd dx(tangent_dim_);
+  for (size_t k = 0; k < blocks_.size(); ++k) {
+    const int off = tangent_offsets_[k];
+    if (IsPoseBlock(sizes_[k])) {
+      dx.segment<6>(off) = PoseFromBlock(values[k]).Minus(PoseFromBlock(x0_[k].data()));
+    } else {
+      dx.segment(off, sizes_[k]) = Eigen::Map<const Eigen::VectorXd>(values[k], sizes_[k]) - x0_[k];
+    }
+  }
+  return dx;
+}
+
+// ---------------------------------------------------------------- MarginalizationInfo
+
+void MarginalizationInfo::AddResidualBlock(std::shared_ptr<const ceres::CostFunction> cost,
+                                           std::shared_ptr<const ceres::LossFunction> loss,
+                                           std::vector<double*> blocks, const std::vector<int>& drop_indices) {
+  if (!cost) throw Error("marginalization: residual block without a cost function");
+  const std::vector<int32_t>& sizes = cost->parameter_block_sizes();
+  if (sizes.size() != blocks.size())
+    throw Error(fmt::format("marginalization: cost function has {} parameter blocks but {} were given",
+                            sizes.size(), blocks.size()));
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    if (!blocks[k]) throw Error(fmt::format("marginalization: parameter block {} is null", k));
+    const auto it = size_of_.find(blocks[k]);
+    if (it != size_of_.end() && it->second != sizes[k])
+      throw Error(fmt::format("marginalization: block {} used with size {} and earlier with size {}",
+                              static_cast<const void*>(blocks[k]), sizes[k], it->second));
+  }
+  for (int d : drop_indices)
+    if (d < 0 || d >= static_cast<int>(blocks.size()))
+      throw Error(fmt::format("marginalization: drop index {} out of range [0, {})", d, blocks.size()));
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    if (size_of_.emplace(blocks[k], sizes[k]).second) order_.push_back(blocks[k]);
+  }
+  for (int d : drop_indices) dropped_.insert(blocks[d]);
+  residuals_.push_back({std::move(cost), std::move(loss), std::move(blocks)});
+}
+
+std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double eps) const {
+  // Tangent layout: dropped blocks first (m), then kept ones (k).
+  std::unordered_map<const double*, int> offset;
+  auto prior = std::make_shared<MarginalizationPrior>();
+  int m = 0;
+  for (double* b : order_)
+    if (dropped_.count(b)) {
+      offset[b] = m;
+      m += TangentSizeOf(size_of_.at(b));
+    }
+  int n = m;
+  for (double* b : order_)
+    if (!dropped_.count(b)) {
+      const int size = size_of_.at(b);
+      offset[b] = n;
+      prior->blocks_.push_back(b);
+      prior->sizes_.push_back(size);
+      prior->tangent_sizes_.push_back(TangentSizeOf(size));
+      prior->tangent_offsets_.push_back(n - m);
+      prior->x0_.push_back(Eigen::Map<const Eigen::VectorXd>(b, size));
+      n += TangentSizeOf(size);
+    }
+  const int k = n - m;
+  if (k == 0) throw Error("marginalization: every parameter block is dropped, nothing left for the prior");
+  prior->tangent_dim_ = k;
+
+  // Accumulate H = J^T J and b = -J^T r over all residual blocks (tangent space).
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+  const PoseManifold pose_manifold;
+  for (size_t ri = 0; ri < residuals_.size(); ++ri) {
+    const Residual& res = residuals_[ri];
+    const int nr = res.cost->num_residuals();
+    const size_t nb = res.blocks.size();
+    Eigen::VectorXd r(nr);
+    std::vector<RowMatrix> J(nb);
+    std::vector<double*> jptr(nb);
+    for (size_t j = 0; j < nb; ++j) {
+      J[j].setZero(nr, size_of_.at(res.blocks[j]));
+      jptr[j] = J[j].data();
+    }
+    if (!res.cost->Evaluate(res.blocks.data(), r.data(), jptr.data()))
+      throw Error(fmt::format("marginalization: residual block {} failed to evaluate", ri));
+    bool finite = r.allFinite();
+    for (const RowMatrix& j : J) finite = finite && j.allFinite();
+    if (!finite) throw Error(fmt::format("marginalization: residual block {} is not finite", ri));
+    if (res.loss) ApplyLoss(*res.loss, r, J);
+
+    std::vector<Eigen::MatrixXd> Jt(nb);  // tangent-space Jacobians
+    for (size_t j = 0; j < nb; ++j) {
+      if (IsPoseBlock(static_cast<int>(J[j].cols()))) {
+        Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+        pose_manifold.PlusJacobian(res.blocks[j], P.data());
+        Jt[j] = J[j] * P;
+      } else {
+        Jt[j] = J[j];
+      }
+    }
+    for (size_t a = 0; a < nb; ++a) {
+      const int oa = offset.at(res.blocks[a]);
+      const int ta = static_cast<int>(Jt[a].cols());
+      for (size_t c = 0; c < nb; ++c) {
+        const int oc = offset.at(res.blocks[c]);
+        H.block(oa, oc, ta, Jt[c].cols()) += Jt[a].transpose() * Jt[c];
+      }
+      b.segment(oa, ta) -= Jt[a].transpose() * r;
+    }
+  }
+
+  // Schur complement of the dropped part.
+  Eigen::MatrixXd Hs;
+  Eigen::VectorXd bs;
+  if (m > 0) {
+    const Eigen::MatrixXd Hmm_inv = PseudoInverse(H.topLeftCorner(m, m), eps);
+    const Eigen::MatrixXd Hkm_Hmm_inv = H.bottomLeftCorner(k, m) * Hmm_inv;
+    Hs = H.bottomRightCorner(k, k) - Hkm_Hmm_inv * H.topRightCorner(m, k);
+    bs = b.tail(k) - Hkm_Hmm_inv * b.head(m);
+  } else {
+    Hs = H;
+    bs = b;
+  }
+
+  // H* = V diag(l) V^T  ->  J_p = diag(sqrt(l)) V^T,  r_p = -diag(1/sqrt(l)) V^T b*.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hs + Hs.transpose()));
+  const Eigen::VectorXd l = es.eigenvalues();
+  Eigen::VectorXd sqrt_l(k), inv_sqrt_l(k);
+  int rank = 0;
+  for (int i = 0; i < k; ++i) {
+    const bool keep = l(i) > eps;
+    rank += keep ? 1 : 0;
+    sqrt_l(i) = keep ? std::sqrt(l(i)) : 0.0;
+    inv_sqrt_l(i) = keep ? 1.0 / std::sqrt(l(i)) : 0.0;
+  }
+  const Eigen::MatrixXd Vt = es.eigenvectors().transpose();
+  prior->J_ = sqrt_l.asDiagonal() * Vt;
+  prior->r_ = -(inv_sqrt_l.asDiagonal() * (Vt * bs));
+  prior->rank_ = rank;
+  return prior;
+}
+
+// ---------------------------------------------------------------- MarginalizationFactor
+
+MarginalizationFactor::MarginalizationFactor(std::shared_ptr<const MarginalizationPrior> prior)
+    : prior_(std::move(prior)) {
+  if (!prior_) throw Error("marginalization factor: null prior");
+  for (int size : prior_->block_sizes()) mutable_parameter_block_sizes()->push_back(size);
+  set_num_residuals(prior_->tangent_dim());
+}
+
+bool MarginalizationFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const MarginalizationPrior& p = *prior_;
+  const int n = p.tangent_dim();
+  const Eigen::VectorXd dx = p.TangentDelta(parameters);
+  Eigen::Map<Eigen::VectorXd>(residuals, n) = p.residual() + p.jacobian() * dx;
+  if (!jacobians) return true;
+  for (size_t k = 0; k < p.parameter_blocks().size(); ++k) {
+    if (!jacobians[k]) continue;
+    const int size = p.block_sizes()[k];
+    const int off = p.tangent_offsets()[k];
+    Eigen::Map<RowMatrix> Jk(jacobians[k], n, size);
+    Jk.setZero();
+    if (IsPoseBlock(size)) {
+      // d(x [+] d [-] x0)/d d = blockdiag(I, Jr^-1(phi)), phi = Log(R0^T R).
+      Mat6 D = Mat6::Identity();
+      D.bottomRightCorner<3, 3>() = so3::RightJacobianInverse(dx.segment<3>(off + 3));
+      Jk.leftCols<6>() = p.jacobian().middleCols<6>(off) * D;
+    } else {
+      Jk = p.jacobian().middleCols(off, size);
+    }
+  }
+  return true;
+}
+
+}  // namespace dkvins::backend

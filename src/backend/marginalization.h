@@ -1,0 +1,117 @@
+// Marginalization of sliding-window states into a linear prior (Schur complement).
+//
+// Derivation (Gauss-Newton on the tangent space, see e.g. Sibley et al., "Sliding Window
+// Filter with Application to Planetary Landing", JFR 2010): linearizing all residual blocks
+// that touch a dropped state at the current estimate, r(x [+] d) ~ r + J d, gives the cost
+//     1/2 |r + J d|^2 = 1/2 d^T H d - b^T d + c,   H = J^T J,  b = -J^T r.
+// With d = (d_m dropped, d_k kept), minimising over d_m leaves
+//     H* = H_kk - H_km H_mm^+ H_mk,   b* = b_k - H_km H_mm^+ b_m.
+// The prior is written as a residual r_p + J_p d_k with J_p^T J_p = H* and J_p^T r_p = -b*:
+// with H* = V diag(l) V^T (eigenvalues l <= eps clamped to 0),
+//     J_p = diag(sqrt(l)) V^T,   r_p = -diag(1/sqrt(l)) V^T b*.
+// Robust losses are folded in exactly like Ceres' Corrector (Triggs et al., "Bundle
+// Adjustment - A Modern Synthesis", sec. 4.3), so the prior's gradient and Gauss-Newton
+// Hessian match what Ceres optimised.
+//
+// Parameter blocks are identified by address. Blocks of kPoseSize (7) doubles use the
+// PoseManifold (6-dim tangent, plus/minus of SE3::Plus/Minus); all others are Euclidean.
+//
+// Estimator pattern:
+//   MarginalizationInfo info;
+//   info.AddResidualBlock(cost, loss, {pose0, sb0, pose1, sb1}, {0, 1});  // drop pose0, sb0
+//   ... every factor that touches a dropped block (incl. the previous prior) ...
+//   std::shared_ptr<MarginalizationPrior> prior = info.Marginalize();   // reads values now
+//   shift the window (copy values to new addresses), then
+//   prior->Remap({{old_addr, new_addr}, ...});  // every kept block, identity entries allowed
+//   problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, prior->parameter_blocks());
+#pragma once
+#include <memory>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+#include <Eigen/Core>
+
+namespace dkvins::backend {
+
+// The linear prior left by a marginalization: residual r + J (x [-] x0) over the kept blocks.
+class MarginalizationPrior {
+ public:
+  // Kept blocks at their current addresses, in a deterministic order (first appearance).
+  const std::vector<double*>& parameter_blocks() const { return blocks_; }
+  const std::vector<int>& block_sizes() const { return sizes_; }           // ambient
+  const std::vector<int>& tangent_sizes() const { return tangent_sizes_; }
+  const std::vector<int>& tangent_offsets() const { return tangent_offsets_; }
+  int tangent_dim() const { return tangent_dim_; }
+  // Linearization point (ambient values of each kept block at Marginalize() time).
+  const std::vector<Eigen::VectorXd>& linearization_point() const { return x0_; }
+  const Eigen::MatrixXd& jacobian() const { return J_; }  // tangent_dim x tangent_dim
+  const Eigen::VectorXd& residual() const { return r_; }  // at the linearization point
+  Eigen::MatrixXd Information() const { return J_.transpose() * J_; }  // H*
+  int rank() const { return rank_; }
+
+  // Re-points the kept blocks after the window shift: old address -> new address. Every kept
+  // block must appear in the map (map it to itself to keep it); throws dkvins::Error naming
+  // the first missing block otherwise, leaving the prior unchanged.
+  void Remap(const std::unordered_map<const double*, double*>& old_to_new);
+
+  // Tangent difference x [-] x0 of all kept blocks, read from the given block values.
+  Eigen::VectorXd TangentDelta(double const* const* values) const;
+
+ private:
+  friend class MarginalizationInfo;
+  std::vector<double*> blocks_;
+  std::vector<int> sizes_, tangent_sizes_, tangent_offsets_;
+  int tangent_dim_ = 0;
+  int rank_ = 0;
+  std::vector<Eigen::VectorXd> x0_;
+  Eigen::MatrixXd J_;
+  Eigen::VectorXd r_;
+};
+
+// Collects the residual blocks to marginalize and produces the prior.
+class MarginalizationInfo {
+ public:
+  // cost must stay valid until Marginalize(); loss may be null (squared loss). drop_indices
+  // index into blocks; a block dropped by any residual is dropped everywhere. Throws
+  // dkvins::Error for mismatching block counts/sizes or out-of-range indices.
+  void AddResidualBlock(std::shared_ptr<const ceres::CostFunction> cost,
+                        std::shared_ptr<const ceres::LossFunction> loss, std::vector<double*> blocks,
+                        const std::vector<int>& drop_indices = {});
+
+  // Linearizes every residual block at the values currently stored at the block addresses,
+  // Schur-complements the dropped blocks and returns the prior on the kept ones. Throws
+  // dkvins::Error when an evaluation fails or is not finite, or when no block is kept.
+  // eps: eigenvalue clamp for H_mm^+ and H*.
+  std::shared_ptr<MarginalizationPrior> Marginalize(double eps = 1e-8) const;
+
+  int num_residual_blocks() const { return static_cast<int>(residuals_.size()); }
+
+ private:
+  struct Residual {
+    std::shared_ptr<const ceres::CostFunction> cost;
+    std::shared_ptr<const ceres::LossFunction> loss;
+    std::vector<double*> blocks;
+  };
+  std::vector<Residual> residuals_;
+  std::vector<double*> order_;  // all blocks by first appearance
+  std::unordered_map<const double*, int> size_of_;
+  std::unordered_set<const double*> dropped_;
+};
+
+// Ceres cost of a prior: residual r + J (x [-] x0). Jacobian of a pose block: d r / d tangent
+// in the first 6 columns (including the exact d(x [-] x0)/d tangent = blockdiag(I, Jr^-1)),
+// 7th column zero. Add it with prior->parameter_blocks().
+class MarginalizationFactor : public ceres::CostFunction {
+ public:
+  explicit MarginalizationFactor(std::shared_ptr<const MarginalizationPrior> prior);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  const MarginalizationPrior& prior() const { return *prior_; }
+
+ private:
+  std::shared_ptr<const MarginalizationPrior> prior_;
+};
+
+}  // namespace dkvins::backend
