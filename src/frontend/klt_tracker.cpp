@@ -215,11 +215,9 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
   return added;
 }
 
-int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, Timestamp t,
-                            FeatureFrame* out) const {
+int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, FeatureFrame* out) const {
   if (out->features.empty()) return 0;
-  const cv::Mat r = Preprocess(right, cam1_, "right", t);
-  const std::vector<cv::Mat> right_pyr = BuildPyramid(r);
+  const std::vector<cv::Mat> right_pyr = BuildPyramid(right);
   const cv::Size win(opt_.klt_window, opt_.klt_window);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_max_iterations,
                               opt_.klt_epsilon);
@@ -265,6 +263,8 @@ FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& 
   FeatureFrame out;
   out.t = t;
   const cv::Mat img = Preprocess(left, cam0_, "left", t);
+  const bool use_right = stereo_ && !right.empty();
+  const cv::Mat right_img = use_right ? Preprocess(right, cam1_, "right", t) : cv::Mat();
   std::vector<cv::Mat> pyr = BuildPyramid(img);
 
   std::vector<Feature> features = TrackTemporal(pyr);
@@ -281,7 +281,7 @@ FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& 
     tf.track_length = f.length;
     out.features.push_back(tf);
   }
-  if (stereo_ && !right.empty()) out.num_rejected_epipolar = MatchStereo(pyr, right, t, &out);
+  if (use_right) out.num_rejected_epipolar = MatchStereo(pyr, right_img, &out);
 
   prev_pyr_ = std::move(pyr);
   prev_ = std::move(features);

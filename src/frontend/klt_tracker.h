@@ -46,8 +46,9 @@ class KltTracker : public Tracker {
   int RejectWithRansac(std::vector<Feature>* features) const;
   // Drops features too close to longer tracks, then detects new corners up to max_features.
   int EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>* features);
-  // Fills the right observations of out->features; returns epipolar rejections.
-  int MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, Timestamp t, FeatureFrame* out) const;
+  // Fills the right observations of out->features from the preprocessed right image; returns
+  // the number of LK matches rejected by the epipolar check.
+  int MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, FeatureFrame* out) const;
   bool Inside(const cv::Point2f& p, const Camera& cam) const;
 
   FrontendOptions opt_;

@@ -355,6 +355,10 @@ TEST(KltTracker, BadImagesThrowDataError) {
     EXPECT_NE(std::string(e.what()).find("752x480"), std::string::npos) << e.what();
   }
   EXPECT_THROW(tracker.Track(0, cv::Mat(kH, kW, CV_32FC1, cv::Scalar(0)), cv::Mat()), DataError);
+  // A wrong-sized right image is an error too (when stereo is on).
+  const CameraCalibration cam1 = PinholeCalibration(Vec3(0.1, 0, 0));
+  auto stereo = MakeTracker(FrontendOptions(), PinholeCalibration(), &cam1);
+  EXPECT_THROW(stereo->Track(0, cv::Mat(kH, kW, CV_8UC1, cv::Scalar(0)), cv::Mat(10, 10, CV_8UC1)), DataError);
   // Colour input is accepted (converted to gray).
   cv::Mat bgr;
   cv::cvtColor(View(BlobTexture(1), Mat3::Identity()), bgr, cv::COLOR_GRAY2BGR);
