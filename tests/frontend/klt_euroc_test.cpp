@@ -1,6 +1,7 @@
 // KltTracker on the real EuRoC V1_01 slice in ../shared/data/euroc_v101_micro.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -112,9 +113,12 @@ TEST(KltEuroc, StereoTrackingOnV101Slice) {
   std::vector<double> ms, disparity_px, median_length;
   int rejected_ransac = 0, rejected_epipolar = 0;
   double worst_epipolar = 0.0;
+  double cpu_ms = 0.0;  // process CPU time (all OpenCV threads), less sensitive to machine load
   for (const StereoImage& s : frames) {
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     const FeatureFrame f = tracker->Track(s.t, s.left, s.right);
+    cpu_ms += 1000.0 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     EXPECT_EQ(f.t, s.t);
     EXPECT_LE(static_cast<int>(f.features.size()), options.max_features);
@@ -159,7 +163,7 @@ TEST(KltEuroc, StereoTrackingOnV101Slice) {
             << ", median track length first/last " << median_length[1] << "/" << median_length.back()
             << ", RANSAC rejected " << rejected_ransac << ", epipolar rejected " << rejected_epipolar
             << ", worst epipolar " << worst_epipolar << " px, mean disparity " << mean_disp
-            << " px (median depth " << depth_m << " m), median " << Median(ms) << " ms/stereo frame\n";
+            << " px (median depth " << depth_m << " m), median " << Median(ms) << " ms/stereo frame (wall), " << cpu_ms / n << " ms CPU\n";
   RecordProperty("median_ms_per_stereo_frame", std::to_string(Median(ms)));
 
   EXPECT_GE(sum_features / n, 100.0);
