@@ -47,39 +47,85 @@ std::vector<Timestamp> ReadStamps(const std::filesystem::path& path) {
   return out;
 }
 
-TEST(PreintegrationEuroc, StaticStartPredictsNoMotion) {
-  DKVINS_REQUIRE_SHARED(kMicro);
+struct MicroData {
+  ImuSamples imu;
+  std::vector<Timestamp> gt_stamps;
+  std::vector<std::vector<double>> gt_rows;  // t, p(3), q wxyz(4), v(3), bg(3), ba(3)
+  NavState GtState(size_t k) const {
+    const auto& r = gt_rows[k];
+    NavState s;
+    s.T_W_B = SE3(Quat(r[4], r[5], r[6], r[7]), Vec3(r[1], r[2], r[3]));
+    s.v_W = Vec3(r[8], r[9], r[10]);
+    s.bg = Vec3(r[11], r[12], r[13]);
+    s.ba = Vec3(r[14], r[15], r[16]);
+    return s;
+  }
+};
+
+MicroData LoadMicro() {
   const auto dir = test::SharedDir() / kMicro;
   const auto imu_path = dir / "imu0" / "data.csv";
   const auto gt_path = dir / "state_groundtruth_estimate0" / "groundtruth_openvins.csv";
+  MicroData d;
   const auto imu_rows = ReadCsv(imu_path, 7);
   const auto imu_stamps = ReadStamps(imu_path);
-  const auto gt_rows = ReadCsv(gt_path, 17);
-  const auto gt_stamps = ReadStamps(gt_path);
-  ASSERT_EQ(imu_rows.size(), imu_stamps.size());
-  ASSERT_EQ(gt_rows.size(), gt_stamps.size());
-  ASSERT_GT(imu_rows.size(), 1000u);
-  ASSERT_GT(gt_rows.size(), 2u);
+  d.gt_rows = ReadCsv(gt_path, 17);
+  d.gt_stamps = ReadStamps(gt_path);
+  EXPECT_EQ(imu_rows.size(), imu_stamps.size());
+  EXPECT_EQ(d.gt_rows.size(), d.gt_stamps.size());
+  for (size_t k = 0; k < imu_rows.size() && k < imu_stamps.size(); ++k) {
+    ImuSample s;
+    s.t = imu_stamps[k];
+    s.gyro = Vec3(imu_rows[k][1], imu_rows[k][2], imu_rows[k][3]);
+    s.accel = Vec3(imu_rows[k][4], imu_rows[k][5], imu_rows[k][6]);
+    d.imu.push_back(s);
+  }
+  return d;
+}
+
+// Ground-truth state pairs 0.5 s apart (poses, velocities and biases of the OpenVINS-refined
+// ground truth) must agree with the preintegrated IMU in physical units: this pins the
+// conventions (gravity sign, frames, quaternion order, bias sign) on real data. The whitened
+// chi-square is printed but not asserted: the ground-truth biases at the start are off by
+// ~0.04 m/s^2 from the static average, which alone gives r_v ~ 0.02 m/s, many sigmas.
+TEST(PreintegrationEuroc, GroundTruthPairsAgreeWithPreintegration) {
+  DKVINS_REQUIRE_SHARED(kMicro);
+  const MicroData d = LoadMicro();
+  ASSERT_GT(d.gt_rows.size(), 20u);
+  int checked = 0;
+  for (size_t i = 0; i + 10 < d.gt_rows.size(); i += 10) {
+    const size_t j = i + 10;
+    const NavState si = d.GtState(i), sj = d.GtState(j);
+    Preintegration p(si.bg, si.ba, ImuNoise{});
+    p.Add(SamplesInInterval(d.imu, d.gt_stamps[i], d.gt_stamps[j]));
+    ASSERT_NEAR(p.dt(), 0.5, 1e-6);
+    const Vec15 r = p.Evaluate(si, sj);
+    const double chi2 = (p.sqrt_information() * r).squaredNorm();
+    std::printf("EuRoC gt interval %zu-%zu: r_p %.4f m, r_q %.5f rad, r_v %.4f m/s, chi2 %.0f\n", i, j,
+                r.segment<3>(kIdxP).norm(), r.segment<3>(kIdxR).norm(), r.segment<3>(kIdxV).norm(), chi2);
+    EXPECT_LT(r.segment<3>(kIdxP).norm(), 0.02) << i;
+    EXPECT_LT(r.segment<3>(kIdxR).norm(), 0.2 * M_PI / 180.0) << i;
+    EXPECT_LT(r.segment<3>(kIdxV).norm(), 0.05) << i;
+    ++checked;
+  }
+  EXPECT_GE(checked, 8);
+}
+
+TEST(PreintegrationEuroc, StaticStartPredictsNoMotion) {
+  DKVINS_REQUIRE_SHARED(kMicro);
+  const MicroData d = LoadMicro();
+  const ImuSamples& all = d.imu;
+  const auto& gt_stamps = d.gt_stamps;
+  ASSERT_GT(all.size(), 1000u);
+  ASSERT_GT(gt_stamps.size(), 2u);
 
   const Timestamp t0 = gt_stamps.front();
   const Timestamp t1 = t0 + FromSeconds(4.7);
   size_t gj = 0;
   while (gj + 1 < gt_stamps.size() && gt_stamps[gj] < t1) ++gj;
   ASSERT_LE(std::llabs(gt_stamps[gj] - t1), 1'000'000) << "no ground truth at t0 + 4.7 s";
-  auto gt_pose = [&](size_t k) {
-    const auto& r = gt_rows[k];
-    return SE3(Quat(r[4], r[5], r[6], r[7]), Vec3(r[1], r[2], r[3]));
-  };
-  const SE3 T_i = gt_pose(0), T_j = gt_pose(gj);
+  const SE3 T_i = d.GtState(0).T_W_B, T_j = d.GtState(gj).T_W_B;
 
-  ImuSamples all;
-  for (size_t k = 0; k < imu_rows.size(); ++k) {
-    ImuSample s;
-    s.t = imu_stamps[k];
-    s.gyro = Vec3(imu_rows[k][1], imu_rows[k][2], imu_rows[k][3]);
-    s.accel = Vec3(imu_rows[k][4], imu_rows[k][5], imu_rows[k][6]);
-    all.push_back(s);
-  }
   ASSERT_TRUE(CoversInterval(all, t0, t1));
   Diagnostics diag;
   const ImuSamples window = SamplesInInterval(all, t0, t1, &diag);
