@@ -46,7 +46,7 @@ struct SimOptions {
   double texel_size_m = 0.005;     // scene texture resolution
 
   // Feature-level mode.
-  int num_landmarks = 1500;
+  int num_landmarks = 4000;
   double pixel_noise_sigma = 0.0;  // px, on the raw pixel; normalized coords follow from it
   double outlier_fraction = 0.0;   // fraction of observations replaced by random pixels
 
