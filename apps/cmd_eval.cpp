@@ -64,6 +64,7 @@ int Run(const EvalArgs& a) {
                            "median", "std", "min", "max", "count");
   PrintStats("ATE", r.ate.stats);
   PrintStats("RPE", r.rpe.stats);
+  if (r.rpe.stats.count == 0) std::cout << "RPE: no pose pair for this delta (try a smaller --rpe-delta)\n";
   std::cout << fmt::format("(RPE: translation part, delta {} {}, consecutive pairs)\n", opt.rpe_delta,
                            eval::ToString(opt.rpe_unit));
   if (diag.NumWarnings() > 0) std::cout << diag.NumWarnings() << " input warning(s), see log\n";

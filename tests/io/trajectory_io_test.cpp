@@ -150,6 +150,37 @@ TEST(EurocTrajectory, RoundTripsAndIsAutoDetected) {
   ExpectSameTrajectory(ReadTrajectoryAuto((dir / "tum.csv").string()), t);
 }
 
+TEST(EurocTrajectory, SkipsMalformedRowsAndRejectsFractionalStamps) {
+  const fs::path p = test::ScratchDir() / "bad.csv";
+  WriteFile(p,
+            "#timestamp [ns],x,y,z,qw,qx,qy,qz\n"
+            "1000,0,0,0,1,0,0,0\n"
+            "1000.5,0,0,0,1,0,0,0\n"       // not integer ns
+            "2000,0,0,0,1,0\n"             // too few columns
+            "3000,0,0,inf,1,0,0,0\n"       // non-finite
+            "4000, 1 , 2 , 3 ,1,0,0,0,\n");  // spaces and a trailing comma are fine
+  Diagnostics diag;
+  const Trajectory t = ReadEurocTrajectory(p.string(), &diag);
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[1].t, 4000);
+  EXPECT_EQ(t[1].T_W_B.t(), Vec3(1, 2, 3));
+  ASSERT_EQ(diag.NumWarnings(), 3);
+  EXPECT_EQ(diag.items()[0].line, 3);
+  EXPECT_NE(diag.items()[0].ToString().find(p.string() + ":3: warning: bad timestamp"), std::string::npos)
+      << diag.items()[0].ToString();
+}
+
+TEST(TumTrajectory, WritesNineDecimalSecondsAndScalarLastQuaternion) {
+  const fs::path p = test::ScratchDir() / "t.txt";
+  WriteTumTrajectory(p.string(), {{1403636580838560001, SE3(Quat(-0.5, 0.5, 0.5, 0.5), Vec3(0.1, -2, 3e-7))}});
+  std::ifstream in(p);
+  std::string header, line;
+  std::getline(in, header);
+  std::getline(in, line);
+  EXPECT_EQ(header[0], '#');
+  EXPECT_EQ(line, "1403636580.838560001 0.1 -2 3e-07 0.5 0.5 0.5 -0.5");
+}
+
 TEST(GroundTruthCsv, ReadsAslAndOpenVinsLayouts) {
   const fs::path dir = test::ScratchDir();
   WriteFile(dir / "asl.csv",
