@@ -89,7 +89,7 @@ AlignResult AlignPositionYaw(const std::vector<Vec3>& src, const std::vector<Vec
   return r;
 }
 
-AlignResult ComputeAlignment(const Trajectory& est, const Trajectory& gt, Alignment method) {
+AlignResult Align(const Trajectory& est, const Trajectory& gt, Alignment method) {
   if (method == Alignment::kNone) return AlignResult{};
   std::vector<Vec3> src, dst;
   for (const auto& p : est) src.push_back(p.T_W_B.t());

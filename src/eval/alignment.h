@@ -32,8 +32,8 @@ AlignResult Umeyama(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, 
 // Throws DataError for fewer than 2 points.
 AlignResult AlignPositionYaw(const std::vector<Vec3>& src, const std::vector<Vec3>& dst);
 
-// Dispatches on the method (kNone gives the identity).
-AlignResult ComputeAlignment(const Trajectory& est, const Trajectory& gt, Alignment method);
+// Aligns associated (equally long) trajectories by their positions; kNone gives the identity.
+AlignResult Align(const Trajectory& est, const Trajectory& gt, Alignment method);
 
 StampedPose ApplyAlignment(const AlignResult& a, const StampedPose& p);
 Trajectory ApplyAlignment(const AlignResult& a, const Trajectory& traj);

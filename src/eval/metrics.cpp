@@ -33,7 +33,7 @@ MatchedTrajectories AssociateAndAlign(const Trajectory& est, const Trajectory& g
   m.association = Associate(est, gt, opt.max_diff_s);
   Trajectory est_sel;
   SelectAssociated(est, gt, m.association, &est_sel, &m.gt);
-  m.alignment = ComputeAlignment(est_sel, m.gt, opt.alignment);
+  m.alignment = Align(est_sel, m.gt, opt.alignment);
   m.est = ApplyAlignment(m.alignment, est_sel);
   return m;
 }
@@ -93,6 +93,10 @@ RpeResult ComputeRpe(const MatchedTrajectories& matched, const EvalOptions& opt)
   r.errors = RelativeTranslationErrors(matched.est, matched.gt, r.pairs);
   r.stats = ComputeStats(r.errors);
   return r;
+}
+
+RpeResult ComputeRpe(const Trajectory& est, const Trajectory& gt, const EvalOptions& opt) {
+  return ComputeRpe(AssociateAndAlign(est, gt, opt), opt);
 }
 
 EvalResult Evaluate(const Trajectory& est, const Trajectory& gt, const EvalOptions& opt) {

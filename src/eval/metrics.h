@@ -23,6 +23,8 @@ struct EvalOptions {
   double rpe_rel_tol = 0.1;               // evo rel_delta_tol (only used with all pairs)
   std::string Check() const;              // empty when valid
 };
+using AteOptions = EvalOptions;
+using RpeOptions = EvalOptions;
 
 // Associated and aligned poses: est[k] (aligned) and gt[k] share the stamp of pair k.
 struct MatchedTrajectories {
@@ -66,7 +68,10 @@ struct EvalResult {
 // Associate, align, then errors; throws DataError when too little associates.
 AteResult ComputeAte(const Trajectory& est, const Trajectory& gt, const EvalOptions& opt);
 // RPE on already associated + aligned poses (as evo_rpe does after its sync/alignment).
+// Pairs empty (count 0) when the delta is longer than the trajectory.
 RpeResult ComputeRpe(const MatchedTrajectories& matched, const EvalOptions& opt);
+// Associates and aligns first.
+RpeResult ComputeRpe(const Trajectory& est, const Trajectory& gt, const EvalOptions& opt);
 EvalResult Evaluate(const Trajectory& est, const Trajectory& gt, const EvalOptions& opt);
 
 }  // namespace dkvins::eval

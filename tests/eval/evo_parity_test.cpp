@@ -10,6 +10,7 @@
 // reference uses float seconds as evo does, so this also checks that this does not change
 // any association).
 #include <cmath>
+#include <ostream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -33,6 +34,8 @@ struct ParityCase {
   ErrorStats ape;  // rmse, mean, median, std, min, max, sse, count
   ErrorStats rpe;
 };
+
+void PrintTo(const ParityCase& c, std::ostream* os) { *os << c.name; }
 
 // clang-format off
 const ParityCase kCases[] = {

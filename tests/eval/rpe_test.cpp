@@ -34,6 +34,7 @@ TEST(Rpe, KnownDriftPerFrame) {
   EXPECT_EQ(r5.rpe.pairs.front(), std::make_pair(0, 5));
   EXPECT_EQ(r5.rpe.pairs.back(), std::make_pair(95, 100));
   EXPECT_NEAR(r5.rpe.stats.mean, 0.15, 1e-12);
+  EXPECT_NEAR(ComputeRpe(est, gt, opt).stats.mean, 0.15, 1e-12);
   // SE(3) alignment leaves relative errors unchanged.
   opt.alignment = Alignment::kSE3;
   EXPECT_NEAR(Evaluate(est, gt, opt).rpe.stats.mean, 0.15, 1e-9);
