@@ -115,7 +115,11 @@ float Texture::BilinearLevel(int level, double x, double y) const {
 
 float Texture::Filtered(double x, double y, double footprint_texels) const {
   if (footprint_texels <= 1.0) return BilinearLevel(0, x, y);
-  const double lod = std::min(std::log2(footprint_texels), static_cast<double>(num_levels() - 1));
+  // log2 with a linear mantissa (exact at powers of two, within 0.09 between): cheaper than
+  // std::log2 and only decides the blend between two mip levels.
+  int e = 0;
+  const double m = std::frexp(footprint_texels, &e);  // footprint = m 2^e, m in [0.5, 1)
+  const double lod = std::min(e - 2.0 + 2.0 * m, static_cast<double>(num_levels() - 1));
   const int l0 = static_cast<int>(lod);
   if (l0 >= num_levels() - 1) return BilinearLevel(num_levels() - 1, x, y);
   const double a = lod - l0;
