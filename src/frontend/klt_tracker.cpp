@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
+#include <cstdint>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -39,9 +39,11 @@ class SpacingGrid {
 
  private:
   int Cell(float v) const { return static_cast<int>(std::floor(v / cell_)); }
-  static long long Key(int x, int y) { return (static_cast<long long>(x) << 32) ^ static_cast<unsigned int>(y); }
+  static std::uint64_t Key(int x, int y) {
+    return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(x)) << 32) | static_cast<std::uint32_t>(y);
+  }
   double d_, cell_;
-  std::unordered_map<long long, std::vector<cv::Point2f>> cells_;
+  std::unordered_map<std::uint64_t, std::vector<cv::Point2f>> cells_;
 };
 
 Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
