@@ -1,5 +1,6 @@
 # Every cmd_*.cpp adds one subcommand through CommandRegistrar.
 file(GLOB DKVINS_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+list(APPEND DKVINS_COMMAND_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/run_common.cpp)
 add_executable(dkvins main.cpp ${DKVINS_COMMAND_SOURCES})
 target_include_directories(dkvins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(dkvins PRIVATE ${DKVINS_WARNINGS})

@@ -1,0 +1,20 @@
+// Shared by `dkvins run` and `dkvins demo`: run VIO on a dataset and report the ATE.
+#pragma once
+#include <string>
+
+#include "pipeline/system_config.h"
+#include "pipeline/vio_runner.h"
+
+namespace dkvins::app {
+
+struct RunRequest {
+  std::string dataset, config_path, out_dir, gt_path;
+  bool deterministic = false;
+  bool progress = true;
+  int max_frames = -1;
+};
+
+// Prints a short summary (and the ATE when gt_path is set); returns the exit status.
+int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config);
+
+}  // namespace dkvins::app

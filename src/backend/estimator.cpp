@@ -1,0 +1,587 @@
+#include "backend/estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <ceres/ceres.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "backend/imu_factor.h"
+#include "backend/parameter_blocks.h"
+#include "backend/reprojection_factors.h"
+#include "backend/speed_bias_prior_factor.h"
+#include "backend/zero_velocity_factor.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "imu/imu_interval.h"
+
+namespace dkvins::backend {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Rotation that maps the measured specific force direction (body up) onto world +z, yaw 0.
+Mat3 GravityAlignedRotation(const Vec3& accel_mean_B) {
+  const Vec3 up_B = accel_mean_B.normalized();
+  Quat q = Quat::FromTwoVectors(up_B, Vec3::UnitZ());  // R_W_B * up_B = z
+  // Remove yaw so the initial heading is 0 (yaw is unobservable).
+  const Mat3 R = q.toRotationMatrix();
+  const double yaw = std::atan2(R(1, 0), R(0, 0));
+  return Eigen::AngleAxisd(-yaw, Vec3::UnitZ()).toRotationMatrix() * R;
+}
+
+}  // namespace
+
+Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCalibration>& cameras,
+                     const ImuNoise& imu_noise)
+    : options_(options), cameras_(cameras), imu_noise_(imu_noise) {
+  const std::string err = options_.Check();
+  if (!err.empty()) throw ConfigError("estimator options: " + err);
+  if (cameras_.empty()) throw ConfigError("estimator needs at least one camera");
+  if (UsesStereo(options_.mode) && cameras_.size() < 2)
+    throw ConfigError("sensor mode " + ToString(options_.mode) + " needs two cameras");
+  ReprojectionNoise noise;
+  noise.focal_px = options_.focal_px;
+  noise.sigma_px = options_.pixel_sigma;
+  sqrt_info_ = noise.SqrtInformation();
+  for (int c = 0; c < 2; ++c) PoseToBlock(cameras_[std::min<size_t>(c, cameras_.size() - 1)].T_B_C, ext_[c]);
+  frames_.resize(options_.window_size + 1);
+}
+
+void Estimator::BufferImu(const ImuSamples& imu) {
+  for (const auto& s : imu) {
+    if (!imu_buffer_.empty() && s.t <= imu_buffer_.back().t) continue;  // overlap or out of order
+    if (!imu::IsFinite(s)) continue;
+    imu_buffer_.push_back(s);
+    if (!initialized_) init_imu_.push_back(s);
+  }
+  // Keep the pre-initialization buffer to about one second.
+  while (init_imu_.size() > 400) init_imu_.erase(init_imu_.begin());
+}
+
+std::shared_ptr<imu::Preintegration> Estimator::Preintegrate(Timestamp t0, Timestamp t1, const FrameState& from) {
+  const auto start = std::chrono::steady_clock::now();
+  ImuSamples samples = imu::SamplesInInterval(imu_buffer_, t0, t1);
+  if (samples.size() < 2) return nullptr;
+  Eigen::Map<const Vec3> bg(from.sb + 3), ba(from.sb + 6);
+  auto pre = std::make_shared<imu::Preintegration>(bg, ba, imu_noise_, options_.preintegration);
+  pre->Add(samples);
+  // Drop samples no longer needed (keep the last one at or before t1 for interpolation).
+  auto keep = std::upper_bound(imu_buffer_.begin(), imu_buffer_.end(), t1,
+                               [](Timestamp t, const ImuSample& s) { return t < s.t; });
+  if (keep != imu_buffer_.begin()) --keep;
+  imu_buffer_.erase(imu_buffer_.begin(), keep);
+  stats_.preintegration_ms.push_back(MsSince(start));
+  return pre->dt() > 0 ? pre : nullptr;
+}
+
+imu::NavState Estimator::StateOf(int i) const {
+  imu::NavState s;
+  s.T_W_B = PoseFromBlock(frames_[i].pose);
+  s.v_W = Eigen::Map<const Vec3>(frames_[i].sb);
+  s.bg = Eigen::Map<const Vec3>(frames_[i].sb + 3);
+  s.ba = Eigen::Map<const Vec3>(frames_[i].sb + 6);
+  return s;
+}
+
+void Estimator::SetState(int i, const imu::NavState& s) {
+  PoseToBlock(s.T_W_B, frames_[i].pose);
+  Eigen::Map<Vec3>(frames_[i].sb) = s.v_W;
+  Eigen::Map<Vec3>(frames_[i].sb + 3) = s.bg;
+  Eigen::Map<Vec3>(frames_[i].sb + 6) = s.ba;
+}
+
+CameraPoses Estimator::CurrentCameraPoses() const {
+  CameraPoses c;
+  const SE3 T_B_C0 = PoseFromBlock(ext_[0]), T_B_C1 = PoseFromBlock(ext_[1]);
+  for (int i = 0; i < count_; ++i) {
+    const SE3 T = PoseFromBlock(frames_[i].pose);
+    c.T_W_C0.push_back(T * T_B_C0);
+    c.T_W_C1.push_back(T * T_B_C1);
+  }
+  return c;
+}
+
+void Estimator::PredictNewest() {
+  const int k = count_ - 1;
+  if (k == 0) return;
+  FrameState& cur = frames_[k];
+  if (UsesImu(options_.mode) && cur.pre) {
+    imu::NavState s = cur.pre->Predict(StateOf(k - 1));
+    s.bg = StateOf(k - 1).bg;
+    s.ba = StateOf(k - 1).ba;
+    SetState(k, s);
+    return;
+  }
+  // No IMU: constant velocity in the body frame.
+  const SE3 T1 = PoseFromBlock(frames_[k - 1].pose);
+  SE3 T = T1;
+  if (k >= 2) {
+    const SE3 T0 = PoseFromBlock(frames_[k - 2].pose);
+    const double r = double(cur.t - frames_[k - 1].t) / std::max<double>(1.0, double(frames_[k - 1].t - frames_[k - 2].t));
+    const Vec6 d = (T0.Inverse() * T1).Log();
+    T = T1 * SE3::Exp(d * std::clamp(r, 0.0, 3.0));
+  }
+  PoseToBlock(T, cur.pose);
+  std::copy(frames_[k - 1].sb, frames_[k - 1].sb + 9, cur.sb);
+}
+
+void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
+  ++stats_.frames;
+  if (count_ > 0 && frame.t <= frames_[count_ - 1].t) {
+    spdlog::warn("estimator: frame at t={} ns is not after the previous frame ({} ns); skipped", frame.t,
+                 frames_[count_ - 1].t);
+    return;
+  }
+  if (UsesImu(options_.mode)) BufferImu(imu);
+
+  const int k = count_;
+  FrameState& cur = frames_[k];
+  cur = FrameState();
+  cur.t = frame.t;
+  if (k > 0 && UsesImu(options_.mode)) {
+    cur.pre = Preintegrate(frames_[k - 1].t, frame.t, frames_[k - 1]);
+    if (!cur.pre) spdlog::warn("estimator: no IMU between {} and {} ns", frames_[k - 1].t, frame.t);
+  }
+  ++count_;
+  const int tracked = features_.AddFrame(k, frame);
+
+  if (k > 0) {
+    int n = 0;
+    const double moved = features_.MeanParallax(k - 1, k, &n) * options_.focal_px;
+    cur.is_static = n >= 10 && moved < options_.static_parallax_px;
+  }
+  // Keyframe decision (VINS-style): the second-newest frame stays a keyframe if it moved
+  // enough relative to the frame before it, or if tracking got thin.
+  marginalize_old_ = true;
+  if (k >= 2) {
+    int n = 0;
+    const double parallax = features_.MeanParallax(k - 2, k - 1, &n) * options_.focal_px;
+    marginalize_old_ = tracked < options_.keyframe_min_tracked || n < options_.keyframe_min_tracked ||
+                       parallax >= options_.keyframe_parallax_px;
+  }
+
+  if (!initialized_) {
+    if (!TryInitialize()) {
+      // Keep only the newest frame until initialization succeeds.
+      if (count_ > 1) {
+        frames_[0] = frames_[count_ - 1];
+        frames_[0].pre = nullptr;
+        while (count_ > 1) {
+          features_.RemoveFrame(0, CurrentCameraPoses());
+          --count_;
+        }
+      }
+      return;
+    }
+  } else {
+    PredictNewest();
+    if (!UsesImu(options_.mode)) RefinePoseByPnP(count_ - 1);
+  }
+
+  features_.Triangulate(CurrentCameraPoses(), options_.min_triangulation_angle_deg * M_PI / 180.0,
+                        options_.min_depth_m, options_.max_depth_m);
+  Optimize();
+  const std::string failure = DetectFailure();
+  if (!failure.empty()) {
+    Reset(failure);
+    return;
+  }
+  // Marginalize with the residuals of this solve, then drop outliers (which frees their depth blocks).
+  if (count_ == options_.window_size + 1) SlideWindow(marginalize_old_);
+  last_residuals_.clear();
+  RemoveOutliers();
+}
+
+bool Estimator::TryInitialize() {
+  const int k = count_ - 1;
+  imu::NavState s;
+  if (restart_state_) {
+    s = *restart_state_;
+    stats_.init_method = "restart from the last good state";
+  } else if (UsesImu(options_.mode)) {
+    if (init_imu_.size() < 10) return false;  // need ~50 ms of IMU for gravity
+    Vec3 acc = Vec3::Zero(), gyr = Vec3::Zero();
+    for (const auto& m : init_imu_) acc += m.accel, gyr += m.gyro;
+    acc /= init_imu_.size();
+    gyr /= init_imu_.size();
+    double acc_var = 0, gyr_var = 0;
+    for (const auto& m : init_imu_) acc_var += (m.accel - acc).squaredNorm(), gyr_var += (m.gyro - gyr).squaredNorm();
+    acc_var /= init_imu_.size();
+    gyr_var /= init_imu_.size();
+    const bool is_static = std::sqrt(acc_var) < 0.25 && std::abs(acc.norm() - 9.81) < 0.3 && gyr.norm() < 0.1;
+    s.T_W_B = SE3(GravityAlignedRotation(acc), Vec3::Zero());
+    if (is_static) {
+      s.bg = gyr;  // at rest the gyro reads its bias
+      stats_.init_method = "static: gravity and gyro bias from " + std::to_string(init_imu_.size()) + " IMU samples";
+    } else {
+      stats_.init_method = "moving start: gravity direction from the mean accelerometer, refined by the optimization";
+    }
+  } else {
+    stats_.init_method = "stereo: first frame defines the world";
+  }
+  const bool was_static = stats_.init_method.rfind("static", 0) == 0;
+  restart_state_.reset();
+  SetState(k, s);
+  if (UsesImu(options_.mode)) {
+    Eigen::Matrix<double, 9, 1> mean;
+    mean << s.v_W, s.bg, s.ba;
+    init_prior_ = std::make_shared<SpeedBiasPriorFactor>(
+        mean, was_static ? options_.init_velocity_sigma_static : options_.init_velocity_sigma_moving,
+        options_.init_gyro_bias_sigma, options_.init_accel_bias_sigma);
+    init_prior_frame_ = k;
+  }
+  initialized_ = true;
+  ++stats_.initializations;
+  spdlog::info("estimator: initialized at t={} ({})", frames_[k].t, stats_.init_method);
+  return true;
+}
+
+void Estimator::RefinePoseByPnP(int frame) {
+  const CameraPoses cams = CurrentCameraPoses();
+  std::vector<cv::Point3d> pts;
+  std::vector<cv::Point2d> obs;
+  for (const auto& [id, t] : features_.tracks()) {
+    if (!t.HasDepth() || t.anchor() >= frame || t.obs.back().frame != frame) continue;
+    const Vec3 p = FeatureManager::PointInWorld(t, cams);
+    pts.emplace_back(p.x(), p.y(), p.z());
+    obs.emplace_back(t.obs.back().xy0.x(), t.obs.back().xy0.y());
+  }
+  if (pts.size() < 10) return;
+  const SE3 T_C_W = cams.T_W_C0[frame].Inverse();
+  cv::Mat rvec, tvec, R;
+  cv::eigen2cv(Mat3(T_C_W.R()), R);
+  cv::Rodrigues(R, rvec);
+  cv::eigen2cv(Vec3(T_C_W.t()), tvec);
+  std::vector<int> inliers;
+  const bool ok = cv::solvePnPRansac(pts, obs, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, true, 100,
+                                     3.0 / options_.focal_px, 0.99, inliers, cv::SOLVEPNP_ITERATIVE);
+  if (!ok || inliers.size() < 8) return;
+  cv::Rodrigues(rvec, R);
+  Mat3 Re;
+  Vec3 te;
+  cv::cv2eigen(R, Re);
+  cv::cv2eigen(tvec, te);
+  const SE3 T_W_C(Re.transpose(), -Re.transpose() * te);
+  PoseToBlock(T_W_C * PoseFromBlock(ext_[0]).Inverse(), frames_[frame].pose);
+}
+
+void Estimator::BuildResiduals(std::vector<Residual>* out) {
+  out->clear();
+  const bool imu = UsesImu(options_.mode), stereo = UsesStereo(options_.mode);
+  auto loss = std::make_shared<ceres::CauchyLoss>(options_.robust_loss_px);
+  if (prior_) out->push_back({std::make_shared<MarginalizationFactor>(prior_), nullptr, prior_->parameter_blocks()});
+  if (imu && init_prior_ && init_prior_frame_ >= 0 && init_prior_frame_ < count_)
+    out->push_back({init_prior_, nullptr, {frames_[init_prior_frame_].sb}});
+  if (imu) {
+    for (int k = 1; k < count_; ++k) {
+      const auto& pre = frames_[k].pre;
+      if (!pre || pre->dt() > 10.0) continue;
+      out->push_back({std::make_shared<ImuFactor>(pre), nullptr,
+                      {frames_[k - 1].pose, frames_[k - 1].sb, frames_[k].pose, frames_[k].sb}});
+    }
+    if (options_.zero_velocity_update)
+      for (int k = 1; k < count_; ++k)
+        if (frames_[k].is_static)
+          out->push_back({std::make_shared<ZeroVelocityFactor>(options_.zero_velocity_sigma), nullptr, {frames_[k].sb}});
+  }
+  for (auto& [id, t] : features_.tracks()) {
+    if (!t.HasDepth()) continue;
+    int n_obs = 0;
+    for (const auto& o : t.obs) n_obs += 1 + (stereo && o.has_right);
+    if (n_obs < options_.min_observations) continue;
+    const FeatureObservation& a = t.obs.front();
+    double* pa = frames_[a.frame].pose;
+    if (stereo && a.has_right)
+      out->push_back({std::make_shared<ProjectionOneFrameTwoCamFactor>(a.xy0, a.xy1, sqrt_info_), loss,
+                      {ext_[0], ext_[1], &t.inv_depth}});
+    for (size_t j = 1; j < t.obs.size(); ++j) {
+      const FeatureObservation& o = t.obs[j];
+      double* po = frames_[o.frame].pose;
+      out->push_back({std::make_shared<ProjectionTwoFrameOneCamFactor>(a.xy0, o.xy0, sqrt_info_), loss,
+                      {pa, po, ext_[0], &t.inv_depth}});
+      if (stereo && o.has_right)
+        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamFactor>(a.xy0, o.xy1, sqrt_info_), loss,
+                        {pa, po, ext_[0], ext_[1], &t.inv_depth}});
+    }
+  }
+}
+
+void Estimator::Optimize() {
+  const auto start = std::chrono::steady_clock::now();
+  ceres::Problem::Options popt;
+  popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  popt.enable_fast_removal = false;
+  ceres::Problem problem(popt);
+  const bool imu = UsesImu(options_.mode);
+  for (int i = 0; i < count_; ++i) {
+    problem.AddParameterBlock(frames_[i].pose, 7, &pose_manifold_);
+    if (imu) problem.AddParameterBlock(frames_[i].sb, 9);
+  }
+  for (auto& e : ext_) {
+    problem.AddParameterBlock(e, 7, &pose_manifold_);
+    problem.SetParameterBlockConstant(e);
+  }
+  if (!imu) problem.SetParameterBlockConstant(frames_[0].pose);  // gauge of pure vision
+  BuildResiduals(&last_residuals_);
+  for (const auto& r : last_residuals_)
+    problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost.get()),
+                             const_cast<ceres::LossFunction*>(r.loss.get()), r.blocks);
+  if (!imu && count_ == 1) return;
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.trust_region_strategy_type = ceres::DOGLEG;
+  so.max_num_iterations = options_.max_iterations;
+  so.max_solver_time_in_seconds = options_.max_solver_time_s;
+  so.num_threads = options_.num_threads;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  stats_.ceres_iterations += static_cast<int>(summary.iterations.size());
+  // Repropagate preintegrations whose bias estimate moved far from its linearization point.
+  if (imu)
+    for (int k = 1; k < count_; ++k) {
+      auto& pre = frames_[k].pre;
+      const imu::NavState s = StateOf(k - 1);
+      if (pre && pre->NeedsRepropagation(s.bg, s.ba)) {
+        auto fresh = std::make_shared<imu::Preintegration>(*pre);
+        fresh->Repropagate(s.bg, s.ba);
+        pre = fresh;
+      }
+    }
+  stats_.optimization_ms.push_back(MsSince(start));
+}
+
+void Estimator::RemoveOutliers() {
+  const CameraPoses cams = CurrentCameraPoses();
+  const bool stereo = UsesStereo(options_.mode);
+  const double thr = options_.outlier_threshold_px / options_.focal_px;
+  std::vector<FeatureId> bad;
+  for (auto& [id, t] : features_.tracks()) {
+    if (!t.HasDepth()) continue;
+    if (!(t.inv_depth > 1.0 / options_.max_depth_m) || t.inv_depth > 1.0 / options_.min_depth_m) {
+      t.inv_depth = -1.0;  // re-triangulate later
+      continue;
+    }
+    const Vec3 p_W = FeatureManager::PointInWorld(t, cams);
+    double err = 0;
+    int n = 0;
+    auto add = [&](const SE3& T_W_C, const Vec2& xy) {
+      const Vec3 p = T_W_C.Inverse() * p_W;
+      err += p.z() > 1e-3 ? (p.head<2>() / p.z() - xy).norm() : 1e3;
+      ++n;
+    };
+    for (const auto& o : t.obs) {
+      if (o.frame != t.anchor()) add(cams.T_W_C0[o.frame], o.xy0);
+      if (stereo && o.has_right) add(cams.T_W_C1[o.frame], o.xy1);
+    }
+    if (n > 0 && err / n > thr) bad.push_back(id);
+  }
+  for (FeatureId id : bad) features_.RemoveTrack(id);
+}
+
+std::string Estimator::DetectFailure() const {
+  const int k = count_ - 1;
+  for (int i = 0; i < count_; ++i) {
+    for (double v : frames_[i].pose)
+      if (!std::isfinite(v)) return "non-finite pose";
+    for (double v : frames_[i].sb)
+      if (!std::isfinite(v)) return "non-finite velocity or bias";
+  }
+  const imu::NavState s = StateOf(k);
+  if (UsesImu(options_.mode)) {
+    if (s.v_W.norm() > options_.max_speed_mps) return "implausible speed " + std::to_string(s.v_W.norm()) + " m/s";
+    if (s.ba.norm() > options_.max_accel_bias) return "accelerometer bias jumped to " + std::to_string(s.ba.norm());
+    if (s.bg.norm() > options_.max_gyro_bias) return "gyroscope bias jumped to " + std::to_string(s.bg.norm());
+  }
+  if (k > 0) {
+    const double jump = (s.T_W_B.t() - StateOf(k - 1).T_W_B.t()).norm();
+    if (jump > options_.max_position_jump_m) return "position jumped by " + std::to_string(jump) + " m";
+  }
+  return "";
+}
+
+void Estimator::Reset(const std::string& reason) {
+  spdlog::warn("estimator: failure detected ({}), re-initializing", reason);
+  ++stats_.resets;
+  stats_.reset_reasons.push_back(reason);
+  // Restart from the last frame that passed the checks, so the trajectory stays continuous.
+  if (count_ >= 2) {
+    imu::NavState s = StateOf(count_ - 2);
+    s.v_W.setZero();
+    s.bg.setZero();
+    s.ba.setZero();
+    if (s.T_W_B.t().allFinite() && s.T_W_B.so3().coeffs().allFinite()) restart_state_ = s;
+  }
+  const FrameState newest = frames_[count_ - 1];
+  features_.Clear();
+  prior_.reset();
+  last_residuals_.clear();
+  initialized_ = false;
+  count_ = 0;
+  init_prior_frame_ = -1;
+  init_imu_.clear();
+  (void)newest;
+}
+
+void Estimator::SlideWindow(bool marginalize_old) {
+  const auto start = std::chrono::steady_clock::now();
+  if (marginalize_old)
+    MarginalizeOldest();
+  else
+    MarginalizeSecondNewest();
+  stats_.marginalization_ms.push_back(MsSince(start));
+}
+
+void Estimator::MarginalizeOldest() {
+  // 1. Linearize every residual touching frame 0 (and features anchored there) into a prior.
+  std::unordered_set<const double*> drop = {frames_[0].pose, frames_[0].sb};
+  for (auto& [id, t] : features_.tracks())
+    if (t.anchor() == 0) drop.insert(&t.inv_depth);
+  MarginalizationInfo info;
+  for (const auto& r : last_residuals_) {
+    std::vector<int> idx;
+    for (size_t b = 0; b < r.blocks.size(); ++b)
+      if (drop.count(r.blocks[b])) idx.push_back(static_cast<int>(b));
+    if (!idx.empty()) info.AddResidualBlock(r.cost, r.loss, r.blocks, idx);
+  }
+  std::shared_ptr<MarginalizationPrior> prior;
+  if (info.num_residual_blocks() > 0) {
+    try {
+      prior = info.Marginalize();
+    } catch (const Error& e) {
+      spdlog::warn("estimator: marginalization failed ({}); prior dropped", e.what());
+    }
+  }
+  // 2. Shift the window by one frame.
+  const CameraPoses before = CurrentCameraPoses();
+  finished_.push_back({frames_[0].t, PoseFromBlock(frames_[0].pose)});
+  ++stats_.keyframes;
+  for (int i = 0; i + 1 < count_; ++i) {
+    frames_[i].t = frames_[i + 1].t;
+    std::copy(frames_[i + 1].pose, frames_[i + 1].pose + 7, frames_[i].pose);
+    std::copy(frames_[i + 1].sb, frames_[i + 1].sb + 9, frames_[i].sb);
+    frames_[i].pre = frames_[i + 1].pre;
+    frames_[i].is_static = frames_[i + 1].is_static;
+  }
+  frames_[0].pre = nullptr;
+  --count_;
+  features_.RemoveFrame(0, before);
+  if (init_prior_frame_ >= 0) --init_prior_frame_;  // frame 0's prior now lives in prior_
+  // 3. Re-point the prior to the shifted blocks.
+  prior_.reset();
+  if (prior) {
+    std::unordered_map<const double*, double*> remap;
+    for (int i = 1; i <= count_; ++i) {
+      remap[frames_[i].pose] = frames_[i - 1].pose;
+      remap[frames_[i].sb] = frames_[i - 1].sb;
+    }
+    remap[ext_[0]] = ext_[0];
+    remap[ext_[1]] = ext_[1];
+    try {
+      prior->Remap(remap);
+      prior_ = prior;
+    } catch (const Error& e) {
+      spdlog::warn("estimator: prior remap failed ({}); prior dropped", e.what());
+    }
+  }
+  last_residuals_.clear();
+}
+
+void Estimator::MarginalizeSecondNewest() {
+  const int s = count_ - 2, n = count_ - 1;
+  std::shared_ptr<MarginalizationPrior> prior = prior_;
+  // Only the prior links the dropped frame's state once its visual terms are discarded.
+  if (prior_) {
+    const auto& blocks = prior_->parameter_blocks();
+    const bool involved = std::find(blocks.begin(), blocks.end(), frames_[s].pose) != blocks.end() ||
+                          std::find(blocks.begin(), blocks.end(), frames_[s].sb) != blocks.end();
+    if (involved) {
+      MarginalizationInfo info;
+      std::vector<int> idx;
+      for (size_t b = 0; b < blocks.size(); ++b)
+        if (blocks[b] == frames_[s].pose || blocks[b] == frames_[s].sb) idx.push_back(static_cast<int>(b));
+      info.AddResidualBlock(std::make_shared<MarginalizationFactor>(prior_), nullptr, blocks, idx);
+      try {
+        prior = info.Marginalize();
+      } catch (const Error& e) {
+        spdlog::warn("estimator: marginalization failed ({}); prior dropped", e.what());
+        prior = nullptr;
+      }
+    }
+  }
+  // Merge the two IMU intervals (s-1 -> s -> n) into one.
+  if (frames_[s].pre && frames_[n].pre) {
+    auto merged = std::make_shared<imu::Preintegration>(frames_[s].pre->bg_lin(), frames_[s].pre->ba_lin(),
+                                                        imu_noise_, options_.preintegration);
+    merged->Add(frames_[s].pre->samples());
+    const auto& second = frames_[n].pre->samples();
+    for (size_t i = 1; i < second.size(); ++i) merged->Add(second[i]);
+    frames_[n].pre = merged;
+  } else if (UsesImu(options_.mode)) {
+    frames_[n].pre = nullptr;
+  }
+  const CameraPoses before = CurrentCameraPoses();
+  frames_[s].t = frames_[n].t;
+  std::copy(frames_[n].pose, frames_[n].pose + 7, frames_[s].pose);
+  std::copy(frames_[n].sb, frames_[n].sb + 9, frames_[s].sb);
+  frames_[s].pre = frames_[n].pre;
+  frames_[s].is_static = frames_[n].is_static;
+  if (init_prior_frame_ == s) init_prior_frame_ = -1;
+  if (init_prior_frame_ == n) init_prior_frame_ = s;
+  --count_;
+  features_.RemoveFrame(s, before);
+  prior_.reset();
+  if (prior) {
+    std::unordered_map<const double*, double*> remap;
+    for (int i = 0; i < s; ++i) {
+      remap[frames_[i].pose] = frames_[i].pose;
+      remap[frames_[i].sb] = frames_[i].sb;
+    }
+    remap[frames_[n].pose] = frames_[s].pose;
+    remap[frames_[n].sb] = frames_[s].sb;
+    remap[ext_[0]] = ext_[0];
+    remap[ext_[1]] = ext_[1];
+    try {
+      prior->Remap(remap);
+      prior_ = prior;
+    } catch (const Error& e) {
+      spdlog::warn("estimator: prior remap failed ({}); prior dropped", e.what());
+    }
+  }
+  last_residuals_.clear();
+}
+
+std::optional<StampedPose> Estimator::LatestPose() const {
+  if (!initialized_ || count_ == 0) return std::nullopt;
+  return StampedPose{frames_[count_ - 1].t, PoseFromBlock(frames_[count_ - 1].pose)};
+}
+
+std::optional<imu::NavState> Estimator::LatestState() const {
+  if (!initialized_ || count_ == 0) return std::nullopt;
+  return StateOf(count_ - 1);
+}
+
+std::vector<StampedPose> Estimator::TakeFinishedKeyframes() {
+  std::vector<StampedPose> out;
+  out.swap(finished_);
+  return out;
+}
+
+std::vector<StampedPose> Estimator::WindowKeyframes() const {
+  std::vector<StampedPose> out;
+  if (!initialized_) return out;
+  for (int i = 0; i < count_; ++i) out.push_back({frames_[i].t, PoseFromBlock(frames_[i].pose)});
+  return out;
+}
+
+}  // namespace dkvins::backend

@@ -1,0 +1,119 @@
+// Sliding-window visual-inertial estimator (VINS-Fusion class, written from the math):
+// keyframe window with IMU preintegration factors, inverse-depth reprojection factors,
+// a marginalization prior, keyframe selection by parallax, initialization, outlier
+// rejection and failure detection with automatic re-initialization.
+//
+// It consumes FeatureFrames (tracked observations with stable ids) and raw IMU samples; it
+// never knows which tracker produced the observations.
+#pragma once
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <ceres/cost_function.h>
+#include <ceres/loss_function.h>
+
+#include "backend/estimator_options.h"
+#include "backend/feature_manager.h"
+#include "backend/marginalization.h"
+#include "backend/pose_manifold.h"
+#include "camera/camera.h"
+#include "core/feature_frame.h"
+#include "core/measurements.h"
+#include "core/trajectory.h"
+#include "imu/nav_state.h"
+#include "imu/preintegration.h"
+
+namespace dkvins::backend {
+
+struct EstimatorStats {
+  int frames = 0;
+  int keyframes = 0;
+  int resets = 0;
+  int initializations = 0;
+  std::string init_method;            // how the last initialization was done
+  std::vector<std::string> reset_reasons;
+  std::vector<double> preintegration_ms, optimization_ms, marginalization_ms;
+  int ceres_iterations = 0;
+};
+
+class Estimator {
+ public:
+  // cameras[0] is the left camera; cameras[1] (right) is needed in stereo modes.
+  Estimator(const EstimatorOptions& options, const std::vector<CameraCalibration>& cameras,
+            const ImuNoise& imu_noise);
+
+  // imu: raw samples up to the frame's time (any overlap with earlier calls is ignored).
+  void ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu);
+
+  bool initialized() const { return initialized_; }
+  // Latest estimate of the newest frame; nullopt before initialization.
+  std::optional<StampedPose> LatestPose() const;
+  std::optional<imu::NavState> LatestState() const;
+  // Keyframes whose poses became final (left the window) since the last call.
+  std::vector<StampedPose> TakeFinishedKeyframes();
+  // Keyframes still in the window (for flushing at the end of a run).
+  std::vector<StampedPose> WindowKeyframes() const;
+  const EstimatorStats& stats() const { return stats_; }
+  const EstimatorOptions& options() const { return options_; }
+
+ private:
+  struct FrameState {
+    Timestamp t = 0;
+    double pose[7] = {0, 0, 0, 0, 0, 0, 1};
+    double sb[9] = {0};
+    std::shared_ptr<imu::Preintegration> pre;  // previous frame -> this frame
+    bool is_static = false;
+  };
+  struct Residual {
+    std::shared_ptr<const ceres::CostFunction> cost;
+    std::shared_ptr<const ceres::LossFunction> loss;
+    std::vector<double*> blocks;
+  };
+
+  void BufferImu(const ImuSamples& imu);
+  std::shared_ptr<imu::Preintegration> Preintegrate(Timestamp t0, Timestamp t1, const FrameState& from);
+  void PredictNewest();
+  bool TryInitialize();
+  CameraPoses CurrentCameraPoses() const;
+  void BuildResiduals(std::vector<Residual>* out);
+  void Optimize();
+  void RemoveOutliers();
+  std::string DetectFailure() const;
+  void Reset(const std::string& reason);
+  void SlideWindow(bool marginalize_old);
+  void MarginalizeOldest();
+  void MarginalizeSecondNewest();
+  void RefinePoseByPnP(int frame);
+  imu::NavState StateOf(int i) const;
+  void SetState(int i, const imu::NavState& s);
+
+  EstimatorOptions options_;
+  std::vector<CameraCalibration> cameras_;
+  ImuNoise imu_noise_;
+  double sqrt_info_;
+  PoseManifold pose_manifold_;
+  double ext_[2][7];
+
+  std::vector<FrameState> frames_;  // fixed size window_size + 1: addresses stay stable
+  int count_ = 0;                   // frames in the window
+  FeatureManager features_;
+  std::shared_ptr<MarginalizationPrior> prior_;
+  std::vector<Residual> last_residuals_;
+  bool initialized_ = false;
+  bool marginalize_old_ = true;
+  int bad_frames_ = 0;
+  std::optional<imu::NavState> restart_state_;
+  // Prior on the velocity/biases of the frame where the estimator initialized (-1: none,
+  // or already marginalized into prior_).
+  int init_prior_frame_ = -1;
+  std::shared_ptr<const ceres::CostFunction> init_prior_;
+
+  ImuSamples imu_buffer_;
+  ImuSamples init_imu_;  // samples seen before initialization (gravity, gyro bias)
+  std::vector<StampedPose> finished_;
+  EstimatorStats stats_;
+};
+
+}  // namespace dkvins::backend

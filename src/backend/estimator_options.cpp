@@ -1,0 +1,128 @@
+#include "backend/estimator_options.h"
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace dkvins::backend {
+
+SensorMode ParseSensorMode(const std::string& s) {
+  if (s == "stereo_imu") return SensorMode::kStereoImu;
+  if (s == "mono_imu") return SensorMode::kMonoImu;
+  if (s == "stereo") return SensorMode::kStereo;
+  throw ConfigError("unknown sensor mode '" + s + "' (expected stereo_imu, mono_imu or stereo)");
+}
+
+std::string ToString(SensorMode m) {
+  switch (m) {
+    case SensorMode::kStereoImu: return "stereo_imu";
+    case SensorMode::kMonoImu: return "mono_imu";
+    case SensorMode::kStereo: return "stereo";
+  }
+  return "?";
+}
+
+std::string EstimatorOptions::Check() const {
+  auto pos = [](double v) { return std::isfinite(v) && v > 0; };
+  if (window_size < 3 || window_size > 50) return "window_size must be in [3, 50]";
+  if (!pos(keyframe_parallax_px)) return "keyframe_parallax_px must be positive";
+  if (!pos(focal_px) || !pos(pixel_sigma) || !pos(robust_loss_px)) return "focal_px, pixel_sigma, robust_loss_px must be positive";
+  if (max_iterations < 1) return "max_iterations must be >= 1";
+  if (!pos(max_solver_time_s)) return "max_solver_time_s must be positive";
+  if (num_threads < 1) return "num_threads must be >= 1";
+  if (!pos(min_depth_m) || !(max_depth_m > min_depth_m)) return "need 0 < min_depth_m < max_depth_m";
+  if (!pos(outlier_threshold_px)) return "outlier_threshold_px must be positive";
+  if (!pos(zero_velocity_sigma) || !pos(static_parallax_px)) return "zero_velocity_sigma, static_parallax_px must be positive";
+  if (!pos(max_speed_mps) || !pos(max_accel_bias) || !pos(max_gyro_bias) || !pos(max_position_jump_m))
+    return "failure thresholds must be positive";
+  if (!pos(init_velocity_sigma_static) || !pos(init_velocity_sigma_moving) || !pos(init_gyro_bias_sigma) ||
+      !pos(init_accel_bias_sigma))
+    return "init_*_sigma must be positive";
+  if (min_observations < 2) return "min_observations must be >= 2";
+  return preintegration.Check();
+}
+
+void EstimatorOptions::Load(const ConfigNode& n) {
+  std::string m = ToString(mode);
+  if (n.Get("mode", &m)) {
+    try {
+      mode = ParseSensorMode(m);
+    } catch (const ConfigError& e) {
+      n.Fail("mode", e.what());
+    }
+  }
+  n.Get("window_size", &window_size);
+  n.Get("keyframe_parallax_px", &keyframe_parallax_px);
+  n.Get("keyframe_min_tracked", &keyframe_min_tracked);
+  n.Get("focal_px", &focal_px);
+  n.Get("pixel_sigma", &pixel_sigma);
+  n.Get("robust_loss_px", &robust_loss_px);
+  n.Get("max_iterations", &max_iterations);
+  n.Get("max_solver_time_s", &max_solver_time_s);
+  n.Get("num_threads", &num_threads);
+  n.Get("min_triangulation_angle_deg", &min_triangulation_angle_deg);
+  n.Get("min_depth_m", &min_depth_m);
+  n.Get("max_depth_m", &max_depth_m);
+  n.Get("min_observations", &min_observations);
+  n.Get("outlier_threshold_px", &outlier_threshold_px);
+  n.Get("zero_velocity_update", &zero_velocity_update);
+  n.Get("static_parallax_px", &static_parallax_px);
+  n.Get("zero_velocity_sigma", &zero_velocity_sigma);
+  n.Get("init_velocity_sigma_static", &init_velocity_sigma_static);
+  n.Get("init_velocity_sigma_moving", &init_velocity_sigma_moving);
+  n.Get("init_gyro_bias_sigma", &init_gyro_bias_sigma);
+  n.Get("init_accel_bias_sigma", &init_accel_bias_sigma);
+  n.Get("max_speed_mps", &max_speed_mps);
+  n.Get("max_accel_bias", &max_accel_bias);
+  n.Get("max_gyro_bias", &max_gyro_bias);
+  n.Get("max_position_jump_m", &max_position_jump_m);
+  n.Get("min_features_for_tracking", &min_features_for_tracking);
+  n.Get("max_bad_frames", &max_bad_frames);
+  if (n.Has("preintegration")) preintegration.Load(n.Child("preintegration"));
+  n.CheckNoUnknownKeys();
+  const std::string err = Check();
+  if (!err.empty()) throw ConfigError(n.file() + ": " + (n.KeyPath("").empty() ? "" : n.KeyPath("") + ": ") + err);
+}
+
+void EstimatorOptions::Save(YAML::Node& n) const {
+  n["mode"] = ToString(mode);
+  n["window_size"] = window_size;
+  n["keyframe_parallax_px"] = keyframe_parallax_px;
+  n["keyframe_min_tracked"] = keyframe_min_tracked;
+  n["focal_px"] = focal_px;
+  n["pixel_sigma"] = pixel_sigma;
+  n["robust_loss_px"] = robust_loss_px;
+  n["max_iterations"] = max_iterations;
+  n["max_solver_time_s"] = max_solver_time_s;
+  n["num_threads"] = num_threads;
+  n["min_triangulation_angle_deg"] = min_triangulation_angle_deg;
+  n["min_depth_m"] = min_depth_m;
+  n["max_depth_m"] = max_depth_m;
+  n["min_observations"] = min_observations;
+  n["outlier_threshold_px"] = outlier_threshold_px;
+  n["zero_velocity_update"] = zero_velocity_update;
+  n["static_parallax_px"] = static_parallax_px;
+  n["zero_velocity_sigma"] = zero_velocity_sigma;
+  n["init_velocity_sigma_static"] = init_velocity_sigma_static;
+  n["init_velocity_sigma_moving"] = init_velocity_sigma_moving;
+  n["init_gyro_bias_sigma"] = init_gyro_bias_sigma;
+  n["init_accel_bias_sigma"] = init_accel_bias_sigma;
+  n["max_speed_mps"] = max_speed_mps;
+  n["max_accel_bias"] = max_accel_bias;
+  n["max_gyro_bias"] = max_gyro_bias;
+  n["max_position_jump_m"] = max_position_jump_m;
+  n["min_features_for_tracking"] = min_features_for_tracking;
+  n["max_bad_frames"] = max_bad_frames;
+  YAML::Node p;
+  preintegration.Save(p);
+  n["preintegration"] = p;
+}
+
+bool EstimatorOptions::operator==(const EstimatorOptions& o) const {
+  YAML::Node a, b;
+  Save(a);
+  o.Save(b);
+  return ToYamlString(a) == ToYamlString(b);
+}
+
+}  // namespace dkvins::backend

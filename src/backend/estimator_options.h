@@ -1,0 +1,62 @@
+// Options of the sliding-window estimator.
+#pragma once
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "core/config.h"
+#include "imu/preintegration_options.h"
+
+namespace dkvins::backend {
+
+enum class SensorMode { kStereoImu, kMonoImu, kStereo };
+SensorMode ParseSensorMode(const std::string& s);  // stereo_imu | mono_imu | stereo
+std::string ToString(SensorMode m);
+inline bool UsesImu(SensorMode m) { return m != SensorMode::kStereo; }
+inline bool UsesStereo(SensorMode m) { return m != SensorMode::kMonoImu; }
+
+struct EstimatorOptions {
+  SensorMode mode = SensorMode::kStereoImu;
+  int window_size = 10;                 // keyframes in the window (plus the newest frame)
+  // Keyframe selection: parallax against the previous frames (pixels at focal_px) or too
+  // few tracked features.
+  double keyframe_parallax_px = 10.0;
+  int keyframe_min_tracked = 20;
+  double focal_px = 460.0;              // scales normalized residuals and thresholds to pixels
+  double pixel_sigma = 1.5;
+  double robust_loss_px = 1.0;          // Cauchy scale, in sigma units of the whitened residual
+  // Solver budget per frame.
+  int max_iterations = 8;
+  double max_solver_time_s = 0.05;
+  int num_threads = 1;
+  // Triangulation.
+  double min_triangulation_angle_deg = 0.3;
+  double min_depth_m = 0.1;
+  double max_depth_m = 50.0;
+  int min_observations = 2;             // observations (left + right) for a feature to enter
+  double outlier_threshold_px = 3.0;    // removed after each solve
+  // Stationary frames (mean feature motion below this) get a zero-velocity factor.
+  bool zero_velocity_update = true;
+  double static_parallax_px = 0.3;
+  double zero_velocity_sigma = 0.005;   // m/s
+  // Prior on the first state's velocity and biases (sigmas); velocity: static / moving start.
+  double init_velocity_sigma_static = 0.05;   // m/s
+  double init_velocity_sigma_moving = 5.0;    // m/s
+  double init_gyro_bias_sigma = 0.05;         // rad/s
+  double init_accel_bias_sigma = 0.2;         // m/s^2
+  // Failure detection: reset when exceeded.
+  double max_speed_mps = 15.0;
+  double max_accel_bias = 1.5;          // m/s^2
+  double max_gyro_bias = 0.5;           // rad/s
+  double max_position_jump_m = 2.0;     // between consecutive frames
+  int min_features_for_tracking = 6;    // features with depth in the newest frame
+  int max_bad_frames = 5;               // consecutive frames below min_features before reset
+  imu::ImuPreintegrationOptions preintegration;
+
+  std::string Check() const;
+  void Load(const ConfigNode& n);
+  void Save(YAML::Node& n) const;
+  bool operator==(const EstimatorOptions& o) const;
+};
+
+}  // namespace dkvins::backend

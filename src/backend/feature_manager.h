@@ -1,0 +1,65 @@
+// Feature tracks inside the sliding window: observations per window frame, anchor frame,
+// inverse depth, and the bookkeeping when the window slides.
+#pragma once
+#include <map>
+#include <vector>
+
+#include "core/feature_frame.h"
+#include "core/lie.h"
+
+namespace dkvins::backend {
+
+struct FeatureObservation {
+  int frame = 0;  // window index
+  Vec2 xy0 = Vec2::Zero();
+  bool has_right = false;
+  Vec2 xy1 = Vec2::Zero();
+};
+
+struct FeatureTrack {
+  FeatureId id = 0;
+  std::vector<FeatureObservation> obs;  // increasing frame index; obs.front() is the anchor
+  double inv_depth = -1.0;              // in the anchor's left camera; <= 0: unknown
+  int outlier_count = 0;
+  int anchor() const { return obs.front().frame; }
+  bool HasDepth() const { return inv_depth > 0.0; }
+};
+
+// World-frame poses of the left and right camera of each window frame.
+struct CameraPoses {
+  std::vector<SE3> T_W_C0, T_W_C1;
+};
+
+class FeatureManager {
+ public:
+  // Adds a frame's observations at window index `frame`. Returns the number of
+  // features that already had a track (tracked, not new).
+  int AddFrame(int frame, const FeatureFrame& ff);
+
+  // Mean parallax (normalized units) between frames a and b over features seen in both,
+  // and how many such features there are.
+  double MeanParallax(int a, int b, int* count) const;
+
+  // Triangulates features without depth from all their left (and right) observations.
+  // Accepts a depth only if the rays subtend enough angle (min_angle_rad) and it lies
+  // in [min_depth, max_depth] in every observing camera.
+  int Triangulate(const CameraPoses& cams, double min_angle_rad, double min_depth, double max_depth);
+
+  // Drops all observations of `frame` and renumbers later frames (frame -> frame - 1).
+  // Depths whose anchor changes are carried to the new anchor through the poses.
+  void RemoveFrame(int frame, const CameraPoses& cams_before);
+
+  void RemoveTrack(FeatureId id) { tracks_.erase(id); }
+  void Clear() { tracks_.clear(); }
+
+  std::map<FeatureId, FeatureTrack>& tracks() { return tracks_; }
+  const std::map<FeatureId, FeatureTrack>& tracks() const { return tracks_; }
+
+  // 3D point in the world from the anchor's depth.
+  static Vec3 PointInWorld(const FeatureTrack& t, const CameraPoses& cams);
+
+ private:
+  std::map<FeatureId, FeatureTrack> tracks_;
+};
+
+}  // namespace dkvins::backend

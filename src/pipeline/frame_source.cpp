@@ -1,0 +1,78 @@
+#include "pipeline/frame_source.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include "core/error.h"
+#include "core/log.h"
+#include "io/feature_track_reader.h"
+
+namespace dkvins::pipeline {
+
+namespace {
+constexpr Timestamp kFirstFrameImuLead = 500'000'000;  // 0.5 s before the first frame
+}
+
+ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, size_t* cursor) {
+  const Timestamp from = t_prev < 0 ? t - kFirstFrameImuLead : t_prev;
+  size_t i = *cursor;
+  while (i < imu.size() && imu[i].t < from) ++i;
+  ImuSamples out;
+  // Include the last sample at or before `from`, so the interval can be interpolated.
+  if (i > 0 && (i == imu.size() || imu[i].t > from)) out.push_back(imu[i - 1]);
+  while (i < imu.size() && imu[i].t <= t) out.push_back(imu[i++]);
+  if (i < imu.size()) out.push_back(imu[i]);  // first sample after t: lets the interval end be interpolated
+  *cursor = i;
+  return out;
+}
+
+EurocFrameSource::EurocFrameSource(const std::string& dir) : dataset_(EurocDataset::Open(dir)) {}
+
+bool EurocFrameSource::Next(FrameInput* out) {
+  if (next_ >= dataset_.frames().size()) return false;
+  const StereoFrameRef& ref = dataset_.frames()[next_];
+  const Timestamp prev = next_ == 0 ? -1 : dataset_.frames()[next_ - 1].t;
+  ++next_;
+  *out = FrameInput();
+  out->t = ref.t;
+  out->has_images = true;
+  if (dataset_.has_imu()) // One sample past the frame lets the interval end be interpolated; overlaps are dropped downstream.
+    out->imu = dataset_.ImuBetween(prev < 0 ? ref.t - kFirstFrameImuLead - 1 : prev, ref.t + 20'000'000);
+  if (!dataset_.LoadImages(ref, &out->left, &out->right, &image_diag_) || out->left.empty()) {
+    spdlog::warn("frame {}: image unreadable, frame skipped", ref.t);
+    out->skip = true;
+  }
+  return true;
+}
+
+FeatureFrameSource::FeatureFrameSource(std::vector<FeatureFrame> frames, ImuSamples imu,
+                                       std::vector<CameraCalibration> cameras, ImuNoise noise)
+    : frames_(std::move(frames)), imu_(std::move(imu)), cameras_(std::move(cameras)), noise_(noise) {}
+
+bool FeatureFrameSource::Next(FrameInput* out) {
+  if (next_ >= frames_.size()) return false;
+  const Timestamp prev = next_ == 0 ? -1 : frames_[next_ - 1].t;
+  *out = FrameInput();
+  out->t = frames_[next_].t;
+  out->features = frames_[next_];
+  out->imu = ImuForFrame(imu_, prev, out->t, &imu_next_);
+  ++next_;
+  return true;
+}
+
+std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (fs::is_regular_file(path) && fs::path(path).extension() == ".csv") {
+    FeatureTrackLog log = ReadFeatureTrackCsv(path);
+    CameraCalibration cam;
+    cam.camera = Camera(log.intrinsics);
+    cam.T_B_C = log.T_B_C;
+    // Continuous noise densities of the EuRoC ADIS16448 (the log stores filter tunings only).
+    return std::make_unique<FeatureFrameSource>(std::move(log.frames), std::move(log.imu),
+                                                std::vector<CameraCalibration>{cam}, ImuNoise{});
+  }
+  if (!fs::exists(path)) throw DataError(path + ": dataset not found");
+  return std::make_unique<EurocFrameSource>(path);
+}
+
+}  // namespace dkvins::pipeline

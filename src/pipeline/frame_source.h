@@ -1,0 +1,80 @@
+// Inputs of the pipeline, frame by frame: either images (to be tracked) or ready-made
+// feature observations (feature-track logs, feature-level simulation), each with the IMU
+// samples since the previous frame.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "camera/camera.h"
+#include "core/diagnostics.h"
+#include "core/feature_frame.h"
+#include "core/measurements.h"
+#include "io/euroc_dataset.h"
+
+namespace dkvins::pipeline {
+
+struct FrameInput {
+  Timestamp t = 0;
+  ImuSamples imu;                  // samples in (previous frame, t]; the first frame gets ~0.5 s before it
+  bool has_images = false;
+  cv::Mat left, right;             // when has_images
+  FeatureFrame features;           // when !has_images
+  bool skip = false;               // unreadable input: the frame carries only IMU
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual bool Next(FrameInput* out) = 0;  // false at the end
+  virtual int size() const = 0;            // number of frames
+  virtual const std::vector<CameraCalibration>& cameras() const = 0;
+  virtual const ImuNoise& imu_noise() const = 0;
+  virtual bool has_imu() const = 0;
+};
+
+// Images and IMU of an EuRoC ASL folder.
+class EurocFrameSource : public FrameSource {
+ public:
+  explicit EurocFrameSource(const std::string& dir);
+  bool Next(FrameInput* out) override;
+  int size() const override { return static_cast<int>(dataset_.frames().size()); }
+  const std::vector<CameraCalibration>& cameras() const override { return dataset_.cameras(); }
+  const ImuNoise& imu_noise() const override { return dataset_.imu_noise(); }
+  bool has_imu() const override { return dataset_.has_imu(); }
+  const EurocDataset& dataset() const { return dataset_; }
+
+ private:
+  EurocDataset dataset_;
+  size_t next_ = 0;
+  Diagnostics image_diag_;
+};
+
+// Ready-made feature frames (feature-track logs, feature-level simulation).
+class FeatureFrameSource : public FrameSource {
+ public:
+  FeatureFrameSource(std::vector<FeatureFrame> frames, ImuSamples imu, std::vector<CameraCalibration> cameras,
+                     ImuNoise noise);
+  bool Next(FrameInput* out) override;
+  int size() const override { return static_cast<int>(frames_.size()); }
+  const std::vector<CameraCalibration>& cameras() const override { return cameras_; }
+  const ImuNoise& imu_noise() const override { return noise_; }
+  bool has_imu() const override { return !imu_.empty(); }
+
+ private:
+  std::vector<FeatureFrame> frames_;
+  ImuSamples imu_;
+  std::vector<CameraCalibration> cameras_;
+  ImuNoise noise_;
+  size_t next_ = 0, imu_next_ = 0;
+};
+
+// Opens DIR as an EuRoC folder, or as a feature-track csv log (EqVIO format) when DIR is a .csv file.
+std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path);
+
+// IMU samples of `imu` (sorted) in (t_prev, t]; for the first frame (t_prev < 0) those in [t - lead, t].
+ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, size_t* cursor);
+
+}  // namespace dkvins::pipeline

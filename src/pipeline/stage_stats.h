@@ -1,0 +1,18 @@
+// Summaries of per-frame stage times and process memory for stats.json.
+#pragma once
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace dkvins::pipeline {
+
+struct TimingSummary {
+  double mean = 0, median = 0, p99 = 0, max = 0;
+  int count = 0;
+};
+TimingSummary Summarize(std::vector<double> ms);
+nlohmann::json ToJson(const TimingSummary& s);
+// Peak resident set size of this process in MiB (getrusage).
+double PeakMemoryMiB();
+
+}  // namespace dkvins::pipeline

@@ -1,0 +1,40 @@
+#include "pipeline/system_config.h"
+
+namespace dkvins::pipeline {
+
+std::string SystemConfig::Check() const {
+  if (queue_capacity < 1) return "queue_capacity must be >= 1";
+  std::string e = estimator.Check();
+  if (!e.empty()) return "estimator: " + e;
+  e = frontend.Check();
+  if (!e.empty()) return "frontend: " + e;
+  return "";
+}
+
+void SystemConfig::Load(const ConfigNode& n) {
+  if (n.Has("estimator")) estimator.Load(n.Child("estimator"));
+  if (n.Has("frontend")) frontend.Load(n.Child("frontend"));
+  n.Get("queue_capacity", &queue_capacity);
+  n.CheckNoUnknownKeys();
+  // Stereo matching only where the estimator uses it.
+  frontend.stereo = frontend.stereo && backend::UsesStereo(estimator.mode);
+  const std::string err = Check();
+  if (!err.empty()) throw ConfigError(n.file() + ": " + err);
+}
+
+void SystemConfig::Save(YAML::Node& n) const {
+  YAML::Node e, f;
+  estimator.Save(e);
+  frontend.Save(f);
+  n["estimator"] = e;
+  n["frontend"] = f;
+  n["queue_capacity"] = queue_capacity;
+}
+
+SystemConfig SystemConfig::LoadFile(const std::string& path) {
+  SystemConfig c;
+  c.Load(ConfigNode::LoadFile(path));
+  return c;
+}
+
+}  // namespace dkvins::pipeline

@@ -1,0 +1,25 @@
+// The whole configuration of a run: estimator + front-end, loaded from one YAML file.
+// Calibration is not in it: it comes from the dataset (sensor.yaml files).
+#pragma once
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "backend/estimator_options.h"
+#include "core/config.h"
+#include "frontend/frontend_options.h"
+
+namespace dkvins::pipeline {
+
+struct SystemConfig {
+  backend::EstimatorOptions estimator;
+  FrontendOptions frontend;
+  int queue_capacity = 4;   // frames between the front-end and back-end threads
+
+  std::string Check() const;
+  void Load(const ConfigNode& n);
+  void Save(YAML::Node& n) const;
+  static SystemConfig LoadFile(const std::string& path);  // throws ConfigError
+};
+
+}  // namespace dkvins::pipeline

@@ -1,0 +1,195 @@
+#include "pipeline/vio_runner.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "backend/estimator.h"
+#include "core/bounded_queue.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "frontend/tracker.h"
+#include "io/trajectory_io.h"
+#include "pipeline/stage_stats.h"
+
+namespace dkvins::pipeline {
+namespace {
+
+struct TrackedInput {
+  FeatureFrame features;
+  ImuSamples imu;
+  bool valid = true;
+};
+
+void PrintProgress(int done, int total) {
+  if (total <= 0) return;
+  const int width = 40;
+  const int filled = static_cast<int>(width * double(done) / total);
+  std::fprintf(stderr, "\r[%.*s%*s] %d/%d frames", filled, "########################################",
+               width - filled, "", done, total);
+  if (done == total) std::fprintf(stderr, "\n");
+}
+
+void WriteJsonAtomically(const std::string& path, const nlohmann::json& j) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw DataError(path + ": cannot write (is the output directory writable?)");
+    f << j.dump(2) << "\n";
+    f.flush();
+    if (!f) throw DataError(path + ": write failed (disk full?)");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw DataError(path + ": cannot rename temporary file: " + ec.message());
+}
+
+}  // namespace
+
+RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOptions& options) {
+  SystemConfig config = config_in;
+  if (options.deterministic) {
+    config.estimator.max_solver_time_s = 1e6;  // iteration-bounded only: no timing dependence
+    config.estimator.num_threads = 1;
+  }
+  if (!options.out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(options.out_dir, ec);
+    if (ec || !std::filesystem::is_directory(options.out_dir))
+      throw DataError(options.out_dir + ": cannot create output directory" + (ec ? ": " + ec.message() : ""));
+  }
+  const auto& cams = source.cameras();
+  if (backend::UsesImu(config.estimator.mode) && !source.has_imu())
+    throw ConfigError("mode " + backend::ToString(config.estimator.mode) + " needs IMU data, the dataset has none");
+  if (backend::UsesStereo(config.estimator.mode) && cams.size() < 2)
+    throw ConfigError("mode " + backend::ToString(config.estimator.mode) + " needs two cameras, the dataset has " +
+                      std::to_string(cams.size()));
+
+  std::unique_ptr<Tracker> tracker;
+  backend::Estimator estimator(config.estimator, cams, source.imu_noise());
+  std::vector<double> tracking_ms, frame_ms;
+  int skipped = 0;
+
+  auto produce = [&](TrackedInput* out) -> bool {
+    FrameInput in;
+    if (!source.Next(&in)) return false;
+    const auto t0 = std::chrono::steady_clock::now();
+    out->imu = std::move(in.imu);
+    out->valid = !in.skip;
+    if (in.skip) {
+      ++skipped;
+      return true;
+    }
+    if (in.has_images) {
+      if (!tracker)
+        tracker = MakeTracker(config.frontend, cams[0], cams.size() > 1 && backend::UsesStereo(config.estimator.mode)
+                                                            ? &cams[1]
+                                                            : nullptr);
+      try {
+        out->features = tracker->Track(in.t, in.left, backend::UsesStereo(config.estimator.mode) ? in.right : cv::Mat());
+      } catch (const DataError& e) {
+        spdlog::warn("frame {}: {}; frame skipped", in.t, e.what());
+        out->valid = false;
+        ++skipped;
+      }
+    } else {
+      out->features = std::move(in.features);
+    }
+    out->features.t = in.t;
+    tracking_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    return true;
+  };
+
+  RunResult result;
+  ImuSamples pending_imu;  // IMU of skipped frames is carried to the next valid one
+  int done = 0;
+  const int total = options.max_frames > 0 ? std::min(options.max_frames, source.size()) : source.size();
+  auto consume = [&](TrackedInput& in) {
+    const auto t0 = std::chrono::steady_clock::now();
+    pending_imu.insert(pending_imu.end(), in.imu.begin(), in.imu.end());
+    if (in.valid) {
+      estimator.ProcessFrame(in.features, pending_imu);
+      pending_imu.clear();
+      if (auto p = estimator.LatestPose()) result.trajectory.push_back(*p);
+      for (const auto& k : estimator.TakeFinishedKeyframes()) result.keyframes.push_back(k);
+    }
+    frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    ++done;
+    if (options.progress && (done % 10 == 0 || done == total)) PrintProgress(done, total);
+  };
+
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (options.deterministic) {
+    TrackedInput in;
+    while (done < total && produce(&in)) consume(in);
+  } else {
+    BoundedQueue<TrackedInput> queue(config.queue_capacity);
+    std::exception_ptr producer_error;
+    std::thread producer([&] {
+      try {
+        int n = 0;
+        TrackedInput in;
+        while (n < total && produce(&in)) {
+          ++n;
+          if (!queue.Push(std::move(in))) break;
+          in = TrackedInput();
+        }
+      } catch (...) {
+        producer_error = std::current_exception();
+      }
+      queue.Close();
+    });
+    try {
+      while (auto in = queue.Pop()) consume(*in);
+    } catch (...) {
+      queue.Close();
+      producer.join();
+      throw;
+    }
+    producer.join();
+    if (producer_error) std::rethrow_exception(producer_error);
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  for (const auto& k : estimator.WindowKeyframes()) result.keyframes.push_back(k);
+
+  // Per-frame total = tracking + estimator time of that frame.
+  std::vector<double> total_ms(frame_ms.size());
+  for (size_t i = 0; i < frame_ms.size(); ++i) total_ms[i] = frame_ms[i] + (i < tracking_ms.size() ? tracking_ms[i] : 0);
+  const auto& st = estimator.stats();
+  double seq_s = 0;
+  if (result.trajectory.size() >= 2) seq_s = ToSeconds(result.trajectory.back().t - result.trajectory.front().t);
+  nlohmann::json j;
+  j["mode"] = backend::ToString(config.estimator.mode);
+  j["frames"] = done;
+  j["frames_skipped"] = skipped;
+  j["frames_with_estimate"] = result.trajectory.size();
+  j["keyframes"] = result.keyframes.size();
+  j["resets"] = st.resets;
+  j["reset_reasons"] = st.reset_reasons;
+  j["initializations"] = st.initializations;
+  j["init_method"] = st.init_method;
+  j["ceres_iterations"] = st.ceres_iterations;
+  j["timing"] = {{"tracking", ToJson(Summarize(tracking_ms))},
+                 {"preintegration", ToJson(Summarize(st.preintegration_ms))},
+                 {"optimization", ToJson(Summarize(st.optimization_ms))},
+                 {"marginalization", ToJson(Summarize(st.marginalization_ms))},
+                 {"estimator_per_frame", ToJson(Summarize(frame_ms))},
+                 {"total_per_frame", ToJson(Summarize(total_ms))}};
+  j["wall_time_s"] = wall_s;
+  j["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
+  j["peak_memory_mib"] = PeakMemoryMiB();
+  j["deterministic"] = options.deterministic;
+  result.stats = j;
+
+  if (!options.out_dir.empty()) {
+    const std::string dir = options.out_dir;
+    WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
+    WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
+    WriteJsonAtomically(dir + "/stats.json", j);
+  }
+  return result;
+}
+
+}  // namespace dkvins::pipeline
