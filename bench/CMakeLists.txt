@@ -1,0 +1,20 @@
+# Benchmarks: dkvins_bench_vio (end-to-end VIO accuracy / speed / memory against the targets of
+# the VIO issue) and dkvins_bench_preintegration (Google Benchmark micro-benchmarks of hot paths).
+# Both sit at the top of the build tree, next to the dkvins CLI.
+
+add_executable(dkvins_bench_vio vio_bench.cpp)
+target_link_libraries(dkvins_bench_vio PRIVATE dkvins_pipeline dkvins_sim dkvins_eval CLI11::CLI11
+                      nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_options(dkvins_bench_vio PRIVATE ${DKVINS_WARNINGS})
+target_compile_definitions(dkvins_bench_vio PRIVATE DKVINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(dkvins_bench_vio PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(dkvins_bench_preintegration preintegration_bench.cpp)
+  target_link_libraries(dkvins_bench_preintegration PRIVATE dkvins_imu dkvins_backend benchmark::benchmark)
+  target_compile_options(dkvins_bench_preintegration PRIVATE ${DKVINS_WARNINGS})
+  set_target_properties(dkvins_bench_preintegration PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+else()
+  message(STATUS "dkvins: Google Benchmark not found, dkvins_bench_preintegration skipped")
+endif()
