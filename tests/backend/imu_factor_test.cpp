@@ -164,6 +164,63 @@ TEST(ImuFactor, CeresRecoversStateJ) {
   EXPECT_LT((sb.segment<3>(6) - sj.ba).norm(), 1e-9);
 }
 
+// Known poses, unknown velocities and biases over a chain of 4 keyframes: solving, then
+// repropagating where the bias moved beyond the threshold and solving again (the loop an
+// estimator runs) recovers the true biases and velocities from zero-bias linearization.
+TEST(ImuFactor, ChainRecoversBiasesWithRepropagation) {
+  const test::AnalyticImuTrajectory traj;
+  const Timestamp t[4] = {kTi, kTi + 500'000'000, kTi + 1'000'000'000, kTi + 1'500'000'000};
+  std::vector<std::shared_ptr<imu::Preintegration>> pre;
+  for (int k = 0; k < 3; ++k) {
+    pre.push_back(std::make_shared<imu::Preintegration>(Vec3::Zero(), Vec3::Zero(), ImuNoise{}));
+    pre.back()->Add(traj.Samples(t[k], t[k + 1], kStep));
+  }
+  double pose[4][7], sb[4][9];
+  for (int k = 0; k < 4; ++k) {
+    PoseToBlock(traj.State(t[k]).T_W_B, pose[k]);
+    Eigen::Map<Vec9>(sb[k]).setZero();
+  }
+  ceres::Problem problem;
+  for (int k = 0; k < 3; ++k)
+    problem.AddResidualBlock(new ImuFactor(pre[k]), nullptr, pose[k], sb[k], pose[k + 1], sb[k + 1]);
+  for (int k = 0; k < 4; ++k) {
+    problem.SetManifold(pose[k], new PoseManifold);
+    problem.SetParameterBlockConstant(pose[k]);
+  }
+  ceres::Solver::Options opt;
+  opt.linear_solver_type = ceres::DENSE_QR;
+  opt.num_threads = 1;
+  opt.max_num_iterations = 30;
+  int repropagations = 0;
+  for (int round = 0; round < 4; ++round) {
+    ceres::Solver::Summary summary;
+    ceres::Solve(opt, &problem, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+    bool changed = false;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Map<const Vec9> b(sb[k]);
+      if (pre[k]->NeedsRepropagation(b.segment<3>(3), b.segment<3>(6))) {
+        pre[k]->Repropagate(b.segment<3>(3), b.segment<3>(6));
+        changed = true;
+        ++repropagations;
+      }
+    }
+    if (!changed) break;
+  }
+  EXPECT_GE(repropagations, 3);  // the true gyro bias is beyond the 0.01 rad/s threshold
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Map<const Vec9> b(sb[k]);
+    const NavState truth = traj.State(t[k]);
+    EXPECT_LT((b.segment<3>(0) - truth.v_W).norm(), 5e-5) << k;
+    EXPECT_LT((b.segment<3>(3) - traj.bg).norm(), 5e-6) << k;
+    EXPECT_LT((b.segment<3>(6) - traj.ba).norm(), 5e-5) << k;
+    std::printf("chain keyframe %d: |dv| %.2e m/s, |dbg| %.2e rad/s, |dba| %.2e m/s^2\n", k,
+                (b.segment<3>(0) - truth.v_W).norm(), (b.segment<3>(3) - traj.bg).norm(),
+                (b.segment<3>(6) - traj.ba).norm());
+  }
+  std::printf("chain: %d repropagations\n", repropagations);
+}
+
 // After Repropagate the factor (holding the same object) sees the new linearization.
 TEST(ImuFactor, SeesRepropagation) {
   const test::AnalyticImuTrajectory traj;

@@ -140,6 +140,22 @@ TEST(Preintegration, RepropagationEqualsFreshIntegration) {
   EXPECT_FALSE(p.NeedsRepropagation(bg, ba));
 }
 
+// Dropping the keyframe between two intervals: appending the second interval's samples to the
+// first (their shared end sample is an exact duplicate, ignored) equals integrating the union.
+TEST(Preintegration, AppendingNextIntervalEqualsWholeInterval) {
+  const AnalyticImuTrajectory traj;
+  const Timestamp tm = kT0 + 400'000'000;
+  Preintegration first = Integrate(traj.Samples(kT0, tm, kStep200Hz), traj.bg, traj.ba);
+  const Preintegration second = Integrate(traj.Samples(tm, kT1, kStep200Hz), traj.bg, traj.ba);
+  const Preintegration whole = Integrate(traj.Samples(kT0, kT1, kStep200Hz), traj.bg, traj.ba);
+  first.Add(second.samples());
+  EXPECT_EQ(first.num_skipped(), 0);
+  EXPECT_EQ(first.t1(), kT1);
+  EXPECT_LT((first.delta_p() - whole.delta_p()).norm(), 1e-14);
+  EXPECT_LT((first.delta_q().coeffs() - whole.delta_q().coeffs()).norm(), 1e-15);
+  EXPECT_LT((first.covariance() - whole.covariance()).norm(), 1e-12 * whole.covariance().norm());
+}
+
 TEST(Preintegration, NeedsRepropagationUsesThresholds) {
   ImuPreintegrationOptions opt;
   opt.repropagate_gyro_bias_threshold = 0.01;
