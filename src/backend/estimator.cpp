@@ -13,6 +13,7 @@
 
 #include "backend/imu_factor.h"
 #include "backend/parameter_blocks.h"
+#include "backend/pose_prior_factor.h"
 #include "backend/reprojection_factors.h"
 #include "backend/speed_bias_prior_factor.h"
 #include "backend/zero_velocity_factor.h"
@@ -229,13 +230,15 @@ bool Estimator::TryInitialize() {
   }
   const bool was_static = stats_.init_method.rfind("static", 0) == 0;
   restart_state_.reset();
-  SetState(k, s);
+  for (int i = 0; i <= k; ++i) SetState(i, s);  // older frames still in the window start there too
   if (UsesImu(options_.mode)) {
     Eigen::Matrix<double, 9, 1> mean;
     mean << s.v_W, s.bg, s.ba;
     init_prior_ = std::make_shared<SpeedBiasPriorFactor>(
         mean, was_static ? options_.init_velocity_sigma_static : options_.init_velocity_sigma_moving,
         options_.init_gyro_bias_sigma, options_.init_accel_bias_sigma);
+    // Position and yaw are unobservable: pin them; roll/pitch get a loose prior only.
+    init_pose_prior_ = std::make_shared<PosePriorFactor>(s.T_W_B, 1e-3, 0.1, 1e-3);
     init_prior_frame_ = k;
   }
   initialized_ = true;
@@ -278,8 +281,10 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
   const bool imu = UsesImu(options_.mode), stereo = UsesStereo(options_.mode);
   auto loss = std::make_shared<ceres::CauchyLoss>(options_.robust_loss_px);
   if (prior_) out->push_back({std::make_shared<MarginalizationFactor>(prior_), nullptr, prior_->parameter_blocks()});
-  if (imu && init_prior_ && init_prior_frame_ >= 0 && init_prior_frame_ < count_)
+  if (imu && init_prior_ && init_prior_frame_ >= 0 && init_prior_frame_ < count_) {
     out->push_back({init_prior_, nullptr, {frames_[init_prior_frame_].sb}});
+    out->push_back({init_pose_prior_, nullptr, {frames_[init_prior_frame_].pose}});
+  }
   if (imu) {
     for (int k = 1; k < count_; ++k) {
       const auto& pre = frames_[k].pre;
@@ -455,7 +460,7 @@ void Estimator::MarginalizeOldest() {
     if (!idx.empty()) info.AddResidualBlock(r.cost, r.loss, r.blocks, idx);
   }
   std::shared_ptr<MarginalizationPrior> prior;
-  if (info.num_residual_blocks() > 0) {
+  if (options_.marginalization_prior && info.num_residual_blocks() > 0) {
     try {
       prior = info.Marginalize();
     } catch (const Error& e) {

@@ -108,7 +108,8 @@ class Estimator {
   // Prior on the velocity/biases of the frame where the estimator initialized (-1: none,
   // or already marginalized into prior_).
   int init_prior_frame_ = -1;
-  std::shared_ptr<const ceres::CostFunction> init_prior_;
+  std::shared_ptr<const ceres::CostFunction> init_prior_;       // velocity and biases
+  std::shared_ptr<const ceres::CostFunction> init_pose_prior_;  // gauge: position and yaw
 
   ImuSamples imu_buffer_;
   ImuSamples init_imu_;  // samples seen before initialization (gravity, gyro bias)

@@ -78,6 +78,7 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("max_position_jump_m", &max_position_jump_m);
   n.Get("min_features_for_tracking", &min_features_for_tracking);
   n.Get("max_bad_frames", &max_bad_frames);
+  n.Get("marginalization_prior", &marginalization_prior);
   if (n.Has("preintegration")) preintegration.Load(n.Child("preintegration"));
   n.CheckNoUnknownKeys();
   const std::string err = Check();
@@ -113,6 +114,7 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["max_position_jump_m"] = max_position_jump_m;
   n["min_features_for_tracking"] = min_features_for_tracking;
   n["max_bad_frames"] = max_bad_frames;
+  n["marginalization_prior"] = marginalization_prior;
   YAML::Node p;
   preintegration.Save(p);
   n["preintegration"] = p;

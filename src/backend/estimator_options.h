@@ -51,6 +51,7 @@ struct EstimatorOptions {
   double max_position_jump_m = 2.0;     // between consecutive frames
   int min_features_for_tracking = 6;    // features with depth in the newest frame
   int max_bad_frames = 5;               // consecutive frames below min_features before reset
+  bool marginalization_prior = true;     // false: old states are simply dropped (for comparison)
   imu::ImuPreintegrationOptions preintegration;
 
   std::string Check() const;

@@ -24,10 +24,22 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
   so.seed = 3;
   so.pixel_noise_sigma = 0.5;
   so.progress = false;
+  so.num_landmarks = 600;
   const sim::FeatureSequence seq = sim::SimulateFeatures(so);
+  double nf = 0;
+  for (const auto& f : seq.frames) nf += f.features.size();
+  std::cout << "features per frame: " << nf / seq.frames.size() << "\n";
   pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
   pipeline::SystemConfig config;
   config.estimator.mode = c.mode;
+  if (getenv("DKVINS_NO_PRIOR")) config.estimator.marginalization_prior = false;
+  if (getenv("DKVINS_ITERS")) config.estimator.max_iterations = atoi(getenv("DKVINS_ITERS"));
+  if (getenv("DKVINS_OUT")) {
+    pipeline::RunOptions ro2; ro2.deterministic = true; ro2.out_dir = getenv("DKVINS_OUT");
+    pipeline::FeatureFrameSource s2(seq.frames, seq.imu, seq.cameras, seq.noise);
+    pipeline::RunVio(s2, config, ro2);
+    WriteTumTrajectory(std::string(getenv("DKVINS_OUT")) + "/gt.tum", ToTrajectory(seq.gt));
+  }
   pipeline::RunOptions ro;
   ro.deterministic = true;
   pipeline::RunResult r = pipeline::RunVio(source, config, ro);
@@ -37,7 +49,10 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
   if (out) *out = r;
   std::cout << "mode " << backend::ToString(c.mode) << " " << sim::ToString(c.kind) << " " << c.duration
             << " s: ATE rmse " << ate.stats.rmse << " m over " << ate.stats.count << " poses, resets "
-            << r.stats["resets"] << "\n";
+            << r.stats["resets"] << ", estimator median ms "
+            << r.stats["timing"]["estimator_per_frame"]["median_ms"] << " (opt "
+            << r.stats["timing"]["optimization"]["median_ms"] << ", marg "
+            << r.stats["timing"]["marginalization"]["median_ms"] << ")\n";
   return ate.stats.rmse;
 }
 
