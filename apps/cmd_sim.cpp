@@ -32,7 +32,7 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
   c->add_flag("--no-bias", a->no_bias, "Zero IMU biases (no initial bias, no random walk)");
   c->add_flag("--no-gravity", a->no_gravity, "Accelerometer without gravity (tests only)");
   c->add_option("--blur", a->o.blur_exposure_ms, "Motion-blur exposure time in ms (0 = off)")->capture_default_str();
-  c->add_option("--blur-samples", a->o.blur_samples, "Sub-frames averaged for motion blur")->capture_default_str();
+  c->add_option("--blur-samples", a->o.blur_samples, "Sub-frames averaged for motion blur (0 = one per 2 ms)")->capture_default_str();
   c->add_flag("--low-light", a->o.low_light, "Dark, noisy images");
   c->add_flag("--exposure-changes", a->o.exposure_changes, "Smoothly varying image gain");
   c->add_option("--image-noise", a->o.image_noise_sigma, "Image noise sigma in grey levels")->capture_default_str();

@@ -1,5 +1,6 @@
 #include "sim/euroc_writer.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -48,13 +49,14 @@ double ImageGain(const SimOptions& o, double t) {
 
 void RenderFrame(const Renderer& renderer, const MotionModel& motion, const SE3& T_B_C, const SimOptions& o,
                  double t, std::vector<float>* image) {
-  if (o.blur_exposure_ms <= 0.0 || o.blur_samples <= 1) {
+  const int n = o.blur_samples > 0 ? o.blur_samples
+                                   : std::clamp(static_cast<int>(std::ceil(o.blur_exposure_ms / 2.0)), 3, 16);
+  if (o.blur_exposure_ms <= 0.0 || n <= 1) {
     renderer.Render(motion.State(t).T_W_B * T_B_C, image);
     return;
   }
   image->assign(static_cast<size_t>(renderer.width()) * renderer.height(), 0.0f);
   const double exposure = 1e-3 * o.blur_exposure_ms;
-  const int n = o.blur_samples;
   for (int j = 0; j < n; ++j) {
     const double tj = std::max(0.0, t + ((j + 0.5) / n - 0.5) * exposure);
     renderer.Accumulate(motion.State(tj).T_W_B * T_B_C, 1.0f / n, image);

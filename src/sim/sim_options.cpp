@@ -46,7 +46,7 @@ std::string SimOptions::Check() const {
   if (!finite_nonneg(image_noise_sigma)) return "image_noise_sigma must be >= 0";
   if (!finite_nonneg(blur_exposure_ms) || blur_exposure_ms >= 1000.0 / camera_rate_hz)
     return "blur exposure must be >= 0 and shorter than the frame period";
-  if (blur_samples < 1 || blur_samples > 64) return "blur_samples must be in [1, 64]";
+  if (blur_samples < 0 || blur_samples > 64) return "blur_samples must be in [0 (auto), 64]";
   if (png_compression < 0 || png_compression > 9) return "png_compression must be in [0, 9]";
   if (threads < 1 || threads > 64) return "threads must be in [1, 64]";
   if (!finite_pos(texel_size_m) || texel_size_m < 0.001) return "texel_size_m must be >= 0.001 m";

@@ -38,7 +38,7 @@ struct SimOptions {
   double camera_rate_hz = 20.0;
   double image_noise_sigma = 2.0;  // grey levels, 0 = none
   double blur_exposure_ms = 0.0;   // motion blur exposure time (0 = off), centred on the stamp
-  int blur_samples = 5;            // sub-frames averaged when blurring
+  int blur_samples = 0;            // sub-frames averaged when blurring; 0 = one per 2 ms (3..16)
   bool exposure_changes = false;   // smoothly varying gain over time
   bool low_light = false;          // dark, noisy images
   int png_compression = 1;         // 0..9
