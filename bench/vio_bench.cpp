@@ -78,6 +78,7 @@ struct Settings {
   bool deterministic = false;
   bool in_process = false;
   bool verbose = false;
+  bool prepare_only = false;
   std::string json_out, markdown_out, save_dir;
   std::string data_dir = std::string(DKVINS_SOURCE_DIR) + "/build/bench_data";
   std::string shared_dir;
@@ -380,8 +381,9 @@ std::vector<Row> Summarize(const BenchCase& c, const std::vector<json>& runs, js
   std::vector<Row> rows;
   if (ok == 0) {
     Row row;
-    row.error = true;
-    row.cells = {c.name, "-", "-", "ERROR: " + err};
+    const bool skipped = runs.size() == 1 && runs.front().value("skipped", false);
+    row.error = !skipped;
+    row.cells = {c.name, "-", "-", (skipped ? "SKIPPED: " : "ERROR: ") + err};
     row.cells.resize(kHeader.size(), "-");
     j["error"] = err;
     return {row};
@@ -507,7 +509,7 @@ int Main(int argc, char** argv) {
   app.add_option("--cases", s.cases, "comma-separated cases or sequences (default: all)");
   app.add_option("--duration", s.duration, "simulated seconds")->capture_default_str();
   app.add_option("--seed", s.seed, "simulation seed")->capture_default_str();
-  app.add_option("--repeat", s.repeat, "runs per case (medians are reported)")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--repeat", s.repeat, "runs per case (medians are reported)")->capture_default_str()->check(CLI::Range(1, 1000));
   app.add_flag("--deterministic", s.deterministic, "single-threaded, iteration-bounded runs");
   app.add_option("--json", s.json_out, "write all results as JSON");
   app.add_option("--markdown", s.markdown_out, "write the table as Markdown");
@@ -518,6 +520,7 @@ int Main(int argc, char** argv) {
   app.add_option("--save", s.save_dir, "keep each run's trajectory.tum/keyframes.tum/stats.json under this folder");
   app.add_flag("--in-process", s.in_process, "run all cases in this process (peak memory is then cumulative)");
   app.add_flag("--verbose", s.verbose, "show the runs' logs");
+  app.add_flag("--prepare", s.prepare_only, "only simulate the missing sequences of the selected cases, then exit");
   app.add_option("--child-case", s.child_case)->group("");
   app.add_option("--child-out", s.child_out)->group("");
   CLI11_PARSE(app, argc, argv);
@@ -525,6 +528,11 @@ int Main(int argc, char** argv) {
   if (!(s.duration > 0)) throw ConfigError("--duration must be > 0");
 
   const auto cases = SelectCases(s);
+  if (s.prepare_only) {
+    for (const auto& c : cases)
+      if (c.simulated) EnsureSimSequence(s, c.sequence);
+    return 0;
+  }
   std::vector<Row> rows;
   json all = json::object();
   std::string command = "dkvins_bench_vio";
@@ -544,7 +552,9 @@ int Main(int argc, char** argv) {
         runs.push_back(ErrorResult(c.name, e.what()));
       }
     } else if (!fs::exists(c.dataset)) {
-      runs.push_back(ErrorResult(c.name, "absent: " + c.dataset));
+      json r = ErrorResult(c.name, "absent: " + c.dataset);
+      r["skipped"] = true;
+      runs.push_back(r);
     }
     const bool skip = !runs.empty();  // no data
     for (int rep = 0; !skip && rep < s.repeat; ++rep) {
@@ -580,10 +590,12 @@ int Main(int argc, char** argv) {
   std::cout << "\n" << table;
   const std::string note = fmt::format(
       "{} run(s) per case, medians; {}; {}; ATE: SE3-aligned RMSE; ms/frame: total_per_frame (tracking + "
-      "estimator); RTF = sequence duration / wall time; peak memory per case (child process ru_maxrss){}. "
+      "estimator); RTF = sequence duration / wall time; {}. "
       "Machine: {}. Timings are noisy on a shared machine.",
       s.repeat, s.deterministic ? "deterministic" : "threaded", fmt::format("simulated {:g} s, seed {}", s.duration, s.seed),
-      s.in_process ? " -- in-process, so cumulative" : "", MachineNote());
+      s.in_process ? "peak memory: ru_maxrss of this one process (cumulative over the cases so far)"
+                   : "peak memory: ru_maxrss of a child process running that case alone",
+      MachineNote());
   std::cout << "\n" << note << "\n" << fmt::format("{} target miss(es), {} case error(s)\n", misses, errors);
   all["note"] = note;
   if (!s.json_out.empty()) {
