@@ -273,7 +273,12 @@ void Estimator::RefinePoseByPnP(int frame) {
   cv::cv2eigen(R, Re);
   cv::cv2eigen(tvec, te);
   const SE3 T_W_C(Re.transpose(), -Re.transpose() * te);
-  PoseToBlock(T_W_C * PoseFromBlock(ext_[0]).Inverse(), frames_[frame].pose);
+  const SE3 T_pnp = T_W_C * PoseFromBlock(ext_[0]).Inverse();
+  // A PnP pose far from the motion prediction is more likely a RANSAC failure than real motion.
+  const SE3 T_pred = PoseFromBlock(frames_[frame].pose);
+  const Vec6 d = T_pnp.Minus(T_pred);
+  if (inliers.size() < pts.size() / 2 || d.head<3>().norm() > 0.3 || d.tail<3>().norm() > 0.35) return;
+  PoseToBlock(T_pnp, frames_[frame].pose);
 }
 
 void Estimator::BuildResiduals(std::vector<Residual>* out) {
