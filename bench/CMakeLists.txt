@@ -18,3 +18,18 @@ if(benchmark_FOUND)
 else()
   message(STATUS "dkvins: Google Benchmark not found, dkvins_bench_preintegration skipped")
 endif()
+
+# Smoke tests of the benchmark's plumbing (argument errors, one short real-data case end to end).
+# They check that it runs and evaluates, never its timings.
+if(DKVINS_BUILD_TESTS)
+  add_test(NAME bench_vio_unknown_case COMMAND dkvins_bench_vio --cases no_such_case)
+  set_tests_properties(bench_vio_unknown_case PROPERTIES WILL_FAIL TRUE LABELS bench)
+  add_test(NAME bench_vio_eqvio_smoke
+           COMMAND dkvins_bench_vio --cases eqvio_mono_imu --repeat 1 --deterministic
+                   --json ${PROJECT_BINARY_DIR}/bench_vio_smoke.json)
+  set_tests_properties(bench_vio_eqvio_smoke PROPERTIES
+                       PASS_REGULAR_EXPRESSION "eqvio_mono_imu +ASL original[^\n]+\n[^\n]*vicon2gt[^\n]*\n(.|\n)* 0 case error"
+                       FAIL_REGULAR_EXPRESSION "n/a|ERROR"
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: absent"
+                       LABELS bench TIMEOUT 300)
+endif()

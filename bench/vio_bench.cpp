@@ -24,6 +24,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -330,6 +331,10 @@ json RunCaseInChild(const Settings& s, const BenchCase& c, int rep) {
   else fs::remove(log);
   fs::remove(out);
   r["peak_memory_mib"] = ru.ru_maxrss / 1024.0;  // Linux: KiB
+  // CPU time of the whole child (loading, tracking, estimator, evaluation) per frame: less
+  // sensitive to other processes on the machine than the wall-clock stage times.
+  const double cpu_s = ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  if (r.value("ok", false) && r["frames"].get<int>() > 0) r["cpu_ms_per_frame"] = 1000.0 * cpu_s / r["frames"].get<int>();
   return r;
 }
 
@@ -360,7 +365,7 @@ struct Row {
 };
 
 const std::vector<std::string> kHeader = {"case",          "ground truth",    "frames", "ATE rmse [cm]", "ATE target",
-                                          "ms/frame med",  "ms/frame p99",    "speed target", "RTF",
+                                          "ms/frame med",  "ms/frame p99",    "speed target", "CPU ms/frame", "RTF",
                                           "peak [MiB]",    "mem target",      "resets", "KFs",
                                           "GT max dist from start [m]"};
 
@@ -390,9 +395,11 @@ std::vector<Row> Summarize(const BenchCase& c, const std::vector<json>& runs, js
   }
   const double ms_med = MedianOf(runs, "ms_median"), ms_p99 = MedianOf(runs, "ms_p99");
   const double rtf = MedianOf(runs, "real_time_factor"), mem = MedianOf(runs, "peak_memory_mib");
+  const double cpu_ms = MedianOf(runs, "cpu_ms_per_frame");
   const double resets = MedianOf(runs, "resets"), kfs = MedianOf(runs, "keyframes"), frames = MedianOf(runs, "frames");
   const bool mem_pass = mem * kMiB / 1e6 <= kMemoryTargetMB;
   j["median"] = {{"ms_median", ms_med}, {"ms_p99", ms_p99}, {"real_time_factor", rtf}, {"peak_memory_mib", mem},
+                 {"cpu_ms_per_frame", std::isnan(cpu_ms) ? json(nullptr) : json(cpu_ms)},
                  {"resets", resets}, {"keyframes", kfs}, {"frames", frames}};
   j["targets"] = {{"ate_m", c.ate_target_m}, {"ms_median", c.ms_target}, {"memory_mb", kMemoryTargetMB}};
   j["verdict"] = json::object();
@@ -437,6 +444,7 @@ std::vector<Row> Summarize(const BenchCase& c, const std::vector<json>& runs, js
                  fmt::format("{:.2f}", ms_med),
                  fmt::format("{:.2f}", ms_p99),
                  speed,
+                 std::isnan(cpu_ms) ? "n/a" : fmt::format("{:.2f}", cpu_ms),
                  fmt::format("{:.2f}", rtf),
                  fmt::format("{:.1f}", mem),
                  fmt::format("<= {:.0f} MB {}", kMemoryTargetMB, Verdict(mem_pass)),
@@ -485,6 +493,26 @@ std::string MachineNote() {
   std::string load = "?";
   if (std::ifstream f("/proc/loadavg"); f) std::getline(f, load);
   return fmt::format("{} hardware threads, load average {}", std::max(1L, ::sysconf(_SC_NPROCESSORS_ONLN)), load);
+}
+
+// The source revision (at run time; the binary may be older than uncommitted edits in src/).
+std::string SourceRevision() {
+  const auto run = [](const std::string& cmd) {
+    std::string out;
+    if (FILE* p = ::popen(cmd.c_str(), "r")) {
+      char buf[256];
+      while (std::fgets(buf, sizeof buf, p)) out += buf;
+      ::pclose(p);
+    }
+    while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+    return out;
+  };
+  const std::string dir = DKVINS_SOURCE_DIR;
+  std::string rev = run("git -C '" + dir + "' rev-parse --short HEAD 2>/dev/null");
+  if (rev.empty()) return "unknown";
+  if (!run("git -C '" + dir + "' status --porcelain -- src apps configs 2>/dev/null").empty())
+    rev += " + uncommitted changes in src/apps/configs";
+  return rev;
 }
 
 int RunChild(const Settings& s) {
@@ -541,6 +569,8 @@ int Main(int argc, char** argv) {
   all["settings"] = {{"duration_s", s.duration}, {"seed", s.seed}, {"repeat", s.repeat},
                      {"deterministic", s.deterministic}, {"in_process", s.in_process}};
   all["machine"] = MachineNote();
+  const std::string revision = SourceRevision();
+  all["revision"] = revision;
   all["cases"] = json::array();
   int errors = 0, misses = 0;
   for (const auto& c : cases) {
@@ -590,12 +620,13 @@ int Main(int argc, char** argv) {
   std::cout << "\n" << table;
   const std::string note = fmt::format(
       "{} run(s) per case, medians; {}; {}; ATE: SE3-aligned RMSE; ms/frame: total_per_frame (tracking + "
-      "estimator); RTF = sequence duration / wall time; {}. "
-      "Machine: {}. Timings are noisy on a shared machine.",
+      "estimator, wall clock); CPU ms/frame: user+system CPU time of the case's child process / frames (all "
+      "threads, loading included); RTF = sequence duration / wall time; {}. "
+      "Source: {}. Machine: {}. Timings are noisy on a shared machine.",
       s.repeat, s.deterministic ? "deterministic" : "threaded", fmt::format("simulated {:g} s, seed {}", s.duration, s.seed),
       s.in_process ? "peak memory: ru_maxrss of this one process (cumulative over the cases so far)"
                    : "peak memory: ru_maxrss of a child process running that case alone",
-      MachineNote());
+      revision, MachineNote());
   std::cout << "\n" << note << "\n" << fmt::format("{} target miss(es), {} case error(s)\n", misses, errors);
   all["note"] = note;
   if (!s.json_out.empty()) {
