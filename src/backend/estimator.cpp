@@ -16,7 +16,7 @@
 #include "backend/pose_prior_factor.h"
 #include "backend/reprojection_factors.h"
 #include "backend/speed_bias_prior_factor.h"
-#include "backend/zero_velocity_factor.h"
+#include "backend/stationary_factors.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "imu/imu_interval.h"
@@ -52,6 +52,8 @@ Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCa
   noise.focal_px = options_.focal_px;
   noise.sigma_px = options_.pixel_sigma;
   sqrt_info_ = noise.SqrtInformation();
+  imu_noise_.accel_noise_density *= options_.accel_noise_scale;
+  imu_noise_.gyro_noise_density *= options_.gyro_noise_scale;
   for (int c = 0; c < 2; ++c) PoseToBlock(cameras_[std::min<size_t>(c, cameras_.size() - 1)].T_B_C, ext_[c]);
   frames_.resize(options_.window_size + 1);
 }
@@ -156,8 +158,10 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
 
   if (k > 0) {
     int n = 0;
-    const double moved = features_.MeanParallax(k - 1, k, &n) * options_.focal_px;
+    const double moved = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
     cur.is_static = n >= 10 && moved < options_.static_parallax_px;
+    stats_.static_frames += cur.is_static;
+    spdlog::debug("frame {}: median parallax {:.3f} px over {} tracks{}", frame.t, moved, n, cur.is_static ? " (static)" : "");
   }
   // Keyframe decision (VINS-style): the second-newest frame stays a keyframe if it moved
   // enough relative to the frame before it, or if tracking got thin.
@@ -165,8 +169,10 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   if (k >= 2) {
     int n = 0;
     const double parallax = features_.MeanParallax(k - 2, k - 1, &n) * options_.focal_px;
+    // A keyframe at least every max_keyframe_interval_s keeps IMU intervals short at rest.
+    const double span_s = ToSeconds(frames_[k - 1].t - frames_[k - 2].t);
     marginalize_old_ = tracked < options_.keyframe_min_tracked || n < options_.keyframe_min_tracked ||
-                       parallax >= options_.keyframe_parallax_px;
+                       parallax >= options_.keyframe_parallax_px || span_s > options_.max_keyframe_interval_s;
   }
 
   if (!initialized_) {
@@ -199,6 +205,14 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   if (count_ == options_.window_size + 1) SlideWindow(marginalize_old_);
   last_residuals_.clear();
   RemoveOutliers();
+  if (spdlog::should_log(spdlog::level::debug)) {
+    const imu::NavState st = StateOf(count_ - 1);
+    int with_depth = 0;
+    for (const auto& [id, t] : features_.tracks()) with_depth += t.HasDepth();
+    spdlog::debug("frame {}: p {:.4f} {:.4f} {:.4f} |v| {:.4f} bg {:.4f} ba {:.4f} window {} depth {} marg_old {}",
+                  frame.t, st.T_W_B.t().x(), st.T_W_B.t().y(), st.T_W_B.t().z(), st.v_W.norm(), st.bg.norm(),
+                  st.ba.norm(), count_, with_depth, marginalize_old_);
+  }
 }
 
 bool Estimator::TryInitialize() {
@@ -208,7 +222,8 @@ bool Estimator::TryInitialize() {
     s = *restart_state_;
     stats_.init_method = "restart from the last good state";
   } else if (UsesImu(options_.mode)) {
-    if (init_imu_.size() < 10) return false;  // need ~50 ms of IMU for gravity
+    // Need ~50 ms of IMU for gravity, and a second frame to see whether the images move.
+    if (init_imu_.size() < 10 || k < 1) return false;
     Vec3 acc = Vec3::Zero(), gyr = Vec3::Zero();
     for (const auto& m : init_imu_) acc += m.accel, gyr += m.gyro;
     acc /= init_imu_.size();
@@ -217,7 +232,11 @@ bool Estimator::TryInitialize() {
     for (const auto& m : init_imu_) acc_var += (m.accel - acc).squaredNorm(), gyr_var += (m.gyro - gyr).squaredNorm();
     acc_var /= init_imu_.size();
     gyr_var /= init_imu_.size();
-    const bool is_static = std::sqrt(acc_var) < 0.25 && std::abs(acc.norm() - 9.81) < 0.3 && gyr.norm() < 0.1;
+    // At rest: the images do not move, the mean specific force is gravity, and the gyro reads
+    // only its bias. Rotor vibration makes the accelerometer noisy, so its spread is only
+    // bounded loosely.
+    const bool is_static = frames_[k].is_static && std::sqrt(acc_var) < 2.0 &&
+                           std::abs(acc.norm() - 9.81) < 0.3 && gyr.norm() < 0.15;
     s.T_W_B = SE3(GravityAlignedRotation(acc), Vec3::Zero());
     if (is_static) {
       s.bg = gyr;  // at rest the gyro reads its bias
@@ -299,8 +318,16 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
     }
     if (options_.zero_velocity_update)
       for (int k = 1; k < count_; ++k)
-        if (frames_[k].is_static)
+        if (frames_[k].is_static) {
           out->push_back({std::make_shared<ZeroVelocityFactor>(options_.zero_velocity_sigma), nullptr, {frames_[k].sb}});
+          // Frames k-1 and k (possibly far apart in time after merges) see the same image:
+          // the platform did not move between them.
+          int n = 0;
+          const double parallax = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
+          if (n >= 10 && parallax < options_.static_parallax_px)
+            out->push_back({std::make_shared<ZeroMotionFactor>(options_.zero_motion_sigma_m, options_.zero_motion_sigma_rad),
+                            nullptr, {frames_[k - 1].pose, frames_[k].pose}});
+        }
   }
   for (auto& [id, t] : features_.tracks()) {
     if (!t.HasDepth()) continue;

@@ -36,6 +36,7 @@ struct EstimatorStats {
   std::vector<std::string> reset_reasons;
   std::vector<double> preintegration_ms, optimization_ms, marginalization_ms;
   int ceres_iterations = 0;
+  int static_frames = 0;              // frames detected as stationary (zero-velocity factor)
 };
 
 class Estimator {

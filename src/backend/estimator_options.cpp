@@ -26,18 +26,21 @@ std::string EstimatorOptions::Check() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0; };
   if (window_size < 3 || window_size > 50) return "window_size must be in [3, 50]";
   if (!pos(keyframe_parallax_px)) return "keyframe_parallax_px must be positive";
+  if (!pos(max_keyframe_interval_s)) return "max_keyframe_interval_s must be positive";
   if (!pos(focal_px) || !pos(pixel_sigma) || !pos(robust_loss_px)) return "focal_px, pixel_sigma, robust_loss_px must be positive";
   if (max_iterations < 1) return "max_iterations must be >= 1";
   if (!pos(max_solver_time_s)) return "max_solver_time_s must be positive";
   if (num_threads < 1) return "num_threads must be >= 1";
   if (!pos(min_depth_m) || !(max_depth_m > min_depth_m)) return "need 0 < min_depth_m < max_depth_m";
   if (!pos(outlier_threshold_px)) return "outlier_threshold_px must be positive";
+  if (!pos(zero_motion_sigma_m) || !pos(zero_motion_sigma_rad)) return "zero_motion_sigma_* must be positive";
   if (!pos(zero_velocity_sigma) || !pos(static_parallax_px)) return "zero_velocity_sigma, static_parallax_px must be positive";
   if (!pos(max_speed_mps) || !pos(max_accel_bias) || !pos(max_gyro_bias) || !pos(max_position_jump_m))
     return "failure thresholds must be positive";
   if (!pos(init_velocity_sigma_static) || !pos(init_velocity_sigma_moving) || !pos(init_gyro_bias_sigma) ||
       !pos(init_accel_bias_sigma))
     return "init_*_sigma must be positive";
+  if (!pos(accel_noise_scale) || !pos(gyro_noise_scale)) return "accel_noise_scale, gyro_noise_scale must be positive";
   if (min_observations < 2) return "min_observations must be >= 2";
   return preintegration.Check();
 }
@@ -54,6 +57,7 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("window_size", &window_size);
   n.Get("keyframe_parallax_px", &keyframe_parallax_px);
   n.Get("keyframe_min_tracked", &keyframe_min_tracked);
+  n.Get("max_keyframe_interval_s", &max_keyframe_interval_s);
   n.Get("focal_px", &focal_px);
   n.Get("pixel_sigma", &pixel_sigma);
   n.Get("robust_loss_px", &robust_loss_px);
@@ -68,6 +72,8 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("zero_velocity_update", &zero_velocity_update);
   n.Get("static_parallax_px", &static_parallax_px);
   n.Get("zero_velocity_sigma", &zero_velocity_sigma);
+  n.Get("zero_motion_sigma_m", &zero_motion_sigma_m);
+  n.Get("zero_motion_sigma_rad", &zero_motion_sigma_rad);
   n.Get("init_velocity_sigma_static", &init_velocity_sigma_static);
   n.Get("init_velocity_sigma_moving", &init_velocity_sigma_moving);
   n.Get("init_gyro_bias_sigma", &init_gyro_bias_sigma);
@@ -78,6 +84,8 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("max_position_jump_m", &max_position_jump_m);
   n.Get("min_features_for_tracking", &min_features_for_tracking);
   n.Get("max_bad_frames", &max_bad_frames);
+  n.Get("accel_noise_scale", &accel_noise_scale);
+  n.Get("gyro_noise_scale", &gyro_noise_scale);
   n.Get("marginalization_prior", &marginalization_prior);
   if (n.Has("preintegration")) preintegration.Load(n.Child("preintegration"));
   n.CheckNoUnknownKeys();
@@ -90,6 +98,7 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["window_size"] = window_size;
   n["keyframe_parallax_px"] = keyframe_parallax_px;
   n["keyframe_min_tracked"] = keyframe_min_tracked;
+  n["max_keyframe_interval_s"] = max_keyframe_interval_s;
   n["focal_px"] = focal_px;
   n["pixel_sigma"] = pixel_sigma;
   n["robust_loss_px"] = robust_loss_px;
@@ -104,6 +113,8 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["zero_velocity_update"] = zero_velocity_update;
   n["static_parallax_px"] = static_parallax_px;
   n["zero_velocity_sigma"] = zero_velocity_sigma;
+  n["zero_motion_sigma_m"] = zero_motion_sigma_m;
+  n["zero_motion_sigma_rad"] = zero_motion_sigma_rad;
   n["init_velocity_sigma_static"] = init_velocity_sigma_static;
   n["init_velocity_sigma_moving"] = init_velocity_sigma_moving;
   n["init_gyro_bias_sigma"] = init_gyro_bias_sigma;
@@ -114,6 +125,8 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["max_position_jump_m"] = max_position_jump_m;
   n["min_features_for_tracking"] = min_features_for_tracking;
   n["max_bad_frames"] = max_bad_frames;
+  n["accel_noise_scale"] = accel_noise_scale;
+  n["gyro_noise_scale"] = gyro_noise_scale;
   n["marginalization_prior"] = marginalization_prior;
   YAML::Node p;
   preintegration.Save(p);

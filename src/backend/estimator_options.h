@@ -22,6 +22,7 @@ struct EstimatorOptions {
   // few tracked features.
   double keyframe_parallax_px = 10.0;
   int keyframe_min_tracked = 20;
+  double max_keyframe_interval_s = 0.5;
   double focal_px = 460.0;              // scales normalized residuals and thresholds to pixels
   double pixel_sigma = 1.5;
   double robust_loss_px = 1.0;          // Cauchy scale, in sigma units of the whitened residual
@@ -35,10 +36,12 @@ struct EstimatorOptions {
   double max_depth_m = 50.0;
   int min_observations = 2;             // observations (left + right) for a feature to enter
   double outlier_threshold_px = 3.0;    // removed after each solve
-  // Stationary frames (mean feature motion below this) get a zero-velocity factor.
+  // Stationary frames (median feature motion below this) get a zero-velocity factor.
   bool zero_velocity_update = true;
-  double static_parallax_px = 0.3;
+  double static_parallax_px = 0.5;
   double zero_velocity_sigma = 0.005;   // m/s
+  double zero_motion_sigma_m = 0.002;   // position change over a stationary interval
+  double zero_motion_sigma_rad = 0.002; // rotation change over a stationary interval
   // Prior on the first state's velocity and biases (sigmas); velocity: static / moving start.
   double init_velocity_sigma_static = 0.05;   // m/s
   double init_velocity_sigma_moving = 5.0;    // m/s
@@ -51,6 +54,10 @@ struct EstimatorOptions {
   double max_position_jump_m = 2.0;     // between consecutive frames
   int min_features_for_tracking = 6;    // features with depth in the newest frame
   int max_bad_frames = 5;               // consecutive frames below min_features before reset
+  // The dataset's IMU noise densities are multiplied by these (real platforms vibrate far
+  // above the datasheet white noise; VINS-type systems inflate them similarly).
+  double accel_noise_scale = 1.0;
+  double gyro_noise_scale = 1.0;
   bool marginalization_prior = true;     // false: old states are simply dropped (for comparison)
   imu::ImuPreintegrationOptions preintegration;
 

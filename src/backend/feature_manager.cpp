@@ -1,6 +1,7 @@
 #include "backend/feature_manager.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 namespace dkvins::backend {
@@ -23,6 +24,29 @@ int FeatureManager::AddFrame(int frame, const FeatureFrame& ff) {
     }
   }
   return tracked;
+}
+
+namespace {
+std::vector<double> Parallaxes(const std::map<FeatureId, FeatureTrack>& tracks, int a, int b) {
+  std::vector<double> out;
+  for (const auto& [id, t] : tracks) {
+    const FeatureObservation *oa = nullptr, *ob = nullptr;
+    for (const auto& o : t.obs) {
+      if (o.frame == a) oa = &o;
+      if (o.frame == b) ob = &o;
+    }
+    if (oa && ob) out.push_back((oa->xy0 - ob->xy0).norm());
+  }
+  return out;
+}
+}  // namespace
+
+double FeatureManager::MedianParallax(int a, int b, int* count) const {
+  std::vector<double> p = Parallaxes(tracks_, a, b);
+  if (count) *count = static_cast<int>(p.size());
+  if (p.empty()) return 0.0;
+  std::nth_element(p.begin(), p.begin() + p.size() / 2, p.end());
+  return p[p.size() / 2];
 }
 
 double FeatureManager::MeanParallax(int a, int b, int* count) const {

@@ -39,6 +39,8 @@ class FeatureManager {
   // Mean parallax (normalized units) between frames a and b over features seen in both,
   // and how many such features there are.
   double MeanParallax(int a, int b, int* count) const;
+  // Median of the same per-feature parallaxes (robust to a few bad tracks).
+  double MedianParallax(int a, int b, int* count) const;
 
   // Triangulates features without depth from all their left (and right) observations.
   // Accepts a depth only if the rays subtend enough angle (min_angle_rad) and it lies

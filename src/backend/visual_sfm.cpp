@@ -234,9 +234,17 @@ bool Sfm::Register(int i, int guess_from, std::string* why) {
   cv::eigen2cv(poses_[guess_from].R, R);
   cv::Rodrigues(R, rvec);
   cv::eigen2cv(poses_[guess_from].t, tvec);
+  // RANSAC with EPnP minimal solutions, then an iterative refinement on the inliers.
   std::vector<int> inliers;
-  const bool ok = cv::solvePnPRansac(pts, obs, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, true, 100,
-                                     o_.pnp_ransac_threshold_px / o_.focal_px, 0.99, inliers, cv::SOLVEPNP_ITERATIVE);
+  const cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+  bool ok = cv::solvePnPRansac(pts, obs, K, cv::Mat(), rvec, tvec, false, 200, o_.pnp_ransac_threshold_px / o_.focal_px,
+                               0.999, inliers, cv::SOLVEPNP_EPNP);
+  if (ok && static_cast<int>(inliers.size()) >= o_.min_pnp_points) {
+    std::vector<cv::Point3d> ip;
+    std::vector<cv::Point2d> io;
+    for (int k : inliers) ip.push_back(pts[k]), io.push_back(obs[k]);
+    ok = cv::solvePnP(ip, io, K, cv::Mat(), rvec, tvec, true, cv::SOLVEPNP_ITERATIVE);
+  }
   if (!ok || static_cast<int>(inliers.size()) < o_.min_pnp_points) {
     *why = "PnP failed for frame " + std::to_string(i) + " (" + std::to_string(inliers.size()) + " inliers of " +
            std::to_string(pts.size()) + ")";
@@ -274,6 +282,19 @@ struct SfmReprojectionCost {
   double f_;
 };
 
+// Soft scale gauge: |p_c0_C| = 1 for the newest camera (p = -R^T t), weighted strongly.
+struct SfmScaleCost {
+  explicit SfmScaleCost(double w) : w_(w) {}
+  template <typename T>
+  bool operator()(const T* q, const T* t, T* r) const {
+    Eigen::Map<const Eigen::Quaternion<T>> qq(q);
+    Eigen::Map<const Eigen::Matrix<T, 3, 1>> tt(t);
+    r[0] = T(w_) * ((qq.conjugate() * tt).norm() - T(1.0));
+    return true;
+  }
+  double w_;
+};
+
 bool Sfm::BundleAdjust(std::string* why, SfmResult* res) {
   const int n = static_cast<int>(frames_.size());
   const int l = res->reference_frame;
@@ -291,16 +312,23 @@ bool Sfm::BundleAdjust(std::string* why, SfmResult* res) {
   }
   problem.SetParameterBlockConstant(q[l].data());
   problem.SetParameterBlockConstant(t[l].data());
-  problem.SetParameterBlockConstant(t[n - 1].data());  // scale gauge
-  int nobs = 0;
+  // Gauge: frame l fixed; the scale by |p_c0_CN| = 1 (fixing all of N's translation would
+  // freeze the two-view translation direction and bias the solution).
+  const double t_norm = t[n - 1].norm();
+  if (!(t_norm > 0)) {
+    *why = "zero baseline to the newest frame";
+    return false;
+  }
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SfmScaleCost, 1, 4, 3>(new SfmScaleCost(1e3 * o_.focal_px)),
+                           nullptr, q[n - 1].data(), t[n - 1].data());
+  auto* loss = new ceres::HuberLoss(o_.huber_px);  // owned by the problem (shared)
   for (auto& [id, p] : points_)
     for (int i = 0; i < n; ++i) {
       auto it = frames_[i].find(id);
       if (it == frames_[i].end()) continue;
       auto* cost = new ceres::AutoDiffCostFunction<SfmReprojectionCost, 2, 4, 3, 3>(
           new SfmReprojectionCost(it->second, o_.focal_px));
-      problem.AddResidualBlock(cost, new ceres::HuberLoss(o_.huber_px), q[i].data(), t[i].data(), p.data());
-      ++nobs;
+      problem.AddResidualBlock(cost, loss, q[i].data(), t[i].data(), p.data());
     }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -313,9 +341,15 @@ bool Sfm::BundleAdjust(std::string* why, SfmResult* res) {
     *why = "bundle adjustment failed: " + summary.message;
     return false;
   }
+  const double scale = (Quat(q[n - 1]).conjugate() * t[n - 1]).norm();  // ~1 by the gauge; made exact
+  if (!(scale > 1e-9) || !std::isfinite(scale)) {
+    *why = "bundle adjustment collapsed the baseline";
+    return false;
+  }
+  for (auto& [id, p] : points_) p /= scale;
   for (int i = 0; i < n; ++i) {
     poses_[i].R = Quat(q[i]).normalized().toRotationMatrix();
-    poses_[i].t = t[i];
+    poses_[i].t = t[i] / scale;
     if (!poses_[i].R.allFinite() || !t[i].allFinite()) {
       *why = "bundle adjustment gave a non-finite pose";
       return false;

@@ -32,7 +32,7 @@ struct SfmOptions {
   double min_rotation_compensated_parallax_px = 10.0;  // mean, over the essential inliers
   double ransac_threshold_px = 1.0;     // essential matrix RANSAC
   int min_essential_inliers = 20;
-  double pnp_ransac_threshold_px = 2.0;
+  double pnp_ransac_threshold_px = 3.0;
   int min_pnp_points = 12;
   double min_triangulation_angle_deg = 1.0;
   int ba_max_iterations = 50;

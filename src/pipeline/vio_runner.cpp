@@ -171,6 +171,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   j["initializations"] = st.initializations;
   j["init_method"] = st.init_method;
   j["ceres_iterations"] = st.ceres_iterations;
+  j["static_frames"] = st.static_frames;
   j["timing"] = {{"tracking", ToJson(Summarize(tracking_ms))},
                  {"preintegration", ToJson(Summarize(st.preintegration_ms))},
                  {"optimization", ToJson(Summarize(st.optimization_ms))},
