@@ -37,7 +37,7 @@ struct MonoInitOptions {
   // Estimate the accelerometer bias in the refinement step (VI ORB-SLAM style) with a zero-mean
   // prior of this sigma; otherwise it is assumed zero (VINS-Mono).
   bool estimate_accel_bias = true;
-  double accel_bias_prior_sigma = 0.1;  // m/s^2
+  double accel_bias_prior_sigma = 0.05; // m/s^2 (0.03..0.2 tried on the simulator: 0.05 balances scale and tilt)
   double alignment_row_sigma = 1e-3;    // nominal noise of the alignment rows (m, m/s), weighs the prior
 
   std::string Check() const;  // "" when valid
