@@ -10,7 +10,10 @@
 //  (c) gravity refinement on the sphere |g| = 9.81: g = |g| g_hat + B w with B a tangent basis
 //      at g_hat, re-solve (v, w, s), re-normalize, a few times;
 //  (d) checks: s > 0, ||g_b| - 9.81| small, residual RMS small, plausible gyro bias.
-// The accelerometer bias is not estimated (assumed zero, as in VINS-Mono).
+// Accelerometer bias: by default estimated in (c) to first order (J_p_ba, J_v_ba) under a
+// zero-mean prior (VI ORB-SLAM style); estimate_accel_bias = false assumes zero (VINS-Mono).
+// Window: ~10 frames spanning >= ~2 s (e.g. keyframes 0.25 s apart); with 0.15 s spacing
+// (1.35 s) the scale error on the simulator reaches 5-15 %.
 #pragma once
 #include <map>
 #include <memory>
