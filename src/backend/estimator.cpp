@@ -8,10 +8,12 @@
 #include <unordered_set>
 
 #include <ceres/ceres.h>
+#include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
 #include "backend/imu_factor.h"
+#include "backend/mono_initializer.h"
 #include "backend/parameter_blocks.h"
 #include "backend/pose_prior_factor.h"
 #include "backend/reprojection_factors.h"
@@ -177,6 +179,11 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
 
   if (!initialized_) {
     if (!TryInitialize()) {
+      if (dynamic_init_pending_) {
+        // Mono+IMU moving start: keep a window of keyframes for structure from motion.
+        if (count_ == options_.window_size + 1) SlideWindow(marginalize_old_);
+        return;
+      }
       // Keep only the newest frame until initialization succeeds.
       if (count_ > 1) {
         frames_[0] = frames_[count_ - 1];
@@ -235,12 +242,15 @@ bool Estimator::TryInitialize() {
     // At rest: the images do not move, the mean specific force is gravity, and the gyro reads
     // only its bias. Rotor vibration makes the accelerometer noisy, so its spread is only
     // bounded loosely.
-    const bool is_static = frames_[k].is_static && std::sqrt(acc_var) < 2.0 &&
-                           std::abs(acc.norm() - 9.81) < 0.3 && gyr.norm() < 0.15;
+    // Either the images confirm it, or the accelerometer is quiet enough on its own.
+    const bool imu_at_rest = std::sqrt(acc_var) < 2.0 && std::abs(acc.norm() - 9.81) < 0.3 && gyr.norm() < 0.15;
+    const bool is_static = imu_at_rest && (frames_[k].is_static || std::sqrt(acc_var) < 0.1);
     s.T_W_B = SE3(GravityAlignedRotation(acc), Vec3::Zero());
     if (is_static) {
       s.bg = gyr;  // at rest the gyro reads its bias
       stats_.init_method = "static: gravity and gyro bias from " + std::to_string(init_imu_.size()) + " IMU samples";
+    } else if (options_.mode == SensorMode::kMonoImu) {
+      return TryInitializeMonoDynamic();
     } else {
       stats_.init_method = "moving start: gravity direction from the mean accelerometer, refined by the optimization";
     }
@@ -263,6 +273,48 @@ bool Estimator::TryInitialize() {
   initialized_ = true;
   ++stats_.initializations;
   spdlog::info("estimator: initialized at t={} ({})", frames_[k].t, stats_.init_method);
+  return true;
+}
+
+// Vision-only SfM over the window, then visual-inertial alignment for scale, gravity,
+// velocities and gyro bias (see mono_initializer.h); the sliding window refines the rest.
+bool Estimator::TryInitializeMonoDynamic() {
+  dynamic_init_pending_ = true;
+  if (count_ < options_.window_size + 1) return false;
+  if (ToSeconds(frames_[count_ - 1].t - frames_[0].t) < 1.0) return false;
+  std::vector<std::shared_ptr<imu::Preintegration>> pres(count_);
+  for (int k = 1; k < count_; ++k) {
+    if (!frames_[k].pre) return false;
+    pres[k] = frames_[k].pre;
+  }
+  MonoInitOptions mo;
+  mo.sfm.focal_px = options_.focal_px;
+  mo.max_interval_s = std::max(mo.max_interval_s, 2.0 * options_.max_keyframe_interval_s);
+  ++stats_.dynamic_init_attempts;
+  const SE3 T_B_C = PoseFromBlock(ext_[0]);
+  const MonoInitResult r = InitializeMonoInertial(ObservationsFromTracks(features_, count_), pres, T_B_C, mo);
+  if (!r.ok) {
+    stats_.last_init_failure = r.reason;
+    spdlog::debug("estimator: dynamic mono initialization not yet possible: {}", r.reason);
+    return false;
+  }
+  for (int k = 0; k < count_; ++k) {
+    SetState(k, r.states[k]);
+    if (k > 0) frames_[k].pre = r.preintegrations[k];
+  }
+  ApplyInitialDepths(r, T_B_C, &features_, options_.min_depth_m, options_.max_depth_m);
+  stats_.init_method = fmt::format("dynamic: visual SfM over {} frames + visual-inertial alignment (scale {:.3f}, |g| {:.2f})",
+                                   count_, r.scale, r.gravity_norm_linear);
+  Eigen::Matrix<double, 9, 1> mean;
+  mean << r.states[0].v_W, r.states[0].bg, r.states[0].ba;
+  init_prior_ = std::make_shared<SpeedBiasPriorFactor>(mean, 0.2, options_.init_gyro_bias_sigma,
+                                                       options_.init_accel_bias_sigma);
+  init_pose_prior_ = std::make_shared<PosePriorFactor>(r.states[0].T_W_B, 1e-3, 0.1, 1e-3);
+  init_prior_frame_ = 0;
+  dynamic_init_pending_ = false;
+  initialized_ = true;
+  ++stats_.initializations;
+  spdlog::info("estimator: initialized at t={} ({})", frames_[count_ - 1].t, stats_.init_method);
   return true;
 }
 
@@ -466,6 +518,7 @@ void Estimator::Reset(const std::string& reason) {
   initialized_ = false;
   count_ = 0;
   init_prior_frame_ = -1;
+  dynamic_init_pending_ = false;
   init_imu_.clear();
   (void)newest;
 }
@@ -501,8 +554,10 @@ void Estimator::MarginalizeOldest() {
   }
   // 2. Shift the window by one frame.
   const CameraPoses before = CurrentCameraPoses();
-  finished_.push_back({frames_[0].t, PoseFromBlock(frames_[0].pose)});
-  ++stats_.keyframes;
+  if (initialized_) {
+    finished_.push_back({frames_[0].t, PoseFromBlock(frames_[0].pose)});
+    ++stats_.keyframes;
+  }
   for (int i = 0; i + 1 < count_; ++i) {
     frames_[i].t = frames_[i + 1].t;
     std::copy(frames_[i + 1].pose, frames_[i + 1].pose + 7, frames_[i].pose);

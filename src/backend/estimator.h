@@ -36,7 +36,9 @@ struct EstimatorStats {
   std::vector<std::string> reset_reasons;
   std::vector<double> preintegration_ms, optimization_ms, marginalization_ms;
   int ceres_iterations = 0;
-  int static_frames = 0;              // frames detected as stationary (zero-velocity factor)
+  int static_frames = 0;
+  int dynamic_init_attempts = 0;
+  std::string last_init_failure;              // frames detected as stationary (zero-velocity factor)
 };
 
 class Estimator {
@@ -77,6 +79,7 @@ class Estimator {
   std::shared_ptr<imu::Preintegration> Preintegrate(Timestamp t0, Timestamp t1, const FrameState& from);
   void PredictNewest();
   bool TryInitialize();
+  bool TryInitializeMonoDynamic();
   CameraPoses CurrentCameraPoses() const;
   void BuildResiduals(std::vector<Residual>* out);
   void Optimize();
@@ -109,6 +112,7 @@ class Estimator {
   // Prior on the velocity/biases of the frame where the estimator initialized (-1: none,
   // or already marginalized into prior_).
   int init_prior_frame_ = -1;
+  bool dynamic_init_pending_ = false;  // mono+IMU moving start: collecting a window for SfM
   std::shared_ptr<const ceres::CostFunction> init_prior_;       // velocity and biases
   std::shared_ptr<const ceres::CostFunction> init_pose_prior_;  // gauge: position and yaw
 

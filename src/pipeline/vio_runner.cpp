@@ -172,6 +172,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   j["init_method"] = st.init_method;
   j["ceres_iterations"] = st.ceres_iterations;
   j["static_frames"] = st.static_frames;
+  j["dynamic_init_attempts"] = st.dynamic_init_attempts;
+  if (!st.last_init_failure.empty()) j["last_init_failure"] = st.last_init_failure;
   j["timing"] = {{"tracking", ToJson(Summarize(tracking_ms))},
                  {"preintegration", ToJson(Summarize(st.preintegration_ms))},
                  {"optimization", ToJson(Summarize(st.optimization_ms))},

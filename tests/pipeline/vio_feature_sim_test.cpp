@@ -15,6 +15,7 @@ struct SimCase {
   double duration;
   backend::SensorMode mode;
   double max_ate_m;
+  double static_s = 1.0;  // motionless start
 };
 
 double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
@@ -25,6 +26,8 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
   so.pixel_noise_sigma = 0.5;
   so.progress = false;
   so.num_landmarks = 600;
+  so.static_s = c.static_s;
+  if (c.static_s == 0.0) so.blend_s = 0.0;  // already at full speed at the first frame
   const sim::FeatureSequence seq = sim::SimulateFeatures(so);
   double nf = 0;
   for (const auto& f : seq.frames) nf += f.features.size();
@@ -68,6 +71,14 @@ TEST(VioFeatureSim, StereoOnlyEasy) {
 
 TEST(VioFeatureSim, MonoImuEasy) {
   EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu, 0}), 0.10);
+}
+
+// No static start: the mono initializer needs structure from motion + alignment.
+TEST(VioFeatureSim, MonoImuMovingStartInitializesDynamically) {
+  pipeline::RunResult r;
+  const double ate = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu, 0, 0.0}, &r);
+  EXPECT_EQ(r.stats["init_method"].get<std::string>().rfind("dynamic", 0), 0u) << r.stats["init_method"];
+  EXPECT_LT(ate, 0.10);
 }
 
 TEST(VioFeatureSim, DeterministicRunsAreIdentical) {
