@@ -478,7 +478,13 @@ void Estimator::RemoveOutliers() {
   for (FeatureId id : bad) features_.RemoveTrack(id);
 }
 
-std::string Estimator::DetectFailure() const {
+std::string Estimator::DetectFailure() {
+  // Tracking loss: few features with depth in the newest frame, several frames in a row.
+  // The IMU bridges short gaps; vision alone cannot.
+  if (FeaturesWithDepthIn(count_ - 1) < options_.min_features_for_tracking)
+    ++bad_frames_;
+  else
+    bad_frames_ = 0;
   const int k = count_ - 1;
   for (int i = 0; i < count_; ++i) {
     for (double v : frames_[i].pose)
@@ -496,7 +502,16 @@ std::string Estimator::DetectFailure() const {
     const double jump = (s.T_W_B.t() - StateOf(k - 1).T_W_B.t()).norm();
     if (jump > options_.max_position_jump_m) return "position jumped by " + std::to_string(jump) + " m";
   }
+  if (bad_frames_ > options_.max_bad_frames)
+    return "too few tracked features for " + std::to_string(bad_frames_) + " frames";
   return "";
+}
+
+int Estimator::FeaturesWithDepthIn(int frame) const {
+  int n = 0;
+  for (const auto& [id, t] : features_.tracks())
+    if (t.HasDepth() && t.obs.back().frame == frame) ++n;
+  return n;
 }
 
 void Estimator::Reset(const std::string& reason) {
@@ -517,6 +532,7 @@ void Estimator::Reset(const std::string& reason) {
   last_residuals_.clear();
   initialized_ = false;
   count_ = 0;
+  bad_frames_ = 0;
   init_prior_frame_ = -1;
   dynamic_init_pending_ = false;
   init_imu_.clear();

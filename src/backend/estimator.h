@@ -84,7 +84,8 @@ class Estimator {
   void BuildResiduals(std::vector<Residual>* out);
   void Optimize();
   void RemoveOutliers();
-  std::string DetectFailure() const;
+  std::string DetectFailure();
+  int FeaturesWithDepthIn(int frame) const;
   void Reset(const std::string& reason);
   void SlideWindow(bool marginalize_old);
   void MarginalizeOldest();

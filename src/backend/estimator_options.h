@@ -53,7 +53,7 @@ struct EstimatorOptions {
   double max_gyro_bias = 0.5;           // rad/s
   double max_position_jump_m = 2.0;     // between consecutive frames
   int min_features_for_tracking = 6;    // features with depth in the newest frame
-  int max_bad_frames = 5;               // consecutive frames below min_features before reset
+  int max_bad_frames = 10;              // consecutive frames below min_features before reset
   // The dataset's IMU noise densities are multiplied by these (real platforms vibrate far
   // above the datasheet white noise; VINS-type systems inflate them similarly).
   double accel_noise_scale = 1.0;
