@@ -479,9 +479,9 @@ void Estimator::RemoveOutliers() {
 }
 
 std::string Estimator::DetectFailure() {
-  // Tracking loss: few features with depth in the newest frame, several frames in a row.
-  // The IMU bridges short gaps; vision alone cannot.
-  if (FeaturesWithDepthIn(count_ - 1) < options_.min_features_for_tracking)
+  // Tracking loss: few features observed in the newest frame, several frames in a row.
+  // (Not "with depth": at rest a monocular system triangulates nothing, yet tracks fine.)
+  if (FeaturesObservedIn(count_ - 1) < options_.min_features_for_tracking)
     ++bad_frames_;
   else
     bad_frames_ = 0;
@@ -507,10 +507,10 @@ std::string Estimator::DetectFailure() {
   return "";
 }
 
-int Estimator::FeaturesWithDepthIn(int frame) const {
+int Estimator::FeaturesObservedIn(int frame) const {
   int n = 0;
   for (const auto& [id, t] : features_.tracks())
-    if (t.HasDepth() && t.obs.back().frame == frame) ++n;
+    if (t.obs.back().frame == frame) ++n;
   return n;
 }
 

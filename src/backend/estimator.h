@@ -85,7 +85,7 @@ class Estimator {
   void Optimize();
   void RemoveOutliers();
   std::string DetectFailure();
-  int FeaturesWithDepthIn(int frame) const;
+  int FeaturesObservedIn(int frame) const;
   void Reset(const std::string& reason);
   void SlideWindow(bool marginalize_old);
   void MarginalizeOldest();

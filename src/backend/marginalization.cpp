@@ -1,5 +1,7 @@
 #include "backend/marginalization.h"
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <utility>
@@ -28,6 +30,14 @@ Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& A, double eps) {
   Eigen::VectorXd inv(l.size());
   for (int i = 0; i < l.size(); ++i) inv(i) = l(i) > eps ? 1.0 / l(i) : 0.0;
   return es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+}
+
+// True if the Cholesky factorization succeeded with every pivot^2 above eps (the same bound
+// below which the eigen-decomposition path treats an eigenvalue as zero).
+bool WellConditioned(const Eigen::LLT<Eigen::MatrixXd>& llt, double eps) {
+  if (llt.info() != Eigen::Success) return false;
+  const Eigen::VectorXd d = llt.matrixLLT().diagonal();
+  return d.allFinite() && (d.array() * d.array()).minCoeff() > eps;
 }
 
 // Folds a robust loss into residual and Jacobians the way Ceres' Corrector does, so that
@@ -190,16 +200,37 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
   Eigen::MatrixXd Hs;
   Eigen::VectorXd bs;
   if (m > 0) {
-    const Eigen::MatrixXd Hmm_inv = PseudoInverse(H.topLeftCorner(m, m), eps);
-    const Eigen::MatrixXd Hkm_Hmm_inv = H.bottomLeftCorner(k, m) * Hmm_inv;
-    Hs = H.bottomRightCorner(k, k) - Hkm_Hmm_inv * H.topRightCorner(m, k);
-    bs = b.tail(k) - Hkm_Hmm_inv * b.head(m);
+    // Fast path: H_mm positive definite (the usual case) -> Cholesky solves instead of an
+    // eigen-decomposition; the pseudo-inverse handles rank-deficient H_mm.
+    const Eigen::MatrixXd Hmm = H.topLeftCorner(m, m);
+    Eigen::LLT<Eigen::MatrixXd> llt(Hmm);
+    if (WellConditioned(llt, eps)) {
+      const Eigen::MatrixXd X = llt.solve(H.topRightCorner(m, k));  // H_mm^-1 H_mk
+      Hs = H.bottomRightCorner(k, k) - H.bottomLeftCorner(k, m) * X;
+      bs = b.tail(k) - X.transpose() * b.head(m);
+    } else {
+      const Eigen::MatrixXd Hkm_Hmm_inv = H.bottomLeftCorner(k, m) * PseudoInverse(Hmm, eps);
+      Hs = H.bottomRightCorner(k, k) - Hkm_Hmm_inv * H.topRightCorner(m, k);
+      bs = b.tail(k) - Hkm_Hmm_inv * b.head(m);
+    }
   } else {
     Hs = H;
     bs = b;
   }
 
-  // H* = V diag(l) V^T  ->  J_p = diag(sqrt(l)) V^T,  r_p = -diag(1/sqrt(l)) V^T b*.
+  // Full-rank H* = L L^T  ->  J_p = L^T, r_p = -L^-1 b* (J_p^T J_p = H*, J_p^T r_p = -b*).
+  {
+    const Eigen::MatrixXd Hsym = 0.5 * (Hs + Hs.transpose());
+    Eigen::LLT<Eigen::MatrixXd> llt(Hsym);
+    if (WellConditioned(llt, eps)) {
+      const Eigen::MatrixXd L = llt.matrixL();
+      prior->J_ = L.transpose();
+      prior->r_ = -L.triangularView<Eigen::Lower>().solve(bs);
+      prior->rank_ = k;
+      return prior;
+    }
+  }
+  // Rank-deficient: H* = V diag(l) V^T  ->  J_p = diag(sqrt(l)) V^T,  r_p = -diag(1/sqrt(l)) V^T b*.
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hs + Hs.transpose()));
   const Eigen::VectorXd l = es.eigenvalues();
   Eigen::VectorXd sqrt_l(k), inv_sqrt_l(k);
