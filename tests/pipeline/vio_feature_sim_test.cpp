@@ -14,7 +14,6 @@ struct SimCase {
   sim::TrajectoryKind kind;
   double duration;
   backend::SensorMode mode;
-  double max_ate_m;
   double static_s = 1.0;  // motionless start
 };
 
@@ -35,14 +34,6 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
   pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
   pipeline::SystemConfig config;
   config.estimator.mode = c.mode;
-  if (getenv("DKVINS_NO_PRIOR")) config.estimator.marginalization_prior = false;
-  if (getenv("DKVINS_ITERS")) config.estimator.max_iterations = atoi(getenv("DKVINS_ITERS"));
-  if (getenv("DKVINS_OUT")) {
-    pipeline::RunOptions ro2; ro2.deterministic = true; ro2.out_dir = getenv("DKVINS_OUT");
-    pipeline::FeatureFrameSource s2(seq.frames, seq.imu, seq.cameras, seq.noise);
-    pipeline::RunVio(s2, config, ro2);
-    WriteTumTrajectory(std::string(getenv("DKVINS_OUT")) + "/gt.tum", ToTrajectory(seq.gt));
-  }
   pipeline::RunOptions ro;
   ro.deterministic = true;
   pipeline::RunResult r = pipeline::RunVio(source, config, ro);
@@ -61,30 +52,30 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
 
 TEST(VioFeatureSim, StereoImuEasy) {
   pipeline::RunResult r;
-  EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereoImu, 0}, &r), 0.03);
+  EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereoImu}, &r), 0.01);  // issue target (40 s images): 1 cm
   EXPECT_EQ(r.stats["resets"].get<int>(), 0);
 }
 
 TEST(VioFeatureSim, StereoOnlyEasy) {
-  EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereo, 0}), 0.08);
+  EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereo}), 0.02);
 }
 
 TEST(VioFeatureSim, MonoImuEasy) {
-  EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu, 0}), 0.10);
+  EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu}), 0.03);  // issue target: 3 cm
 }
 
 // No static start: the mono initializer needs structure from motion + alignment.
 TEST(VioFeatureSim, MonoImuMovingStartInitializesDynamically) {
   pipeline::RunResult r;
-  const double ate = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu, 0, 0.0}, &r);
+  const double ate = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu, 0.0}, &r);
   EXPECT_EQ(r.stats["init_method"].get<std::string>().rfind("dynamic", 0), 0u) << r.stats["init_method"];
-  EXPECT_LT(ate, 0.10);
+  EXPECT_LT(ate, 0.06);
 }
 
 TEST(VioFeatureSim, DeterministicRunsAreIdentical) {
   pipeline::RunResult a, b;
-  RunCase({sim::TrajectoryKind::kEasy, 6, backend::SensorMode::kStereoImu, 0}, &a);
-  RunCase({sim::TrajectoryKind::kEasy, 6, backend::SensorMode::kStereoImu, 0}, &b);
+  RunCase({sim::TrajectoryKind::kEasy, 6, backend::SensorMode::kStereoImu}, &a);
+  RunCase({sim::TrajectoryKind::kEasy, 6, backend::SensorMode::kStereoImu}, &b);
   ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
   for (size_t i = 0; i < a.trajectory.size(); ++i) {
     EXPECT_EQ(a.trajectory[i].t, b.trajectory[i].t);
