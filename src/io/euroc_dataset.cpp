@@ -13,46 +13,17 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "io/sensor_yaml.h"
+#include "io/text_fields.h"
 
 namespace dkvins {
 namespace fs = std::filesystem;
 namespace {
 
-std::string Trim(const std::string& s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return s.substr(b, e - b);
-}
-
-std::vector<std::string> SplitComma(const std::string& line) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (true) {
-    const size_t pos = line.find(',', start);
-    out.push_back(Trim(line.substr(start, pos == std::string::npos ? std::string::npos : pos - start)));
-    if (pos == std::string::npos) break;
-    start = pos + 1;
-  }
-  return out;
-}
-
-bool ParseInt64(const std::string& s, Timestamp* v) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  const long long x = std::strtoll(s.c_str(), &end, 10);
-  if (errno != 0 || end != s.c_str() + s.size()) return false;
-  *v = static_cast<Timestamp>(x);
-  return true;
-}
-
-bool ParseDouble(const std::string& s, double* v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  *v = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size();
-}
+using io_text::SplitComma;
+using io_text::Trim;
+using io_text::ParseInt64;
+// NaN/Inf must parse here: the readers report them with their line.
+bool ParseDouble(const std::string& s, double* v) { return io_text::ParseDouble(s, v, false); }
 
 // Calls row(fields, line_number) for every non-empty, non-comment line of a csv file.
 template <typename F>

@@ -10,42 +10,19 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "io/text_fields.h"
 
 namespace dkvins {
 namespace {
 
-std::string Trim(const std::string& s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return s.substr(b, e - b);
-}
-
-std::vector<std::string> Split(const std::string& line) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (true) {
-    const size_t pos = line.find(',', start);
-    out.push_back(Trim(line.substr(start, pos == std::string::npos ? std::string::npos : pos - start)));
-    if (pos == std::string::npos) break;
-    start = pos + 1;
-  }
-  return out;
-}
-
-bool ToDouble(const std::string& s, double* v) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  *v = std::strtod(s.c_str(), &end);
-  return end == s.c_str() + s.size() && std::isfinite(*v);
-}
-
+using io_text::Trim;
+std::vector<std::string> Split(const std::string& line) { return io_text::SplitComma(line); }
+bool ToDouble(const std::string& s, double* v) { return io_text::ParseDouble(s, v); }
 bool ToInt(const std::string& s, long long* v) {
-  if (s.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  *v = std::strtoll(s.c_str(), &end, 10);
-  return errno == 0 && end == s.c_str() + s.size();
+  Timestamp t;
+  if (!io_text::ParseInt64(s, &t)) return false;
+  *v = t;
+  return true;
 }
 
 // Decimal seconds -> ns without going through a double (a double holds UNIX-epoch seconds only

@@ -16,56 +16,16 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "io/text_fields.h"
 
 namespace dkvins {
 namespace {
 
-std::string Trim(const std::string& s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return s.substr(b, e - b);
-}
-
-std::vector<std::string> SplitWhitespace(const std::string& s) {
-  std::vector<std::string> out;
-  std::istringstream is(s);
-  std::string tok;
-  while (is >> tok) out.push_back(tok);
-  return out;
-}
-
-std::vector<std::string> SplitComma(const std::string& s) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (true) {
-    const size_t pos = s.find(',', start);
-    out.push_back(Trim(s.substr(start, pos == std::string::npos ? std::string::npos : pos - start)));
-    if (pos == std::string::npos) break;
-    start = pos + 1;
-  }
-  // A trailing comma gives an empty last field; drop it.
-  if (out.size() > 1 && out.back().empty()) out.pop_back();
-  return out;
-}
-
-bool ParseDouble(const std::string& text, double* v) {
-  if (text.empty()) return false;
-  errno = 0;
-  char* end = nullptr;
-  *v = std::strtod(text.c_str(), &end);
-  if (end != text.c_str() + text.size() || errno == ERANGE) return false;
-  return std::isfinite(*v);
-}
-
-bool ParseInt64(const std::string& text, Timestamp* v) {
-  if (text.empty()) return false;
-  const char* b = text.data();
-  const char* e = b + text.size();
-  if (*b == '+') ++b;
-  auto [p, ec] = std::from_chars(b, e, *v);
-  return ec == std::errc() && p == e;
-}
+using io_text::ParseDouble;
+using io_text::ParseInt64;
+using io_text::SplitWhitespace;
+using io_text::Trim;
+std::vector<std::string> SplitComma(const std::string& s) { return io_text::SplitComma(s, true); }
 
 std::string ShortestDouble(double v) {
   char buf[64];
