@@ -1,0 +1,61 @@
+// The run configuration: shipped configs load, options round-trip, bad input is named.
+#include <gtest/gtest.h>
+
+#include "pipeline/system_config.h"
+#include "support/test_paths.h"
+
+namespace dkvins {
+namespace {
+
+TEST(SystemConfig, ShippedConfigsLoadWithTheirModes) {
+  for (const std::string mode : {"stereo_imu", "mono_imu", "stereo"}) {
+    const auto c = pipeline::SystemConfig::LoadFile((test::SourceDir() / "configs/euroc" / (mode + ".yaml")).string());
+    EXPECT_EQ(backend::ToString(c.estimator.mode), mode);
+    EXPECT_EQ(c.frontend.stereo, mode != "mono_imu");
+    EXPECT_EQ(c.Check(), "");
+  }
+}
+
+TEST(SystemConfig, RoundTripsThroughYaml) {
+  pipeline::SystemConfig a;
+  a.estimator.mode = backend::SensorMode::kMonoImu;
+  a.estimator.window_size = 7;
+  a.estimator.pixel_sigma = 0.1 + 0.2;
+  a.estimator.preintegration.max_sample_gap_s = 0.02;
+  a.frontend.max_features = 200;
+  a.frontend.stereo = false;
+  a.queue_capacity = 3;
+  YAML::Node n;
+  a.Save(n);
+  pipeline::SystemConfig b;
+  b.Load(ConfigNode::LoadString(ToYamlString(n), "round_trip.yaml"));
+  EXPECT_TRUE(a.estimator == b.estimator);
+  EXPECT_TRUE(a.frontend == b.frontend);
+  EXPECT_EQ(a.queue_capacity, b.queue_capacity);
+  YAML::Node n2;
+  b.Save(n2);
+  EXPECT_EQ(ToYamlString(n), ToYamlString(n2));
+}
+
+TEST(SystemConfig, ErrorsNameFileKeyAndProblem) {
+  auto expect_error = [](const std::string& yaml, const std::string& needle) {
+    try {
+      pipeline::SystemConfig c;
+      c.Load(ConfigNode::LoadString(yaml, "cfg/run.yaml"));
+      ADD_FAILURE() << "no error for: " << yaml;
+    } catch (const ConfigError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("cfg/run.yaml"), std::string::npos) << msg;
+      EXPECT_NE(msg.find(needle), std::string::npos) << msg;
+    }
+  };
+  expect_error("estimator:\n  window_size: ten\n", "estimator.window_size");
+  expect_error("estimator:\n  mode: stereo_lidar\n", "stereo_lidar");
+  expect_error("estimator:\n  windw_size: 3\n", "windw_size");
+  expect_error("estimator:\n  window_size: 1\n", "window_size");
+  expect_error("frontend:\n  max_features: [1, 2]\n", "frontend.max_features");
+  expect_error("queue_capacity: 0\n", "queue_capacity");
+}
+
+}  // namespace
+}  // namespace dkvins
