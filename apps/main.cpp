@@ -1,4 +1,6 @@
 // dkvins: one CLI with subcommands (see `dkvins --help`).
+#include <malloc.h>
+
 #include <algorithm>
 #include <iostream>
 #include <map>
@@ -16,6 +18,10 @@ std::vector<Command>& Commands() {
 
 int main(int argc, char** argv) {
   using namespace dkvins::app;
+  // The estimator rebuilds large solver buffers every frame; keep freed memory in the heap
+  // instead of returning it to the OS (and faulting it back in) each time.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"dkvins: deep visual-inertial SLAM"};
   app.require_subcommand(1);
   std::string log_level = "info";
