@@ -586,23 +586,29 @@ void Estimator::MarginalizeOldest() {
   features_.RemoveFrame(0, before);
   if (init_prior_frame_ >= 0) --init_prior_frame_;  // frame 0's prior now lives in prior_
   // 3. Re-point the prior to the shifted blocks.
+  std::vector<std::pair<int, int>> moved;
+  for (int i = 1; i <= count_; ++i) moved.emplace_back(i, i - 1);
+  AdoptPrior(prior, moved);
+}
+
+void Estimator::AdoptPrior(std::shared_ptr<MarginalizationPrior> prior,
+                           const std::vector<std::pair<int, int>>& old_to_new_frame) {
   prior_.reset();
-  if (prior) {
-    std::unordered_map<const double*, double*> remap;
-    for (int i = 1; i <= count_; ++i) {
-      remap[frames_[i].pose] = frames_[i - 1].pose;
-      remap[frames_[i].sb] = frames_[i - 1].sb;
-    }
-    remap[ext_[0]] = ext_[0];
-    remap[ext_[1]] = ext_[1];
-    try {
-      prior->Remap(remap);
-      prior_ = prior;
-    } catch (const Error& e) {
-      spdlog::warn("estimator: prior remap failed ({}); prior dropped", e.what());
-    }
-  }
   last_residuals_.clear();
+  if (!prior) return;
+  std::unordered_map<const double*, double*> remap;
+  for (const auto& [from, to] : old_to_new_frame) {
+    remap[frames_[from].pose] = frames_[to].pose;
+    remap[frames_[from].sb] = frames_[to].sb;
+  }
+  remap[ext_[0]] = ext_[0];
+  remap[ext_[1]] = ext_[1];
+  try {
+    prior->Remap(remap);
+    prior_ = std::move(prior);
+  } catch (const Error& e) {
+    spdlog::warn("estimator: prior remap failed ({}); prior dropped", e.what());
+  }
 }
 
 void Estimator::MarginalizeSecondNewest() {
@@ -648,25 +654,10 @@ void Estimator::MarginalizeSecondNewest() {
   if (init_prior_frame_ == n) init_prior_frame_ = s;
   --count_;
   features_.RemoveFrame(s, before);
-  prior_.reset();
-  if (prior) {
-    std::unordered_map<const double*, double*> remap;
-    for (int i = 0; i < s; ++i) {
-      remap[frames_[i].pose] = frames_[i].pose;
-      remap[frames_[i].sb] = frames_[i].sb;
-    }
-    remap[frames_[n].pose] = frames_[s].pose;
-    remap[frames_[n].sb] = frames_[s].sb;
-    remap[ext_[0]] = ext_[0];
-    remap[ext_[1]] = ext_[1];
-    try {
-      prior->Remap(remap);
-      prior_ = prior;
-    } catch (const Error& e) {
-      spdlog::warn("estimator: prior remap failed ({}); prior dropped", e.what());
-    }
-  }
-  last_residuals_.clear();
+  std::vector<std::pair<int, int>> moved;
+  for (int i = 0; i < s; ++i) moved.emplace_back(i, i);
+  moved.emplace_back(n, s);
+  AdoptPrior(prior, moved);
 }
 
 std::optional<StampedPose> Estimator::LatestPose() const {

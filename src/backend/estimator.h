@@ -90,6 +90,8 @@ class Estimator {
   void SlideWindow(bool marginalize_old);
   void MarginalizeOldest();
   void MarginalizeSecondNewest();
+  // Makes `prior` the window's prior after a shift; blocks of frame `from` now live at `to`.
+  void AdoptPrior(std::shared_ptr<MarginalizationPrior> prior, const std::vector<std::pair<int, int>>& old_to_new_frame);
   void RefinePoseByPnP(int frame);
   imu::NavState StateOf(int i) const;
   void SetState(int i, const imu::NavState& s);
