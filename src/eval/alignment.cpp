@@ -27,18 +27,20 @@ Alignment ParseAlignment(const std::string& s) {
   throw ConfigError(fmt::format("alignment '{}' unknown (expected none, se3, sim3 or posyaw)", s));
 }
 
+namespace {
+Vec3 Mean(const std::vector<Vec3>& pts) {
+  Vec3 m = Vec3::Zero();
+  for (const Vec3& p : pts) m += p;
+  return m / static_cast<double>(pts.size());
+}
+}  // namespace
+
 AlignResult Umeyama(const std::vector<Vec3>& src, const std::vector<Vec3>& dst, bool with_scale) {
   if (src.size() != dst.size()) throw DataError("Umeyama: point sets differ in size");
   if (src.size() < 3)
     throw DataError(fmt::format("Umeyama alignment needs at least 3 associated poses, got {}", src.size()));
   const double n = static_cast<double>(src.size());
-  Vec3 mx = Vec3::Zero(), my = Vec3::Zero();
-  for (size_t i = 0; i < src.size(); ++i) {
-    mx += src[i];
-    my += dst[i];
-  }
-  mx /= n;
-  my /= n;
+  const Vec3 mx = Mean(src), my = Mean(dst);
   double var_x = 0;  // sigma_x^2, eq. 36
   Mat3 cov = Mat3::Zero();  // Sigma_xy, eq. 38
   for (size_t i = 0; i < src.size(); ++i) {
@@ -67,14 +69,7 @@ AlignResult AlignPositionYaw(const std::vector<Vec3>& src, const std::vector<Vec
   if (src.size() != dst.size()) throw DataError("position+yaw alignment: point sets differ in size");
   if (src.size() < 2)
     throw DataError(fmt::format("position+yaw alignment needs at least 2 associated poses, got {}", src.size()));
-  const double n = static_cast<double>(src.size());
-  Vec3 mx = Vec3::Zero(), my = Vec3::Zero();
-  for (size_t i = 0; i < src.size(); ++i) {
-    mx += src[i];
-    my += dst[i];
-  }
-  mx /= n;
-  my /= n;
+  const Vec3 mx = Mean(src), my = Mean(dst);
   // Minimizing sum |y' - Rz x'|^2 maximizes cos(yaw) A + sin(yaw) B.
   double A = 0, B = 0;
   for (size_t i = 0; i < src.size(); ++i) {

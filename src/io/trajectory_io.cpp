@@ -99,6 +99,17 @@ void RequireNonEmpty(const std::string& path, const std::vector<T>& v) {
 }
 
 // Writes through path.tmp + rename so a partial file never carries the final name.
+// Every reader ends the same way: at least one row, and a warning if stamps go backwards.
+template <typename T>
+std::vector<T> Checked(const std::string& path, Diagnostics* diag, std::vector<T> rows) {
+  RequireNonEmpty(path, rows);
+  std::vector<Timestamp> stamps;
+  stamps.reserve(rows.size());
+  for (const auto& r : rows) stamps.push_back(r.t);
+  CheckOrder(path, diag, stamps);
+  return rows;
+}
+
 void WriteAtomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
   const std::string tmp = path + ".tmp";
   {
@@ -199,11 +210,7 @@ Trajectory ReadTumTrajectory(const std::string& path, Diagnostics* diag) {
     traj.push_back(sp);
     return "";
   });
-  RequireNonEmpty(path, traj);
-  std::vector<Timestamp> stamps;
-  for (const auto& p : traj) stamps.push_back(p.t);
-  CheckOrder(path, diag, stamps);
-  return traj;
+  return Checked(path, diag, std::move(traj));
 }
 
 std::vector<GroundTruthState> ReadGroundTruthCsv(const std::string& path, Diagnostics* diag) {
@@ -225,11 +232,7 @@ std::vector<GroundTruthState> ReadGroundTruthCsv(const std::string& path, Diagno
     states.push_back(s);
     return "";
   });
-  RequireNonEmpty(path, states);
-  std::vector<Timestamp> stamps;
-  for (const auto& s : states) stamps.push_back(s.t);
-  CheckOrder(path, diag, stamps);
-  return states;
+  return Checked(path, diag, std::move(states));
 }
 
 Trajectory ToTrajectory(const std::vector<GroundTruthState>& states) {
@@ -254,11 +257,7 @@ Trajectory ReadEurocTrajectory(const std::string& path, Diagnostics* diag) {
     traj.push_back(sp);
     return "";
   });
-  RequireNonEmpty(path, traj);
-  std::vector<Timestamp> stamps;
-  for (const auto& p : traj) stamps.push_back(p.t);
-  CheckOrder(path, diag, stamps);
-  return traj;
+  return Checked(path, diag, std::move(traj));
 }
 
 void WriteTumTrajectory(const std::string& path, const Trajectory& traj) {
