@@ -7,6 +7,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   libspdlog-dev libfmt-dev nlohmann-json3-dev
   python3-numpy python3-matplotlib
+  libtorch-dev python3-torch python3-onnx clang libclang-rt-14-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -7,7 +7,9 @@
 namespace dkvins {
 
 std::string FrontendOptions::Check() const {
-  if (tracker != "klt") return fmt::format("tracker: unknown tracker '{}' (known: klt)", tracker);
+  if (tracker != "klt" && tracker != "orb" && tracker != "sift" && tracker != "akaze" && tracker != "xfeat" &&
+      tracker != "aliked" && tracker != "disk")
+    return fmt::format("tracker: unknown tracker '{}' (known: klt, orb, sift, akaze, xfeat, aliked, disk)", tracker);
   if (max_features < 1) return fmt::format("max_features must be >= 1, got {}", max_features);
   if (!(std::isfinite(min_distance) && min_distance >= 0.0))
     return fmt::format("min_distance must be a finite number >= 0, got {}", min_distance);
@@ -32,6 +34,8 @@ std::string FrontendOptions::Check() const {
   if (!(clahe_clip_limit > 0.0 && std::isfinite(clahe_clip_limit)))
     return fmt::format("clahe_clip_limit must be a finite number > 0, got {}", clahe_clip_limit);
   if (clahe_tiles < 1) return fmt::format("clahe_tiles must be >= 1, got {}", clahe_tiles);
+  if (std::string e = descriptor.Check(); !e.empty()) return e;
+  if (std::string e = learned.Check(); !e.empty()) return e;
   return "";
 }
 
@@ -54,6 +58,8 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("equalize", &equalize);
   n.Get("clahe_clip_limit", &clahe_clip_limit);
   n.Get("clahe_tiles", &clahe_tiles);
+  if (n.Has("descriptor")) descriptor.Load(n.Child("descriptor"));
+  if (n.Has("learned")) learned.Load(n.Child("learned"));
   n.CheckNoUnknownKeys();
   const std::string err = Check();
   if (!err.empty()) {
@@ -83,6 +89,11 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["equalize"] = equalize;
   n["clahe_clip_limit"] = clahe_clip_limit;
   n["clahe_tiles"] = clahe_tiles;
+  YAML::Node d, l;
+  descriptor.Save(d);
+  learned.Save(l);
+  n["descriptor"] = d;
+  n["learned"] = l;
 }
 
 bool FrontendOptions::operator==(const FrontendOptions& o) const {
@@ -92,7 +103,8 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
          klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px && use_ransac == o.use_ransac &&
          ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
          stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px && equalize == o.equalize &&
-         clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles;
+         clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && descriptor == o.descriptor &&
+         learned == o.learned;
 }
 
 }  // namespace dkvins

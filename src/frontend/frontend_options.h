@@ -6,11 +6,15 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/config.h"
+#include "frontend/descriptor_options.h"
+#include "frontend/learned_options.h"
 
 namespace dkvins {
 
 struct FrontendOptions {
-  std::string tracker = "klt";  // which Tracker MakeTracker() builds ("klt")
+  // Which Tracker MakeTracker() builds: "klt" (optical flow), "orb" | "sift" | "akaze"
+  // (OpenCV descriptors, options in `descriptor`), "xfeat" | "aliked" | "disk" (learned, `learned`).
+  std::string tracker = "klt";
   // Detection.
   int max_features = 150;        // per (left) image; refilled every frame
   double min_distance = 30.0;    // px between features (tracked and new)
@@ -34,6 +38,9 @@ struct FrontendOptions {
   bool equalize = true;
   double clahe_clip_limit = 3.0;
   int clahe_tiles = 8;
+  // Family-specific options (YAML children frontend.descriptor / frontend.learned).
+  DescriptorOptions descriptor;
+  LearnedOptions learned;
 
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n);  // unknown keys -> ConfigError
