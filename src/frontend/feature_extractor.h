@@ -42,3 +42,11 @@ class FeatureExtractor {
 std::unique_ptr<FeatureExtractor> MakeFeatureExtractor(const FrontendOptions& options);
 
 }  // namespace dkvins
+
+namespace dkvins {
+
+// One bit per dimension of float descriptors (bit i of a row = d_i > 0), packed into bytes
+// LSB first: CV_32F N x D -> CV_8U N x ceil(D / 8). For bag-of-words on learned descriptors.
+cv::Mat BinarizeDescriptors(const cv::Mat& float_descriptors);
+
+}  // namespace dkvins
