@@ -182,7 +182,10 @@ def sigmoid(x):
     return (1.0 / (1.0 + np.exp(-x.astype(np.float64)))).astype(x.dtype)
 
 
-_erf = np.vectorize(math.erf, otypes=[np.float64])
+try:  # scipy's erf is vectorised; math.erf is the fallback (same values to double precision)
+    from scipy.special import erf as _erf
+except ImportError:
+    _erf = np.vectorize(math.erf, otypes=[np.float64])
 
 
 def erf(x):
