@@ -385,3 +385,15 @@ def lighterglue_from_onnx(onnx_path: str) -> LightGlue:
         raise KeyError('LighterGlue: parameters without ONNX weights: %s' % absent)
     model.adaptive = False
     return model.eval()
+
+
+class LightGlueOnnx(nn.Module):
+    """ONNX export wrapper: fixed depth (adaptivity off), fixed filter threshold."""
+
+    def __init__(self, model: LightGlue, filter_threshold: float = 0.1):
+        super().__init__()
+        self.model, self.filter_threshold = model, filter_threshold
+
+    def forward(self, kpts0, kpts1, desc0, desc1, image_size):
+        m, s, _ = self.model(kpts0, kpts1, desc0, desc1, image_size, -1.0, -1.0, self.filter_threshold)
+        return m, s

@@ -119,6 +119,7 @@ def _cubic_weights(t, a=-0.75):
 def grid_sample(x, grid, mode='linear', padding_mode='zeros', align_corners=0):
     """GridSample (opset 20, 2-D), zeros padding: out-of-image taps contribute 0."""
     assert padding_mode == 'zeros', padding_mode
+    mode = {'bilinear': 'linear', 'bicubic': 'cubic'}.get(mode, mode)  # opset 16 names
     n, c, h, w = x.shape
     gx, gy = grid[..., 0].astype(np.float64), grid[..., 1].astype(np.float64)
     if align_corners:
@@ -300,10 +301,10 @@ def run_node(op, ins, at):
         return [unary[op](ins[0])]
     binary = {'Add': np.add, 'Sub': np.subtract, 'Mul': np.multiply, 'Equal': np.equal,
               'Greater': np.greater, 'Less': np.less, 'And': np.logical_and, 'Or': np.logical_or,
-              'MatMul': np.matmul}
+              'MatMul': np.matmul, 'Pow': np.power}
     if op in binary:
         r = binary[op](ins[0], ins[1])
-        return [r.astype(ins[0].dtype) if op in ('Add', 'Sub', 'Mul', 'MatMul') else r]
+        return [r.astype(ins[0].dtype) if op in ('Add', 'Sub', 'Mul', 'MatMul', 'Pow') else r]
     if op == 'Div':
         if np.issubdtype(ins[0].dtype, np.integer):
             return [np.trunc(ins[0] / ins[1]).astype(ins[0].dtype)]
@@ -349,6 +350,16 @@ def run_node(op, ins, at):
     if op == 'TopK':
         return list(topk(ins[0], int(np.asarray(ins[1]).reshape(-1)[0]), at.get('axis', -1),
                          at.get('largest', 1)))
+    if op == 'Pad':
+        assert at.get('mode', 'constant') == 'constant' and _opt(ins, 3) is None
+        p = [int(v) for v in ins[1]]
+        r = ins[0].ndim
+        cval = _opt(ins, 2)
+        return [np.pad(ins[0], [(p[i], p[i + r]) for i in range(r)],
+                       constant_values=0 if cval is None else cval.reshape(-1)[0])]
+    if op == 'ConstantOfShape':
+        v = at.get('value', np.zeros(1, np.float32))
+        return [np.full([int(d) for d in ins[0]], v.reshape(-1)[0], dtype=v.dtype)]
     if op == 'Range':
         return [np.arange(ins[0], ins[1], ins[2]).astype(np.asarray(ins[0]).dtype)]
     if op in ('ReduceMean', 'ReduceSum', 'ReduceL2', 'ReduceMax'):

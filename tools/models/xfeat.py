@@ -44,7 +44,6 @@ class XFeatNet(nn.Module):
 
     def __init__(self):
         super().__init__()
-        self.norm = nn.InstanceNorm2d(1)
         self.skip1 = nn.Sequential(nn.AvgPool2d(4, stride=4), nn.Conv2d(1, 24, 1))
         self.block1 = nn.Sequential(BasicLayer(1, 4), BasicLayer(4, 8, 2), BasicLayer(8, 8),
                                     BasicLayer(8, 24, 2))
@@ -67,7 +66,10 @@ class XFeatNet(nn.Module):
         return x.reshape(b, c * 64, h // 8, w // 8)
 
     def forward(self, image: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        x = self.norm(image)
+        # Instance norm without affine (eps 1e-5), written out so ONNX export sees no channel count.
+        mu = image.mean(dim=[2, 3], keepdim=True)
+        var = ((image - mu) ** 2).mean(dim=[2, 3], keepdim=True)
+        x = (image - mu) / torch.sqrt(var + 1e-5)
         x1 = self.block1(x)
         x2 = self.block2(x1 + self.skip1(x))
         x3 = self.block3(x2)
@@ -106,6 +108,7 @@ class XFeat(nn.Module):
     def __init__(self):
         super().__init__()
         self.net = XFeatNet()
+        self.onnx_export = False
 
     def forward(self, image: torch.Tensor, top_k: int, score_threshold: float
                 ) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -129,7 +132,10 @@ class XFeat(nn.Module):
             sample_sparse(reliability, kpts, h32, w32, 'bilinear')[:, 0]
         # XFeat marks (0, 0) as padding; kept for parity with the authors' graph.
         scores = torch.where((kpts == 0).all(dim=1), torch.full_like(scores, -1.0), scores)
-        order = torch.sort(scores, stable=True, descending=True)[1]
+        if self.onnx_export:  # exports as TopK, which breaks ties by the lower index too
+            order = torch.argsort(scores, descending=True)
+        else:
+            order = torch.sort(scores, stable=True, descending=True)[1]
         if top_k > 0:
             order = order[:top_k]
         kpts, scores = kpts[order], scores[order]
@@ -196,3 +202,15 @@ def load_from_onnx(model: XFeat, onnx_path: str) -> XFeat:
 
 def xfeat_from_onnx(onnx_path: str) -> XFeat:
     return load_from_onnx(XFeat(), onnx_path).eval()
+
+
+class XFeatOnnx(nn.Module):
+    """ONNX export wrapper: fixed top_k and threshold (ONNX has no scalar arguments here)."""
+
+    def __init__(self, model: XFeat, top_k: int = 1024, score_threshold: float = 0.05):
+        super().__init__()
+        self.model, self.top_k, self.score_threshold = model, top_k, score_threshold
+        model.onnx_export = True
+
+    def forward(self, image: torch.Tensor):
+        return self.model(image, self.top_k, self.score_threshold)
