@@ -50,8 +50,9 @@ class LearnableFourierPositionalEncoding(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         p = self.Wr(x)  # [B, N, hd/2]
-        emb = torch.stack([torch.cos(p), torch.sin(p)], 0).unsqueeze(-3)  # [2, B, 1, N, hd/2]
-        return emb.repeat_interleave(2, dim=-1)
+        b, n, h = p.shape
+        p = torch.stack([p, p], dim=-1).reshape(b, n, 2 * h)  # each frequency twice (interleaved)
+        return torch.stack([torch.cos(p), torch.sin(p)], 0).unsqueeze(2)  # [2, B, 1, N, hd]
 
 
 def _ffn(dim: int) -> nn.Sequential:
@@ -61,7 +62,7 @@ def _ffn(dim: int) -> nn.Sequential:
 
 def attention(q: torch.Tensor, k: torch.Tensor, v: torch.Tensor) -> torch.Tensor:
     s = q.shape[-1] ** -0.5
-    return torch.softmax(torch.matmul(q, k.transpose(-1, -2)) * s, dim=-1).matmul(v)
+    return torch.softmax(torch.matmul(q, k.transpose(2, 3)) * s, dim=-1).matmul(v)
 
 
 class SelfBlock(nn.Module):
@@ -101,9 +102,9 @@ class CrossBlock(nn.Module):
         qk0, qk1 = self._split(self.to_qk(x0)), self._split(self.to_qk(x1))
         v0, v1 = self._split(self.to_v(x0)), self._split(self.to_v(x1))
         s = qk0.shape[-1] ** -0.5
-        sim = torch.matmul(qk0, qk1.transpose(-1, -2)) * s
+        sim = torch.matmul(qk0, qk1.transpose(2, 3)) * s
         m0 = torch.softmax(sim, dim=-1).matmul(v1)
-        m1 = torch.softmax(sim.transpose(-1, -2), dim=-1).matmul(v0)
+        m1 = torch.softmax(sim.transpose(2, 3), dim=-1).matmul(v0)
         b, n0, d = x0.shape
         n1 = x1.shape[1]
         m0 = self.to_out(m0.transpose(1, 2).reshape(b, n0, d))
@@ -127,11 +128,11 @@ def sigmoid_log_double_softmax(sim: torch.Tensor, z0: torch.Tensor, z1: torch.Te
     b, m, n = sim.shape
     certainties = F.logsigmoid(z0) + F.logsigmoid(z1).transpose(1, 2)
     scores0 = F.log_softmax(sim, 2)
-    scores1 = F.log_softmax(sim.transpose(-1, -2), 2).transpose(-1, -2)
+    scores1 = F.log_softmax(sim.transpose(1, 2), 2).transpose(1, 2)
     scores = sim.new_zeros((b, m + 1, n + 1))
     scores[:, :m, :n] = scores0 + scores1 + certainties
-    scores[:, :-1, -1] = F.logsigmoid(-z0.squeeze(-1))
-    scores[:, -1, :-1] = F.logsigmoid(-z1.squeeze(-1))
+    scores[:, :-1, -1] = F.logsigmoid(-z0[:, :, 0])
+    scores[:, -1, :-1] = F.logsigmoid(-z1[:, :, 0])
     return scores
 
 
@@ -144,11 +145,11 @@ class MatchAssignment(nn.Module):
     def forward(self, d0: torch.Tensor, d1: torch.Tensor) -> torch.Tensor:
         m0, m1 = self.final_proj(d0), self.final_proj(d1)
         s = m0.shape[-1] ** 0.25
-        sim = torch.matmul(m0 / s, (m1 / s).transpose(-1, -2))
+        sim = torch.matmul(m0 / s, (m1 / s).transpose(1, 2))
         return sigmoid_log_double_softmax(sim, self.matchability(d0), self.matchability(d1))
 
     def get_matchability(self, d: torch.Tensor) -> torch.Tensor:
-        return torch.sigmoid(self.matchability(d)).squeeze(-1)
+        return torch.sigmoid(self.matchability(d))[:, :, 0]
 
 
 class TokenConfidence(nn.Module):
@@ -157,7 +158,7 @@ class TokenConfidence(nn.Module):
         self.token = nn.Sequential(nn.Linear(dim, 1), nn.Sigmoid())
 
     def forward(self, d0: torch.Tensor, d1: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor]:
-        return self.token(d0.detach()).squeeze(-1), self.token(d1.detach()).squeeze(-1)
+        return self.token(d0.detach())[:, :, 0], self.token(d1.detach())[:, :, 0]
 
 
 def filter_matches(scores: torch.Tensor, th: float

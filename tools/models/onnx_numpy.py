@@ -264,8 +264,9 @@ def _opt(ins, i):
     return ins[i] if len(ins) > i and ins[i] is not None else None
 
 
-def run_node(op, ins, at):
-    """Evaluates one node: ins = input arrays (None for empty names), at = attributes."""
+def run_node(op, ins, at, nout=1):
+    """Evaluates one node: ins = input arrays (None for empty names), at = attributes,
+    nout = number of outputs (Split)."""
     if op == 'Conv':
         k = ins[1].shape[2:]
         return [conv(ins[0], ins[1], _opt(ins, 2), at.get('pads', (0,) * 4), at.get('strides', (1, 1)),
@@ -360,6 +361,36 @@ def run_node(op, ins, at):
     if op == 'ConstantOfShape':
         v = at.get('value', np.zeros(1, np.float32))
         return [np.full([int(d) for d in ins[0]], v.reshape(-1)[0], dtype=v.dtype)]
+    if op == 'Identity':
+        return [ins[0]]
+    if op == 'Split':
+        axis = _axis(at.get('axis', 0), ins[0].ndim)
+        sizes = _opt(ins, 1)
+        if sizes is None:
+            sizes = at.get('split')
+        if sizes is None:  # equal parts, the last one smaller (opset 18 rule)
+            step = -(-ins[0].shape[axis] // nout)
+            sizes = [min(step, ins[0].shape[axis] - i * step) for i in range(nout)]
+        cuts = np.cumsum([int(v) for v in sizes])[:-1]
+        return np.split(ins[0], cuts, axis=axis)
+    if op == 'ScatterND':
+        assert at.get('reduction', 'none') == 'none'
+        out = ins[0].copy()
+        idx, upd = ins[1], ins[2]
+        k = idx.shape[-1]
+        flat_idx = idx.reshape(-1, k)
+        flat_upd = upd.reshape((-1,) + out.shape[k:])
+        out[tuple(flat_idx.T)] = flat_upd  # indices are unique per the spec
+        return [out]
+    if op in ('ArgMax', 'ArgMin'):
+        axis = _axis(at.get('axis', 0), ins[0].ndim)
+        x = ins[0] if op == 'ArgMax' else -ins[0]
+        if at.get('select_last_index', 0):
+            r = x.shape[axis] - 1 - np.argmax(np.flip(x, axis=axis), axis=axis)
+        else:
+            r = np.argmax(x, axis=axis)  # first occurrence, as the spec's default
+        r = r.astype(np.int64)
+        return [np.expand_dims(r, axis) if at.get('keepdims', 1) else r]
     if op == 'Range':
         return [np.arange(ins[0], ins[1], ins[2]).astype(np.asarray(ins[0]).dtype)]
     if op in ('ReduceMean', 'ReduceSum', 'ReduceL2', 'ReduceMax'):
@@ -395,7 +426,7 @@ def run_model(model_or_path, feeds, want=None):
         if n.op_type == 'Constant':
             continue
         ins = [env[i] if i else None for i in n.input]
-        outs = run_node(n.op_type, ins, _attrs(n))
+        outs = run_node(n.op_type, ins, _attrs(n), len(n.output))
         for name, v in zip(n.output, outs):
             if name:
                 env[name] = np.asarray(v)
