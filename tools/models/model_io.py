@@ -100,7 +100,7 @@ def write_tensors(path, tensors):
     with open(path, 'wb') as f:
         f.write(struct.pack('<q', len(tensors)))
         for t in tensors:
-            a = np.ascontiguousarray(np.asarray(t), dtype='<f4')
+            a = np.array(t, dtype='<f4', order='C')  # keeps 0-d tensors 0-d
             f.write(struct.pack('<q', a.ndim))
             f.write(struct.pack('<%dq' % a.ndim, *a.shape))
             f.write(a.tobytes())
