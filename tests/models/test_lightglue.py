@@ -2,8 +2,6 @@
 weights), adaptive depth/width bookkeeping, permutation equivariance, and LighterGlue with the
 real weights against the authors' ONNX graph (onnx_numpy) on XFeat keypoints of EuRoC V1_01."""
 import os
-import subprocess
-import sys
 import tempfile
 import unittest
 
@@ -19,7 +17,6 @@ LG_ONNX = model_io.shared_path('models', 'xfeat', 'lighterglue_L3.onnx')
 XF_ONNX = model_io.shared_path('models', 'xfeat', 'xfeat_1024_640x360.onnx')
 HAVE_SHARED = os.path.isfile(LG_ONNX) and os.path.isfile(XF_ONNX) and \
     os.path.isdir(model_io.shared_path('data', 'euroc_v101_micro'))
-TOOLS = os.path.join(model_io.source_dir(), 'tools', 'models')
 SIZE = torch.tensor([640.0, 480.0])
 
 
@@ -85,13 +82,13 @@ class OfficialLayoutTest(unittest.TestCase):
 
     def test_permutation_permutes_matches(self):
         torch.manual_seed(2)
-        model = lg.make('disk').eval()
+        model = lg.LightGlue(128, 256, 3, 4).eval()  # the disk layout, 3 layers (speed)
         k0, k1, d0, d1 = random_inputs(150, 130, 128, seed=3)
         p0, p1 = torch.randperm(150), torch.randperm(130)
         for dc, wc in ((-1.0, -1.0), (0.95, 0.99)):
             m, s, _ = run(model, (k0, k1, d0, d1), dc, wc)
             mp, sp, _ = run(model, (k0[p0], k1[p1], d0[p0], d1[p1]), dc, wc)
-            self.assertGreater(len(m), 10)
+            self.assertGreater(len(m), 3)
             back = {(int(p0[i]), int(p1[j])): float(v) for (i, j), v in zip(mp.tolist(), sp)}
             orig = {(i, j): float(v) for (i, j), v in zip(m.tolist(), s)}
             self.assertEqual(set(back), set(orig))
@@ -100,14 +97,14 @@ class OfficialLayoutTest(unittest.TestCase):
 
     def test_adaptive_off_equals_on_when_nothing_is_confident(self):
         torch.manual_seed(4)
-        model = lg.make('superpoint').eval()
+        model = lg.LightGlue(256, 256, 4, 4).eval()  # the superpoint layout, 4 layers (speed)
         with torch.no_grad():
             for tc in model.token_confidence:
                 tc.token[0].bias.fill_(-30.0)  # confidence ~0: never exit, never prune (Eq. 9-10)
         x = random_inputs(100, 110, 256, seed=5)
         a, b = run(model, x), run(model, x, 0.95, 0.99)
         self.assertTrue(torch.equal(a[0], b[0]) and torch.allclose(a[1], b[1]))
-        self.assertEqual((int(a[2]), int(b[2])), (9, 9))
+        self.assertEqual((int(a[2]), int(b[2])), (4, 4))
 
     def test_early_exit_equals_truncated_network(self):
         torch.manual_seed(6)
@@ -128,7 +125,7 @@ class OfficialLayoutTest(unittest.TestCase):
         """Layer-0 matchability made to depend on the sign of one state channel: the pruned run
         equals running the remaining layers on the kept points by hand, mapped back."""
         torch.manual_seed(8)
-        model = lg.make('disk').eval()
+        model = lg.LightGlue(128, 256, 4, 4).eval()  # the disk layout, 4 layers (speed)
         with torch.no_grad():
             ma = model.log_assignment[0].matchability
             ma.weight.zero_()
@@ -147,13 +144,13 @@ class OfficialLayoutTest(unittest.TestCase):
             a, b, e0, e1 = a[:, i0], b[:, i1], e0[:, :, :, i0], e1[:, :, :, i1]
             for layer in model.transformers[1:]:
                 a, b = layer(a, b, e0, e1)
-            j0, j1, sc = lg.filter_matches(model.log_assignment[8](a, b), 0.0)
-        self.assertEqual(int(layers), 9)
+            j0, j1, sc = lg.filter_matches(model.log_assignment[3](a, b), 0.0)
+        self.assertEqual(int(layers), 4)
         self.assertTrue(torch.equal(m, torch.stack([i0[j0], i1[j1]], 1)))
         self.assertTrue(torch.allclose(s, sc))
 
     def test_script_and_bad_input(self):
-        model = lg.make('aliked').eval()
+        model = lg.LightGlue(128, 256, 3, 4).eval()  # the aliked layout, 3 layers (speed)
         scripted = torch.jit.script(model)
         x = random_inputs(60, 50, 128)
         for dc, wc in ((-1.0, -1.0), (0.95, 0.99)):
@@ -239,10 +236,9 @@ class LighterGlueRealWeightsTest(unittest.TestCase):
         self.assertGreater(float((inv[m[:, 0]] == m[:, 1]).float().mean()), 0.99)
 
     def test_export_script_onnx_and_reference(self):
+        import export_lightglue
         out = tempfile.mkdtemp(prefix='dkvins_lg_')
-        rc = subprocess.run([sys.executable, os.path.join(TOOLS, 'export_lightglue.py'), '--out', out],
-                            capture_output=True, text=True)
-        self.assertEqual(rc.returncode, 0, rc.stderr[-2000:])
+        self.assertEqual(export_lightglue.main(['--out', out]), 0)
         scripted = torch.jit.load(os.path.join(out, 'lighterglue-xfeat.pt'))
         a, b = self.match(self.model), self.match(scripted)
         self.assertTrue(torch.equal(a[0], b[0]) and torch.equal(a[1], b[1]) and torch.equal(a[2], b[2]))

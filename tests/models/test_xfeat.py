@@ -1,8 +1,6 @@
 """XFeat (tools/models/xfeat.py) against the authors' ONNX graph evaluated by onnx_numpy, on real
 EuRoC V1_01 images; stereo consistency with the sensor.yaml calibration; export contracts."""
 import os
-import subprocess
-import sys
 import tempfile
 import unittest
 
@@ -14,7 +12,6 @@ import onnx_numpy as on
 
 SHARED_MODEL = model_io.shared_path('models', 'xfeat', 'xfeat_1024_640x360.onnx')
 HAVE_SHARED = os.path.isfile(SHARED_MODEL) and os.path.isdir(model_io.shared_path('data', 'euroc_v101_micro'))
-TOOLS = os.path.join(model_io.source_dir(), 'tools', 'models')
 EXPORT_DIR = tempfile.mkdtemp(prefix='dkvins_xfeat_')
 
 
@@ -129,9 +126,9 @@ class XFeatParityTest(unittest.TestCase):
         self.assertLess(float(np.median(err)), 1.5)
 
     def test_script_export_and_onnx_export(self):
-        rc = subprocess.run([sys.executable, os.path.join(TOOLS, 'export_xfeat.py'), '--out', EXPORT_DIR],
-                            capture_output=True, text=True)
-        self.assertEqual(rc.returncode, 0, rc.stderr[-2000:])
+        import export_xfeat
+        import reference_outputs
+        self.assertEqual(export_xfeat.main(['--out', EXPORT_DIR]), 0)
         scripted = torch.jit.load(os.path.join(EXPORT_DIR, 'xfeat.pt'))
         img = torch.from_numpy(self.left)[None, None]
         with torch.no_grad():
@@ -151,10 +148,8 @@ class XFeatParityTest(unittest.TestCase):
         png = os.path.join(model_io.shared_path('data', 'euroc_v101_micro', 'mav0', 'cam0', 'data'),
                            model_io.euroc_pair(0)[2])
         out = os.path.join(EXPORT_DIR, 'ref.bin')
-        rc = subprocess.run([sys.executable, os.path.join(TOOLS, 'reference_outputs.py'), '--model',
-                             os.path.join(EXPORT_DIR, 'xfeat.pt'), '--image', png, '--out', out],
-                            capture_output=True, text=True)
-        self.assertEqual(rc.returncode, 0, rc.stderr[-2000:])
+        self.assertEqual(reference_outputs.main(['--model', os.path.join(EXPORT_DIR, 'xfeat.pt'),
+                                                 '--image', png, '--out', out]), 0)
         t = model_io.read_tensors(out)
         self.assertEqual(len(t), 6)
         np.testing.assert_array_equal(t[1], self.left[None, None])
@@ -162,10 +157,14 @@ class XFeatParityTest(unittest.TestCase):
         np.testing.assert_allclose(t[4], b[2].numpy(), atol=1e-4)
 
     def test_missing_weights_exit_code_2(self):
-        rc = subprocess.run([sys.executable, os.path.join(TOOLS, 'export_xfeat.py'), '--out', EXPORT_DIR,
-                             '--weights', '/nonexistent/xfeat.onnx'], capture_output=True, text=True)
-        self.assertEqual(rc.returncode, 2)
-        self.assertIn('weights not found', rc.stderr)
+        import contextlib
+        import io
+        import export_xfeat
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            rc = export_xfeat.main(['--out', EXPORT_DIR, '--weights', '/nonexistent/xfeat.onnx'])
+        self.assertEqual(rc, 2)
+        self.assertIn('weights not found', err.getvalue())
 
 
 if __name__ == '__main__':
