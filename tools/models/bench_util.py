@@ -85,9 +85,14 @@ def main(argv=None):
             k1, _, d1, _ = xf(torch.from_numpy(r)[None, None], 1024, 0.05)
             m, s, _ = lgm(k0, k1, d0, d1, size, 0.95, 0.99, 0.1)
             err = model_io.stereo_epipolar_error(k0[m[:, 0]].numpy(), k1[m[:, 1]].numpy())
-            print('stereo pair %d (%s): %d/%d kpts, %d matches (th 0.1), %.1f%% within 2 px of the '
-                  'epipolar line, median %.2f px' % (idx, name, len(k0), len(k1), len(m), 100 * (err < 2).mean(),
-                                                     np.median(err)))
+            sim = d0 @ d1.t()
+            a, b = sim.argmax(1), sim.argmax(0)
+            i0 = torch.nonzero(b[a] == torch.arange(len(a)))[:, 0]
+            enn = model_io.stereo_epipolar_error(k0[i0].numpy(), k1[a[i0]].numpy())
+            print('stereo pair %d (%s): %d/%d kpts; lighterglue (th 0.1) %d matches, %.1f%% < 1 px, %.1f%% < 2 px '
+                  'of the epipolar line, median %.2f px; mutual NN %d matches, %.1f%% < 1 px, %.1f%% < 2 px'
+                  % (idx, name, len(k0), len(k1), len(m), 100 * (err < 1).mean(), 100 * (err < 2).mean(),
+                     np.median(err), len(i0), 100 * (enn < 1).mean(), 100 * (enn < 2).mean()))
     return 0
 
 
