@@ -31,8 +31,10 @@ CONFIGS = {
     "n32": (16, 32, 64, 128, 128, 3, 32),
 }
 
-DKD_RADIUS = 2          # soft-detection window 5x5 (authors' default)
-DKD_TEMPERATURE = 0.1   # soft-argmax temperature (authors' default)
+# DKD settings of the authors: soft-detection radius 2 (5x5 window), soft-argmax temperature
+# 0.1 (TorchScript reads them as module attributes ALIKED.rad / ALIKED.temperature).
+DKD_RADIUS = 2
+DKD_TEMPERATURE = 0.1
 
 
 def conv3x3(cin: int, cout: int, bias: bool = False) -> nn.Conv2d:
@@ -136,10 +138,10 @@ class SDDH(nn.Module):
     def offsets(self, patches: Tensor, max_offset: float) -> Tensor:
         """patches [N, C, K*K] (row-major taps) -> offsets [N, M, 2] (dx, dy) in pixels."""
         n = patches.shape[0]
-        conv0: nn.Conv2d = self.offset_conv[0]
-        conv2: nn.Conv2d = self.offset_conv[2]
+        conv0 = self.offset_conv[0]
+        conv2 = self.offset_conv[2]
         w0 = conv0.weight.reshape(conv0.out_channels, -1)           # [2M, C*K*K]
-        hid = F.selu(F.linear(patches.reshape(n, -1), w0, conv0.bias))
+        hid = F.selu(F.linear(patches.reshape(n, patches.shape[1] * patches.shape[2]), w0, conv0.bias))
         off = F.linear(hid, conv2.weight.reshape(conv2.out_channels, -1), conv2.bias)
         off = off.clamp(-max_offset, max_offset)
         return off.view(n, 2, self.m).permute(0, 2, 1)
@@ -169,6 +171,19 @@ def simple_nms(scores: Tensor, radius: int) -> Tensor:
     return torch.where(max_mask, scores, zeros)
 
 
+def check_input(image: Tensor, top_k: int) -> None:
+    """Clear errors for inputs the C++ side might pass by mistake."""
+    if image.dim() != 4 or image.shape[0] != 1 or (image.shape[1] != 1 and image.shape[1] != 3):
+        raise ValueError("ALIKED: image must be [1,1,H,W] (gray) or [1,3,H,W], got "
+                         + str(image.shape))
+    if image.shape[2] < 8 or image.shape[3] < 8:
+        raise ValueError("ALIKED: image must be at least 8x8 pixels, got " + str(image.shape))
+    if image.dtype != torch.float32:
+        raise ValueError("ALIKED: image must be float32 in [0, 1]")
+    if top_k < 0:
+        raise ValueError("ALIKED: top_k must be >= 0, got " + str(top_k))
+
+
 class ALIKED(nn.Module):
     def __init__(self, variant: str = "n16"):
         super().__init__()
@@ -176,6 +191,8 @@ class ALIKED(nn.Module):
             raise ValueError("unknown ALIKED variant '%s' (one of %s)" % (variant, sorted(CONFIGS)))
         c1, c2, c3, c4, dim, k, m = CONFIGS[variant]
         self.dim = dim
+        self.rad = DKD_RADIUS
+        self.temperature = DKD_TEMPERATURE
         self.block1 = ConvBlock(3, c1)
         self.block2 = ResBlock(c1, c2, False)
         self.block3 = ResBlock(c2, c3, True)
@@ -220,7 +237,7 @@ class ALIKED(nn.Module):
         W [x1, up(x2), up(x3), up(x4)] = W1 x1 + up(W2 x2) + up(W3 x3) + up(W4 x4)."""
         hp, wp = x1.shape[2], x1.shape[3]
         q = self.dim // 4
-        conv0: nn.Conv2d = self.score_head[0]
+        conv0 = self.score_head[0]
         wt = conv0.weight
         s = F.conv2d(x1, wt[:, 0:q])
         s = s + self._up(F.conv2d(x2, wt[:, q:2 * q]), hp, wp)
@@ -279,7 +296,7 @@ class ALIKED(nn.Module):
         pu = ki[:, 0].view(n, 1, 1) + t.view(1, 1, kk)
         pv = ki[:, 1].view(n, 1, 1) + t.view(1, kk, 1)
         patches = self.features_at(x1, x2, x3, x4, pad, pu.expand(n, kk, kk), pv.expand(n, kk, kk))
-        patches = patches.permute(1, 0, 2, 3).reshape(n, -1, kk * kk)  # [N, C, K*K]
+        patches = patches.permute(1, 0, 2, 3).reshape(n, self.dim, kk * kk)  # [N, C, K*K]
         off = self.desc_head.offsets(patches, float(max(h, w)) / 4.0)  # [N, M, 2]
         # grid_sample(align_corners=True) coordinates, computed as the reference does
         wh = torch.tensor([w - 1, h - 1], dtype=kp.dtype, device=kp.device)
@@ -302,7 +319,7 @@ class ALIKED(nn.Module):
         """NMS (5x5), border removal, then the indices (into the flattened map) of the
         top_k strongest maxima above score_threshold, strongest first (paper Sec. III-C)."""
         h, w = score_map.shape[2], score_map.shape[3]
-        rad = DKD_RADIUS
+        rad = self.rad
         nms = simple_nms(score_map, rad)
         nms[:, :, :rad, :] = 0.0
         nms[:, :, :, :rad] = 0.0
@@ -318,7 +335,7 @@ class ALIKED(nn.Module):
         """Soft-argmax in the 5x5 window (temperature 0.1) around each selected maximum;
         score = bilinear score map value at the refined position. -> (kp [N,2] px, scores [N])."""
         h, w = score_map.shape[2], score_map.shape[3]
-        rad = DKD_RADIUS
+        rad = self.rad
         ks = 2 * rad + 1
         padded = F.pad(score_map, [rad, rad, rad, rad]).reshape(-1)
         x = idx % w
@@ -328,7 +345,7 @@ class ALIKED(nn.Module):
         dx = t.view(1, ks).expand(ks, ks).reshape(-1)
         pidx = (y.view(-1, 1) + dy.view(1, -1)) * (w + 2 * rad) + (x.view(-1, 1) + dx.view(1, -1))
         patch = padded[pidx]                                            # [N, 25]
-        e = ((patch - patch.max(dim=1, keepdim=True).values) / DKD_TEMPERATURE).exp()
+        e = ((patch - patch.max(dim=1, keepdim=True).values) / self.temperature).exp()
         grid = torch.stack([dx, dy], 1).to(score_map.dtype) - float(rad)  # [25, 2] (dx, dy)
         res = torch.matmul(e, grid) / e.sum(dim=1, keepdim=True)
         kp = torch.stack([x, y], 1).to(score_map.dtype) + res
@@ -345,6 +362,7 @@ class ALIKED(nn.Module):
         """image [1,1,H,W] gray in [0,1] (or [1,3,H,W]) -> (keypoints [N,2] (x,y) px,
         scores [N], descriptors [N,dim] L2-normalized, score_map [1,1,H,W]); N <= top_k,
         sorted by score descending."""
+        check_input(image, top_k)
         x1, x2, x3, x4, pad = self.backbone(image)
         score_map = self.score_map_from_scales(x1, x2, x3, x4, pad)
         idx = self.select(score_map, top_k, score_threshold)
@@ -371,7 +389,7 @@ class ALIKEDFixedK(nn.Module):
         x1, x2, x3, x4, pad = m.backbone(image)
         score_map = m.score_map_from_scales(x1, x2, x3, x4, pad)
         h, w = score_map.shape[2], score_map.shape[3]
-        rad = DKD_RADIUS
+        rad = m.rad
         nms = simple_nms(score_map, rad)
         keep = torch.zeros_like(nms)
         keep[:, :, rad:h - rad, rad:w - rad] = 1.0
