@@ -156,17 +156,23 @@ class SDDH(nn.Module):
         return F.normalize(d, p=2.0, dim=1)
 
 
+def max_filter(x: Tensor, radius: int) -> Tensor:
+    """(2r+1)x(2r+1) max filter, stride 1, as two 1-D passes (max is separable; exact)."""
+    ks = 2 * radius + 1
+    x = F.max_pool2d(x, [ks, 1], [1, 1], [radius, 0])
+    return F.max_pool2d(x, [1, ks], [1, 1], [0, radius])
+
+
 def simple_nms(scores: Tensor, radius: int) -> Tensor:
     """Max-pool NMS with two rounds of suppression-aware re-detection (as in SuperPoint /
     ALIKE): a pixel survives if it is the maximum of its (2r+1)^2 window, or becomes one
     after removing the windows of already accepted maxima."""
-    ks = 2 * radius + 1
     zeros = torch.zeros_like(scores)
-    max_mask = scores == F.max_pool2d(scores, ks, 1, radius)
+    max_mask = scores == max_filter(scores, radius)
     for _ in range(2):
-        supp = F.max_pool2d(max_mask.float(), ks, 1, radius) > 0
+        supp = max_filter(max_mask.float(), radius) > 0
         supp_scores = torch.where(supp, zeros, scores)
-        new_max = supp_scores == F.max_pool2d(supp_scores, ks, 1, radius)
+        new_max = supp_scores == max_filter(supp_scores, radius)
         max_mask = max_mask | (new_max & (~supp))
     return torch.where(max_mask, scores, zeros)
 
@@ -239,10 +245,10 @@ class ALIKED(nn.Module):
         q = self.dim // 4
         conv0 = self.score_head[0]
         wt = conv0.weight
-        s = F.conv2d(x1, wt[:, 0:q])
-        s = s + self._up(F.conv2d(x2, wt[:, q:2 * q]), hp, wp)
-        s = s + self._up(F.conv2d(x3, wt[:, 2 * q:3 * q]), hp, wp)
-        s = s + self._up(F.conv2d(x4, wt[:, 3 * q:4 * q]), hp, wp)
+        s = F.conv2d(x1, wt[:, 0:q].contiguous())
+        s = s + self._up(F.conv2d(x2, wt[:, q:2 * q].contiguous()), hp, wp)
+        s = s + self._up(F.conv2d(x3, wt[:, 2 * q:3 * q].contiguous()), hp, wp)
+        s = s + self._up(F.conv2d(x4, wt[:, 3 * q:4 * q].contiguous()), hp, wp)
         s = self.score_head[6](F.selu(self.score_head[4](F.selu(self.score_head[2](F.selu(s))))))
         s = torch.sigmoid(s)
         return s[:, :, pad[2]:hp - pad[3], pad[0]:wp - pad[1]]
