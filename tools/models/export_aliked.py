@@ -3,12 +3,15 @@
 
   /usr/bin/python3 tools/models/export_aliked.py --out DIR [--variant t16|n16|n32|all]
       [--weights-dir ../shared/models/aliked] [--onnx-size 752x480] [--onnx-top-k 1000]
+      [--bench N]
 
 Writes DIR/aliked-<v>.pt (torch.jit.script: forward(image [1,1,H,W] float32 in [0,1],
 top_k: int, score_threshold: float) -> (keypoints [N,2] px (x,y), scores [N],
 descriptors [N,D] L2-normalized, score_map [1,1,H,W]); any H, W; dynamic top_k) and
 DIR/aliked-<v>.onnx (fixed image size and top_k, no threshold; checked with onnx.checker).
-Exit code 2 when a weight file is missing.
+Exit code 2 when a weight file is missing. --bench N times each exported TorchScript file
+on a 752x480 EuRoC image (../shared/data/euroc_v101_micro), torch.set_num_threads(2),
+top_k 1000, and prints the median of N runs after one warm-up.
 """
 import argparse
 import os
@@ -53,6 +56,34 @@ def export_variant(variant: str, weights: str, out: str, size, top_k: int) -> No
     print("wrote %s and %s (ONNX %dx%d, top_k %d)" % (pt, onnx_path, w, h, top_k))
 
 
+def bench(pt: str, runs: int) -> None:
+    import statistics
+    import time
+
+    import numpy as np
+    from PIL import Image
+    src = os.environ.get("DKVINS_SOURCE_DIR",
+                         os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+    png = os.path.normpath(os.path.join(src, "..", "shared", "data", "euroc_v101_micro", "mav0", "cam0",
+                                        "data", "1403715273262142976.png"))
+    if os.path.isfile(png):
+        img = torch.from_numpy(np.asarray(Image.open(png), dtype=np.float32) / 255.0)[None, None]
+    else:
+        print("bench: %s absent, timing a random 752x480 image" % png)
+        img = torch.rand(1, 1, 480, 752)
+    torch.set_num_threads(2)
+    model = torch.jit.load(pt)
+    times = []
+    with torch.no_grad():
+        model(img, 1000, 0.0)
+        for _ in range(runs):
+            t = time.perf_counter()
+            model(img, 1000, 0.0)
+            times.append((time.perf_counter() - t) * 1000.0)
+    print("bench %s: median %.1f ms over %d runs (752x480, top_k 1000, 2 threads); runs: %s"
+          % (os.path.basename(pt), statistics.median(times), runs, " ".join("%.0f" % t for t in times)))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", required=True, help="output folder (created)")
@@ -61,6 +92,7 @@ def main(argv=None) -> int:
                     help="folder with aliked-<v>.pth (default ../shared/models/aliked)")
     ap.add_argument("--onnx-size", type=parse_size, default=(752, 480), help="WxH of the ONNX input")
     ap.add_argument("--onnx-top-k", type=int, default=1000)
+    ap.add_argument("--bench", type=int, default=0, metavar="N", help="time the exports, N runs")
     args = ap.parse_args(argv)
     wdir = args.weights_dir or default_weights_dir()
     variants = VARIANTS if args.variant == "all" else [args.variant]
@@ -77,6 +109,8 @@ def main(argv=None) -> int:
     for v in variants:
         export_variant(v, os.path.join(wdir, "aliked-%s.pth" % v), args.out, args.onnx_size,
                        args.onnx_top_k)
+    for v in variants if args.bench > 0 else []:
+        bench(os.path.join(args.out, "aliked-%s.pt" % v), args.bench)
     return 0
 
 
