@@ -1,0 +1,64 @@
+// Binary descriptors of a keyframe for loop closure.
+//   - KLT front-end ("klt"): 256-bit ORB descriptors (cv::ORB::compute, orientation 0, i.e.
+//     steered-less BRIEF as VINS-Fusion uses) at the tracked corners plus up to
+//     extra_fast_corners strongest FAST corners of the image;
+//   - descriptor / learned front-ends: the FeatureExtractor of the front-end
+//     (MakeFeatureExtractor), float descriptors binarized with BinarizeDescriptors; tracked
+//     features are associated to the nearest extracted keypoint within associate_radius_px.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/feature_frame.h"
+#include "frontend/feature_extractor.h"
+#include "frontend/frontend_options.h"
+#include "loop/binary_descriptor.h"
+
+namespace dkvins::loop {
+
+struct KeyframeDescriberOptions {
+  int extra_fast_corners = 500;      // KLT: FAST corners added to the tracked ones
+  int fast_threshold = 20;           // KLT: cv::FAST threshold
+  int max_extracted_features = 1000; // extractor path: features per keyframe
+  double associate_radius_px = 2.0;  // extractor path: tracked feature <-> keypoint
+  std::string Check() const;         // "" when valid
+};
+
+struct KeyframeDescriptors {
+  std::vector<cv::KeyPoint> keypoints;  // raw image pixels, index-aligned with descriptors
+  DescriptorSet descriptors;
+  // Per keypoint: index into the `tracked` vector given to Describe, or -1 (extra corner).
+  std::vector<int> tracked_index;
+  // Per keypoint: id of the tracked feature, meaningful where tracked_index >= 0.
+  std::vector<FeatureId> feature_ids;
+  int NumTracked() const;
+  std::size_t size() const { return keypoints.size(); }
+};
+
+class KeyframeDescriber {
+ public:
+  // frontend.tracker "klt" -> ORB at corners; any other name -> MakeFeatureExtractor(frontend)
+  // (ConfigError when it is not available). Throws ConfigError for bad options.
+  KeyframeDescriber(const FrontendOptions& frontend, const KeyframeDescriberOptions& options = {});
+  // Uses the given extractor (not owned elsewhere) instead of MakeFeatureExtractor.
+  KeyframeDescriber(std::unique_ptr<FeatureExtractor> extractor, const KeyframeDescriberOptions& options = {});
+  ~KeyframeDescriber();
+
+  // gray: 8-bit single-channel keyframe image (cam0, raw); tracked: its tracked features (uv0
+  // is used). Tracked features whose ORB patch leaves the image are dropped (KLT path).
+  // DataError for a bad image.
+  KeyframeDescriptors Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked = {}) const;
+
+  // "orb" (KLT path) or the extractor's name.
+  std::string name() const;
+  int descriptor_bits_hint() const;  // 256 for ORB, 0 when unknown before the first image
+
+ private:
+  KeyframeDescriberOptions options_;
+  std::unique_ptr<FeatureExtractor> extractor_;  // null: KLT/ORB path
+};
+
+}  // namespace dkvins::loop
