@@ -11,7 +11,11 @@
 namespace dkvins::loop {
 namespace {
 
-constexpr int kOrbPatch = 31;  // cv::ORB default patch size; keypoints closer to the border are dropped
+constexpr int kOrbPatch = 31;  // cv::ORB default patch size
+// ORB::compute drops keypoints closer than this to the image border. Without rotation the
+// BRIEF pairs stay within patch/2 = 15 px of the keypoint (plus the smoothing kernel), so 19 px
+// keeps corners that the default edge threshold (31) would throw away.
+constexpr int kOrbBorder = 19;
 
 }  // namespace
 
@@ -66,7 +70,7 @@ KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::
       std::vector<cv::KeyPoint> fast;
       cv::FAST(gray, fast, options_.fast_threshold, true);
       // Inside the ORB border, strongest first (stable order for equal responses).
-      const float b = kOrbPatch / 2.f + 2.f;
+      const float b = static_cast<float>(kOrbBorder);
       fast.erase(std::remove_if(fast.begin(), fast.end(),
                                 [&](const cv::KeyPoint& k) {
                                   return k.pt.x < b || k.pt.y < b || k.pt.x >= gray.cols - b || k.pt.y >= gray.rows - b;
@@ -88,7 +92,7 @@ KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::
       out.descriptors = DescriptorSet(256);
       return out;
     }
-    cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(kps.size()), 1.2f, 1, kOrbPatch, 0, 2,
+    cv::Ptr<cv::ORB> orb = cv::ORB::create(static_cast<int>(kps.size()), 1.2f, 1, kOrbBorder, 0, 2,
                                            cv::ORB::HARRIS_SCORE, kOrbPatch);
     cv::Mat desc;
     orb->compute(gray, kps, desc);

@@ -48,7 +48,8 @@ class KeyframeDescriber {
   ~KeyframeDescriber();
 
   // gray: 8-bit single-channel keyframe image (cam0, raw); tracked: its tracked features (uv0
-  // is used). Tracked features whose ORB patch leaves the image are dropped (KLT path).
+  // is used). KLT path: tracked features closer than 19 px to the border are dropped (their
+  // ORB patch would leave the image).
   // DataError for a bad image.
   KeyframeDescriptors Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked = {}) const;
 

@@ -1,0 +1,37 @@
+# Loop-closure tests. A fixture builds the default ORB vocabulary (not committed) from the real
+# micro EuRoC slice in ../shared plus a short simulated scene:
+#   ${CMAKE_BINARY_DIR}/vocab/sim_scene      (dkvins sim, 3 s, also the "other scene" of the tests)
+#   ${CMAKE_BINARY_DIR}/vocab/orb_default.bin (dkvins vocab build, k=10 L=4; prints its build time)
+# L=4 (~9k words) rather than 5: the micro slice is the MAV standing still, 95 copies of one
+# view, and deeper trees only split the image noise of the same corners (scores of identical
+# views drop from ~0.4 at L=4 to ~0.1 at L=5; see the loop report).
+# Every test of test_loop requires it; tests that use it skip when it is absent.
+set(DKVINS_VOCAB_DIR ${PROJECT_BINARY_DIR}/vocab)
+# The simulation is deterministic: rendered once per build tree (delete the folder to redo it).
+add_test(NAME loop.fixture.sim_scene
+  COMMAND sh -c "test -f ${DKVINS_VOCAB_DIR}/sim_scene/mav0/cam0/data.csv || $<TARGET_FILE:dkvins> sim --out ${DKVINS_VOCAB_DIR}/sim_scene --trajectory easy --duration 3 --seed 11 --quiet")
+set_tests_properties(loop.fixture.sim_scene PROPERTIES FIXTURES_SETUP loop_sim_scene TIMEOUT 300)
+
+set(vocab_datasets ${DKVINS_VOCAB_DIR}/sim_scene)
+set(micro ${PROJECT_SOURCE_DIR}/../shared/data/euroc_v101_micro)
+if(EXISTS ${micro})
+  list(PREPEND vocab_datasets ${micro})
+endif()
+add_test(NAME loop.fixture.orb_default_vocabulary
+  COMMAND dkvins vocab build --dataset ${vocab_datasets} --frontend klt --k 10 --levels 4 --seed 1
+          --out ${DKVINS_VOCAB_DIR}/orb_default.bin)
+set_tests_properties(loop.fixture.orb_default_vocabulary PROPERTIES
+  FIXTURES_SETUP loop_vocab FIXTURES_REQUIRED loop_sim_scene TIMEOUT 300)
+
+file(GLOB loop_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(loop_tests AND TARGET dkvins_loop)
+  add_executable(test_loop ${loop_tests})
+  target_link_libraries(test_loop PRIVATE dkvins_loop dkvins_io dkvins_test_support opencv_imgcodecs
+                        GTest::gtest GTest::gtest_main)
+  target_compile_options(test_loop PRIVATE ${DKVINS_WARNINGS})
+  gtest_discover_tests(test_loop
+    DISCOVERY_TIMEOUT 120
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+    PROPERTIES ENVIRONMENT "DKVINS_SOURCE_DIR=${PROJECT_SOURCE_DIR};DKVINS_BINARY_DIR=${PROJECT_BINARY_DIR}"
+               FIXTURES_REQUIRED loop_vocab)
+endif()

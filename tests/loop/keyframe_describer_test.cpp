@@ -1,0 +1,171 @@
+#include "loop/keyframe_describer.h"
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "io/euroc_dataset.h"
+#include "support/test_paths.h"
+
+namespace dkvins::loop {
+namespace {
+
+cv::Mat MicroImage(int index) {
+  const EurocDataset ds = EurocDataset::Open((test::SharedDir() / "data/euroc_v101_micro").string());
+  cv::Mat left;
+  EXPECT_TRUE(ds.LoadImages(ds.frames().at(static_cast<std::size_t>(index)), &left, nullptr));
+  return left;
+}
+
+std::vector<TrackedFeature> Corners(const cv::Mat& img, int n) {
+  std::vector<cv::Point2f> pts;
+  cv::goodFeaturesToTrack(img, pts, n, 0.01, 20.0);
+  std::vector<TrackedFeature> out;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    TrackedFeature f;
+    f.id = 1000 + i;
+    f.uv0 = Vec2(pts[i].x, pts[i].y);
+    out.push_back(f);
+  }
+  return out;
+}
+
+TEST(KeyframeDescriber, KltTrackedCornersPlusFastCorners) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  const cv::Mat img = MicroImage(10);
+  std::vector<TrackedFeature> tracked = Corners(img, 150);
+  ASSERT_GT(tracked.size(), 100u);
+  TrackedFeature edge;  // its ORB patch leaves the image: dropped
+  edge.id = 7;
+  edge.uv0 = Vec2(3.0, 200.0);
+  tracked.insert(tracked.begin() + 5, edge);
+  FrontendOptions fo;  // klt
+  const KeyframeDescriber d(fo);
+  EXPECT_EQ(d.name(), "orb");
+  const KeyframeDescriptors k = d.Describe(img, tracked);
+  EXPECT_EQ(k.descriptors.bits(), 256);
+  ASSERT_EQ(k.descriptors.size(), k.size());
+  ASSERT_EQ(k.tracked_index.size(), k.size());
+  int n_tracked = 0;
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    const int t = k.tracked_index[i];
+    if (t < 0) continue;
+    ++n_tracked;
+    EXPECT_NE(t, 5);
+    EXPECT_EQ(k.feature_ids[i], tracked[static_cast<std::size_t>(t)].id);
+    EXPECT_NEAR(k.keypoints[i].pt.x, tracked[static_cast<std::size_t>(t)].uv0.x(), 1e-3);
+    EXPECT_NEAR(k.keypoints[i].pt.y, tracked[static_cast<std::size_t>(t)].uv0.y(), 1e-3);
+  }
+  EXPECT_EQ(n_tracked, k.NumTracked());
+  // Exactly the tracked corners at least 19 px inside the image are kept.
+  int inside = 0;
+  for (const TrackedFeature& f : tracked)
+    inside += f.uv0.x() >= 19 && f.uv0.y() >= 19 && f.uv0.x() < img.cols - 19 && f.uv0.y() < img.rows - 19;
+  EXPECT_EQ(n_tracked, inside);
+  EXPECT_GE(n_tracked, static_cast<int>(tracked.size()) - 15);
+  EXPECT_LE(static_cast<int>(k.size()) - n_tracked, 500);
+  EXPECT_GE(static_cast<int>(k.size()) - n_tracked, 400);  // the EuRoC room has plenty of FAST corners
+  // Deterministic.
+  const KeyframeDescriptors again = d.Describe(img, tracked);
+  EXPECT_EQ(again.descriptors, k.descriptors);
+  EXPECT_EQ(again.tracked_index, k.tracked_index);
+}
+
+TEST(KeyframeDescriber, DescriptorsFollowTheImageContent) {
+  // A shifted copy of the image described at the shifted corners gives the same bits (BRIEF at
+  // angle 0 is translation invariant for integer shifts away from the border).
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  const cv::Mat img = MicroImage(20);
+  cv::Mat shifted = cv::Mat::zeros(img.size(), img.type());
+  img(cv::Rect(0, 0, img.cols - 40, img.rows - 24)).copyTo(shifted(cv::Rect(40, 24, img.cols - 40, img.rows - 24)));
+  std::vector<TrackedFeature> a;
+  for (const TrackedFeature& f : Corners(img, 150))
+    if (f.uv0.x() > 60 && f.uv0.y() > 60 && f.uv0.x() < img.cols - 100 && f.uv0.y() < img.rows - 80) a.push_back(f);
+  ASSERT_GT(a.size(), 40u);
+  std::vector<TrackedFeature> b = a;
+  for (TrackedFeature& f : b) f.uv0 += Vec2(40, 24);
+  KeyframeDescriberOptions o;
+  o.extra_fast_corners = 0;
+  const KeyframeDescriber d(FrontendOptions{}, o);
+  const KeyframeDescriptors ka = d.Describe(img, a), kb = d.Describe(shifted, b);
+  ASSERT_EQ(ka.size(), a.size());
+  ASSERT_EQ(kb.size(), b.size());
+  int same = 0;
+  for (std::size_t i = 0; i < ka.size(); ++i) same += ka.descriptors.Distance(i, i) == 0 &&
+                                                     HammingDistance(ka.descriptors[i], kb.descriptors[i], 4) == 0;
+  EXPECT_GE(same, static_cast<int>(a.size()) - 2);
+  // Unrelated corners differ a lot.
+  EXPECT_GT(HammingDistance(ka.descriptors[0], ka.descriptors[1], 4), 40);
+}
+
+// A small real extractor with float descriptors: FAST corners, ORB bits as +-1 floats. It
+// exercises the binarization and the tracked-feature association of the extractor path.
+class FloatOrbExtractor : public FeatureExtractor {
+ public:
+  std::string name() const override { return "float-orb"; }
+  DescriptorType descriptor_type() const override { return DescriptorType::kFloat; }
+  ExtractedFeatures Extract(const cv::Mat& gray, int max_features, const cv::Mat&) override {
+    ExtractedFeatures f;
+    cv::Ptr<cv::ORB> orb = cv::ORB::create(max_features);
+    cv::Mat bin;
+    orb->detectAndCompute(gray, cv::noArray(), f.keypoints, bin);
+    f.descriptors.create(bin.rows, 256, CV_32F);
+    for (int r = 0; r < bin.rows; ++r)
+      for (int c = 0; c < 256; ++c)
+        f.descriptors.at<float>(r, c) = (bin.at<unsigned char>(r, c / 8) >> (c % 8)) & 1 ? 0.1f : -0.1f;
+    f.type = DescriptorType::kFloat;
+    f.image_size = gray.size();
+    last_binary = bin;
+    return f;
+  }
+  cv::Mat last_binary;
+};
+
+TEST(KeyframeDescriber, ExtractorPathBinarizesAndAssociatesTrackedFeatures) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  const cv::Mat img = MicroImage(30);
+  auto ext = std::make_unique<FloatOrbExtractor>();
+  FloatOrbExtractor* raw = ext.get();
+  KeyframeDescriberOptions o;
+  o.max_extracted_features = 300;
+  const KeyframeDescriber d(std::move(ext), o);
+  EXPECT_EQ(d.name(), "float-orb");
+  const KeyframeDescriptors plain = d.Describe(img);
+  ASSERT_GT(plain.size(), 100u);
+  EXPECT_EQ(plain.descriptors.bits(), 256);
+  EXPECT_EQ(cv::norm(plain.descriptors.ToMat(), raw->last_binary, cv::NORM_HAMMING), 0.0);
+  EXPECT_EQ(plain.NumTracked(), 0);
+  // Tracked features 0.7 px from keypoints 3 and 50, and one far from every keypoint.
+  std::vector<TrackedFeature> tracked(3);
+  tracked[0].id = 11;
+  tracked[0].uv0 = Vec2(plain.keypoints[3].pt.x + 0.7, plain.keypoints[3].pt.y);
+  tracked[1].id = 12;
+  tracked[1].uv0 = Vec2(plain.keypoints[50].pt.x, plain.keypoints[50].pt.y - 0.7);
+  tracked[2].id = 13;
+  tracked[2].uv0 = Vec2(-50, -50);
+  const KeyframeDescriptors k = d.Describe(img, tracked);
+  ASSERT_EQ(k.size(), plain.size());
+  EXPECT_EQ(k.NumTracked(), 2);
+  EXPECT_EQ(k.tracked_index[3], 0);
+  EXPECT_EQ(k.feature_ids[3], 11u);
+  EXPECT_EQ(k.tracked_index[50], 1);
+  EXPECT_EQ(k.feature_ids[50], 12u);
+}
+
+TEST(KeyframeDescriber, BadInput) {
+  const KeyframeDescriber d{FrontendOptions{}};
+  EXPECT_THROW(d.Describe(cv::Mat()), DataError);
+  EXPECT_THROW(d.Describe(cv::Mat::zeros(100, 100, CV_32F)), DataError);
+  EXPECT_TRUE(d.Describe(cv::Mat::zeros(100, 100, CV_8U)).descriptors.empty());  // no corners
+  FrontendOptions fo;
+  fo.tracker = "no-such-frontend";
+  EXPECT_THROW(KeyframeDescriber{fo}, ConfigError);
+  KeyframeDescriberOptions o;
+  o.extra_fast_corners = -1;
+  EXPECT_THROW((KeyframeDescriber{FrontendOptions{}, o}), ConfigError);
+}
+
+}  // namespace
+}  // namespace dkvins::loop
