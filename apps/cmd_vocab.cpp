@@ -31,6 +31,12 @@ double PeakRssMiB() {
   return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+}
+
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -155,12 +161,13 @@ int RunBench(const BenchArgs& a) {
   std::vector<loop::BowVector> bows(docs.size());
   std::vector<loop::FeatureVector> fvs(docs.size());
   std::vector<double> transform_ms;
-  std::size_t total_words = 0;
+  std::size_t total_words = 0, total_descriptors = 0;
   for (std::size_t i = 0; i < docs.size(); ++i) {
     const auto t0 = Clock::now();
     voc.Transform(docs[i], &bows[i], &fvs[i], 2);
     transform_ms.push_back(1e3 * Seconds(t0, Clock::now()));
     total_words += bows[i].size();
+    total_descriptors += docs[i].size();
   }
   loop::BowDatabase db;
   const auto ta = Clock::now();
@@ -179,12 +186,12 @@ int RunBench(const BenchArgs& a) {
       "vocabulary {}: {} words, k={} L={}, {} bits\n"
       "load: median {:.2f} ms over {} loads\n"
       "transform: {} images, {:.0f} descriptors and {:.0f} words per image, median {:.3f} ms\n"
-      "database: {} entries added in {:.1f} ms; query (top 10, last 50 excluded): median {:.3f} ms, max {:.3f} ms "
-      "over {} queries\npeak RSS {:.1f} MiB\n",
+      "database: {} entries added in {:.1f} ms; query (top 10, last 50 excluded): median {:.3f} ms, p95 {:.3f} ms, "
+      "max {:.3f} ms over {} queries\npeak RSS {:.1f} MiB\n",
       a.vocab, voc.size(), voc.k(), voc.levels(), voc.descriptor_bits(), Median(load_ms), load_ms.size(), docs.size(),
-      static_cast<double>(voc.data().training_descriptors) / std::max<double>(1, voc.data().training_images),
+      static_cast<double>(total_descriptors) / docs.size(),
       static_cast<double>(total_words) / docs.size(), Median(transform_ms), db.Size(), add_ms, Median(query_ms),
-      *std::max_element(query_ms.begin(), query_ms.end()), query_ms.size(), PeakRssMiB());
+      Percentile(query_ms, 0.95), *std::max_element(query_ms.begin(), query_ms.end()), query_ms.size(), PeakRssMiB());
   (void)results;
   return 0;
 }
