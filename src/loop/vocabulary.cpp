@@ -169,7 +169,7 @@ void Assign(const DescriptorSet& all, const std::vector<std::uint32_t>& members,
     }
   };
   const std::size_t n = members.size();
-  if (threads <= 1 || n < 20000) {
+  if (threads <= 1 || n < 8192) {  // below this, starting threads costs more than it saves
     work(0, n);
     return;
   }

@@ -114,7 +114,7 @@ TEST(Vocabulary, TrainingDescriptorLandsInItsOwnLeaf) {
 
 TEST(Vocabulary, DeterministicForASeedAndIndependentOfThreads) {
   std::mt19937 rng(4);
-  const auto docs = AsDocuments(RandomSet(30000, 256, rng), 300);
+  const auto docs = AsDocuments(RandomSet(12000, 256, rng), 120);  // > 8192: the root level uses the threads
   VocabularyOptions o;
   o.k = 8;
   o.levels = 3;
