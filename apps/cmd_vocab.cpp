@@ -1,6 +1,7 @@
 // dkvins vocab: train a bag-of-words vocabulary on binary keyframe descriptors (build), print a
 // vocabulary file's header (info), and time loading / transform / database queries (bench).
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -24,6 +25,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// CPU time of this thread in ms: unlike wall time, not inflated when the machine is shared.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 double PeakRssMiB() {
   rusage u{};
@@ -148,11 +156,13 @@ struct BenchArgs {
 // database entries: the images of the datasets are added in order (cycled when there are fewer
 // images than entries, with fresh ids), then `queries` of them are queried.
 int RunBench(const BenchArgs& a) {
-  std::vector<double> load_ms;
+  std::vector<double> load_ms, load_cpu_ms;
   loop::Vocabulary voc;
   for (int r = 0; r < a.repeats; ++r) {
     const auto t0 = Clock::now();
+    const double c0 = ThreadCpuMs();
     voc = loop::LoadVocabulary(a.vocab);
+    load_cpu_ms.push_back(ThreadCpuMs() - c0);
     load_ms.push_back(1e3 * Seconds(t0, Clock::now()));
   }
   std::string name;
@@ -173,25 +183,28 @@ int RunBench(const BenchArgs& a) {
   const auto ta = Clock::now();
   for (int e = 0; e < a.entries; ++e) db.Add(e, bows[static_cast<std::size_t>(e) % bows.size()], fvs[static_cast<std::size_t>(e) % fvs.size()]);
   const double add_ms = 1e3 * Seconds(ta, Clock::now());
-  std::vector<double> query_ms;
+  std::vector<double> query_ms, query_cpu_ms;
   std::size_t results = 0;
   for (int q = 0; q < a.queries; ++q) {
     const auto& bow = bows[static_cast<std::size_t>(q * 7919) % bows.size()];
     const auto t0 = Clock::now();
+    const double c0 = ThreadCpuMs();
     const auto res = db.Query(bow, 10, a.entries - 50, 0.0);
+    query_cpu_ms.push_back(ThreadCpuMs() - c0);
     query_ms.push_back(1e3 * Seconds(t0, Clock::now()));
     results += res.size();
   }
   std::cout << fmt::format(
       "vocabulary {}: {} words, k={} L={}, {} bits\n"
-      "load: median {:.2f} ms over {} loads\n"
+      "load: median {:.2f} ms wall, {:.2f} ms CPU over {} loads\n"
       "transform: {} images, {:.0f} descriptors and {:.0f} words per image, median {:.3f} ms\n"
       "database: {} entries added in {:.1f} ms; query (top 10, last 50 excluded): median {:.3f} ms, p95 {:.3f} ms, "
-      "max {:.3f} ms over {} queries\npeak RSS {:.1f} MiB\n",
-      a.vocab, voc.size(), voc.k(), voc.levels(), voc.descriptor_bits(), Median(load_ms), load_ms.size(), docs.size(),
+      "max {:.3f} ms wall; CPU median {:.3f} ms, p95 {:.3f} ms, over {} queries\npeak RSS {:.1f} MiB\n",
+      a.vocab, voc.size(), voc.k(), voc.levels(), voc.descriptor_bits(), Median(load_ms), Median(load_cpu_ms), load_ms.size(), docs.size(),
       static_cast<double>(total_descriptors) / docs.size(),
       static_cast<double>(total_words) / docs.size(), Median(transform_ms), db.Size(), add_ms, Median(query_ms),
-      Percentile(query_ms, 0.95), *std::max_element(query_ms.begin(), query_ms.end()), query_ms.size(), PeakRssMiB());
+      Percentile(query_ms, 0.95), *std::max_element(query_ms.begin(), query_ms.end()), Median(query_cpu_ms), Percentile(query_cpu_ms, 0.95),
+      query_ms.size(), PeakRssMiB());
   (void)results;
   return 0;
 }
