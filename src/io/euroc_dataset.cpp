@@ -85,9 +85,12 @@ struct ImageRow {
   std::string path;
 };
 
-std::vector<ImageRow> ReadImageList(const fs::path& cam_dir, Diagnostics* diag) {
+std::vector<ImageRow> ReadImageList(const fs::path& cam_dir, bool required, Diagnostics* diag) {
   const std::string csv = (cam_dir / "data.csv").string();
-  if (!fs::exists(csv)) throw DataError(csv + ": missing image list");
+  if (!fs::exists(csv)) {
+    if (!required) return {};
+    throw DataError(csv + ": missing image list");
+  }
   std::vector<ImageRow> rows;
   Timestamp last = 0;
   bool have_last = false;
@@ -151,13 +154,13 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
 
   // Cameras.
   ds.cameras_.push_back(ReadCameraYaml(mav0 / "cam0"));
-  const std::vector<ImageRow> left = ReadImageList(mav0 / "cam0", diag);
+  const std::vector<ImageRow> left = ReadImageList(mav0 / "cam0", options.images_required, diag);
   std::vector<ImageRow> right;
   if (fs::is_directory(mav0 / "cam1")) {
     ds.cameras_.push_back(ReadCameraYaml(mav0 / "cam1"));
-    right = ReadImageList(mav0 / "cam1", diag);
+    right = ReadImageList(mav0 / "cam1", options.images_required, diag);
   }
-  if (left.empty()) throw DataError((mav0 / "cam0" / "data.csv").string() + ": no usable image rows");
+  if (left.empty() && options.images_required) throw DataError((mav0 / "cam0" / "data.csv").string() + ": no usable image rows");
 
   // Pair by timestamp: nearest cam1 stamp within the tolerance, each used once.
   std::vector<bool> used(right.size(), false);
@@ -240,6 +243,7 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
                                           (t - prev) * 1e-6, 1e3 / ds.imu_noise_.rate_hz));
       ds.imu_.push_back(s);
     });
+    if (ds.imu_.empty()) throw DataError(csv + ": no usable IMU rows");
   }
 
   // Ground truth: ASL data.csv, else the open_vins file; both 17 columns

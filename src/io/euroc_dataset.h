@@ -25,6 +25,8 @@ struct EurocReadOptions {
   double max_abs_accel = 1e3;                 // m/s^2: larger |component| -> row dropped
   double max_abs_gyro = 1e2;                  // rad/s
   bool read_ground_truth = true;
+  // false: cam0/data.csv may be absent (feature-level simulation: features0/ instead of images).
+  bool images_required = true;
   std::string Check() const;  // "" when valid
 };
 

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "io/feature_track_reader.h"
+#include "io/sim_feature_reader.h"
 
 namespace dkvins::pipeline {
 
@@ -72,6 +73,20 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path) {
                                                 std::vector<CameraCalibration>{cam}, ImuNoise{});
   }
   if (!fs::exists(path)) throw DataError(path + ": dataset not found");
+  fs::path mav0 = fs::path(path) / "mav0";
+  if (!fs::is_directory(mav0)) mav0 = fs::path(path);
+  if (fs::is_regular_file(mav0 / "features0" / "data.csv") && !fs::exists(mav0 / "cam0" / "data.csv")) {
+    // Feature-level simulation: calibration + IMU from the EuRoC layout, features instead of images.
+    EurocReadOptions ro;
+    ro.images_required = false;
+    ro.read_ground_truth = false;
+    EurocDataset ds = EurocDataset::Open(path, ro);
+    const std::string csv = (mav0 / "features0" / "data.csv").string();
+    Diagnostics diag;
+    std::vector<FeatureFrame> frames = ReadSimFeatureCsv(csv, &diag);
+    if (frames.empty()) throw DataError(csv + ": no usable feature rows");
+    return std::make_unique<FeatureFrameSource>(std::move(frames), ds.imu(), ds.cameras(), ds.imu_noise());
+  }
   return std::make_unique<EurocFrameSource>(path);
 }
 

@@ -71,7 +71,9 @@ class FeatureFrameSource : public FrameSource {
   size_t next_ = 0, imu_next_ = 0;
 };
 
-// Opens DIR as an EuRoC folder, or as a feature-track csv log (EqVIO format) when DIR is a .csv file.
+// Opens PATH as an EuRoC folder; as the feature-level simulation (`dkvins sim --features-only`)
+// when it holds mav0/features0/data.csv and no mav0/cam0/data.csv; or as a feature-track csv
+// log (EqVIO format) when PATH is a .csv file.
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path);
 
 // IMU samples of `imu` (sorted) in (t_prev, t]; for the first frame (t_prev < 0) those in [t - lead, t].
