@@ -42,7 +42,9 @@ struct CliResult {
 // Runs `<build>/dkvins args...` (stdout/stderr captured through files in log_dir).
 CliResult RunDkvins(const std::vector<std::string>& args, const fs::path& log_dir);
 // `dkvins run --dataset D --config C --out O --no-progress --deterministic`
-CliResult RunPipeline(const fs::path& dataset, const fs::path& out, const std::string& config = "configs/euroc/stereo_imu.yaml");
+// stdout/stderr go to `logs` (default: OUT_logs next to OUT).
+CliResult RunPipeline(const fs::path& dataset, const fs::path& out, const std::string& config = "configs/euroc/stereo_imu.yaml",
+                      const fs::path& logs = {});
 
 // ---- check ----
 // Reads OUT/trajectory.tum; fails the test on any non-finite value.
