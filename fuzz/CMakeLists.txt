@@ -1,0 +1,30 @@
+# libFuzzer targets (clang only). scripts/fuzz.sh configures the build:
+#   cmake -DDKVINS_BUILD_FUZZERS=ON -DCMAKE_CXX_COMPILER=clang++ \
+#         -DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address,undefined ...
+# so every library is coverage-instrumented; each target links libFuzzer's main.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "fuzz/: libFuzzer needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+endif()
+
+function(dkvins_fuzzer name)
+  cmake_parse_arguments(F "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(fuzz_${name} ${F_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_files.cpp)
+  target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${name} PRIVATE ${F_DEPS})
+endfunction()
+
+# The config parser: only the option blocks are compiled in (not the whole estimator).
+set(option_sources
+  ${PROJECT_SOURCE_DIR}/src/pipeline/system_config.cpp
+  ${PROJECT_SOURCE_DIR}/src/backend/estimator_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/imu/preintegration_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/frontend/frontend_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/frontend/descriptor_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/frontend/learned_options.cpp)
+dkvins_fuzzer(system_config SOURCES fuzz_system_config.cpp ${option_sources} DEPS dkvins_core yaml-cpp fmt::fmt)
+dkvins_fuzzer(sensor_yaml SOURCES fuzz_sensor_yaml.cpp DEPS dkvins_io)
+dkvins_fuzzer(euroc_csv SOURCES fuzz_euroc_csv.cpp DEPS dkvins_io)
+dkvins_fuzzer(trajectory SOURCES fuzz_trajectory.cpp DEPS dkvins_io)
+dkvins_fuzzer(feature_tracks SOURCES fuzz_feature_tracks.cpp DEPS dkvins_io)

@@ -1,0 +1,24 @@
+// sensor.yaml readers (camera, IMU) on arbitrary text: a calibration or a ConfigError.
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+#include "core/error.h"
+#include "fuzz_files.h"
+#include "io/sensor_yaml.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
+  static const std::string path = dkvins::fuzz::ScratchPath("sensor.yaml");
+  dkvins::fuzz::WriteFile(path, data, size);
+  try {
+    const dkvins::CameraCalibration c = dkvins::ReadCameraSensorYaml(path);
+    if (!c.T_B_C.t().allFinite() || !(c.rate_hz > 0)) __builtin_trap();
+  } catch (const dkvins::Error&) {
+  }
+  try {
+    const dkvins::ImuCalibration c = dkvins::ReadImuSensorYaml(path);
+    if (!c.T_B_I.t().allFinite() || !(c.noise.rate_hz > 0)) __builtin_trap();
+  } catch (const dkvins::Error&) {
+  }
+  return 0;
+}

@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan+UBSan, build-fuzz/) and runs each for N seconds.
+# Usage: scripts/fuzz.sh [seconds per target, default 60] [target ...]
+# Seeds are generated from the repo configs and ../shared (not committed); the corpus grows in
+# BUILD/corpus/<target>, crashes land in BUILD/artifacts/<target>/. Exit 1 if any target failed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs=${1:-60}
+shift || true
+build=${DKVINS_FUZZ_BUILD_DIR:-build-fuzz}
+shared=${DKVINS_SHARED_DIR:-../shared}
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks)
+
+export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer" \
+  -DDKVINS_BUILD_FUZZERS=ON -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF -DDKVINS_WERROR=OFF > "$build.cmake.log"
+ninja -C "$build" -j "${DKVINS_JOBS:-2}" $(printf 'fuzz_%s ' "${targets[@]}")
+
+# ---- seeds ----
+seed() {  # seed TARGET NAME [PREFIX_BYTE] < content
+  local d="$build/seeds/$1"; mkdir -p "$d"
+  if [ -n "${3:-}" ]; then { printf "\\x$3"; cat; } > "$d/$2"; else cat > "$d/$2"; fi
+}
+for f in configs/*/*.yaml; do seed system_config "$(basename "$f")" < "$f"; done
+m=$shared/data/euroc_v101_micro/mav0
+if [ -d "$m" ]; then
+  for s in cam0 cam1 imu0; do seed sensor_yaml "$s.yaml" < "$m/$s/sensor.yaml"; done
+  head -40 "$m/cam0/data.csv" | seed euroc_csv cam0.csv 00
+  head -60 "$m/imu0/data.csv" | seed euroc_csv imu0.csv 01
+  head -20 "$m/state_groundtruth_estimate0/groundtruth_openvins.csv" | seed euroc_csv gt.csv 02
+  head -20 "$m/state_groundtruth_estimate0/groundtruth_openvins.csv" | seed trajectory gt.csv
+fi
+for f in "$shared"/data/eval_reference/*.txt "$shared"/data/eval_reference/*.csv "$shared"/data/euroc_groundtruth/V1_01_easy.*; do
+  [ -f "$f" ] && head -30 "$f" | seed trajectory "$(basename "$f")"
+done
+for f in "$shared"/data/euroc_v101_eqvio_30s/*.csv; do
+  [ -f "$f" ] && head -300 "$f" | seed feature_tracks "$(basename "$f")"
+done
+printf '#timestamp [ns],id,u0,v0,x0,y0,has_right,u1,v1,x1,y1,track_length\n1,1,10,20,0.1,0.2,1,5,20,0.05,0.2,1\n1,2,30,40,0.3,0.4,0,0,0,0,0,2\n2,1,11,21,0.11,0.21,1,6,21,0.06,0.21,2\n' | seed feature_tracks sim_features.csv
+
+# ---- run ----
+status=0
+summary="$build/fuzz_summary.txt"
+: > "$summary"
+for t in "${targets[@]}"; do
+  corpus="$build/corpus/$t"; art="$build/artifacts/$t/"
+  mkdir -p "$corpus" "$art" "$build/seeds/$t"
+  log="$build/fuzz_$t.log"
+  set +e
+  "$build/fuzz/fuzz_$t" "$corpus" "$build/seeds/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
+    -max_len=8192 -print_final_stats=1 -artifact_prefix="$art" > "$log" 2>&1
+  rc=$?
+  set -e
+  runs=$(grep -ao 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
+  cov=$(grep -ao 'cov: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*' || echo '?')
+  crashes=$(find "$art" -type f | wc -l)
+  line="fuzz_$t: ${secs} s, $runs executions, coverage $cov edges, exit $rc, $crashes artifact(s)"
+  echo "$line" | tee -a "$summary"
+  if [ $rc -ne 0 ] || [ "$crashes" -ne 0 ]; then status=1; grep -a -m5 -E 'ERROR|SUMMARY|runtime error' "$log" || true; fi
+done
+exit $status

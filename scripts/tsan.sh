@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# ThreadSanitizer on the threaded pipeline (front-end thread + estimator thread, bounded queue):
+# builds the CLI with -fsanitize=thread (build-tsan/) and runs `dkvins run` WITHOUT
+# --deterministic on a short simulated feature sequence and on the real EuRoC slice (images).
+# Exit 1 if TSan reports anything. Usage: scripts/tsan.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${DKVINS_TSAN_BUILD_DIR:-build-tsan}
+shared=${DKVINS_SHARED_DIR:-../shared}
+export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS="-fsanitize=thread -fno-omit-frame-pointer" -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread \
+  -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF > "$build.cmake.log"
+ninja -C "$build" -j "${DKVINS_JOBS:-2}" dkvins
+work="$build/tsan_run"
+rm -rf "$work" && mkdir -p "$work"
+# Uninstrumented libraries (OpenCV, Ceres, libgomp) can only give false positives through
+# their own pools: keep their thread counts at 1 where the config allows.
+export TSAN_OPTIONS="halt_on_error=0 exitcode=66 second_deadlock_stack=1 history_size=4 ${TSAN_OPTIONS:-}"
+export OPENCV_FOR_THREADS_NUM=1
+"$build/dkvins" sim --out "$work/sim" --features-only --duration 6 --landmarks 600 --quiet
+status=0
+run() {  # run NAME DATASET [extra args]
+  local name=$1 data=$2; shift 2
+  set +e
+  "$build/dkvins" run --dataset "$data" --config configs/euroc/stereo_imu.yaml --out "$work/out_$name" \
+    --no-progress "$@" > "$work/$name.log" 2>&1
+  local rc=$?
+  set -e
+  local races
+  races=$(grep -c 'WARNING: ThreadSanitizer' "$work/$name.log" || true)
+  echo "tsan $name: exit $rc, $races report(s) (log $work/$name.log)"
+  if [ "$rc" -ne 0 ] || [ "$races" -ne 0 ]; then status=1; grep -A12 'WARNING: ThreadSanitizer' "$work/$name.log" | head -60; fi
+}
+run sim_features "$work/sim"
+[ -d "$shared/data/euroc_v101_micro" ] && run euroc_images "$shared/data/euroc_v101_micro" --max-frames 60
+exit $status
