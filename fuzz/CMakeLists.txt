@@ -6,6 +6,11 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "fuzz/: libFuzzer needs clang (-DCMAKE_CXX_COMPILER=clang++)")
 endif()
 
+# Known, reported defect outside io/ (core/config.cpp ReadNumberList assigns through a YAML::Node
+# alias, so "T_BS: {rows: 4, data: x}" throws YAML::BadSubscript instead of ConfigError; repro in
+# fuzz/regressions/). ON: the harnesses tolerate YAML exceptions so fuzzing can go on past it.
+option(DKVINS_FUZZ_TOLERATE_KNOWN "Harnesses tolerate the known YAML::Exception escape" ON)
+
 function(dkvins_fuzzer name)
   cmake_parse_arguments(F "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(fuzz_${name} ${F_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_files.cpp)
@@ -13,6 +18,9 @@ function(dkvins_fuzzer name)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(fuzz_${name} PRIVATE ${F_DEPS})
+  if(DKVINS_FUZZ_TOLERATE_KNOWN)
+    target_compile_definitions(fuzz_${name} PRIVATE DKVINS_FUZZ_TOLERATE_KNOWN=1)
+  endif()
 endfunction()
 
 # The config parser: only the option blocks are compiled in (not the whole estimator).

@@ -92,6 +92,33 @@ TEST(ConfigFaultsCli, MissingConfigFileAndMissingOption) {
   EXPECT_NE(usage.err.find("--config is required"), std::string::npos) << usage.Describe();
 }
 
+// Found by fuzz_sensor_yaml: a {rows, cols, data} matrix whose data is a scalar escapes as a
+// yaml-cpp exception (exit 3, "unexpected error") instead of a ConfigError naming the key.
+// Cause: core/config.cpp ReadNumberList assigns `data = n["data"]` through a YAML::Node alias
+// of `n`, overwriting it. Documented in docs/robustness.md (known issues).
+TEST(ConfigFaultsCli, MatrixWithScalarData) {
+  const fs::path dir = test::ScratchDir();
+  sim::SimOptions o = DefaultSimOptions();
+  o.duration_s = 3;
+  o.num_landmarks = 200;
+  WriteSimSequence(o, dir / "seq");
+  const fs::path yaml = dir / "seq/mav0/cam0/sensor.yaml";
+  std::string text;
+  {
+    std::ifstream in(yaml);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const size_t a = text.find("T_BS:"), b = text.find("rate_hz:");
+  ASSERT_TRUE(a != std::string::npos && b != std::string::npos && a < b);
+  text.replace(a, b - a, "T_BS:\n  cols: 4\n  rows: 4\n  data: pinhole\n");
+  std::ofstream(yaml, std::ios::trunc) << text;
+  const CliResult r = RunPipeline(dir / "seq", dir / "out", "configs/euroc/stereo_imu.yaml");
+  EXPECT_FALSE(r.crashed) << r.Describe();
+  EXPECT_TRUE(r.exit_code == 2 || r.exit_code == 3) << r.Describe();
+  DKVINS_EXPECT_KNOWN_ISSUE(r.exit_code == 2 && r.err.find("key 'T_BS'") != std::string::npos,
+                            "core/config.cpp ReadNumberList: YAML::BadSubscript escapes for a scalar matrix 'data'");
+}
+
 TEST(ConfigFaultsCli, EmptyConfigUsesDefaults) {
   // Every config key is optional: an empty file runs with the documented defaults.
   const fs::path dir = test::ScratchDir();
