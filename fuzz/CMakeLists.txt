@@ -36,3 +36,18 @@ dkvins_fuzzer(sensor_yaml SOURCES fuzz_sensor_yaml.cpp DEPS dkvins_io)
 dkvins_fuzzer(euroc_csv SOURCES fuzz_euroc_csv.cpp DEPS dkvins_io)
 dkvins_fuzzer(trajectory SOURCES fuzz_trajectory.cpp DEPS dkvins_io)
 dkvins_fuzzer(feature_tracks SOURCES fuzz_feature_tracks.cpp DEPS dkvins_io)
+
+# Vocabulary file loader (src/loop, merged from wip/vocab): only its own sources are compiled in.
+if(EXISTS ${PROJECT_SOURCE_DIR}/src/loop/vocabulary_io.cpp)
+  dkvins_fuzzer(vocabulary SOURCES fuzz_vocabulary.cpp
+    ${PROJECT_SOURCE_DIR}/src/loop/vocabulary_io.cpp ${PROJECT_SOURCE_DIR}/src/loop/vocabulary.cpp
+    ${PROJECT_SOURCE_DIR}/src/loop/binary_descriptor.cpp
+    DEPS dkvins_core fmt::fmt Threads::Threads opencv_core)
+  # Writes a small valid vocabulary as the seed (fuzz.sh runs it).
+  add_executable(fuzz_vocabulary_seed vocabulary_seed.cpp
+    ${PROJECT_SOURCE_DIR}/src/loop/vocabulary_io.cpp ${PROJECT_SOURCE_DIR}/src/loop/vocabulary.cpp
+    ${PROJECT_SOURCE_DIR}/src/loop/binary_descriptor.cpp)
+  target_include_directories(fuzz_vocabulary_seed PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(fuzz_vocabulary_seed PRIVATE dkvins_core fmt::fmt Threads::Threads opencv_core)
+  target_link_options(fuzz_vocabulary_seed PRIVATE -fsanitize=address,undefined)
+endif()

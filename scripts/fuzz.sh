@@ -10,13 +10,18 @@ shift || true
 build=${DKVINS_FUZZ_BUILD_DIR:-build-fuzz}
 shared=${DKVINS_SHARED_DIR:-../shared}
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks)
+if [ ${#targets[@]} -eq 0 ]; then
+  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks)
+  [ -f src/loop/vocabulary_io.cpp ] && targets+=(vocabulary)
+fi
 
 export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer" \
   -DDKVINS_BUILD_FUZZERS=ON -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF -DDKVINS_WERROR=OFF > "$build.cmake.log"
-ninja -C "$build" -j "${DKVINS_JOBS:-2}" $(printf 'fuzz_%s ' "${targets[@]}")
+extra=()
+[[ " ${targets[*]} " == *" vocabulary "* ]] && extra+=(fuzz_vocabulary_seed)
+ninja -C "$build" -j "${DKVINS_JOBS:-2}" $(printf 'fuzz_%s ' "${targets[@]}") "${extra[@]}"
 
 # ---- seeds ----
 seed() {  # seed TARGET NAME [PREFIX_BYTE] < content
@@ -39,6 +44,10 @@ for f in "$shared"/data/euroc_v101_eqvio_30s/*.csv; do
   [ -f "$f" ] && head -300 "$f" | seed feature_tracks "$(basename "$f")"
 done
 printf '#timestamp [ns],id,u0,v0,x0,y0,has_right,u1,v1,x1,y1,track_length\n1,1,10,20,0.1,0.2,1,5,20,0.05,0.2,1\n1,2,30,40,0.3,0.4,0,0,0,0,0,2\n2,1,11,21,0.11,0.21,1,6,21,0.06,0.21,2\n' | seed feature_tracks sim_features.csv
+
+if [ -x "$build/fuzz/fuzz_vocabulary_seed" ]; then
+  mkdir -p "$build/seeds/vocabulary" && "$build/fuzz/fuzz_vocabulary_seed" "$build/seeds/vocabulary/tiny.voc"
+fi
 
 # ---- run ----
 status=0

@@ -39,9 +39,14 @@ bool EurocFrameSource::Next(FrameInput* out) {
   out->has_images = true;
   if (dataset_.has_imu()) // One sample past the frame lets the interval end be interpolated; overlaps are dropped downstream.
     out->imu = dataset_.ImuBetween(prev < 0 ? ref.t - kFirstFrameImuLead - 1 : prev, ref.t + 20'000'000);
-  if (!dataset_.LoadImages(ref, &out->left, &out->right, &image_diag_) || out->left.empty()) {
+  const bool both = dataset_.LoadImages(ref, &out->left, &out->right, &image_diag_);
+  if (out->left.empty()) {
     spdlog::warn("frame {}: image unreadable, frame skipped", ref.t);
     out->skip = true;
+  } else if (!both) {
+    // Lose as little as possible: a readable left image still gives a (mono) frame.
+    spdlog::warn("frame {}: right image unreadable, frame used as mono", ref.t);
+    out->right.release();
   }
   return true;
 }

@@ -113,7 +113,7 @@ TEST_F(EurocFaults, ImuDamage) {
 }
 
 // Case 5: truncated, garbage, empty and wrong-size PNGs are skipped with a warning naming the
-// file; all-black and saturated frames are tracked (no features) without harm.
+// file (a frame whose right image alone is broken runs as mono); all-black and saturated frames are tracked (no features) without harm.
 TEST_F(EurocFaults, BrokenBlackAndSaturatedImages) {
   auto bytes = [](const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
@@ -134,8 +134,12 @@ TEST_F(EurocFaults, BrokenBlackAndSaturatedImages) {
   for (const auto& [cam, k] : std::vector<std::pair<int, size_t>>{{0, 20}, {1, 30}, {0, 40}})
     EXPECT_TRUE(LogHas(Png(cam, k).string() + ": warning: cannot read image")) << Png(cam, k) << "\n" << result_.Describe();
   EXPECT_TRUE(LogHas(Png(0, 50).string() + ": warning: image is 376x240, calibration says 752x480")) << result_.Describe();
-  for (size_t k : {20, 30, 40, 50})
+  for (size_t k : {20, 40, 50})
     EXPECT_TRUE(LogHas("frame " + std::to_string(frames_[k]) + ": image unreadable, frame skipped")) << result_.Describe();
+  // A broken right image only: the frame is kept as mono.
+  EXPECT_TRUE(LogHas("frame " + std::to_string(frames_[30]) + ": right image unreadable, frame used as mono"))
+      << result_.Describe();
+  EXPECT_EQ(Coverage(est, {frames_[30]}, frames_[30], frames_[30] + 1), 1.0);
   ExpectGood(est, 1, 60, 0.9, 0.03);
   ExpectGood(est, 64, frames_.size(), 0.8, 0.1);
 }
