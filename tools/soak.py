@@ -92,17 +92,17 @@ def main():
     p = subprocess.Popen([a.dkvins, "run", "--dataset", seq, "--config", a.config, "--out", run_out, "--no-progress"],
                          stdout=log, stderr=subprocess.STDOUT)
     samples = []
-    while p.poll() is None:
-        rss = read_rss_mib(p.pid)
-        if rss is not None:
-            samples.append((time.time() - t_start, rss))
-        time.sleep(1.0)
+    with open(os.path.join(a.out, "rss.csv"), "w") as f:  # written as it goes: a killed soak keeps its curve
+        f.write("t_s,rss_mib\n")
+        while p.poll() is None:
+            rss = read_rss_mib(p.pid)
+            if rss is not None:
+                samples.append((time.time() - t_start, rss))
+                f.write(f"{samples[-1][0]:.1f},{rss:.2f}\n")
+                f.flush()
+            time.sleep(1.0)
     wall = time.time() - t_start
     log.close()
-    with open(os.path.join(a.out, "rss.csv"), "w") as f:
-        f.write("t_s,rss_mib\n")
-        for t, r in samples:
-            f.write(f"{t:.1f},{r:.2f}\n")
     if p.returncode != 0:
         print(f"soak: dkvins run exited {p.returncode}, see {a.out}/run.log")
         return 1
