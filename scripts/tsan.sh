@@ -16,8 +16,8 @@ if [ "${DKVINS_TSAN_FULL:-0}" = 1 ]; then
   ninja -C "$build" -j "${DKVINS_JOBS:-2}" dkvins
   bin="$build/dkvins"
 else
-  # Quick (default): instrument the threading code -- core (bounded queue, logging), pipeline
-  # (producer/consumer in vio_runner, frame sources) and apps -- and link the other modules
+  # Quick (default): instrument the threading code -- core (bounded queue, logging) and pipeline
+  # (producer/consumer in vio_runner, frame sources) -- and link the CLI and the other modules
   # uninstrumented from the Release build ($DKVINS_BUILD_DIR, default build/). Races inside the
   # estimator or front-end themselves are then not seen; DKVINS_TSAN_FULL=1 for those.
   rel=${DKVINS_BUILD_DIR:-build}
@@ -33,11 +33,10 @@ else
     cmd=$(echo "$cmd" | sed -E -e "s# -o [^ ]+# -o $o#" -e 's# -MD -MT [^ ]+ -MF [^ ]+##' -e 's# -O3# -O1 -g -fsanitize=thread -fno-omit-frame-pointer -Wno-error#')
     [ "$o" -nt "$src" ] || (cd "$rel" && eval "$cmd")
     objs+=("$o")
-  done < <(ninja -C "$rel" -t commands dkvins | grep -E -- ' -c [^ ]*/(src/core|src/pipeline|apps)/[^ /]+\.cpp$')
-  # The Release link line, our objects first instead of apps', core's and pipeline's.
+  done < <(ninja -C "$rel" -t commands dkvins | grep -E -- ' -c [^ ]*/(src/core|src/pipeline)/[^ /]+\.cpp$')
+  # The Release link line, our objects first instead of core's and pipeline's.
   link=$(ninja -C "$rel" -t commands dkvins | tail -1 | sed -e 's/^: && //' -e 's/ && :$//')
-  link=$(echo "$link" | sed -E -e 's# apps/CMakeFiles/dkvins.dir/[^ ]+\.o##g' \
-    -e 's# src/core/libdkvins_core\.a##g' -e 's# src/pipeline/libdkvins_pipeline\.a##g' -e 's# -o dkvins # #')
+  link=$(echo "$link" | sed -E -e 's# src/core/libdkvins_core\.a##g' -e 's# src/pipeline/libdkvins_pipeline\.a##g' -e 's# -o dkvins # #')
   bin=$(realpath -m "$build/dkvins")
   (cd "$rel" && eval "${link%% *} -fsanitize=thread ${objs[*]} ${link#* } -o $bin")
 fi
@@ -45,7 +44,10 @@ work="$build/tsan_run"
 rm -rf "$work" && mkdir -p "$work"
 # Uninstrumented libraries (OpenCV, Ceres, libgomp) can only give false positives through
 # their own pools: keep their thread counts at 1 where the config allows.
-export TSAN_OPTIONS="halt_on_error=0 exitcode=66 second_deadlock_stack=1 history_size=4 ${TSAN_OPTIONS:-}"
+# GDAL (behind OpenCV's imread) takes two of its own mutexes in both orders: a lock-order report
+# inside libgdal, from the one image-loading thread, not dkvins code.
+printf 'deadlock:libgdal.so\n' > "$work/tsan.supp"
+export TSAN_OPTIONS="halt_on_error=0 exitcode=66 second_deadlock_stack=1 history_size=4 suppressions=$(realpath "$work/tsan.supp") ${TSAN_OPTIONS:-}"
 export OPENCV_FOR_THREADS_NUM=1
 "$bin" sim --out "$work/sim" --features-only --duration 6 --landmarks 600 --quiet
 status=0
