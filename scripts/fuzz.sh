@@ -16,9 +16,10 @@ if [ ${#targets[@]} -eq 0 ]; then
 fi
 
 export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
+mkdir -p "$build"
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer" \
-  -DDKVINS_BUILD_FUZZERS=ON -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF -DDKVINS_WERROR=OFF > "$build.cmake.log"
+  -DDKVINS_BUILD_FUZZERS=ON -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF -DDKVINS_WERROR=OFF > "$build/cmake.log"
 extra=()
 [[ " ${targets[*]} " == *" vocabulary "* ]] && extra+=(fuzz_vocabulary_seed)
 ninja -C "$build" -j "${DKVINS_JOBS:-2}" $(printf 'fuzz_%s ' "${targets[@]}") "${extra[@]}"

@@ -10,9 +10,10 @@ shared=${DKVINS_SHARED_DIR:-../shared}
 export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
 if [ "${DKVINS_TSAN_FULL:-0}" = 1 ]; then
   # Everything instrumented (~72 objects; 15-20 min with a cold ccache).
+  mkdir -p "$build"
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS="-fsanitize=thread -fno-omit-frame-pointer" -DCMAKE_EXE_LINKER_FLAGS=-fsanitize=thread \
-    -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF > "$build.cmake.log"
+    -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF > "$build/cmake.log"
   ninja -C "$build" -j "${DKVINS_JOBS:-2}" dkvins
   bin="$build/dkvins"
 else
