@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "io/feature_track_reader.h"
+#include "io/sim_feature_reader.h"
 
 namespace dkvins::pipeline {
 
@@ -38,9 +39,14 @@ bool EurocFrameSource::Next(FrameInput* out) {
   out->has_images = true;
   if (dataset_.has_imu()) // One sample past the frame lets the interval end be interpolated; overlaps are dropped downstream.
     out->imu = dataset_.ImuBetween(prev < 0 ? ref.t - kFirstFrameImuLead - 1 : prev, ref.t + 20'000'000);
-  if (!dataset_.LoadImages(ref, &out->left, &out->right, &image_diag_) || out->left.empty()) {
+  const bool both = dataset_.LoadImages(ref, &out->left, &out->right, &image_diag_);
+  if (out->left.empty()) {
     spdlog::warn("frame {}: image unreadable, frame skipped", ref.t);
     out->skip = true;
+  } else if (!both) {
+    // Lose as little as possible: a readable left image still gives a (mono) frame.
+    spdlog::warn("frame {}: right image unreadable, frame used as mono", ref.t);
+    out->right.release();
   }
   return true;
 }
@@ -72,6 +78,20 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path) {
                                                 std::vector<CameraCalibration>{cam}, ImuNoise{});
   }
   if (!fs::exists(path)) throw DataError(path + ": dataset not found");
+  fs::path mav0 = fs::path(path) / "mav0";
+  if (!fs::is_directory(mav0)) mav0 = fs::path(path);
+  if (fs::is_regular_file(mav0 / "features0" / "data.csv") && !fs::exists(mav0 / "cam0" / "data.csv")) {
+    // Feature-level simulation: calibration + IMU from the EuRoC layout, features instead of images.
+    EurocReadOptions ro;
+    ro.images_required = false;
+    ro.read_ground_truth = false;
+    EurocDataset ds = EurocDataset::Open(path, ro);
+    const std::string csv = (mav0 / "features0" / "data.csv").string();
+    Diagnostics diag;
+    std::vector<FeatureFrame> frames = ReadSimFeatureCsv(csv, &diag);
+    if (frames.empty()) throw DataError(csv + ": no usable feature rows");
+    return std::make_unique<FeatureFrameSource>(std::move(frames), ds.imu(), ds.cameras(), ds.imu_noise());
+  }
   return std::make_unique<EurocFrameSource>(path);
 }
 
