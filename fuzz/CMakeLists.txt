@@ -6,10 +6,10 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "fuzz/: libFuzzer needs clang (-DCMAKE_CXX_COMPILER=clang++)")
 endif()
 
-# Known, reported defect outside io/ (core/config.cpp ReadNumberList assigns through a YAML::Node
-# alias, so "T_BS: {rows: 4, data: x}" throws YAML::BadSubscript instead of ConfigError; repro in
-# fuzz/regressions/). ON: the harnesses tolerate YAML exceptions so fuzzing can go on past it.
-option(DKVINS_FUZZ_TOLERATE_KNOWN "Harnesses tolerate the known YAML::Exception escape" ON)
+# Was a real defect (core/config.cpp ReadNumberList assigned through a YAML::Node alias, so
+# "T_BS: {rows: 4, data: x}" threw YAML::BadSubscript instead of ConfigError; repro in
+# fuzz/regressions/), fixed: harnesses no longer tolerate YAML exceptions. ON only to triage.
+option(DKVINS_FUZZ_TOLERATE_KNOWN "Harnesses tolerate YAML::Exception escapes (triage only)" OFF)
 
 function(dkvins_fuzzer name)
   cmake_parse_arguments(F "" "" "SOURCES;DEPS" ${ARGN})

@@ -18,7 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   } catch (const dkvins::Error&) {
   }
 #if DKVINS_FUZZ_TOLERATE_KNOWN
-  catch (const YAML::Exception&) {  // known defect, see fuzz/CMakeLists.txt
+  catch (const YAML::Exception&) {  // triage only, see fuzz/CMakeLists.txt
   }
 #endif
   try {
@@ -27,7 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   } catch (const dkvins::Error&) {
   }
 #if DKVINS_FUZZ_TOLERATE_KNOWN
-  catch (const YAML::Exception&) {  // known defect, see fuzz/CMakeLists.txt
+  catch (const YAML::Exception&) {  // triage only, see fuzz/CMakeLists.txt
   }
 #endif
   return 0;

@@ -67,10 +67,12 @@ bool Convert(const YAML::Node& n, std::string* out) {
 
 // Reads a flat list of numbers, or an OpenCV-style {rows, cols, data} matrix.
 bool ReadNumberList(const YAML::Node& n, std::vector<double>* out, int* rows, int* cols) {
-  YAML::Node data = n;
+  // Not `YAML::Node data = n; data = n["data"];`: yaml-cpp nodes are references, so that
+  // assignment would overwrite n itself.
+  const bool matrix = n.IsMap() && n["data"];
+  const YAML::Node data = matrix ? n["data"] : n;
   *rows = *cols = -1;
-  if (n.IsMap() && n["data"]) {
-    data = n["data"];
+  if (matrix) {
     if (n["rows"]) *rows = n["rows"].as<int>(-1);
     if (n["cols"]) *cols = n["cols"].as<int>(-1);
   }

@@ -114,9 +114,8 @@ TEST(ConfigFaultsCli, MatrixWithScalarData) {
   std::ofstream(yaml, std::ios::trunc) << text;
   const CliResult r = RunPipeline(dir / "seq", dir / "out", "configs/euroc/stereo_imu.yaml");
   EXPECT_FALSE(r.crashed) << r.Describe();
-  EXPECT_TRUE(r.exit_code == 2 || r.exit_code == 3) << r.Describe();
-  DKVINS_EXPECT_KNOWN_ISSUE(r.exit_code == 2 && r.err.find("key 'T_BS'") != std::string::npos,
-                            "core/config.cpp ReadNumberList: YAML::BadSubscript escapes for a scalar matrix 'data'");
+  EXPECT_EQ(r.exit_code, 2) << r.Describe();
+  EXPECT_NE(r.err.find("key 'T_BS'"), std::string::npos) << r.Describe();
 }
 
 TEST(ConfigFaultsCli, EmptyConfigUsesDefaults) {
