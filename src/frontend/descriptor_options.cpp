@@ -14,6 +14,25 @@ std::string DescriptorOptions::Check() const {
   if (orb_fast_threshold < 1) return fmt::format("descriptor.orb_fast_threshold must be >= 1, got {}", orb_fast_threshold);
   if (orb_patch_size < 3) return fmt::format("descriptor.orb_patch_size must be >= 3, got {}", orb_patch_size);
   if (orb_wta_k < 2 || orb_wta_k > 4) return fmt::format("descriptor.orb_wta_k must be 2, 3 or 4, got {}", orb_wta_k);
+  if (orb_detect_factor < 1 || orb_detect_factor > 32)
+    return fmt::format("descriptor.orb_detect_factor must be in [1, 32], got {}", orb_detect_factor);
+  if (sift_features < 0) return fmt::format("descriptor.sift_features must be >= 0, got {}", sift_features);
+  if (sift_octave_layers < 1)
+    return fmt::format("descriptor.sift_octave_layers must be >= 1, got {}", sift_octave_layers);
+  if (!(sift_contrast_threshold > 0.0 && std::isfinite(sift_contrast_threshold)))
+    return fmt::format("descriptor.sift_contrast_threshold must be > 0, got {}", sift_contrast_threshold);
+  if (!(sift_edge_threshold > 0.0 && std::isfinite(sift_edge_threshold)))
+    return fmt::format("descriptor.sift_edge_threshold must be > 0, got {}", sift_edge_threshold);
+  if (!(sift_sigma > 0.0 && std::isfinite(sift_sigma)))
+    return fmt::format("descriptor.sift_sigma must be > 0, got {}", sift_sigma);
+  if (!(akaze_threshold > 0.0 && std::isfinite(akaze_threshold)))
+    return fmt::format("descriptor.akaze_threshold must be > 0, got {}", akaze_threshold);
+  if (akaze_octaves < 1) return fmt::format("descriptor.akaze_octaves must be >= 1, got {}", akaze_octaves);
+  if (akaze_octave_layers < 1)
+    return fmt::format("descriptor.akaze_octave_layers must be >= 1, got {}", akaze_octave_layers);
+  if (bucket_px < 0) return fmt::format("descriptor.bucket_px must be >= 0, got {}", bucket_px);
+  if (!(std::isfinite(min_separation_px) && min_separation_px >= 0.0))
+    return fmt::format("descriptor.min_separation_px must be a finite number >= 0, got {}", min_separation_px);
   if (!(ratio > 0.0 && ratio <= 1.0)) return fmt::format("descriptor.ratio must be in (0, 1], got {}", ratio);
   return "";
 }
@@ -25,6 +44,17 @@ void DescriptorOptions::Load(const ConfigNode& n) {
   n.Get("orb_fast_threshold", &orb_fast_threshold);
   n.Get("orb_patch_size", &orb_patch_size);
   n.Get("orb_wta_k", &orb_wta_k);
+  n.Get("orb_detect_factor", &orb_detect_factor);
+  n.Get("sift_features", &sift_features);
+  n.Get("sift_octave_layers", &sift_octave_layers);
+  n.Get("sift_contrast_threshold", &sift_contrast_threshold);
+  n.Get("sift_edge_threshold", &sift_edge_threshold);
+  n.Get("sift_sigma", &sift_sigma);
+  n.Get("akaze_threshold", &akaze_threshold);
+  n.Get("akaze_octaves", &akaze_octaves);
+  n.Get("akaze_octave_layers", &akaze_octave_layers);
+  n.Get("bucket_px", &bucket_px);
+  n.Get("min_separation_px", &min_separation_px);
   n.Get("ratio", &ratio);
   n.Get("cross_check", &cross_check);
   n.CheckNoUnknownKeys();
@@ -37,6 +67,17 @@ void DescriptorOptions::Save(YAML::Node& n) const {
   n["orb_fast_threshold"] = orb_fast_threshold;
   n["orb_patch_size"] = orb_patch_size;
   n["orb_wta_k"] = orb_wta_k;
+  n["orb_detect_factor"] = orb_detect_factor;
+  n["sift_features"] = sift_features;
+  n["sift_octave_layers"] = sift_octave_layers;
+  n["sift_contrast_threshold"] = sift_contrast_threshold;
+  n["sift_edge_threshold"] = sift_edge_threshold;
+  n["sift_sigma"] = sift_sigma;
+  n["akaze_threshold"] = akaze_threshold;
+  n["akaze_octaves"] = akaze_octaves;
+  n["akaze_octave_layers"] = akaze_octave_layers;
+  n["bucket_px"] = bucket_px;
+  n["min_separation_px"] = min_separation_px;
   n["ratio"] = ratio;
   n["cross_check"] = cross_check;
 }
@@ -44,7 +85,12 @@ void DescriptorOptions::Save(YAML::Node& n) const {
 bool DescriptorOptions::operator==(const DescriptorOptions& o) const {
   return orb_features == o.orb_features && orb_scale_factor == o.orb_scale_factor && orb_levels == o.orb_levels &&
          orb_fast_threshold == o.orb_fast_threshold && orb_patch_size == o.orb_patch_size &&
-         orb_wta_k == o.orb_wta_k && ratio == o.ratio && cross_check == o.cross_check;
+         orb_wta_k == o.orb_wta_k && orb_detect_factor == o.orb_detect_factor && sift_features == o.sift_features &&
+         sift_octave_layers == o.sift_octave_layers && sift_contrast_threshold == o.sift_contrast_threshold &&
+         sift_edge_threshold == o.sift_edge_threshold && sift_sigma == o.sift_sigma &&
+         akaze_threshold == o.akaze_threshold && akaze_octaves == o.akaze_octaves &&
+         akaze_octave_layers == o.akaze_octave_layers && bucket_px == o.bucket_px &&
+         min_separation_px == o.min_separation_px && ratio == o.ratio && cross_check == o.cross_check;
 }
 
 }  // namespace dkvins

@@ -16,6 +16,27 @@ struct DescriptorOptions {
   int orb_fast_threshold = 20;
   int orb_patch_size = 31;
   int orb_wta_k = 2;
+  // ORB keeps the orb_detect_factor * orb_features best Harris corners of the pyramid, which
+  // are then spread over the image down to orb_features (ORB's own best-N clusters on the
+  // strongest texture: on EuRoC 1500 corners fall in ~17% of 30 px cells, 6000 in ~50%).
+  int orb_detect_factor = 4;
+  // SIFT (OpenCV 4.6 cv::SIFT::create defaults). sift_features > 0 caps the keypoints after
+  // spreading (the detector itself keeps all, 0 = no own cap: the caller's budget applies).
+  int sift_features = 0;
+  int sift_octave_layers = 3;
+  double sift_contrast_threshold = 0.04;
+  double sift_edge_threshold = 10.0;
+  double sift_sigma = 1.6;
+  // AKAZE (OpenCV 4.6 cv::AKAZE::create defaults: MLDB descriptor, 486 bits).
+  double akaze_threshold = 0.001;
+  int akaze_octaves = 4;
+  int akaze_octave_layers = 4;
+  // Keypoint spreading: the image is cut into cells of about this size and the best keypoints
+  // of every cell are taken in turn (0 = cell size from the budget).
+  int bucket_px = 0;
+  // Keypoints closer than this to a stronger one are dropped (duplicates across pyramid levels
+  // or orientations make the ratio test reject the true match); 0 = keep all.
+  double min_separation_px = 3.0;
   // Matching.
   double ratio = 0.7;       // Lowe ratio test
   bool cross_check = false;

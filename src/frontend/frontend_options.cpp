@@ -34,6 +34,15 @@ std::string FrontendOptions::Check() const {
   if (!(clahe_clip_limit > 0.0 && std::isfinite(clahe_clip_limit)))
     return fmt::format("clahe_clip_limit must be a finite number > 0, got {}", clahe_clip_limit);
   if (clahe_tiles < 1) return fmt::format("clahe_tiles must be >= 1, got {}", clahe_tiles);
+  if (equalization != "none" && equalization != "clahe" && equalization != "global")
+    return fmt::format("equalization must be none, clahe or global, got '{}'", equalization);
+  if (!(std::isfinite(blur_sigma) && blur_sigma >= 0.0 && blur_sigma <= 20.0))
+    return fmt::format("blur_sigma must be in [0, 20] px, got {}", blur_sigma);
+  if (match_candidates < 1) return fmt::format("match_candidates must be >= 1, got {}", match_candidates);
+  if (!(std::isfinite(match_radius_px) && match_radius_px >= 0.0))
+    return fmt::format("match_radius_px must be a finite number >= 0, got {}", match_radius_px);
+  if (!(std::isfinite(stereo_band_px) && stereo_band_px > 0.0))
+    return fmt::format("stereo_band_px must be a finite number > 0, got {}", stereo_band_px);
   if (std::string e = descriptor.Check(); !e.empty()) return e;
   if (std::string e = learned.Check(); !e.empty()) return e;
   return "";
@@ -58,6 +67,12 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("equalize", &equalize);
   n.Get("clahe_clip_limit", &clahe_clip_limit);
   n.Get("clahe_tiles", &clahe_tiles);
+  n.Get("equalization", &equalization);
+  n.Get("blur_sigma", &blur_sigma);
+  n.Get("match_candidates", &match_candidates);
+  n.Get("match_radius_px", &match_radius_px);
+  n.Get("stereo_band_px", &stereo_band_px);
+  n.Get("skip_ransac_for_learned_matcher", &skip_ransac_for_learned_matcher);
   if (n.Has("descriptor")) descriptor.Load(n.Child("descriptor"));
   if (n.Has("learned")) learned.Load(n.Child("learned"));
   n.CheckNoUnknownKeys();
@@ -89,6 +104,12 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["equalize"] = equalize;
   n["clahe_clip_limit"] = clahe_clip_limit;
   n["clahe_tiles"] = clahe_tiles;
+  n["equalization"] = equalization;
+  n["blur_sigma"] = blur_sigma;
+  n["match_candidates"] = match_candidates;
+  n["match_radius_px"] = match_radius_px;
+  n["stereo_band_px"] = stereo_band_px;
+  n["skip_ransac_for_learned_matcher"] = skip_ransac_for_learned_matcher;
   YAML::Node d, l;
   descriptor.Save(d);
   learned.Save(l);
@@ -103,7 +124,10 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
          klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px && use_ransac == o.use_ransac &&
          ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
          stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px && equalize == o.equalize &&
-         clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && descriptor == o.descriptor &&
+         clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && equalization == o.equalization &&
+         blur_sigma == o.blur_sigma && match_candidates == o.match_candidates &&
+         match_radius_px == o.match_radius_px && stereo_band_px == o.stereo_band_px &&
+         skip_ransac_for_learned_matcher == o.skip_ransac_for_learned_matcher && descriptor == o.descriptor &&
          learned == o.learned;
 }
 

@@ -34,13 +34,26 @@ struct FrontendOptions {
   // Stereo matching (left -> right LK, right -> left back-check, epipolar check).
   bool stereo = true;
   double epipolar_threshold_px = 1.0;
-  // Contrast equalisation (CLAHE) before tracking.
+  // Image preprocessing before tracking (image_preprocess.h): optional Gaussian blur, then
+  // histogram equalisation. `equalize: false` turns equalisation off whatever `equalization`
+  // says (the older key, kept for existing configs); otherwise `equalization` picks the kind.
   bool equalize = true;
+  std::string equalization = "clahe";  // none | clahe | global (cv::equalizeHist)
   double clahe_clip_limit = 3.0;
   int clahe_tiles = 8;
+  double blur_sigma = 0.0;  // px, Gaussian blur before equalisation (0 = off)
+  // Matching front-ends (MatchingTracker: descriptor and learned).
+  int match_candidates = 1500;     // keypoints extracted per image and matched (tracks: max_features of them)
+  double match_radius_px = 80.0;   // temporal candidates within this radius of the (rotation-)predicted position; 0 = any
+  double stereo_band_px = 1.0;     // stereo candidates within this distance of the epipolar line (a wider band
+                                   // only adds ratio-test competitors: 2 px gave 30% fewer ORB matches on EuRoC)
+  bool skip_ransac_for_learned_matcher = false;  // skip temporal RANSAC when the matcher has geometric_quality()
   // Family-specific options (YAML children frontend.descriptor / frontend.learned).
   DescriptorOptions descriptor;
   LearnedOptions learned;
+
+  // "none", "clahe" or "global": what preprocessing applies (equalization, or none when !equalize).
+  std::string EffectiveEqualization() const { return equalize ? equalization : "none"; }
 
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n);  // unknown keys -> ConfigError

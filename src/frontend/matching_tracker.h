@@ -22,6 +22,8 @@ class MatchingTracker : public Tracker {
 
   FeatureFrame Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) override;
   std::string name() const override;
+  // Gates the next frame's temporal candidates around the rotation-predicted positions.
+  void SetPredictedRotation(const Mat3& R_Ck_Ckm1) override;
   void Reset() override;
 
   // Features extracted from the last left image (all of them, tracked or not).

@@ -1,0 +1,32 @@
+// Image checks and preprocessing shared by the trackers: validate the input (size, depth,
+// channels), convert to gray, then optional Gaussian blur and histogram equalisation
+// (FrontendOptions: blur_sigma, equalize / equalization, clahe_*).
+#pragma once
+#include <string>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "camera/camera.h"
+#include "core/time.h"
+#include "frontend/frontend_options.h"
+
+namespace dkvins {
+
+// 8-bit gray copy (never a view of the caller's buffer) of a 1, 3 (BGR) or 4 (BGRA) channel
+// 8-bit image of the calibrated size. Throws DataError naming who, which image and t otherwise.
+cv::Mat CheckedGray(const cv::Mat& img, const Camera& cam, const std::string& who, const char* which, Timestamp t);
+
+class ImagePreprocessor {
+ public:
+  explicit ImagePreprocessor(const FrontendOptions& options);
+  // Blur then equalise a gray image (returns a new buffer).
+  cv::Mat Apply(const cv::Mat& gray) const;
+
+ private:
+  double blur_sigma_ = 0.0;
+  std::string mode_;  // none | clahe | global
+  cv::Ptr<cv::CLAHE> clahe_;
+};
+
+}  // namespace dkvins

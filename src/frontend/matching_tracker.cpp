@@ -1,0 +1,372 @@
+// MatchingTracker: detect + describe every frame, match to the previous frame, keep ids.
+//
+// Per frame: (1) preprocess and extract match_candidates keypoints on the left image; (2) match
+// the previous frame's keypoints (tracked ones and untracked candidates) to them, candidates
+// gated to match_radius_px around the position predicted by the gyro rotation hint; (3) reject
+// temporal outliers by fundamental-matrix RANSAC on undistorted points on a virtual pinhole
+// (Hartley & Zisserman, MVG, sec. 11.6); (4) choose at most max_features tracks, min_distance
+// apart: continued tracks (longest first), then repeatable candidates (matched to an untracked
+// keypoint), then the strongest unmatched keypoints; (5) stereo: match the chosen left features
+// to right keypoints inside a band around the calibrated epipolar line, keep those within
+// epipolar_threshold_px (MVG eq. 9.12) that triangulate in front of both cameras.
+#include "frontend/matching_tracker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include <fmt/format.h>
+#include <opencv2/calib3d.hpp>
+
+#include "core/error.h"
+#include "frontend/epipolar.h"
+#include "frontend/image_preprocess.h"
+
+namespace dkvins {
+namespace {
+
+Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
+
+// Keypoints of one image with their normalized coordinates and track state.
+struct FrameState {
+  ExtractedFeatures feats;
+  std::vector<Vec2> xy;        // undistorted normalized coordinates
+  std::vector<char> valid;     // undistortion succeeded and inside the border
+  std::vector<FeatureId> id;   // 0 = not an output track in this frame
+  std::vector<int> length;     // track length when id != 0
+};
+
+// Border mask: 0 within border_px of the image edge.
+cv::Mat BorderMask(const Camera& cam, int border_px) {
+  cv::Mat m(cam.height(), cam.width(), CV_8UC1, cv::Scalar(0));
+  const int b = border_px;
+  if (cam.width() > 2 * b && cam.height() > 2 * b) m(cv::Rect(b, b, cam.width() - 2 * b, cam.height() - 2 * b)).setTo(255);
+  return m;
+}
+
+// Depths (d0, d1) of the point seen at x0 in cam0 and x1 in cam1, with p1 = R p0 + t, by least
+// squares on d1 x1 = d0 R x0 + t. False when the rays are (nearly) parallel.
+bool TriangulateDepths(const Vec2& xy0, const Vec2& xy1, const Mat3& R, const Vec3& t, double* d0, double* d1) {
+  const Vec3 a = R * Vec3(xy0.x(), xy0.y(), 1.0);
+  const Vec3 b = Vec3(xy1.x(), xy1.y(), 1.0);
+  // Normal equations of [a, -b] d = -t.
+  const double aa = a.dot(a), ab = -a.dot(b), bb = b.dot(b);
+  const double ra = -a.dot(t), rb = b.dot(t);
+  const double det = aa * bb - ab * ab;
+  if (!(std::abs(det) > 1e-12 * aa * bb)) return false;
+  *d0 = (bb * ra - ab * rb) / det;
+  *d1 = (aa * rb - ab * ra) / det;
+  return std::isfinite(*d0) && std::isfinite(*d1);
+}
+
+}  // namespace
+
+struct MatchingTracker::Impl {
+  FrontendOptions opt;
+  Camera cam0, cam1;
+  bool stereo = false;
+  Mat3 E_10 = Mat3::Zero();
+  Mat3 R_10 = Mat3::Identity();
+  Vec3 t_10 = Vec3::Zero();
+  double focal1 = 1.0;
+  std::unique_ptr<FeatureExtractor> extractor;
+  std::unique_ptr<DescriptorMatcher> temporal, stereo_matcher;
+  ImagePreprocessor pre;
+  cv::Mat mask0, mask1;
+  FrameState prev;
+  bool have_prev = false;
+  FeatureId next_id = 1;
+  std::optional<Mat3> predicted_R;
+  std::string who;
+
+  Impl(const FrontendOptions& o, const CameraCalibration& c0)
+      : opt(o), cam0(c0.camera), pre(o) {}
+
+  bool Inside(const cv::Point2f& p, const Camera& cam) const {
+    const double b = opt.border_px;
+    return std::isfinite(p.x) && std::isfinite(p.y) && p.x >= b && p.y >= b && p.x <= cam.width() - 1 - b &&
+           p.y <= cam.height() - 1 - b;
+  }
+
+  void Describe(const Camera& cam, FrameState* s) const {
+    const int n = s->feats.size();
+    s->xy.assign(n, Vec2::Zero());
+    s->valid.assign(n, 0);
+    s->id.assign(n, 0);
+    s->length.assign(n, 0);
+    for (int i = 0; i < n; ++i) {
+      const cv::Point2f& p = s->feats.keypoints[i].pt;
+      s->valid[i] = Inside(p, cam) && cam.UndistortToNormalized(ToVec(p), &s->xy[i]);
+    }
+  }
+
+  // allowed(i, j) = 1 when current keypoint j lies within match_radius_px of where previous
+  // keypoint i is predicted (rotation hint, else its old position). Empty when not gated.
+  cv::Mat TemporalGate(const FrameState& cur) const {
+    if (opt.match_radius_px <= 0.0) return cv::Mat();
+    const int np = prev.feats.size(), nc = cur.feats.size();
+    cv::Mat allowed(np, nc, CV_8UC1, cv::Scalar(0));
+    const double r = opt.match_radius_px, r2 = r * r;
+    // Bucket current keypoints in cells of size r: only 3x3 neighbouring cells can hold candidates.
+    const int gx = static_cast<int>(std::ceil(cam0.width() / r)) + 1, gy = static_cast<int>(std::ceil(cam0.height() / r)) + 1;
+    std::vector<std::vector<int>> cells(static_cast<size_t>(gx) * gy);
+    auto cell_of = [&](double v, int g) { return std::clamp(static_cast<int>(std::floor(v / r)), 0, g - 1); };
+    for (int j = 0; j < nc; ++j) {
+      if (!cur.valid[j]) continue;
+      const cv::Point2f& p = cur.feats.keypoints[j].pt;
+      cells[static_cast<size_t>(cell_of(p.y, gy)) * gx + cell_of(p.x, gx)].push_back(j);
+    }
+    for (int i = 0; i < np; ++i) {
+      if (!prev.valid[i]) continue;
+      Vec2 pred = ToVec(prev.feats.keypoints[i].pt);
+      if (predicted_R) {
+        const Vec3 ray = *predicted_R * Vec3(prev.xy[i].x(), prev.xy[i].y(), 1.0);
+        Vec2 uv;
+        if (ray.z() > 1e-6 && cam0.DistortFromNormalized(ray.head<2>() / ray.z(), &uv)) pred = uv;
+      }
+      if (!std::isfinite(pred.x()) || !std::isfinite(pred.y())) continue;
+      const int cx = static_cast<int>(std::floor(pred.x() / r)), cy = static_cast<int>(std::floor(pred.y() / r));
+      uchar* row = allowed.ptr<uchar>(i);
+      for (int y = cy - 1; y <= cy + 1; ++y) {
+        if (y < 0 || y >= gy) continue;
+        for (int x = cx - 1; x <= cx + 1; ++x) {
+          if (x < 0 || x >= gx) continue;
+          for (int j : cells[static_cast<size_t>(y) * gx + x]) {
+            const cv::Point2f& p = cur.feats.keypoints[j].pt;
+            const double dx = p.x - pred.x(), dy = p.y - pred.y();
+            if (dx * dx + dy * dy <= r2) row[j] = 1;
+          }
+        }
+      }
+    }
+    return allowed;
+  }
+
+  // Inlier flags of fundamental-matrix RANSAC on the pairs (prev i, cur j); all true when
+  // there are fewer than 8 pairs or the estimate is degenerate.
+  std::vector<char> Ransac(const std::vector<cv::DMatch>& pairs, const FrameState& cur) const {
+    std::vector<char> keep(pairs.size(), 1);
+    if (pairs.size() < 8) return keep;
+    const double f = opt.ransac_focal_px, cx = 0.5 * cam0.width(), cy = 0.5 * cam0.height();
+    std::vector<cv::Point2f> a, b;
+    a.reserve(pairs.size());
+    b.reserve(pairs.size());
+    for (const cv::DMatch& m : pairs) {
+      const Vec2& x0 = prev.xy[m.queryIdx];
+      const Vec2& x1 = cur.xy[m.trainIdx];
+      a.emplace_back(static_cast<float>(f * x0.x() + cx), static_cast<float>(f * x0.y() + cy));
+      b.emplace_back(static_cast<float>(f * x1.x() + cx), static_cast<float>(f * x1.y() + cy));
+    }
+    std::vector<uchar> inlier;
+    const cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, opt.ransac_threshold_px, 0.99, inlier);
+    if (F.empty() || inlier.size() != pairs.size()) return keep;
+    for (size_t k = 0; k < pairs.size(); ++k) keep[k] = inlier[k] != 0;
+    return keep;
+  }
+
+  // Chooses the output tracks among cur's keypoints; fills cur->id / length. Returns the indices
+  // chosen, in output order, and counts the new ones.
+  std::vector<int> Select(const std::vector<int>& from_prev, FrameState* cur, int* num_new) {
+    const int n = cur->feats.size();
+    struct Cand {
+      int j, cls, length;
+      float response;
+    };
+    std::vector<Cand> cands;
+    cands.reserve(n);
+    for (int j = 0; j < n; ++j) {
+      if (!cur->valid[j]) continue;
+      const int i = from_prev[j];
+      int cls = 2, length = 0;
+      if (i >= 0 && prev.id[i] != 0) {
+        cls = 0;
+        length = prev.length[i];
+      } else if (i >= 0) {
+        cls = 1;
+      }
+      cands.push_back({j, cls, length, cur->feats.keypoints[j].response});
+    }
+    std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) {
+      if (a.cls != b.cls) return a.cls < b.cls;
+      if (a.length != b.length) return a.length > b.length;
+      if (a.response != b.response) return a.response > b.response;
+      return a.j < b.j;
+    });
+    const double d2 = opt.min_distance * opt.min_distance;
+    std::vector<int> chosen;
+    std::vector<cv::Point2f> pts;
+    for (const Cand& c : cands) {
+      if (static_cast<int>(chosen.size()) >= opt.max_features) break;
+      const cv::Point2f& p = cur->feats.keypoints[c.j].pt;
+      bool free = true;
+      for (const cv::Point2f& q : pts) {
+        const double dx = p.x - q.x, dy = p.y - q.y;
+        if (dx * dx + dy * dy < d2) {
+          free = false;
+          break;
+        }
+      }
+      if (!free) continue;
+      pts.push_back(p);
+      chosen.push_back(c.j);
+      if (c.cls == 0) {
+        cur->id[c.j] = prev.id[from_prev[c.j]];
+        cur->length[c.j] = c.length + 1;
+      } else {
+        cur->id[c.j] = next_id++;
+        cur->length[c.j] = 1;
+        ++*num_new;
+      }
+    }
+    return chosen;
+  }
+
+  // Right observations for out->features (left keypoints `chosen` of cur); returns the number
+  // of descriptor matches rejected by the epipolar / depth check.
+  int MatchStereo(const cv::Mat& right_img, const FrameState& cur, const std::vector<int>& chosen, FeatureFrame* out) {
+    FrameState r;
+    r.feats = extractor->Extract(right_img, opt.match_candidates, mask1);
+    Describe(cam1, &r);
+    const int nl = static_cast<int>(chosen.size()), nr = r.feats.size();
+    if (nl == 0 || nr == 0) return 0;
+    ExtractedFeatures left;
+    left.type = cur.feats.type;
+    left.image_size = cur.feats.image_size;
+    left.keypoints.reserve(nl);
+    left.descriptors.create(nl, cur.feats.descriptors.cols, cur.feats.descriptors.type());
+    for (int s = 0; s < nl; ++s) {
+      left.keypoints.push_back(cur.feats.keypoints[chosen[s]]);
+      cur.feats.descriptors.row(chosen[s]).copyTo(left.descriptors.row(s));
+    }
+    auto depth_ok = [&](const Vec2& x0, const Vec2& x1) {
+      double d0 = 0, d1 = 0;
+      return TriangulateDepths(x0, x1, R_10, t_10, &d0, &d1) && d0 > 0.0 && d1 > 0.0;
+    };
+    cv::Mat allowed(nl, nr, CV_8UC1, cv::Scalar(0));
+    for (int s = 0; s < nl; ++s) {
+      const Vec2& x0 = cur.xy[chosen[s]];
+      uchar* row = allowed.ptr<uchar>(s);
+      for (int k = 0; k < nr; ++k)
+        if (r.valid[k] && EpipolarDistancePx(x0, r.xy[k], E_10, focal1) < opt.stereo_band_px && depth_ok(x0, r.xy[k]))
+          row[k] = 1;
+    }
+    const std::vector<cv::DMatch> matches = stereo_matcher->Match(left, r.feats, allowed);
+    int rejected = 0;
+    for (const cv::DMatch& m : matches) {
+      if (m.queryIdx < 0 || m.queryIdx >= nl || m.trainIdx < 0 || m.trainIdx >= nr) continue;
+      TrackedFeature& f = out->features[m.queryIdx];
+      const Vec2& x1 = r.xy[m.trainIdx];
+      if (!r.valid[m.trainIdx] || !(EpipolarDistancePx(f.xy0, x1, E_10, focal1) < opt.epipolar_threshold_px) ||
+          !depth_ok(f.xy0, x1)) {
+        ++rejected;
+        continue;
+      }
+      f.has_right = true;
+      f.uv1 = ToVec(r.feats.keypoints[m.trainIdx].pt);
+      f.xy1 = x1;
+    }
+    return rejected;
+  }
+
+  FeatureFrame Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
+    FeatureFrame out;
+    out.t = t;
+    const cv::Mat img = pre.Apply(CheckedGray(left, cam0, who, "left", t));
+    const bool use_right = stereo && !right.empty();
+    const cv::Mat right_img = use_right ? pre.Apply(CheckedGray(right, cam1, who, "right", t)) : cv::Mat();
+
+    FrameState cur;
+    cur.feats = extractor->Extract(img, opt.match_candidates, mask0);
+    if (cur.feats.descriptors.rows != cur.feats.size())
+      throw DataError(fmt::format("{}: extractor returned {} descriptors for {} keypoints at t={} ns", who,
+                                  cur.feats.descriptors.rows, cur.feats.size(), t));
+    Describe(cam0, &cur);
+
+    std::vector<int> from_prev(cur.feats.size(), -1);
+    if (have_prev && prev.feats.size() > 0 && cur.feats.size() > 0) {
+      const cv::Mat allowed = TemporalGate(cur);
+      std::vector<cv::DMatch> pairs;
+      for (const cv::DMatch& m : temporal->Match(prev.feats, cur.feats, allowed)) {
+        if (m.queryIdx < 0 || m.queryIdx >= prev.feats.size() || m.trainIdx < 0 || m.trainIdx >= cur.feats.size())
+          continue;
+        if (!prev.valid[m.queryIdx] || !cur.valid[m.trainIdx]) continue;
+        if (!allowed.empty() && !allowed.at<uchar>(m.queryIdx, m.trainIdx)) continue;  // matcher ignored the gate
+        pairs.push_back(m);
+      }
+      const bool skip = opt.skip_ransac_for_learned_matcher && temporal->geometric_quality();
+      std::vector<char> keep(pairs.size(), 1);
+      if (opt.use_ransac) keep = Ransac(pairs, cur);
+      for (size_t k = 0; k < pairs.size(); ++k) {
+        if (!keep[k]) {
+          ++out.num_rejected_ransac;  // counted also when skipped: how many RANSAC would drop
+          if (!skip) continue;
+        }
+        from_prev[pairs[k].trainIdx] = pairs[k].queryIdx;
+      }
+    }
+    predicted_R.reset();
+
+    const std::vector<int> chosen = Select(from_prev, &cur, &out.num_new);
+    out.features.reserve(chosen.size());
+    for (int j : chosen) {
+      TrackedFeature f;
+      f.id = cur.id[j];
+      f.uv0 = ToVec(cur.feats.keypoints[j].pt);
+      f.xy0 = cur.xy[j];
+      f.track_length = cur.length[j];
+      out.features.push_back(f);
+    }
+    if (use_right) out.num_rejected_epipolar = MatchStereo(right_img, cur, chosen, &out);
+
+    prev = std::move(cur);
+    have_prev = true;
+    return out;
+  }
+};
+
+MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCalibration& cam0,
+                                 const CameraCalibration* cam1, std::unique_ptr<FeatureExtractor> extractor,
+                                 std::unique_ptr<DescriptorMatcher> temporal_matcher,
+                                 std::unique_ptr<DescriptorMatcher> stereo_matcher) {
+  const std::string err = options.Check();
+  if (!err.empty()) throw ConfigError("MatchingTracker: frontend options: " + err);
+  if (!extractor || !temporal_matcher) throw ConfigError("MatchingTracker: needs an extractor and a temporal matcher");
+  impl_ = std::make_unique<Impl>(options, cam0);
+  Impl& m = *impl_;
+  m.who = "MatchingTracker(" + extractor->name() + ")";
+  m.extractor = std::move(extractor);
+  m.temporal = std::move(temporal_matcher);
+  m.stereo_matcher = std::move(stereo_matcher);
+  m.mask0 = BorderMask(m.cam0, options.border_px);
+  if (cam1 != nullptr && options.stereo) {
+    if (!m.stereo_matcher) throw ConfigError("MatchingTracker: stereo is on but no stereo matcher was given");
+    m.cam1 = cam1->camera;
+    m.stereo = true;
+    const SE3 T_C1_C0 = cam1->T_B_C.Inverse() * cam0.T_B_C;
+    m.E_10 = EssentialMatrix(T_C1_C0);
+    m.R_10 = T_C1_C0.R();
+    m.t_10 = T_C1_C0.t();
+    m.focal1 = 0.5 * (m.cam1.intrinsics().fx + m.cam1.intrinsics().fy);
+    m.mask1 = BorderMask(m.cam1, options.border_px);
+  }
+}
+
+MatchingTracker::~MatchingTracker() = default;
+
+FeatureFrame MatchingTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
+  return impl_->Track(t, left, right);
+}
+
+std::string MatchingTracker::name() const { return impl_->extractor->name(); }
+
+void MatchingTracker::SetPredictedRotation(const Mat3& R_Ck_Ckm1) { impl_->predicted_R = R_Ck_Ckm1; }
+
+void MatchingTracker::Reset() {
+  impl_->prev = FrameState();
+  impl_->have_prev = false;
+  impl_->predicted_R.reset();
+}
+
+const ExtractedFeatures& MatchingTracker::last_left() const { return impl_->prev.feats; }
+
+}  // namespace dkvins
