@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "frontend/epipolar.h"
+#include "frontend/image_preprocess.h"
 
 namespace dkvins {
 namespace {
@@ -73,31 +74,10 @@ void KltTracker::Reset() {
 }
 
 cv::Mat KltTracker::Preprocess(const cv::Mat& img, const Camera& cam, const char* which, Timestamp t) const {
-  if (img.empty()) throw DataError(fmt::format("KltTracker: empty {} image at t={} ns", which, t));
-  if (img.cols != cam.width() || img.rows != cam.height())
-    throw DataError(fmt::format("KltTracker: {} image at t={} ns is {}x{}, calibration says {}x{}", which, t,
-                                img.cols, img.rows, cam.width(), cam.height()));
-  if (img.depth() != CV_8U)
-    throw DataError(fmt::format("KltTracker: {} image at t={} ns is not 8-bit (OpenCV depth {})", which, t,
-                                img.depth()));
-  cv::Mat gray;
-  if (img.channels() == 1) {
-    gray = img;
-  } else if (img.channels() == 3) {
-    cv::cvtColor(img, gray, cv::COLOR_BGR2GRAY);
-  } else if (img.channels() == 4) {
-    cv::cvtColor(img, gray, cv::COLOR_BGRA2GRAY);
-  } else {
-    throw DataError(fmt::format("KltTracker: {} image at t={} ns has {} channels (expected 1, 3 or 4)", which, t,
-                                img.channels()));
-  }
-  cv::Mat out;
-  if (clahe_) {
-    clahe_->apply(gray, out);
-  } else {
-    out = gray.data == img.data ? gray.clone() : gray;  // never keep a view of the caller's buffer
-  }
-  return out;
+  // Shared checks and preprocessing (blur, equalisation: image_preprocess.h); clahe_ stays for
+  // the header's sake, the preprocessor owns its own CLAHE (cheap to create).
+  const cv::Mat gray = CheckedGray(img, cam, "KltTracker", which, t);
+  return ImagePreprocessor(opt_).Apply(gray);
 }
 
 std::vector<cv::Mat> KltTracker::BuildPyramid(const cv::Mat& img) const {

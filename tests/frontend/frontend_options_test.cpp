@@ -91,5 +91,80 @@ TEST(FrontendOptions, InvalidValuesAreRejected) {
   EXPECT_THROW(FrontendOptions().Load(ConfigNode::LoadString("stereo: maybe\n", "t.yaml")), ConfigError);
 }
 
+TEST(FrontendOptions, MatchingAndPreprocessingOptionsRoundTrip) {
+  FrontendOptions a;
+  a.tracker = "sift";
+  a.equalization = "global";
+  a.blur_sigma = 1.25;
+  a.match_candidates = 900;
+  a.match_radius_px = 33.5;
+  a.stereo_band_px = 1.5;
+  a.skip_ransac_for_learned_matcher = true;
+  a.descriptor.orb_features = 1000;
+  a.descriptor.orb_detect_factor = 2;
+  a.descriptor.sift_features = 700;
+  a.descriptor.sift_octave_layers = 4;
+  a.descriptor.sift_contrast_threshold = 0.03;
+  a.descriptor.sift_edge_threshold = 12.0;
+  a.descriptor.sift_sigma = 1.5;
+  a.descriptor.akaze_threshold = 0.002;
+  a.descriptor.akaze_octaves = 3;
+  a.descriptor.akaze_octave_layers = 2;
+  a.descriptor.bucket_px = 40;
+  a.descriptor.min_separation_px = 2.5;
+  a.descriptor.ratio = 0.8;
+  a.descriptor.cross_check = true;
+  YAML::Node n;
+  a.Save(n);
+  FrontendOptions b;
+  b.Load(ConfigNode::LoadString(ToYamlString(n), "round_trip"));
+  EXPECT_TRUE(a == b);
+  // Every new field takes part in ==.
+  auto differs = [&](auto change) {
+    FrontendOptions c = a;
+    change(c);
+    return !(c == a);
+  };
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.equalization = "none"; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.blur_sigma = 0.0; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.match_candidates = 1; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.match_radius_px = 0.0; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.stereo_band_px = 1.0; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.skip_ransac_for_learned_matcher = false; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.orb_detect_factor = 4; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.sift_sigma = 1.6; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.akaze_octave_layers = 4; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.min_separation_px = 3.0; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.bucket_px = 0; }));
+}
+
+TEST(FrontendOptions, EqualizationKeysAreBackwardCompatible) {
+  FrontendOptions o;
+  EXPECT_EQ(o.EffectiveEqualization(), "clahe");
+  EXPECT_EQ(o.blur_sigma, 0.0);
+  // The older boolean alone still turns equalisation off.
+  o.Load(ConfigNode::LoadString("equalize: false\n", "old.yaml"));
+  EXPECT_EQ(o.EffectiveEqualization(), "none");
+  FrontendOptions g;
+  g.Load(ConfigNode::LoadString("equalization: global\n", "new.yaml"));
+  EXPECT_EQ(g.EffectiveEqualization(), "global");
+  try {
+    FrontendOptions bad;
+    bad.Load(ConfigNode::LoadString("equalization: sometimes\n", "bad.yaml"));
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("equalization"), std::string::npos) << e.what();
+  }
+  o = FrontendOptions();
+  o.blur_sigma = -1;
+  EXPECT_NE(o.Check().find("blur_sigma"), std::string::npos);
+  o = FrontendOptions();
+  o.descriptor.min_separation_px = -1;
+  EXPECT_NE(o.Check().find("min_separation_px"), std::string::npos);
+  o = FrontendOptions();
+  o.descriptor.orb_detect_factor = 0;
+  EXPECT_NE(o.Check().find("orb_detect_factor"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace dkvins
