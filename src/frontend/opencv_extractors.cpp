@@ -27,8 +27,16 @@ std::vector<int> SpreadKeypoints(const std::vector<cv::KeyPoint>& keypoints, cv:
     const int cy = std::clamp(static_cast<int>(p.y / cell_px), 0, gy - 1);
     cells[static_cast<size_t>(cy) * gx + cx].push_back(i);
   }
+  // Ties broken by geometry before index, so that the choice does not depend on the order in
+  // which a multi-threaded detector returned its keypoints.
   auto better = [&](int a, int b) {
-    return keypoints[a].response != keypoints[b].response ? keypoints[a].response > keypoints[b].response : a < b;
+    const cv::KeyPoint &ka = keypoints[a], &kb = keypoints[b];
+    if (ka.response != kb.response) return ka.response > kb.response;
+    if (ka.pt.y != kb.pt.y) return ka.pt.y < kb.pt.y;
+    if (ka.pt.x != kb.pt.x) return ka.pt.x < kb.pt.x;
+    if (ka.size != kb.size) return ka.size < kb.size;
+    if (ka.angle != kb.angle) return ka.angle < kb.angle;
+    return a < b;
   };
   size_t deepest = 0;
   for (auto& c : cells) {

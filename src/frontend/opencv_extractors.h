@@ -37,7 +37,8 @@ class OpenCvExtractor : public FeatureExtractor {
 // (0 = chosen so that there are about budget / 4 cells), best response of every cell first.
 // A keypoint closer than min_separation_px to a stronger kept one is dropped (the same corner
 // found on several pyramid levels or with several orientations would otherwise defeat the
-// ratio test). Deterministic (ties broken by index). Returned in selection order.
+// ratio test). Deterministic (ties broken by position, size, angle, then index). Returned in
+// selection order.
 std::vector<int> SpreadKeypoints(const std::vector<cv::KeyPoint>& keypoints, cv::Size image_size, int budget,
                                  int cell_px = 0, double min_separation_px = 0.0);
 

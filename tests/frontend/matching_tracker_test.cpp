@@ -275,6 +275,28 @@ TEST(MatchingTracker, StereoOnAFrontoParallelPlane) {
   for (const auto& a : mono.features) EXPECT_FALSE(a.has_right);
 }
 
+TEST(MatchingTracker, TwoRunsGiveIdenticalFrames) {
+  const CameraCalibration cam0 = Pinhole(), cam1 = Pinhole(Vec3(0.1, 0.0, 0.0));
+  std::vector<FeatureFrame> runs[2];
+  for (auto& run : runs) {
+    auto tracker = MakeOrb(OrbOptions(), cam0, &cam1);
+    for (int k = 0; k < 3; ++k) run.push_back(tracker->Track(k, Frame(5 * k, 2 * k), Frame(5 * k - 20, 2 * k)));
+  }
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_EQ(runs[0][k].features.size(), runs[1][k].features.size());
+    EXPECT_EQ(runs[0][k].num_new, runs[1][k].num_new);
+    EXPECT_EQ(runs[0][k].num_rejected_ransac, runs[1][k].num_rejected_ransac);
+    for (size_t i = 0; i < runs[0][k].features.size(); ++i) {
+      const auto &a = runs[0][k].features[i], &b = runs[1][k].features[i];
+      EXPECT_EQ(a.id, b.id);
+      EXPECT_EQ(a.uv0, b.uv0);
+      EXPECT_EQ(a.has_right, b.has_right);
+      EXPECT_EQ(a.uv1, b.uv1);
+      EXPECT_EQ(a.track_length, b.track_length);
+    }
+  }
+}
+
 TEST(MatchingTracker, BadImagesAndOptions) {
   const CameraCalibration cam = Pinhole();
   auto tracker = MakeOrb(OrbOptions(), cam, nullptr);
