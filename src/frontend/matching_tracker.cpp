@@ -124,7 +124,8 @@ struct MatchingTracker::Impl {
         Vec2 uv;
         if (ray.z() > 1e-6 && cam0.DistortFromNormalized(ray.head<2>() / ray.z(), &uv)) pred = uv;
       }
-      if (!std::isfinite(pred.x()) || !std::isfinite(pred.y())) continue;
+      // Far outside the image (or not finite): no candidate, and no int overflow below.
+      if (!(std::abs(pred.x()) < 1e6 && std::abs(pred.y()) < 1e6)) continue;
       const int cx = static_cast<int>(std::floor(pred.x() / r)), cy = static_cast<int>(std::floor(pred.y() / r));
       uchar* row = allowed.ptr<uchar>(i);
       for (int y = cy - 1; y <= cy + 1; ++y) {
