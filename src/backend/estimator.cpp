@@ -146,6 +146,12 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
     return;
   }
   if (UsesImu(options_.mode)) BufferImu(imu);
+  if (keyframe_data_) {
+    // Keep the observations of the frames in the window only.
+    if (count_ == 0) frame_features_.clear();
+    else frame_features_.erase(frame_features_.begin(), frame_features_.lower_bound(frames_[0].t));
+    frame_features_[frame.t] = frame.features;
+  }
 
   const int k = count_;
   FrameState& cur = frames_[k];
@@ -572,6 +578,7 @@ void Estimator::MarginalizeOldest() {
   const CameraPoses before = CurrentCameraPoses();
   if (initialized_) {
     finished_.push_back({frames_[0].t, PoseFromBlock(frames_[0].pose)});
+    if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(0, before));
     ++stats_.keyframes;
   }
   for (int i = 0; i + 1 < count_; ++i) {
@@ -673,6 +680,43 @@ std::optional<imu::NavState> Estimator::LatestState() const {
 std::vector<StampedPose> Estimator::TakeFinishedKeyframes() {
   std::vector<StampedPose> out;
   out.swap(finished_);
+  return out;
+}
+
+KeyframeData Estimator::MakeKeyframeData(int frame, const CameraPoses& cams) const {
+  KeyframeData kd;
+  kd.t = frames_[frame].t;
+  kd.T_W_B = PoseFromBlock(frames_[frame].pose);
+  kd.segment = stats_.resets;
+  const auto it = frame_features_.find(kd.t);
+  if (it == frame_features_.end()) return kd;
+  const auto& tracks = features_.tracks();
+  for (const TrackedFeature& f : it->second) {
+    KeyframeFeature kf;
+    kf.id = f.id;
+    kf.uv0 = f.uv0;
+    kf.xy0 = f.xy0;
+    const auto t = tracks.find(f.id);
+    if (t != tracks.end() && t->second.HasDepth()) {
+      kf.p_W = FeatureManager::PointInWorld(t->second, cams);
+      kf.has_point = kf.p_W.allFinite();
+    }
+    kd.features.push_back(kf);
+  }
+  return kd;
+}
+
+std::vector<KeyframeData> Estimator::TakeFinishedKeyframeData() {
+  std::vector<KeyframeData> out;
+  out.swap(finished_data_);
+  return out;
+}
+
+std::vector<KeyframeData> Estimator::WindowKeyframeData() const {
+  std::vector<KeyframeData> out;
+  if (!initialized_ || !keyframe_data_) return out;
+  const CameraPoses cams = CurrentCameraPoses();
+  for (int i = 0; i + 1 < count_; ++i) out.push_back(MakeKeyframeData(i, cams));
   return out;
 }
 

@@ -6,6 +6,7 @@
 // It consumes FeatureFrames (tracked observations with stable ids) and raw IMU samples; it
 // never knows which tracker produced the observations.
 #pragma once
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -41,6 +42,22 @@ struct EstimatorStats {
   std::string last_init_failure;              // frames detected as stationary (zero-velocity factor)
 };
 
+// A keyframe as the loop closer needs it: final pose and its features, with the world
+// point where the feature's depth is estimated.
+struct KeyframeFeature {
+  FeatureId id = 0;
+  Vec2 uv0 = Vec2::Zero();  // raw left pixel
+  Vec2 xy0 = Vec2::Zero();  // left normalized coordinates
+  bool has_point = false;
+  Vec3 p_W = Vec3::Zero();  // when has_point
+};
+struct KeyframeData {
+  Timestamp t = 0;
+  SE3 T_W_B;
+  int segment = 0;  // number of estimator resets before this keyframe (a new segment after each)
+  std::vector<KeyframeFeature> features;
+};
+
 class Estimator {
  public:
   // cameras[0] is the left camera; cameras[1] (right) is needed in stereo modes.
@@ -60,6 +77,13 @@ class Estimator {
   std::vector<StampedPose> WindowKeyframes() const;
   const EstimatorStats& stats() const { return stats_; }
   const EstimatorOptions& options() const { return options_; }
+
+  // Keyframe data for loop closure (off by default: no cost, no behaviour change).
+  void EnableKeyframeData(bool on) { keyframe_data_ = on; }
+  // Keyframes that left the window since the last call, with their features.
+  std::vector<KeyframeData> TakeFinishedKeyframeData();
+  // Keyframes still in the window (all but the newest frame), for flushing at the end.
+  std::vector<KeyframeData> WindowKeyframeData() const;
 
  private:
   struct FrameState {
@@ -123,6 +147,11 @@ class Estimator {
   ImuSamples init_imu_;  // samples seen before initialization (gravity, gyro bias)
   std::vector<StampedPose> finished_;
   EstimatorStats stats_;
+
+  KeyframeData MakeKeyframeData(int frame, const CameraPoses& cams) const;
+  bool keyframe_data_ = false;
+  std::map<Timestamp, std::vector<TrackedFeature>> frame_features_;  // window frames' observations
+  std::vector<KeyframeData> finished_data_;
 };
 
 }  // namespace dkvins::backend
