@@ -1,6 +1,7 @@
 #include "loop/loop_detector.h"
 
 #include <algorithm>
+#include <chrono>
 #include <climits>
 
 #include <opencv2/calib3d.hpp>
@@ -8,6 +9,12 @@
 #include "core/log.h"
 
 namespace dkvins::loop {
+
+namespace {
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
 
 LoopDetector::LoopDetector(const LoopDetectorOptions& options, const CameraCalibration& cam0)
     : options_(options), cam_(cam0) {}
@@ -131,10 +138,12 @@ std::optional<LoopMatch> LoopDetector::Verify(const LoopKeyframe& query, const L
 }
 
 std::optional<LoopMatch> LoopDetector::Process(const LoopKeyframe& query, const std::vector<LoopKeyframe>& keyframes,
-                                               BowDatabase* db) {
+                                               BowDatabase* db, EntryId max_candidate_exclusive) {
   ++stats_.queries;
   std::optional<LoopMatch> result;
-  const auto hits = db->Query(query.bow, 0, query.id - options_.exclude_recent, options_.min_score);
+  const auto q0 = std::chrono::steady_clock::now();
+  const auto hits = db->Query(query.bow, 0, max_candidate_exclusive, options_.min_score);
+  stats_.query_ms.push_back(MsSince(q0));
   if (!hits.empty()) {
     const double best = hits.front().score;
     auto scored = [&](EntryId e) {
@@ -158,7 +167,9 @@ std::optional<LoopMatch> LoopDetector::Process(const LoopKeyframe& query, const 
       ++stats_.candidates;
       ++verified_tries;
       std::string why;
+      const auto v0 = std::chrono::steady_clock::now();
       auto v = Verify(query, keyframes.at(c), &why);
+      stats_.verify_ms.push_back(MsSince(v0));
       if (v) {
         v->score = h.score;
         ++stats_.verified;

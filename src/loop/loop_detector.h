@@ -44,6 +44,7 @@ struct LoopMatch {
 struct DetectionStats {
   int queries = 0, candidates = 0, verified = 0, rejected = 0;
   std::string last_rejection;
+  std::vector<double> query_ms, verify_ms;  // per query / per verified candidate
 };
 
 class LoopDetector {
@@ -52,8 +53,9 @@ class LoopDetector {
 
   // Queries with `query` (already described, bow/fv set) against the database, whose entries
   // are ids into `keyframes`; then adds the query to the database. Returns a verified loop.
+  // Entries >= max_candidate_exclusive are never candidates (recent keyframes).
   std::optional<LoopMatch> Process(const LoopKeyframe& query, const std::vector<LoopKeyframe>& keyframes,
-                                   BowDatabase* db);
+                                   BowDatabase* db, EntryId max_candidate_exclusive);
 
   // Descriptor matches (query index, candidate index) restricted by the direct index.
   std::vector<std::pair<int, int>> Match(const LoopKeyframe& a, const LoopKeyframe& b) const;

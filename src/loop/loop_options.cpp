@@ -1,0 +1,99 @@
+#include "loop/loop_options.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace dkvins::loop {
+
+std::string ToString(PoseGraphMode m) { return m == PoseGraphMode::k4Dof ? "4dof" : "6dof"; }
+
+PoseGraphMode ParsePoseGraphMode(const std::string& s) {
+  if (s == "4dof") return PoseGraphMode::k4Dof;
+  if (s == "6dof") return PoseGraphMode::k6Dof;
+  throw ConfigError("loop.mode must be 4dof or 6dof, got '" + s + "'");
+}
+
+std::string LoopOptions::Check() const {
+  const auto& d = detector;
+  if (exclude_recent_s < 0) return fmt::format("loop.exclude_recent_s must be >= 0, got {}", exclude_recent_s);
+  if (d.exclude_recent < 1) return fmt::format("loop.exclude_recent must be >= 1, got {}", d.exclude_recent);
+  if (!(d.min_score >= 0 && d.min_score <= 1)) return fmt::format("loop.min_score must be in [0, 1], got {}", d.min_score);
+  if (!(d.min_relative_score >= 0 && d.min_relative_score <= 1))
+    return fmt::format("loop.min_relative_score must be in [0, 1], got {}", d.min_relative_score);
+  if (d.min_inliers < 6) return fmt::format("loop.min_inliers must be >= 6, got {}", d.min_inliers);
+  if (d.min_matches < d.min_inliers) return fmt::format("loop.min_matches must be >= min_inliers, got {}", d.min_matches);
+  if (!(d.ransac_px > 0)) return fmt::format("loop.ransac_px must be > 0, got {}", d.ransac_px);
+  if (!(d.ratio > 0 && d.ratio <= 1)) return fmt::format("loop.ratio must be in (0, 1], got {}", d.ratio);
+  if (d.max_hamming < 1) return fmt::format("loop.max_hamming must be >= 1, got {}", d.max_hamming);
+  if (optimize_every < 1) return fmt::format("loop.optimize_every must be >= 1, got {}", optimize_every);
+  const std::string e = describer.Check();
+  if (!e.empty()) return "loop: " + e;
+  return "";
+}
+
+void LoopOptions::Load(const ConfigNode& n) {
+  n.Get("enabled", &enabled);
+  n.Get("vocabulary", &vocabulary);
+  n.Get("exclude_recent_s", &exclude_recent_s);
+  n.Get("exclude_recent", &detector.exclude_recent);
+  n.Get("min_score", &detector.min_score);
+  n.Get("min_relative_score", &detector.min_relative_score);
+  n.Get("min_matches", &detector.min_matches);
+  n.Get("min_inliers", &detector.min_inliers);
+  n.Get("ransac_px", &detector.ransac_px);
+  n.Get("ratio", &detector.ratio);
+  n.Get("max_hamming", &detector.max_hamming);
+  n.Get("extra_fast_corners", &describer.extra_fast_corners);
+  std::string mode_name = ToString(mode);
+  n.Get("mode", &mode_name);
+  mode = ParsePoseGraphMode(mode_name);
+  n.Get("threaded", &threaded);
+  n.Get("optimize_every", &optimize_every);
+  n.CheckNoUnknownKeys();
+}
+
+void LoopOptions::Save(YAML::Node& n) const {
+  n["enabled"] = enabled;
+  n["vocabulary"] = vocabulary;
+  n["exclude_recent_s"] = exclude_recent_s;
+  n["exclude_recent"] = detector.exclude_recent;
+  n["min_score"] = detector.min_score;
+  n["min_relative_score"] = detector.min_relative_score;
+  n["min_matches"] = detector.min_matches;
+  n["min_inliers"] = detector.min_inliers;
+  n["ransac_px"] = detector.ransac_px;
+  n["ratio"] = detector.ratio;
+  n["max_hamming"] = detector.max_hamming;
+  n["extra_fast_corners"] = describer.extra_fast_corners;
+  n["mode"] = ToString(mode);
+  n["threaded"] = threaded;
+  n["optimize_every"] = optimize_every;
+}
+
+std::string FindVocabulary(const std::string& configured) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!configured.empty()) return fs::is_regular_file(configured, ec) ? configured : "";
+  std::vector<fs::path> candidates;
+  char buf[4096];
+  const ssize_t len = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+  if (len > 0) {
+    buf[len] = 0;
+    const fs::path exe_dir = fs::path(buf).parent_path();
+    candidates.push_back(exe_dir / "vocab/orb_default.bin");
+    // Test executables live in <build>/tests/<module>/.
+    candidates.push_back(exe_dir / "../../vocab/orb_default.bin");
+  }
+  if (const char* b = std::getenv("DKVINS_BINARY_DIR")) candidates.push_back(fs::path(b) / "vocab/orb_default.bin");
+  for (const auto& c : candidates)
+    if (fs::is_regular_file(c, ec)) return fs::weakly_canonical(c, ec).string();
+  return "";
+}
+
+}  // namespace dkvins::loop
