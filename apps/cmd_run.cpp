@@ -15,6 +15,9 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   cmd->add_flag("--deterministic", req->deterministic, "single thread, iteration-bounded solver: identical runs");
   cmd->add_option("--max-frames", req->max_frames, "stop after N frames");
   cmd->add_flag("--no-progress", *no_progress, "no progress bar");
+  cmd->add_option("--save-map", req->save_map, "write the loop-closure map (keyframes, descriptors, pose graph) to FILE");
+  cmd->add_option("--load-map", req->load_map, "localize against a saved map: outputs in that map's frame")
+      ->check(CLI::ExistingFile);
   return [req, no_progress] {
     req->progress = !*no_progress;
     return RunAndReport(*req, pipeline::SystemConfig::LoadFile(req->config_path));

@@ -16,6 +16,8 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   ro.deterministic = req.deterministic;
   ro.progress = req.progress;
   ro.max_frames = req.max_frames;
+  ro.save_map = req.save_map;
+  ro.load_map = req.load_map;
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
   const auto& s = r.stats;
   std::cout << fmt::format("dkvins run: {} frames ({} with estimate), {} keyframes, {} resets, mode {}\n",
@@ -26,6 +28,12 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   std::cout << fmt::format("  time per frame: median {:.2f} ms, p99 {:.2f} ms; real-time factor {:.2f}; peak memory {:.1f} MiB\n",
                            tot["median_ms"].get<double>(), tot["p99_ms"].get<double>(),
                            s["real_time_factor"].get<double>(), s["peak_memory_mib"].get<double>());
+  if (s.contains("loop")) {
+    const auto& l = s["loop"];
+    std::cout << fmt::format("  loop closure: {} keyframes, {} candidates, {} verified, {} rejected, {} relocalizations\n",
+                             l["keyframes"].get<int>(), l["candidates"].get<int>(), l["verified"].get<int>(),
+                             l["rejected"].get<int>(), l["relocalizations"].get<int>());
+  }
   if (!req.out_dir.empty()) std::cout << "  wrote " << req.out_dir << "/{trajectory.tum,keyframes.tum,stats.json}\n";
   if (!req.gt_path.empty()) {
     const Trajectory gt = ReadTrajectoryAuto(req.gt_path);
@@ -38,6 +46,11 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
     const eval::AteResult ate = eval::ComputeAte(r.trajectory, gt, eo);
     std::cout << fmt::format("  ATE (SE3-aligned, {} poses): rmse {:.4f} m, mean {:.4f} m, max {:.4f} m\n",
                              ate.stats.count, ate.stats.rmse, ate.stats.mean, ate.stats.max);
+    if (r.trajectory_loop.size() >= 3) {
+      const eval::AteResult la = eval::ComputeAte(r.trajectory_loop, gt, eo);
+      std::cout << fmt::format("  ATE loop-corrected ({} poses): rmse {:.4f} m, mean {:.4f} m, max {:.4f} m\n",
+                               la.stats.count, la.stats.rmse, la.stats.mean, la.stats.max);
+    }
   }
   return 0;
 }

@@ -12,6 +12,7 @@ struct RunRequest {
   bool deterministic = false;
   bool progress = true;
   int max_frames = -1;
+  std::string save_map, load_map;  // loop-closure map files ("" = none)
 };
 
 // Prints a short summary (and the ATE when gt_path is set); returns the exit status.

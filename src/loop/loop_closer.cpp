@@ -199,6 +199,7 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image) 
   stats_.rejected = ds.rejected;
   stats_.query_ms = ds.query_ms;
   stats_.verify_ms = ds.verify_ms;
+  stats_.rejection_reasons = ds.rejection_reasons;
   if (!match) return;
   const int c = match->candidate, q = match->query;
   const int seg_c = keyframes_[c].segment, seg_q = kf.segment;

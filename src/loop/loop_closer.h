@@ -10,6 +10,7 @@
 // other segment is relocalized by its first verified loop to a linked segment, after which its
 // outputs are in the map frame. A loaded map is one fixed segment (-1).
 #pragma once
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -36,6 +37,7 @@ struct LoopStats {
   int keyframes = 0, queries = 0, candidates = 0, verified = 0, rejected = 0;
   int loops_applied = 0, relocalizations = 0, map_keyframes = 0;
   std::vector<LoopMatch> loops;  // accepted, in order
+  std::map<std::string, int> rejection_reasons;
   std::vector<double> describe_ms, query_ms, verify_ms, pose_graph_ms;
 };
 

@@ -178,6 +178,7 @@ std::optional<LoopMatch> LoopDetector::Process(const LoopKeyframe& query, const 
       }
       ++stats_.rejected;
       stats_.last_rejection = why;
+      ++stats_.rejection_reasons[why.substr(0, why.find_first_of(":0123456789"))];
       spdlog::debug("loop {} -> {} rejected: {}", query.id, c, why);
     }
     recent_candidates_.push_back(consistent_best);

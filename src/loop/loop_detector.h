@@ -9,6 +9,7 @@
 // Output: the relative pose T_candidate_query (query body in the candidate's body frame).
 #pragma once
 #include <deque>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,8 +29,8 @@ struct LoopDetectorOptions {
   int fv_levels_up = 2;             // direct-index level for matching
   int max_hamming = 60;             // of 256 bits (scaled for other sizes)
   double ratio = 0.8;               // best / second-best Hamming
-  int min_matches = 25;
-  int min_inliers = 25;
+  int min_matches = 20;
+  int min_inliers = 20;
   double ransac_px = 3.0;           // reprojection threshold
   double max_translation_m = 3.0;   // a loop between keyframes this far apart is implausible
 };
@@ -44,6 +45,7 @@ struct LoopMatch {
 struct DetectionStats {
   int queries = 0, candidates = 0, verified = 0, rejected = 0;
   std::string last_rejection;
+  std::map<std::string, int> rejection_reasons;  // by the reason's first word
   std::vector<double> query_ms, verify_ms;  // per query / per verified candidate
 };
 

@@ -16,7 +16,7 @@ struct LoopOptions {
   // "" = default search: <exe dir>/vocab/orb_default.bin, then <build dir>/vocab/orb_default.bin
   // ($DKVINS_BINARY_DIR); otherwise a file path. Missing when enabled: a warning, loop disabled.
   std::string vocabulary;
-  double exclude_recent_s = 10.0;   // keyframes newer than this (and the last exclude_recent) are never candidates
+  double exclude_recent_s = 5.0;    // keyframes newer than this (and the last exclude_recent) are never candidates
   LoopDetectorOptions detector;
   PoseGraphMode mode = PoseGraphMode::k4Dof;  // "4dof" | "6dof"
   KeyframeDescriberOptions describer;

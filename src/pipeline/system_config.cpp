@@ -8,12 +8,15 @@ std::string SystemConfig::Check() const {
   if (!e.empty()) return "estimator: " + e;
   e = frontend.Check();
   if (!e.empty()) return "frontend: " + e;
+  e = loop.Check();
+  if (!e.empty()) return e;
   return "";
 }
 
 void SystemConfig::Load(const ConfigNode& n) {
   if (n.Has("estimator")) estimator.Load(n.Child("estimator"));
   if (n.Has("frontend")) frontend.Load(n.Child("frontend"));
+  if (n.Has("loop")) loop.Load(n.Child("loop"));
   n.Get("queue_capacity", &queue_capacity);
   n.CheckNoUnknownKeys();
   // Stereo matching only where the estimator uses it.
@@ -23,11 +26,13 @@ void SystemConfig::Load(const ConfigNode& n) {
 }
 
 void SystemConfig::Save(YAML::Node& n) const {
-  YAML::Node e, f;
+  YAML::Node e, f, l;
   estimator.Save(e);
   frontend.Save(f);
+  loop.Save(l);
   n["estimator"] = e;
   n["frontend"] = f;
+  n["loop"] = l;
   n["queue_capacity"] = queue_capacity;
 }
 

@@ -8,12 +8,14 @@
 #include "backend/estimator_options.h"
 #include "core/config.h"
 #include "frontend/frontend_options.h"
+#include "loop/loop_options.h"
 
 namespace dkvins::pipeline {
 
 struct SystemConfig {
   backend::EstimatorOptions estimator;
   FrontendOptions frontend;
+  loop::LoopOptions loop;   // `loop:` block; off unless enabled
   int queue_capacity = 4;   // frames between the front-end and back-end threads
 
   std::string Check() const;

@@ -12,6 +12,8 @@
 #include "core/log.h"
 #include "frontend/tracker.h"
 #include "io/trajectory_io.h"
+#include "loop/loop_closer.h"
+#include "loop/map_io.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::pipeline {
@@ -20,8 +22,32 @@ namespace {
 struct TrackedInput {
   FeatureFrame features;
   ImuSamples imu;
+  cv::Mat left;  // kept for loop closure (keyframe descriptors)
   bool valid = true;
 };
+
+nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& closer) {
+  nlohmann::json j;
+  j["keyframes"] = s.keyframes;
+  j["map_keyframes"] = s.map_keyframes;
+  j["queries"] = s.queries;
+  j["candidates"] = s.candidates;
+  j["verified"] = s.verified;
+  j["rejected"] = s.rejected;
+  j["loops_applied"] = s.loops_applied;
+  j["relocalizations"] = s.relocalizations;
+  if (auto t = closer.first_map_link()) j["first_map_link_t"] = *t;
+  nlohmann::json loops = nlohmann::json::array();
+  for (const auto& l : s.loops)
+    if (loops.size() < 100) loops.push_back({{"query", l.query}, {"candidate", l.candidate}, {"score", l.score}, {"inliers", l.inliers}});
+  j["loops"] = loops;
+  j["rejection_reasons"] = s.rejection_reasons;
+  j["timing"] = {{"describe", ToJson(Summarize(s.describe_ms))},
+                 {"query", ToJson(Summarize(s.query_ms))},
+                 {"verify", ToJson(Summarize(s.verify_ms))},
+                 {"pose_graph", ToJson(Summarize(s.pose_graph_ms))}};
+  return j;
+}
 
 void PrintProgress(int done, int total) {
   if (total <= 0) return;
@@ -69,6 +95,21 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
 
   std::unique_ptr<Tracker> tracker;
   backend::Estimator estimator(config.estimator, cams, source.imu_noise());
+  // Loop closure: needs images (keyframe descriptors) and a vocabulary.
+  std::unique_ptr<loop::LoopCloser> closer;
+  if (config.loop.enabled) {
+    if (auto voc = loop::LoadLoopVocabulary(config.loop)) {
+      closer = std::make_unique<loop::LoopCloser>(config.loop, cams[0], config.frontend, voc, options.deterministic);
+      estimator.EnableKeyframeData(true);
+    }
+  }
+  if (!options.load_map.empty()) {
+    if (!closer) throw ConfigError("--load-map needs loop closure (loop.enabled: true and a vocabulary)");
+    closer->LoadMap(loop::LoadMap(options.load_map));
+  }
+  if (!options.save_map.empty() && !closer)
+    throw ConfigError("--save-map needs loop closure (loop.enabled: true and a vocabulary)");
+  std::map<Timestamp, cv::Mat> keyframe_images;  // images of frames that may still become keyframes
   std::vector<double> tracking_ms, frame_ms;
   int skipped = 0;
 
@@ -83,6 +124,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       return true;
     }
     if (in.has_images) {
+      if (closer) out->left = in.left;
       if (!tracker)
         tracker = MakeTracker(config.frontend, cams[0], cams.size() > 1 && backend::UsesStereo(config.estimator.mode)
                                                             ? &cams[1]
@@ -114,6 +156,19 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       pending_imu.clear();
       if (auto p = estimator.LatestPose()) result.trajectory.push_back(*p);
       for (const auto& k : estimator.TakeFinishedKeyframes()) result.keyframes.push_back(k);
+      if (closer) {
+        if (!in.left.empty()) keyframe_images[in.features.t] = in.left;
+        for (const auto& kd : estimator.TakeFinishedKeyframeData()) {
+          const auto it = keyframe_images.find(kd.t);
+          closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat());
+        }
+        // Only frames still in the window can become keyframes later.
+        const auto window = estimator.WindowKeyframes();
+        if (!window.empty())
+          keyframe_images.erase(keyframe_images.begin(), keyframe_images.lower_bound(window.front().t));
+        while (static_cast<int>(keyframe_images.size()) > config.estimator.window_size + 2)
+          keyframe_images.erase(keyframe_images.begin());
+      }
     }
     frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     ++done;
@@ -153,6 +208,14 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   for (const auto& k : estimator.WindowKeyframes()) result.keyframes.push_back(k);
+  if (closer) {
+    for (const auto& kd : estimator.WindowKeyframeData()) {
+      const auto it = keyframe_images.find(kd.t);
+      closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat());
+    }
+    closer->Finish();
+    result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);
+  }
 
   // Per-frame total = tracking + estimator time of that frame.
   std::vector<double> total_ms(frame_ms.size());
@@ -184,14 +247,22 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   j["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
   j["peak_memory_mib"] = PeakMemoryMiB();
   j["deterministic"] = options.deterministic;
+  j["loop_enabled"] = closer != nullptr;
+  if (closer) {
+    j["loop"] = LoopStatsJson(closer->stats(), *closer);
+    j["loop"]["frames_with_loop_estimate"] = result.trajectory_loop.size();
+    j["peak_memory_mib"] = PeakMemoryMiB();
+  }
   result.stats = j;
 
   if (!options.out_dir.empty()) {
     const std::string dir = options.out_dir;
     WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
     WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
+    if (closer) WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);
     WriteJsonAtomically(dir + "/stats.json", j);
   }
+  if (closer && !options.save_map.empty()) loop::SaveMap(closer->ExportMap(), options.save_map);
   return result;
 }
 
