@@ -12,3 +12,13 @@ frontend:
   max_features: 150
   min_distance: 30
   stereo: true
+loop:
+  # Loop closure and relocalization (OUT/trajectory_loop.tum). The vocabulary defaults to
+  # vocab/orb_default.bin next to the dkvins executable (built by `ctest -R loop.fixture`);
+  # when it is missing, a warning is printed and loop closure is off.
+  enabled: true
+  exclude_recent_s: 5.0
+  min_score: 0.05
+  min_inliers: 20
+  extra_fast_corners: 150
+  mode: 4dof

@@ -117,6 +117,8 @@ std::optional<LoopMatch> LoopDetector::Verify(const LoopKeyframe& query, const L
   LoopMatch out;
   out.query = query.id;
   out.candidate = cand.id;
+  out.t_query = query.t;
+  out.t_candidate = cand.t;
   out.matches = static_cast<int>(m.size());
   int inl = 0;
   std::optional<SE3> T;

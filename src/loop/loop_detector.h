@@ -37,6 +37,7 @@ struct LoopDetectorOptions {
 
 struct LoopMatch {
   int query = 0, candidate = 0;
+  Timestamp t_query = 0, t_candidate = 0;
   double score = 0.0;
   int matches = 0, inliers = 0;
   SE3 T_candidate_query;

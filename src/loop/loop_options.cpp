@@ -52,7 +52,11 @@ void LoopOptions::Load(const ConfigNode& n) {
   n.Get("extra_fast_corners", &describer.extra_fast_corners);
   std::string mode_name = ToString(mode);
   n.Get("mode", &mode_name);
-  mode = ParsePoseGraphMode(mode_name);
+  try {
+    mode = ParsePoseGraphMode(mode_name);
+  } catch (const ConfigError& e) {
+    throw ConfigError(n.file() + ": " + e.what());
+  }
   n.Get("threaded", &threaded);
   n.Get("optimize_every", &optimize_every);
   n.CheckNoUnknownKeys();

@@ -39,7 +39,9 @@ nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& c
   if (auto t = closer.first_map_link()) j["first_map_link_t"] = *t;
   nlohmann::json loops = nlohmann::json::array();
   for (const auto& l : s.loops)
-    if (loops.size() < 100) loops.push_back({{"query", l.query}, {"candidate", l.candidate}, {"score", l.score}, {"inliers", l.inliers}});
+    loops.push_back({{"query", l.query}, {"candidate", l.candidate}, {"t_query", l.t_query}, {"t_candidate", l.t_candidate},
+                      {"score", l.score}, {"inliers", l.inliers},
+                      {"t_candidate_query", {l.T_candidate_query.t().x(), l.T_candidate_query.t().y(), l.T_candidate_query.t().z()}}});
   j["loops"] = loops;
   j["rejection_reasons"] = s.rejection_reasons;
   j["timing"] = {{"describe", ToJson(Summarize(s.describe_ms))},

@@ -13,6 +13,9 @@ TEST(SystemConfig, ShippedConfigsLoadWithTheirModes) {
     EXPECT_EQ(backend::ToString(c.estimator.mode), mode);
     EXPECT_EQ(c.frontend.stereo, mode != "mono_imu");
     EXPECT_EQ(c.Check(), "");
+    // Loop closure is on in the shipped configs; 6-DoF graph without IMU (roll/pitch unobservable).
+    EXPECT_TRUE(c.loop.enabled);
+    EXPECT_EQ(loop::ToString(c.loop.mode), mode == "stereo" ? "6dof" : "4dof");
   }
 }
 
@@ -25,6 +28,10 @@ TEST(SystemConfig, RoundTripsThroughYaml) {
   a.frontend.max_features = 200;
   a.frontend.stereo = false;
   a.queue_capacity = 3;
+  a.loop.enabled = true;
+  a.loop.vocabulary = "voc.bin";
+  a.loop.detector.min_inliers = 31;
+  a.loop.mode = loop::PoseGraphMode::k6Dof;
   YAML::Node n;
   a.Save(n);
   pipeline::SystemConfig b;
@@ -32,6 +39,9 @@ TEST(SystemConfig, RoundTripsThroughYaml) {
   EXPECT_TRUE(a.estimator == b.estimator);
   EXPECT_TRUE(a.frontend == b.frontend);
   EXPECT_EQ(a.queue_capacity, b.queue_capacity);
+  EXPECT_EQ(b.loop.vocabulary, "voc.bin");
+  EXPECT_EQ(b.loop.detector.min_inliers, 31);
+  EXPECT_EQ(b.loop.mode, loop::PoseGraphMode::k6Dof);
   YAML::Node n2;
   b.Save(n2);
   EXPECT_EQ(ToYamlString(n), ToYamlString(n2));
@@ -55,6 +65,10 @@ TEST(SystemConfig, ErrorsNameFileKeyAndProblem) {
   expect_error("estimator:\n  window_size: 1\n", "window_size");
   expect_error("frontend:\n  max_features: [1, 2]\n", "frontend.max_features");
   expect_error("queue_capacity: 0\n", "queue_capacity");
+  expect_error("loop:\n  mode: 5dof\n", "loop.mode");
+  expect_error("loop:\n  min_inliers: 2\n", "loop.min_inliers");
+  expect_error("loop:\n  min_score: 2\n", "loop.min_score");
+  expect_error("loop:\n  enabeld: true\n", "enabeld");
 }
 
 }  // namespace
