@@ -111,8 +111,9 @@ std::optional<LoopMatch> LoopDetector::Verify(const LoopKeyframe& query, const L
     return std::nullopt;
   };
   const auto m = Match(query, cand);
-  if (static_cast<int>(m.size()) < options_.min_matches)
-    return fail(std::to_string(m.size()) + " descriptor matches < " + std::to_string(options_.min_matches));
+  const int min_matches = std::max(options_.min_matches, options_.min_inliers);
+  if (static_cast<int>(m.size()) < min_matches)
+    return fail(std::to_string(m.size()) + " descriptor matches < " + std::to_string(min_matches));
   const SE3& T_B_C = cam_.T_B_C;
   LoopMatch out;
   out.query = query.id;

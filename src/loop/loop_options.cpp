@@ -27,7 +27,7 @@ std::string LoopOptions::Check() const {
   if (!(d.min_relative_score >= 0 && d.min_relative_score <= 1))
     return fmt::format("loop.min_relative_score must be in [0, 1], got {}", d.min_relative_score);
   if (d.min_inliers < 6) return fmt::format("loop.min_inliers must be >= 6, got {}", d.min_inliers);
-  if (d.min_matches < d.min_inliers) return fmt::format("loop.min_matches must be >= min_inliers, got {}", d.min_matches);
+  if (d.min_matches < 1) return fmt::format("loop.min_matches must be >= 1, got {}", d.min_matches);
   if (!(d.ransac_px > 0)) return fmt::format("loop.ransac_px must be > 0, got {}", d.ransac_px);
   if (!(d.ratio > 0 && d.ratio <= 1)) return fmt::format("loop.ratio must be in (0, 1], got {}", d.ratio);
   if (d.max_hamming < 1) return fmt::format("loop.max_hamming must be >= 1, got {}", d.max_hamming);

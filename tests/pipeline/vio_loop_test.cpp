@@ -129,13 +129,13 @@ class SkipSource : public pipeline::FrameSource {
 };
 
 TEST_F(VioLoop, LoopsReduceAteAndMapRelocalizesASecondRun) {
-  const auto seq = Render(*dir_ / "loop", sim::TrajectoryKind::kLoop, 12.0, 3);
+  const auto seq = Render(*dir_ / "loop", sim::TrajectoryKind::kLoop, 16.0, 3);
   const auto c = Config("stereo.yaml");
   const std::string map = (*dir_ / "loop.map").string();
   const auto r = Run(seq, c, "out_loop", map);
   const double ate_odom = Ate(r.trajectory, seq), ate_loop = Ate(r.trajectory_loop, seq);
   const auto& ls = r.stats["loop"];
-  std::cout << "loop seq 12 s stereo: odometry ATE " << ate_odom << " m, loop-corrected " << ate_loop << " m; "
+  std::cout << "loop seq 16 s stereo: odometry ATE " << ate_odom << " m, loop-corrected " << ate_loop << " m; "
             << ls["loops_applied"] << " loops, " << ls["rejected"] << " rejected\n";
   ASSERT_GE(ls["loops_applied"].get<int>(), 1);
   EXPECT_EQ(r.trajectory_loop.size(), r.trajectory.size());
