@@ -1,7 +1,2 @@
 file(GLOB pipeline_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 dkvins_module(pipeline SOURCES ${pipeline_sources} DEPS dkvins_core dkvins_camera dkvins_imu dkvins_io dkvins_frontend dkvins_backend dkvins_loop dkvins_eval nlohmann_json::nlohmann_json)
-# The pose graph of the loop module uses the back end's pose manifold (request: add
-# dkvins_backend to the DEPS in src/loop/CMakeLists.txt, then drop this line).
-if(TARGET dkvins_loop)
-  target_link_libraries(dkvins_loop PUBLIC dkvins_backend)
-endif()
