@@ -49,7 +49,7 @@ LoopCloser::LoopCloser(const LoopOptions& options, const CameraCalibration& cam0
     worker_ = std::thread([this] {
       while (auto job = queue_->Pop()) {
         try {
-          Process(job->kd, job->image);
+          Process(job->kd, job->image, job->now);
         } catch (const std::exception& e) {
           spdlog::error("loop closure: keyframe {} failed: {}", job->kd.t, e.what());
         }
@@ -69,12 +69,12 @@ void LoopCloser::Finish() {
   }
 }
 
-void LoopCloser::AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image) {
+void LoopCloser::AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now) {
   if (deterministic_) {
-    Process(kd, image);
+    Process(kd, image, now);
     return;
   }
-  queue_->Push(Job{kd, image});
+  queue_->Push(Job{kd, image, now});
 }
 
 void LoopCloser::LoadMap(const MapData& map) {
@@ -103,7 +103,7 @@ void LoopCloser::LoadMap(const MapData& map) {
   stats_.map_keyframes = static_cast<int>(map.keyframes.size());
 }
 
-void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image) {
+void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now) {
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<TrackedFeature> tracked;
   for (const auto& f : kd.features) {
@@ -207,7 +207,7 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image) 
   if (!segments_[SegmentIndex(seg_q)].linked) {
     LinkSegment(seg_q, q, graph_.pose(c) * match->T_candidate_query);
     ++stats_.relocalizations;
-    if (seg_c == -1 && !first_map_link_) first_map_link_ = kf.t;
+    if (seg_c == -1 && !first_map_link_) first_map_link_ = std::max(now, kf.t);
     spdlog::info("loop closure: segment {} relocalized at keyframe {} (t={}) against {}", seg_q, q, kf.t, c);
   }
   graph_.AddLoopEdge(c, q, match->T_candidate_query);

@@ -61,8 +61,9 @@ class LoopCloser {
 
   // Loads a map before the first keyframe: it becomes the fixed segment -1 (the map frame).
   void LoadMap(const MapData& map);
-  // Queues (or processes) one keyframe; `image` is its raw 8-bit left image.
-  void AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image);
+  // Queues (or processes) one keyframe; `image` is its raw 8-bit left image; `now` the time of
+  // the newest frame of the run (keyframes arrive after leaving the window), for first_map_link.
+  void AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now = 0);
   // Processes everything queued and stops the thread. Idempotent.
   void Finish();
 
@@ -75,7 +76,7 @@ class LoopCloser {
   Trajectory CorrectedKeyframes() const;
   MapData ExportMap() const;
   LoopStats stats() const;
-  // First time a keyframe of this run was linked to a loaded map (nullopt: never).
+  // Data time (newest frame of the run) when this run was first linked to a loaded map.
   std::optional<Timestamp> first_map_link() const;
 
  private:
@@ -83,7 +84,7 @@ class LoopCloser {
     bool linked = false;
     int first_node = -1;
   };
-  void Process(const backend::KeyframeData& kd, const cv::Mat& image);
+  void Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now);
   void LinkSegment(int segment, int query_node, const SE3& desired_pose);
   int SegmentIndex(int segment) const { return segment + 1; }  // -1 (map) -> 0
 
@@ -107,6 +108,7 @@ class LoopCloser {
   struct Job {
     backend::KeyframeData kd;
     cv::Mat image;
+    Timestamp now = 0;
   };
   std::unique_ptr<BoundedQueue<Job>> queue_;
   std::thread worker_;

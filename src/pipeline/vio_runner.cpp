@@ -162,7 +162,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
         if (!in.left.empty()) keyframe_images[in.features.t] = in.left;
         for (const auto& kd : estimator.TakeFinishedKeyframeData()) {
           const auto it = keyframe_images.find(kd.t);
-          closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat());
+          closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat(), in.features.t);
         }
         // Only frames still in the window can become keyframes later.
         const auto window = estimator.WindowKeyframes();
@@ -211,9 +211,10 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   for (const auto& k : estimator.WindowKeyframes()) result.keyframes.push_back(k);
   if (closer) {
+    const Timestamp last = result.trajectory.empty() ? 0 : result.trajectory.back().t;
     for (const auto& kd : estimator.WindowKeyframeData()) {
       const auto it = keyframe_images.find(kd.t);
-      closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat());
+      closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat(), last);
     }
     closer->Finish();
     result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);
