@@ -2,7 +2,7 @@
 # Loop-closure benchmark on the full simulated `loop` sequence (rendered once, cached):
 # odometry vs loop-corrected ATE, loop precision/recall against the ground truth, query /
 # verification / pose-graph times and peak memory, per config (median of REPEAT runs for times).
-# Usage: [BUILD_DIR=build] [DURATION=40] [REPEAT=3] [CONFIGS="stereo stereo_imu mono_imu"] scripts/bench_loop.sh
+# Usage: [SKIP_RUNS=1] [BUILD_DIR=build] [DURATION=40] [REPEAT=3] [CONFIGS="stereo stereo_imu mono_imu"] scripts/bench_loop.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${BUILD_DIR:-build}
@@ -20,6 +20,7 @@ if [ ! -f "$seq/mav0/cam0/data.csv" ]; then
 fi
 gt="$seq/mav0/state_groundtruth_estimate0/data.csv"
 for c in $configs; do
+  [ -n "${SKIP_RUNS:-}" ] && break  # only re-evaluate the outputs of an earlier call
   for r in $(seq 1 "$repeat"); do
     out="$dir/bench_loop/$c/run$r"
     mkdir -p "$out"
@@ -63,7 +64,7 @@ for c in configs:
             good += np.linalg.norm(rel - np.array(l["t_candidate_query"])) < 0.1
         # Recall: queries that had a true revisit (a keyframe older than the exclusion window within
         # 0.3 m and 20 deg yaw... approximated by position) and got a loop.
-        kf = np.array([[float(v) for v in l.split()[:4]] for l in open(f"{out}/keyframes.tum")])
+        kf = np.array([[float(v) for v in l.split()[:4]] for l in open(f"{out}/keyframes.tum") if not l.startswith('#')])
         kf_t = (kf[:, 0] * 1e9).astype(np.int64)
         revisit = 0
         pos = np.array([gt_at(t)[1:4] for t in kf_t])

@@ -23,8 +23,8 @@ enum class PoseGraphMode { k4Dof, k6Dof };
 
 struct PoseGraphOptions {
   PoseGraphMode mode = PoseGraphMode::k4Dof;
-  double sigma_t_m = 0.05;          // relative translation std of a sequential edge
-  double sigma_rot_rad = 0.01;      // relative yaw / rotation std of a sequential edge
+  double sigma_t_m = 0.01;          // relative translation std of a sequential edge
+  double sigma_rot_rad = 0.002;     // relative yaw / rotation std of a sequential edge
   double loop_sigma_t_m = 0.05;     // same for loop edges
   double loop_sigma_rot_rad = 0.01;
   double loop_huber = 1.0;          // Huber threshold on the whitened loop residual

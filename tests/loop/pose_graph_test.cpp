@@ -44,10 +44,18 @@ Chain MakeChain(int n, double yaw_drift_per_step, const Vec3& t_drift_per_step) 
   return c;
 }
 
+// Sequential and loop edges equally weighted (the expectations below assume it).
+PoseGraphOptions EqualWeights() {
+  PoseGraphOptions o;
+  o.sigma_t_m = o.loop_sigma_t_m;
+  o.sigma_rot_rad = o.loop_sigma_rot_rad;
+  return o;
+}
+
 TEST(PoseGraph, FourDofLoopEdgeCorrectsDriftingChain) {
   const int n = 60;
   const Chain c = MakeChain(n, 0.004, Vec3(0.01, -0.006, 0.003));
-  PoseGraph g;
+  PoseGraph g(EqualWeights());
   for (int i = 0; i < n; ++i) g.AddNode(i, c.odom[i], c.odom[i], true);
   g.SetFixed(0);
   const double end_error_before = (c.odom.back().t() - c.gt.back().t()).norm();
@@ -111,7 +119,7 @@ TEST(PoseGraph, SixDofJacobiansMatchNumeric) {
 TEST(PoseGraph, SixDofLoopEdgeCorrectsDriftingChain) {
   const int n = 50;
   const Chain c = MakeChain(n, 0.004, Vec3(0.01, -0.006, 0.003));
-  PoseGraphOptions o;
+  PoseGraphOptions o = EqualWeights();
   o.mode = PoseGraphMode::k6Dof;
   PoseGraph g(o);
   for (int i = 0; i < n; ++i) g.AddNode(i, c.odom[i], c.odom[i], true);
