@@ -28,6 +28,9 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# LibTorch (Debian libtorch-dev, CPU) runs the exported TorchScript models of the learned
+# front-end (src/learned); its headers are included only by src/learned/*.cpp.
+find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
 
 set(DKVINS_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 if(DKVINS_WERROR)
@@ -49,6 +52,9 @@ foreach(m IN LISTS DKVINS_MODULES)
 endforeach()
 
 add_subdirectory(apps)
+
+# `models` target: exports the learned models to TorchScript into ${CMAKE_BINARY_DIR}/models.
+include(cmake/Models.cmake)
 
 if(DKVINS_BUILD_TESTS)
   find_package(GTest REQUIRED)
