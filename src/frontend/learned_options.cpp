@@ -4,17 +4,29 @@
 
 #include <fmt/format.h>
 
+#include "core/error.h"
+
 namespace dkvins {
 
 std::string LearnedOptions::Check() const {
   if (device != "cpu" && device != "cuda") return fmt::format("learned.device must be cpu or cuda, got '{}'", device);
+  if (threads < 0) return fmt::format("learned.threads must be >= 0, got {}", threads);
   if (max_keypoints < 1) return fmt::format("learned.max_keypoints must be >= 1, got {}", max_keypoints);
   if (!std::isfinite(score_threshold)) return "learned.score_threshold must be finite";
+  if (candidate_factor < 1 || candidate_factor > 64)
+    return fmt::format("learned.candidate_factor must be in [1, 64], got {}", candidate_factor);
+  if (grid_cell_px < 8) return fmt::format("learned.grid_cell_px must be >= 8, got {}", grid_cell_px);
   if (matcher != "nn" && matcher != "lightglue")
     return fmt::format("learned.matcher must be nn or lightglue, got '{}'", matcher);
   if (!(nn_max_distance > 0.0 && std::isfinite(nn_max_distance)))
     return fmt::format("learned.nn_max_distance must be > 0, got {}", nn_max_distance);
   if (!(nn_ratio > 0.0 && nn_ratio <= 1.0)) return fmt::format("learned.nn_ratio must be in (0, 1], got {}", nn_ratio);
+  if (!(depth_confidence <= 1.0 && std::isfinite(depth_confidence)))
+    return fmt::format("learned.depth_confidence must be <= 1 (negative disables), got {}", depth_confidence);
+  if (!(width_confidence <= 1.0 && std::isfinite(width_confidence)))
+    return fmt::format("learned.width_confidence must be <= 1 (negative disables), got {}", width_confidence);
+  if (!(filter_threshold >= 0.0 && filter_threshold < 1.0))
+    return fmt::format("learned.filter_threshold must be in [0, 1), got {}", filter_threshold);
   return "";
 }
 
@@ -22,11 +34,18 @@ void LearnedOptions::Load(const ConfigNode& n) {
   n.Get("variant", &variant);
   n.Get("model_dir", &model_dir);
   n.Get("device", &device);
+  n.Get("threads", &threads);
   n.Get("max_keypoints", &max_keypoints);
   n.Get("score_threshold", &score_threshold);
+  n.Get("candidate_factor", &candidate_factor);
+  n.Get("grid_cell_px", &grid_cell_px);
   n.Get("matcher", &matcher);
   n.Get("nn_max_distance", &nn_max_distance);
   n.Get("nn_ratio", &nn_ratio);
+  n.Get("depth_confidence", &depth_confidence);
+  n.Get("width_confidence", &width_confidence);
+  n.Get("filter_threshold", &filter_threshold);
+  n.Get("lightglue_skip_ransac", &lightglue_skip_ransac);
   n.CheckNoUnknownKeys();
 }
 
@@ -34,17 +53,53 @@ void LearnedOptions::Save(YAML::Node& n) const {
   n["variant"] = variant;
   n["model_dir"] = model_dir;
   n["device"] = device;
+  n["threads"] = threads;
   n["max_keypoints"] = max_keypoints;
   n["score_threshold"] = score_threshold;
+  n["candidate_factor"] = candidate_factor;
+  n["grid_cell_px"] = grid_cell_px;
   n["matcher"] = matcher;
   n["nn_max_distance"] = nn_max_distance;
   n["nn_ratio"] = nn_ratio;
+  n["depth_confidence"] = depth_confidence;
+  n["width_confidence"] = width_confidence;
+  n["filter_threshold"] = filter_threshold;
+  n["lightglue_skip_ransac"] = lightglue_skip_ransac;
 }
 
 bool LearnedOptions::operator==(const LearnedOptions& o) const {
-  return variant == o.variant && model_dir == o.model_dir && device == o.device &&
-         max_keypoints == o.max_keypoints && score_threshold == o.score_threshold && matcher == o.matcher &&
-         nn_max_distance == o.nn_max_distance && nn_ratio == o.nn_ratio;
+  return variant == o.variant && model_dir == o.model_dir && device == o.device && threads == o.threads &&
+         max_keypoints == o.max_keypoints && score_threshold == o.score_threshold &&
+         candidate_factor == o.candidate_factor && grid_cell_px == o.grid_cell_px && matcher == o.matcher &&
+         nn_max_distance == o.nn_max_distance && nn_ratio == o.nn_ratio && depth_confidence == o.depth_confidence &&
+         width_confidence == o.width_confidence && filter_threshold == o.filter_threshold &&
+         lightglue_skip_ransac == o.lightglue_skip_ransac;
+}
+
+std::string ResolvedVariant(const std::string& tracker, const std::string& variant) {
+  if (tracker == "aliked") {
+    const std::string v = variant.empty() ? "n16" : variant;
+    if (v != "t16" && v != "n16" && v != "n32")
+      throw ConfigError(fmt::format("frontend.learned.variant: ALIKED has t16, n16, n32, got '{}'", variant));
+    return v;
+  }
+  if (tracker == "xfeat" || tracker == "disk") {
+    if (!variant.empty())
+      throw ConfigError(fmt::format("frontend.learned.variant: {} has no variants, got '{}'", tracker, variant));
+    return "";
+  }
+  throw ConfigError(fmt::format("frontend.tracker '{}' is not a learned tracker (xfeat, aliked, disk)", tracker));
+}
+
+std::string ExtractorModelFile(const std::string& tracker, const std::string& variant) {
+  const std::string v = ResolvedVariant(tracker, variant);
+  return v.empty() ? tracker + ".pt" : tracker + "-" + v + ".pt";
+}
+
+std::string LightGlueModelFile(const std::string& tracker) {
+  ResolvedVariant(tracker, tracker == "aliked" ? "n16" : "");  // validates the tracker name
+  // LighterGlue (the XFeat authors' small LightGlue) for XFeat; the official cvg layouts otherwise.
+  return tracker == "xfeat" ? "lighterglue-xfeat.pt" : "lightglue-" + tracker + ".pt";
 }
 
 }  // namespace dkvins

@@ -9,19 +9,34 @@
 namespace dkvins {
 
 struct LearnedOptions {
-  std::string variant = "";     // model variant, e.g. "t16" / "n16" / "n32" for ALIKED; "" = default
-  std::string model_dir = "";   // where exported TorchScript models live; "" = search (see learned/)
+  std::string variant = "";     // model variant: ALIKED "t16" | "n16" | "n32" ("" = n16); XFeat/DISK: ""
+  std::string model_dir = "";   // exported TorchScript models; "" = $DKVINS_MODEL_DIR, <exe dir>/models,
+                                // <build>/models (first that has the file)
   std::string device = "cpu";   // "cpu" or "cuda"
+  int threads = 0;              // LibTorch intra-op threads (process-wide); 0 = LibTorch's default
   int max_keypoints = 512;      // detection budget per image
   double score_threshold = 0.0; // keypoints with a lower score are dropped
+  int candidate_factor = 4;     // the model proposes candidate_factor x budget, the grid keeps the budget
+  int grid_cell_px = 64;        // bucketing cell side that spreads the budget over the image
   std::string matcher = "nn";   // "nn" (mutual nearest neighbour) or "lightglue"
   double nn_max_distance = 1.0; // L2 bound on normalized descriptors for NN matches
   double nn_ratio = 1.0;        // ratio test (1 = off)
+  // LightGlue (Lindenberger et al. 2023, sec. 3.3): adaptive depth / width and the match filter.
+  double depth_confidence = 0.95;  // early exit threshold; -1 = always run all layers
+  double width_confidence = 0.99;  // point pruning threshold; -1 = never prune
+  double filter_threshold = 0.1;   // minimum match score
+  bool lightglue_skip_ransac = false;  // temporal LightGlue matches skip fundamental-matrix RANSAC
 
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n);
   void Save(YAML::Node& n) const;
   bool operator==(const LearnedOptions& o) const;
 };
+
+// Model files (in the model dir) for a learned tracker name ("xfeat", "aliked", "disk").
+// Throw ConfigError for an unknown tracker or a variant the tracker does not have.
+std::string ResolvedVariant(const std::string& tracker, const std::string& variant);  // "n16" for aliked + ""
+std::string ExtractorModelFile(const std::string& tracker, const std::string& variant);
+std::string LightGlueModelFile(const std::string& tracker);
 
 }  // namespace dkvins

@@ -1,15 +1,92 @@
-// Placeholder until the learned front-end lands (issue 4): names the missing piece.
+// Learned front-ends (issues 4 and 5): a LearnedExtractor over the exported keypoint model and
+// NN or LightGlue matchers, assembled into a MatchingTracker.
+#include <memory>
+
 #include "core/error.h"
+#include "frontend/learned_extractor.h"
+#include "frontend/lightglue_matcher.h"
+#include "frontend/nn_matcher.h"
 #include "frontend/tracker_factories.h"
+#include "learned/torch_model.h"
+#ifdef DKVINS_HAVE_MATCHING_TRACKER
+#include "frontend/matching_tracker.h"
+#endif
 
 namespace dkvins {
+namespace {
+
+learned::TorchModelOptions TorchOptions(const LearnedOptions& l) {
+  learned::TorchModelOptions o;
+  o.device = l.device;
+  o.threads = l.threads;
+  return o;
+}
+
+// The model path, or a ConfigError that says where it was looked for and how to get it; the
+// DISK weights and the official LightGlue weights cannot be produced from ../shared.
+std::string FindModel(const LearnedOptions& l, const std::string& file) {
+  try {
+    return learned::ResolveModelFile(l.model_dir, file);
+  } catch (const ConfigError& e) {
+    if (file == "disk.pt" || file.rfind("lightglue-", 0) == 0)
+      throw ConfigError("frontend: '" + file +
+                        "' needs pretrained weights that are not shipped in ../shared: run scripts/fetch_models.sh "
+                        "(downloads them, pinned sha256), then `cmake --build <build> --target models`. " + e.what());
+    throw ConfigError(std::string("frontend: ") + e.what());
+  }
+}
+
+void CheckOptions(const FrontendOptions& options) {
+  if (std::string e = options.learned.Check(); !e.empty()) throw ConfigError("frontend: " + e);
+}
+
+}  // namespace
 
 std::unique_ptr<FeatureExtractor> MakeLearnedExtractor(const FrontendOptions& options) {
-  throw ConfigError("frontend: tracker '" + options.tracker + "' is not available in this build yet");
+  CheckOptions(options);
+  const LearnedOptions& l = options.learned;
+  const std::string file = ExtractorModelFile(options.tracker, l.variant);
+  auto model = std::make_shared<const learned::KeypointModel>(FindModel(l, file), TorchOptions(l));
+  LearnedExtractorOptions eo;
+  eo.name = file.substr(0, file.size() - 3);  // "xfeat", "aliked-n16", "disk"
+  eo.score_threshold = l.score_threshold;
+  eo.candidate_factor = l.candidate_factor;
+  eo.grid_cell_px = l.grid_cell_px;
+  return std::make_unique<LearnedExtractor>(std::move(model), eo);
 }
-std::unique_ptr<Tracker> MakeLearnedTracker(const FrontendOptions& options, const CameraCalibration&,
-                                               const CameraCalibration*) {
-  throw ConfigError("frontend: tracker '" + options.tracker + "' is not available in this build yet");
+
+std::unique_ptr<Tracker> MakeLearnedTracker(const FrontendOptions& options, const CameraCalibration& cam0,
+                                            const CameraCalibration* cam1) {
+  CheckOptions(options);
+  const LearnedOptions& l = options.learned;
+  auto extractor = MakeLearnedExtractor(options);
+  FrontendOptions o = options;
+  std::unique_ptr<DescriptorMatcher> temporal, stereo;
+  if (l.matcher == "lightglue") {
+    const std::string file = LightGlueModelFile(options.tracker);
+    auto model = std::make_shared<const learned::LightGlueModel>(FindModel(l, file), TorchOptions(l));
+    learned::LightGlueParams p;
+    p.depth_confidence = l.depth_confidence;
+    p.width_confidence = l.width_confidence;
+    p.filter_threshold = l.filter_threshold;
+    const std::string name = file.substr(0, file.size() - 3);
+    temporal = std::make_unique<LightGlueMatcher>(model, p, name);
+    stereo = std::make_unique<LightGlueMatcher>(model, p, name);
+    if (l.lightglue_skip_ransac) o.use_ransac = false;
+  } else {
+    NnMatcherOptions nn;
+    nn.max_distance = l.nn_max_distance;
+    nn.ratio = l.nn_ratio;
+    temporal = std::make_unique<NnMatcher>(nn);
+    stereo = std::make_unique<NnMatcher>(nn);
+  }
+#ifdef DKVINS_HAVE_MATCHING_TRACKER
+  return std::make_unique<MatchingTracker>(o, cam0, cam1, std::move(extractor), std::move(temporal),
+                                           std::move(stereo));
+#else
+  throw ConfigError("frontend: tracker '" + options.tracker +
+                    "' needs MatchingTracker (frontend/matching_tracker.cpp), which is not in this build yet");
+#endif
 }
 
 }  // namespace dkvins

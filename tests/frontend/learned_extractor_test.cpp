@@ -1,0 +1,100 @@
+// LearnedExtractor: the budget is spread over a grid (no cell holds more than the water-filling
+// quota), the mask is honoured, and outputs are index-aligned float descriptors. Uses the tiny
+// analytic model (tests/learned/make_test_models.py) and, when exported, the real XFeat.
+#include "frontend/learned_extractor.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "learned/test_models.h"
+
+namespace dkvins {
+namespace {
+
+std::vector<int> CellCounts(const ExtractedFeatures& f, int cell, cv::Size size) {
+  const int cols = (size.width + cell - 1) / cell, rows = (size.height + cell - 1) / cell;
+  std::vector<int> c(cols * rows, 0);
+  for (const auto& k : f.keypoints) ++c[(int(k.pt.y + 0.5f) / cell) * cols + int(k.pt.x + 0.5f) / cell];
+  return c;
+}
+
+TEST(SpreadOverGrid, WaterFillingQuota) {
+  // Cell 0 has 10 strong candidates, cells 1 and 2 have 2 weak ones each; budget 8 -> quota 4.
+  std::vector<float> s;
+  std::vector<int> c;
+  for (int i = 0; i < 10; ++i) { s.push_back(1.0f - 0.01f * i); c.push_back(0); }
+  for (int i = 0; i < 4; ++i) { s.push_back(0.1f - 0.01f * i); c.push_back(1 + i / 2); }
+  const auto keep = SpreadOverGrid(s, c, 3, 8);
+  ASSERT_EQ(keep.size(), 8u);
+  int in0 = 0;
+  for (int i : keep) in0 += c[i] == 0;
+  EXPECT_EQ(in0, 4);  // the strong cell keeps only its quota, its best four
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(keep[k], k);
+  // Fewer candidates than the budget: all of them, by score.
+  EXPECT_EQ(SpreadOverGrid(s, c, 3, 100).size(), s.size());
+}
+
+TEST(LearnedExtractor, SpreadsTheBudgetAndHonoursTheMask) {
+  DKVINS_REQUIRE_TINY_MODELS(dir);
+  auto model = std::make_shared<const learned::KeypointModel>((dir / "tiny_extractor.pt").string(),
+                                                              learned::TorchModelOptions{});
+  LearnedExtractorOptions o;
+  o.name = "tiny";
+  o.grid_cell_px = 32;
+  o.candidate_factor = 16;  // enough candidates that every cell has some
+  LearnedExtractor ex(model, o);
+  EXPECT_EQ(ex.descriptor_type(), DescriptorType::kFloat);
+  // Bright blob top-left (would win every top-k) on the pattern elsewhere.
+  cv::Mat img = test::PatternImage(192, 256) / 2;
+  for (int y = 2; y < 64; y += 8)
+    for (int x = 2; x < 64; x += 8) img.at<uint8_t>(y, x) = static_cast<uint8_t>(200 + (x + y) % 50);
+  const int budget = 96;  // 8 x 6 cells of 32 px -> 2 per cell
+  const auto f = ex.Extract(img, budget);
+  ASSERT_EQ(f.size(), budget);
+  ASSERT_EQ(f.descriptors.rows, budget);
+  EXPECT_EQ(f.image_size, img.size());
+  for (int c : CellCounts(f, 32, img.size())) EXPECT_LE(c, 2);
+  for (int i = 1; i < f.size(); ++i) EXPECT_GE(f.keypoints[i - 1].response, f.keypoints[i].response);
+  // Descriptor rows stay aligned with their keypoints (closed form of the tiny model).
+  for (int i = 0; i < f.size(); ++i)
+    EXPECT_NEAR(f.descriptors.at<float>(i, 0), std::cos(f.keypoints[i].pt.x / 10) / std::sqrt(2.0f), 1e-5);
+  // Mask: nothing in the forbidden left half.
+  cv::Mat mask(img.size(), CV_8U, cv::Scalar(255));
+  mask.colRange(0, 128).setTo(0);
+  const auto g = ex.Extract(img, budget, mask);
+  EXPECT_GT(g.size(), budget / 2);
+  for (const auto& k : g.keypoints) EXPECT_GE(k.pt.x, 127.5f);
+  EXPECT_THROW(ex.Extract(img, budget, cv::Mat(10, 10, CV_8U)), DataError);
+  EXPECT_THROW(ex.Extract(cv::Mat(), budget), DataError);
+  EXPECT_EQ(ex.Extract(img, 0).size(), 0);
+}
+
+TEST(LearnedExtractor, RealXFeatSpreadsOverAnEurocImage) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  DKVINS_REQUIRE_BUILT_MODEL(path, "xfeat.pt");
+  const auto dir = test::SharedDir() / "data/euroc_v101_micro/mav0/cam0/data";
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  const cv::Mat img = cv::imread(files.front().string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(img.empty());
+  LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(path.string(), learned::TorchModelOptions{}),
+                      LearnedExtractorOptions{});
+  const auto f = ex.Extract(img, 512);
+  EXPECT_EQ(f.size(), 512);
+  EXPECT_EQ(f.descriptors.cols, 64);
+  const auto counts = CellCounts(f, 64, img.size());
+  const int max_cell = *std::max_element(counts.begin(), counts.end());
+  int occupied = 0;
+  for (int c : counts) occupied += c > 0;
+  // 12 x 8 cells: at least two thirds occupied, none above 4x the even share (512 / 96 ~ 5.3).
+  EXPECT_GE(occupied, 64) << "max per cell " << max_cell;
+  EXPECT_LE(max_cell, 22);
+  for (int i = 0; i < f.size(); ++i) EXPECT_NEAR(cv::norm(f.descriptors.row(i)), 1.0, 1e-4);
+}
+
+}  // namespace
+}  // namespace dkvins
