@@ -13,7 +13,7 @@ HostTensor GrayToTensor(const cv::Mat& gray) {
   for (int r = 0; r < gray.rows; ++r) {
     const uint8_t* src = gray.ptr<uint8_t>(r);
     float* dst = t.f32.data() + static_cast<size_t>(r) * gray.cols;
-    for (int c = 0; c < gray.cols; ++c) dst[c] = static_cast<float>(src[c]) * (1.0f / 255.0f);
+    for (int c = 0; c < gray.cols; ++c) dst[c] = static_cast<float>(src[c]) / 255.0f;  // as numpy does (a * (1/255) differs in the last bit)
   }
   return t;
 }

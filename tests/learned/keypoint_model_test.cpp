@@ -89,18 +89,5 @@ TEST(KeypointModel, BadInputAndBrokenContractAreDataErrors) {
   }
 }
 
-// Parity of the exported real models with tools/models/reference_outputs.py on a real EuRoC image.
-void CheckRealParity(const std::string& file) {
-  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
-  DKVINS_REQUIRE_BUILT_MODEL(model, file);
-  const auto ref_path = test::BinaryDir() / "models" / (std::filesystem::path(file).stem().string() + "_ref.bin");
-  if (!std::filesystem::exists(ref_path))
-    GTEST_SKIP() << "reference outputs " << ref_path << " not written (the models target writes them)";
-  // TODO(parity): read the image the reference was computed on once reference_outputs.py lands.
-  GTEST_SKIP() << "reference_outputs.py has not landed yet";
-}
-
-TEST(KeypointModel, XFeatParityWithPython) { CheckRealParity("xfeat.pt"); }
-
 }  // namespace
 }  // namespace dkvins::learned
