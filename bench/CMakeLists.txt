@@ -33,3 +33,12 @@ if(DKVINS_BUILD_TESTS)
                        SKIP_REGULAR_EXPRESSION "SKIPPED: absent"
                        LABELS bench TIMEOUT 300)
 endif()
+
+# dkvins_bench_learned: speed and memory of the learned extractors and matchers (issues 4, 5).
+add_executable(dkvins_bench_learned learned_bench.cpp)
+target_link_libraries(dkvins_bench_learned PRIVATE dkvins_frontend dkvins_learned CLI11::CLI11 fmt::fmt
+                      opencv_imgcodecs)
+target_compile_options(dkvins_bench_learned PRIVATE ${DKVINS_WARNINGS})
+target_compile_definitions(dkvins_bench_learned PRIVATE DKVINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           DKVINS_BINARY_DIR="${PROJECT_BINARY_DIR}")
+set_target_properties(dkvins_bench_learned PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <torch/cuda.h>
 #include <ATen/Parallel.h>
+#include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/script.h>
 
 #include "core/error.h"
@@ -77,6 +78,7 @@ TorchModel::TorchModel(const std::string& path, const std::vector<ArgKind>& sign
     throw ConfigError(fmt::format("model '{}': device must be cpu or cuda, got '{}'", path, options.device));
   }
   if (options.threads > 0) SetTorchThreads(options.threads);
+  torch::jit::setGraphExecutorOptimize(options.jit_optimize);
   if (!fs::is_regular_file(path))
     throw ConfigError(fmt::format("model file '{}' not found; {}", path, HowToProduceModels()));
   if (!LooksLikeZip(path))

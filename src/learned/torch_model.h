@@ -15,6 +15,10 @@ namespace dkvins::learned {
 struct TorchModelOptions {
   std::string device = "cpu";  // "cpu" or "cuda" (cuda: ConfigError when LibTorch has none)
   int threads = 0;             // intra-op threads of LibTorch (process-wide); 0 = leave as is
+  // TorchScript graph-executor optimization (process-wide). Off by default: with it, the
+  // profiling executor re-profiles and re-specializes for new input shapes (the number of
+  // keypoints changes every frame), which costs seconds per new shape on a small CPU.
+  bool jit_optimize = false;
 };
 
 // Type of one forward() argument (after self), checked against the scripted schema.

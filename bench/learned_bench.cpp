@@ -1,0 +1,155 @@
+// Speed and memory of the learned front-end (issues 4 and 5): ms per 752x480 image for each
+// extractor network (LearnedExtractor, budget 512, median of --repeat runs after warm-up), NN
+// matching of 512 x 512 descriptors (64 and 128 dims), LightGlue on 512 x 512 real keypoints
+// with and without adaptive depth/width, and the peak RSS of this process.
+//   dkvins_bench_learned [--models DIR] [--threads N] [--repeat N] [--nets xfeat,aliked-t16,...]
+//                        [--jit-optimize]
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "frontend/learned_extractor.h"
+#include "frontend/lightglue_matcher.h"
+#include "frontend/nn_matcher.h"
+#include "learned/torch_model.h"
+
+namespace fs = std::filesystem;
+using namespace dkvins;
+
+namespace {
+
+template <typename F>
+double MedianMs(int repeat, int warmup, F&& f) {
+  for (int i = 0; i < warmup; ++i) f();
+  std::vector<double> t;
+  for (int i = 0; i < repeat; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+double PeakRssMib() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss / 1024.0;
+}
+
+ExtractedFeatures RandomUnit(int n, int d, std::mt19937& rng) {
+  ExtractedFeatures f;
+  f.descriptors = cv::Mat(n, d, CV_32F);
+  cv::randn(f.descriptors, 0, 1);
+  for (int i = 0; i < n; ++i) {
+    f.descriptors.row(i) /= cv::norm(f.descriptors.row(i));
+    f.keypoints.emplace_back(cv::Point2f(float(rng() % 752), float(rng() % 480)), 8.f);
+  }
+  f.image_size = {752, 480};
+  return f;
+}
+
+cv::Mat FirstImage(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files.empty() ? cv::Mat() : cv::imread(files.front().string(), cv::IMREAD_GRAYSCALE);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app("dkvins learned front-end benchmark");
+  std::string models = std::string(DKVINS_BINARY_DIR) + "/models";
+  std::string data = std::string(DKVINS_SOURCE_DIR) + "/../shared/data/euroc_v101_micro/mav0";
+  std::string nets = "xfeat,aliked-t16,aliked-n16,aliked-n32,disk-random";
+  int threads = 2, repeat = 10;
+  bool jit_optimize = false;
+  app.add_option("--models", models, "folder of exported .pt models");
+  app.add_option("--data", data, "EuRoC mav0 folder (first cam0/cam1 images are used)");
+  app.add_option("--nets", nets, "comma-separated extractor models (file stems)");
+  app.add_option("--threads", threads, "LibTorch intra-op threads");
+  app.add_option("--repeat", repeat, "timed runs per measurement (median)");
+  app.add_flag("--jit-optimize", jit_optimize, "enable the TorchScript profiling executor");
+  CLI11_PARSE(app, argc, argv);
+
+  learned::TorchModelOptions mo;
+  mo.threads = threads;
+  mo.jit_optimize = jit_optimize;
+  const cv::Mat left = FirstImage(fs::path(data) / "cam0" / "data");
+  const cv::Mat right = FirstImage(fs::path(data) / "cam1" / "data");
+  if (left.empty() || right.empty()) {
+    std::cerr << "no images under " << data << "\n";
+    return 2;
+  }
+  std::cout << fmt::format("threads {} (LibTorch reports {}), repeat {}, jit_optimize {}, image {}x{}\n", threads,
+                           [&] { learned::SetTorchThreads(threads); return learned::TorchThreads(); }(), repeat,
+                           jit_optimize, left.cols, left.rows);
+  std::stringstream ss(nets);
+  std::string net;
+  ExtractedFeatures xl, xr;
+  while (std::getline(ss, net, ',')) {
+    const fs::path p = fs::path(models) / (net + ".pt");
+    if (!fs::exists(p)) {
+      std::cout << fmt::format("{:<14} SKIPPED: absent ({})\n", net, p.string());
+      continue;
+    }
+    LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(p.string(), mo), LearnedExtractorOptions{});
+    ExtractedFeatures f;
+    const double ms = MedianMs(repeat, 2, [&] { f = ex.Extract(left, 512); });
+    std::cout << fmt::format("{:<14} {:8.1f} ms / image  ({} keypoints, {} dims)  peak RSS {:.0f} MiB\n", net, ms,
+                             f.size(), f.descriptors.cols, PeakRssMib());
+    if (net == "xfeat") {
+      xl = f;
+      xr = ex.Extract(right, 512);
+    }
+  }
+  std::mt19937 rng(1);
+  for (int d : {64, 128}) {
+    const auto a = RandomUnit(512, d, rng), b = RandomUnit(512, d, rng);
+    NnMatcher nn({});
+    size_t n = 0;
+    const double ms = MedianMs(std::max(repeat, 20), 3, [&] { n = nn.Match(a, b).size(); });
+    std::cout << fmt::format("nn 512x512 d={:<4} {:8.2f} ms  ({} mutual matches)\n", d, ms, n);
+  }
+  const fs::path lg = fs::path(models) / "lighterglue-xfeat.pt";
+  if (fs::exists(lg) && xl.size() > 0) {
+    auto model = std::make_shared<const learned::LightGlueModel>(lg.string(), mo);
+    for (bool adaptive : {true, false}) {
+      learned::LightGlueParams p;
+      if (!adaptive) p.depth_confidence = p.width_confidence = -1;
+      LightGlueMatcher m(model, p);
+      size_t n = 0;
+      const double ms = MedianMs(repeat, 2, [&] { n = m.Match(xl, xr).size(); });
+      std::cout << fmt::format("lighterglue {}x{} {:<12} {:8.1f} ms  ({} matches, {} layers)\n", xl.size(),
+                               xr.size(), adaptive ? "adaptive" : "full", ms, n, m.last_layers_used());
+    }
+  } else {
+    std::cout << "lighterglue SKIPPED: absent (" << lg.string() << ")\n";
+  }
+  for (const char* layout : {"lightglue-disk-random", "lightglue-aliked-random"}) {
+    const fs::path p = fs::path(models) / (std::string(layout) + ".pt");
+    if (!fs::exists(p)) continue;
+    auto model = std::make_shared<const learned::LightGlueModel>(p.string(), mo);
+    const auto a = RandomUnit(512, 128, rng), b = RandomUnit(512, 128, rng);
+    for (bool adaptive : {true, false}) {
+      learned::LightGlueParams pr;
+      if (!adaptive) pr.depth_confidence = pr.width_confidence = -1;
+      LightGlueMatcher m(model, pr);
+      const double ms = MedianMs(std::max(3, repeat / 3), 1, [&] { m.Match(a, b); });
+      std::cout << fmt::format("{} 512x512 {:<9} {:8.1f} ms ({} layers; random weights, random points)\n", layout,
+                               adaptive ? "adaptive" : "full", ms, m.last_layers_used());
+    }
+  }
+  std::cout << fmt::format("peak RSS {:.0f} MiB (whole process, all of the above)\n", PeakRssMib());
+  return 0;
+}
