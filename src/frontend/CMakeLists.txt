@@ -1,7 +1,2 @@
 file(GLOB frontend_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 dkvins_module(frontend SOURCES ${frontend_sources} DEPS dkvins_core dkvins_camera dkvins_learned opencv_core opencv_imgproc opencv_features2d opencv_video opencv_calib3d)
-# Until MatchingTracker's implementation lands, the learned factory reports it as missing
-# instead of leaving an undefined symbol.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/matching_tracker.cpp)
-  target_compile_definitions(dkvins_frontend PRIVATE DKVINS_HAVE_MATCHING_TRACKER)
-endif()

@@ -45,7 +45,6 @@ void LearnedOptions::Load(const ConfigNode& n) {
   n.Get("depth_confidence", &depth_confidence);
   n.Get("width_confidence", &width_confidence);
   n.Get("filter_threshold", &filter_threshold);
-  n.Get("lightglue_skip_ransac", &lightglue_skip_ransac);
   n.CheckNoUnknownKeys();
 }
 
@@ -64,7 +63,6 @@ void LearnedOptions::Save(YAML::Node& n) const {
   n["depth_confidence"] = depth_confidence;
   n["width_confidence"] = width_confidence;
   n["filter_threshold"] = filter_threshold;
-  n["lightglue_skip_ransac"] = lightglue_skip_ransac;
 }
 
 bool LearnedOptions::operator==(const LearnedOptions& o) const {
@@ -72,8 +70,7 @@ bool LearnedOptions::operator==(const LearnedOptions& o) const {
          max_keypoints == o.max_keypoints && score_threshold == o.score_threshold &&
          candidate_factor == o.candidate_factor && grid_cell_px == o.grid_cell_px && matcher == o.matcher &&
          nn_max_distance == o.nn_max_distance && nn_ratio == o.nn_ratio && depth_confidence == o.depth_confidence &&
-         width_confidence == o.width_confidence && filter_threshold == o.filter_threshold &&
-         lightglue_skip_ransac == o.lightglue_skip_ransac;
+         width_confidence == o.width_confidence && filter_threshold == o.filter_threshold;
 }
 
 std::string ResolvedVariant(const std::string& tracker, const std::string& variant) {

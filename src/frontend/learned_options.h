@@ -25,7 +25,7 @@ struct LearnedOptions {
   double depth_confidence = 0.95;  // early exit threshold; -1 = always run all layers
   double width_confidence = 0.99;  // point pruning threshold; -1 = never prune
   double filter_threshold = 0.1;   // minimum match score
-  bool lightglue_skip_ransac = false;  // temporal LightGlue matches skip fundamental-matrix RANSAC
+  // Skipping temporal RANSAC with LightGlue: frontend.skip_ransac_for_learned_matcher.
 
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n);

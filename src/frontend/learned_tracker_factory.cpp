@@ -5,12 +5,10 @@
 #include "core/error.h"
 #include "frontend/learned_extractor.h"
 #include "frontend/lightglue_matcher.h"
+#include "frontend/matching_tracker.h"
 #include "frontend/nn_matcher.h"
 #include "frontend/tracker_factories.h"
 #include "learned/torch_model.h"
-#ifdef DKVINS_HAVE_MATCHING_TRACKER
-#include "frontend/matching_tracker.h"
-#endif
 
 namespace dkvins {
 namespace {
@@ -60,7 +58,6 @@ std::unique_ptr<Tracker> MakeLearnedTracker(const FrontendOptions& options, cons
   CheckOptions(options);
   const LearnedOptions& l = options.learned;
   auto extractor = MakeLearnedExtractor(options);
-  FrontendOptions o = options;
   std::unique_ptr<DescriptorMatcher> temporal, stereo;
   if (l.matcher == "lightglue") {
     const std::string file = LightGlueModelFile(options.tracker);
@@ -72,7 +69,6 @@ std::unique_ptr<Tracker> MakeLearnedTracker(const FrontendOptions& options, cons
     const std::string name = file.substr(0, file.size() - 3);
     temporal = std::make_unique<LightGlueMatcher>(model, p, name);
     stereo = std::make_unique<LightGlueMatcher>(model, p, name);
-    if (l.lightglue_skip_ransac) o.use_ransac = false;
   } else {
     NnMatcherOptions nn;
     nn.max_distance = l.nn_max_distance;
@@ -80,13 +76,11 @@ std::unique_ptr<Tracker> MakeLearnedTracker(const FrontendOptions& options, cons
     temporal = std::make_unique<NnMatcher>(nn);
     stereo = std::make_unique<NnMatcher>(nn);
   }
-#ifdef DKVINS_HAVE_MATCHING_TRACKER
+  // The learned budget (learned.max_keypoints) is what MatchingTracker extracts per image.
+  FrontendOptions o = options;
+  o.match_candidates = l.max_keypoints;
   return std::make_unique<MatchingTracker>(o, cam0, cam1, std::move(extractor), std::move(temporal),
                                            std::move(stereo));
-#else
-  throw ConfigError("frontend: tracker '" + options.tracker +
-                    "' needs MatchingTracker (frontend/matching_tracker.cpp), which is not in this build yet");
-#endif
 }
 
 }  // namespace dkvins

@@ -24,7 +24,6 @@ TEST(LearnedOptions, DefaultsValidAndRoundTrip) {
   a.filter_threshold = 0.2;
   a.candidate_factor = 3;
   a.grid_cell_px = 32;
-  a.lightglue_skip_ransac = true;
   YAML::Node n;
   a.Save(n);
   LearnedOptions b;

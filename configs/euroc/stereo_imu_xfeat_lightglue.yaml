@@ -1,0 +1,36 @@
+# dkvins: stereo + IMU on EuRoC-format data with the xfeat learned front-end (XFeat + LighterGlue,
+# real weights from ../shared/models/xfeat)
+# (MatchingTracker over a LibTorch model exported by `cmake --build build --target models`;
+# models are searched in learned.model_dir, $DKVINS_MODEL_DIR, <exe dir>/models, <build>/models).
+# Calibration is read from the dataset's mav0/*/sensor.yaml files.
+estimator:
+  mode: stereo_imu
+  window_size: 10
+  keyframe_parallax_px: 10.0
+  pixel_sigma: 1.5
+  max_iterations: 8
+  max_solver_time_s: 0.05
+frontend:
+  tracker: xfeat
+  max_features: 150
+  min_distance: 30
+  stereo: true
+  match_radius_px: 80
+  stereo_band_px: 1.0
+  ransac_threshold_px: 1.0
+  equalization: none
+  skip_ransac_for_learned_matcher: false
+  learned:
+    variant: ""
+    device: cpu
+    threads: 2
+    max_keypoints: 512
+    score_threshold: 0.0
+    candidate_factor: 4
+    grid_cell_px: 64
+    matcher: lightglue
+    nn_max_distance: 1.0
+    nn_ratio: 1.0
+    depth_confidence: 0.95
+    width_confidence: 0.99
+    filter_threshold: 0.1
