@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
   while (std::getline(ss, net, ',')) {
     const fs::path p = fs::path(models) / (net + ".pt");
     if (!fs::exists(p)) {
-      std::cout << fmt::format("{:<14} SKIPPED: absent ({})\n", net, p.string());
+      std::cout << fmt::format("{:<14} SKIPPED: absent ({})\n", net, p.string()) << std::flush;
       continue;
     }
     LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(p.string(), mo), LearnedExtractorOptions{});
@@ -119,7 +119,7 @@ int main(int argc, char** argv) {
     NnMatcher nn({});
     size_t n = 0;
     const double ms = MedianMs(std::max(repeat, 20), 3, [&] { n = nn.Match(a, b).size(); });
-    std::cout << fmt::format("nn 512x512 d={:<4} {:8.2f} ms  ({} mutual matches)\n", d, ms, n);
+    std::cout << fmt::format("nn 512x512 d={:<4} {:8.2f} ms  ({} mutual matches)\n", d, ms, n) << std::flush;
   }
   const fs::path lg = fs::path(models) / "lighterglue-xfeat.pt";
   if (fs::exists(lg) && xl.size() > 0) {
@@ -150,6 +150,6 @@ int main(int argc, char** argv) {
                                adaptive ? "adaptive" : "full", ms, m.last_layers_used());
     }
   }
-  std::cout << fmt::format("peak RSS {:.0f} MiB (whole process, all of the above)\n", PeakRssMib());
+  std::cout << fmt::format("peak RSS {:.0f} MiB (whole process, all of the above)\n", PeakRssMib()) << std::flush;
   return 0;
 }
