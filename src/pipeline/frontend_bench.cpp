@@ -462,7 +462,9 @@ std::string ToMarkdown(const FrontendBenchReport& r) {
   for (const auto& c : r.cells) {
     if (!c.error.empty()) {
       s += fmt::format("| {} | `{}` | error |  |  |  |  |  |  |  |  |  |{}\n", c.frontend, c.degradation, vio ? "  |" : "");
-      errors += fmt::format("- {} / `{}`: {}\n", c.frontend, c.degradation, c.error);
+      // One line per front-end and message (an unbuilt tracker fails the same way everywhere).
+      const std::string line = fmt::format("- {}: {}\n", c.frontend, c.error);
+      if (errors.find(line) == std::string::npos) errors += line;
       continue;
     }
     s += fmt::format("| {} | `{}` | {} | {} | {} | {} | {} / {} | {} | {} | {} | {} / {} | {} / {} |", c.frontend,
