@@ -11,7 +11,9 @@
 #   OUT_DIR    default bench_frontend_out
 #   FRONTENDS  comma-separated tracker names (default klt); unbuilt ones become error rows
 # env: DURATION (s of each simulated sequence, default 15), SHARED (default ../shared),
-#      CONFIG (default configs/euroc/stereo_imu.yaml)
+#      CONFIG (default configs/euroc/stereo_imu.yaml), MAX_FRAMES (first N frames of every
+#      sequence, default all), VIO_DEGRADED (1: VIO on every degraded copy of easy too, default;
+#      0: VIO on the clean easy only, cheaper)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${1:-build}
@@ -20,6 +22,8 @@ FRONTENDS=${3:-klt}
 DURATION=${DURATION:-15}
 SHARED=${SHARED:-../shared}
 CONFIG=${CONFIG:-configs/euroc/stereo_imu.yaml}
+MAX_FRAMES=${MAX_FRAMES:--1}
+VIO_DEGRADED=${VIO_DEGRADED:-1}
 BIN="$BUILD/dkvins"
 [[ -x "$BIN" ]] || { echo "error: $BIN not found (build the dkvins target)" >&2; exit 1; }
 [[ -f "$CONFIG" ]] || { echo "error: config $CONFIG not found" >&2; exit 1; }
@@ -48,7 +52,7 @@ simulate() {  # simulate NAME args...: renders once, reuses the folder afterward
 bench() {  # bench NAME DATASET args...
   local name=$1 dataset=$2; shift 2
   timed "bench $name" "$BIN" bench-frontend --dataset "$dataset" --frontends "$FRONTENDS" --config "$CONFIG" \
-    --out "$OUT/$name" "$@" 2>"$OUT/$name.log"
+    --max-frames "$MAX_FRAMES" --out "$OUT/$name" "$@" 2>"$OUT/$name.log"
 }
 
 if [[ -d "$SHARED/data/euroc_v101_micro" ]]; then
@@ -59,16 +63,22 @@ fi
 simulate easy --trajectory easy
 simulate aggressive --trajectory aggressive
 simulate easy_blur8_lowlight --trajectory easy --blur 8 --low-light
-bench sim_easy "$OUT/sim/easy" --degrade "$DEGRADE" --vio
+if [[ "$VIO_DEGRADED" == 1 ]]; then
+  bench sim_easy "$OUT/sim/easy" --degrade "$DEGRADE" --vio
+else
+  bench sim_easy "$OUT/sim/easy" --degrade "$DEGRADE"
+  bench sim_easy_vio "$OUT/sim/easy" --vio
+fi
 bench sim_aggressive "$OUT/sim/aggressive" --vio
 bench sim_easy_blur8_lowlight "$OUT/sim/easy_blur8_lowlight" --vio
 
 {
   echo "# Front-end benchmark summary"
   echo
-  echo "Front-ends: $FRONTENDS; simulated sequences: $DURATION s; config $CONFIG; $(date -u +%FT%TZ);"
+  echo "Front-ends: $FRONTENDS; simulated sequences: $DURATION s; max frames $MAX_FRAMES; config $CONFIG;"
+  echo "$(date -u +%FT%TZ);"
   echo "commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown); $(nproc) CPU(s)."
-  for part in real_micro sim_easy sim_aggressive sim_easy_blur8_lowlight; do
+  for part in real_micro sim_easy sim_easy_vio sim_aggressive sim_easy_blur8_lowlight; do
     [[ -f "$OUT/$part/report.md" ]] || continue
     echo
     echo "## $part"
