@@ -5,6 +5,8 @@
 #include <iostream>
 #include <map>
 
+#include <spdlog/sinks/stdout_color_sinks.h>
+
 #include "command_registry.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -22,6 +24,8 @@ int main(int argc, char** argv) {
   // instead of returning it to the OS (and faulting it back in) each time.
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  // Log lines (info, warnings about damaged input) go to stderr; stdout carries results only.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("dkvins"));
   CLI::App app{"dkvins: deep visual-inertial SLAM"};
   app.require_subcommand(1);
   std::string log_level = "info";

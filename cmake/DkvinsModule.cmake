@@ -25,5 +25,7 @@ function(dkvins_test name)
   gtest_discover_tests(test_${name}
     DISCOVERY_TIMEOUT 120
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-    PROPERTIES ENVIRONMENT "DKVINS_SOURCE_DIR=${PROJECT_SOURCE_DIR};DKVINS_BINARY_DIR=${PROJECT_BINARY_DIR}")
+    # One entry only: a ';' would split gtest_discover_tests' property list. The binary dir is
+    # compiled into the test support library (DKVINS_DEFAULT_BINARY_DIR).
+    PROPERTIES ENVIRONMENT "DKVINS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()

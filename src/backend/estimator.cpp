@@ -71,6 +71,21 @@ void Estimator::BufferImu(const ImuSamples& imu) {
   while (init_imu_.size() > 400) init_imu_.erase(init_imu_.begin());
 }
 
+double Estimator::ImuGapS(Timestamp t0, Timestamp t1) const {
+  // Longest spacing between consecutive buffered samples over [t0, t1], counting from the last
+  // sample at or before t0 and up to t1 (so IMU that stopped before t0 counts too).
+  auto it = std::upper_bound(imu_buffer_.begin(), imu_buffer_.end(), t0,
+                             [](Timestamp t, const ImuSample& s) { return t < s.t; });
+  if (it == imu_buffer_.begin()) return ToSeconds(imu_buffer_.empty() ? t1 - t0 : std::max<Timestamp>(0, imu_buffer_.front().t - t0));
+  Timestamp prev = std::prev(it)->t;
+  double gap = 0.0;
+  for (; it != imu_buffer_.end() && it->t <= t1; ++it) {
+    gap = std::max(gap, ToSeconds(it->t - prev));
+    prev = it->t;
+  }
+  return std::max(gap, ToSeconds(t1 - prev));
+}
+
 std::shared_ptr<imu::Preintegration> Estimator::Preintegrate(Timestamp t0, Timestamp t1, const FrameState& from) {
   const auto start = std::chrono::steady_clock::now();
   ImuSamples samples = imu::SamplesInInterval(imu_buffer_, t0, t1);
@@ -154,6 +169,15 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   }
 
   const int k = count_;
+  // A long stretch without IMU (sensor dropout, clock jump) cannot be bridged by preintegration:
+  // re-initialize rather than integrate a guess (the IMU-less frames get no estimate).
+  if (initialized_ && k > 0 && UsesImu(options_.mode)) {
+    const double gap = ImuGapS(frames_[k - 1].t, frame.t);
+    if (gap > options_.max_imu_gap_s) {
+      Reset(fmt::format("no IMU samples for {:.2f} s (max_imu_gap_s {:.2f})", gap, options_.max_imu_gap_s));
+      return;
+    }
+  }
   FrameState& cur = frames_[k];
   cur = FrameState();
   cur.t = frame.t;

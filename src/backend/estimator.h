@@ -101,6 +101,7 @@ class Estimator {
 
   void BufferImu(const ImuSamples& imu);
   std::shared_ptr<imu::Preintegration> Preintegrate(Timestamp t0, Timestamp t1, const FrameState& from);
+  double ImuGapS(Timestamp t0, Timestamp t1) const;  // longest IMU-less stretch up to t1 (s)
   void PredictNewest();
   bool TryInitialize();
   bool TryInitializeMonoDynamic();

@@ -35,7 +35,8 @@ std::string EstimatorOptions::Check() const {
   if (!pos(outlier_threshold_px)) return "outlier_threshold_px must be positive";
   if (!pos(zero_motion_sigma_m) || !pos(zero_motion_sigma_rad)) return "zero_motion_sigma_* must be positive";
   if (!pos(zero_velocity_sigma) || !pos(static_parallax_px)) return "zero_velocity_sigma, static_parallax_px must be positive";
-  if (!pos(max_speed_mps) || !pos(max_accel_bias) || !pos(max_gyro_bias) || !pos(max_position_jump_m))
+  if (!pos(max_speed_mps) || !pos(max_accel_bias) || !pos(max_gyro_bias) || !pos(max_position_jump_m) ||
+      !pos(max_imu_gap_s))
     return "failure thresholds must be positive";
   if (!pos(init_velocity_sigma_static) || !pos(init_velocity_sigma_moving) || !pos(init_gyro_bias_sigma) ||
       !pos(init_accel_bias_sigma))
@@ -82,6 +83,7 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("max_accel_bias", &max_accel_bias);
   n.Get("max_gyro_bias", &max_gyro_bias);
   n.Get("max_position_jump_m", &max_position_jump_m);
+  n.Get("max_imu_gap_s", &max_imu_gap_s);
   n.Get("min_features_for_tracking", &min_features_for_tracking);
   n.Get("max_bad_frames", &max_bad_frames);
   n.Get("accel_noise_scale", &accel_noise_scale);
@@ -123,6 +125,7 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["max_accel_bias"] = max_accel_bias;
   n["max_gyro_bias"] = max_gyro_bias;
   n["max_position_jump_m"] = max_position_jump_m;
+  n["max_imu_gap_s"] = max_imu_gap_s;
   n["min_features_for_tracking"] = min_features_for_tracking;
   n["max_bad_frames"] = max_bad_frames;
   n["accel_noise_scale"] = accel_noise_scale;

@@ -52,6 +52,7 @@ struct EstimatorOptions {
   double max_accel_bias = 1.5;          // m/s^2
   double max_gyro_bias = 0.5;           // rad/s
   double max_position_jump_m = 2.0;     // between consecutive frames
+  double max_imu_gap_s = 1.0;           // longer stretches without IMU samples re-initialize (IMU modes)
   int min_features_for_tracking = 6;    // features observed in the newest frame
   int max_bad_frames = 10;              // consecutive frames below min_features before reset
   // The dataset's IMU noise densities are multiplied by these (real platforms vibrate far

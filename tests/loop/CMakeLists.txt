@@ -32,6 +32,7 @@ if(loop_tests AND TARGET dkvins_loop)
   gtest_discover_tests(test_loop
     DISCOVERY_TIMEOUT 120
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-    PROPERTIES ENVIRONMENT "DKVINS_SOURCE_DIR=${PROJECT_SOURCE_DIR};DKVINS_BINARY_DIR=${PROJECT_BINARY_DIR}"
-               FIXTURES_REQUIRED loop_vocab)
+    # One ENVIRONMENT entry only: a ';' here would split the property list (the binary dir is
+    # compiled into the test support library as the default).
+    PROPERTIES FIXTURES_REQUIRED loop_vocab ENVIRONMENT "DKVINS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()

@@ -1,6 +1,8 @@
 // Loop closure in the whole pipeline on rendered simulated sequences: loops on the `loop`
 // trajectory reduce the ATE, no false loops without revisits or across different scenes,
 // and a saved map lets a second run localize in the first run's frame.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -52,12 +54,16 @@ std::string TrainVocabulary(const fs::path& seq, const fs::path& out) {
 class VioLoop : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(test::ScratchDir() / "vio_loop");
+    // One folder per process: ctest runs each test of this suite in its own process, in parallel.
+    dir_ = new fs::path(test::BinaryDir() / "test_scratch" / ("VioLoop." + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
     fs::create_directories(*dir_);
     Render(*dir_ / "train", sim::TrajectoryKind::kEasy, 6.0, 11);
     voc_ = new std::string(TrainVocabulary(*dir_ / "train", *dir_ / "voc.bin"));
   }
   static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(*dir_, ec);
     delete dir_;
     delete voc_;
   }

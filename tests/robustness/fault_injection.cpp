@@ -189,9 +189,5 @@ Trajectory GroundTruth(const fs::path& mav0) {
   return ReadEurocTrajectory(p.string());
 }
 
-bool StrictKnownIssues() {
-  const char* v = std::getenv("DKVINS_STRICT_ROBUSTNESS");
-  return v && std::string(v) == "1";
-}
 
 }  // namespace dkvins::robustness

@@ -59,20 +59,5 @@ double AteRmse(const Trajectory& est, const Trajectory& gt, long long t0, long l
 std::vector<long long> FrameStamps(const fs::path& mav0);
 Trajectory GroundTruth(const fs::path& mav0);
 
-// Known defects of modules outside this suite's scope (listed in docs/robustness.md, "Known
-// issues"): the check is printed as KNOWN ISSUE and fails the test only when
-// DKVINS_STRICT_ROBUSTNESS=1, so the suite stays green while the owner fixes it.
-bool StrictKnownIssues();
 
 }  // namespace dkvins::robustness
-
-#define DKVINS_EXPECT_KNOWN_ISSUE(cond, what)                                                    \
-  do {                                                                                           \
-    if (!(cond)) {                                                                               \
-      if (::dkvins::robustness::StrictKnownIssues())                                             \
-        ADD_FAILURE() << "known issue: " << (what) << " (" #cond ")";                            \
-      else                                                                                       \
-        std::cout << "  KNOWN ISSUE (not failing; DKVINS_STRICT_ROBUSTNESS=1 to fail): " << (what) \
-                  << " (" #cond ")\n";                                                          \
-    }                                                                                            \
-  } while (0)

@@ -43,16 +43,12 @@ class SimFaults : public ::testing::Test {
     return nlohmann::json::parse(in);
   }
   // Undamaged part [a, b) s: covered (fraction of frames with an estimate) and accurate.
-  void ExpectGood(const Trajectory& est, double a, double b, double min_coverage = 0.95, double max_ate = 0.05,
-                  const char* known_issue = nullptr) {
+  void ExpectGood(const Trajectory& est, double a, double b, double min_coverage = 0.95, double max_ate = 0.05) {
     const double cov = Coverage(est, frames_, T(a), T(b));
     const double ate = AteRmse(est, gt_, T(a), T(b));
     std::cout << "  [" << a << ", " << b << ") s: coverage " << cov << ", ATE " << ate << " m\n";
     EXPECT_GE(cov, min_coverage) << "[" << a << ", " << b << ") s";
-    if (known_issue)
-      DKVINS_EXPECT_KNOWN_ISSUE(ate < max_ate, known_issue);
-    else
-      EXPECT_LT(ate, max_ate) << "[" << a << ", " << b << ") s";
+    EXPECT_LT(ate, max_ate) << "[" << a << ", " << b << ") s";
   }
   // Warnings are logged (stdout), errors go to stderr: look in both.
   bool ErrHas(const std::string& s) const {
@@ -115,7 +111,10 @@ TEST_F(SimFaults, ImuGapThreeSeconds) {
   const Trajectory est = RunOk();
   EXPECT_TRUE(ErrHas("warning: IMU gap of 30")) << result_.Describe();
   ExpectGood(est, 0.1, 4.0);
-  ExpectGood(est, 8.0, 10.0, 0.9, 0.1, "estimator keeps integrating frames without IMU through a 3 s gap (no reset)");
+  // The estimator re-initializes once the IMU has been silent for max_imu_gap_s (1 s).
+  EXPECT_TRUE(ErrHas("no IMU samples for")) << result_.Describe();
+  EXPECT_GE(Stats()["resets"].get<int>(), 1);
+  ExpectGood(est, 8.0, 10.0, 0.9, 0.02);
 }
 
 TEST_F(SimFaults, ImuRowsOutOfOrderAndDuplicated) {
@@ -214,14 +213,18 @@ TEST_F(SimFaults, NeverMoves) {
   o.static_s = 9.9;
   o.blend_s = 0;
   Prepare(o);
+  // The simulator squeezes its whole figure into the last 0.1 s (tens of m/s): cut it off, so
+  // the sequence really never moves.
+  EditCsv(features(), [&](std::string&, long long t) { return t < T(9.8); });
+  EditCsv(imu(), [&](std::string&, long long t) { return t < T(9.8); });
   const Trajectory est = RunOk();
   ASSERT_FALSE(est.empty());
   double drift = 0;
   for (const auto& p : est) drift = std::max(drift, (p.T_W_B.t() - est.front().T_W_B.t()).norm());
   std::cout << "  drift while static: " << drift << " m, resets " << Stats()["resets"] << "\n";
-  DKVINS_EXPECT_KNOWN_ISSUE(drift < 0.02, "a motionless sequence drifts and trips the implausible-speed reset");
-  DKVINS_EXPECT_KNOWN_ISSUE(Stats()["resets"].get<int>() == 0, "reset while motionless");
-  EXPECT_GE(Coverage(est, frames_, T(0.5), T(9.9)), 0.95);
+  EXPECT_LT(drift, 0.02);
+  EXPECT_EQ(Stats()["resets"].get<int>(), 0);
+  EXPECT_GE(Coverage(est, frames_, T(0.5), T(9.75)), 0.95);
 }
 
 }  // namespace
