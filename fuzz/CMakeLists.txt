@@ -30,8 +30,10 @@ set(option_sources
   ${PROJECT_SOURCE_DIR}/src/imu/preintegration_options.cpp
   ${PROJECT_SOURCE_DIR}/src/frontend/frontend_options.cpp
   ${PROJECT_SOURCE_DIR}/src/frontend/descriptor_options.cpp
-  ${PROJECT_SOURCE_DIR}/src/frontend/learned_options.cpp)
-dkvins_fuzzer(system_config SOURCES fuzz_system_config.cpp ${option_sources} DEPS dkvins_core yaml-cpp fmt::fmt)
+  ${PROJECT_SOURCE_DIR}/src/frontend/learned_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/loop/loop_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/loop/keyframe_describer_options.cpp)
+dkvins_fuzzer(system_config SOURCES fuzz_system_config.cpp ${option_sources} DEPS dkvins_core yaml-cpp fmt::fmt opencv_core)
 dkvins_fuzzer(sensor_yaml SOURCES fuzz_sensor_yaml.cpp DEPS dkvins_io)
 dkvins_fuzzer(euroc_csv SOURCES fuzz_euroc_csv.cpp DEPS dkvins_io)
 dkvins_fuzzer(trajectory SOURCES fuzz_trajectory.cpp DEPS dkvins_io)
@@ -50,4 +52,15 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/src/loop/vocabulary_io.cpp)
   target_include_directories(fuzz_vocabulary_seed PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(fuzz_vocabulary_seed PRIVATE dkvins_core fmt::fmt Threads::Threads opencv_core)
   target_link_options(fuzz_vocabulary_seed PRIVATE -fsanitize=address,undefined)
+endif()
+
+# Map file loader (`dkvins run --load-map`): only the file code and what it needs.
+if(EXISTS ${PROJECT_SOURCE_DIR}/src/loop/map_io.cpp)
+  set(map_sources ${PROJECT_SOURCE_DIR}/src/loop/map_io.cpp ${PROJECT_SOURCE_DIR}/src/loop/vocabulary_io.cpp
+    ${PROJECT_SOURCE_DIR}/src/loop/vocabulary.cpp ${PROJECT_SOURCE_DIR}/src/loop/binary_descriptor.cpp)
+  dkvins_fuzzer(map SOURCES fuzz_map.cpp ${map_sources} DEPS dkvins_core fmt::fmt Threads::Threads opencv_core Ceres::ceres)
+  add_executable(fuzz_map_seed map_seed.cpp ${map_sources})
+  target_include_directories(fuzz_map_seed PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(fuzz_map_seed PRIVATE dkvins_core fmt::fmt Threads::Threads opencv_core Ceres::ceres)
+  target_link_options(fuzz_map_seed PRIVATE -fsanitize=address,undefined)
 endif()

@@ -13,6 +13,7 @@ targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks)
   [ -f src/loop/vocabulary_io.cpp ] && targets+=(vocabulary)
+  [ -f src/loop/map_io.cpp ] && targets+=(map)
 fi
 
 export CCACHE_BASEDIR=$PWD CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
@@ -22,6 +23,7 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_CO
   -DDKVINS_BUILD_FUZZERS=ON -DDKVINS_BUILD_TESTS=OFF -DDKVINS_BUILD_BENCH=OFF -DDKVINS_WERROR=OFF > "$build/cmake.log"
 extra=()
 [[ " ${targets[*]} " == *" vocabulary "* ]] && extra+=(fuzz_vocabulary_seed)
+[[ " ${targets[*]} " == *" map "* ]] && extra+=(fuzz_map_seed)
 ninja -C "$build" -j "${DKVINS_JOBS:-2}" $(printf 'fuzz_%s ' "${targets[@]}") "${extra[@]}"
 
 # ---- seeds ----
@@ -46,6 +48,9 @@ for f in "$shared"/data/euroc_v101_eqvio_30s/*.csv; do
 done
 printf '#timestamp [ns],id,u0,v0,x0,y0,has_right,u1,v1,x1,y1,track_length\n1,1,10,20,0.1,0.2,1,5,20,0.05,0.2,1\n1,2,30,40,0.3,0.4,0,0,0,0,0,2\n2,1,11,21,0.11,0.21,1,6,21,0.06,0.21,2\n' | seed feature_tracks sim_features.csv
 
+if [ -x "$build/fuzz/fuzz_map_seed" ]; then
+  mkdir -p "$build/seeds/map" && "$build/fuzz/fuzz_map_seed" "$build/seeds/map/tiny.map"
+fi
 if [ -x "$build/fuzz/fuzz_vocabulary_seed" ]; then
   mkdir -p "$build/seeds/vocabulary" && "$build/fuzz/fuzz_vocabulary_seed" "$build/seeds/vocabulary/tiny.voc"
 fi

@@ -17,8 +17,8 @@ if [ "${DKVINS_TSAN_FULL:-0}" = 1 ]; then
   ninja -C "$build" -j "${DKVINS_JOBS:-2}" dkvins
   bin="$build/dkvins"
 else
-  # Quick (default): instrument the threading code -- core (bounded queue, logging) and pipeline
-  # (producer/consumer in vio_runner, frame sources) -- and link the CLI and the other modules
+  # Quick (default): instrument the threading code -- core (bounded queue, logging), pipeline
+  # (producer/consumer in vio_runner, frame sources) and loop (the loop-closure thread) -- and link the CLI and the other modules
   # uninstrumented from the Release build ($DKVINS_BUILD_DIR, default build/). Races inside the
   # estimator or front-end themselves are then not seen; DKVINS_TSAN_FULL=1 for those.
   rel=${DKVINS_BUILD_DIR:-build}
@@ -34,10 +34,10 @@ else
     cmd=$(echo "$cmd" | sed -E -e "s# -o [^ ]+# -o $o#" -e 's# -MD -MT [^ ]+ -MF [^ ]+##' -e 's# -O3# -O1 -g -fsanitize=thread -fno-omit-frame-pointer -Wno-error#')
     [ "$o" -nt "$src" ] || (cd "$rel" && eval "$cmd")
     objs+=("$o")
-  done < <(ninja -C "$rel" -t commands dkvins | grep -E -- ' -c [^ ]*/(src/core|src/pipeline)/[^ /]+\.cpp$')
+  done < <(ninja -C "$rel" -t commands dkvins | grep -E -- ' -c [^ ]*/(src/core|src/pipeline|src/loop)/[^ /]+\.cpp$')
   # The Release link line, our objects first instead of core's and pipeline's.
   link=$(ninja -C "$rel" -t commands dkvins | tail -1 | sed -e 's/^: && //' -e 's/ && :$//')
-  link=$(echo "$link" | sed -E -e 's# src/core/libdkvins_core\.a##g' -e 's# src/pipeline/libdkvins_pipeline\.a##g' -e 's# -o dkvins # #')
+  link=$(echo "$link" | sed -E -e 's# src/core/libdkvins_core\.a##g' -e 's# src/pipeline/libdkvins_pipeline\.a##g' -e 's# src/loop/libdkvins_loop\.a##g' -e 's# -o dkvins # #')
   bin=$(realpath -m "$build/dkvins")
   (cd "$rel" && eval "${link%% *} -fsanitize=thread ${objs[*]} ${link#* } -o $bin")
 fi

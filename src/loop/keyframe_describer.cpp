@@ -19,14 +19,6 @@ constexpr int kOrbBorder = 19;
 
 }  // namespace
 
-std::string KeyframeDescriberOptions::Check() const {
-  if (extra_fast_corners < 0) return fmt::format("extra_fast_corners must be >= 0, got {}", extra_fast_corners);
-  if (fast_threshold < 1 || fast_threshold > 255) return fmt::format("fast_threshold must be in [1, 255], got {}", fast_threshold);
-  if (max_extracted_features < 1) return fmt::format("max_extracted_features must be >= 1, got {}", max_extracted_features);
-  if (!(associate_radius_px > 0.0)) return fmt::format("associate_radius_px must be > 0, got {}", associate_radius_px);
-  return "";
-}
-
 int KeyframeDescriptors::NumTracked() const {
   return static_cast<int>(std::count_if(tracked_index.begin(), tracked_index.end(), [](int i) { return i >= 0; }));
 }
