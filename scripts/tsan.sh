@@ -41,6 +41,10 @@ else
   bin=$(realpath -m "$build/dkvins")
   (cd "$rel" && eval "${link%% *} -fsanitize=thread ${objs[*]} ${link#* } -o $bin")
 fi
+# Loop closure runs in its own thread: give the binary the default vocabulary (built by the
+# Release test fixture) so that thread is exercised too.
+voc=${DKVINS_BUILD_DIR:-build}/vocab/orb_default.bin
+if [ -f "$voc" ]; then mkdir -p "$build/vocab" && cp "$voc" "$build/vocab/"; else echo "tsan: $voc absent, loop closure off"; fi
 work="$build/tsan_run"
 rm -rf "$work" && mkdir -p "$work"
 # Uninstrumented libraries (OpenCV, Ceres, libgomp) can only give false positives through
