@@ -52,7 +52,7 @@ Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
 }  // namespace
 
 KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& cam0, const CameraCalibration* cam1)
-    : opt_(options), cam0_(cam0.camera) {
+    : opt_(options), cam0_(cam0.camera), preprocessor_(options) {
   const std::string err = opt_.Check();
   if (!err.empty()) throw ConfigError("KltTracker: frontend options: " + err);
   if (cam1 != nullptr && opt_.stereo) {
@@ -63,8 +63,6 @@ KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& 
     R_10_ = T_C1_C0.R();
     focal1_ = 0.5 * (cam1_.intrinsics().fx + cam1_.intrinsics().fy);
   }
-  if (opt_.equalize)
-    clahe_ = cv::createCLAHE(opt_.clahe_clip_limit, cv::Size(opt_.clahe_tiles, opt_.clahe_tiles));
 }
 
 void KltTracker::Reset() {
@@ -74,10 +72,9 @@ void KltTracker::Reset() {
 }
 
 cv::Mat KltTracker::Preprocess(const cv::Mat& img, const Camera& cam, const char* which, Timestamp t) const {
-  // Shared checks and preprocessing (blur, equalisation: image_preprocess.h); clahe_ stays for
-  // the header's sake, the preprocessor owns its own CLAHE (cheap to create).
+  // Shared checks and preprocessing (blur, equalisation: image_preprocess.h).
   const cv::Mat gray = CheckedGray(img, cam, "KltTracker", which, t);
-  return ImagePreprocessor(opt_).Apply(gray);
+  return preprocessor_.Apply(gray);
 }
 
 std::vector<cv::Mat> KltTracker::BuildPyramid(const cv::Mat& img) const {

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "frontend/image_preprocess.h"
 #include "frontend/tracker.h"
 
 namespace dkvins {
@@ -58,7 +59,7 @@ class KltTracker : public Tracker {
   Mat3 E_10_ = Mat3::Zero();
   Mat3 R_10_ = Mat3::Identity();
   double focal1_ = 1.0;
-  cv::Ptr<cv::CLAHE> clahe_;
+  ImagePreprocessor preprocessor_;  // blur + equalisation, built once
 
   std::vector<cv::Mat> prev_pyr_;
   std::vector<Feature> prev_;  // features of the previous frame

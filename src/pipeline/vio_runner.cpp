@@ -6,6 +6,8 @@
 #include <fstream>
 #include <thread>
 
+#include <opencv2/core/utility.hpp>
+
 #include "backend/estimator.h"
 #include "core/bounded_queue.h"
 #include "core/error.h"
@@ -81,6 +83,9 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   if (options.deterministic) {
     config.estimator.max_solver_time_s = 1e6;  // iteration-bounded only: no timing dependence
     config.estimator.num_threads = 1;
+    // OpenCV's pool (ORB/SIFT/AKAZE, resizing) and LibTorch's intra-op threads: one each.
+    cv::setNumThreads(1);
+    if (config.frontend.learned.threads == 0) config.frontend.learned.threads = 1;
   }
   if (!options.out_dir.empty()) {
     std::error_code ec;
