@@ -15,6 +15,7 @@
 #include "core/config.h"
 #include "frontend/epipolar.h"
 #include "frontend/tracker.h"
+#include "io/sensor_yaml.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
@@ -23,31 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 const char* kSlice = "data/euroc_v101_micro";
 
-// EuRoC camera sensor.yaml read with the core ConfigNode (test_frontend does not link io).
-CameraCalibration ReadSensorYaml(const fs::path& file) {
-  const ConfigNode n = ConfigNode::LoadFile(file.string());
-  std::vector<double> T, intr, dist;
-  std::vector<int> res;
-  n.Require("T_BS", &T);
-  n.Require("intrinsics", &intr);
-  n.Require("distortion_coefficients", &dist);
-  n.Require("resolution", &res);
-  Mat4 M;
-  for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = T[i];
-  CameraIntrinsics k;
-  k.width = res[0];
-  k.height = res[1];
-  k.fx = intr[0];
-  k.fy = intr[1];
-  k.cx = intr[2];
-  k.cy = intr[3];
-  k.distortion = DistortionModel::kRadialTangential;
-  k.coeffs = dist;
-  CameraCalibration c;
-  c.camera = Camera(k);
-  c.T_B_C = SE3(so3::Orthonormalize(M.topLeftCorner<3, 3>()), Vec3(M.topRightCorner<3, 1>()));
-  return c;
-}
 
 struct StereoImage {
   Timestamp t;
@@ -88,8 +64,8 @@ struct Bounds {
 
 void CheckTracker(const std::string& name, const Bounds& bounds) {
   const fs::path mav0 = test::SharedDir() / kSlice / "mav0";
-  const CameraCalibration cam0 = ReadSensorYaml(mav0 / "cam0" / "sensor.yaml");
-  const CameraCalibration cam1 = ReadSensorYaml(mav0 / "cam1" / "sensor.yaml");
+  const CameraCalibration cam0 = ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
+  const CameraCalibration cam1 = ReadCameraSensorYaml((mav0 / "cam1" / "sensor.yaml").string());
   const SE3 T_C1_C0 = cam1.T_B_C.Inverse() * cam0.T_B_C;
   const Mat3 E = EssentialMatrix(T_C1_C0);
   const double f1 = 0.5 * (cam1.camera.intrinsics().fx + cam1.camera.intrinsics().fy);

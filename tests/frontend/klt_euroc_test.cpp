@@ -18,6 +18,7 @@
 #include "core/config.h"
 #include "frontend/epipolar.h"
 #include "frontend/tracker.h"
+#include "io/sensor_yaml.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
@@ -27,34 +28,6 @@ namespace fs = std::filesystem;
 const char* kSlice = "data/euroc_v101_micro";
 constexpr double kFloorRow = 320.0;  // cam0 rows below this see the floor close to the MAV
 
-// Reads an EuRoC camera sensor.yaml (with its %YAML:1.0 header) with the core ConfigNode.
-CameraCalibration ReadSensorYaml(const fs::path& file) {
-  const ConfigNode n = ConfigNode::LoadFile(file.string());
-  std::vector<double> T, intr, dist;
-  std::vector<int> res;
-  n.Require("T_BS", &T);
-  n.Require("intrinsics", &intr);
-  n.Require("distortion_coefficients", &dist);
-  n.Require("resolution", &res);
-  EXPECT_EQ(T.size(), 16u);
-  EXPECT_EQ(intr.size(), 4u);
-  EXPECT_EQ(res.size(), 2u);
-  Mat4 M;
-  for (int i = 0; i < 16; ++i) M(i / 4, i % 4) = T[i];
-  CameraIntrinsics k;
-  k.width = res[0];
-  k.height = res[1];
-  k.fx = intr[0];
-  k.fy = intr[1];
-  k.cx = intr[2];
-  k.cy = intr[3];
-  k.distortion = DistortionModel::kRadialTangential;
-  k.coeffs = dist;
-  CameraCalibration c;
-  c.camera = Camera(k);
-  c.T_B_C = SE3(so3::Orthonormalize(M.topLeftCorner<3, 3>()), Vec3(M.topRightCorner<3, 1>()));
-  return c;
-}
 
 struct StereoImage {
   Timestamp t;
@@ -91,8 +64,8 @@ double Median(std::vector<double> v) {
 TEST(KltEuroc, StereoTrackingOnV101Slice) {
   DKVINS_REQUIRE_SHARED(kSlice);
   const fs::path mav0 = test::SharedDir() / kSlice / "mav0";
-  const CameraCalibration cam0 = ReadSensorYaml(mav0 / "cam0" / "sensor.yaml");
-  const CameraCalibration cam1 = ReadSensorYaml(mav0 / "cam1" / "sensor.yaml");
+  const CameraCalibration cam0 = ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
+  const CameraCalibration cam1 = ReadCameraSensorYaml((mav0 / "cam1" / "sensor.yaml").string());
   // The calibration the brief states for EuRoC.
   EXPECT_DOUBLE_EQ(cam0.camera.intrinsics().fx, 458.654);
   EXPECT_DOUBLE_EQ(cam0.camera.intrinsics().coeffs[0], -0.28340811);
@@ -188,7 +161,7 @@ TEST(KltEuroc, StereoTrackingOnV101Slice) {
 TEST(KltEuroc, MonoTrackingOnV101Slice) {
   DKVINS_REQUIRE_SHARED(kSlice);
   const fs::path mav0 = test::SharedDir() / kSlice / "mav0";
-  const CameraCalibration cam0 = ReadSensorYaml(mav0 / "cam0" / "sensor.yaml");
+  const CameraCalibration cam0 = ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
   const std::vector<StereoImage> frames = LoadFrames(mav0, 15);
   ASSERT_EQ(frames.size(), 15u);
   auto tracker = MakeTracker(FrontendOptions(), cam0, nullptr);
