@@ -6,6 +6,7 @@
 #include "io/trajectory_io.h"
 #include "pipeline/vio_runner.h"
 #include "sim/euroc_writer.h"
+#include "rendered_run.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
@@ -13,21 +14,11 @@ namespace {
 
 TEST(VioImageSim, StereoImuOnRenderedEasySequence) {
   const auto dir = test::ScratchDir();
-  sim::SimOptions so;
-  so.trajectory = sim::TrajectoryKind::kEasy;
-  so.duration_s = 6.0;
-  so.seed = 2;
-  so.progress = false;
-  sim::WriteEurocSequence(so, (dir / "seq").string());
-  auto source = pipeline::OpenFrameSource((dir / "seq").string());
-  pipeline::RunOptions ro;
-  ro.deterministic = true;
-  ro.out_dir = (dir / "out").string();
   const auto config = pipeline::SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
-  const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
+  const pipeline::RunResult r = test::RunOnRenderedEasy(dir, 6.0, config);
   EXPECT_EQ(r.stats["frames"].get<int>(), 121);
   EXPECT_EQ(r.stats["resets"].get<int>(), 0);
-  const Trajectory gt = ReadTrajectoryAuto((dir / "seq/mav0/state_groundtruth_estimate0/data.csv").string());
+  const Trajectory gt = test::RenderedGroundTruth(dir);
   const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "image sim stereo_imu 6 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses\n";
   EXPECT_GE(ate.stats.count, 118);

@@ -10,6 +10,7 @@
 #include "io/trajectory_io.h"
 #include "pipeline/vio_runner.h"
 #include "sim/euroc_writer.h"
+#include "rendered_run.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
@@ -47,19 +48,9 @@ TEST(VioLearned, XFeatOnRealSliceStaysAtRest) {
 TEST(VioLearned, XFeatOnSimulatedEasySequence) {
   DKVINS_REQUIRE_XFEAT();
   const auto dir = test::ScratchDir();
-  sim::SimOptions so;
-  so.trajectory = sim::TrajectoryKind::kEasy;
-  so.duration_s = 3.0;
-  so.seed = 2;
-  so.progress = false;
-  sim::WriteEurocSequence(so, (dir / "seq").string());
-  auto source = pipeline::OpenFrameSource((dir / "seq").string());
-  pipeline::RunOptions ro;
-  ro.deterministic = true;
-  ro.out_dir = (dir / "out").string();
-  const pipeline::RunResult r = pipeline::RunVio(*source, Config("stereo_imu_xfeat"), ro);
+  const pipeline::RunResult r = test::RunOnRenderedEasy(dir, 3.0, Config("stereo_imu_xfeat"));
   EXPECT_EQ(r.stats["resets"].get<int>(), 0);
-  const Trajectory gt = ReadTrajectoryAuto((dir / "seq/mav0/state_groundtruth_estimate0/data.csv").string());
+  const Trajectory gt = test::RenderedGroundTruth(dir);
   const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "xfeat image sim stereo_imu 3 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count
             << " poses\n";
