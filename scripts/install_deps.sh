@@ -8,6 +8,10 @@ PACKAGES=(
   libspdlog-dev libfmt-dev nlohmann-json3-dev
   python3-numpy python3-matplotlib
   libtorch-dev python3-torch python3-onnx clang libclang-rt-14-dev
+  # Debian's LibTorch calls whatever libblas.so.3 is installed: with only the reference/ATLAS
+  # BLAS, LightGlue's attention runs 5-6x slower. OpenBLAS (OpenMP build, so it follows
+  # LibTorch's thread count) takes over the libblas.so.3 alternative.
+  libopenblas0-openmp
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -70,6 +70,9 @@ class XFeatNet(nn.Module):
         mu = image.mean(dim=[2, 3], keepdim=True)
         var = ((image - mu) ** 2).mean(dim=[2, 3], keepdim=True)
         x = (image - mu) / torch.sqrt(var + 1e-5)
+        # Channels-last activations (weights too, see xfeat_from_onnx): oneDNN's convolutions
+        # with 4-128 channels run ~1.5x faster in NHWC on this CPU; values are unchanged.
+        x = x.contiguous(memory_format=torch.channels_last)
         x1 = self.block1(x)
         x2 = self.block2(x1 + self.skip1(x))
         x3 = self.block3(x2)
@@ -125,7 +128,8 @@ class XFeat(nn.Module):
         dense = F.normalize(feats, dim=1)
         heat = keypoint_heat(logits)
         # NMS: local maxima of a 5x5 window above the detection threshold.
-        peak = F.max_pool2d(heat, kernel_size=5, stride=1, padding=2)
+        # The 5x5 max is separable (exact): two 1-D passes cost half of one 2-D pass.
+        peak = F.max_pool2d(F.max_pool2d(heat, (1, 5), 1, (0, 2)), (5, 1), 1, (2, 0))
         mask = (heat == peak) & (heat > score_threshold)
         kpts = torch.nonzero(mask[0, 0]).flip(-1).to(torch.float32)
         scores = sample_sparse(heat, kpts, h32, w32, 'nearest')[:, 0] * \
@@ -201,7 +205,7 @@ def load_from_onnx(model: XFeat, onnx_path: str) -> XFeat:
 
 
 def xfeat_from_onnx(onnx_path: str) -> XFeat:
-    return load_from_onnx(XFeat(), onnx_path).eval()
+    return load_from_onnx(XFeat(), onnx_path).eval().to(memory_format=torch.channels_last)
 
 
 class XFeatOnnx(nn.Module):
