@@ -1,7 +1,8 @@
 // Speed and memory of the learned front-end (issues 4 and 5): ms per 752x480 image for each
 // extractor network (LearnedExtractor, budget 512, median of --repeat runs after warm-up), NN
-// matching of 512 x 512 descriptors (64 and 128 dims), LightGlue on 512 x 512 real keypoints
-// with and without adaptive depth/width, and the peak RSS of this process.
+// matching of 512 x 512 descriptors (64 and 128 dims), LighterGlue on 512 x 512 real XFeat
+// keypoints of stereo and temporal pairs with and without adaptive depth/width, and the peak RSS
+// of this process.
 //   dkvins_bench_learned [--models DIR] [--threads N] [--repeat N] [--nets xfeat,aliked-t16,...]
 //                        [--jit-optimize]
 #include <sys/resource.h>
@@ -58,11 +59,24 @@ ExtractedFeatures RandomUnit(int n, int d, std::mt19937& rng) {
   return f;
 }
 
-cv::Mat FirstImage(const fs::path& dir) {
+std::vector<fs::path> SortedImages(const fs::path& dir) {
   std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+  if (!fs::is_directory(dir)) return files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".png") files.push_back(e.path());
   std::sort(files.begin(), files.end());
+  return files;
+}
+
+cv::Mat FirstImage(const fs::path& dir) {
+  const auto files = SortedImages(dir);
   return files.empty() ? cv::Mat() : cv::imread(files.front().string(), cv::IMREAD_GRAYSCALE);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
 }
 
 }  // namespace
@@ -96,7 +110,6 @@ int main(int argc, char** argv) {
                            jit_optimize, left.cols, left.rows);
   std::stringstream ss(nets);
   std::string net;
-  ExtractedFeatures xl, xr;
   while (std::getline(ss, net, ',')) {
     const fs::path p = fs::path(models) / (net + ".pt");
     if (!fs::exists(p)) {
@@ -108,10 +121,6 @@ int main(int argc, char** argv) {
     const double ms = MedianMs(repeat, 2, [&] { f = ex.Extract(left, 512); });
     std::cout << fmt::format("{:<14} {:8.1f} ms / image  ({} keypoints, {} dims)  peak RSS {:.0f} MiB\n", net, ms,
                              f.size(), f.descriptors.cols, PeakRssMib());
-    if (net == "xfeat") {
-      xl = f;
-      xr = ex.Extract(right, 512);
-    }
   }
   std::mt19937 rng(1);
   for (int d : {64, 128}) {
@@ -121,20 +130,43 @@ int main(int argc, char** argv) {
     const double ms = MedianMs(std::max(repeat, 20), 3, [&] { n = nn.Match(a, b).size(); });
     std::cout << fmt::format("nn 512x512 d={:<4} {:8.2f} ms  ({} mutual matches)\n", d, ms, n) << std::flush;
   }
+  // LighterGlue on real XFeat features: stereo pairs (cam0_k, cam1_k) and temporal pairs
+  // (cam0_k, cam0_k+1) of every 10th frame; per mode the median over pairs of each pair's median.
   const fs::path lg = fs::path(models) / "lighterglue-xfeat.pt";
-  if (fs::exists(lg) && xl.size() > 0) {
+  const fs::path xf = fs::path(models) / "xfeat.pt";
+  const auto cam0 = SortedImages(fs::path(data) / "cam0" / "data");
+  const auto cam1 = SortedImages(fs::path(data) / "cam1" / "data");
+  if (fs::exists(lg) && fs::exists(xf) && cam0.size() > 1 && cam1.size() == cam0.size()) {
+    LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(xf.string(), mo), LearnedExtractorOptions{});
+    auto features = [&](const fs::path& f) { return ex.Extract(cv::imread(f.string(), cv::IMREAD_GRAYSCALE), 512); };
+    std::vector<std::pair<ExtractedFeatures, ExtractedFeatures>> stereo, temporal;
+    for (size_t k = 0; k + 1 < cam0.size(); k += 10) {
+      const ExtractedFeatures a = features(cam0[k]);
+      stereo.emplace_back(a, features(cam1[k]));
+      temporal.emplace_back(a, features(cam0[k + 1]));
+    }
     auto model = std::make_shared<const learned::LightGlueModel>(lg.string(), mo);
-    for (bool adaptive : {true, false}) {
-      learned::LightGlueParams p;
-      if (!adaptive) p.depth_confidence = p.width_confidence = -1;
-      LightGlueMatcher m(model, p);
-      size_t n = 0;
-      const double ms = MedianMs(repeat, 2, [&] { n = m.Match(xl, xr).size(); });
-      std::cout << fmt::format("lighterglue {}x{} {:<12} {:8.1f} ms  ({} matches, {} layers)\n", xl.size(),
-                               xr.size(), adaptive ? "adaptive" : "full", ms, n, m.last_layers_used());
+    for (const auto* kind : {&stereo, &temporal}) {
+      for (bool adaptive : {true, false}) {
+        learned::LightGlueParams p;
+        if (!adaptive) p.depth_confidence = p.width_confidence = -1;
+        LightGlueMatcher m(model, p);
+        std::vector<double> ms, matches, layers;
+        for (const auto& [a, b] : *kind) {
+          size_t n = 0;
+          ms.push_back(MedianMs(std::max(1, repeat / 2), 1, [&] { n = m.Match(a, b).size(); }));
+          matches.push_back(double(n));
+          layers.push_back(m.last_layers_used());
+        }
+        std::cout << fmt::format("lighterglue 512x512 {:<8} {:<9} {:8.1f} ms  (median of {} pairs; {:.0f} matches, "
+                                 "{:.0f} layers)\n",
+                                 kind == &stereo ? "stereo" : "temporal", adaptive ? "adaptive" : "full", Median(ms),
+                                 ms.size(), Median(matches), Median(layers))
+                  << std::flush;
+      }
     }
   } else {
-    std::cout << "lighterglue SKIPPED: absent (" << lg.string() << ")\n";
+    std::cout << "lighterglue SKIPPED: absent (" << lg.string() << " or " << xf.string() << " or images)\n";
   }
   for (const char* layout : {"lightglue-disk-random", "lightglue-aliked-random"}) {
     const fs::path p = fs::path(models) / (std::string(layout) + ".pt");

@@ -32,7 +32,16 @@ function(dkvins_export_model)
 endfunction()
 
 dkvins_export_model(SCRIPT export_xfeat.py OUTPUTS xfeat.pt)
-dkvins_export_model(SCRIPT export_lightglue.py OUTPUTS lighterglue-xfeat.pt ARGS --layout lighterglue)
+# The L3 graph lacks the heads of adaptive depth/width: they are trained on the real slice's
+# images against the frozen network's own output (~1 CPU minute), then exported with it.
+if(EXISTS ${PROJECT_SOURCE_DIR}/../shared/data/euroc_v101_micro/mav0/cam0/data)
+  dkvins_export_model(SCRIPT train_lighterglue_heads.py OUTPUTS lighterglue-xfeat-heads.pt)
+  dkvins_export_model(SCRIPT export_lightglue.py OUTPUTS lighterglue-xfeat.pt
+                      DEPENDS ${DKVINS_MODEL_OUT}/lighterglue-xfeat-heads.pt
+                      ARGS --layout lighterglue --heads ${DKVINS_MODEL_OUT}/lighterglue-xfeat-heads.pt)
+else()
+  dkvins_export_model(SCRIPT export_lightglue.py OUTPUTS lighterglue-xfeat.pt ARGS --layout lighterglue)
+endif()
 foreach(layout disk aliked superpoint)
   dkvins_export_model(SCRIPT export_lightglue.py OUTPUTS lightglue-${layout}-random.pt
                       ARGS --layout ${layout} --random --no-onnx)

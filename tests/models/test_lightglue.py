@@ -249,5 +249,44 @@ class LighterGlueRealWeightsTest(unittest.TestCase):
         np.testing.assert_allclose(ref['scores'], a[1].numpy(), atol=1e-4)
 
 
+HEADS = os.path.join(os.environ.get('DKVINS_BINARY_DIR', ''), 'models', 'lighterglue-xfeat-heads.pt')
+
+
+@unittest.skipUnless(HAVE_SHARED, 'needs ../shared/models/xfeat and ../shared/data/euroc_v101_micro')
+class LighterGlueHeadsTest(unittest.TestCase):
+    """The adaptive heads trained by train_lighterglue_heads.py on odd frames of the slice, checked
+    on the stereo pair of frame 10 (held out): they change nothing with adaptivity off, exit early and keep the matches
+    with it on, and survive TorchScript."""
+    setUpClass = classmethod(LighterGlueRealWeightsTest.setUpClass.__func__)
+    match = LighterGlueRealWeightsTest.match
+
+    def test_training_writes_loadable_heads(self):
+        import train_lighterglue_heads as tr
+        out = tempfile.mkdtemp(prefix='dkvins_lgh_')
+        self.assertEqual(tr.main(['--out', out, '--frames', '6', '--steps', '3', '--batch', '2']), 0)
+        model = lg.lighterglue_from_onnx(LG_ONNX, os.path.join(out, tr.HEADS_FILE))
+        self.assertTrue(model.adaptive)
+        bad = os.path.join(out, 'bad.pt')
+        torch.save({'token_confidence.0.token.0.weight': torch.zeros(1, 96)}, bad)
+        with self.assertRaises(KeyError):
+            lg.lighterglue_from_onnx(LG_ONNX, bad)
+
+    @unittest.skipUnless(os.path.isfile(HEADS), 'heads not built (cmake --build BUILD --target models)')
+    def test_built_heads_exit_early_and_keep_matches(self):
+        heads = lg.lighterglue_from_onnx(LG_ONNX, HEADS)
+        with torch.no_grad():
+            full = heads(self.k0, self.k1, self.d0, self.d1, self.size, -1.0, -1.0, 0.1)
+        plain = self.match(self.model)  # no heads: adaptivity inert, 3 layers
+        self.assertTrue(torch.equal(full[0], plain[0]) and torch.equal(full[1], plain[1]))
+        ad = self.match(heads)
+        self.assertLess(int(ad[2]), 3)
+        kept = set(map(tuple, ad[0].tolist())) & set(map(tuple, full[0].tolist()))
+        self.assertGreater(len(kept), 0.9 * len(full[0]))   # measured 98 % on held-out pairs
+        self.assertGreater(len(ad[0]), 0.9 * len(full[0]))
+        scripted = torch.jit.script(heads)
+        sc = self.match(scripted)
+        self.assertTrue(torch.equal(sc[0], ad[0]) and torch.equal(sc[2], ad[2]))
+
+
 if __name__ == '__main__':
     unittest.main()

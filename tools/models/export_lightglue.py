@@ -1,11 +1,12 @@
 """Exports LightGlue / LighterGlue to TorchScript and ONNX.
 
     python3 tools/models/export_lightglue.py --out DIR [--layout lighterglue|disk|aliked|superpoint]
-        [--weights PATH] [--random] [--onnx-threshold 0.1] [--no-onnx]
+        [--weights PATH] [--heads PATH] [--random] [--onnx-threshold 0.1] [--no-onnx]
 
 lighterglue (default): weights from ../shared/models/xfeat/lighterglue_L3.onnx (or --weights),
-writes DIR/lighterglue-xfeat.pt/.onnx; it has no intermediate confidence heads, so adaptive
-depth/width are off whatever the confidences passed (layers_used is always 3).
+writes DIR/lighterglue-xfeat.pt/.onnx. The graph has no intermediate confidence heads: with
+--heads (the file of train_lighterglue_heads.py) adaptive depth/width are on in the TorchScript
+model; without, they are off whatever the confidences passed (layers_used is always 3).
 disk/aliked/superpoint: --weights an official cvg/LightGlue .pth (e.g. disk_lightglue.pth),
 writes DIR/lightglue-<layout>.pt/.onnx; --random writes lightglue-<layout>-random.pt/.onnx with
 seeded random weights (tests only). Exit code 2 with a message when the weights are missing.
@@ -28,13 +29,15 @@ import lightglue  # noqa: E402
 import model_io  # noqa: E402
 
 
-def build(layout, weights, random):
+def build(layout, weights, random, heads=None):
     """(model, file stem) or raises FileNotFoundError."""
     if layout == 'lighterglue':
         path = weights or model_io.shared_path('models', 'xfeat', 'lighterglue_L3.onnx')
         if not os.path.isfile(path):
             raise FileNotFoundError('LighterGlue weights not found: %s (see ../shared/models/xfeat/README.md)' % path)
-        return lightglue.lighterglue_from_onnx(path), 'lighterglue-xfeat'
+        if heads is not None and not os.path.isfile(heads):
+            raise FileNotFoundError('LighterGlue heads not found: %s (made by train_lighterglue_heads.py)' % heads)
+        return lightglue.lighterglue_from_onnx(path, heads), 'lighterglue-xfeat'
     model = lightglue.make(layout)
     if random:
         torch.manual_seed(0)
@@ -72,11 +75,12 @@ def main(argv=None):
     p.add_argument('--layout', default='lighterglue', choices=sorted(lightglue.LAYOUTS))
     p.add_argument('--weights', default=None)
     p.add_argument('--random', action='store_true', help='seeded random weights (tests only)')
+    p.add_argument('--heads', default=None, help='lighterglue: adaptive heads (train_lighterglue_heads.py)')
     p.add_argument('--onnx-threshold', type=float, default=0.1)
     p.add_argument('--no-onnx', action='store_true')
     a = p.parse_args(argv)
     try:
-        model, stem = build(a.layout, a.weights, a.random)
+        model, stem = build(a.layout, a.weights, a.random, a.heads)
     except FileNotFoundError as e:
         print('export_lightglue: %s' % e, file=sys.stderr)
         return 2

@@ -336,13 +336,14 @@ def _onnx_module_path(node_output: str) -> str:
     return '.'.join(path)
 
 
-def lighterglue_from_onnx(onnx_path: str) -> LightGlue:
+def lighterglue_from_onnx(onnx_path: str, heads_path: Optional[str] = None) -> LightGlue:
     """LighterGlue (64 -> 96, 3 layers, 1 head) from the L3 ONNX graph, by following its nodes:
     MatMul weights are the transposed Linear weights of the module named by the node; named
     initializers ('net.<key>') are biases and LayerNorm parameters. Asserts every float weight
     initializer is used exactly once (shared modules map to the same parameter) and shapes match.
     The graph has no token confidences nor intermediate matchability heads, so the model is
-    returned with adaptive=False (fixed depth 3, no pruning)."""
+    returned with adaptive=False (fixed depth 3, no pruning), unless heads_path names the heads
+    trained by train_lighterglue_heads.py (then adaptive depth and width are on)."""
     import onnx
     from onnx import numpy_helper
     g = onnx.load(onnx_path).graph
@@ -385,6 +386,17 @@ def lighterglue_from_onnx(onnx_path: str) -> LightGlue:
     if not expected_absent:
         raise KeyError('LighterGlue: parameters without ONNX weights: %s' % absent)
     model.adaptive = False
+    if heads_path is not None:
+        heads = torch.load(heads_path, map_location='cpu')
+        if sorted(heads) != absent:
+            raise KeyError('LighterGlue: %s holds %s, expected exactly %s' % (heads_path, sorted(heads), absent))
+        with torch.no_grad():
+            for k, v in heads.items():
+                if tuple(v.shape) != tuple(params[k].shape):
+                    raise ValueError('LighterGlue: head %s has shape %s, expected %s'
+                                     % (k, tuple(v.shape), tuple(params[k].shape)))
+                params[k].copy_(v)
+        model.adaptive = True
     return model.eval()
 
 
