@@ -1,11 +1,24 @@
 // Loop closure in the whole pipeline on rendered simulated sequences: loops on the `loop`
 // trajectory reduce the ATE, no false loops without revisits or across different scenes,
 // and a saved map lets a second run localize in the first run's frame.
+//
+// Cost: ctest runs every TEST_F in its own process (in parallel), and rendering plus the
+// first VIO run dominate. Each expensive, deterministic product (the two rendered scenes, the
+// vocabulary, the first run on the loop scene with its map) is therefore built once per test
+// executable and shared through the build tree (SharedProduct): the first process that needs
+// it builds it under a file lock, the others wait and read it. The cache is keyed by the test
+// executable's size and mtime, so a rebuilt binary never reads results of older code.
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 
 #include "eval/metrics.h"
 #include "io/euroc_dataset.h"
@@ -22,70 +35,142 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path Render(const fs::path& dir, sim::TrajectoryKind kind, double duration, std::uint32_t seed) {
-  sim::SimOptions so;
-  so.trajectory = kind;
-  so.duration_s = duration;
-  so.seed = seed;
-  so.progress = false;
-  sim::WriteEurocSequence(so, dir.string());
+// The loop scene: three laps of a figure eight (16 s: ~2.7 m/s; at 12 s, 3.3 m/s, tracking
+// already fails). A second run of kSecondRunFrames frames starting kSecondRunFirstFrame frames
+// later (another odometry frame) relocalizes against the first run's map.
+constexpr double kLoopSeconds = 16.0;
+constexpr int kSecondRunFirstFrame = 80;
+constexpr int kSecondRunFrames = 60;
+// The other scene (easy trajectory, no revisit): vocabulary training data, the no-revisit
+// run and the "different scene" run against the loop scene's map.
+constexpr double kOtherSeconds = 4.0;
+
+// Folder of this executable's shared products: <build>/test_scratch/VioLoop.<size>-<mtime>.
+fs::path CacheRoot() {
+  struct stat st{};
+  std::string key = "nokey";
+  if (::stat("/proc/self/exe", &st) == 0)
+    key = std::to_string(st.st_size) + "-" + std::to_string(st.st_mtim.tv_sec) + "." +
+          std::to_string(st.st_mtim.tv_nsec);
+  return test::BinaryDir() / "test_scratch" / ("VioLoop." + key);
+}
+
+// Caches of other (older) builds of this executable, unused for an hour: removed.
+void RemoveStaleCaches(const fs::path& root) {
+  std::error_code ec;
+  const auto now = fs::file_time_type::clock::now();
+  for (const auto& e : fs::directory_iterator(root.parent_path(), ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("VioLoop.", 0) != 0 || e.path() == root) continue;
+    const auto t = fs::last_write_time(e.path(), ec);
+    if (!ec && now - t > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
+  }
+}
+
+// Builds CacheRoot()/name with `build` unless another process already did (or is doing it:
+// then waits on the lock). A build that throws leaves nothing behind.
+fs::path SharedProduct(const std::string& name, const std::function<void(const fs::path&)>& build) {
+  const fs::path root = CacheRoot(), dir = root / name, done = root / (name + ".done");
+  if (!fs::exists(root)) {
+    fs::create_directories(root);
+    RemoveStaleCaches(root);
+  }
+  const int fd = ::open((root / (name + ".lock")).c_str(), O_CREAT | O_RDWR, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open lock file in " + root.string());
+  ::flock(fd, LOCK_EX);
+  try {
+    if (!fs::exists(done)) {
+      fs::remove_all(dir);
+      fs::create_directories(dir);
+      build(dir);
+      std::ofstream(done.string()) << "ok\n";
+    }
+  } catch (...) {
+    ::flock(fd, LOCK_UN);
+    ::close(fd);
+    throw;
+  }
+  ::flock(fd, LOCK_UN);
+  ::close(fd);
   return dir;
 }
 
-// A small vocabulary trained on every 4th image of a sequence of another scene (seed), so
-// the test does not depend on the default vocabulary being built.
-std::string TrainVocabulary(const fs::path& seq, const fs::path& out) {
-  const auto ds = EurocDataset::Open(seq.string());
-  loop::KeyframeDescriber describer{FrontendOptions{}};
-  std::vector<loop::DescriptorSet> docs;
-  for (size_t i = 0; i < ds.frames().size(); i += 4) {
-    cv::Mat l, r;
-    if (!ds.LoadImages(ds.frames()[i], &l, &r)) continue;
-    docs.push_back(describer.Describe(l).descriptors);
-  }
-  loop::VocabularyOptions vo;
-  vo.k = 8;
-  vo.levels = 4;
-  vo.descriptor_name = "orb";
-  loop::SaveVocabulary(loop::Vocabulary::Train(docs, vo), out.string());
-  return out.string();
+fs::path Render(const std::string& name, sim::TrajectoryKind kind, double duration, std::uint32_t seed) {
+  return SharedProduct(name, [&](const fs::path& dir) {
+    sim::SimOptions so;
+    so.trajectory = kind;
+    so.duration_s = duration;
+    so.seed = seed;
+    so.progress = false;
+    sim::WriteEurocSequence(so, dir.string());
+  });
+}
+fs::path LoopScene() { return Render("loop_scene", sim::TrajectoryKind::kLoop, kLoopSeconds, 3); }
+fs::path OtherScene() { return Render("other_scene", sim::TrajectoryKind::kEasy, kOtherSeconds, 11); }
+
+// A small vocabulary trained on every 2nd image of the other scene, so the test does not
+// depend on the default vocabulary being built.
+std::string Vocabulary() {
+  const fs::path seq = OtherScene();
+  const fs::path dir = SharedProduct("vocabulary", [&](const fs::path& out) {
+    const auto ds = EurocDataset::Open(seq.string());
+    loop::KeyframeDescriber describer{FrontendOptions{}};
+    std::vector<loop::DescriptorSet> docs;
+    for (size_t i = 0; i < ds.frames().size(); i += 2) {
+      cv::Mat l, r;
+      if (!ds.LoadImages(ds.frames()[i], &l, &r)) continue;
+      docs.push_back(describer.Describe(l).descriptors);
+    }
+    loop::VocabularyOptions vo;
+    vo.k = 8;
+    vo.levels = 4;
+    vo.descriptor_name = "orb";
+    loop::SaveVocabulary(loop::Vocabulary::Train(docs, vo), (out / "voc.bin").string());
+  });
+  return (dir / "voc.bin").string();
 }
 
-class VioLoop : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    // One folder per process: ctest runs each test of this suite in its own process, in parallel.
-    dir_ = new fs::path(test::BinaryDir() / "test_scratch" / ("VioLoop." + std::to_string(::getpid())));
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
-    Render(*dir_ / "train", sim::TrajectoryKind::kEasy, 6.0, 11);
-    voc_ = new std::string(TrainVocabulary(*dir_ / "train", *dir_ / "voc.bin"));
-  }
-  static void TearDownTestSuite() {
-    std::error_code ec;
-    fs::remove_all(*dir_, ec);
-    delete dir_;
-    delete voc_;
-  }
-  static pipeline::SystemConfig Config(const std::string& name) {
-    auto c = pipeline::SystemConfig::LoadFile((test::SourceDir() / "configs/euroc" / name).string());
-    c.loop.enabled = true;
-    c.loop.vocabulary = *voc_;
-    return c;
-  }
-  static pipeline::RunResult Run(const fs::path& seq, const pipeline::SystemConfig& c, const std::string& out,
-                                 const std::string& save_map = "", const std::string& load_map = "") {
-    auto source = pipeline::OpenFrameSource(seq.string());
-    pipeline::RunOptions ro;
-    ro.deterministic = true;
-    ro.out_dir = (*dir_ / out).string();
-    ro.save_map = save_map;
-    ro.load_map = load_map;
-    return pipeline::RunVio(*source, c, ro);
-  }
-  static inline fs::path* dir_ = nullptr;
-  static inline std::string* voc_ = nullptr;
+pipeline::SystemConfig Config(const std::string& name) {
+  auto c = pipeline::SystemConfig::LoadFile((test::SourceDir() / "configs/euroc" / name).string());
+  c.loop.enabled = true;
+  c.loop.vocabulary = Vocabulary();
+  return c;
+}
+
+pipeline::RunResult RunLoopVio(pipeline::FrameSource& source, const pipeline::SystemConfig& c, const fs::path& out,
+                               const std::string& load_map = "", const std::string& save_map = "",
+                               int max_frames = -1) {
+  pipeline::RunOptions ro;
+  ro.max_frames = max_frames;
+  ro.deterministic = true;
+  ro.out_dir = out.string();
+  ro.load_map = load_map;
+  ro.save_map = save_map;
+  fs::create_directories(out);
+  return pipeline::RunVio(source, c, ro);
+}
+
+// The first run on the loop scene (stereo, loops on), its outputs and its saved map.
+struct FirstRun {
+  Trajectory trajectory, trajectory_loop;
+  nlohmann::json stats;
+  std::string map;
 };
+FirstRun LoopSceneRun() {
+  const fs::path seq = LoopScene();
+  const auto c = Config("stereo.yaml");
+  const fs::path dir = SharedProduct("first_run", [&](const fs::path& out) {
+    auto source = pipeline::OpenFrameSource(seq.string());
+    RunLoopVio(*source, c, out, "", (out / "loop.map").string());
+  });
+  FirstRun r;
+  r.trajectory = ReadTrajectoryAuto((dir / "trajectory.tum").string());
+  r.trajectory_loop = ReadTrajectoryAuto((dir / "trajectory_loop.tum").string());
+  std::ifstream in((dir / "stats.json").string());
+  r.stats = nlohmann::json::parse(in);
+  r.map = (dir / "loop.map").string();
+  return r;
+}
 
 double Ate(const Trajectory& t, const fs::path& seq) {
   const Trajectory gt = ReadTrajectoryAuto((seq / "mav0/state_groundtruth_estimate0/data.csv").string());
@@ -134,30 +219,27 @@ class SkipSource : public pipeline::FrameSource {
   int first_, skipped_ = 0;
 };
 
-TEST_F(VioLoop, LoopsReduceAteAndMapRelocalizesASecondRun) {
-  const auto seq = Render(*dir_ / "loop", sim::TrajectoryKind::kLoop, 16.0, 3);
-  const auto c = Config("stereo.yaml");
-  const std::string map = (*dir_ / "loop.map").string();
-  const auto r = Run(seq, c, "out_loop", map);
+TEST(VioLoop, LoopsReduceAteWithoutFalseLoops) {
+  const auto seq = LoopScene();
+  const auto r = LoopSceneRun();
   const double ate_odom = Ate(r.trajectory, seq), ate_loop = Ate(r.trajectory_loop, seq);
   const auto& ls = r.stats["loop"];
-  std::cout << "loop seq 16 s stereo: odometry ATE " << ate_odom << " m, loop-corrected " << ate_loop << " m; "
-            << ls["loops_applied"] << " loops, " << ls["rejected"] << " rejected\n";
+  std::cout << "loop seq " << kLoopSeconds << " s stereo: odometry ATE " << ate_odom << " m, loop-corrected "
+            << ate_loop << " m; " << ls["loops_applied"] << " loops, " << ls["rejected"] << " rejected\n";
   ASSERT_GE(ls["loops_applied"].get<int>(), 1);
   EXPECT_EQ(r.trajectory_loop.size(), r.trajectory.size());
   EXPECT_LT(ate_loop, 0.7 * ate_odom);
   // Precision: every accepted loop's relative pose agrees with the ground truth.
   EXPECT_EQ(FalseLoops(ls, seq), 0);
-  ASSERT_TRUE(fs::exists(map));
+}
 
+TEST(VioLoop, SavedMapRelocalizesASecondRunWithin1sAnd5cm) {
+  const auto seq = LoopScene();
+  const auto r = LoopSceneRun();
+  ASSERT_TRUE(fs::exists(r.map));
   // Second run: starts 4 s later (another odometry frame) and localizes against the map.
-  const int first = 80;
-  pipeline::RunOptions ro;
-  ro.deterministic = true;
-  ro.out_dir = (*dir_ / "out_reloc").string();
-  ro.load_map = map;
-  SkipSource src(pipeline::OpenFrameSource(seq.string()), first);
-  const auto r2 = pipeline::RunVio(src, c, ro);
+  SkipSource src(pipeline::OpenFrameSource(seq.string()), kSecondRunFirstFrame);
+  const auto r2 = RunLoopVio(src, Config("stereo.yaml"), test::ScratchDir() / "out", r.map, "", kSecondRunFrames);
   const auto& l2 = r2.stats["loop"];
   ASSERT_GE(l2["relocalizations"].get<int>(), 1);
   const double t_link = ToSeconds(l2["first_map_link_t"].get<Timestamp>() - r2.trajectory.front().t);
@@ -174,22 +256,32 @@ TEST_F(VioLoop, LoopsReduceAteAndMapRelocalizesASecondRun) {
   std::sort(err.begin(), err.end());
   std::cout << "second run vs first: median " << err[err.size() / 2] << " m, max " << err.back() << " m\n";
   EXPECT_LT(err[err.size() * 95 / 100], 0.05);
-
-  // A different scene (the training scene) against this map: no relocalization.
-  ro.out_dir = (*dir_ / "out_other_scene").string();
-  auto other = pipeline::OpenFrameSource((*dir_ / "train").string());
-  const auto r3 = pipeline::RunVio(*other, c, ro);
-  EXPECT_EQ(r3.stats["loop"]["relocalizations"].get<int>(), 0);
-  EXPECT_EQ(FalseLoops(r3.stats["loop"], *dir_ / "train"), 0);
 }
 
-TEST_F(VioLoop, NoFalseLoopWithoutRevisitsNorAcrossScenes) {
-  // The training scene (easy trajectory, no revisit) against itself, then against the loop scene's map.
-  const auto seq = *dir_ / "train";
+TEST(VioLoop, SavedMapDoesNotRelocalizeInAnotherScene) {
+  const auto other_seq = OtherScene();
+  const auto r = LoopSceneRun();
+  auto other = pipeline::OpenFrameSource(other_seq.string());
+  const auto r3 = RunLoopVio(*other, Config("stereo.yaml"), test::ScratchDir() / "out", r.map);
+  EXPECT_EQ(r3.stats["loop"]["relocalizations"].get<int>(), 0);
+  EXPECT_EQ(FalseLoops(r3.stats["loop"], other_seq), 0);
+}
+
+TEST(VioLoop, NoFalseLoopWithoutRevisits) {
+  // The other scene (easy trajectory, no revisit) on its own. The exclusion of recent keyframes
+  // is shortened from the configs' 5 s to 1 s: on this short sequence most queries then get
+  // candidates (places seen 1-4 s earlier, partly overlapping), and every accepted loop must
+  // still agree with the ground truth.
+  const auto seq = OtherScene();
   auto c = Config("stereo.yaml");
-  const auto r = Run(seq, c, "out_easy");
+  c.loop.exclude_recent_s = 1.0;
+  c.loop.detector.exclude_recent = 5;
+  auto source = pipeline::OpenFrameSource(seq.string());
+  const auto r = RunLoopVio(*source, c, test::ScratchDir() / "out");
   const auto& ls = r.stats["loop"];
-  std::cout << "easy 6 s: " << ls["loops_applied"] << " loops over " << ls["queries"] << " queries\n";
+  std::cout << "easy " << kOtherSeconds << " s: " << ls["loops_applied"] << " loops, " << ls["candidates"]
+            << " candidates over " << ls["queries"] << " queries\n";
+  EXPECT_GT(ls["candidates"].get<int>(), 0);  // the check is not vacuous
   EXPECT_EQ(FalseLoops(ls, seq), 0);
 }
 
