@@ -86,26 +86,31 @@ ceres::Solver::Options SolverOptions(int max_iterations) {
 }
 }  // namespace
 
+double ZAngle(const Mat3& M) { return std::atan2(M(1, 0) - M(0, 1), M(0, 0) + M(1, 1)); }
+
 bool PoseGraph::Optimize4Dof() {
+  // Parameters: each node's position and a yaw *correction* psi about the world z axis on the
+  // left of its current rotation B (R = Rz(psi) B, psi starts at 0). Left z-rotations leave the
+  // tilt R^T e_z untouched, so roll/pitch stay the odometry's for any body axes. (A ZYX yaw of
+  // the body pose would not do: EuRoC's IMU x axis points up, where that yaw is singular.)
   const int n = size();
-  std::vector<double> p(3 * n), yaw(n);
-  std::vector<Mat3> R_rp(n);  // roll/pitch part, kept: R = Rz(yaw) R_rp
+  std::vector<double> p(3 * n), yaw(n, 0.0);
+  std::vector<Mat3> B(n);
   for (int i = 0; i < n; ++i) {
     const SE3& T = nodes_[i].estimate;
     Eigen::Map<Vec3>{&p[3 * i]} = T.t();
-    yaw[i] = YawOf(T.R());
-    R_rp[i] = RotZ(yaw[i]).transpose() * T.R();
+    B[i] = T.R();
   }
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
   YawManifold yaw_manifold;
   for (const auto& e : edges_) {
-    // Measured relative motion in the yaw-only frame of i, with i's roll/pitch from the odometry:
-    // R_z(yaw_i)^T (p_j - p_i) = R_rp,i t_ij ; yaw_j - yaw_i = yaw(R_i R_ij) - yaw(R_i).
-    const Mat3 Ri = RotZ(yaw[e.i]) * R_rp[e.i];
-    const Vec3 dp = R_rp[e.i] * e.T_i_j.t();
-    const double dyaw = WrapAngle(YawOf(Ri * e.T_i_j.R()) - yaw[e.i]);
+    // The measurement in terms of the corrections: R_i^T (p_j - p_i) = t_ij with R_i = Rz(psi_i) B_i
+    // gives Rz(psi_i)^T (p_j - p_i) = B_i t_ij; R_j = R_i R_ij gives Rz(psi_j - psi_i) = B_i R_ij B_j^T,
+    // of which the z-angle is taken (the rest is the tilt disagreement, not a 4-DoF residual).
+    const Vec3 dp = B[e.i] * e.T_i_j.t();
+    const double dyaw = ZAngle(B[e.i] * e.T_i_j.R() * B[e.j].transpose());
     const double st = e.loop ? options_.loop_sigma_t_m : options_.sigma_t_m;
     const double sr = e.loop ? options_.loop_sigma_rot_rad : options_.sigma_rot_rad;
     auto* cost = new ceres::AutoDiffCostFunction<FourDofEdgeCost, 4, 3, 1, 3, 1>(new FourDofEdgeCost(dp, dyaw, st, sr));
@@ -127,7 +132,7 @@ bool PoseGraph::Optimize4Dof() {
     return false;
   }
   for (int i = 0; i < n; ++i)
-    if (!nodes_[i].fixed) nodes_[i].estimate = SE3(Mat3(RotZ(yaw[i]) * R_rp[i]), Vec3(Eigen::Map<Vec3>(&p[3 * i])));
+    if (!nodes_[i].fixed) nodes_[i].estimate = SE3(Mat3(RotZ(yaw[i]) * B[i]), Vec3(Eigen::Map<Vec3>(&p[3 * i])));
   return true;
 }
 

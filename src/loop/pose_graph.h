@@ -1,12 +1,15 @@
 // Pose graph over keyframes for loop correction.
 //
-// 4-DoF (default, visual-inertial): each keyframe has a position and a yaw; roll and pitch
-// stay at the odometry's values because gravity makes them observable (VINS-Mono,
-// Qin et al. 2018, Sec. VIII-B; formulation derived here independently). Edge residual,
-// with R_z the yaw-only rotation and (dp, dyaw) the measured relative motion expressed in
-// the yaw-only frame of node i:
-//     r_t   = R_z(yaw_i)^T (p_j - p_i) - dp
-//     r_yaw = wrap(yaw_j - yaw_i - dyaw)
+// 4-DoF (default, visual-inertial): each keyframe has a position and a yaw correction psi
+// about the world z axis, R = R_z(psi) B with B its rotation before the optimization; roll and
+// pitch (the tilt R^T e_z) stay at the odometry's values because gravity makes them observable
+// (VINS-Mono, Qin et al. 2018, Sec. VIII-B; formulation derived here independently). Edge
+// residual, with (t_ij, R_ij) the measured relative motion, dp = B_i t_ij and dyaw the z-angle
+// of B_i R_ij B_j^T:
+//     r_t   = R_z(psi_i)^T (p_j - p_i) - dp
+//     r_yaw = wrap(psi_j - psi_i - dyaw)
+// The yaw is a left correction rather than the ZYX yaw of the body pose, which is singular for
+// bodies whose x axis is vertical (EuRoC's IMU).
 // This is invariant to a global translation + yaw, the unobservable directions of VIO.
 // 6-DoF (stereo-only): residual [R_i^T (p_j - p_i) - dt ; Log(dR^T R_i^T R_j)] on the
 // project's pose manifold (analytic Jacobians, see pose_graph_factors.h).
@@ -31,8 +34,12 @@ struct PoseGraphOptions {
   int max_iterations = 50;
 };
 
-// Yaw of the ZYX Euler decomposition R = Rz(yaw) Ry(pitch) Rx(roll).
+// Yaw of the ZYX Euler decomposition R = Rz(yaw) Ry(pitch) Rx(roll) (singular when the body x
+// axis is vertical, as EuRoC's IMU x axis is: not used for body poses by the graph).
 double YawOf(const Mat3& R);
+// Angle of the z-rotation closest to M (well defined for a rotation near a z-rotation, e.g. a
+// world-frame correction or a relative rotation between nodes of the same tilt).
+double ZAngle(const Mat3& M);
 Mat3 RotZ(double yaw);
 double WrapAngle(double a);  // to (-pi, pi]
 

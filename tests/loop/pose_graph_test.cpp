@@ -52,19 +52,30 @@ PoseGraphOptions EqualWeights() {
   return o;
 }
 
-TEST(PoseGraph, FourDofLoopEdgeCorrectsDriftingChain) {
-  const int n = 60;
-  const Chain c = MakeChain(n, 0.004, Vec3(0.01, -0.006, 0.003));
+// The chain's bodies rotated by a fixed mounting R_B_B' (same positions, same world-frame drift).
+Chain Mounted(const Chain& c, const Mat3& R_mount) {
+  Chain m;
+  for (const auto& T : c.gt) m.gt.emplace_back(Mat3(T.R() * R_mount), T.t());
+  for (const auto& T : c.odom) m.odom.emplace_back(Mat3(T.R() * R_mount), T.t());
+  return m;
+}
+
+void CheckFourDofCorrectsDriftingChain(const Chain& c) {
+  const int n = static_cast<int>(c.gt.size());
   PoseGraph g(EqualWeights());
   for (int i = 0; i < n; ++i) g.AddNode(i, c.odom[i], c.odom[i], true);
   g.SetFixed(0);
   const double end_error_before = (c.odom.back().t() - c.gt.back().t()).norm();
   ASSERT_GT(end_error_before, 0.5);
-  // Loop: the last keyframe sees the first one (true relative pose, as PnP would measure).
-  g.AddLoopEdge(0, n - 1, c.gt[0].Inverse() * c.gt[n - 1]);
+  // Loop: the last keyframe sees the first one; the measured rotation has a 0.2 deg tilt error
+  // (about a horizontal axis), as PnP would give.
+  const SE3 T_loop = c.gt[0].Inverse() * c.gt[n - 1];
+  const Vec3 tilt_axis_B = c.gt[n - 1].R().transpose() * Vec3(1, 1, 0).normalized();
+  g.AddLoopEdge(0, n - 1, SE3(Mat3(T_loop.R() * so3::Exp(Vec3(0.0035 * tilt_axis_B))), T_loop.t()));
   ASSERT_TRUE(g.Optimize());
   const double end_error_after = (g.pose(n - 1).t() - c.gt.back().t()).norm();
-  const double yaw_error_after = std::abs(WrapAngle(YawOf(g.pose(n - 1).R()) - YawOf(c.gt.back().R())));
+  // World-frame yaw between the optimized and the true last pose (tilts are equal).
+  const double yaw_error_after = std::abs(ZAngle(g.pose(n - 1).R() * c.gt.back().R().transpose()));
   std::cout << "4-DoF end error " << end_error_before << " -> " << end_error_after << " m\n";
   EXPECT_LT(end_error_after, 0.02 * end_error_before);
   // Loop edge and the n-1 sequential edges have equal weight: the loop keeps ~1/n of the yaw drift.
@@ -72,17 +83,31 @@ TEST(PoseGraph, FourDofLoopEdgeCorrectsDriftingChain) {
   EXPECT_LT(yaw_error_after, 2.0 * yaw_drift / n);
   double max_mid = 0;
   for (int i = 0; i < n; ++i) {
-    // Roll/pitch untouched: the non-yaw part of the rotation equals the odometry's.
-    const Mat3 rp_odom = RotZ(YawOf(c.odom[i].R())).transpose() * c.odom[i].R();
-    const Mat3 rp_opt = RotZ(YawOf(g.pose(i).R())).transpose() * g.pose(i).R();
-    EXPECT_LT((rp_odom - rp_opt).norm(), 1e-9) << "node " << i;
+    // Roll/pitch untouched: gravity in the body frame (the tilt R^T e_z) equals the odometry's,
+    // and the rotation changed by a world z-rotation only.
+    EXPECT_LT((c.odom[i].R().transpose() * Vec3::UnitZ() - g.pose(i).R().transpose() * Vec3::UnitZ()).norm(), 1e-9)
+        << "node " << i;
     max_mid = std::max(max_mid, (g.pose(i).t() - c.gt[i].t()).norm());
   }
   // Drift accumulates linearly: spread over the loop, the worst node is well below the end error.
   EXPECT_LT(max_mid, 0.1 * end_error_before);
   // Gauge: the first keyframe did not move.
   EXPECT_LT((g.pose(0).t() - c.odom[0].t()).norm(), 1e-12);
-  EXPECT_LT((g.pose(0).so3().coeffs() - c.odom[0].so3().coeffs()).norm(), 1e-12);
+  EXPECT_LT((g.pose(0).R() - c.odom[0].R()).norm(), 1e-12);
+}
+
+TEST(PoseGraph, FourDofLoopEdgeCorrectsDriftingChain) {
+  CheckFourDofCorrectsDriftingChain(MakeChain(60, 0.004, Vec3(0.01, -0.006, 0.003)));
+}
+
+// EuRoC's IMU has its x axis pointing up: the ZYX yaw of such a body pose is singular, and a
+// small tilt error of a loop measurement became a large yaw error (a graph parametrized by it
+// turned a 0.3 deg drift into a 3.5 deg correction on the simulated loop); the yaw correction
+// about the world z axis works for any mounting.
+TEST(PoseGraph, FourDofCorrectsDriftingChainOfBodiesWithVerticalXAxis) {
+  const Mat3 x_up = Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitY()).toRotationMatrix();
+  ASSERT_NEAR((x_up * Vec3::UnitX()).z(), 1.0, 1e-12);
+  CheckFourDofCorrectsDriftingChain(Mounted(MakeChain(60, 0.004, Vec3(0.01, -0.006, 0.003)), x_up));
 }
 
 TEST(PoseGraph, FourDofOutlierLoopEdgeIsDownweighted) {
