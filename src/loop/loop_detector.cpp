@@ -6,7 +6,9 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "core/error.h"
 #include "core/log.h"
+#include "loop/epipolar_check.h"
 
 namespace dkvins::loop {
 
@@ -15,6 +17,17 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 }  // namespace
+
+std::string ToString(FundamentalCheck f) {
+  return f == FundamentalCheck::kAuto ? "auto" : f == FundamentalCheck::kAlways ? "always" : "never";
+}
+
+FundamentalCheck ParseFundamentalCheck(const std::string& s) {
+  if (s == "auto") return FundamentalCheck::kAuto;
+  if (s == "always") return FundamentalCheck::kAlways;
+  if (s == "never") return FundamentalCheck::kNever;
+  throw ConfigError("loop.fundamental must be auto, always or never, got '" + s + "'");
+}
 
 LoopDetector::LoopDetector(const LoopDetectorOptions& options, const CameraCalibration& cam0)
     : options_(options), cam_(cam0) {}
@@ -110,10 +123,31 @@ std::optional<LoopMatch> LoopDetector::Verify(const LoopKeyframe& query, const L
     if (why) *why = w;
     return std::nullopt;
   };
-  const auto m = Match(query, cand);
+  auto m = Match(query, cand);
   const int min_matches = std::max(options_.min_matches, options_.min_inliers);
   if (static_cast<int>(m.size()) < min_matches)
     return fail(std::to_string(m.size()) + " descriptor matches < " + std::to_string(min_matches));
+  const bool pnp_on_candidate = cand.NumPoints() >= query.NumPoints();
+  int matched_3d = 0;
+  for (const auto& [i, j] : m) matched_3d += pnp_on_candidate ? cand.has_point[j] : query.has_point[i];
+  const auto f = options_.fundamental;
+  int epipolar_inliers = -1;
+  if (f == FundamentalCheck::kAlways || (f == FundamentalCheck::kAuto && matched_3d < 2 * options_.min_inliers)) {
+    std::vector<Vec2> a, b;
+    for (const auto& [i, j] : m) {
+      a.push_back(query.xy[i]);
+      b.push_back(cand.xy[j]);
+    }
+    const auto e = FundamentalRansac(a, b, cam_.camera.intrinsics().fx, options_.fundamental_px);
+    epipolar_inliers = e.inliers;
+    if (e.inliers < options_.min_inliers)
+      return fail("fundamental: " + std::to_string(e.inliers) + " epipolar inliers < " +
+                  std::to_string(options_.min_inliers));
+    std::vector<std::pair<int, int>> kept;
+    for (size_t k = 0; k < m.size(); ++k)
+      if (e.inlier[k]) kept.push_back(m[k]);
+    m = std::move(kept);
+  }
   const SE3& T_B_C = cam_.T_B_C;
   LoopMatch out;
   out.query = query.id;
@@ -121,9 +155,10 @@ std::optional<LoopMatch> LoopDetector::Verify(const LoopKeyframe& query, const L
   out.t_query = query.t;
   out.t_candidate = cand.t;
   out.matches = static_cast<int>(m.size());
+  out.epipolar_inliers = epipolar_inliers;
   int inl = 0;
   std::optional<SE3> T;
-  if (cand.NumPoints() >= query.NumPoints()) {
+  if (pnp_on_candidate) {
     // Query 2D against candidate 3D: T_Cq_Bc -> T_Bc_Bq = (T_Cq_Bc)^-1 T_C_B.
     T = SolvePnp(query, cand, m, &inl);
     if (T) out.T_candidate_query = T->Inverse() * T_B_C.Inverse();

@@ -4,8 +4,10 @@
 //     a database neighbour (+-island keyframes) that also scored or a previous query that
 //     found a candidate in the same place (temporal consistency);
 //  3. geometric verification: Hamming matching restricted by the FeatureVector (direct index),
-//     ratio test, then PnP RANSAC of the query's 2D points against the candidate's 3D points
-//     (or the reverse when the candidate has too few), minimum inliers.
+//     ratio test; a fundamental-matrix RANSAC of the 2D-2D matches (epipolar_check.h) when
+//     the PnP side has few 3D points (monocular) or always, per `fundamental`; then PnP RANSAC
+//     of the query's 2D points against the candidate's 3D points (or the reverse when the
+//     candidate has too few) on the surviving matches, minimum inliers.
 // Output: the relative pose T_candidate_query (query body in the candidate's body frame).
 #pragma once
 #include <deque>
@@ -20,6 +22,12 @@
 
 namespace dkvins::loop {
 
+// When the fundamental-matrix gate runs: kAuto when the PnP side has fewer than
+// 2 * min_inliers matched 3D points (PnP on few, possibly poorly triangulated points).
+enum class FundamentalCheck { kAuto, kAlways, kNever };
+std::string ToString(FundamentalCheck f);
+FundamentalCheck ParseFundamentalCheck(const std::string& s);  // ConfigError
+
 struct LoopDetectorOptions {
   int exclude_recent = 30;          // keyframes before the query that are never candidates
   double min_score = 0.05;          // L1 BoW score
@@ -32,6 +40,8 @@ struct LoopDetectorOptions {
   int min_matches = 20;
   int min_inliers = 20;
   double ransac_px = 3.0;           // reprojection threshold
+  FundamentalCheck fundamental = FundamentalCheck::kAuto;
+  double fundamental_px = 2.0;      // epipolar distance threshold (virtual pinhole pixels)
   double max_translation_m = 3.0;   // a loop between keyframes this far apart is implausible
 };
 
@@ -40,6 +50,7 @@ struct LoopMatch {
   Timestamp t_query = 0, t_candidate = 0;
   double score = 0.0;
   int matches = 0, inliers = 0;
+  int epipolar_inliers = -1;  // -1: the fundamental gate did not run
   SE3 T_candidate_query;
 };
 

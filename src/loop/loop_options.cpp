@@ -29,6 +29,7 @@ std::string LoopOptions::Check() const {
   if (d.min_inliers < 6) return fmt::format("loop.min_inliers must be >= 6, got {}", d.min_inliers);
   if (d.min_matches < 1) return fmt::format("loop.min_matches must be >= 1, got {}", d.min_matches);
   if (!(d.ransac_px > 0)) return fmt::format("loop.ransac_px must be > 0, got {}", d.ransac_px);
+  if (!(d.fundamental_px > 0)) return fmt::format("loop.fundamental_px must be > 0, got {}", d.fundamental_px);
   if (!(d.ratio > 0 && d.ratio <= 1)) return fmt::format("loop.ratio must be in (0, 1], got {}", d.ratio);
   if (d.max_hamming < 1) return fmt::format("loop.max_hamming must be >= 1, got {}", d.max_hamming);
   if (optimize_every < 1) return fmt::format("loop.optimize_every must be >= 1, got {}", optimize_every);
@@ -48,6 +49,14 @@ void LoopOptions::Load(const ConfigNode& n) {
   n.Get("min_inliers", &detector.min_inliers);
   n.Get("ransac_px", &detector.ransac_px);
   n.Get("ratio", &detector.ratio);
+  std::string fundamental = ToString(detector.fundamental);
+  n.Get("fundamental", &fundamental);
+  try {
+    detector.fundamental = ParseFundamentalCheck(fundamental);
+  } catch (const ConfigError& e) {
+    throw ConfigError(n.file() + ": " + e.what());
+  }
+  n.Get("fundamental_px", &detector.fundamental_px);
   n.Get("max_hamming", &detector.max_hamming);
   n.Get("extra_fast_corners", &describer.extra_fast_corners);
   std::string mode_name = ToString(mode);
@@ -73,6 +82,8 @@ void LoopOptions::Save(YAML::Node& n) const {
   n["min_inliers"] = detector.min_inliers;
   n["ransac_px"] = detector.ransac_px;
   n["ratio"] = detector.ratio;
+  n["fundamental"] = ToString(detector.fundamental);
+  n["fundamental_px"] = detector.fundamental_px;
   n["max_hamming"] = detector.max_hamming;
   n["extra_fast_corners"] = describer.extra_fast_corners;
   n["mode"] = ToString(mode);

@@ -3,6 +3,7 @@
 // and the query must respect the exclusion of recent keyframes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "loop/loop_detector.h"
@@ -124,6 +125,45 @@ TEST_F(LoopDetectorTest, ProcessFindsConsistentLoopAndExcludesRecent) {
   EXPECT_LE(m->candidate, 2);
   EXPECT_EQ(db.Size(), 11u);
   EXPECT_EQ(det.stats().verified, 1);
+}
+
+// Monocular-like keyframes (3D points for only 30 of ~300 corners): the fundamental-matrix gate
+// runs before PnP (auto), accepts the true loop and rejects a candidate whose 2D observations
+// do not correspond to the query's, which PnP against its (intact) 3D points would accept.
+TEST_F(LoopDetectorTest, FundamentalGateForSparseDepth) {
+  const SE3 T_W_A(so3::ExpQuat(Vec3(0.01, 0.02, 0.1)), Vec3(0.1, 0.0, 0.0));
+  const SE3 T_W_Q(so3::ExpQuat(Vec3(-0.02, 0.05, -0.15)), Vec3(0.4, -0.2, 0.1));
+  LoopKeyframe cand = Observe(place_a_, T_W_A, cam_, 4, &rng_, voc_, 0);
+  LoopKeyframe query = Observe(place_a_, T_W_Q, cam_, 4, &rng_, voc_, 40);
+  for (size_t k = 30; k < cand.has_point.size(); ++k) cand.has_point[k] = 0;
+  std::fill(query.has_point.begin(), query.has_point.end(), 0);
+  LoopDetector det({}, cam_);
+  std::string why;
+  const auto m = det.Verify(query, cand, &why);
+  ASSERT_TRUE(m) << why;
+  EXPECT_GT(m->epipolar_inliers, 200);
+  const SE3 expected = T_W_A.Inverse() * T_W_Q;
+  EXPECT_LT((m->T_candidate_query.t() - expected.t()).norm(), 1e-6);
+
+  // Candidate 2D observations shuffled (3D points and descriptors intact).
+  LoopKeyframe bad = cand;
+  std::shuffle(bad.xy.begin(), bad.xy.end(), rng_);
+  EXPECT_FALSE(det.Verify(query, bad, &why));
+  EXPECT_EQ(why.rfind("fundamental", 0), 0u) << why;
+  LoopDetectorOptions never;
+  never.fundamental = FundamentalCheck::kNever;
+  EXPECT_TRUE(LoopDetector(never, cam_).Verify(query, bad, &why)) << "without the gate PnP accepts it: " << why;
+
+  // Dense depth (stereo): auto skips the gate, always runs it.
+  const LoopKeyframe dense = Observe(place_a_, T_W_A, cam_, 4, &rng_, voc_, 0);
+  const auto md = det.Verify(query, dense, &why);
+  ASSERT_TRUE(md) << why;
+  EXPECT_EQ(md->epipolar_inliers, -1);
+  LoopDetectorOptions always;
+  always.fundamental = FundamentalCheck::kAlways;
+  const auto ma = LoopDetector(always, cam_).Verify(query, dense, &why);
+  ASSERT_TRUE(ma) << why;
+  EXPECT_GT(ma->epipolar_inliers, 200);
 }
 
 }  // namespace
