@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -61,7 +62,10 @@ void RemoveStaleCaches(const fs::path& root) {
   const auto now = fs::file_time_type::clock::now();
   for (const auto& e : fs::directory_iterator(root.parent_path(), ec)) {
     const std::string n = e.path().filename().string();
-    if (n.rfind("VioLoop.", 0) != 0 || e.path() == root) continue;
+    // Cache folders only ("VioLoop.<size>-<mtime>"), not the tests' scratch folders.
+    if (n.rfind("VioLoop.", 0) != 0 || n.size() < 9 || !std::isdigit(static_cast<unsigned char>(n[8])) ||
+        e.path() == root)
+      continue;
     const auto t = fs::last_write_time(e.path(), ec);
     if (!ec && now - t > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
   }
