@@ -7,6 +7,14 @@
 #   tests; scripts/fetch_models.sh gets the real weights on a machine with internet access).
 set(DKVINS_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with torch, onnx and numpy (Debian packages)")
 set(DKVINS_MODEL_OUT ${CMAKE_BINARY_DIR}/models)
+set(DKVINS_PREBUILT_MODELS "" CACHE PATH
+    "Copy the exported models from this folder instead of exporting them (the sanitizer build reuses the Release build's)")
+if(DKVINS_PREBUILT_MODELS AND EXISTS ${DKVINS_PREBUILT_MODELS}/xfeat.pt)
+  add_custom_target(models ALL
+    COMMAND ${CMAKE_COMMAND} -E copy_directory ${DKVINS_PREBUILT_MODELS} ${DKVINS_MODEL_OUT}
+    COMMENT "Copying the exported models from ${DKVINS_PREBUILT_MODELS}")
+  return()
+endif()
 set(DKVINS_SHARED_MODELS ${PROJECT_SOURCE_DIR}/../shared/models)
 file(GLOB dkvins_model_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/models/*.py)
 set(dkvins_model_outputs "")

@@ -22,7 +22,7 @@ else
   # uninstrumented from the Release build ($DKVINS_BUILD_DIR, default build/). Races inside the
   # estimator or front-end themselves are then not seen; DKVINS_TSAN_FULL=1 for those.
   rel=${DKVINS_BUILD_DIR:-build}
-  cmake -S . -B "$rel" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDKVINS_BUILD_BENCH=OFF > /dev/null
+  cmake -S . -B "$rel" -G Ninja -DCMAKE_BUILD_TYPE=Release > /dev/null  # keeps the build's other options
   ninja -C "$rel" -j "${DKVINS_JOBS:-2}" dkvins
   mkdir -p "$build/obj"
   objdir=$(realpath "$build/obj")
