@@ -1,6 +1,9 @@
 #include "frontend/learned_extractor.h"
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -48,6 +51,25 @@ std::vector<int> SpreadOverGrid(const std::vector<float>& scores, const std::vec
   return keep;
 }
 
+cv::Point2f RefineSubpixel(const cv::Mat& score_map, const cv::Point2f& p, int radius) {
+  if (radius <= 0 || score_map.empty()) return p;
+  const int xi = static_cast<int>(std::lround(p.x)), yi = static_cast<int>(std::lround(p.y));
+  const int x0 = std::max(0, xi - radius), x1 = std::min(score_map.cols - 1, xi + radius);
+  const int y0 = std::max(0, yi - radius), y1 = std::min(score_map.rows - 1, yi + radius);
+  double sw = 0, sx = 0, sy = 0;
+  for (int y = y0; y <= y1; ++y) {
+    const float* row = score_map.ptr<float>(y);
+    for (int x = x0; x <= x1; ++x) {
+      const double w = std::max(0.0f, row[x]);
+      sw += w;
+      sx += w * x;
+      sy += w * y;
+    }
+  }
+  if (!(sw > 0)) return p;
+  return {static_cast<float>(sx / sw), static_cast<float>(sy / sw)};
+}
+
 LearnedExtractor::LearnedExtractor(std::shared_ptr<const learned::KeypointModel> model,
                                    const LearnedExtractorOptions& options)
     : model_(std::move(model)), options_(options) {
@@ -55,6 +77,12 @@ LearnedExtractor::LearnedExtractor(std::shared_ptr<const learned::KeypointModel>
   if (options_.candidate_factor < 1 || options_.grid_cell_px < 1)
     throw ConfigError(fmt::format("learned extractor: candidate_factor and grid_cell_px must be >= 1, got {} and {}",
                                   options_.candidate_factor, options_.grid_cell_px));
+  if (!(options_.min_score_ratio >= 0.0 && options_.min_score_ratio <= 1.0))
+    throw ConfigError(fmt::format("learned extractor: min_score_ratio must be in [0, 1], got {}",
+                                  options_.min_score_ratio));
+  if (options_.subpixel_radius < 0 || options_.subpixel_radius > 8)
+    throw ConfigError(fmt::format("learned extractor: subpixel_radius must be in [0, 8], got {}",
+                                  options_.subpixel_radius));
 }
 
 ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_features, const cv::Mat& mask) {
@@ -77,7 +105,15 @@ ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_feature
   std::vector<int> candidates;  // indices into out passing the mask
   std::vector<float> scores;
   std::vector<int> cells;
+  // Score floor of the spread: min_score_ratio x the budget-th strongest candidate's score.
+  float floor_score = -std::numeric_limits<float>::infinity();
+  if (options_.min_score_ratio > 0 && out.size() > max_features) {
+    std::vector<float> s = out.scores;
+    std::nth_element(s.begin(), s.begin() + (max_features - 1), s.end(), std::greater<float>());
+    floor_score = static_cast<float>(options_.min_score_ratio) * s[max_features - 1];
+  }
   for (int i = 0; i < out.size(); ++i) {
+    if (out.scores[i] < floor_score) continue;
     const cv::Point2f& p = out.keypoints[i];
     const int x = std::clamp(static_cast<int>(std::lround(p.x)), 0, gray.cols - 1);
     const int y = std::clamp(static_cast<int>(std::lround(p.y)), 0, gray.rows - 1);
@@ -91,7 +127,8 @@ ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_feature
   f.descriptors = cv::Mat(static_cast<int>(keep.size()), out.descriptors.cols, CV_32F);
   for (size_t k = 0; k < keep.size(); ++k) {
     const int i = candidates[keep[k]];
-    f.keypoints.emplace_back(out.keypoints[i], options_.keypoint_size, -1.0f, out.scores[i]);
+    f.keypoints.emplace_back(RefineSubpixel(out.score_map, out.keypoints[i], options_.subpixel_radius),
+                             options_.keypoint_size, -1.0f, out.scores[i]);
     out.descriptors.row(i).copyTo(f.descriptors.row(static_cast<int>(k)));
   }
   return f;

@@ -15,6 +15,10 @@ std::string LearnedOptions::Check() const {
   if (!std::isfinite(score_threshold)) return "learned.score_threshold must be finite";
   if (candidate_factor < 1 || candidate_factor > 64)
     return fmt::format("learned.candidate_factor must be in [1, 64], got {}", candidate_factor);
+  if (!(min_score_ratio >= 0.0 && min_score_ratio <= 1.0))
+    return fmt::format("learned.min_score_ratio must be in [0, 1], got {}", min_score_ratio);
+  if (subpixel_radius < 0 || subpixel_radius > 8)
+    return fmt::format("learned.subpixel_radius must be in [0, 8], got {}", subpixel_radius);
   if (grid_cell_px < 8) return fmt::format("learned.grid_cell_px must be >= 8, got {}", grid_cell_px);
   if (matcher != "nn" && matcher != "lightglue")
     return fmt::format("learned.matcher must be nn or lightglue, got '{}'", matcher);
@@ -39,6 +43,8 @@ void LearnedOptions::Load(const ConfigNode& n) {
   n.Get("score_threshold", &score_threshold);
   n.Get("candidate_factor", &candidate_factor);
   n.Get("grid_cell_px", &grid_cell_px);
+  n.Get("subpixel_radius", &subpixel_radius);
+  n.Get("min_score_ratio", &min_score_ratio);
   n.Get("matcher", &matcher);
   n.Get("nn_max_distance", &nn_max_distance);
   n.Get("nn_ratio", &nn_ratio);
@@ -57,6 +63,8 @@ void LearnedOptions::Save(YAML::Node& n) const {
   n["score_threshold"] = score_threshold;
   n["candidate_factor"] = candidate_factor;
   n["grid_cell_px"] = grid_cell_px;
+  n["subpixel_radius"] = subpixel_radius;
+  n["min_score_ratio"] = min_score_ratio;
   n["matcher"] = matcher;
   n["nn_max_distance"] = nn_max_distance;
   n["nn_ratio"] = nn_ratio;
@@ -68,7 +76,8 @@ void LearnedOptions::Save(YAML::Node& n) const {
 bool LearnedOptions::operator==(const LearnedOptions& o) const {
   return variant == o.variant && model_dir == o.model_dir && device == o.device && threads == o.threads &&
          max_keypoints == o.max_keypoints && score_threshold == o.score_threshold &&
-         candidate_factor == o.candidate_factor && grid_cell_px == o.grid_cell_px && matcher == o.matcher &&
+         candidate_factor == o.candidate_factor && grid_cell_px == o.grid_cell_px &&
+         subpixel_radius == o.subpixel_radius && min_score_ratio == o.min_score_ratio && matcher == o.matcher &&
          nn_max_distance == o.nn_max_distance && nn_ratio == o.nn_ratio && depth_confidence == o.depth_confidence &&
          width_confidence == o.width_confidence && filter_threshold == o.filter_threshold;
 }

@@ -3,7 +3,9 @@
 // analytic model (tests/learned/make_test_models.py) and, when exported, the real XFeat.
 #include "frontend/learned_extractor.h"
 
+#include <algorithm>
 #include <filesystem>
+#include <functional>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -35,6 +37,60 @@ TEST(SpreadOverGrid, WaterFillingQuota) {
   for (int k = 0; k < 4; ++k) EXPECT_EQ(keep[k], k);
   // Fewer candidates than the budget: all of them, by score.
   EXPECT_EQ(SpreadOverGrid(s, c, 3, 100).size(), s.size());
+}
+
+TEST(RefineSubpixel, SoftArgmaxOfTheWindowByHand) {
+  cv::Mat m(9, 9, CV_32F, cv::Scalar(0));
+  // Peak at (4, 4) with neighbours (5, 4) = 0.5 and (4, 3) = 0.25, a negative value at (3, 5)
+  // (weighs 0) and a far value outside the 3x3 window.
+  m.at<float>(4, 4) = 1.0f;
+  m.at<float>(4, 5) = 0.5f;
+  m.at<float>(3, 4) = 0.25f;
+  m.at<float>(5, 3) = -2.0f;
+  m.at<float>(4, 7) = 3.0f;
+  // Radius 1 around round(4.3, 3.8) = (4, 4): sum w = 1.75, x = (4 + 2.5 + 1) / 1.75,
+  // y = (4 + 2 + 0.75) / 1.75.
+  const cv::Point2f r = RefineSubpixel(m, {4.3f, 3.8f}, 1);
+  EXPECT_NEAR(r.x, 7.5 / 1.75, 1e-6);
+  EXPECT_NEAR(r.y, 6.75 / 1.75, 1e-6);
+  // Radius 0 and an all-zero window keep the point; the window is clipped at the border.
+  EXPECT_EQ(RefineSubpixel(m, {4.3f, 3.8f}, 0), cv::Point2f(4.3f, 3.8f));
+  EXPECT_EQ(RefineSubpixel(m, {0.f, 8.f}, 1), cv::Point2f(0.f, 8.f));
+  m.at<float>(0, 0) = 2.0f;
+  m.at<float>(0, 1) = 2.0f;
+  const cv::Point2f c = RefineSubpixel(m, {0.f, 0.f}, 2);
+  EXPECT_NEAR(c.x, 0.5, 1e-6);
+  EXPECT_NEAR(c.y, 0.0, 1e-6);
+}
+
+TEST(LearnedExtractor, ScoreFloorKeepsWeakCandidatesOutOfTheGrid) {
+  DKVINS_REQUIRE_TINY_MODELS(dir);
+  auto model = std::make_shared<const learned::KeypointModel>((dir / "tiny_extractor.pt").string(),
+                                                              learned::TorchModelOptions{});
+  const cv::Mat img = test::PatternImage(192, 256);
+  const int budget = 40;
+  LearnedExtractorOptions o;
+  o.grid_cell_px = 32;
+  o.candidate_factor = 8;
+  const auto all = learned::KeypointModel((dir / "tiny_extractor.pt").string(), {}).Detect(img, 8 * budget, 0.0);
+  ASSERT_GT(all.size(), budget);
+  std::vector<float> s = all.scores;
+  std::sort(s.begin(), s.end(), std::greater<float>());
+  for (double ratio : {0.0, 0.5, 1.0}) {
+    o.min_score_ratio = ratio;
+    const auto f = LearnedExtractor(model, o).Extract(img, budget);
+    ASSERT_EQ(f.size(), budget);
+    for (const auto& k : f.keypoints) EXPECT_GE(k.response, static_cast<float>(ratio) * s[budget - 1]);
+    // Ratio 1: exactly the top-k by score (no weaker candidate may fill a sparse cell).
+    if (ratio == 1.0) {
+      for (int i = 0; i < budget; ++i) EXPECT_EQ(f.keypoints[i].response, s[i]);
+    }
+  }
+  o.min_score_ratio = 1.5;
+  EXPECT_THROW(LearnedExtractor(model, o), ConfigError);
+  o.min_score_ratio = 0.0;
+  o.subpixel_radius = -1;
+  EXPECT_THROW(LearnedExtractor(model, o), ConfigError);
 }
 
 TEST(LearnedExtractor, SpreadsTheBudgetAndHonoursTheMask) {

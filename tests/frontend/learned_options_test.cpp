@@ -24,6 +24,8 @@ TEST(LearnedOptions, DefaultsValidAndRoundTrip) {
   a.filter_threshold = 0.2;
   a.candidate_factor = 3;
   a.grid_cell_px = 32;
+  a.subpixel_radius = 1;
+  a.min_score_ratio = 0.5;
   YAML::Node n;
   a.Save(n);
   LearnedOptions b;
@@ -42,6 +44,12 @@ TEST(LearnedOptions, InvalidValuesAreNamed) {
   o = LearnedOptions();
   o.matcher = "superglue";
   EXPECT_NE(o.Check().find("matcher"), std::string::npos);
+  o = LearnedOptions();
+  o.subpixel_radius = 9;
+  EXPECT_NE(o.Check().find("subpixel_radius"), std::string::npos);
+  o = LearnedOptions();
+  o.min_score_ratio = -0.1;
+  EXPECT_NE(o.Check().find("min_score_ratio"), std::string::npos);
   EXPECT_THROW(LearnedOptions().Load(ConfigNode::LoadString("treads: 2\n", "c.yaml")), ConfigError);
 }
 

@@ -1,8 +1,11 @@
-// Learned extractor + matcher on the real stereo pairs of the micro slice: stereo matches per
-// pair and the fraction within 1 px of the calibrated epipolar line (issue targets: >= 300
-// matches per pair at >= 95 % for XFeat and ALIKED-n16 with NN; LighterGlue more matches at
-// >= 97 %). Bounds asserted here are the measured values with margin (numbers in the report;
-// the full 95 pairs are measured by dkvins_bench_learned --stereo).
+// Learned extractor + matcher on the real stereo pairs of the micro slice, with the front-end's
+// default options (MakeLearnedExtractor): raw mutual matches per pair (before the tracker's
+// epipolar gate) and the fraction within 1 px (and 3 px) of the calibrated epipolar line.
+// Issue targets: >= 300 matches per pair at >= 95 % for XFeat and ALIKED-n16 with NN;
+// LighterGlue more matches than NN at >= 97 %. The bounds are regression guards just below the
+// measured values (raise them when the front-end improves, never lower them).
+// DKVINS_STEREO_DEBUG=1 prints every match (D frame dist x0 y0 x1 y1 descriptor-distance);
+// DKVINS_STEREO_SUBPIXEL=R overrides learned.subpixel_radius (0 = XFeat without refinement).
 #include <filesystem>
 #include <cstdlib>
 #include <iostream>
@@ -10,9 +13,11 @@
 #include <gtest/gtest.h>
 
 #include "frontend/epipolar.h"
+#include "frontend/frontend_options.h"
 #include "frontend/learned_extractor.h"
 #include "frontend/lightglue_matcher.h"
 #include "frontend/nn_matcher.h"
+#include "frontend/tracker_factories.h"
 #include "io/euroc_dataset.h"
 #include "learned/test_models.h"
 
@@ -21,23 +26,42 @@ namespace {
 
 struct StereoStats {
   double matches_per_pair = 0;
-  double inlier_fraction = 0;
+  double inlier_fraction = 0;     // within 1 px of the epipolar line
+  double within3_fraction = 0;    // within 3 px
 };
 
-StereoStats Measure(const std::string& net, DescriptorMatcher* matcher, int step) {
+// The front-end options of `tracker` (defaults of LearnedOptions) with the models of this build.
+FrontendOptions Options(const std::string& tracker, const std::string& variant = "") {
+  FrontendOptions o;
+  o.tracker = tracker;
+  o.learned.variant = variant;
+  o.learned.model_dir = (test::BinaryDir() / "models").string();
+  if (const char* r = std::getenv("DKVINS_STEREO_SUBPIXEL")) o.learned.subpixel_radius = std::atoi(r);
+  return o;
+}
+
+NnMatcherOptions NnOptions(const LearnedOptions& l) {
+  NnMatcherOptions nn;
+  nn.max_distance = l.nn_max_distance;
+  nn.ratio = l.nn_ratio;
+  return nn;
+}
+
+// Raw mutual matches (before the tracker's epipolar gate) of every step-th stereo pair.
+StereoStats Measure(const FrontendOptions& o, DescriptorMatcher* matcher, int step) {
   const auto ds = EurocDataset::Open((test::SharedDir() / "data/euroc_v101_micro").string());
   const auto& c0 = ds.cameras()[0];
   const auto& c1 = ds.cameras()[1];
   const Mat3 E = EssentialMatrix(c1.T_B_C.Inverse() * c0.T_B_C);
-  LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(test::BuiltModel(net + ".pt").string(),
-                                                                     learned::TorchModelOptions{}),
-                      LearnedExtractorOptions{});
-  long matches = 0, inliers = 0;
+  auto ex = MakeLearnedExtractor(o);
+  const int budget = o.learned.max_keypoints;
+  long matches = 0, inliers = 0, within3 = 0;
   int pairs = 0;
+  const bool debug = std::getenv("DKVINS_STEREO_DEBUG") != nullptr;
   for (size_t f = 0; f < ds.frames().size(); f += step) {
     cv::Mat l, r;
     if (!ds.LoadImages(ds.frames()[f], &l, &r)) continue;
-    const auto a = ex.Extract(l, 512), b = ex.Extract(r, 512);
+    const auto a = ex->Extract(l, budget), b = ex->Extract(r, budget);
     const auto m = matcher->Match(a, b);
     for (const auto& mt : m) {
       Vec2 x0, x1;
@@ -48,7 +72,8 @@ StereoStats Measure(const std::string& net, DescriptorMatcher* matcher, int step
         continue;
       const double d = EpipolarDistancePx(x0, x1, E, c1.camera.intrinsics().fx);
       inliers += d < 1.0;
-      if (std::getenv("DKVINS_STEREO_DEBUG")) std::cout << "D " << d << " " << p0.x << " " << p0.y << " " << p1.x << " " << p1.y << " " << mt.distance << "\n";
+      within3 += d < 3.0;
+      if (debug) std::cout << "D " << f << " " << d << " " << p0.x << " " << p0.y << " " << p1.x << " " << p1.y << " " << mt.distance << "\n";
     }
     matches += static_cast<long>(m.size());
     ++pairs;
@@ -56,45 +81,59 @@ StereoStats Measure(const std::string& net, DescriptorMatcher* matcher, int step
   StereoStats s;
   s.matches_per_pair = pairs ? double(matches) / pairs : 0;
   s.inlier_fraction = matches ? double(inliers) / matches : 0;
-  std::cout << net << " + " << matcher->name() << ": " << pairs << " pairs, " << s.matches_per_pair
-            << " matches/pair, " << 100 * s.inlier_fraction << " % within 1 px\n";
+  s.within3_fraction = matches ? double(within3) / matches : 0;
+  std::cout << ex->name() << " + " << matcher->name() << ": " << pairs << " pairs, " << s.matches_per_pair
+            << " matches/pair, " << 100 * s.inlier_fraction << " % within 1 px, " << 100 * s.within3_fraction
+            << " % within 3 px\n";
   return s;
 }
 
 TEST(StereoReal, XFeatNn) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
   DKVINS_REQUIRE_BUILT_MODEL(p, "xfeat.pt");
-  NnMatcher nn({});
-  const auto s = Measure("xfeat", &nn, 20);
-  // Measured (every 10th pair): 248 matches/pair, 38.7 % within 1 px (63 % within 3 px): the
-  // issue's 95 % is missed, XFeat's keypoints are not sub-pixel accurate enough here.
-  EXPECT_GE(s.matches_per_pair, 200);
-  EXPECT_GE(s.inlier_fraction, 0.30);
+  const auto o = Options("xfeat");
+  NnMatcher nn(NnOptions(o.learned));
+  const auto s = Measure(o, &nn, 20);
+  // Measured (every 20th pair): 238 matches/pair, 56.1 % within 1 px, 79.1 % within 3 px (was
+  // 250 at 39 % / 64 % before the cosine >= 0.82 bound, the grid's score floor and the
+  // sub-pixel refinement). The 95 % target is missed: XFeat's keypoints are not repeatable to
+  // a pixel (one 65-way classification per 8x8 cell, see the report).
+  EXPECT_GE(s.matches_per_pair, 225);
+  EXPECT_GE(s.inlier_fraction, 0.53);
+  EXPECT_GE(s.within3_fraction, 0.76);
 }
 
 TEST(StereoReal, AlikedN16Nn) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
   DKVINS_REQUIRE_BUILT_MODEL(p, "aliked-n16.pt");
-  NnMatcher nn({});
-  const auto s = Measure("aliked-n16", &nn, 48);
-  // Measured (3 pairs): 300 matches/pair, 85.7 % within 1 px.
-  EXPECT_GE(s.matches_per_pair, 250);
-  EXPECT_GE(s.inlier_fraction, 0.75);
+  const auto o = Options("aliked", "n16");
+  NnMatcher nn(NnOptions(o.learned));
+  const auto s = Measure(o, &nn, 48);
+  // Measured (2 pairs): 328 matches/pair, 95.9 % within 1 px, 99.4 % within 3 px.
+  EXPECT_GE(s.matches_per_pair, 310);
+  EXPECT_GE(s.inlier_fraction, 0.94);
+  EXPECT_GE(s.within3_fraction, 0.98);
 }
 
 TEST(StereoReal, XFeatLighterGlue) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
   DKVINS_REQUIRE_BUILT_MODEL(p, "xfeat.pt");
   DKVINS_REQUIRE_BUILT_MODEL(lg, "lighterglue-xfeat.pt");
+  const auto o = Options("xfeat");
+  learned::LightGlueParams params;  // as MakeLearnedTracker sets them
+  params.depth_confidence = o.learned.depth_confidence;
+  params.width_confidence = o.learned.width_confidence;
+  params.filter_threshold = o.learned.filter_threshold;
   LightGlueMatcher m(std::make_shared<const learned::LightGlueModel>(lg.string(), learned::TorchModelOptions{}),
-                     learned::LightGlueParams{}, "lighterglue");
-  const auto s = Measure("xfeat", &m, 20);
-  // Measured (every 10th pair): 183 matches/pair, 50.5 % within 1 px (81 % within 3 px): fewer
-  // matches than NN but more of them on the epipolar line.
-  EXPECT_GE(s.matches_per_pair, 140);
-  EXPECT_GE(s.inlier_fraction, 0.42);
-  NnMatcher nn({});
-  EXPECT_GT(s.inlier_fraction, Measure("xfeat", &nn, 20).inlier_fraction);
+                     params, "lighterglue");
+  const auto s = Measure(o, &m, 20);
+  // Measured (every 20th pair): 219 matches/pair, 61.9 % within 1 px, 88.0 % within 3 px: fewer
+  // matches than NN but more of them on the epipolar line (issue 5's >= 97 % is missed).
+  EXPECT_GE(s.matches_per_pair, 205);
+  EXPECT_GE(s.inlier_fraction, 0.59);
+  EXPECT_GE(s.within3_fraction, 0.85);
+  NnMatcher nn(NnOptions(o.learned));
+  EXPECT_GT(s.inlier_fraction, Measure(o, &nn, 20).inlier_fraction);
 }
 
 }  // namespace
