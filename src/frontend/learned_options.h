@@ -19,15 +19,19 @@ struct LearnedOptions {
   int candidate_factor = 4;     // the model proposes candidate_factor x budget, the grid keeps the budget
   int grid_cell_px = 64;        // bucketing cell side that spreads the budget over the image
   // Candidates weaker than this fraction of the budget-th strongest do not fill the grid (nor
-  // replace masked ones): 0 = all may (see LearnedExtractor).
-  double min_score_ratio = 0.9;
+  // replace masked ones): 0 = all may (see LearnedExtractor). 0.9 makes the raw stereo matches
+  // much more accurate (tests/learned/stereo_real_test.cpp) but leaves the tracker, which masks
+  // around its tracks, 30 % fewer XFeat features per frame (bench-frontend), hence off.
+  double min_score_ratio = 0.0;
   // Soft-argmax window radius (px) refining XFeat's pixel-grid keypoints on its heat map; 0 = off.
   // Not applied to ALIKED (its model refines already) nor DISK (its score map is logits).
   int subpixel_radius = 2;
   std::string matcher = "nn";   // "nn" (mutual nearest neighbour) or "lightglue"
-  // L2 bound on unit descriptors for NN matches: 0.6 = cosine >= 0.82, the XFeat authors' mutual
-  // NN threshold (their match_xfeat min_cossim); 1.0 (cosine 0.5) let through many wrong matches.
-  double nn_max_distance = 0.6;
+  // L2 bound on unit descriptors for NN matches (0.6 = cosine >= 0.82, the XFeat authors' bound
+  // for unconstrained matching). The tracker matches stereo inside the 1 px epipolar band and
+  // temporal matches go through RANSAC, so it keeps the loose 1.0 (cosine >= 0.5): with 0.6 it
+  // found a third fewer XFeat stereo matches (bench-frontend on the micro slice).
+  double nn_max_distance = 1.0;
   double nn_ratio = 1.0;        // ratio test (1 = off)
   // LightGlue (Lindenberger et al. 2023, sec. 3.3): adaptive depth / width and the match filter.
   double depth_confidence = 0.95;  // early exit threshold; -1 = always run all layers

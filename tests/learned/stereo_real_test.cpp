@@ -1,6 +1,5 @@
-// Learned extractor + matcher on the real stereo pairs of the micro slice, with the front-end's
-// default options (MakeLearnedExtractor): raw mutual matches per pair (before the tracker's
-// epipolar gate) and the fraction within 1 px (and 3 px) of the calibrated epipolar line.
+// Learned extractor (MakeLearnedExtractor) + matcher on the real stereo pairs of the micro
+// slice: raw mutual matches per pair (before the tracker's epipolar gate) and the fraction within 1 px (and 3 px) of the calibrated epipolar line.
 // Issue targets: >= 300 matches per pair at >= 95 % for XFeat and ALIKED-n16 with NN;
 // LighterGlue more matches than NN at >= 97 %. The bounds are regression guards just below the
 // measured values (raise them when the front-end improves, never lower them).
@@ -30,12 +29,16 @@ struct StereoStats {
   double within3_fraction = 0;    // within 3 px
 };
 
-// The front-end options of `tracker` (defaults of LearnedOptions) with the models of this build.
+// The front-end options of `tracker` with the models of this build, set for unconstrained
+// matching: NN with cosine >= 0.82 (the XFeat authors' bound; the tracker itself matches stereo
+// inside the epipolar band and keeps the looser default) and the grid's score floor at 0.9.
 FrontendOptions Options(const std::string& tracker, const std::string& variant = "") {
   FrontendOptions o;
   o.tracker = tracker;
   o.learned.variant = variant;
   o.learned.model_dir = (test::BinaryDir() / "models").string();
+  o.learned.nn_max_distance = 0.6;
+  o.learned.min_score_ratio = 0.9;
   if (const char* r = std::getenv("DKVINS_STEREO_SUBPIXEL")) o.learned.subpixel_radius = std::atoi(r);
   return o;
 }
@@ -95,9 +98,9 @@ TEST(StereoReal, XFeatNn) {
   NnMatcher nn(NnOptions(o.learned));
   const auto s = Measure(o, &nn, 20);
   // Measured (every 20th pair): 238 matches/pair, 56.1 % within 1 px, 79.1 % within 3 px (was
-  // 250 at 39 % / 64 % before the cosine >= 0.82 bound, the grid's score floor and the
-  // sub-pixel refinement). The 95 % target is missed: XFeat's keypoints are not repeatable to
-  // a pixel (one 65-way classification per 8x8 cell, see the report).
+  // 250 at 39 % / 64 % with cosine >= 0.5, no score floor and no sub-pixel refinement). The 95 % target is missed: XFeat's keypoints are not repeatable to
+  // a pixel (one 65-way classification per 8x8 cell, see the report). Without the sub-pixel
+  // refinement (DKVINS_STEREO_SUBPIXEL=0): 51.1 % within 1 px.
   EXPECT_GE(s.matches_per_pair, 225);
   EXPECT_GE(s.inlier_fraction, 0.53);
   EXPECT_GE(s.within3_fraction, 0.76);
@@ -113,6 +116,18 @@ TEST(StereoReal, AlikedN16Nn) {
   EXPECT_GE(s.matches_per_pair, 310);
   EXPECT_GE(s.inlier_fraction, 0.94);
   EXPECT_GE(s.within3_fraction, 0.98);
+}
+
+TEST(StereoReal, AlikedT16Nn) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  DKVINS_REQUIRE_BUILT_MODEL(p, "aliked-t16.pt");
+  const auto o = Options("aliked", "t16");
+  NnMatcher nn(NnOptions(o.learned));
+  const auto s = Measure(o, &nn, 48);
+  // Measured (2 pairs): 326 matches/pair, 94.8 % within 1 px, 98.5 % within 3 px.
+  EXPECT_GE(s.matches_per_pair, 310);
+  EXPECT_GE(s.inlier_fraction, 0.93);
+  EXPECT_GE(s.within3_fraction, 0.97);
 }
 
 TEST(StereoReal, XFeatLighterGlue) {
