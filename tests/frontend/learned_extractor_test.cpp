@@ -4,6 +4,7 @@
 #include "frontend/learned_extractor.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 
@@ -150,6 +151,23 @@ TEST(LearnedExtractor, RealXFeatSpreadsOverAnEurocImage) {
   EXPECT_GE(occupied, 64) << "max per cell " << max_cell;
   EXPECT_LE(max_cell, 22);
   for (int i = 0; i < f.size(); ++i) EXPECT_NEAR(cv::norm(f.descriptors.row(i)), 1.0, 1e-4);
+  // Sub-pixel refinement on XFeat's heat: same keypoints in the same order, each moved by at most
+  // the window radius (per axis), most of them off the pixel grid.
+  LearnedExtractorOptions o;
+  o.subpixel_radius = 2;
+  LearnedExtractor sub(std::make_shared<const learned::KeypointModel>(path.string(), learned::TorchModelOptions{}),
+                       o);
+  const auto g = sub.Extract(img, 512);
+  ASSERT_EQ(g.size(), f.size());
+  int moved = 0;
+  for (int i = 0; i < f.size(); ++i) {
+    const cv::Point2f d = g.keypoints[i].pt - f.keypoints[i].pt;
+    EXPECT_LE(std::abs(d.x), 2.5f);
+    EXPECT_LE(std::abs(d.y), 2.0f);
+    EXPECT_EQ(g.keypoints[i].response, f.keypoints[i].response);
+    moved += std::abs(g.keypoints[i].pt.y - std::round(g.keypoints[i].pt.y)) > 1e-3f;
+  }
+  EXPECT_GT(moved, f.size() / 2);
 }
 
 }  // namespace
