@@ -27,6 +27,8 @@ frontend:
     max_keypoints: 512
     score_threshold: 0.0
     candidate_factor: 4
+    subpixel_radius: 2      # XFeat: soft-argmax of the heat in a 5x5 window (ALIKED refines in its model)
+    min_score_ratio: 0.0    # candidates weaker than this x the budget-th score do not fill the grid
     grid_cell_px: 64
     matcher: lightglue
     nn_max_distance: 1.0
