@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # VIO per front-end on the real EuRoC slice (../shared/data/euroc_v101_micro: 95 stereo frames of
 # V1_01, the MAV nearly at rest): SE3 ATE against the OpenVINS ground-truth rows of the slice,
-# median tracking (front-end) ms per stereo frame, peak memory. Deterministic runs.
-# Usage: scripts/bench_learned_real.sh [BUILD] [OUT] [CONFIGS...]   (configs: names under configs/euroc)
+# median tracking (front-end) ms per stereo frame, peak memory. Deterministic runs (one thread);
+# THREADED=1 runs with the configs' threads instead (for timing).
+# Usage: [THREADED=1] scripts/bench_learned_real.sh [BUILD] [OUT] [CONFIGS...]   (configs: names under configs/euroc)
 set -u
 cd "$(dirname "$0")/.."
 B=${1:-build}/dkvins
@@ -17,10 +18,12 @@ if [ ! -f "$gt" ]; then
   exit 2
 fi
 mkdir -p "$S"
+det=--deterministic
+[ "${THREADED:-0}" = 1 ] && det=""
 printf "| config | exit | ATE rmse (m) | poses | resets | tracking ms/frame (median) | total ms/frame (median) | peak MiB |\n|---|---|---|---|---|---|---|---|\n"
 for c in "${configs[@]}"; do
   out="$S/$c"
-  "$B" run --dataset "$data" --config "configs/euroc/$c.yaml" --out "$out" --deterministic --no-progress \
+  "$B" run --dataset "$data" --config "configs/euroc/$c.yaml" --out "$out" $det --no-progress \
     > "$out.log" 2>&1
   rc=$?
   read -r ate n <<<"$("$B" eval --est "$out/trajectory.tum" --gt "$gt" 2>/dev/null | awk '$1 == "ATE" { print $2, $8; exit }')"
