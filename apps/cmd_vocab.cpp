@@ -19,6 +19,7 @@
 #include "loop/keyframe_describer.h"
 #include "loop/vocabulary.h"
 #include "loop/vocabulary_io.h"
+#include "pipeline/system_config.h"
 
 namespace dkvins::app {
 namespace {
@@ -54,7 +55,14 @@ double Median(std::vector<double> v) {
 
 struct DescribeArgs {
   std::vector<std::string> datasets;
+  std::string config;     // system config YAML: its `frontend` and `loop.describer` describe the images
   std::string frontend = "klt";
+  std::string variant;    // learned model variant (ALIKED t16|n16|n32); overrides the config's
+  // Set by AddDescribeOptions: whether an option was given explicitly (it then overrides --config).
+  const CLI::Option* frontend_opt = nullptr;
+  const CLI::Option* variant_opt = nullptr;
+  const CLI::Option* corners_opt = nullptr;
+  const CLI::Option* features_opt = nullptr;
   int every = 1;
   int max_images = 0;  // 0 = all
   bool both_cameras = false;
@@ -63,23 +71,54 @@ struct DescribeArgs {
 
 void AddDescribeOptions(CLI::App* c, DescribeArgs* a) {
   c->add_option("--dataset", a->datasets, "EuRoC ASL folder(s) (real or `dkvins sim` output)")->required();
-  c->add_option("--frontend", a->frontend,
+  c->add_option("--config", a->config,
+                "System config YAML (e.g. configs/euroc/stereo_imu_aliked.yaml): its frontend section (tracker, "
+                "learned.variant, ...) and loop.describer describe the images, as in `dkvins run`; explicit "
+                "--frontend/--variant/--corners/--features override it");
+  a->frontend_opt = c->add_option("--frontend", a->frontend,
                 "klt: ORB (BRIEF) at FAST corners, as the KLT loop detector; orb|sift|akaze|xfeat|aliked|disk: that "
                 "front-end's extractor, binarized")
       ->capture_default_str();
+  a->variant_opt = c->add_option("--variant", a->variant, "Learned model variant (aliked: t16|n16|n32; default n16)");
   c->add_option("--every", a->every, "Use every N-th frame")->capture_default_str()->check(CLI::PositiveNumber);
   c->add_option("--max-images", a->max_images, "At most M images per dataset (0 = all)")->capture_default_str();
   c->add_flag("--both-cameras", a->both_cameras, "Also describe the right (cam1) images");
-  c->add_option("--corners", a->describer.extra_fast_corners, "klt: FAST corners per image")->capture_default_str();
-  c->add_option("--features", a->describer.max_extracted_features, "extractor: features per image")
+  a->corners_opt = c->add_option("--corners", a->describer.extra_fast_corners, "klt: FAST corners per image")->capture_default_str();
+  a->features_opt = c->add_option("--features", a->describer.max_extracted_features, "extractor: features per image")
       ->capture_default_str();
+}
+
+// Front-end and describer options: defaults, or the config's, then the explicit options.
+bool Given(const CLI::Option* o) { return o != nullptr && o->count() > 0; }
+
+void ResolveDescribeOptions(const DescribeArgs& a, FrontendOptions* fo, loop::KeyframeDescriberOptions* kd) {
+  *kd = a.describer;
+  if (!a.config.empty()) {
+    // LoadFile names the file on a missing file, bad YAML or a bad key / value.
+    const pipeline::SystemConfig sc = pipeline::SystemConfig::LoadFile(a.config);
+    *fo = sc.frontend;
+    *kd = sc.loop.describer;
+    if (Given(a.corners_opt)) kd->extra_fast_corners = a.describer.extra_fast_corners;
+    if (Given(a.features_opt)) kd->max_extracted_features = a.describer.max_extracted_features;
+  }
+  if (a.config.empty() || Given(a.frontend_opt)) fo->tracker = a.frontend;
+  if (Given(a.variant_opt)) {
+    fo->learned.variant = a.variant;
+    (void)ResolvedVariant(fo->tracker, fo->learned.variant);  // ConfigError: no such variant / not learned
+  }
+  if (const std::string e = fo->Check(); !e.empty()) throw ConfigError("dkvins vocab: frontend: " + e);
+  if (const std::string e = kd->Check(); !e.empty()) throw ConfigError("dkvins vocab: describer: " + e);
 }
 
 // One DescriptorSet per image of the datasets, in dataset / frame order.
 std::vector<loop::DescriptorSet> DescribeDatasets(const DescribeArgs& a, std::string* name) {
   FrontendOptions fo;
-  fo.tracker = a.frontend;
-  const loop::KeyframeDescriber describer(fo, a.describer);
+  loop::KeyframeDescriberOptions kd;
+  ResolveDescribeOptions(a, &fo, &kd);
+  const loop::KeyframeDescriber describer(fo, kd);
+  std::cout << fmt::format("describing with frontend.tracker={}{} ({})\n", fo.tracker,
+                           fo.learned.variant.empty() ? "" : " learned.variant=" + fo.learned.variant,
+                           describer.name());
   *name = describer.name();
   std::vector<loop::DescriptorSet> docs;
   for (const std::string& dir : a.datasets) {

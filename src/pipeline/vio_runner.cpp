@@ -42,7 +42,7 @@ nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& c
   nlohmann::json loops = nlohmann::json::array();
   for (const auto& l : s.loops)
     loops.push_back({{"query", l.query}, {"candidate", l.candidate}, {"t_query", l.t_query}, {"t_candidate", l.t_candidate},
-                      {"score", l.score}, {"inliers", l.inliers},
+                      {"score", l.score}, {"inliers", l.inliers}, {"epipolar_inliers", l.epipolar_inliers},
                       {"t_candidate_query", {l.T_candidate_query.t().x(), l.T_candidate_query.t().y(), l.T_candidate_query.t().z()}}});
   j["loops"] = loops;
   j["rejection_reasons"] = s.rejection_reasons;
