@@ -23,6 +23,55 @@ add_test(NAME loop.fixture.orb_default_vocabulary
 set_tests_properties(loop.fixture.orb_default_vocabulary PROPERTIES
   FIXTURES_SETUP loop_vocab FIXTURES_REQUIRED loop_sim_scene TIMEOUT 300)
 
+# `dkvins vocab build --config/--variant`: tiny builds (a few images, k=4 L=2) check that the
+# config's front-end describes the images, that --frontend/--variant override it, and that bad
+# input names the file / value. The ALIKED ones need the exported models (skipped otherwise;
+# DKVINS_MODEL_DIR is honoured).
+set(vocab_cli ${DKVINS_VOCAB_DIR}/cli)
+set(vocab_tiny --dataset ${DKVINS_VOCAB_DIR}/sim_scene --max-images 1 --k 4 --levels 2 --seed 1)
+file(WRITE ${vocab_cli}/bad_yaml.yaml "frontend: [tracker: aliked\n")
+file(WRITE ${vocab_cli}/bad_key.yaml "frontend:\n  trackr: aliked\n")
+add_test(NAME loop.cli.vocab_build_config_klt
+  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml ${vocab_tiny}
+          --out ${vocab_cli}/klt.bin)
+set_tests_properties(loop.cli.vocab_build_config_klt PROPERTIES FIXTURES_REQUIRED loop_sim_scene
+  PASS_REGULAR_EXPRESSION "frontend.tracker=klt \\(orb\\).*descriptor=orb from 1 images")
+add_test(NAME loop.cli.vocab_build_config_aliked_t16
+  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked_t16.yaml ${vocab_tiny}
+          --features 200 --out ${vocab_cli}/aliked_t16.bin)
+set_tests_properties(loop.cli.vocab_build_config_aliked_t16 PROPERTIES FIXTURES_REQUIRED loop_sim_scene
+  PASS_REGULAR_EXPRESSION "frontend.tracker=aliked learned.variant=t16.*from 1 images"
+  SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
+add_test(NAME loop.cli.vocab_build_variant_overrides_config
+  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked.yaml --variant t16
+          ${vocab_tiny} --features 200 --out ${vocab_cli}/aliked_t16_variant.bin)
+set_tests_properties(loop.cli.vocab_build_variant_overrides_config PROPERTIES FIXTURES_REQUIRED loop_sim_scene
+  PASS_REGULAR_EXPRESSION "frontend.tracker=aliked learned.variant=t16.*from 1 images"
+  SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
+add_test(NAME loop.cli.vocab_build_frontend_overrides_config
+  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked.yaml --frontend klt
+          ${vocab_tiny} --out ${vocab_cli}/klt_override.bin)
+set_tests_properties(loop.cli.vocab_build_frontend_overrides_config PROPERTIES FIXTURES_REQUIRED loop_sim_scene
+  PASS_REGULAR_EXPRESSION "frontend.tracker=klt .*descriptor=orb from 1 images")
+add_test(NAME loop.cli.vocab_build_missing_config
+  COMMAND dkvins vocab build --config ${vocab_cli}/no_such.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
+set_tests_properties(loop.cli.vocab_build_missing_config PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: .*cli/no_such.yaml: cannot open file")
+add_test(NAME loop.cli.vocab_build_bad_yaml
+  COMMAND dkvins vocab build --config ${vocab_cli}/bad_yaml.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
+set_tests_properties(loop.cli.vocab_build_bad_yaml PROPERTIES PASS_REGULAR_EXPRESSION "error: .*bad_yaml.yaml")
+add_test(NAME loop.cli.vocab_build_unknown_key
+  COMMAND dkvins vocab build --config ${vocab_cli}/bad_key.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
+set_tests_properties(loop.cli.vocab_build_unknown_key PROPERTIES PASS_REGULAR_EXPRESSION "error: .*bad_key.yaml.*trackr")
+add_test(NAME loop.cli.vocab_build_bad_variant
+  COMMAND dkvins vocab build --frontend aliked --variant x9 ${vocab_tiny} --out ${vocab_cli}/x.bin)
+set_tests_properties(loop.cli.vocab_build_bad_variant PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: frontend.learned.variant: ALIKED has t16, n16, n32, got 'x9'")
+add_test(NAME loop.cli.vocab_build_variant_needs_learned_frontend
+  COMMAND dkvins vocab build --variant t16 ${vocab_tiny} --out ${vocab_cli}/x.bin)
+set_tests_properties(loop.cli.vocab_build_variant_needs_learned_frontend PROPERTIES
+  PASS_REGULAR_EXPRESSION "error: frontend.tracker 'klt' is not a learned tracker")
+
 file(GLOB loop_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(loop_tests AND TARGET dkvins_loop)
   add_executable(test_loop ${loop_tests})

@@ -1,0 +1,51 @@
+# dkvins: stereo + IMU on EuRoC-format data with the aliked learned front-end, ALIKED-t16 (the
+# smallest variant, ~0.35 s per image on a CPU core vs ~1-5 s for n16), mutual nearest-neighbour
+# matching, and loop closure on binarized ALIKED-t16 descriptors (docs/loop.md, "ALIKED").
+# (MatchingTracker over a LibTorch model exported by `cmake --build build --target models`;
+# models are searched in learned.model_dir, $DKVINS_MODEL_DIR, <exe dir>/models, <build>/models).
+# Calibration is read from the dataset's mav0/*/sensor.yaml files.
+estimator:
+  mode: stereo_imu
+  window_size: 10
+  keyframe_parallax_px: 10.0
+  pixel_sigma: 1.5
+  max_iterations: 8
+  max_solver_time_s: 0.05
+frontend:
+  tracker: aliked
+  max_features: 150
+  min_distance: 30
+  stereo: true
+  match_radius_px: 80
+  stereo_band_px: 1.0
+  ransac_threshold_px: 1.0
+  equalization: none
+  learned:
+    variant: "t16"
+    device: cpu
+    threads: 2
+    max_keypoints: 512
+    score_threshold: 0.0
+    candidate_factor: 4
+    grid_cell_px: 64
+    matcher: nn
+    nn_max_distance: 1.0
+    nn_ratio: 1.0
+    depth_confidence: 0.95
+    width_confidence: 0.99
+    filter_threshold: 0.1
+loop:
+  # The vocabulary must be trained on the same descriptors (ALIKED-t16, binarized), not the
+  # default ORB one; it is not built by CMake (minutes of ALIKED inference). From the repo root:
+  #   build/dkvins sim --out build/vocab/easy_seed1 --trajectory easy --duration 40 --seed 1 --quiet
+  #   build/dkvins vocab build --config configs/euroc/stereo_imu_aliked_t16.yaml \
+  #     --dataset build/vocab/easy_seed1 ../shared/data/euroc_v101_micro --every 4 \
+  #     --k 10 --levels 4 --seed 1 --out build/vocab/aliked_t16.bin
+  # The path is relative to the working directory; when the file is missing, a warning is
+  # printed and loop closure is off.
+  enabled: true
+  vocabulary: build/vocab/aliked_t16.bin
+  exclude_recent_s: 5.0
+  min_score: 0.05
+  min_inliers: 20
+  mode: 4dof
