@@ -39,7 +39,7 @@ loop:
   # default ORB one; it is not built by CMake (minutes of ALIKED inference). From the repo root:
   #   build/dkvins sim --out build/vocab/easy_seed1 --trajectory easy --duration 40 --seed 1 --quiet
   #   build/dkvins vocab build --config configs/euroc/stereo_imu_aliked_t16.yaml \
-  #     --dataset build/vocab/easy_seed1 ../shared/data/euroc_v101_micro --every 4 \
+  #     --dataset build/vocab/easy_seed1 ../shared/data/euroc_v101_micro --every 8 \
   #     --k 10 --levels 4 --seed 1 --out build/vocab/aliked_t16.bin
   # The path is relative to the working directory; when the file is missing, a warning is
   # printed and loop closure is off.
