@@ -9,7 +9,8 @@ assignment only. LightGlue's early exit (paper Sec. 3.3, Eq. 8-9) and point prun
 every layer l but the last, a token-confidence classifier and a match-assignment head (its
 matchability drives the pruning; its assignment gives the matches when the network exits at l).
 They are learned here on top of the frozen real network, on XFeat features of real EuRoC images
-(odd frames of the micro slice; even frames are held out and reported), with the network's own
+(odd frames of the micro slice; even frames are held out and reported; XFeat's top-k keypoints
+and the tracker's grid-spread ones), with the network's own
 final-layer output as the target, which is what those heads estimate:
   * assignment head l (final_proj + matchability, warm-started from the last layer's): the
     log-likelihood of the final layer's matches and of its unmatched points (LightGlue's loss,
@@ -56,6 +57,37 @@ def image_pairs(data: str, frames: List[int]) -> List[Tuple[str, str]]:
         if k + 2 < len(names):
             pairs.append((c0[k], c0[k + 2]))
     return pairs
+
+
+def spread_over_grid(kpts: torch.Tensor, scores: torch.Tensor, budget: int, cell_px: int) -> torch.Tensor:
+    """Indices of the keypoints the C++ LearnedExtractor keeps (frontend/learned_extractor.cpp
+    SpreadOverGrid): the smallest per-cell quota q that fills the budget, up to q per cell in
+    score order, the last-rank ones trimmed weakest first."""
+    order = torch.sort(scores, descending=True, stable=True)[1].tolist()
+    if len(order) <= budget:
+        return torch.tensor(order, dtype=torch.long)
+    cols = int(kpts[:, 0].max().item()) // cell_px + 1
+    cell = ((kpts[:, 1] // cell_px) * cols + kpts[:, 0] // cell_px).long().tolist()
+    count = {}
+    for c in cell:
+        count[c] = count.get(c, 0) + 1
+    lo, hi = 1, max(count.values())
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if sum(min(v, mid) for v in count.values()) >= budget:
+            hi = mid
+        else:
+            lo = mid + 1
+    taken, keep, last = {}, [], []
+    for i in order:
+        t = taken.get(cell[i], 0)
+        if t >= lo:
+            continue
+        taken[cell[i]] = t + 1
+        (last if t + 1 == lo else keep).append(i)
+    keep += last[:max(0, budget - len(keep))]
+    keep.sort(key=lambda i: -float(scores[i]))
+    return torch.tensor(keep, dtype=torch.long)
 
 
 def match_ids(scores: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor]:
@@ -128,21 +160,29 @@ def main(argv=None) -> int:
         n_frames = min(n_frames, a.frames)
     cache = {}
 
-    def features(path):
-        if path not in cache:
+    def features(path, spread):
+        # Both keypoint sets the matcher meets: XFeat's own top-k, and the tracker's (4x the
+        # budget of candidates spread over 64 px cells, as the EuRoC configs set it).
+        if (path, spread) not in cache:
             with torch.no_grad():
                 img = load_gray(path)
-                k, _, d, _ = extractor(img, a.top_k, 0.05)
-            cache[path] = (k, d, torch.tensor([float(img.shape[3]), float(img.shape[2])]))
-        return cache[path]
+                if spread:
+                    k, sc, d, _ = extractor(img, 4 * a.top_k, 0.0)
+                    keep = spread_over_grid(k, sc, a.top_k, 64)
+                    k, d = k[keep], d[keep]
+                else:
+                    k, _, d, _ = extractor(img, a.top_k, 0.05)
+            cache[(path, spread)] = (k, d, torch.tensor([float(img.shape[3]), float(img.shape[2])]))
+        return cache[(path, spread)]
 
     def dataset(frames):
         out = []
         with torch.no_grad():
             for p0, p1 in image_pairs(a.data, frames):
-                k0, d0, size = features(p0)
-                k1, d1, _ = features(p1)
-                out.append(layer_states(model, (k0, d0), (k1, d1), size))
+                for spread in (False, True):
+                    k0, d0, size = features(p0, spread)
+                    k1, d1, _ = features(p1, spread)
+                    out.append(layer_states(model, (k0, d0), (k1, d1), size))
         return out
 
     train = dataset(list(range(1, n_frames, 2)))
