@@ -126,7 +126,7 @@ std::optional<LoopMatch> LoopDetector::Verify(const LoopKeyframe& query, const L
   auto m = Match(query, cand);
   const int min_matches = std::max(options_.min_matches, options_.min_inliers);
   if (static_cast<int>(m.size()) < min_matches)
-    return fail(std::to_string(m.size()) + " descriptor matches < " + std::to_string(min_matches));
+    return fail("descriptor matches: " + std::to_string(m.size()) + " < " + std::to_string(min_matches));
   const bool pnp_on_candidate = cand.NumPoints() >= query.NumPoints();
   int matched_3d = 0;
   for (const auto& [i, j] : m) matched_3d += pnp_on_candidate ? cand.has_point[j] : query.has_point[i];
@@ -171,7 +171,8 @@ std::optional<LoopMatch> LoopDetector::Verify(const LoopKeyframe& query, const L
   out.inliers = inl;
   if (!T) return fail("PnP: " + std::to_string(inl) + " inliers < " + std::to_string(options_.min_inliers));
   if (out.T_candidate_query.t().norm() > options_.max_translation_m)
-    return fail("relative translation " + std::to_string(out.T_candidate_query.t().norm()) + " m too large");
+    return fail("relative translation: " + std::to_string(out.T_candidate_query.t().norm()) + " m > " +
+                std::to_string(options_.max_translation_m));
   return out;
 }
 
@@ -216,7 +217,7 @@ std::optional<LoopMatch> LoopDetector::Process(const LoopKeyframe& query, const 
       }
       ++stats_.rejected;
       stats_.last_rejection = why;
-      ++stats_.rejection_reasons[why.substr(0, why.find_first_of(":0123456789"))];
+      ++stats_.rejection_reasons[why.substr(0, why.find(':'))];  // every reason is "<stage>: <numbers>"
       spdlog::debug("loop {} -> {} rejected: {}", query.id, c, why);
     }
     recent_candidates_.push_back(consistent_best);

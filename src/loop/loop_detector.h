@@ -57,7 +57,7 @@ struct LoopMatch {
 struct DetectionStats {
   int queries = 0, candidates = 0, verified = 0, rejected = 0;
   std::string last_rejection;
-  std::map<std::string, int> rejection_reasons;  // by the reason's first word
+  std::map<std::string, int> rejection_reasons;  // by stage: the reason up to its ':'
   std::vector<double> query_ms, verify_ms;  // per query / per verified candidate
 };
 

@@ -103,7 +103,11 @@ TEST_F(LoopDetectorTest, OtherPlaceIsRejected) {
   LoopDetector det({}, cam_);
   std::string why;
   EXPECT_FALSE(det.Verify(query, cand, &why));
-  EXPECT_FALSE(why.empty());
+  // Reasons read "<stage>: <numbers>"; stats.json counts them by stage.
+  const std::string stage = why.substr(0, why.find(':'));
+  EXPECT_TRUE(stage == "descriptor matches" || stage == "fundamental" || stage == "PnP" ||
+              stage == "relative translation")
+      << why;
 }
 
 TEST_F(LoopDetectorTest, ProcessFindsConsistentLoopAndExcludesRecent) {
