@@ -31,6 +31,15 @@ find_package(Threads REQUIRED)
 # LibTorch (Debian libtorch-dev, CPU) runs the exported TorchScript models of the learned
 # front-end (src/learned); its headers are included only by src/learned/*.cpp.
 find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
+# LibTorch calls the BLAS symbols (sgemm_) of whichever library the dynamic linker searches
+# first. Debian's Ceres links ATLAS's libf77blas.so.3 directly, so in our executables it came
+# before the libblas.so.3 alternative (OpenBLAS, scripts/install_deps.sh) and LightGlue's
+# attention ran on ATLAS, ~10x slower. Naming libblas.so.3 first on every link keeps it first.
+set(DKVINS_BLAS_FIRST /usr/lib/x86_64-linux-gnu/libblas.so.3 CACHE FILEPATH
+    "BLAS put first in the link order of every binary (empty: none)")
+if(DKVINS_BLAS_FIRST AND EXISTS ${DKVINS_BLAS_FIRST})
+  add_link_options("SHELL:-Wl,--push-state,--no-as-needed ${DKVINS_BLAS_FIRST} -Wl,--pop-state")
+endif()
 
 set(DKVINS_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 if(DKVINS_WERROR)

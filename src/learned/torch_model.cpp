@@ -61,6 +61,7 @@ struct TorchModel::Impl {
   std::string device_name;
   torch::Device device{torch::kCPU};
   torch::jit::Module module;
+  int threads = 0;  // > 0: applied in every thread that calls Forward
 };
 
 TorchModel::TorchModel(const std::string& path, const std::vector<ArgKind>& signature,
@@ -77,6 +78,7 @@ TorchModel::TorchModel(const std::string& path, const std::vector<ArgKind>& sign
   } else if (options.device != "cpu") {
     throw ConfigError(fmt::format("model '{}': device must be cpu or cuda, got '{}'", path, options.device));
   }
+  impl_->threads = options.threads;
   if (options.threads > 0) SetTorchThreads(options.threads);
   torch::jit::setGraphExecutorOptimize(options.jit_optimize);
   if (!fs::is_regular_file(path))
@@ -113,6 +115,10 @@ const std::string& TorchModel::path() const { return impl_->path; }
 const std::string& TorchModel::device() const { return impl_->device_name; }
 
 std::vector<HostTensor> TorchModel::Forward(const std::vector<Arg>& args, int num_outputs) const {
+  // LibTorch's intra-op pool is OpenMP, whose thread count is per calling thread: a tracker
+  // thread other than the one that loaded the model would otherwise run (and spin-wait) with
+  // one OpenMP thread per core, whatever the configured count.
+  SetTorchThreads(impl_->threads);
   torch::NoGradGuard no_grad;
   std::vector<torch::jit::IValue> inputs;
   inputs.reserve(args.size());

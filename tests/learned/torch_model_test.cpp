@@ -3,6 +3,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -79,6 +80,15 @@ TEST(TorchModel, ThreadsAreApplied) {
   o.threads = 1;
   KeypointModel m((dir / "tiny_extractor.pt").string(), o);
   EXPECT_EQ(TorchThreads(), 1);
+  // The count is per calling thread (OpenMP): a model used from another thread applies it there.
+  int in_worker = -1, before = -1;
+  std::thread worker([&] {
+    before = TorchThreads();
+    m.Detect(cv::Mat(64, 64, CV_8UC1, cv::Scalar(128)), 8, 0.0);
+    in_worker = TorchThreads();
+  });
+  worker.join();
+  EXPECT_EQ(in_worker, 1) << "a new thread starts with " << before;
 }
 
 TEST(TorchModel, ResolveSearchesOptionThenEnvironment) {
