@@ -18,17 +18,6 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-std::string ToString(FundamentalCheck f) {
-  return f == FundamentalCheck::kAuto ? "auto" : f == FundamentalCheck::kAlways ? "always" : "never";
-}
-
-FundamentalCheck ParseFundamentalCheck(const std::string& s) {
-  if (s == "auto") return FundamentalCheck::kAuto;
-  if (s == "always") return FundamentalCheck::kAlways;
-  if (s == "never") return FundamentalCheck::kNever;
-  throw ConfigError("loop.fundamental must be auto, always or never, got '" + s + "'");
-}
-
 LoopDetector::LoopDetector(const LoopDetectorOptions& options, const CameraCalibration& cam0)
     : options_(options), cam_(cam0) {}
 

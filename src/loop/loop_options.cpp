@@ -11,6 +11,20 @@
 
 namespace dkvins::loop {
 
+// Parsing of LoopDetectorOptions::fundamental lives with the options (the option fuzzer links
+// this file without the detector).
+std::string ToString(FundamentalCheck f) {
+  return f == FundamentalCheck::kAuto ? "auto" : f == FundamentalCheck::kAlways ? "always" : "never";
+}
+
+FundamentalCheck ParseFundamentalCheck(const std::string& s) {
+  if (s == "auto") return FundamentalCheck::kAuto;
+  if (s == "always") return FundamentalCheck::kAlways;
+  if (s == "never") return FundamentalCheck::kNever;
+  throw ConfigError("loop.fundamental must be auto, always or never, got '" + s + "'");
+}
+
+
 std::string ToString(PoseGraphMode m) { return m == PoseGraphMode::k4Dof ? "4dof" : "6dof"; }
 
 PoseGraphMode ParsePoseGraphMode(const std::string& s) {
