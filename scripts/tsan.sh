@@ -31,8 +31,10 @@ else
   while IFS= read -r cmd; do
     src=${cmd##* -c }
     o="$objdir/$(basename "$(dirname "$src")")_$(basename "$src").o"
+    # Up to date when newer than the Release object, which ninja rebuilds when a header changes.
+    rel_o="$rel/$(echo "$cmd" | sed -E 's#.* -o ([^ ]+) .*#\1#')"
     cmd=$(echo "$cmd" | sed -E -e "s# -o [^ ]+# -o $o#" -e 's# -MD -MT [^ ]+ -MF [^ ]+##' -e 's# -O3# -O1 -g -fsanitize=thread -fno-omit-frame-pointer -Wno-error#')
-    [ "$o" -nt "$src" ] || (cd "$rel" && eval "$cmd")
+    [ "$o" -nt "$rel_o" ] || (cd "$rel" && eval "$cmd")
     objs+=("$o")
   done < <(ninja -C "$rel" -t commands dkvins | grep -E -- ' -c [^ ]*/(src/core|src/pipeline|src/loop)/[^ /]+\.cpp$')
   # The Release link line, our objects first instead of core's and pipeline's.
