@@ -110,12 +110,7 @@ class LoopCloserTest : public ::testing::Test {
   // The wall seen from T_W_C (true pose), through the pinhole: texture -> image homography.
   cv::Mat Render(const SE3& T_W_C) const {
     const SE3 T_C_W = T_W_C.Inverse();
-    const auto& in = cam_.camera.intrinsics();
-    Mat3 K = Mat3::Identity();
-    K(0, 0) = in.fx;
-    K(1, 1) = in.fy;
-    K(0, 2) = in.cx;
-    K(1, 2) = in.cy;
+    const Mat3 K = cam_.camera.K();
     // Wall point of texture (u, v, 1): A (u, v, 1); camera point T_C_W * that.
     Mat3 A;
     A.col(0) = WallPoint(1, 0, texture_) - WallPoint(0, 0, texture_);
@@ -128,7 +123,7 @@ class LoopCloserTest : public ::testing::Test {
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) Hcv.at<double>(r, c) = H(r, c);
     cv::Mat img;
-    cv::warpPerspective(texture_, img, Hcv, cv::Size(in.width, in.height), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+    cv::warpPerspective(texture_, img, Hcv, cv::Size(cam_.camera.intrinsics().width, cam_.camera.intrinsics().height), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                         cv::Scalar(128));
     return img;
   }
