@@ -43,6 +43,10 @@ std::string FrontendOptions::Check() const {
     return fmt::format("match_radius_px must be a finite number >= 0, got {}", match_radius_px);
   if (!(std::isfinite(stereo_band_px) && stereo_band_px > 0.0))
     return fmt::format("stereo_band_px must be a finite number > 0, got {}", stereo_band_px);
+  if (refine_window < 3 || refine_window > 61 || refine_window % 2 == 0)
+    return fmt::format("refine_window must be odd, in [3, 61], got {}", refine_window);
+  if (!(std::isfinite(refine_max_px) && refine_max_px > 0.0 && refine_max_px <= 20.0))
+    return fmt::format("refine_max_px must be in (0, 20], got {}", refine_max_px);
   if (std::string e = descriptor.Check(); !e.empty()) return e;
   if (std::string e = learned.Check(); !e.empty()) return e;
   return "";
@@ -73,6 +77,9 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("match_radius_px", &match_radius_px);
   n.Get("stereo_band_px", &stereo_band_px);
   n.Get("skip_ransac_for_learned_matcher", &skip_ransac_for_learned_matcher);
+  n.Get("refine_lk", &refine_lk);
+  n.Get("refine_window", &refine_window);
+  n.Get("refine_max_px", &refine_max_px);
   if (n.Has("descriptor")) descriptor.Load(n.Child("descriptor"));
   if (n.Has("learned")) learned.Load(n.Child("learned"));
   n.CheckNoUnknownKeys();
@@ -110,6 +117,9 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["match_radius_px"] = match_radius_px;
   n["stereo_band_px"] = stereo_band_px;
   n["skip_ransac_for_learned_matcher"] = skip_ransac_for_learned_matcher;
+  n["refine_lk"] = refine_lk;
+  n["refine_window"] = refine_window;
+  n["refine_max_px"] = refine_max_px;
   YAML::Node d, l;
   descriptor.Save(d);
   learned.Save(l);
@@ -127,7 +137,8 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
          clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && equalization == o.equalization &&
          blur_sigma == o.blur_sigma && match_candidates == o.match_candidates &&
          match_radius_px == o.match_radius_px && stereo_band_px == o.stereo_band_px &&
-         skip_ransac_for_learned_matcher == o.skip_ransac_for_learned_matcher && descriptor == o.descriptor &&
+         skip_ransac_for_learned_matcher == o.skip_ransac_for_learned_matcher && refine_lk == o.refine_lk &&
+         refine_window == o.refine_window && refine_max_px == o.refine_max_px && descriptor == o.descriptor &&
          learned == o.learned;
 }
 

@@ -48,6 +48,15 @@ struct FrontendOptions {
   double stereo_band_px = 1.0;     // stereo candidates within this distance of the epipolar line (a wider band
                                    // only adds ratio-test competitors: 2 px gave 30% fewer ORB matches on EuRoC)
   bool skip_ransac_for_learned_matcher = false;  // skip temporal RANSAC when the matcher has geometric_quality()
+  // Sub-pixel refinement of matched keypoints by Lucas-Kanade (matching_tracker.cpp): a
+  // continued track is moved to where LK finds its previous-frame patch, starting at the
+  // matched keypoint, and the right observation to where LK finds the left patch. Keypoints
+  // detected independently in each image (every learned or descriptor detector) jitter by a
+  // fraction of a pixel, and XFeat's by more; LK over the track removes that. A refinement that
+  // fails or moves farther than refine_max_px keeps the detected position.
+  bool refine_lk = false;
+  int refine_window = 21;          // px, odd: LK window
+  double refine_max_px = 4.0;      // largest accepted move from the detected keypoint
   // Family-specific options (YAML children frontend.descriptor / frontend.learned).
   DescriptorOptions descriptor;
   LearnedOptions learned;

@@ -8,7 +8,9 @@
 // apart: continued tracks (longest first), then repeatable candidates (matched to an untracked
 // keypoint), then the strongest unmatched keypoints; (5) stereo: match the chosen left features
 // to right keypoints inside a band around the calibrated epipolar line, keep those within
-// epipolar_threshold_px (MVG eq. 9.12) that triangulate in front of both cameras.
+// epipolar_threshold_px (MVG eq. 9.12) that triangulate in front of both cameras. With
+// refine_lk, continued tracks and right observations are refined by Lucas-Kanade (Bouguet's
+// pyramidal LK, cv::calcOpticalFlowPyrLK) started at the matched keypoint.
 #include "frontend/matching_tracker.h"
 
 #include <algorithm>
@@ -17,6 +19,7 @@
 
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "core/error.h"
 #include "frontend/epipolar.h"
@@ -78,6 +81,7 @@ struct MatchingTracker::Impl {
   FeatureId next_id = 1;
   std::optional<Mat3> predicted_R;
   std::string who;
+  cv::Mat prev_img;  // preprocessed left image of `prev` (for refine_lk)
 
   Impl(const FrontendOptions& o, const CameraCalibration& c0)
       : opt(o), cam0(c0.camera), pre(o) {}
@@ -86,6 +90,47 @@ struct MatchingTracker::Impl {
     const double b = opt.border_px;
     return std::isfinite(p.x) && std::isfinite(p.y) && p.x >= b && p.y >= b && p.x <= cam.width() - 1 - b &&
            p.y <= cam.height() - 1 - b;
+  }
+
+  // Lucas-Kanade refinement: for each k, where the patch of `from` around a[k] lies in `to`,
+  // starting at b[k]. refined[k] is empty when LK failed, left the image or moved the point
+  // farther than refine_max_px from b[k].
+  std::vector<std::optional<cv::Point2f>> Refine(const cv::Mat& from, const cv::Mat& to, const std::vector<cv::Point2f>& a,
+                                                 const std::vector<cv::Point2f>& b, const Camera& cam_to) const {
+    std::vector<std::optional<cv::Point2f>> refined(a.size());
+    if (a.empty()) return refined;
+    std::vector<cv::Point2f> out = b;
+    std::vector<uchar> status;
+    std::vector<float> err;
+    const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.klt_max_iterations, opt.klt_epsilon);
+    cv::calcOpticalFlowPyrLK(from, to, a, out, status, err, cv::Size(opt.refine_window, opt.refine_window), 1, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    const double max2 = opt.refine_max_px * opt.refine_max_px;
+    for (size_t k = 0; k < a.size(); ++k) {
+      const double dx = out[k].x - b[k].x, dy = out[k].y - b[k].y;
+      if (status[k] && dx * dx + dy * dy <= max2 && Inside(out[k], cam_to)) refined[k] = out[k];
+    }
+    return refined;
+  }
+
+  // refine_lk for the continued tracks among `chosen`: moves cur's keypoints (and xy).
+  void RefineTemporal(const cv::Mat& img, const std::vector<int>& from_prev, const std::vector<int>& chosen,
+                      FrameState* cur) const {
+    std::vector<int> js;
+    std::vector<cv::Point2f> a, b;
+    for (int j : chosen) {
+      if (cur->length[j] < 2) continue;
+      js.push_back(j);
+      a.push_back(prev.feats.keypoints[from_prev[j]].pt);
+      b.push_back(cur->feats.keypoints[j].pt);
+    }
+    const auto refined = Refine(prev_img, img, a, b, cam0);
+    for (size_t k = 0; k < js.size(); ++k) {
+      Vec2 xy;
+      if (!refined[k] || !cam0.UndistortToNormalized(ToVec(*refined[k]), &xy)) continue;
+      cur->feats.keypoints[js[k]].pt = *refined[k];
+      cur->xy[js[k]] = xy;
+    }
   }
 
   void Describe(const Camera& cam, FrameState* s) const {
@@ -224,7 +269,8 @@ struct MatchingTracker::Impl {
 
   // Right observations for out->features (left keypoints `chosen` of cur); returns the number
   // of descriptor matches rejected by the epipolar / depth check.
-  int MatchStereo(const cv::Mat& right_img, const FrameState& cur, const std::vector<int>& chosen, FeatureFrame* out) {
+  int MatchStereo(const cv::Mat& left_img, const cv::Mat& right_img, const FrameState& cur, const std::vector<int>& chosen,
+                  FeatureFrame* out) {
     FrameState r;
     r.feats = extractor->Extract(right_img, opt.match_candidates, mask1);
     Describe(cam1, &r);
@@ -251,20 +297,41 @@ struct MatchingTracker::Impl {
         if (r.valid[k] && EpipolarDistancePx(x0, r.xy[k], E_10, focal1) < opt.stereo_band_px && depth_ok(x0, r.xy[k]))
           row[k] = 1;
     }
-    const std::vector<cv::DMatch> matches = stereo_matcher->Match(left, r.feats, allowed);
+    std::vector<cv::DMatch> matches;
+    for (const cv::DMatch& m : stereo_matcher->Match(left, r.feats, allowed))
+      if (m.queryIdx >= 0 && m.queryIdx < nl && m.trainIdx >= 0 && m.trainIdx < nr) matches.push_back(m);
+    // Right positions: the matched keypoints, or their LK refinement.
+    std::vector<cv::Point2f> uv1(matches.size());
+    std::vector<Vec2> x1(matches.size());
+    std::vector<char> ok(matches.size());
+    for (size_t k = 0; k < matches.size(); ++k) {
+      uv1[k] = r.feats.keypoints[matches[k].trainIdx].pt;
+      x1[k] = r.xy[matches[k].trainIdx];
+      ok[k] = r.valid[matches[k].trainIdx];
+    }
+    if (opt.refine_lk) {
+      std::vector<cv::Point2f> a;
+      for (const cv::DMatch& m : matches) a.push_back(cur.feats.keypoints[chosen[m.queryIdx]].pt);
+      const auto refined = Refine(left_img, right_img, a, uv1, cam1);
+      for (size_t k = 0; k < matches.size(); ++k) {
+        Vec2 xy;
+        if (!refined[k] || !cam1.UndistortToNormalized(ToVec(*refined[k]), &xy)) continue;
+        uv1[k] = *refined[k];
+        x1[k] = xy;
+        ok[k] = 1;
+      }
+    }
     int rejected = 0;
-    for (const cv::DMatch& m : matches) {
-      if (m.queryIdx < 0 || m.queryIdx >= nl || m.trainIdx < 0 || m.trainIdx >= nr) continue;
-      TrackedFeature& f = out->features[m.queryIdx];
-      const Vec2& x1 = r.xy[m.trainIdx];
-      if (!r.valid[m.trainIdx] || !(EpipolarDistancePx(f.xy0, x1, E_10, focal1) < opt.epipolar_threshold_px) ||
-          !depth_ok(f.xy0, x1)) {
+    for (size_t k = 0; k < matches.size(); ++k) {
+      TrackedFeature& f = out->features[matches[k].queryIdx];
+      if (!ok[k] || !(EpipolarDistancePx(f.xy0, x1[k], E_10, focal1) < opt.epipolar_threshold_px) ||
+          !depth_ok(f.xy0, x1[k])) {
         ++rejected;
         continue;
       }
       f.has_right = true;
-      f.uv1 = ToVec(r.feats.keypoints[m.trainIdx].pt);
-      f.xy1 = x1;
+      f.uv1 = ToVec(uv1[k]);
+      f.xy1 = x1[k];
     }
     return rejected;
   }
@@ -308,6 +375,7 @@ struct MatchingTracker::Impl {
     predicted_R.reset();
 
     const std::vector<int> chosen = Select(from_prev, &cur, &out.num_new);
+    if (opt.refine_lk && have_prev && !prev_img.empty()) RefineTemporal(img, from_prev, chosen, &cur);
     out.features.reserve(chosen.size());
     for (int j : chosen) {
       TrackedFeature f;
@@ -317,9 +385,10 @@ struct MatchingTracker::Impl {
       f.track_length = cur.length[j];
       out.features.push_back(f);
     }
-    if (use_right) out.num_rejected_epipolar = MatchStereo(right_img, cur, chosen, &out);
+    if (use_right) out.num_rejected_epipolar = MatchStereo(img, right_img, cur, chosen, &out);
 
     prev = std::move(cur);
+    if (opt.refine_lk) prev_img = img;
     have_prev = true;
     return out;
   }
@@ -364,6 +433,7 @@ void MatchingTracker::SetPredictedRotation(const Mat3& R_Ck_Ckm1) { impl_->predi
 
 void MatchingTracker::Reset() {
   impl_->prev = FrameState();
+  impl_->prev_img.release();
   impl_->have_prev = false;
   impl_->predicted_R.reset();
 }

@@ -1,5 +1,7 @@
 #include "frontend/frontend_options.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -100,6 +102,9 @@ TEST(FrontendOptions, MatchingAndPreprocessingOptionsRoundTrip) {
   a.match_radius_px = 33.5;
   a.stereo_band_px = 1.5;
   a.skip_ransac_for_learned_matcher = true;
+  a.refine_lk = true;
+  a.refine_window = 15;
+  a.refine_max_px = 3.5;
   a.descriptor.orb_features = 1000;
   a.descriptor.orb_detect_factor = 2;
   a.descriptor.sift_features = 700;
@@ -131,6 +136,9 @@ TEST(FrontendOptions, MatchingAndPreprocessingOptionsRoundTrip) {
   EXPECT_TRUE(differs([](FrontendOptions& c) { c.match_radius_px = 0.0; }));
   EXPECT_TRUE(differs([](FrontendOptions& c) { c.stereo_band_px = 1.0; }));
   EXPECT_TRUE(differs([](FrontendOptions& c) { c.skip_ransac_for_learned_matcher = false; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.refine_lk = false; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.refine_window = 11; }));
+  EXPECT_TRUE(differs([](FrontendOptions& c) { c.refine_max_px = 4.0; }));
   EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.orb_detect_factor = 4; }));
   EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.sift_sigma = 1.6; }));
   EXPECT_TRUE(differs([](FrontendOptions& c) { c.descriptor.akaze_octave_layers = 4; }));
@@ -158,6 +166,12 @@ TEST(FrontendOptions, EqualizationKeysAreBackwardCompatible) {
   o = FrontendOptions();
   o.blur_sigma = -1;
   EXPECT_NE(o.Check().find("blur_sigma"), std::string::npos);
+  o = FrontendOptions();
+  o.refine_window = 12;  // even
+  EXPECT_NE(o.Check().find("refine_window"), std::string::npos);
+  o = FrontendOptions();
+  o.refine_max_px = std::nan("");
+  EXPECT_NE(o.Check().find("refine_max_px"), std::string::npos);
   o = FrontendOptions();
   o.descriptor.min_separation_px = -1;
   EXPECT_NE(o.Check().find("min_separation_px"), std::string::npos);

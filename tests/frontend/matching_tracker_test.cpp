@@ -275,6 +275,55 @@ TEST(MatchingTracker, StereoOnAFrontoParallelPlane) {
   for (const auto& a : mono.features) EXPECT_FALSE(a.has_right);
 }
 
+double MedianOf(std::vector<double> v) {
+  if (v.empty()) return 1e9;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// refine_lk: ORB keypoints (quantised to their pyramid level) moved by Lucas-Kanade to the
+// exact displacement, temporally (6, -4) px per frame and in stereo (20 px disparity).
+TEST(MatchingTracker, LkRefinementRecoversExactDisplacements) {
+  const CameraCalibration cam0 = Pinhole(), cam1 = Pinhole(Vec3(0.1, 0.0, 0.0));
+  const int dx = 6, dy = -4;
+  double temporal_median[2], stereo_median[2];
+  int continued[2] = {0, 0}, stereo[2] = {0, 0};
+  for (int refine = 0; refine < 2; ++refine) {
+    FrontendOptions o = OrbOptions();
+    o.refine_lk = refine == 1;
+    auto tracker = MakeOrb(o, cam0, &cam1);
+    std::vector<double> te, se;
+    FeatureFrame prev;
+    for (int k = 0; k < 5; ++k) {
+      const FeatureFrame f = tracker->Track(1000 * k, Frame(k * dx, k * dy), Frame(k * dx - 20, k * dy));
+      if (k > 0) {
+        const Motion m = CompareFrames(prev, f, Vec2(dx, dy));
+        te.insert(te.end(), m.err.begin(), m.err.end());
+        continued[refine] += m.continued;
+      }
+      for (const auto& a : f.features) {
+        if (!a.has_right) continue;
+        ++stereo[refine];
+        se.push_back((a.uv1 - (a.uv0 - Vec2(20.0, 0.0))).norm());
+        EXPECT_NEAR(a.xy1.x(), (a.uv1.x() - 320.0) / kF, 1e-9);
+      }
+      for (const auto& a : f.features) EXPECT_NEAR(a.xy0.y(), (a.uv0.y() - 240.0) / kF, 1e-9);
+      prev = f;
+    }
+    temporal_median[refine] = MedianOf(te);
+    stereo_median[refine] = MedianOf(se);
+  }
+  std::cout << "median error, detected -> refined: temporal " << temporal_median[0] << " -> " << temporal_median[1]
+            << " px, stereo " << stereo_median[0] << " -> " << stereo_median[1] << " px\n";
+  EXPECT_GT(temporal_median[0], 0.3);  // the detections alone are not sub-pixel accurate
+  EXPECT_LT(temporal_median[1], 0.05);
+  EXPECT_LT(stereo_median[1], 0.05);
+  // Refinement changes positions, hardly which features are tracked or matched (positions feed
+  // the next frame's gate and RANSAC; a refinement that leaves the epipolar band drops a match).
+  EXPECT_GE(continued[1], 0.95 * continued[0]);
+  EXPECT_GE(stereo[1], 0.95 * stereo[0]);
+}
+
 TEST(MatchingTracker, TwoRunsGiveIdenticalFrames) {
   const CameraCalibration cam0 = Pinhole(), cam1 = Pinhole(Vec3(0.1, 0.0, 0.0));
   std::vector<FeatureFrame> runs[2];
