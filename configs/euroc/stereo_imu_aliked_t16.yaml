@@ -19,6 +19,10 @@ frontend:
   match_radius_px: 80
   stereo_band_px: 1.0
   ransac_threshold_px: 1.0
+  # Lucas-Kanade refinement of the matched keypoints (temporal and stereo; docs/models.md).
+  refine_lk: true
+  refine_window: 21
+  refine_max_px: 4.0
   equalization: none
   learned:
     variant: "t16"
