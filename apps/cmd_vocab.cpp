@@ -14,6 +14,7 @@
 #include "command_registry.h"
 #include "core/error.h"
 #include "frontend/frontend_options.h"
+#include "frontend/tracker.h"
 #include "io/euroc_dataset.h"
 #include "loop/bow_database.h"
 #include "loop/keyframe_describer.h"
@@ -84,7 +85,9 @@ void AddDescribeOptions(CLI::App* c, DescribeArgs* a) {
   c->add_option("--max-images", a->max_images, "At most M images per dataset (0 = all)")->capture_default_str();
   c->add_flag("--both-cameras", a->both_cameras, "Also describe the right (cam1) images");
   a->corners_opt = c->add_option("--corners", a->describer.extra_fast_corners, "klt: FAST corners per image")->capture_default_str();
-  a->features_opt = c->add_option("--features", a->describer.max_extracted_features, "extractor: features per image")
+  a->features_opt = c->add_option("--features", a->describer.max_extracted_features,
+                                  "extractor with loop.reuse_frontend_features off: features per image (on: the "
+                                  "front-end's keypoint budget)")
       ->capture_default_str();
 }
 
@@ -120,16 +123,32 @@ std::vector<loop::DescriptorSet> DescribeDatasets(const DescribeArgs& a, std::st
                            fo.learned.variant.empty() ? "" : " learned.variant=" + fo.learned.variant,
                            describer.name());
   *name = describer.name();
+  // As `dkvins run` describes keyframes: with loop.reuse_frontend_features (default) an extractor
+  // front-end's own extraction of the image (its preprocessing and keypoint budget), else the
+  // describer's extraction (--features per image).
+  const bool reuse = fo.tracker != "klt" && kd.reuse_frontend_features;
+  if (reuse) std::cout << "keypoints: the front-end's extraction (loop.reuse_frontend_features)\n";
   std::vector<loop::DescriptorSet> docs;
   for (const std::string& dir : a.datasets) {
     const EurocDataset ds = EurocDataset::Open(dir);
+    std::unique_ptr<Tracker> trackers[2];
+    auto describe = [&](const cv::Mat& img, int cam, Timestamp t) {
+      if (!reuse) return describer.Describe(img).descriptors;
+      const auto& cams = ds.cameras();
+      const int c = cam < static_cast<int>(cams.size()) ? cam : 0;
+      if (!trackers[cam]) trackers[cam] = MakeTracker(fo, cams.at(c), nullptr);
+      trackers[cam]->Reset();
+      trackers[cam]->Track(t, img, cv::Mat());
+      const auto feats = trackers[cam]->LastLeftFeatures();
+      return describer.Describe(img, {}, feats.get()).descriptors;
+    };
     int used = 0;
     for (std::size_t i = 0; i < ds.frames().size(); i += static_cast<std::size_t>(a.every)) {
       if (a.max_images > 0 && used >= a.max_images) break;
       cv::Mat left, right;
       if (!ds.LoadImages(ds.frames()[i], &left, a.both_cameras ? &right : nullptr)) continue;
-      docs.push_back(describer.Describe(left).descriptors);
-      if (a.both_cameras && !right.empty()) docs.push_back(describer.Describe(right).descriptors);
+      docs.push_back(describe(left, 0, ds.frames()[i].t));
+      if (a.both_cameras && !right.empty()) docs.push_back(describe(right, 1, ds.frames()[i].t));
       ++used;
     }
     std::cout << fmt::format("{}: {} frames used\n", dir, used);

@@ -440,4 +440,11 @@ void MatchingTracker::Reset() {
 
 const ExtractedFeatures& MatchingTracker::last_left() const { return impl_->prev.feats; }
 
+std::shared_ptr<const ExtractedFeatures> MatchingTracker::LastLeftFeatures() const {
+  if (!impl_->have_prev) return nullptr;
+  auto f = std::make_shared<ExtractedFeatures>(impl_->prev.feats);
+  f->descriptors = impl_->prev.feats.descriptors.clone();
+  return f;
+}
+
 }  // namespace dkvins

@@ -26,8 +26,10 @@ class MatchingTracker : public Tracker {
   void SetPredictedRotation(const Mat3& R_Ck_Ckm1) override;
   void Reset() override;
 
-  // Features extracted from the last left image (all of them, tracked or not).
+  // Features extracted from the last left image (all of them, tracked or not; tracked ones at
+  // their output, possibly LK-refined, positions).
   const ExtractedFeatures& last_left() const;
+  std::shared_ptr<const ExtractedFeatures> LastLeftFeatures() const override;
 
  private:
   struct Impl;

@@ -10,6 +10,7 @@
 #include "core/feature_frame.h"
 #include "core/time.h"
 #include "core/types.h"
+#include "frontend/feature_extractor.h"
 #include "frontend/frontend_options.h"
 
 namespace dkvins {
@@ -29,6 +30,9 @@ class Tracker {
   virtual void SetPredictedRotation(const Mat3& R_Ck_Ckm1) {}
   // Drops all tracks (ids keep increasing, so old ids are never reused).
   virtual void Reset() = 0;
+  // Keypoints and descriptors extracted from the last left image (tracked features at their
+  // output positions), for reuse by loop closure; null for trackers that extract none (KLT).
+  virtual std::shared_ptr<const ExtractedFeatures> LastLeftFeatures() const { return nullptr; }
 };
 
 // Builds the tracker named by options.tracker. cam1 may be null (mono); stereo matching runs

@@ -41,7 +41,8 @@ std::string KeyframeDescriber::name() const { return extractor_ ? extractor_->na
 
 int KeyframeDescriber::descriptor_bits_hint() const { return extractor_ ? 0 : 256; }
 
-KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked) const {
+KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked,
+                                                const ExtractedFeatures* features) const {
   if (gray.empty() || gray.type() != CV_8UC1)
     throw DataError(fmt::format("keyframe describer: expected a non-empty 8-bit grey image, got {}x{} type {}", gray.cols,
                                 gray.rows, gray.type()));
@@ -91,7 +92,10 @@ KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::
     out.descriptors = DescriptorSet::FromMat(desc, 256);
     out.keypoints = std::move(kps);
   } else {
-    ExtractedFeatures f = extractor_->Extract(gray, options_.max_extracted_features);
+    ExtractedFeatures f = features != nullptr ? *features : extractor_->Extract(gray, options_.max_extracted_features);
+    if (features != nullptr && f.image_size != gray.size())
+      throw DataError(fmt::format("keyframe describer: front-end features are of a {}x{} image, the keyframe is {}x{}",
+                                  f.image_size.width, f.image_size.height, gray.cols, gray.rows));
     cv::Mat bin = f.type == DescriptorType::kFloat ? BinarizeDescriptors(f.descriptors) : f.descriptors;
     out.descriptors = DescriptorSet::FromMat(bin);
     out.keypoints = std::move(f.keypoints);

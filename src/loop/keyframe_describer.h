@@ -5,6 +5,8 @@
 //   - descriptor / learned front-ends: the FeatureExtractor of the front-end
 //     (MakeFeatureExtractor), float descriptors binarized with BinarizeDescriptors; tracked
 //     features are associated to the nearest extracted keypoint within associate_radius_px.
+//     With reuse_frontend_features the run hands the describer the front-end's own extraction
+//     of the keyframe image (Tracker::LastLeftFeatures) instead of running the extractor again.
 #pragma once
 #include <memory>
 #include <string>
@@ -24,6 +26,9 @@ struct KeyframeDescriberOptions {
   int fast_threshold = 20;           // KLT: cv::FAST threshold
   int max_extracted_features = 1000; // extractor path: features per keyframe
   double associate_radius_px = 2.0;  // extractor path: tracked feature <-> keypoint
+  // Extractor path: describe keyframes with the front-end's features of the image (no second
+  // network run; the vocabulary must be built the same way, `dkvins vocab build` does).
+  bool reuse_frontend_features = true;
   std::string Check() const;         // "" when valid
 };
 
@@ -50,8 +55,10 @@ class KeyframeDescriber {
   // gray: 8-bit single-channel keyframe image (cam0, raw); tracked: its tracked features (uv0
   // is used). KLT path: tracked features closer than 19 px to the border are dropped (their
   // ORB patch would leave the image).
-  // DataError for a bad image.
-  KeyframeDescriptors Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked = {}) const;
+  // DataError for a bad image. features: the front-end's extraction of this image (keypoints and
+  // descriptors, tracked features among them); used instead of extracting (extractor path only).
+  KeyframeDescriptors Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked = {},
+                               const ExtractedFeatures* features = nullptr) const;
 
   // "orb" (KLT path) or the extractor's name.
   std::string name() const;

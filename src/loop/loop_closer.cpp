@@ -49,7 +49,7 @@ LoopCloser::LoopCloser(const LoopOptions& options, const CameraCalibration& cam0
     worker_ = std::thread([this] {
       while (auto job = queue_->Pop()) {
         try {
-          Process(job->kd, job->image, job->now);
+          Process(job->kd, job->image, job->now, job->features.get());
         } catch (const std::exception& e) {
           spdlog::error("loop closure: keyframe {} failed: {}", job->kd.t, e.what());
         }
@@ -69,12 +69,14 @@ void LoopCloser::Finish() {
   }
 }
 
-void LoopCloser::AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now) {
+void LoopCloser::AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now,
+                             std::shared_ptr<const ExtractedFeatures> features) {
+  if (!options_.describer.reuse_frontend_features) features.reset();
   if (deterministic_) {
-    Process(kd, image, now);
+    Process(kd, image, now, features.get());
     return;
   }
-  queue_->Push(Job{kd, image, now});
+  queue_->Push(Job{kd, image, now, std::move(features)});
 }
 
 void LoopCloser::LoadMap(const MapData& map) {
@@ -103,7 +105,8 @@ void LoopCloser::LoadMap(const MapData& map) {
   stats_.map_keyframes = static_cast<int>(map.keyframes.size());
 }
 
-void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now) {
+void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now,
+                         const ExtractedFeatures* features) {
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<TrackedFeature> tracked;
   for (const auto& f : kd.features) {
@@ -120,7 +123,7 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, 
   KeyframeDescriptors desc;
   if (!image.empty()) {
     try {
-      desc = describer_.Describe(image, tracked);
+      desc = describer_.Describe(image, tracked, features);
     } catch (const DataError& e) {
       spdlog::warn("loop closure: keyframe {} not described: {}", kd.t, e.what());
     }

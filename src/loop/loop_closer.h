@@ -63,7 +63,10 @@ class LoopCloser {
   void LoadMap(const MapData& map);
   // Queues (or processes) one keyframe; `image` is its raw 8-bit left image; `now` the time of
   // the newest frame of the run (keyframes arrive after leaving the window), for first_map_link.
-  void AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now = 0);
+  // features: the front-end's extraction of that image (Tracker::LastLeftFeatures), reused
+  // when loop.reuse_frontend_features is on; may be null.
+  void AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now = 0,
+                   std::shared_ptr<const ExtractedFeatures> features = nullptr);
   // Processes everything queued and stops the thread. Idempotent.
   void Finish();
 
@@ -84,7 +87,7 @@ class LoopCloser {
     bool linked = false;
     int first_node = -1;
   };
-  void Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now);
+  void Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now, const ExtractedFeatures* features);
   void LinkSegment(int segment, int query_node, const SE3& desired_pose);
   int SegmentIndex(int segment) const { return segment + 1; }  // -1 (map) -> 0
 
@@ -109,6 +112,7 @@ class LoopCloser {
     backend::KeyframeData kd;
     cv::Mat image;
     Timestamp now = 0;
+    std::shared_ptr<const ExtractedFeatures> features;
   };
   std::unique_ptr<BoundedQueue<Job>> queue_;
   std::thread worker_;

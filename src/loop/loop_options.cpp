@@ -73,6 +73,7 @@ void LoopOptions::Load(const ConfigNode& n) {
   n.Get("fundamental_px", &detector.fundamental_px);
   n.Get("max_hamming", &detector.max_hamming);
   n.Get("extra_fast_corners", &describer.extra_fast_corners);
+  n.Get("reuse_frontend_features", &describer.reuse_frontend_features);
   std::string mode_name = ToString(mode);
   n.Get("mode", &mode_name);
   try {
@@ -100,6 +101,7 @@ void LoopOptions::Save(YAML::Node& n) const {
   n["fundamental_px"] = detector.fundamental_px;
   n["max_hamming"] = detector.max_hamming;
   n["extra_fast_corners"] = describer.extra_fast_corners;
+  n["reuse_frontend_features"] = describer.reuse_frontend_features;
   n["mode"] = ToString(mode);
   n["threaded"] = threaded;
   n["optimize_every"] = optimize_every;

@@ -25,7 +25,14 @@ struct TrackedInput {
   FeatureFrame features;
   ImuSamples imu;
   cv::Mat left;  // kept for loop closure (keyframe descriptors)
+  std::shared_ptr<const ExtractedFeatures> left_features;  // the tracker's, for loop closure
   bool valid = true;
+};
+
+// What loop closure needs of a frame that may still become a keyframe.
+struct KeyframeImage {
+  cv::Mat image;
+  std::shared_ptr<const ExtractedFeatures> features;
 };
 
 nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& closer) {
@@ -116,7 +123,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   }
   if (!options.save_map.empty() && !closer)
     throw ConfigError("--save-map needs loop closure (loop.enabled: true and a vocabulary)");
-  std::map<Timestamp, cv::Mat> keyframe_images;  // images of frames that may still become keyframes
+  std::map<Timestamp, KeyframeImage> keyframe_images;  // frames that may still become keyframes
   std::vector<double> tracking_ms, frame_ms;
   int skipped = 0;
 
@@ -138,6 +145,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
                                                             : nullptr);
       try {
         out->features = tracker->Track(in.t, in.left, backend::UsesStereo(config.estimator.mode) ? in.right : cv::Mat());
+        if (closer && config.loop.describer.reuse_frontend_features) out->left_features = tracker->LastLeftFeatures();
       } catch (const DataError& e) {
         spdlog::warn("frame {}: {}; frame skipped", in.t, e.what());
         out->valid = false;
@@ -164,10 +172,11 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       if (auto p = estimator.LatestPose()) result.trajectory.push_back(*p);
       for (const auto& k : estimator.TakeFinishedKeyframes()) result.keyframes.push_back(k);
       if (closer) {
-        if (!in.left.empty()) keyframe_images[in.features.t] = in.left;
+        if (!in.left.empty()) keyframe_images[in.features.t] = KeyframeImage{in.left, in.left_features};
         for (const auto& kd : estimator.TakeFinishedKeyframeData()) {
           const auto it = keyframe_images.find(kd.t);
-          closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat(), in.features.t);
+          if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), in.features.t);
+          else closer->AddKeyframe(kd, it->second.image, in.features.t, it->second.features);
         }
         // Only frames still in the window can become keyframes later.
         const auto window = estimator.WindowKeyframes();
@@ -219,7 +228,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     const Timestamp last = result.trajectory.empty() ? 0 : result.trajectory.back().t;
     for (const auto& kd : estimator.WindowKeyframeData()) {
       const auto it = keyframe_images.find(kd.t);
-      closer->AddKeyframe(kd, it != keyframe_images.end() ? it->second : cv::Mat(), last);
+      if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), last);
+      else closer->AddKeyframe(kd, it->second.image, last, it->second.features);
     }
     closer->Finish();
     result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);

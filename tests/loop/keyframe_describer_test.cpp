@@ -154,6 +154,33 @@ TEST(KeyframeDescriber, ExtractorPathBinarizesAndAssociatesTrackedFeatures) {
   EXPECT_EQ(k.feature_ids[50], 12u);
 }
 
+// Front-end features handed in (loop.reuse_frontend_features): used as they are, the
+// extractor is not run again.
+TEST(KeyframeDescriber, GivenFrontendFeaturesAreUsedWithoutExtracting) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  const cv::Mat img = MicroImage(30);
+  auto ext = std::make_unique<FloatOrbExtractor>();
+  FloatOrbExtractor* raw = ext.get();
+  const KeyframeDescriber d(std::move(ext));
+  ExtractedFeatures given = raw->Extract(img, 120, cv::Mat());
+  ASSERT_GT(given.size(), 50);
+  const cv::Mat given_binary = raw->last_binary.clone();
+  raw->last_binary.release();
+  std::vector<TrackedFeature> tracked(1);
+  tracked[0].id = 7;
+  tracked[0].uv0 = Vec2(given.keypoints[10].pt.x, given.keypoints[10].pt.y);
+  const KeyframeDescriptors k = d.Describe(img, tracked, &given);
+  EXPECT_TRUE(raw->last_binary.empty());  // not extracted again
+  ASSERT_EQ(k.size(), static_cast<std::size_t>(given.size()));
+  EXPECT_EQ(cv::norm(k.descriptors.ToMat(), given_binary, cv::NORM_HAMMING), 0.0);
+  EXPECT_EQ(k.keypoints[10].pt, given.keypoints[10].pt);
+  EXPECT_EQ(k.NumTracked(), 1);
+  EXPECT_EQ(k.feature_ids[10], 7u);
+  // Features of another image size are an error, not a silent mismatch.
+  given.image_size = cv::Size(img.cols / 2, img.rows);
+  EXPECT_THROW(d.Describe(img, tracked, &given), DataError);
+}
+
 TEST(KeyframeDescriber, BadInput) {
   const KeyframeDescriber d{FrontendOptions{}};
   EXPECT_THROW(d.Describe(cv::Mat()), DataError);

@@ -1,4 +1,5 @@
-// loop: options of the fundamental-matrix gate: parsed, saved and checked with clear errors.
+// loop: options of the fundamental-matrix gate and the describer: parsed, saved and checked with
+// clear errors.
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -26,6 +27,18 @@ TEST(LoopOptions, FundamentalGateKeysRoundTrip) {
   const LoopOptions b = Parse(YAML::Dump(root));
   EXPECT_EQ(b.detector.fundamental, FundamentalCheck::kAlways);
   EXPECT_EQ(b.detector.fundamental_px, 1.5);
+}
+
+TEST(LoopOptions, ReuseFrontendFeaturesRoundTrips) {
+  EXPECT_TRUE(LoopOptions{}.describer.reuse_frontend_features);
+  const LoopOptions o = Parse("loop:\n  reuse_frontend_features: false\n");
+  EXPECT_FALSE(o.describer.reuse_frontend_features);
+  YAML::Node n;
+  o.Save(n);
+  YAML::Node root;
+  root["loop"] = n;
+  EXPECT_FALSE(Parse(YAML::Dump(root)).describer.reuse_frontend_features);
+  EXPECT_THROW(Parse("loop:\n  reuse_frontend_features: maybe\n"), ConfigError);
 }
 
 TEST(LoopOptions, BadFundamentalValuesNameFileAndKey) {
