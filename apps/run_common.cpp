@@ -33,6 +33,12 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
     std::cout << fmt::format("  loop closure: {} keyframes, {} candidates, {} verified, {} rejected, {} relocalizations\n",
                              l["keyframes"].get<int>(), l["candidates"].get<int>(), l["verified"].get<int>(),
                              l["rejected"].get<int>(), l["relocalizations"].get<int>());
+    const int from_frontend = l.value("described_from_frontend", 0), keyframes = l["keyframes"].get<int>();
+    if (from_frontend > 0)
+      std::cout << (from_frontend == keyframes
+                        ? fmt::format("  loop closure: all {} keyframes described with the front-end's features\n", keyframes)
+                        : fmt::format("  loop closure: {} of {} keyframes described with the front-end's features\n",
+                                      from_frontend, keyframes));
   }
   if (!req.out_dir.empty()) std::cout << "  wrote " << req.out_dir << "/{trajectory.tum,keyframes.tum,stats.json}\n";
   if (!req.gt_path.empty()) {

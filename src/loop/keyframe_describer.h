@@ -63,6 +63,7 @@ class KeyframeDescriber {
   // "orb" (KLT path) or the extractor's name.
   std::string name() const;
   int descriptor_bits_hint() const;  // 256 for ORB, 0 when unknown before the first image
+  bool uses_extractor() const { return extractor_ != nullptr; }  // not the KLT/ORB path
 
  private:
   KeyframeDescriberOptions options_;

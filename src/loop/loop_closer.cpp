@@ -121,9 +121,11 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, 
   kf.segment = kd.segment;
   kf.T_W_B_odom = kd.T_W_B;
   KeyframeDescriptors desc;
+  bool from_frontend = false;
   if (!image.empty()) {
     try {
       desc = describer_.Describe(image, tracked, features);
+      from_frontend = features != nullptr && describer_.uses_extractor();
     } catch (const DataError& e) {
       spdlog::warn("loop closure: keyframe {} not described: {}", kd.t, e.what());
     }
@@ -162,6 +164,7 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, 
     std::lock_guard<std::mutex> lock(mutex_);
     stats_.describe_ms.push_back(describe_ms);
     ++stats_.keyframes;
+    stats_.described_from_frontend += from_frontend;
     const size_t si = SegmentIndex(kf.segment);
     if (segments_.size() <= si) segments_.resize(si + 1);
     bool any_linked = false;

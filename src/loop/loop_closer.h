@@ -36,6 +36,7 @@ namespace dkvins::loop {
 struct LoopStats {
   int keyframes = 0, queries = 0, candidates = 0, verified = 0, rejected = 0;
   int loops_applied = 0, relocalizations = 0, map_keyframes = 0;
+  int described_from_frontend = 0;  // keyframes described with the front-end's extraction
   std::vector<LoopMatch> loops;  // accepted, in order
   std::map<std::string, int> rejection_reasons;
   std::vector<double> describe_ms, query_ms, verify_ms, pose_graph_ms;

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <thread>
 
 #include <opencv2/core/utility.hpp>
@@ -45,6 +47,7 @@ nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& c
   j["rejected"] = s.rejected;
   j["loops_applied"] = s.loops_applied;
   j["relocalizations"] = s.relocalizations;
+  j["described_from_frontend"] = s.described_from_frontend;
   if (auto t = closer.first_map_link()) j["first_map_link_t"] = *t;
   nlohmann::json loops = nlohmann::json::array();
   for (const auto& l : s.loops)
@@ -178,12 +181,20 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
           if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), in.features.t);
           else closer->AddKeyframe(kd, it->second.image, in.features.t, it->second.features);
         }
-        // Only frames still in the window can become keyframes later.
+        // Only frames still in the window can become keyframes later: keep exactly those (a
+        // count cap dropped the images of window keyframes while a static start filled the map
+        // with frames that never became keyframes). Before initialization the window is not
+        // known: keep the newest window_size + 2.
         const auto window = estimator.WindowKeyframes();
-        if (!window.empty())
-          keyframe_images.erase(keyframe_images.begin(), keyframe_images.lower_bound(window.front().t));
-        while (static_cast<int>(keyframe_images.size()) > config.estimator.window_size + 2)
-          keyframe_images.erase(keyframe_images.begin());
+        if (!window.empty()) {
+          std::set<Timestamp> in_window;
+          for (const auto& k : window) in_window.insert(k.t);
+          for (auto it = keyframe_images.begin(); it != keyframe_images.end();)
+            it = in_window.count(it->first) ? std::next(it) : keyframe_images.erase(it);
+        } else {
+          while (static_cast<int>(keyframe_images.size()) > config.estimator.window_size + 2)
+            keyframe_images.erase(keyframe_images.begin());
+        }
       }
     }
     frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());

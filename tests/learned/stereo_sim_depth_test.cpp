@@ -106,23 +106,27 @@ TEST(StereoSimDepth, KltDisparityIsUnbiased) {
   EXPECT_LT(s.median_abs_along_px, 0.05);        // measured 0.038
 }
 
-FrontendOptions Learned(const std::string& tracker, const std::string& variant, bool refine) {
+// Stereo statistics of a learned tracker without and with frontend.refine_lk (defaults:
+// window 21, at most 4 px); false (test skipped) when the model is not built.
+bool RawAndRefined(const std::string& tracker, const std::string& variant, const std::string& model_file,
+                   DisparityStats* raw, DisparityStats* lk) {
+  if (test::BuiltModel(model_file).empty()) return false;
   FrontendOptions o;
   o.tracker = tracker;
   o.learned.variant = variant;
   o.learned.model_dir = (test::BinaryDir() / "models").string();
-  o.refine_lk = refine;
-  return o;
+  *raw = Measure(o, 6);
+  o.refine_lk = true;
+  *lk = Measure(o, 6);
+  EXPECT_GT(raw->matches, 300);
+  EXPECT_GE(lk->matches, raw->matches * 95 / 100);  // refinement keeps nearly every match
+  return true;
 }
 
-// Detected keypoints, then with frontend.refine_lk (defaults: window 21, at most 4 px).
 // Bounds are regression guards just above the measured values (2026-12-13).
 TEST(StereoSimDepth, AlikedT16WithAndWithoutLkRefinement) {
-  if (test::BuiltModel("aliked-t16.pt").empty()) GTEST_SKIP() << "models/aliked-t16.pt not built (cmake --build . --target models)";
-  const DisparityStats raw = Measure(Learned("aliked", "t16", false), 6);
-  const DisparityStats lk = Measure(Learned("aliked", "t16", true), 6);
-  ASSERT_GT(raw.matches, 300);
-  EXPECT_GE(lk.matches, raw.matches * 95 / 100);
+  DisparityStats raw, lk;
+  if (!RawAndRefined("aliked", "t16", "aliked-t16.pt", &raw, &lk)) GTEST_SKIP() << "models/aliked-t16.pt not built";
   EXPECT_LT(std::abs(raw.median_along_px), 0.02);  // measured 0.005: no bias, but noisier than KLT
   EXPECT_LT(raw.median_abs_along_px, 0.11);        // measured 0.089
   EXPECT_LT(std::abs(lk.median_along_px), 0.02);   // measured 0.000
@@ -130,11 +134,8 @@ TEST(StereoSimDepth, AlikedT16WithAndWithoutLkRefinement) {
 }
 
 TEST(StereoSimDepth, XfeatWithAndWithoutLkRefinement) {
-  if (test::BuiltModel("xfeat.pt").empty()) GTEST_SKIP() << "models/xfeat.pt not built (cmake --build . --target models)";
-  const DisparityStats raw = Measure(Learned("xfeat", "", false), 6);
-  const DisparityStats lk = Measure(Learned("xfeat", "", true), 6);
-  ASSERT_GT(raw.matches, 300);
-  EXPECT_GE(lk.matches, raw.matches * 95 / 100);
+  DisparityStats raw, lk;
+  if (!RawAndRefined("xfeat", "", "xfeat.pt", &raw, &lk)) GTEST_SKIP() << "models/xfeat.pt not built";
   // XFeat's detections do not repeat to the pixel: many stereo matches pair a keypoint with a
   // neighbour along the epipolar line (measured median error 0.67 px, median |error| 1.9 px).
   EXPECT_GT(raw.median_abs_along_px, 1.0);
