@@ -127,6 +127,13 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   if (!options.save_map.empty() && !closer)
     throw ConfigError("--save-map needs loop closure (loop.enabled: true and a vocabulary)");
   std::map<Timestamp, KeyframeImage> keyframe_images;  // frames that may still become keyframes
+  // Hands a keyframe that left the window (or is flushed at the end) to loop closure, with its
+  // image and front-end features when they were kept.
+  auto add_keyframe = [&](const backend::KeyframeData& kd, Timestamp now) {
+    const auto it = keyframe_images.find(kd.t);
+    if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), now);
+    else closer->AddKeyframe(kd, it->second.image, now, it->second.features);
+  };
   std::vector<double> tracking_ms, frame_ms;
   int skipped = 0;
 
@@ -177,9 +184,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       if (closer) {
         if (!in.left.empty()) keyframe_images[in.features.t] = KeyframeImage{in.left, in.left_features};
         for (const auto& kd : estimator.TakeFinishedKeyframeData()) {
-          const auto it = keyframe_images.find(kd.t);
-          if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), in.features.t);
-          else closer->AddKeyframe(kd, it->second.image, in.features.t, it->second.features);
+          add_keyframe(kd, in.features.t);
         }
         // Only frames still in the window can become keyframes later: keep exactly those (a
         // count cap dropped the images of window keyframes while a static start filled the map
@@ -238,9 +243,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   if (closer) {
     const Timestamp last = result.trajectory.empty() ? 0 : result.trajectory.back().t;
     for (const auto& kd : estimator.WindowKeyframeData()) {
-      const auto it = keyframe_images.find(kd.t);
-      if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), last);
-      else closer->AddKeyframe(kd, it->second.image, last, it->second.features);
+      add_keyframe(kd, last);
     }
     closer->Finish();
     result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);
