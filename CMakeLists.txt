@@ -65,6 +65,9 @@ add_subdirectory(apps)
 # `models` target: exports the learned models to TorchScript into ${CMAKE_BINARY_DIR}/models.
 include(cmake/Models.cmake)
 
+# `vocab_default` (in ALL): the default loop-closure vocabulary next to the dkvins executable.
+include(cmake/DefaultVocabulary.cmake)
+
 if(DKVINS_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)

@@ -32,18 +32,24 @@ CommandRegistrar reg("demo", [](CLI::App& app) -> std::function<int()> {
     so.trajectory = sim::TrajectoryKind::kEasy;
     so.duration_s = a->duration;
     so.seed = a->seed;
+    so.progress = !Globals().quiet;
     std::cout << "dkvins demo: simulating " << a->duration << " s of the 'easy' sequence into " << seq << "\n";
     fs::remove_all(seq);
     sim::WriteEurocSequence(so, seq);
     pipeline::SystemConfig config;
-    if (fs::exists(a->config))
+    if (fs::exists(a->config)) {
       config = pipeline::SystemConfig::LoadFile(a->config);
-    else
-      std::cout << "  (config " << a->config << " not found: built-in stereo+IMU defaults)\n";
+    } else {
+      // Outside the repository: the defaults are stereo+IMU; loop closure on as in the shipped config.
+      config.loop.enabled = true;
+      std::cout << "  (config " << a->config << " not found: built-in stereo+IMU defaults with loop closure)\n";
+    }
     RunRequest req;
     req.dataset = seq;
+    req.config_path = fs::exists(a->config) ? a->config : "";
     req.out_dir = a->out + "/run";
     req.gt_path = seq + "/mav0/state_groundtruth_estimate0/data.csv";
+    req.overwrite = true;  // the demo's own folder: a second demo replaces the first
     return RunAndReport(req, config);
   };
 });

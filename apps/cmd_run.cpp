@@ -14,7 +14,8 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--gt", req->gt_path, "ground truth (TUM or EuRoC csv): print the ATE");
   cmd->add_flag("--deterministic", req->deterministic, "single thread, iteration-bounded solver: identical runs");
   cmd->add_option("--max-frames", req->max_frames, "stop after N frames");
-  cmd->add_flag("--no-progress", *no_progress, "no progress bar");
+  cmd->add_flag("--no-progress", *no_progress, "no progress output (same as --quiet without hiding info lines)");
+  cmd->add_flag("--overwrite", req->overwrite, "--out may hold an earlier run: replace it");
   cmd->add_option("--save-map", req->save_map, "write the loop-closure map (keyframes, descriptors, pose graph) to FILE");
   cmd->add_option("--load-map", req->load_map, "localize against a saved map: outputs in that map's frame")
       ->check(CLI::ExistingFile);

@@ -50,7 +50,7 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
     if (a->no_noise) o.DisableNoise();
     if (a->no_bias) o.imu_bias = false;
     if (a->no_gravity) o.imu_gravity = false;
-    o.progress = !a->quiet;
+    o.progress = !a->quiet && !Globals().quiet;
     if (const std::string e = o.Check(); !e.empty()) throw ConfigError("dkvins sim: " + e);
     const sim::MotionModel motion(o);
     if (a->features_only) {

@@ -1,14 +1,22 @@
+// dkvins version (same as `dkvins --version`).
 #include <iostream>
 
+#include "build_info.h"
 #include "command_registry.h"
 
 namespace dkvins::app {
+
+std::string VersionString() {
+  return std::string("dkvins ") + DKVINS_VERSION + " (commit " + DKVINS_GIT_COMMIT + ", " +
+         (std::string(DKVINS_BUILD_TYPE).empty() ? "no build type" : DKVINS_BUILD_TYPE) + ")";
+}
+
 namespace {
 CommandRegistrar reg("version", [](CLI::App& app) -> std::function<int()> {
-  app.add_subcommand("version", "Print the dkvins version");
+  app.add_subcommand("version", "Print the dkvins version and commit");
   return [] {
-    std::cout << "dkvins 0.1.0\n";
-    return 0;
+    std::cout << VersionString() << "\n";
+    return kExitOk;
   };
 });
 }  // namespace

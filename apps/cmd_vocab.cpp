@@ -283,12 +283,12 @@ CommandRegistrar reg("vocab", [](CLI::App& app) -> std::function<int()> {
 
   auto info_file = std::make_shared<std::string>();
   CLI::App* ci = c->add_subcommand("info", "Print a vocabulary file's parameters");
-  ci->add_option("file", *info_file, "Vocabulary file")->required();
+  ci->add_option("--vocab,file", *info_file, "Vocabulary file (--vocab FILE or FILE, as for vocab bench)")->required();
 
   auto bench = std::make_shared<BenchArgs>();
   CLI::App* cq = c->add_subcommand("bench", "Time vocabulary loading, transform and database queries");
   AddDescribeOptions(cq, &bench->d);
-  cq->add_option("--vocab", bench->vocab, "Vocabulary file")->required();
+  cq->add_option("--vocab,file", bench->vocab, "Vocabulary file (--vocab FILE or FILE, as for vocab info)")->required();
   cq->add_option("--entries", bench->entries, "Database entries")->capture_default_str()->check(CLI::Range(51, 10000000));
   cq->add_option("--queries", bench->queries, "Queries")->capture_default_str()->check(CLI::PositiveNumber);
   cq->add_option("--repeats", bench->repeats, "Vocabulary loads")->capture_default_str()->check(CLI::PositiveNumber);

@@ -2,27 +2,99 @@
 
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <iostream>
+#include <map>
 
+#include "command_registry.h"
+#include "core/error.h"
 #include "eval/metrics.h"
+#include "eval/trajectory_input.h"
 #include "io/trajectory_io.h"
+#include "run_info.h"
 
 namespace dkvins::app {
+namespace fs = std::filesystem;
+
+const std::vector<std::string>& RunOutputFiles() {
+  static const std::vector<std::string> files = {"trajectory.tum", "keyframes.tum", "trajectory_loop.tum",
+                                                 "stats.json"};
+  return files;
+}
+
+void CheckOutputFolder(const std::string& out_dir, bool overwrite) {
+  if (out_dir.empty() || overwrite) return;
+  std::error_code ec;
+  std::string found;
+  for (const auto& f : RunOutputFiles())
+    if (fs::exists(fs::path(out_dir) / f, ec)) found += (found.empty() ? "" : ", ") + f;
+  if (!found.empty())
+    throw ConfigError("--out " + out_dir + " holds an earlier run (" + found +
+                      "): pass --overwrite to replace it, or choose another folder");
+}
+
+Trajectory ReadCheckedGroundTruth(const std::string& gt_path, const pipeline::FrameSource& source, int max_frames) {
+  Trajectory gt = eval::ReadTrajectoryInput(gt_path, "--gt");
+  const auto* euroc = dynamic_cast<const pipeline::EurocFrameSource*>(&source);
+  if (!euroc) return gt;  // feature logs: checked when the ATE is computed
+  const auto& frames = euroc->dataset().frames();
+  if (frames.empty()) return gt;
+  const size_t n = max_frames > 0 ? std::min<size_t>(frames.size(), max_frames) : frames.size();
+  const Timestamp f0 = frames.front().t, f1 = frames[n - 1].t;
+  if (gt.back().t < f0 || gt.front().t > f1)
+    throw ConfigError(fmt::format("--gt {}: its poses ({:.3f} .. {:.3f} s) do not overlap the dataset's frames "
+                                  "({:.3f} .. {:.3f} s): ground truth of another sequence?",
+                                  gt_path, ToSeconds(gt.front().t), ToSeconds(gt.back().t), ToSeconds(f0),
+                                  ToSeconds(f1)));
+  return gt;
+}
+
+namespace {
+// --overwrite: the new run's files replace the old ones atomically (a failed write keeps the old
+// complete file); files of the earlier run that this run did not rewrite are removed after it.
+using FileTimes = std::map<std::string, fs::file_time_type>;
+
+FileTimes EarlierOutputs(const std::string& out_dir) {
+  FileTimes t;
+  std::error_code ec;
+  for (const auto& f : RunOutputFiles()) {
+    const fs::path p = fs::path(out_dir) / f;
+    if (fs::exists(p, ec)) t[p.string()] = fs::last_write_time(p, ec);
+  }
+  return t;
+}
+
+void RemoveStaleOutputs(const FileTimes& earlier) {
+  std::error_code ec;
+  for (const auto& [path, time] : earlier) {
+    if (!fs::exists(path, ec) || fs::last_write_time(path, ec) != time) continue;  // rewritten
+    fs::remove(path, ec);
+    std::cout << "  removed " << path << " of the earlier run\n";
+  }
+}
+}  // namespace
 
 int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
+  CheckOutputFolder(req.out_dir, req.overwrite);
   auto source = pipeline::OpenFrameSource(req.dataset);
+  // Ground truth before the first frame: a wrong file or another sequence's must not waste the run.
+  Trajectory gt;
+  if (!req.gt_path.empty()) gt = ReadCheckedGroundTruth(req.gt_path, *source, req.max_frames);
   pipeline::RunOptions ro;
   ro.out_dir = req.out_dir;
   ro.deterministic = req.deterministic;
-  ro.progress = req.progress;
+  ro.progress = req.progress && !Globals().quiet;
+  ro.run_info = MakeRunInfo(req.config_path, config, req.dataset);
+  const FileTimes earlier = req.overwrite && !req.out_dir.empty() ? EarlierOutputs(req.out_dir) : FileTimes{};
   ro.max_frames = req.max_frames;
   ro.save_map = req.save_map;
   ro.load_map = req.load_map;
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
+  RemoveStaleOutputs(earlier);
   const auto& s = r.stats;
-  std::cout << fmt::format("dkvins run: {} frames ({} with estimate), {} keyframes, {} resets, mode {}\n",
+  std::cout << fmt::format("dkvins run: {} frames ({} with estimate), {} keyframes, {} resets, mode {}, front-end {}\n",
                            s["frames"].get<int>(), s["frames_with_estimate"].get<int>(), s["keyframes"].get<int>(),
-                           s["resets"].get<int>(), s["mode"].get<std::string>());
+                           s["resets"].get<int>(), s["mode"].get<std::string>(), FrontendName(config));
   std::cout << fmt::format("  init: {}\n", s["init_method"].get<std::string>());
   const auto& tot = s["timing"]["total_per_frame"];
   std::cout << fmt::format("  time per frame: median {:.2f} ms, p99 {:.2f} ms; real-time factor {:.2f}; peak memory {:.1f} MiB\n",
@@ -40,14 +112,16 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
                         : fmt::format("  loop closure: {} of {} keyframes described with the front-end's features\n",
                                       from_frontend, keyframes));
   }
-  if (!req.out_dir.empty()) std::cout << "  wrote " << req.out_dir << "/{trajectory.tum,keyframes.tum,stats.json}\n";
+  if (!s.contains("loop")) std::cout << "  loop closure: off\n";
+  if (!req.out_dir.empty())
+    std::cout << "  wrote " << req.out_dir << "/{trajectory.tum,keyframes.tum," << (s.contains("loop") ? "trajectory_loop.tum," : "")
+              << "stats.json}\n";
   if (!req.gt_path.empty()) {
-    const Trajectory gt = ReadTrajectoryAuto(req.gt_path);
     eval::EvalOptions eo;
     eo.alignment = eval::Alignment::kSE3;
     if (r.trajectory.size() < 3) {
       std::cout << "  ATE: not enough poses to evaluate\n";
-      return 1;
+      return kExitRunFailed;
     }
     const eval::AteResult ate = eval::ComputeAte(r.trajectory, gt, eo);
     std::cout << fmt::format("  ATE (SE3-aligned, {} poses): rmse {:.4f} m, mean {:.4f} m, max {:.4f} m\n",
@@ -58,7 +132,7 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
                                la.stats.count, la.stats.rmse, la.stats.mean, la.stats.max);
     }
   }
-  return 0;
+  return kExitOk;
 }
 
 }  // namespace dkvins::app

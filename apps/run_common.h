@@ -1,7 +1,9 @@
 // Shared by `dkvins run` and `dkvins demo`: run VIO on a dataset and report the ATE.
 #pragma once
 #include <string>
+#include <vector>
 
+#include "core/trajectory.h"
 #include "pipeline/system_config.h"
 #include "pipeline/vio_runner.h"
 
@@ -11,9 +13,20 @@ struct RunRequest {
   std::string dataset, config_path, out_dir, gt_path;
   bool deterministic = false;
   bool progress = true;
+  bool overwrite = false;  // --out may hold an earlier run: replace it (its stale files are removed)
   int max_frames = -1;
   std::string save_map, load_map;  // loop-closure map files ("" = none)
 };
+
+// Files a run writes into --out; one of them there means the folder holds an earlier run.
+const std::vector<std::string>& RunOutputFiles();
+
+// Refuses (ConfigError) an --out folder that holds an earlier run unless overwrite is set.
+void CheckOutputFolder(const std::string& out_dir, bool overwrite);
+
+// Reads the ground truth and checks that it overlaps the first `max_frames` frames of an EuRoC
+// source in time (before the run, so a wrong file does not waste it). ConfigError/DataError naming it.
+Trajectory ReadCheckedGroundTruth(const std::string& gt_path, const pipeline::FrameSource& source, int max_frames);
 
 // Prints a short summary (and the ATE when gt_path is set); returns the exit status.
 int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config);

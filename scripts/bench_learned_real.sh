@@ -23,7 +23,7 @@ det=--deterministic
 printf "| config | exit | ATE rmse (m) | poses | resets | tracking ms/frame (median) | total ms/frame (median) | peak MiB |\n|---|---|---|---|---|---|---|---|\n"
 for c in "${configs[@]}"; do
   out="$S/$c"
-  "$B" run --dataset "$data" --config "configs/euroc/$c.yaml" --out "$out" $det --no-progress \
+  "$B" run --dataset "$data" --config "configs/euroc/$c.yaml" --out "$out" $det --no-progress --overwrite \
     > "$out.log" 2>&1
   rc=$?
   read -r ate n <<<"$("$B" eval --est "$out/trajectory.tum" --gt "$gt" 2>/dev/null | awk '$1 == "ATE" { print $2, $8; exit }')"

@@ -14,7 +14,7 @@ mkdir -p "$S"
 run() {  # run SEQ CONFIG
   local seq=$1 cfg=$2 out="$S/out_$(basename "$1")_$(basename "$2" .yaml)"
   local t0=$SECONDS
-  "$B" run --dataset "$seq" --config "configs/euroc/$cfg" --out "$out" --deterministic --no-progress > "$out.log" 2>&1
+  "$B" run --dataset "$seq" --config "configs/euroc/$cfg" --out "$out" --deterministic --no-progress --overwrite > "$out.log" 2>&1
   local rc=$?
   local ate
   ate=$("$B" eval --est "$out/trajectory.tum" --gt "$seq/mav0/state_groundtruth_estimate0/data.csv" 2>/dev/null |

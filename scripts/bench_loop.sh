@@ -24,7 +24,7 @@ for c in $configs; do
   for r in $(seq 1 "$repeat"); do
     out="$dir/bench_loop/$c/run$r"
     mkdir -p "$out"
-    "./$dir/dkvins" run --dataset "$seq" --config "configs/euroc/$c.yaml" --out "$out" --gt "$gt" --no-progress \
+    "./$dir/dkvins" run --dataset "$seq" --config "configs/euroc/$c.yaml" --out "$out" --gt "$gt" --no-progress --overwrite \
       > "$out/report.txt" 2> "$out/log.txt"
   done
 done

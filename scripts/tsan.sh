@@ -62,7 +62,7 @@ run() {  # run NAME DATASET [extra args]
   local name=$1 data=$2; shift 2
   set +e
   "$bin" run --dataset "$data" --config configs/euroc/stereo_imu.yaml --out "$work/out_$name" \
-    --no-progress "$@" > "$work/$name.log" 2>&1
+    --no-progress --overwrite "$@" > "$work/$name.log" 2>&1
   local rc=$?
   set -e
   local races

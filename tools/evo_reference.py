@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Independent numpy re-implementation of evo's APE/RPE pipeline (translation part).
+"""Independent numpy re-implementation of evo's APE/RPE pipeline (translation and rotation parts).
 
 Used to produce the expected values of tests/eval/evo_parity_test.cpp, since evo itself is
 not installed. Written from evo's documented behaviour (own code, not evo's):
@@ -13,7 +13,10 @@ not installed. Written from evo's documented behaviour (own code, not evo's):
   * APE translation part: |p_est - p_ref| per pose; statistics as numpy (np.std, ddof 0);
   * RPE translation part, consecutive pairs (all_pairs off), pairs chosen on the aligned
     estimate: frames: ids 0, d, 2d...; metres: ids where the path accumulated since the last
-    id reaches delta; E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j), error |trans(E)|.
+    id reaches delta; E = (Q_i^-1 Q_j)^-1 (P_i^-1 P_j), error |trans(E)|;
+  * rotation parts (evo `-r angle_deg`): the rotation angle of E in degrees, E = Q_i^-1 P_i for
+    APE and the RPE E above; angle = atan2(|vee(R - R^T)| / 2, (trace R - 1) / 2), accurate
+    near 0 and pi.
 
 Usage: evo_reference.py EST GT [--align se3|sim3|none] [--max-diff 0.01]
                          [--delta 1] [--delta-unit f|m]
@@ -103,6 +106,12 @@ def inv(T):
     return out
 
 
+def angle_deg(T):
+    r = T[:3, :3]
+    w = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    return float(np.degrees(np.arctan2(np.linalg.norm(w) / 2, (np.trace(r) - 1) / 2)))
+
+
 def stats(e):
     e = np.asarray(e, dtype=np.float64)
     return {
@@ -151,8 +160,11 @@ def main():
     ape = np.linalg.norm(P[:, :3, 3] - Q[:, :3, 3], axis=1)
     pairs = rpe_pairs(P, a.delta, a.delta_unit)
     rpe = [np.linalg.norm((inv(inv(Q[i]) @ Q[j]) @ (inv(P[i]) @ P[j]))[:3, 3]) for i, j in pairs]
+    ape_rot = [angle_deg(inv(Q[k]) @ P[k]) for k in range(len(P))]
+    rpe_rot = [angle_deg(inv(inv(Q[i]) @ Q[j]) @ (inv(P[i]) @ P[j])) for i, j in pairs]
     out = {'matched': len(ie), 'scale': float(scale), 'ape': stats(ape),
-           'rpe': stats(rpe) if rpe else {'count': 0}}
+           'rpe': stats(rpe) if rpe else {'count': 0},
+           'ape_rot_deg': stats(ape_rot), 'rpe_rot_deg': stats(rpe_rot) if rpe_rot else {'count': 0}}
     print(json.dumps(out, indent=1))
 
 

@@ -89,7 +89,7 @@ def main():
     run_out = os.path.join(a.out, "run")
     log = open(os.path.join(a.out, "run.log"), "w")
     t_start = time.time()
-    p = subprocess.Popen([a.dkvins, "run", "--dataset", seq, "--config", a.config, "--out", run_out, "--no-progress"],
+    p = subprocess.Popen([a.dkvins, "run", "--dataset", seq, "--config", a.config, "--out", run_out, "--no-progress", "--overwrite"],
                          stdout=log, stderr=subprocess.STDOUT)
     samples = []
     with open(os.path.join(a.out, "rss.csv"), "w") as f:  # written as it goes: a killed soak keeps its curve

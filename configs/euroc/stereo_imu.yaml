@@ -13,9 +13,9 @@ frontend:
   min_distance: 30
   stereo: true
 loop:
-  # Loop closure and relocalization (OUT/trajectory_loop.tum). The vocabulary defaults to
-  # vocab/orb_default.bin next to the dkvins executable (built by `ctest -R loop.fixture`);
-  # when it is missing, a warning is printed and loop closure is off.
+  # Loop closure and relocalization (OUT/trajectory_loop.tum). The default vocabulary
+  # vocab/orb_default.bin is built by `bash scripts/build.sh` (target vocab_default) and found next
+  # to the dkvins executable; when it is missing, one warning says so and loop closure is off.
   enabled: true
   exclude_recent_s: 5.0
   min_score: 0.05

@@ -38,3 +38,16 @@ frontend:
     depth_confidence: 0.95
     width_confidence: 0.99
     filter_threshold: 0.1
+loop:
+  # Loop closure and relocalization (OUT/trajectory_loop.tum). The default vocabulary
+  # vocab/orb_default.bin is built by `bash scripts/build.sh` (target vocab_default) and found next
+  # to the dkvins executable; when it is missing, one warning says so and loop closure is off.
+  # Keyframes are described with ORB at the tracked corners (as for KLT), which fits that
+  # vocabulary whatever this front-end's own descriptors are.
+  enabled: true
+  descriptor: orb
+  exclude_recent_s: 5.0
+  min_score: 0.05
+  min_inliers: 20
+  extra_fast_corners: 150
+  mode: 4dof

@@ -39,16 +39,14 @@ frontend:
     width_confidence: 0.99
     filter_threshold: 0.1
 loop:
-  # The vocabulary must be trained on the same descriptors (ALIKED-t16, binarized), not the
-  # default ORB one; it is not built by CMake (minutes of ALIKED inference). From the repo root:
-  #   build/dkvins sim --out build/vocab/easy_seed1 --trajectory easy --duration 40 --seed 1 --quiet
-  #   build/dkvins vocab build --config configs/euroc/stereo_imu_aliked_t16.yaml \
-  #     --dataset build/vocab/easy_seed1 ../shared/data/euroc_v101_micro --every 8 \
-  #     --k 10 --levels 4 --seed 1 --out build/vocab/aliked_t16.bin
-  # The path is relative to the working directory; when the file is missing, a warning is
-  # printed and loop closure is off.
+  # Loop closure on binarized ALIKED-t16 descriptors needs a vocabulary trained on them (not the
+  # default ORB one). It is not built by default (minutes of ALIKED inference); make it with
+  #   cmake --build build --target vocab_aliked_t16
+  # (writes build/vocab/aliked_t16.bin). A relative path is looked up next to this file, then next
+  # to the dkvins executable, never in the working directory. When it is missing, one warning says
+  # so and loop closure uses the default ORB vocabulary with ORB keyframe descriptors instead.
   enabled: true
-  vocabulary: build/vocab/aliked_t16.bin
+  vocabulary: vocab/aliked_t16.bin
   exclude_recent_s: 5.0
   min_score: 0.05
   min_inliers: 20

@@ -27,6 +27,8 @@ nlohmann::json ToJson(const EvalResult& r) {
   j["alignment"] = ToJson(r.ate.matched.alignment);
   j["ate"] = ToJson(r.ate.stats);
   j["rpe"] = ToJson(r.rpe.stats);
+  j["ate_rot_deg"] = ToJson(r.ate.rot_stats);
+  j["rpe_rot_deg"] = ToJson(r.rpe.rot_stats);
   return j;
 }
 

@@ -79,11 +79,39 @@ std::vector<double> RelativeTranslationErrors(const Trajectory& est, const Traje
   return e;
 }
 
+double RotationAngleDeg(const Quat& q) {
+  const Quat n = q.normalized();
+  return 2.0 * std::atan2(n.vec().norm(), std::abs(n.w())) * 180.0 / M_PI;
+}
+
+std::vector<double> AbsoluteRotationErrorsDeg(const Trajectory& est, const Trajectory& gt) {
+  if (est.size() != gt.size()) throw DataError("ATE: trajectories must have the same number of poses");
+  std::vector<double> e;
+  e.reserve(est.size());
+  for (size_t i = 0; i < est.size(); ++i) e.push_back(RotationAngleDeg(gt[i].T_W_B.so3().conjugate() * est[i].T_W_B.so3()));
+  return e;
+}
+
+std::vector<double> RelativeRotationErrorsDeg(const Trajectory& est, const Trajectory& gt,
+                                              const std::vector<std::pair<int, int>>& pairs) {
+  if (est.size() != gt.size()) throw DataError("RPE: trajectories must have the same number of poses");
+  std::vector<double> e;
+  e.reserve(pairs.size());
+  for (const auto& [i, j] : pairs) {
+    const Quat Q = gt[static_cast<size_t>(i)].T_W_B.so3().conjugate() * gt[static_cast<size_t>(j)].T_W_B.so3();
+    const Quat P = est[static_cast<size_t>(i)].T_W_B.so3().conjugate() * est[static_cast<size_t>(j)].T_W_B.so3();
+    e.push_back(RotationAngleDeg(Q.conjugate() * P));
+  }
+  return e;
+}
+
 AteResult ComputeAte(const Trajectory& est, const Trajectory& gt, const EvalOptions& opt) {
   AteResult r;
   r.matched = AssociateAndAlign(est, gt, opt);
   r.errors = AbsoluteTranslationErrors(r.matched.est, r.matched.gt);
   r.stats = ComputeStats(r.errors);
+  r.rot_errors_deg = AbsoluteRotationErrorsDeg(r.matched.est, r.matched.gt);
+  r.rot_stats = ComputeStats(r.rot_errors_deg);
   return r;
 }
 
@@ -92,6 +120,8 @@ RpeResult ComputeRpe(const MatchedTrajectories& matched, const EvalOptions& opt)
   r.pairs = RpePairs(matched.est, opt.rpe_delta, opt.rpe_unit);
   r.errors = RelativeTranslationErrors(matched.est, matched.gt, r.pairs);
   r.stats = ComputeStats(r.errors);
+  r.rot_errors_deg = RelativeRotationErrorsDeg(matched.est, matched.gt, r.pairs);
+  r.rot_stats = ComputeStats(r.rot_errors_deg);
   return r;
 }
 

@@ -1,4 +1,5 @@
-// ATE (evo APE, translation part) and RPE (translation part) of an estimate against ground truth.
+// ATE (evo APE) and RPE of an estimate against ground truth: translation parts in metres and
+// rotation parts in degrees (evo `-r angle_deg`).
 #pragma once
 #include <string>
 #include <utility>
@@ -48,14 +49,26 @@ std::vector<std::pair<int, int>> RpePairs(const Trajectory& est, double delta, R
 std::vector<double> RelativeTranslationErrors(const Trajectory& est, const Trajectory& gt,
                                               const std::vector<std::pair<int, int>>& pairs);
 
+// Rotation angle in degrees of Q^-1 P per associated pose (evo APE -r angle_deg).
+std::vector<double> AbsoluteRotationErrorsDeg(const Trajectory& est, const Trajectory& gt);
+// Rotation angle in degrees of (Q_i^-1 Q_j)^-1 (P_i^-1 P_j) per pair (evo RPE -r angle_deg).
+std::vector<double> RelativeRotationErrorsDeg(const Trajectory& est, const Trajectory& gt,
+                                              const std::vector<std::pair<int, int>>& pairs);
+// Rotation angle of q in degrees, in [0, 180] (accurate near 0).
+double RotationAngleDeg(const Quat& q);
+
 struct AteResult {
   ErrorStats stats;
-  std::vector<double> errors;  // per associated pose
+  std::vector<double> errors;  // per associated pose [m]
+  ErrorStats rot_stats;        // rotation part [deg]
+  std::vector<double> rot_errors_deg;
   MatchedTrajectories matched;
 };
 struct RpeResult {
   ErrorStats stats;
-  std::vector<double> errors;  // per pair
+  std::vector<double> errors;  // per pair [m]
+  ErrorStats rot_stats;        // rotation part [deg]
+  std::vector<double> rot_errors_deg;
   std::vector<std::pair<int, int>> pairs;
 };
 struct EvalResult {

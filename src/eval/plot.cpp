@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <vector>
 
 #include <fmt/format.h>
@@ -15,7 +16,7 @@
 namespace dkvins::eval {
 namespace {
 
-const cv::Scalar kBlack(0, 0, 0), kGrid(225, 225, 225), kGt(90, 90, 90), kEst(200, 90, 20), kErr(40, 40, 210);
+const cv::Scalar kBlack(0, 0, 0), kGrid(225, 225, 225), kGt(90, 90, 90);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 struct Range {
@@ -124,50 +125,109 @@ std::vector<double> NiceTicks(double lo, double hi, int target) {
 
 void PlotTrajectories(const std::string& path, const Trajectory& gt_full, const EvalResult& result,
                       const PlotOptions& opt) {
-  cv::Mat img(opt.height, opt.width, CV_8UC3, cv::Scalar(255, 255, 255));
-  const auto& m = result.ate.matched;
-  std::vector<cv::Point2d> gt_xy, est_xy, err_t;
-  for (const auto& p : gt_full) gt_xy.emplace_back(p.T_W_B.t().x(), p.T_W_B.t().y());
-  for (const auto& p : m.est) est_xy.emplace_back(p.T_W_B.t().x(), p.T_W_B.t().y());
-  const Timestamp t0 = m.gt.empty() ? 0 : m.gt.front().t;
-  for (size_t i = 0; i < m.gt.size() && i < result.ate.errors.size(); ++i)
-    err_t.emplace_back(ToSeconds(m.gt[i].t - t0), result.ate.errors[i]);
+  PlotEvaluations(path, gt_full, {{"estimate", &result}}, opt);
+}
 
-  // Left panel: equal aspect top view.
-  const int top = 75, bottom = 70, left = 80;
-  const int panel_h = opt.height - top - bottom;
-  const int left_w = std::min(panel_h, opt.width / 2 - left - 20);
-  double xlo = 1e300, xhi = -1e300, ylo = 1e300, yhi = -1e300;
-  for (const auto* v : {&gt_xy, &est_xy})
-    for (const auto& q : *v) {
-      xlo = std::min(xlo, q.x), xhi = std::max(xhi, q.x), ylo = std::min(ylo, q.y), yhi = std::max(yhi, q.y);
+namespace {
+// Colours of the estimates (BGR), distinct from the grey ground truth.
+const cv::Scalar kPalette[] = {cv::Scalar(200, 90, 20), cv::Scalar(30, 120, 240), cv::Scalar(60, 160, 40),
+                               cv::Scalar(170, 50, 170), cv::Scalar(20, 180, 200), cv::Scalar(120, 80, 40)};
+const cv::Scalar kGtTop(40, 40, 40);
+
+cv::Scalar EstColor(size_t k) { return kPalette[k % (sizeof(kPalette) / sizeof(kPalette[0]))]; }
+
+// Start: filled circle; end: filled square (outlined so they show on any line).
+void DrawStartEnd(cv::Mat& img, const Panel& p, const std::vector<cv::Point2d>& pts, const cv::Scalar& color) {
+  if (pts.empty()) return;
+  const cv::Point a = p.Map(pts.front().x, pts.front().y), b = p.Map(pts.back().x, pts.back().y);
+  cv::circle(img, a, 6, color, cv::FILLED, cv::LINE_AA);
+  cv::circle(img, a, 6, kBlack, 1, cv::LINE_AA);
+  const cv::Rect sq(b.x - 5, b.y - 5, 11, 11);
+  cv::rectangle(img, sq, color, cv::FILLED);
+  cv::rectangle(img, sq, kBlack, 1);
+}
+
+// Equal-aspect view of two coordinates (axis a, axis b) of the ground truth and the estimates.
+void DrawView(cv::Mat& img, const cv::Rect& px, int a, int b, const std::string& title, const Trajectory& gt,
+              const std::vector<NamedResult>& results) {
+  auto project = [&](const Trajectory& t) {
+    std::vector<cv::Point2d> v;
+    v.reserve(t.size());
+    for (const auto& p : t) v.emplace_back(p.T_W_B.t()[a], p.T_W_B.t()[b]);
+    return v;
+  };
+  const std::vector<cv::Point2d> gt_v = project(gt);
+  std::vector<std::vector<cv::Point2d>> est_v;
+  for (const auto& r : results) est_v.push_back(project(r.result->ate.matched.est));
+  double lo0 = 1e300, hi0 = -1e300, lo1 = 1e300, hi1 = -1e300;
+  auto grow = [&](const std::vector<cv::Point2d>& v) {
+    for (const auto& q : v) lo0 = std::min(lo0, q.x), hi0 = std::max(hi0, q.x), lo1 = std::min(lo1, q.y), hi1 = std::max(hi1, q.y);
+  };
+  grow(gt_v);
+  for (const auto& v : est_v) grow(v);
+  if (lo0 > hi0) lo0 = lo1 = 0, hi0 = hi1 = 1;
+  // Equal aspect: metres per pixel the same on both axes.
+  const double mpp = std::max({(hi0 - lo0) / px.width, (hi1 - lo1) / px.height, 1e-3 / px.width}) * 1.12;
+  const double c0 = 0.5 * (lo0 + hi0), c1 = 0.5 * (lo1 + hi1);
+  Panel view{px, {c0 - mpp * px.width / 2, c0 + mpp * px.width / 2}, {c1 - mpp * px.height / 2, c1 + mpp * px.height / 2}};
+  const char* names = "xyz";
+  DrawAxes(img, view, fmt::format("{} [m]", names[a]), fmt::format("{} [m]", names[b]), title);
+  // Estimates first, then the ground truth thin on top: on loops it stays visible.
+  for (size_t k = 0; k < est_v.size(); ++k) DrawPolyline(img, view, est_v[k], EstColor(k), 2);
+  DrawPolyline(img, view, gt_v, kGtTop, 1);
+  for (size_t k = 0; k < est_v.size(); ++k) DrawStartEnd(img, view, est_v[k], EstColor(k));
+  DrawStartEnd(img, view, gt_v, kGt);
+}
+
+// Error over time of every estimate (per-pose values of `errors`), time from the first gt pose.
+void DrawErrors(cv::Mat& img, const cv::Rect& px, const std::string& title, const std::string& ylabel,
+                Timestamp t0, const std::vector<NamedResult>& results,
+                const std::function<const std::vector<double>&(const EvalResult&)>& errors) {
+  std::vector<std::vector<cv::Point2d>> series;
+  double tmax = 1e-3, emax = 0;
+  for (const auto& r : results) {
+    const auto& m = r.result->ate.matched;
+    const auto& e = errors(*r.result);
+    std::vector<cv::Point2d> s;
+    for (size_t i = 0; i < m.gt.size() && i < e.size(); ++i) {
+      s.emplace_back(ToSeconds(m.gt[i].t - t0), e[i]);
+      tmax = std::max(tmax, s.back().x);
+      emax = std::max(emax, e[i]);
     }
-  if (xlo > xhi) xlo = ylo = 0, xhi = yhi = 1;
-  const double span = std::max({xhi - xlo, yhi - ylo, 1e-3}) * 1.1;
-  const double cx = 0.5 * (xlo + xhi), cy = 0.5 * (ylo + yhi);
-  const double sx = span * left_w / std::max(1, std::min(left_w, panel_h));
-  const double sy = span * panel_h / std::max(1, std::min(left_w, panel_h));
-  Panel view{cv::Rect(left, top, left_w, panel_h), {cx - sx / 2, cx + sx / 2}, {cy - sy / 2, cy + sy / 2}};
-  DrawAxes(img, view, "x [m]", "y [m]", "top view (estimate aligned: " + ToString(result.options.alignment) + ")");
-  DrawPolyline(img, view, gt_xy, kGt, 2);
-  DrawPolyline(img, view, est_xy, kEst, 2);
-  DrawLegend(img, view, {{"ground truth", kGt}, {"estimate", kEst}});
-
-  // Right panel: translation error over time.
-  const int rx = left + left_w + 110;
-  const int rw = opt.width - rx - 30;
-  double tmax = err_t.empty() ? 1 : err_t.back().x, emax = 0;
-  for (const auto& q : err_t) emax = std::max(emax, q.y);
-  Panel err{cv::Rect(rx, top, std::max(rw, 50), panel_h), Padded(0, tmax), Padded(0, emax)};
-  err.y.lo = 0;
-  DrawAxes(img, err, "time since first matched pose [s]", "error [m]",
-           fmt::format("translation error: ATE rmse {:.4f} m, n = {}", result.ate.stats.rmse, result.ate.stats.count));
-  DrawPolyline(img, err, err_t, kErr, 1);
-  if (emax > 0) {
-    const cv::Point a = err.Map(err.x.lo, result.ate.stats.rmse), b = err.Map(err.x.hi, result.ate.stats.rmse);
-    cv::line(img, a, b, kEst, 1, cv::LINE_AA);
+    series.push_back(std::move(s));
   }
-  DrawLegend(img, err, {{"|p_est - p_gt|", kErr}, {"rmse", kEst}});
+  Panel p{px, Padded(0, tmax), Padded(0, emax)};
+  p.x.lo = 0;
+  p.y.lo = 0;
+  DrawAxes(img, p, "time since the first ground-truth pose [s]", ylabel, title);
+  for (size_t k = 0; k < series.size(); ++k) DrawPolyline(img, p, series[k], EstColor(k), 1);
+}
+}  // namespace
+
+void PlotEvaluations(const std::string& path, const Trajectory& gt_full, const std::vector<NamedResult>& results,
+                     const PlotOptions& opt) {
+  if (results.empty()) throw DataError(path + ": nothing to plot");
+  cv::Mat img(opt.height, opt.width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int top = 75, gap_x = 110, gap_y = 110, left = 80, bottom = 60;
+  const int pw = (opt.width - left - gap_x - 30) / 2, ph = (opt.height - top - gap_y - bottom) / 2;
+  const cv::Rect r00(left, top, pw, ph), r01(left + pw + gap_x, top, pw, ph);
+  const cv::Rect r10(left, top + ph + gap_y, pw, ph), r11(left + pw + gap_x, top + ph + gap_y, pw, ph);
+  const std::string align = ToString(results.front().result->options.alignment);
+  DrawView(img, r00, 0, 1, "top view (x-y), estimates aligned: " + align, gt_full, results);
+  DrawView(img, r10, 0, 2, "side view (x-z)", gt_full, results);
+  const Timestamp t0 = gt_full.empty() ? 0 : gt_full.front().t;
+  std::string ate, rot;
+  for (const auto& r : results) {
+    ate += fmt::format("{}{:.3f}", ate.empty() ? "" : " / ", r.result->ate.stats.rmse);
+    rot += fmt::format("{}{:.2f}", rot.empty() ? "" : " / ", r.result->ate.rot_stats.rmse);
+  }
+  DrawErrors(img, r01, "translation error over time (ATE rmse " + ate + " m)", "error [m]", t0, results,
+             [](const EvalResult& e) -> const std::vector<double>& { return e.ate.errors; });
+  DrawErrors(img, r11, "rotation error over time (rmse " + rot + " deg)", "error [deg]", t0, results,
+             [](const EvalResult& e) -> const std::vector<double>& { return e.ate.rot_errors_deg; });
+  std::vector<std::pair<std::string, cv::Scalar>> legend{{"ground truth (o start, [] end)", kGtTop}};
+  for (size_t k = 0; k < results.size(); ++k) legend.emplace_back(results[k].name, EstColor(k));
+  DrawLegend(img, Panel{r01, {}, {}}, legend);
   if (!opt.title.empty()) cv::putText(img, opt.title, cv::Point(left, 25), kFont, 0.65, kBlack, 1, cv::LINE_AA);
 
   // Encode in memory, then write atomically.

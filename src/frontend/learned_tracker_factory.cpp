@@ -1,6 +1,10 @@
 // Learned front-ends (issues 4 and 5): a LearnedExtractor over the exported keypoint model and
 // NN or LightGlue matchers, assembled into a MatchingTracker.
+#include <algorithm>
+#include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "frontend/learned_extractor.h"
@@ -20,17 +24,27 @@ learned::TorchModelOptions TorchOptions(const LearnedOptions& l) {
   return o;
 }
 
-// The model path, or a ConfigError that says where it was looked for and how to get it; the
-// DISK weights and the official LightGlue weights cannot be produced from ../shared.
+// The model path, or a one-line ConfigError that says where it was looked for (each folder once)
+// and the one command that makes it; the DISK weights and the official LightGlue weights cannot
+// be produced from the shipped data: scripts/fetch_models.sh downloads them.
 std::string FindModel(const LearnedOptions& l, const std::string& file) {
   try {
     return learned::ResolveModelFile(l.model_dir, file);
-  } catch (const ConfigError& e) {
+  } catch (const ConfigError&) {
+    std::vector<std::string> dirs;
+    std::error_code ec;
+    for (const auto& d : learned::ModelSearchDirs(l.model_dir)) {
+      const std::string c = std::filesystem::weakly_canonical(d, ec).string();
+      if (std::find(dirs.begin(), dirs.end(), c) == dirs.end()) dirs.push_back(c);
+      if (!l.model_dir.empty()) break;  // an explicit model_dir is the only place looked in
+    }
+    std::string where;
+    for (const auto& d : dirs) where += (where.empty() ? "" : ", ") + d;
     if (file == "disk.pt" || file.rfind("lightglue-", 0) == 0)
-      throw ConfigError("frontend: '" + file +
-                        "' needs pretrained weights that are not shipped in ../shared: run scripts/fetch_models.sh "
-                        "(downloads them, pinned sha256), then `cmake --build <build> --target models`. " + e.what());
-    throw ConfigError(std::string("frontend: ") + e.what());
+      throw ConfigError("frontend: model '" + file + "' not found in " + where +
+                        "; its weights are not shipped: run scripts/fetch_models.sh, then `cmake --build build --target models`");
+    throw ConfigError("frontend: model '" + file + "' not found in " + where +
+                      "; make it with `cmake --build build --target models`");
   }
 }
 

@@ -14,27 +14,49 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-std::shared_ptr<const Vocabulary> LoadLoopVocabulary(const LoopOptions& options) {
-  if (!options.enabled) return nullptr;
-  const std::string path = FindVocabulary(options.vocabulary);
+std::shared_ptr<const Vocabulary> LoadLoopVocabulary(LoopOptions* options) {
+  if (!options->enabled) return nullptr;
+  std::string path = FindVocabulary(options->vocabulary, options->config_dir);
+  if (path.empty() && !options->vocabulary.empty()) {
+    // A front-end specific vocabulary that was not built: loop closure still works with the
+    // default ORB vocabulary when keyframes are described with ORB (said once, with where it looked).
+    const std::string fallback = FindVocabulary("");
+    spdlog::warn("loop closure: vocabulary '{}' not found ({}){}", options->vocabulary,
+                 VocabularySearchPlaces(options->vocabulary, options->config_dir),
+                 fallback.empty() ? "" : "; using the default ORB vocabulary with ORB keyframe descriptors");
+    if (fallback.empty()) {
+      spdlog::warn("loop closure off: the default vocabulary is missing too (built by `cmake --build build`)");
+      return nullptr;
+    }
+    path = fallback;
+    options->vocabulary.clear();
+    options->descriptor = "orb";
+  }
   if (path.empty()) {
-    if (!options.vocabulary.empty())
-      throw ConfigError("loop.vocabulary: file '" + options.vocabulary + "' not found");
-    spdlog::warn(
-        "loop closure disabled: no vocabulary found (looked for vocab/orb_default.bin next to the executable and "
-        "in the build directory; build it with `ctest -R vocab` or `dkvins vocab build`, or set loop.vocabulary)");
+    spdlog::warn("loop closure off: no vocabulary vocab/orb_default.bin next to the executable (built by "
+                 "`cmake --build build`, target vocab_default; looked in {})",
+                 VocabularySearchPlaces(""));
     return nullptr;
   }
   spdlog::info("loop closure: vocabulary {}", path);
   return std::make_shared<const Vocabulary>(LoadVocabulary(path));
 }
 
+namespace {
+// loop.descriptor "orb": the KLT path of the describer (ORB at the tracked corners).
+FrontendOptions DescriberFrontend(const FrontendOptions& frontend, const LoopOptions& options) {
+  FrontendOptions f = frontend;
+  if (options.descriptor == "orb") f.tracker = "klt";
+  return f;
+}
+}  // namespace
+
 LoopCloser::LoopCloser(const LoopOptions& options, const CameraCalibration& cam0, const FrontendOptions& frontend,
                        std::shared_ptr<const Vocabulary> vocabulary, bool deterministic)
     : options_(options),
       cam_(cam0),
       voc_(std::move(vocabulary)),
-      describer_(frontend, options.describer),
+      describer_(DescriberFrontend(frontend, options), options.describer),
       detector_(options.detector, cam0),
       graph_([&] {
         PoseGraphOptions o;

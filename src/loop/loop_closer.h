@@ -120,8 +120,9 @@ class LoopCloser {
   bool finished_ = false;
 };
 
-// Loads the vocabulary for `options` (FindVocabulary); nullptr with a warning when loop closure
-// is disabled or the file is missing.
-std::shared_ptr<const Vocabulary> LoadLoopVocabulary(const LoopOptions& options);
+// Loads the vocabulary for `options` (FindVocabulary); nullptr when loop closure is disabled, or
+// with one warning when no vocabulary is found. A configured vocabulary that is missing falls
+// back (one warning) to the default one with loop.descriptor "orb" (written into *options).
+std::shared_ptr<const Vocabulary> LoadLoopVocabulary(LoopOptions* options);
 
 }  // namespace dkvins::loop

@@ -54,7 +54,13 @@ std::string LoopOptions::Check() const {
 
 void LoopOptions::Load(const ConfigNode& n) {
   n.Get("enabled", &enabled);
-  n.Get("vocabulary", &vocabulary);
+  if (n.Has("vocabulary")) {
+    n.Get("vocabulary", &vocabulary);
+    config_dir = std::filesystem::path(n.file()).parent_path().string();
+  }
+  n.Get("descriptor", &descriptor);
+  if (descriptor != "frontend" && descriptor != "orb")
+    throw ConfigError(n.file() + ": loop.descriptor must be frontend or orb, got '" + descriptor + "'");
   n.Get("exclude_recent_s", &exclude_recent_s);
   n.Get("exclude_recent", &detector.exclude_recent);
   n.Get("min_score", &detector.min_score);
@@ -89,6 +95,7 @@ void LoopOptions::Load(const ConfigNode& n) {
 void LoopOptions::Save(YAML::Node& n) const {
   n["enabled"] = enabled;
   n["vocabulary"] = vocabulary;
+  n["descriptor"] = descriptor;
   n["exclude_recent_s"] = exclude_recent_s;
   n["exclude_recent"] = detector.exclude_recent;
   n["min_score"] = detector.min_score;
@@ -107,24 +114,52 @@ void LoopOptions::Save(YAML::Node& n) const {
   n["optimize_every"] = optimize_every;
 }
 
-std::string FindVocabulary(const std::string& configured) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!configured.empty()) return fs::is_regular_file(configured, ec) ? configured : "";
-  std::vector<fs::path> candidates;
+namespace {
+namespace fs = std::filesystem;
+
+fs::path ExeDir() {
   char buf[4096];
   const ssize_t len = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (len > 0) {
-    buf[len] = 0;
-    const fs::path exe_dir = fs::path(buf).parent_path();
-    candidates.push_back(exe_dir / "vocab/orb_default.bin");
-    // Test executables live in <build>/tests/<module>/.
-    candidates.push_back(exe_dir / "../../vocab/orb_default.bin");
+  if (len <= 0) return {};
+  buf[len] = 0;
+  return fs::path(buf).parent_path();
+}
+
+std::vector<fs::path> Candidates(const std::string& configured, const std::string& config_dir) {
+  std::vector<fs::path> c;
+  const fs::path exe_dir = ExeDir();
+  if (!configured.empty()) {
+    const fs::path p(configured);
+    if (p.is_absolute()) return {p};
+    if (!config_dir.empty()) c.push_back(fs::path(config_dir) / p);
+    if (!exe_dir.empty()) c.push_back(exe_dir / p);
+    return c;
   }
-  if (const char* b = std::getenv("DKVINS_BINARY_DIR")) candidates.push_back(fs::path(b) / "vocab/orb_default.bin");
-  for (const auto& c : candidates)
+  if (!exe_dir.empty()) {
+    c.push_back(exe_dir / "vocab/orb_default.bin");
+    // Test executables live in <build>/tests/<module>/.
+    c.push_back(exe_dir / "../../vocab/orb_default.bin");
+  }
+  if (const char* b = std::getenv("DKVINS_BINARY_DIR")) c.push_back(fs::path(b) / "vocab/orb_default.bin");
+  return c;
+}
+}  // namespace
+
+std::string FindVocabulary(const std::string& configured, const std::string& config_dir) {
+  std::error_code ec;
+  for (const auto& c : Candidates(configured, config_dir))
     if (fs::is_regular_file(c, ec)) return fs::weakly_canonical(c, ec).string();
   return "";
+}
+
+std::string VocabularySearchPlaces(const std::string& configured, const std::string& config_dir) {
+  std::string s;
+  std::error_code ec;
+  for (const auto& c : Candidates(configured, config_dir)) {
+    const fs::path n = c.lexically_normal();
+    s += (s.empty() ? "" : ", ") + n.string();
+  }
+  return s;
 }
 
 }  // namespace dkvins::loop

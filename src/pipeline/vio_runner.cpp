@@ -18,6 +18,7 @@
 #include "io/trajectory_io.h"
 #include "loop/loop_closer.h"
 #include "loop/map_io.h"
+#include "pipeline/progress.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::pipeline {
@@ -63,15 +64,6 @@ nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& c
   return j;
 }
 
-void PrintProgress(int done, int total) {
-  if (total <= 0) return;
-  const int width = 40;
-  const int filled = static_cast<int>(width * double(done) / total);
-  std::fprintf(stderr, "\r[%.*s%*s] %d/%d frames", filled, "########################################",
-               width - filled, "", done, total);
-  if (done == total) std::fprintf(stderr, "\n");
-}
-
 void WriteJsonAtomically(const std::string& path, const nlohmann::json& j) {
   const std::string tmp = path + ".tmp";
   {
@@ -114,8 +106,12 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   backend::Estimator estimator(config.estimator, cams, source.imu_noise());
   // Loop closure: needs images (keyframe descriptors) and a vocabulary.
   std::unique_ptr<loop::LoopCloser> closer;
+  if (config.loop.enabled && dynamic_cast<const FeatureFrameSource*>(&source)) {
+    spdlog::warn("loop closure off: the input is feature tracks, it has no images to describe keyframes with");
+    config.loop.enabled = false;
+  }
   if (config.loop.enabled) {
-    if (auto voc = loop::LoadLoopVocabulary(config.loop)) {
+    if (auto voc = loop::LoadLoopVocabulary(&config.loop)) {
       closer = std::make_unique<loop::LoopCloser>(config.loop, cams[0], config.frontend, voc, options.deterministic);
       estimator.EnableKeyframeData(true);
     }
@@ -173,6 +169,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   ImuSamples pending_imu;  // IMU of skipped frames is carried to the next valid one
   int done = 0;
   const int total = options.max_frames > 0 ? std::min(options.max_frames, source.size()) : source.size();
+  std::unique_ptr<ProgressReporter> progress;
+  if (options.progress) progress = std::make_unique<ProgressReporter>(total, "frames");
   auto consume = [&](TrackedInput& in) {
     const auto t0 = std::chrono::steady_clock::now();
     pending_imu.insert(pending_imu.end(), in.imu.begin(), in.imu.end());
@@ -204,7 +202,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     }
     frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     ++done;
-    if (options.progress && (done % 10 == 0 || done == total)) PrintProgress(done, total);
+    if (progress) progress->Update(done);
   };
 
   const auto wall0 = std::chrono::steady_clock::now();
@@ -239,6 +237,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     if (producer_error) std::rethrow_exception(producer_error);
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (progress) progress->Finish(done);
   for (const auto& k : estimator.WindowKeyframes()) result.keyframes.push_back(k);
   if (closer) {
     const Timestamp last = result.trajectory.empty() ? 0 : result.trajectory.back().t;
@@ -285,6 +284,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     j["loop"]["frames_with_loop_estimate"] = result.trajectory_loop.size();
     j["peak_memory_mib"] = PeakMemoryMiB();
   }
+  if (!options.run_info.is_null()) j["run"] = options.run_info;
   result.stats = j;
 
   if (!options.out_dir.empty()) {

@@ -22,10 +22,11 @@ namespace dkvins::pipeline {
 struct RunOptions {
   std::string out_dir;          // empty: write nothing
   bool deterministic = false;
-  bool progress = false;        // progress bar on stderr
+  bool progress = false;        // progress on stderr (ProgressReporter: frames, fps, ETA)
   int max_frames = -1;          // stop after this many frames (-1: all)
   std::string save_map;         // write the loop-closure map here at the end ("" = no)
   std::string load_map;         // localize against this map (its frame becomes the output frame)
+  nlohmann::json run_info;      // copied into stats.json as "run" (command line, config, build, ...)
 };
 
 struct RunResult {

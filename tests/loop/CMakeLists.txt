@@ -1,27 +1,15 @@
-# Loop-closure tests. A fixture builds the default ORB vocabulary (not committed) from the real
-# micro EuRoC slice in ../shared plus a short simulated scene:
+# Loop-closure tests. The default ORB vocabulary and the short simulated scene are built by the
+# build (cmake/DefaultVocabulary.cmake, target vocab_default in ALL):
 #   ${CMAKE_BINARY_DIR}/vocab/sim_scene      (dkvins sim, 3 s, also the "other scene" of the tests)
-#   ${CMAKE_BINARY_DIR}/vocab/orb_default.bin (dkvins vocab build, k=10 L=4; prints its build time)
-# L=4 (~9k words) rather than 5: the micro slice is the MAV standing still, 95 copies of one
-# view, and deeper trees only split the image noise of the same corners (scores of identical
-# views drop from ~0.4 at L=4 to ~0.1 at L=5; see the loop report).
-# Every test of test_loop requires it; tests that use it skip when it is absent.
-set(DKVINS_VOCAB_DIR ${PROJECT_BINARY_DIR}/vocab)
-# The simulation is deterministic: rendered once per build tree (delete the folder to redo it).
+#   ${CMAKE_BINARY_DIR}/vocab/orb_default.bin (dkvins vocab build, k=10 L=4)
+# The fixtures only make sure they exist (a build of some targets only may have skipped them).
 add_test(NAME loop.fixture.sim_scene
-  COMMAND sh -c "test -f ${DKVINS_VOCAB_DIR}/sim_scene/mav0/cam0/data.csv || $<TARGET_FILE:dkvins> sim --out ${DKVINS_VOCAB_DIR}/sim_scene --trajectory easy --duration 3 --seed 11 --quiet")
-set_tests_properties(loop.fixture.sim_scene PROPERTIES FIXTURES_SETUP loop_sim_scene TIMEOUT 300)
-
-set(vocab_datasets ${DKVINS_VOCAB_DIR}/sim_scene)
-set(micro ${PROJECT_SOURCE_DIR}/../shared/data/euroc_v101_micro)
-if(EXISTS ${micro})
-  list(PREPEND vocab_datasets ${micro})
-endif()
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target vocab_default)
+set_tests_properties(loop.fixture.sim_scene PROPERTIES FIXTURES_SETUP "loop_sim_scene;loop_vocab" TIMEOUT 300)
 add_test(NAME loop.fixture.orb_default_vocabulary
-  COMMAND dkvins vocab build --dataset ${vocab_datasets} --frontend klt --k 10 --levels 4 --seed 1
-          --out ${DKVINS_VOCAB_DIR}/orb_default.bin)
+  COMMAND ${CMAKE_COMMAND} -E md5sum ${DKVINS_VOCAB_DIR}/orb_default.bin)
 set_tests_properties(loop.fixture.orb_default_vocabulary PROPERTIES
-  FIXTURES_SETUP loop_vocab FIXTURES_REQUIRED loop_sim_scene TIMEOUT 300)
+  FIXTURES_REQUIRED loop_sim_scene FIXTURES_SETUP loop_vocab TIMEOUT 60)
 
 # `dkvins vocab build --config/--variant`: tiny builds (a few images, k=4 L=2) check that the
 # config's front-end describes the images, that --frontend/--variant override it, and that bad
@@ -87,7 +75,7 @@ set_tests_properties(loop.cli.vocab_build_xfeat_frontend_features PROPERTIES
   SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
 add_test(NAME loop.cli.run_xfeat_describes_with_frontend_features
   COMMAND dkvins run --dataset ${DKVINS_VOCAB_DIR}/sim_scene --config ${vocab_cli}/xfeat_loop.yaml
-          --out ${vocab_cli}/xfeat_run --deterministic --no-progress)
+          --out ${vocab_cli}/xfeat_run --deterministic --no-progress --overwrite)
 set_tests_properties(loop.cli.run_xfeat_describes_with_frontend_features PROPERTIES
   FIXTURES_REQUIRED "loop_sim_scene;loop_xfeat_vocab"
   PASS_REGULAR_EXPRESSION "loop closure: all [1-9][0-9]* keyframes described with the front-end's features"

@@ -1,4 +1,6 @@
 // The run configuration: shipped configs load, options round-trip, bad input is named.
+#include <filesystem>
+
 #include <gtest/gtest.h>
 
 #include "pipeline/system_config.h"
@@ -71,5 +73,27 @@ TEST(SystemConfig, ErrorsNameFileKeyAndProblem) {
   expect_error("loop:\n  enabeld: true\n", "enabeld");
 }
 
+}  // namespace
+}  // namespace dkvins
+
+namespace dkvins {
+namespace {
+// Every config in configs/ loads, is valid and has loop closure on; a front-end whose own
+// descriptors do not fit the default ORB vocabulary describes keyframes with ORB (or names its own
+// vocabulary, which falls back to ORB when it was not built).
+TEST(SystemConfig, EveryShippedConfigHasLoopClosureThatCanWork) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(test::SourceDir() / "configs/euroc")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    SCOPED_TRACE(e.path().string());
+    const auto c = pipeline::SystemConfig::LoadFile(e.path().string());
+    EXPECT_EQ(c.Check(), "");
+    EXPECT_TRUE(c.loop.enabled);
+    if (c.frontend.tracker != "klt" && c.loop.vocabulary.empty()) EXPECT_EQ(c.loop.descriptor, "orb");
+    if (!c.loop.vocabulary.empty()) EXPECT_FALSE(std::filesystem::path(c.loop.vocabulary).is_absolute());
+  }
+  EXPECT_EQ(n, 11);
+}
 }  // namespace
 }  // namespace dkvins

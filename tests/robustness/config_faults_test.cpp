@@ -86,10 +86,10 @@ TEST(ConfigFaultsCli, MissingConfigFileAndMissingOption) {
   const CliResult missing = RunPipeline(dir / "nowhere", dir / "out", (dir / "no_such.yaml").string());
   EXPECT_EQ(missing.exit_code, 2) << missing.Describe();
   EXPECT_NE(missing.err.find("no_such.yaml: cannot open file"), std::string::npos) << missing.Describe();
-  // Command-line usage errors are CLI11's: exit 106 (RequiredError) with the option named.
+  // Command-line usage errors: exit 2 (bad input or usage) and one `dkvins: error:` line naming the option.
   const CliResult usage = RunDkvins({"run", "--dataset", "x", "--out", "y"}, dir / "usage");
-  EXPECT_EQ(usage.exit_code, 106) << usage.Describe();
-  EXPECT_NE(usage.err.find("--config is required"), std::string::npos) << usage.Describe();
+  EXPECT_EQ(usage.exit_code, 2) << usage.Describe();
+  EXPECT_NE(usage.err.find("dkvins: error: --config is required"), std::string::npos) << usage.Describe();
 }
 
 // Found by fuzz_sensor_yaml: a {rows, cols, data} matrix whose data is a scalar escapes as a

@@ -130,7 +130,7 @@ CliResult RunDkvins(const std::vector<std::string>& args, const fs::path& log_di
 CliResult RunPipeline(const fs::path& dataset, const fs::path& out, const std::string& config, const fs::path& logs) {
   const fs::path cfg = fs::path(config).is_absolute() ? fs::path(config) : test::SourceDir() / config;
   return RunDkvins({"run", "--dataset", dataset.string(), "--config", cfg.string(), "--out", out.string(),
-                    "--no-progress", "--deterministic"},
+                    "--no-progress", "--deterministic", "--overwrite"},
                    logs.empty() ? out.parent_path() / (out.filename().string() + "_logs") : logs);
 }
 

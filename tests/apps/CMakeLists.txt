@@ -1,0 +1,145 @@
+# CLI tests of `dkvins`: each checks the exit code AND the output (cli_check.cmake).
+set(cli_dir ${PROJECT_BINARY_DIR}/tests/apps/work)
+file(MAKE_DIRECTORY ${cli_dir})
+set(dk $<TARGET_FILE:dkvins>)
+set(micro ${PROJECT_SOURCE_DIR}/../shared/data/euroc_v101_micro)
+set(scene ${PROJECT_BINARY_DIR}/vocab/sim_scene)   # 3 s simulated, built with the default vocabulary
+
+# dkvins_cli_test(NAME EXIT code [REGEX r] [FORBID r] [REQUIRE path] [SHORT_ERROR] [TIMEOUT s]
+#                 [FIXTURES_REQUIRED f] [FIXTURES_SETUP f] COMMAND prog args...)
+function(dkvins_cli_test name)
+  cmake_parse_arguments(A "SHORT_ERROR" "EXIT;REGEX;FORBID;REQUIRE;TIMEOUT;FIXTURES_REQUIRED;FIXTURES_SETUP" "COMMAND" ${ARGN})
+  list(JOIN A_COMMAND "@@" cmd)
+  set(args -DCMD=${cmd} -DEXPECT_EXIT=${A_EXIT})
+  if(DEFINED A_REGEX)
+    list(APPEND args "-DEXPECT_REGEX=${A_REGEX}")
+  endif()
+  if(DEFINED A_FORBID)
+    list(APPEND args "-DFORBID_REGEX=${A_FORBID}")
+  endif()
+  if(DEFINED A_REQUIRE)
+    list(APPEND args -DREQUIRE_PATH=${A_REQUIRE})
+  endif()
+  if(A_SHORT_ERROR)
+    list(APPEND args -DSHORT_ERROR=1)
+  endif()
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 120)
+  endif()
+  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} ${args} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake)
+  set_tests_properties(cli.${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT ${A_TIMEOUT}
+                       FIXTURES_REQUIRED "cli_scene;${A_FIXTURES_REQUIRED}" LABELS cli)
+  if(A_FIXTURES_SETUP)
+    set_tests_properties(cli.${name} PROPERTIES FIXTURES_SETUP ${A_FIXTURES_SETUP})
+  endif()
+endfunction()
+
+# The 3 s scene and the default vocabulary come from the build (vocab_default, in ALL); this only
+# makes sure a partial build made them.
+add_test(NAME cli.fixture.scene COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target vocab_default)
+set_tests_properties(cli.fixture.scene PROPERTIES FIXTURES_SETUP cli_scene TIMEOUT 300)
+
+# --- version, help, usage errors (exit 2, one `dkvins: error:` line)
+dkvins_cli_test(version EXIT 0 REGEX "^dkvins [0-9]+\\.[0-9]+\\.[0-9]+ \\(commit [0-9a-z-]+, " COMMAND ${dk} --version)
+dkvins_cli_test(version_subcommand EXIT 0 REGEX "^dkvins [0-9]+\\.[0-9]+\\.[0-9]+ \\(commit " COMMAND ${dk} version)
+dkvins_cli_test(help EXIT 0 REGEX "Subcommands:.*run.*eval" COMMAND ${dk} --help)
+dkvins_cli_test(help_subcommand EXIT 0 REGEX "Usage: .*run.*--dataset.*--overwrite" COMMAND ${dk} help run)
+dkvins_cli_test(help_sub_subcommand EXIT 0 REGEX "Train a vocabulary.*Usage: build .*--k" COMMAND ${dk} help vocab build)
+dkvins_cli_test(help_unknown EXIT 2 SHORT_ERROR REGEX "dkvins: error: help: no subcommand 'nosuch'" COMMAND ${dk} help nosuch)
+dkvins_cli_test(no_subcommand EXIT 2 SHORT_ERROR REGEX "dkvins: error: A subcommand is required" COMMAND ${dk})
+dkvins_cli_test(missing_option EXIT 2 SHORT_ERROR REGEX "dkvins: error: --config is required \\(see `dkvins help run`\\)"
+                COMMAND ${dk} run --dataset x --out y)
+dkvins_cli_test(unknown_option EXIT 2 SHORT_ERROR REGEX "dkvins: error: unknown argument\\(s\\): --bogus \\(see `dkvins help run`\\)"
+                COMMAND ${dk} run --bogus)
+dkvins_cli_test(unknown_option_nested EXIT 2 SHORT_ERROR REGEX "dkvins: error: unknown argument\\(s\\): --bogus \\(see `dkvins help vocab info`\\)"
+                COMMAND ${dk} vocab info --bogus)
+dkvins_cli_test(bad_log_level EXIT 2 SHORT_ERROR REGEX "dkvins: error: --log-level: " COMMAND ${dk} version --log-level loud)
+dkvins_cli_test(missing_dataset EXIT 2 SHORT_ERROR REGEX "dkvins: error: .*nowhere.*not found"
+                COMMAND ${dk} run --dataset ${cli_dir}/nowhere --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml
+                        --out ${cli_dir}/nowhere_out)
+# vocab info and vocab bench take the file the same way (--vocab FILE; FILE also works)
+dkvins_cli_test(vocab_info_flag EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info --vocab ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)
+dkvins_cli_test(vocab_info_positional EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)
+
+# --- run: global options after the subcommand, --quiet, plain progress lines, stats.json
+set(run_scene ${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml)
+dkvins_cli_test(run_quiet_after_subcommand EXIT 0 REGEX "dkvins run: 61 frames" FORBID "progress:|\\[info\\]"
+                COMMAND ${run_scene} --out ${cli_dir}/quiet --overwrite --quiet --log-level warn)
+dkvins_cli_test(run_progress_plain_lines EXIT 0 REGEX "progress: 61/61 frames, [0-9.]+ fps in [0-9]+s" FORBID "\r"
+                COMMAND ${run_scene} --out ${cli_dir}/progress --overwrite)
+dkvins_cli_test(run_stats_records_the_run EXIT 0
+                REGEX "\"run\": {.*\"build_type\".*\"command_line\": .*\"--overwrite\".*\"config\": {.*\"loop\": {.*\"config_file\": \"[^\"]*stereo_imu.yaml\".*\"cpu_cores\": [1-9].*\"dataset\": \"[^\"]*sim_scene\".*\"dataset_layout\": \"euroc_asl\".*\"frontend\": \"klt\".*\"git_commit\": \"[0-9a-z-]+\".*\"version\": \"[0-9.]+\""
+                COMMAND sh -c "${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/stats --overwrite --quiet && cat ${cli_dir}/stats/stats.json")
+
+# --- --out refuses an earlier run; --overwrite replaces it and removes its stale files
+dkvins_cli_test(out_refuses_earlier_run EXIT 2 SHORT_ERROR
+                REGEX "dkvins: error: --out [^ ]*/earlier holds an earlier run \\(trajectory.tum, keyframes.tum, .*stats.json\\): pass --overwrite"
+                FORBID "dkvins run:"
+                COMMAND sh -c "${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo.yaml --out ${cli_dir}/earlier --overwrite --quiet --max-frames 20 >/dev/null && ${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo.yaml --out ${cli_dir}/earlier --max-frames 20")
+file(WRITE ${cli_dir}/loop_off.yaml "estimator:\n  mode: stereo\nloop:\n  enabled: false\n")
+dkvins_cli_test(overwrite_removes_stale_outputs EXIT 0
+                REGEX "removed [^ ]*/stale/trajectory_loop.tum of the earlier run.*loop closure: off.*stale: trajectory.tum stats.json keyframes.tum end"
+                COMMAND sh -c "mkdir -p ${cli_dir}/stale && echo '1 0 0 0 0 0 0 1' > ${cli_dir}/stale/trajectory_loop.tum && echo old > ${cli_dir}/stale/stats.json && ${dk} run --dataset ${scene} --config ${cli_dir}/loop_off.yaml --out ${cli_dir}/stale --overwrite --quiet --max-frames 20 && printf 'stale: ' && ls ${cli_dir}/stale | grep -v tmp | sort -r | tr '\\n' ' ' && echo end")
+
+# --- --gt is read and checked before the first frame
+file(WRITE ${cli_dir}/far_gt.tum "1000000.0 0 0 0 0 0 0 1\n1000001.0 0 0 0 0 0 0 1\n")
+dkvins_cli_test(gt_no_overlap_before_the_run EXIT 2 SHORT_ERROR
+                REGEX "dkvins: error: --gt [^ ]*far_gt.tum: its poses \\(1000000.000 .. 1000001.000 s\\) do not overlap the dataset's frames"
+                FORBID "progress:|dkvins run:|vocabulary"
+                COMMAND ${run_scene} --out ${cli_dir}/gt_far --overwrite --gt ${cli_dir}/far_gt.tum)
+dkvins_cli_test(gt_folder EXIT 2 SHORT_ERROR REGEX "dkvins: error: --gt [^ ]*sim_scene: is a folder, expected a trajectory file .*, e\\.g\\. [^ ]*state_groundtruth_estimate0/data.csv"
+                FORBID "progress:|dkvins run:"
+                COMMAND ${run_scene} --out ${cli_dir}/gt_folder --overwrite --gt ${scene})
+dkvins_cli_test(gt_missing EXIT 2 SHORT_ERROR REGEX "dkvins: error: --gt [^ ]*no_such.tum: not found"
+                COMMAND ${run_scene} --out ${cli_dir}/gt_missing --overwrite --gt ${cli_dir}/no_such.tum)
+
+# --- loop closure: feature-track input says once that it is off and why
+dkvins_cli_test(feature_tracks_loop_off EXIT 0 REGEX "loop closure: off.*loop closure off: the input is feature tracks, it has no images"
+                COMMAND sh -c "${dk} sim --out ${cli_dir}/features --features-only --duration 3 --quiet >/dev/null && ${dk} run --dataset ${cli_dir}/features --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/features_run --overwrite --quiet")
+# A relative loop.vocabulary is looked up next to the config and the executable, never in the
+# working directory: run from a folder holding vocab/not_built.bin and still fall back (one warning).
+file(WRITE ${cli_dir}/cfg/not_built_vocab.yaml "estimator:\n  mode: stereo_imu\nloop:\n  enabled: true\n  vocabulary: vocab/not_built.bin\n")
+dkvins_cli_test(missing_vocabulary_falls_back EXIT 0
+                REGEX "vocabulary 'vocab/not_built.bin' not found \\([^)]*/cfg/vocab/not_built.bin, [^)]*/vocab/not_built.bin\\); using the default ORB vocabulary with ORB keyframe descriptors.*loop closure: [0-9]+ keyframes"
+                COMMAND sh -c "mkdir -p ${cli_dir}/cwd/vocab && cp ${PROJECT_BINARY_DIR}/vocab/orb_default.bin ${cli_dir}/cwd/vocab/not_built.bin && cd ${cli_dir}/cwd && ${dk} run --dataset ${scene} --config ${cli_dir}/cfg/not_built_vocab.yaml --out ${cli_dir}/not_built --overwrite --no-progress")
+
+# --- the README's first command's flow: the demo, then a loop run that finds loops with only the
+# vocabulary the build made (no test fixture before it)
+dkvins_cli_test(demo_has_loop_closure EXIT 0 TIMEOUT 300
+                REGEX "loop closure: [0-9]+ keyframes, .*ATE \\(SE3-aligned"
+                FORBID "loop closure: off|no vocabulary"
+                COMMAND sh -c "cd ${cli_dir} && ${dk} demo --out ${cli_dir}/demo --duration 8 --quiet")
+dkvins_cli_test(loop_run_with_build_vocabulary_finds_loops EXIT 0 TIMEOUT 600
+                REGEX "loop closure: [0-9]+ keyframes, [0-9]+ candidates, [1-9][0-9]* verified"
+                COMMAND sh -c "test -f ${cli_dir}/loop16/mav0/cam0/data.csv || ${dk} sim --out ${cli_dir}/loop16 --trajectory loop --duration 16 --seed 3 --quiet && cd / && ${dk} run --dataset ${cli_dir}/loop16 --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/loop16_run --overwrite --quiet")
+
+# --- every shipped config runs on the real micro slice (a few frames), or fails at once with one
+# short line naming what is missing (learned models not exported, DISK weights not downloaded)
+file(GLOB shipped_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/euroc/*.yaml)
+foreach(cfg IN LISTS shipped_configs)
+  get_filename_component(n ${cfg} NAME_WE)
+  set(code 0)
+  if(n MATCHES "aliked|xfeat|disk")
+    set(code "0|2")   # 2 only with the one-line "model ... not found" / fetch_models.sh message
+  endif()
+  dkvins_cli_test(config_runs_on_micro.${n} EXIT "${code}" SHORT_ERROR REQUIRE ${micro}/mav0/cam0/data.csv TIMEOUT 300
+                  REGEX "dkvins run: 3 frames|dkvins: error: [^\n]*(model|weights|fetch_models)"
+                  COMMAND ${dk} run --dataset ${micro} --config ${cfg} --out ${cli_dir}/micro_${n} --overwrite --quiet
+                          --max-frames 3)
+endforeach()
+
+# --- eval: several estimates in one table and one plot, rotation in degrees, clear input errors
+set(evref ${PROJECT_SOURCE_DIR}/../shared/data/eval_reference)
+set(scene_gt ${scene}/mav0/state_groundtruth_estimate0/data.csv)
+dkvins_cli_test(eval_two_estimates_one_table_one_plot EXIT 0 REQUIRE ${evref}/V102.txt
+                REGEX "metric +rmse.*\nATE +0\\.091727[0-9]* .* 798  V102.txt\nATE +0\\.000000 .* V102_groundtruth.csv\nRPE .*ATE_deg +2\\.71677[0-9]* .*V102.txt.*RPE_deg +0\\.35761[0-9]* .*wrote [^ ]*eval2.json\nwrote [^ ]*eval2.png"
+                COMMAND ${dk} eval --est ${evref}/V102.txt ${evref}/V102_groundtruth.csv --gt ${evref}/V102_groundtruth.csv
+                        --json ${cli_dir}/eval2.json --plot ${cli_dir}/eval2.png)
+dkvins_cli_test(eval_folder EXIT 2 SHORT_ERROR REGEX "dkvins: error: --est [^ ]*sim_scene: is a folder, expected a trajectory file"
+                COMMAND ${dk} eval --est ${scene} --gt ${scene_gt})
+dkvins_cli_test(eval_no_overlap EXIT 2 SHORT_ERROR
+                REGEX "dkvins: error: --est [^ ]*far_gt.tum \\(1000000.000 .. 1000001.000 s\\) and --gt [^ ]*data.csv \\([0-9.]+ .. [0-9.]+ s\\) do not overlap in time"
+                COMMAND ${dk} eval --est ${cli_dir}/far_gt.tum --gt ${scene_gt})
+file(WRITE ${cli_dir}/not_a_trajectory.txt "hello world\nthis is text\n")
+dkvins_cli_test(eval_not_a_trajectory EXIT 2 SHORT_ERROR REGEX "dkvins: error: --est [^ ]*not_a_trajectory.txt"
+                COMMAND ${dk} eval --est ${cli_dir}/not_a_trajectory.txt --gt ${scene_gt})
