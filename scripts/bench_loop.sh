@@ -11,8 +11,8 @@ repeat=${REPEAT:-3}
 configs=${CONFIGS:-"stereo stereo_imu mono_imu"}
 export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=true CCACHE_COMPRESS=true
 [ -f "$dir/build.ninja" ] || cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DDKVINS_WERROR=ON >/dev/null
-cmake --build "$dir" --target dkvins >/dev/null
-[ -f "$dir/vocab/orb_default.bin" ] || (cd "$dir" && ctest -R loop.fixture --output-on-failure >/dev/null)
+cmake --build "$dir" --target dkvins vocab_default >/dev/null
+# the default vocabulary is built by the build (target vocab_default)
 seq="$dir/bench_data/loop_${duration}s"
 if [ ! -f "$seq/mav0/cam0/data.csv" ]; then
   mkdir -p "$dir/bench_data"

@@ -44,7 +44,7 @@ else
   (cd "$rel" && eval "${link%% *} -fsanitize=thread ${objs[*]} ${link#* } -o $bin")
 fi
 # Loop closure runs in its own thread: give the binary the default vocabulary (built by the
-# Release test fixture) so that thread is exercised too.
+# Release build, target vocab_default) so that thread is exercised too.
 voc=${DKVINS_BUILD_DIR:-build}/vocab/orb_default.bin
 if [ -f "$voc" ]; then mkdir -p "$build/vocab" && cp "$voc" "$build/vocab/"; else echo "tsan: $voc absent, loop closure off"; fi
 work="$build/tsan_run"

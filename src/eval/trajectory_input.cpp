@@ -22,7 +22,9 @@ Trajectory ReadTrajectoryInput(const std::string& path, const std::string& what)
   try {
     t = ReadTrajectoryAuto(path);
   } catch (const DataError& e) {
-    throw DataError(what + " " + e.what());
+    std::string m = e.what();
+    if (m.find("no valid pose") != std::string::npos) m += " (not a TUM or EuRoC csv trajectory?)";
+    throw DataError(what + " " + m);
   }
   if (t.empty()) throw DataError(name + ": no poses (not a TUM or EuRoC csv trajectory?)");
   return t;

@@ -39,7 +39,8 @@ void ProgressReporter::Update(int done) {
 }
 
 void ProgressReporter::UpdateAt(int done, double elapsed_s) {
-  if (finished_ || elapsed_s - last_print_s_ < interval_s_) return;
+  // The last frame is left to Finish (one final line, not two).
+  if (finished_ || (total_ > 0 && done >= total_) || elapsed_s - last_print_s_ < interval_s_) return;
   last_print_s_ = elapsed_s;
   const std::string line = Format(done, total_, unit_, elapsed_s);
   // Pad in place so a shorter line fully covers the previous one.

@@ -44,7 +44,7 @@ TEST(EvalPlot, WritesADrawnPng) {
   const cv::Mat img = cv::imread(p.string());
   ASSERT_FALSE(img.empty());
   EXPECT_EQ(img.cols, 1400);
-  EXPECT_EQ(img.rows, 650);
+  EXPECT_EQ(img.rows, 1100);  // four panels: top and side views, translation and rotation error
   // Something beyond the white background was drawn, including the estimate colour.
   int coloured = 0;
   for (int y = 0; y < img.rows; ++y)
@@ -54,6 +54,34 @@ TEST(EvalPlot, WritesADrawnPng) {
     }
   EXPECT_GT(coloured, 500);
   EXPECT_THROW(PlotTrajectories((dkvins::test::ScratchDir() / "missing" / "p.png").string(), gt, r), DataError);
+}
+
+// Several estimates: one plot, each in its own colour (the second one orange), rotation parts
+// filled in (degrees).
+TEST(EvalPlot, SeveralEstimatesInOnePlot) {
+  Trajectory gt;
+  const EvalResult a = SampleResult(&gt);
+  Trajectory est = gt;
+  for (size_t i = 0; i < est.size(); ++i) est[i].T_W_B.t() += Vec3(0, 0.03 * std::cos(0.05 * i), 0.02);
+  EvalOptions unaligned;
+  unaligned.alignment = Alignment::kNone;
+  const EvalResult b = Evaluate(est, gt, unaligned);
+  EXPECT_EQ(b.ate.rot_stats.count, 300);
+  EXPECT_NEAR(b.ate.rot_stats.max, 0.0, 1e-9);  // positions only were perturbed, no alignment
+  const auto p = dkvins::test::ScratchDir() / "plot2.png";
+  PlotEvaluations(p.string(), gt, {{"first", &a}, {"second", &b}});
+  const cv::Mat img = cv::imread(p.string());
+  ASSERT_FALSE(img.empty());
+  int blue = 0, orange = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      const cv::Vec3b c = img.at<cv::Vec3b>(y, x);
+      blue += (c[0] > 150 && c[2] < 80);
+      orange += (c[2] > 200 && c[0] < 80 && c[1] > 80 && c[1] < 160);
+    }
+  EXPECT_GT(blue, 500);
+  EXPECT_GT(orange, 500);
+  EXPECT_THROW(PlotEvaluations(p.string(), gt, {}), DataError);
 }
 
 TEST(EvalPlot, NiceTicks) {

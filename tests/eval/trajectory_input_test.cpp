@@ -33,9 +33,10 @@ TEST(TrajectoryInput, NamesFoldersMissingFilesAndNonTrajectories) {
   EXPECT_EQ(ErrorOf((dir / "nope.tum").string(), "--gt"), "--gt " + (dir / "nope.tum").string() + ": not found");
   std::ofstream(dir / "empty.tum") << "# only a comment\n";
   EXPECT_EQ(ErrorOf((dir / "empty.tum").string(), "--est"),
-            "--est " + (dir / "empty.tum").string() + ": no poses (not a TUM or EuRoC csv trajectory?)");
+            "--est " + (dir / "empty.tum").string() + ": no valid pose in file (not a TUM or EuRoC csv trajectory?)");
   std::ofstream(dir / "words.txt") << "hello world\n";
-  EXPECT_EQ(ErrorOf((dir / "words.txt").string(), "--est").rfind("--est ", 0), 0u);
+  EXPECT_EQ(ErrorOf((dir / "words.txt").string(), "--est"),
+            "--est " + (dir / "words.txt").string() + ": no valid pose in file (not a TUM or EuRoC csv trajectory?)");
   EXPECT_EQ(ReadTrajectoryInput((dir / "run/trajectory.tum").string(), "--est").size(), 2u);
 }
 

@@ -65,7 +65,12 @@ set_tests_properties(loop.cli.vocab_build_variant_needs_learned_frontend PROPERT
 # described with the tracker's features instead of a second network run (all of them: the
 # images of the window's keyframes are kept through a static start).
 file(READ ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_xfeat.yaml xfeat_config)
-file(WRITE ${vocab_cli}/xfeat_loop.yaml "${xfeat_config}\nloop:\n  enabled: true\n  vocabulary: ${vocab_cli}/xfeat.bin\n")
+# The shipped config's own loop: block (ORB keyframe descriptors) is replaced by one on XFeat's.
+string(FIND "${xfeat_config}" "\nloop:" loop_at)
+if(loop_at GREATER -1)
+  string(SUBSTRING "${xfeat_config}" 0 ${loop_at} xfeat_config)
+endif()
+file(WRITE ${vocab_cli}/xfeat_loop.yaml "${xfeat_config}\nloop:\n  enabled: true\n  descriptor: frontend\n  vocabulary: ${vocab_cli}/xfeat.bin\n")
 add_test(NAME loop.cli.vocab_build_xfeat_frontend_features
   COMMAND dkvins vocab build --config ${vocab_cli}/xfeat_loop.yaml --dataset ${DKVINS_VOCAB_DIR}/sim_scene --every 3
           --k 4 --levels 2 --seed 1 --out ${vocab_cli}/xfeat.bin)

@@ -90,8 +90,12 @@ TEST(SystemConfig, EveryShippedConfigHasLoopClosureThatCanWork) {
     const auto c = pipeline::SystemConfig::LoadFile(e.path().string());
     EXPECT_EQ(c.Check(), "");
     EXPECT_TRUE(c.loop.enabled);
-    if (c.frontend.tracker != "klt" && c.loop.vocabulary.empty()) EXPECT_EQ(c.loop.descriptor, "orb");
-    if (!c.loop.vocabulary.empty()) EXPECT_FALSE(std::filesystem::path(c.loop.vocabulary).is_absolute());
+    if (c.frontend.tracker != "klt" && c.loop.vocabulary.empty()) {
+      EXPECT_EQ(c.loop.descriptor, "orb");
+    }
+    if (!c.loop.vocabulary.empty()) {
+      EXPECT_FALSE(std::filesystem::path(c.loop.vocabulary).is_absolute());
+    }
   }
   EXPECT_EQ(n, 11);
 }
