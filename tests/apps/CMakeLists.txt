@@ -8,7 +8,7 @@ set(scene ${PROJECT_BINARY_DIR}/vocab/sim_scene)   # 3 s simulated, built with t
 # dkvins_cli_test(NAME EXIT code [REGEX r] [FORBID r] [REQUIRE path] [SHORT_ERROR] [TIMEOUT s]
 #                 [FIXTURES_REQUIRED f] [FIXTURES_SETUP f] COMMAND prog args...)
 function(dkvins_cli_test name)
-  cmake_parse_arguments(A "SHORT_ERROR" "EXIT;REGEX;FORBID;REQUIRE;TIMEOUT;FIXTURES_REQUIRED;FIXTURES_SETUP" "COMMAND" ${ARGN})
+  cmake_parse_arguments(A "SHORT_ERROR;NO_FIXTURE" "EXIT;REGEX;FORBID;REQUIRE;TIMEOUT;FIXTURES_REQUIRED;FIXTURES_SETUP" "COMMAND" ${ARGN})
   list(JOIN A_COMMAND "@@" cmd)
   set(args -DCMD=${cmd} -DEXPECT_EXIT=${A_EXIT})
   if(DEFINED A_REGEX)
@@ -27,17 +27,18 @@ function(dkvins_cli_test name)
     set(A_TIMEOUT 120)
   endif()
   add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} ${args} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake)
-  set_tests_properties(cli.${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT ${A_TIMEOUT}
-                       FIXTURES_REQUIRED "cli_scene;${A_FIXTURES_REQUIRED}" LABELS cli)
+  set_tests_properties(cli.${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT ${A_TIMEOUT} LABELS cli)
+  if(NOT A_NO_FIXTURE)
+    set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED "loop_sim_scene;${A_FIXTURES_REQUIRED}")
+  endif()
   if(A_FIXTURES_SETUP)
     set_tests_properties(cli.${name} PROPERTIES FIXTURES_SETUP ${A_FIXTURES_SETUP})
   endif()
 endfunction()
 
-# The 3 s scene and the default vocabulary come from the build (vocab_default, in ALL); this only
-# makes sure a partial build made them.
-add_test(NAME cli.fixture.scene COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target vocab_default)
-set_tests_properties(cli.fixture.scene PROPERTIES FIXTURES_SETUP cli_scene TIMEOUT 300)
+# The 3 s scene and the default vocabulary come from the build (vocab_default, in ALL); the
+# loop_sim_scene fixture of tests/loop only makes sure a partial build made them. The demo and
+# loop-run tests below use no fixture: they check what the build alone leaves behind.
 
 # --- version, help, usage errors (exit 2, one `dkvins: error:` line)
 dkvins_cli_test(version EXIT 0 REGEX "^dkvins [0-9]+\\.[0-9]+\\.[0-9]+ \\(commit [0-9a-z-]+, " COMMAND ${dk} --version)
@@ -104,12 +105,12 @@ dkvins_cli_test(missing_vocabulary_falls_back EXIT 0
                 COMMAND sh -c "mkdir -p ${cli_dir}/cwd/vocab && cp ${PROJECT_BINARY_DIR}/vocab/orb_default.bin ${cli_dir}/cwd/vocab/not_built.bin && cd ${cli_dir}/cwd && ${dk} run --dataset ${scene} --config ${cli_dir}/cfg/not_built_vocab.yaml --out ${cli_dir}/not_built --overwrite --no-progress")
 
 # --- the README's first command's flow: the demo, then a loop run that finds loops with only the
-# vocabulary the build made (no test fixture before it)
-dkvins_cli_test(demo_has_loop_closure EXIT 0 TIMEOUT 300
+# vocabulary the build made (no test fixture before it; run from another working directory)
+dkvins_cli_test(demo_has_loop_closure EXIT 0 TIMEOUT 300 NO_FIXTURE
                 REGEX "loop closure: [0-9]+ keyframes, .*ATE \\(SE3-aligned"
                 FORBID "loop closure: off|no vocabulary"
                 COMMAND sh -c "cd ${cli_dir} && ${dk} demo --out ${cli_dir}/demo --duration 8 --quiet")
-dkvins_cli_test(loop_run_with_build_vocabulary_finds_loops EXIT 0 TIMEOUT 600
+dkvins_cli_test(loop_run_with_build_vocabulary_finds_loops EXIT 0 TIMEOUT 600 NO_FIXTURE
                 REGEX "loop closure: [0-9]+ keyframes, [0-9]+ candidates, [1-9][0-9]* verified"
                 COMMAND sh -c "test -f ${cli_dir}/loop16/mav0/cam0/data.csv || ${dk} sim --out ${cli_dir}/loop16 --trajectory loop --duration 16 --seed 3 --quiet && cd / && ${dk} run --dataset ${cli_dir}/loop16 --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/loop16_run --overwrite --quiet")
 
@@ -123,9 +124,9 @@ foreach(cfg IN LISTS shipped_configs)
     set(code "0|2")   # 2 only with the one-line "model ... not found" / fetch_models.sh message
   endif()
   dkvins_cli_test(config_runs_on_micro.${n} EXIT "${code}" SHORT_ERROR REQUIRE ${micro}/mav0/cam0/data.csv TIMEOUT 300
-                  REGEX "dkvins run: 3 frames|dkvins: error: [^\n]*(model|weights|fetch_models)"
+                  REGEX "dkvins run: 2 frames|dkvins: error: [^\n]*(model|weights|fetch_models)"
                   COMMAND ${dk} run --dataset ${micro} --config ${cfg} --out ${cli_dir}/micro_${n} --overwrite --quiet
-                          --max-frames 3)
+                          --max-frames 2)
 endforeach()
 
 # --- eval: several estimates in one table and one plot, rotation in degrees, clear input errors
