@@ -44,7 +44,7 @@ else
   (cd "$rel" && eval "${link%% *} -fsanitize=thread ${objs[*]} ${link#* } -o $bin")
 fi
 # Loop closure runs in its own thread: give the binary the default vocabulary (built by the
-# Release test fixture) so that thread is exercised too.
+# Release build, target vocab_default) so that thread is exercised too.
 voc=${DKVINS_BUILD_DIR:-build}/vocab/orb_default.bin
 if [ -f "$voc" ]; then mkdir -p "$build/vocab" && cp "$voc" "$build/vocab/"; else echo "tsan: $voc absent, loop closure off"; fi
 work="$build/tsan_run"
@@ -62,7 +62,7 @@ run() {  # run NAME DATASET [extra args]
   local name=$1 data=$2; shift 2
   set +e
   "$bin" run --dataset "$data" --config configs/euroc/stereo_imu.yaml --out "$work/out_$name" \
-    --no-progress "$@" > "$work/$name.log" 2>&1
+    --no-progress --overwrite "$@" > "$work/$name.log" 2>&1
   local rc=$?
   set -e
   local races
