@@ -40,6 +40,13 @@ Mat3 GravityAlignedRotation(const Vec3& accel_mean_B) {
   return Eigen::AngleAxisd(-yaw, Vec3::UnitZ()).toRotationMatrix() * R;
 }
 
+ceres::LinearSolverType LinearSolverType(const std::string& name) {
+  if (name == "sparse_schur") return ceres::SPARSE_SCHUR;
+  if (name == "sparse_normal_cholesky") return ceres::SPARSE_NORMAL_CHOLESKY;
+  if (name == "iterative_schur") return ceres::ITERATIVE_SCHUR;
+  return ceres::DENSE_SCHUR;  // EstimatorOptions::Check() admits only these names
+}
+
 }  // namespace
 
 Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCalibration>& cameras,
@@ -65,10 +72,14 @@ void Estimator::BufferImu(const ImuSamples& imu) {
     if (!imu_buffer_.empty() && s.t <= imu_buffer_.back().t) continue;  // overlap or out of order
     if (!imu::IsFinite(s)) continue;
     imu_buffer_.push_back(s);
-    if (!initialized_) init_imu_.push_back(s);
+    if (!initialized()) init_imu_.push_back(s);
   }
-  // Keep the pre-initialization buffer to about one second.
-  while (init_imu_.size() > 400) init_imu_.erase(init_imu_.begin());
+  // Keep the pre-initialization buffer to the newest init_imu_window_s.
+  if (!init_imu_.empty()) {
+    const Timestamp oldest = init_imu_.back().t - FromSeconds(options_.init_imu_window_s);
+    auto first = std::find_if(init_imu_.begin(), init_imu_.end(), [&](const ImuSample& m) { return m.t >= oldest; });
+    init_imu_.erase(init_imu_.begin(), first);
+  }
 }
 
 double Estimator::ImuGapS(Timestamp t0, Timestamp t1) const {
@@ -167,81 +178,11 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
     else frame_features_.erase(frame_features_.begin(), frame_features_.lower_bound(frames_[0].t));
     frame_features_[frame.t] = frame.features;
   }
-
-  const int k = count_;
-  // A long stretch without IMU (sensor dropout, clock jump) cannot be bridged by preintegration:
-  // re-initialize rather than integrate a guess (the IMU-less frames get no estimate).
-  if (initialized_ && k > 0 && UsesImu(options_.mode)) {
-    const double gap = ImuGapS(frames_[k - 1].t, frame.t);
-    if (gap > options_.max_imu_gap_s) {
-      Reset(fmt::format("no IMU samples for {:.2f} s (max_imu_gap_s {:.2f})", gap, options_.max_imu_gap_s));
-      return;
-    }
-  }
-  FrameState& cur = frames_[k];
-  cur = FrameState();
-  cur.t = frame.t;
-  if (k > 0 && UsesImu(options_.mode)) {
-    cur.pre = Preintegrate(frames_[k - 1].t, frame.t, frames_[k - 1]);
-    if (!cur.pre) spdlog::warn("estimator: no IMU between {} and {} ns", frames_[k - 1].t, frame.t);
-  }
-  ++count_;
-  const int tracked = features_.AddFrame(k, frame);
-
-  if (k > 0) {
-    int n = 0;
-    const double moved = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
-    cur.is_static = n >= 10 && moved < options_.static_parallax_px;
-    stats_.static_frames += cur.is_static;
-    spdlog::debug("frame {}: median parallax {:.3f} px over {} tracks{}", frame.t, moved, n, cur.is_static ? " (static)" : "");
-  }
-  // Keyframe decision (VINS-style): the second-newest frame stays a keyframe if it moved
-  // enough relative to the frame before it, or if tracking got thin.
-  marginalize_old_ = true;
-  if (k >= 2) {
-    int n = 0;
-    const double parallax = features_.MeanParallax(k - 2, k - 1, &n) * options_.focal_px;
-    // A keyframe at least every max_keyframe_interval_s keeps IMU intervals short at rest.
-    const double span_s = ToSeconds(frames_[k - 1].t - frames_[k - 2].t);
-    marginalize_old_ = tracked < options_.keyframe_min_tracked || n < options_.keyframe_min_tracked ||
-                       parallax >= options_.keyframe_parallax_px || span_s > options_.max_keyframe_interval_s;
-  }
-
-  if (!initialized_) {
-    if (!TryInitialize()) {
-      if (dynamic_init_pending_) {
-        // Mono+IMU moving start: keep a window of keyframes for structure from motion.
-        if (count_ == options_.window_size + 1) SlideWindow(marginalize_old_);
-        return;
-      }
-      // Keep only the newest frame until initialization succeeds.
-      if (count_ > 1) {
-        frames_[0] = frames_[count_ - 1];
-        frames_[0].pre = nullptr;
-        while (count_ > 1) {
-          features_.RemoveFrame(0, CurrentCameraPoses());
-          --count_;
-        }
-      }
-      return;
-    }
-  } else {
-    PredictNewest();
-    if (!UsesImu(options_.mode)) RefinePoseByPnP(count_ - 1);
-  }
-
-  features_.Triangulate(CurrentCameraPoses(), options_.min_triangulation_angle_deg * M_PI / 180.0,
-                        options_.min_depth_m, options_.max_depth_m);
-  Optimize();
-  const std::string failure = DetectFailure();
-  if (!failure.empty()) {
-    Reset(failure);
-    return;
-  }
-  // Marginalize with the residuals of this solve, then drop outliers (which frees their depth blocks).
-  if (count_ == options_.window_size + 1) SlideWindow(marginalize_old_);
-  last_residuals_.clear();
-  RemoveOutliers();
+  if (ImuGapForcesReset(frame.t)) return;
+  const int tracked = AddToWindow(frame);
+  DecideKeyframe(tracked);
+  if (!StepInitialization()) return;
+  SolveAndSlide();
   if (spdlog::should_log(spdlog::level::debug)) {
     const imu::NavState st = StateOf(count_ - 1);
     int with_depth = 0;
@@ -252,15 +193,106 @@ void Estimator::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   }
 }
 
+bool Estimator::ImuGapForcesReset(Timestamp t) {
+  // A long stretch without IMU (sensor dropout, clock jump) cannot be bridged by preintegration:
+  // re-initialize rather than integrate a guess (the IMU-less frames get no estimate). The newest
+  // frame in the window passed every check: the restart starts there.
+  const int k = count_;
+  if (!initialized() || k == 0 || !UsesImu(options_.mode)) return false;
+  const double gap = ImuGapS(frames_[k - 1].t, t);
+  if (gap <= options_.max_imu_gap_s) return false;
+  Reset(fmt::format("no IMU samples for {:.2f} s (max_imu_gap_s {:.2f})", gap, options_.max_imu_gap_s), k - 1);
+  return true;
+}
+
+int Estimator::AddToWindow(const FeatureFrame& frame) {
+  const int k = count_;
+  FrameState& cur = frames_[k];
+  cur = FrameState();
+  cur.t = frame.t;
+  if (k > 0 && UsesImu(options_.mode)) {
+    cur.pre = Preintegrate(frames_[k - 1].t, frame.t, frames_[k - 1]);
+    if (!cur.pre) spdlog::warn("estimator: no IMU between {} and {} ns", frames_[k - 1].t, frame.t);
+  }
+  ++count_;
+  const int tracked = features_.AddFrame(k, frame);
+  if (k > 0) {
+    int n = 0;
+    const double moved = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
+    cur.is_static = n >= 10 && moved < options_.static_parallax_px;
+    stats_.static_frames += cur.is_static;
+    spdlog::debug("frame {}: median parallax {:.3f} px over {} tracks{}", frame.t, moved, n, cur.is_static ? " (static)" : "");
+  }
+  return tracked;
+}
+
+void Estimator::DecideKeyframe(int tracked) {
+  // Keyframe decision (VINS-style): the second-newest frame stays a keyframe if it moved
+  // enough relative to the frame before it, or if tracking got thin.
+  const int k = count_ - 1;
+  marginalize_old_ = true;
+  if (k < 2) return;
+  int n = 0;
+  const double parallax = features_.MeanParallax(k - 2, k - 1, &n) * options_.focal_px;
+  // A keyframe at least every max_keyframe_interval_s keeps IMU intervals short at rest.
+  const double span_s = ToSeconds(frames_[k - 1].t - frames_[k - 2].t);
+  marginalize_old_ = tracked < options_.keyframe_min_tracked || n < options_.keyframe_min_tracked ||
+                     parallax >= options_.keyframe_parallax_px || span_s > options_.max_keyframe_interval_s;
+  // The frame that carries the initialization priors (speed/bias, gauge) stays a keyframe, so the
+  // priors reach the marginalization prior when it leaves the window as the oldest frame (dropping
+  // it as the second-newest would discard them).
+  if (init_prior_frame_ == k - 1) marginalize_old_ = true;
+}
+
+bool Estimator::StepInitialization() {
+  if (initialized()) {
+    PredictNewest();
+    if (!UsesImu(options_.mode)) RefinePoseByPnP(count_ - 1);
+    return true;
+  }
+  if (TryInitialize()) return true;
+  if (state_ == InitState::kCollectingSfm) {
+    // Mono+IMU moving start: keep a window of keyframes for structure from motion.
+    if (count_ == options_.window_size + 1) SlideWindow(marginalize_old_);
+    return false;
+  }
+  // Keep only the newest frame until initialization succeeds.
+  if (count_ > 1) {
+    frames_[0] = frames_[count_ - 1];
+    frames_[0].pre = nullptr;
+    while (count_ > 1) {
+      features_.RemoveFrame(0, CurrentCameraPoses());
+      --count_;
+    }
+  }
+  return false;
+}
+
+void Estimator::SolveAndSlide() {
+  features_.Triangulate(CurrentCameraPoses(), options_.min_triangulation_angle_deg * M_PI / 180.0,
+                        options_.min_depth_m, options_.max_depth_m);
+  Optimize();
+  const std::string failure = DetectFailure();
+  if (!failure.empty()) {
+    Reset(failure, count_ - 2);  // the newest frame failed; the one before it passed
+    return;
+  }
+  // Marginalize with the residuals of this solve, then drop outliers (which frees their depth blocks).
+  if (count_ == options_.window_size + 1) SlideWindow(marginalize_old_);
+  last_residuals_.clear();
+  RemoveOutliers();
+}
+
 bool Estimator::TryInitialize() {
   const int k = count_ - 1;
   imu::NavState s;
+  bool at_rest = false;
   if (restart_state_) {
     s = *restart_state_;
     stats_.init_method = "restart from the last good state";
   } else if (UsesImu(options_.mode)) {
     // Need ~50 ms of IMU for gravity, and a second frame to see whether the images move.
-    if (init_imu_.size() < 10 || k < 1) return false;
+    if (static_cast<int>(init_imu_.size()) < options_.init_min_imu_samples || k < 1) return false;
     Vec3 acc = Vec3::Zero(), gyr = Vec3::Zero();
     for (const auto& m : init_imu_) acc += m.accel, gyr += m.gyro;
     acc /= init_imu_.size();
@@ -273,11 +305,14 @@ bool Estimator::TryInitialize() {
     // only its bias. Rotor vibration makes the accelerometer noisy, so its spread is only
     // bounded loosely.
     // Either the images confirm it, or the accelerometer is quiet enough on its own.
-    const bool imu_at_rest = std::sqrt(acc_var) < 2.0 && std::abs(acc.norm() - 9.81) < 0.3 && gyr.norm() < 0.15;
-    const bool is_static = imu_at_rest && (frames_[k].is_static || std::sqrt(acc_var) < 0.1);
+    const bool imu_at_rest = std::sqrt(acc_var) < options_.rest_max_accel_std &&
+                             std::abs(acc.norm() - 9.81) < options_.rest_gravity_tolerance &&
+                             gyr.norm() < options_.rest_max_gyro;
+    const bool is_static = imu_at_rest && (frames_[k].is_static || std::sqrt(acc_var) < options_.rest_quiet_accel_std);
     s.T_W_B = SE3(GravityAlignedRotation(acc), Vec3::Zero());
     if (is_static) {
       s.bg = gyr;  // at rest the gyro reads its bias
+      at_rest = true;
       stats_.init_method = "static: gravity and gyro bias from " + std::to_string(init_imu_.size()) + " IMU samples";
     } else if (options_.mode == SensorMode::kMonoImu) {
       return TryInitializeMonoDynamic();
@@ -287,20 +322,21 @@ bool Estimator::TryInitialize() {
   } else {
     stats_.init_method = "stereo: first frame defines the world";
   }
-  const bool was_static = stats_.init_method.rfind("static", 0) == 0;
+  static_start_ = at_rest;
   restart_state_.reset();
   for (int i = 0; i <= k; ++i) SetState(i, s);  // older frames still in the window start there too
   if (UsesImu(options_.mode)) {
     Eigen::Matrix<double, 9, 1> mean;
     mean << s.v_W, s.bg, s.ba;
     init_prior_ = std::make_shared<SpeedBiasPriorFactor>(
-        mean, was_static ? options_.init_velocity_sigma_static : options_.init_velocity_sigma_moving,
+        mean, static_start_ ? options_.init_velocity_sigma_static : options_.init_velocity_sigma_moving,
         options_.init_gyro_bias_sigma, options_.init_accel_bias_sigma);
     // Position and yaw are unobservable: pin them; roll/pitch get a loose prior only.
-    init_pose_prior_ = std::make_shared<PosePriorFactor>(s.T_W_B, 1e-3, 0.1, 1e-3);
+    init_pose_prior_ = std::make_shared<PosePriorFactor>(s.T_W_B, options_.init_position_sigma_m,
+                                                         options_.init_roll_pitch_sigma_rad, options_.init_yaw_sigma_rad);
     init_prior_frame_ = k;
   }
-  initialized_ = true;
+  state_ = InitState::kTracking;
   ++stats_.initializations;
   spdlog::info("estimator: initialized at t={} ({})", frames_[k].t, stats_.init_method);
   return true;
@@ -309,7 +345,7 @@ bool Estimator::TryInitialize() {
 // Vision-only SfM over the window, then visual-inertial alignment for scale, gravity,
 // velocities and gyro bias (see mono_initializer.h); the sliding window refines the rest.
 bool Estimator::TryInitializeMonoDynamic() {
-  dynamic_init_pending_ = true;
+  state_ = InitState::kCollectingSfm;
   if (count_ < options_.window_size + 1) return false;
   if (ToSeconds(frames_[count_ - 1].t - frames_[0].t) < 1.0) return false;
   std::vector<std::shared_ptr<imu::Preintegration>> pres(count_);
@@ -337,12 +373,13 @@ bool Estimator::TryInitializeMonoDynamic() {
                                    count_, r.scale, r.gravity_norm_linear);
   Eigen::Matrix<double, 9, 1> mean;
   mean << r.states[0].v_W, r.states[0].bg, r.states[0].ba;
-  init_prior_ = std::make_shared<SpeedBiasPriorFactor>(mean, 0.2, options_.init_gyro_bias_sigma,
-                                                       options_.init_accel_bias_sigma);
-  init_pose_prior_ = std::make_shared<PosePriorFactor>(r.states[0].T_W_B, 1e-3, 0.1, 1e-3);
+  init_prior_ = std::make_shared<SpeedBiasPriorFactor>(mean, options_.init_velocity_sigma_sfm,
+                                                       options_.init_gyro_bias_sigma, options_.init_accel_bias_sigma);
+  init_pose_prior_ = std::make_shared<PosePriorFactor>(r.states[0].T_W_B, options_.init_position_sigma_m,
+                                                       options_.init_roll_pitch_sigma_rad, options_.init_yaw_sigma_rad);
   init_prior_frame_ = 0;
-  dynamic_init_pending_ = false;
-  initialized_ = true;
+  static_start_ = false;
+  state_ = InitState::kTracking;
   ++stats_.initializations;
   spdlog::info("estimator: initialized at t={} ({})", frames_[count_ - 1].t, stats_.init_method);
   return true;
@@ -358,7 +395,7 @@ void Estimator::RefinePoseByPnP(int frame) {
     pts.emplace_back(p.x(), p.y(), p.z());
     obs.emplace_back(t.obs.back().xy0.x(), t.obs.back().xy0.y());
   }
-  if (pts.size() < 10) return;
+  if (static_cast<int>(pts.size()) < options_.pnp_min_points) return;
   const SE3 T_C_W = cams.T_W_C0[frame].Inverse();
   cv::Mat rvec, tvec, R;
   cv::eigen2cv(Mat3(T_C_W.R()), R);
@@ -366,8 +403,8 @@ void Estimator::RefinePoseByPnP(int frame) {
   cv::eigen2cv(Vec3(T_C_W.t()), tvec);
   std::vector<int> inliers;
   const bool ok = cv::solvePnPRansac(pts, obs, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, true, 100,
-                                     3.0 / options_.focal_px, 0.99, inliers, cv::SOLVEPNP_ITERATIVE);
-  if (!ok || inliers.size() < 8) return;
+                                     options_.pnp_reprojection_px / options_.focal_px, 0.99, inliers, cv::SOLVEPNP_ITERATIVE);
+  if (!ok || static_cast<int>(inliers.size()) < options_.pnp_min_inliers) return;
   cv::Rodrigues(rvec, R);
   Mat3 Re;
   Vec3 te;
@@ -378,7 +415,9 @@ void Estimator::RefinePoseByPnP(int frame) {
   // A PnP pose far from the motion prediction is more likely a RANSAC failure than real motion.
   const SE3 T_pred = PoseFromBlock(frames_[frame].pose);
   const Vec6 d = T_pnp.Minus(T_pred);
-  if (inliers.size() < pts.size() / 2 || d.head<3>().norm() > 0.3 || d.tail<3>().norm() > 0.35) return;
+  if (inliers.size() < pts.size() / 2 || d.head<3>().norm() > options_.pnp_max_translation_m ||
+      d.tail<3>().norm() > options_.pnp_max_rotation_rad)
+    return;
   PoseToBlock(T_pnp, frames_[frame].pose);
 }
 
@@ -457,7 +496,7 @@ void Estimator::Optimize() {
                              const_cast<ceres::LossFunction*>(r.loss.get()), r.blocks);
   if (!imu && count_ == 1) return;
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.linear_solver_type = LinearSolverType(options_.linear_solver);
   so.trust_region_strategy_type = ceres::DOGLEG;
   so.max_num_iterations = options_.max_iterations;
   so.max_solver_time_in_seconds = options_.max_solver_time_s;
@@ -544,29 +583,27 @@ int Estimator::FeaturesObservedIn(int frame) const {
   return n;
 }
 
-void Estimator::Reset(const std::string& reason) {
+void Estimator::Reset(const std::string& reason, int newest_good) {
   spdlog::warn("estimator: failure detected ({}), re-initializing", reason);
   ++stats_.resets;
+  ++segment_;
   stats_.reset_reasons.push_back(reason);
   // Restart from the last frame that passed the checks, so the trajectory stays continuous.
-  if (count_ >= 2) {
-    imu::NavState s = StateOf(count_ - 2);
+  if (newest_good >= 0 && newest_good < count_) {
+    imu::NavState s = StateOf(newest_good);
     s.v_W.setZero();
     s.bg.setZero();
     s.ba.setZero();
     if (s.T_W_B.t().allFinite() && s.T_W_B.so3().coeffs().allFinite()) restart_state_ = s;
   }
-  const FrameState newest = frames_[count_ - 1];
   features_.Clear();
   prior_.reset();
   last_residuals_.clear();
-  initialized_ = false;
+  state_ = InitState::kWaiting;
   count_ = 0;
   bad_frames_ = 0;
   init_prior_frame_ = -1;
-  dynamic_init_pending_ = false;
   init_imu_.clear();
-  (void)newest;
 }
 
 void Estimator::SlideWindow(bool marginalize_old) {
@@ -600,7 +637,7 @@ void Estimator::MarginalizeOldest() {
   }
   // 2. Shift the window by one frame.
   const CameraPoses before = CurrentCameraPoses();
-  if (initialized_) {
+  if (initialized()) {
     finished_.push_back({frames_[0].t, PoseFromBlock(frames_[0].pose)});
     if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(0, before));
     ++stats_.keyframes;
@@ -692,12 +729,12 @@ void Estimator::MarginalizeSecondNewest() {
 }
 
 std::optional<StampedPose> Estimator::LatestPose() const {
-  if (!initialized_ || count_ == 0) return std::nullopt;
+  if (!initialized() || count_ == 0) return std::nullopt;
   return StampedPose{frames_[count_ - 1].t, PoseFromBlock(frames_[count_ - 1].pose)};
 }
 
 std::optional<imu::NavState> Estimator::LatestState() const {
-  if (!initialized_ || count_ == 0) return std::nullopt;
+  if (!initialized() || count_ == 0) return std::nullopt;
   return StateOf(count_ - 1);
 }
 
@@ -711,7 +748,7 @@ KeyframeData Estimator::MakeKeyframeData(int frame, const CameraPoses& cams) con
   KeyframeData kd;
   kd.t = frames_[frame].t;
   kd.T_W_B = PoseFromBlock(frames_[frame].pose);
-  kd.segment = stats_.resets;
+  kd.segment = segment_;
   const auto it = frame_features_.find(kd.t);
   if (it == frame_features_.end()) return kd;
   const auto& tracks = features_.tracks();
@@ -738,15 +775,15 @@ std::vector<KeyframeData> Estimator::TakeFinishedKeyframeData() {
 
 std::vector<KeyframeData> Estimator::WindowKeyframeData() const {
   std::vector<KeyframeData> out;
-  if (!initialized_ || !keyframe_data_) return out;
+  if (!initialized() || !keyframe_data_) return out;
   const CameraPoses cams = CurrentCameraPoses();
-  for (int i = 0; i + 1 < count_; ++i) out.push_back(MakeKeyframeData(i, cams));
+  for (int i = 0; i < count_; ++i) out.push_back(MakeKeyframeData(i, cams));
   return out;
 }
 
 std::vector<StampedPose> Estimator::WindowKeyframes() const {
   std::vector<StampedPose> out;
-  if (!initialized_) return out;
+  if (!initialized()) return out;
   for (int i = 0; i < count_; ++i) out.push_back({frames_[i].t, PoseFromBlock(frames_[i].pose)});
   return out;
 }

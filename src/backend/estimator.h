@@ -58,6 +58,13 @@ struct KeyframeData {
   std::vector<KeyframeFeature> features;
 };
 
+// Where the estimator is in its life cycle (see ProcessFrame).
+enum class InitState {
+  kWaiting,        // keeps only the newest frame until the start can be initialized (at rest, moving, restart)
+  kCollectingSfm,  // mono+IMU moving start: collecting a window of keyframes for structure from motion
+  kTracking,       // initialized: every frame is solved in the sliding window
+};
+
 class Estimator {
  public:
   // cameras[0] is the left camera; cameras[1] (right) is needed in stereo modes.
@@ -67,7 +74,8 @@ class Estimator {
   // imu: raw samples up to the frame's time (any overlap with earlier calls is ignored).
   void ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu);
 
-  bool initialized() const { return initialized_; }
+  bool initialized() const { return state_ == InitState::kTracking; }
+  InitState init_state() const { return state_; }
   // Latest estimate of the newest frame; nullopt before initialization.
   std::optional<StampedPose> LatestPose() const;
   std::optional<imu::NavState> LatestState() const;
@@ -82,7 +90,7 @@ class Estimator {
   void EnableKeyframeData(bool on) { keyframe_data_ = on; }
   // Keyframes that left the window since the last call, with their features.
   std::vector<KeyframeData> TakeFinishedKeyframeData();
-  // Keyframes still in the window (all but the newest frame), for flushing at the end.
+  // Frames still in the window (the same frames as WindowKeyframes), for flushing at the end.
   std::vector<KeyframeData> WindowKeyframeData() const;
 
  private:
@@ -99,6 +107,13 @@ class Estimator {
     std::vector<double*> blocks;
   };
 
+  // Steps of ProcessFrame, in order.
+  bool ImuGapForcesReset(Timestamp t);
+  int AddToWindow(const FeatureFrame& frame);  // returns features tracked into the frame
+  void DecideKeyframe(int tracked);           // sets marginalize_old_
+  bool StepInitialization();                  // false: not initialized yet (window handled)
+  void SolveAndSlide();
+
   void BufferImu(const ImuSamples& imu);
   std::shared_ptr<imu::Preintegration> Preintegrate(Timestamp t0, Timestamp t1, const FrameState& from);
   double ImuGapS(Timestamp t0, Timestamp t1) const;  // longest IMU-less stretch up to t1 (s)
@@ -111,7 +126,8 @@ class Estimator {
   void RemoveOutliers();
   std::string DetectFailure();
   int FeaturesObservedIn(int frame) const;
-  void Reset(const std::string& reason);
+  // newest_good: window index of the newest frame that passed the checks (restart point).
+  void Reset(const std::string& reason, int newest_good);
   void SlideWindow(bool marginalize_old);
   void MarginalizeOldest();
   void MarginalizeSecondNewest();
@@ -133,14 +149,15 @@ class Estimator {
   FeatureManager features_;
   std::shared_ptr<MarginalizationPrior> prior_;
   std::vector<Residual> last_residuals_;
-  bool initialized_ = false;
+  InitState state_ = InitState::kWaiting;
+  bool static_start_ = false;  // the last initialization found the platform at rest
+  int segment_ = 0;            // resets so far: keyframes after the n-th reset belong to segment n
   bool marginalize_old_ = true;
   int bad_frames_ = 0;
   std::optional<imu::NavState> restart_state_;
   // Prior on the velocity/biases of the frame where the estimator initialized (-1: none,
   // or already marginalized into prior_).
   int init_prior_frame_ = -1;
-  bool dynamic_init_pending_ = false;  // mono+IMU moving start: collecting a window for SfM
   std::shared_ptr<const ceres::CostFunction> init_prior_;       // velocity and biases
   std::shared_ptr<const ceres::CostFunction> init_pose_prior_;  // gauge: position and yaw
 

@@ -31,6 +31,10 @@ std::string EstimatorOptions::Check() const {
   if (max_iterations < 1) return "max_iterations must be >= 1";
   if (!pos(max_solver_time_s)) return "max_solver_time_s must be positive";
   if (num_threads < 1) return "num_threads must be >= 1";
+  if (linear_solver != "dense_schur" && linear_solver != "sparse_schur" && linear_solver != "sparse_normal_cholesky" &&
+      linear_solver != "iterative_schur")
+    return "linear_solver must be dense_schur, sparse_schur, sparse_normal_cholesky or iterative_schur (got '" +
+           linear_solver + "')";
   if (!pos(min_depth_m) || !(max_depth_m > min_depth_m)) return "need 0 < min_depth_m < max_depth_m";
   if (!pos(outlier_threshold_px)) return "outlier_threshold_px must be positive";
   if (!pos(zero_motion_sigma_m) || !pos(zero_motion_sigma_rad)) return "zero_motion_sigma_* must be positive";
@@ -41,6 +45,16 @@ std::string EstimatorOptions::Check() const {
   if (!pos(init_velocity_sigma_static) || !pos(init_velocity_sigma_moving) || !pos(init_gyro_bias_sigma) ||
       !pos(init_accel_bias_sigma))
     return "init_*_sigma must be positive";
+  if (!pos(init_velocity_sigma_sfm) || !pos(init_position_sigma_m) || !pos(init_roll_pitch_sigma_rad) ||
+      !pos(init_yaw_sigma_rad))
+    return "init_velocity_sigma_sfm, init_position_sigma_m, init_roll_pitch_sigma_rad, init_yaw_sigma_rad must be positive";
+  if (!pos(init_imu_window_s)) return "init_imu_window_s must be positive (seconds)";
+  if (init_min_imu_samples < 2) return "init_min_imu_samples must be >= 2";
+  if (!pos(rest_max_accel_std) || !pos(rest_quiet_accel_std) || !pos(rest_gravity_tolerance) || !pos(rest_max_gyro))
+    return "rest_max_accel_std, rest_quiet_accel_std, rest_gravity_tolerance, rest_max_gyro must be positive";
+  if (pnp_min_points < 4 || pnp_min_inliers < 4) return "pnp_min_points and pnp_min_inliers must be >= 4";
+  if (!pos(pnp_reprojection_px) || !pos(pnp_max_translation_m) || !pos(pnp_max_rotation_rad))
+    return "pnp_reprojection_px, pnp_max_translation_m, pnp_max_rotation_rad must be positive";
   if (!pos(accel_noise_scale) || !pos(gyro_noise_scale)) return "accel_noise_scale, gyro_noise_scale must be positive";
   if (min_observations < 2) return "min_observations must be >= 2";
   return preintegration.Check();
@@ -65,6 +79,7 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("max_iterations", &max_iterations);
   n.Get("max_solver_time_s", &max_solver_time_s);
   n.Get("num_threads", &num_threads);
+  n.Get("linear_solver", &linear_solver);
   n.Get("min_triangulation_angle_deg", &min_triangulation_angle_deg);
   n.Get("min_depth_m", &min_depth_m);
   n.Get("max_depth_m", &max_depth_m);
@@ -79,6 +94,21 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("init_velocity_sigma_moving", &init_velocity_sigma_moving);
   n.Get("init_gyro_bias_sigma", &init_gyro_bias_sigma);
   n.Get("init_accel_bias_sigma", &init_accel_bias_sigma);
+  n.Get("init_velocity_sigma_sfm", &init_velocity_sigma_sfm);
+  n.Get("init_position_sigma_m", &init_position_sigma_m);
+  n.Get("init_roll_pitch_sigma_rad", &init_roll_pitch_sigma_rad);
+  n.Get("init_yaw_sigma_rad", &init_yaw_sigma_rad);
+  n.Get("init_imu_window_s", &init_imu_window_s);
+  n.Get("init_min_imu_samples", &init_min_imu_samples);
+  n.Get("rest_max_accel_std", &rest_max_accel_std);
+  n.Get("rest_quiet_accel_std", &rest_quiet_accel_std);
+  n.Get("rest_gravity_tolerance", &rest_gravity_tolerance);
+  n.Get("rest_max_gyro", &rest_max_gyro);
+  n.Get("pnp_min_points", &pnp_min_points);
+  n.Get("pnp_min_inliers", &pnp_min_inliers);
+  n.Get("pnp_reprojection_px", &pnp_reprojection_px);
+  n.Get("pnp_max_translation_m", &pnp_max_translation_m);
+  n.Get("pnp_max_rotation_rad", &pnp_max_rotation_rad);
   n.Get("max_speed_mps", &max_speed_mps);
   n.Get("max_accel_bias", &max_accel_bias);
   n.Get("max_gyro_bias", &max_gyro_bias);
@@ -107,6 +137,7 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["max_iterations"] = max_iterations;
   n["max_solver_time_s"] = max_solver_time_s;
   n["num_threads"] = num_threads;
+  n["linear_solver"] = linear_solver;
   n["min_triangulation_angle_deg"] = min_triangulation_angle_deg;
   n["min_depth_m"] = min_depth_m;
   n["max_depth_m"] = max_depth_m;
@@ -121,6 +152,21 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["init_velocity_sigma_moving"] = init_velocity_sigma_moving;
   n["init_gyro_bias_sigma"] = init_gyro_bias_sigma;
   n["init_accel_bias_sigma"] = init_accel_bias_sigma;
+  n["init_velocity_sigma_sfm"] = init_velocity_sigma_sfm;
+  n["init_position_sigma_m"] = init_position_sigma_m;
+  n["init_roll_pitch_sigma_rad"] = init_roll_pitch_sigma_rad;
+  n["init_yaw_sigma_rad"] = init_yaw_sigma_rad;
+  n["init_imu_window_s"] = init_imu_window_s;
+  n["init_min_imu_samples"] = init_min_imu_samples;
+  n["rest_max_accel_std"] = rest_max_accel_std;
+  n["rest_quiet_accel_std"] = rest_quiet_accel_std;
+  n["rest_gravity_tolerance"] = rest_gravity_tolerance;
+  n["rest_max_gyro"] = rest_max_gyro;
+  n["pnp_min_points"] = pnp_min_points;
+  n["pnp_min_inliers"] = pnp_min_inliers;
+  n["pnp_reprojection_px"] = pnp_reprojection_px;
+  n["pnp_max_translation_m"] = pnp_max_translation_m;
+  n["pnp_max_rotation_rad"] = pnp_max_rotation_rad;
   n["max_speed_mps"] = max_speed_mps;
   n["max_accel_bias"] = max_accel_bias;
   n["max_gyro_bias"] = max_gyro_bias;

@@ -30,6 +30,8 @@ struct EstimatorOptions {
   int max_iterations = 8;
   double max_solver_time_s = 0.05;
   int num_threads = 1;
+  // Ceres linear solver: dense_schur | sparse_schur | sparse_normal_cholesky | iterative_schur.
+  std::string linear_solver = "dense_schur";
   // Triangulation.
   double min_triangulation_angle_deg = 0.3;
   double min_depth_m = 0.1;
@@ -47,6 +49,24 @@ struct EstimatorOptions {
   double init_velocity_sigma_moving = 5.0;    // m/s
   double init_gyro_bias_sigma = 0.05;         // rad/s
   double init_accel_bias_sigma = 0.2;         // m/s^2
+  double init_velocity_sigma_sfm = 0.2;       // m/s, mono moving start (velocity from SfM alignment)
+  // Gauge prior on the first state: position and yaw are unobservable, roll/pitch loosely held.
+  double init_position_sigma_m = 1e-3;
+  double init_roll_pitch_sigma_rad = 0.1;
+  double init_yaw_sigma_rad = 1e-3;
+  // At-rest test before initialization, on the IMU samples of the last init_imu_window_s.
+  double init_imu_window_s = 2.0;             // (was "400 samples": 2 s at 200 Hz)
+  int init_min_imu_samples = 10;
+  double rest_max_accel_std = 2.0;            // m/s^2: rotor vibration, bounded loosely
+  double rest_quiet_accel_std = 0.1;          // m/s^2: this quiet counts as at rest without the images
+  double rest_gravity_tolerance = 0.3;        // m/s^2: | |mean accel| - 9.81 |
+  double rest_max_gyro = 0.15;                // rad/s: mean gyro (its bias at rest)
+  // Stereo-only motion prior by PnP RANSAC; rejected when far from the constant-velocity prediction.
+  int pnp_min_points = 10;
+  int pnp_min_inliers = 8;
+  double pnp_reprojection_px = 3.0;
+  double pnp_max_translation_m = 0.3;
+  double pnp_max_rotation_rad = 0.35;
   // Failure detection: reset when exceeded.
   double max_speed_mps = 15.0;
   double max_accel_bias = 1.5;          // m/s^2
