@@ -233,7 +233,15 @@ void Estimator::DecideKeyframe(int tracked) {
   marginalize_old_ = true;
   if (k < 2) return;
   int n = 0;
-  const double parallax = features_.MeanParallax(k - 2, k - 1, &n) * options_.focal_px;
+  Mat3 R_Cb_Ca = Mat3::Identity();
+  if (options_.keyframe_parallax_rotation_compensated && initialized()) {
+    // Frame k-1 holds its solved estimate, k-2 too: their camera rotations are known.
+    const Mat3 R_B_C = PoseFromBlock(ext_[0]).R();
+    const Mat3 R_W_Ca = PoseFromBlock(frames_[k - 2].pose).R() * R_B_C;
+    const Mat3 R_W_Cb = PoseFromBlock(frames_[k - 1].pose).R() * R_B_C;
+    R_Cb_Ca = R_W_Cb.transpose() * R_W_Ca;
+  }
+  const double parallax = features_.MeanParallax(k - 2, k - 1, R_Cb_Ca, &n) * options_.focal_px;
   // A keyframe at least every max_keyframe_interval_s keeps IMU intervals short at rest.
   const double span_s = ToSeconds(frames_[k - 1].t - frames_[k - 2].t);
   marginalize_old_ = tracked < options_.keyframe_min_tracked || n < options_.keyframe_min_tracked ||

@@ -73,6 +73,7 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("keyframe_parallax_px", &keyframe_parallax_px);
   n.Get("keyframe_min_tracked", &keyframe_min_tracked);
   n.Get("max_keyframe_interval_s", &max_keyframe_interval_s);
+  n.Get("keyframe_parallax_rotation_compensated", &keyframe_parallax_rotation_compensated);
   n.Get("focal_px", &focal_px);
   n.Get("pixel_sigma", &pixel_sigma);
   n.Get("robust_loss_px", &robust_loss_px);
@@ -131,6 +132,7 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["keyframe_parallax_px"] = keyframe_parallax_px;
   n["keyframe_min_tracked"] = keyframe_min_tracked;
   n["max_keyframe_interval_s"] = max_keyframe_interval_s;
+  n["keyframe_parallax_rotation_compensated"] = keyframe_parallax_rotation_compensated;
   n["focal_px"] = focal_px;
   n["pixel_sigma"] = pixel_sigma;
   n["robust_loss_px"] = robust_loss_px;

@@ -23,6 +23,9 @@ struct EstimatorOptions {
   double keyframe_parallax_px = 10.0;
   int keyframe_min_tracked = 20;
   double max_keyframe_interval_s = 0.5;
+  // Parallax with the rotation between the two frames removed (from their current estimates):
+  // rotation alone does not triangulate, so it does not make a keyframe.
+  bool keyframe_parallax_rotation_compensated = false;
   double focal_px = 460.0;              // scales normalized residuals and thresholds to pixels
   double pixel_sigma = 1.5;
   double robust_loss_px = 1.0;          // Cauchy scale, in sigma units of the whitened residual

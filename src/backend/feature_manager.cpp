@@ -50,6 +50,11 @@ double FeatureManager::MedianParallax(int a, int b, int* count) const {
 }
 
 double FeatureManager::MeanParallax(int a, int b, int* count) const {
+  return MeanParallax(a, b, Mat3::Identity(), count);
+}
+
+double FeatureManager::MeanParallax(int a, int b, const Mat3& R_Cb_Ca, int* count) const {
+  const bool rotate = !R_Cb_Ca.isIdentity(0.0);
   double sum = 0.0;
   int n = 0;
   for (const auto& [id, t] : tracks_) {
@@ -59,7 +64,13 @@ double FeatureManager::MeanParallax(int a, int b, int* count) const {
       if (o.frame == b) ob = &o;
     }
     if (!oa || !ob) continue;
-    sum += (oa->xy0 - ob->xy0).norm();
+    Vec2 xa = oa->xy0;
+    if (rotate) {
+      const Vec3 ray = R_Cb_Ca * Vec3(xa.x(), xa.y(), 1.0);
+      if (ray.z() <= 1e-6) continue;
+      xa = ray.head<2>() / ray.z();
+    }
+    sum += (xa - ob->xy0).norm();
     ++n;
   }
   if (count) *count = n;

@@ -39,6 +39,9 @@ class FeatureManager {
   // Mean parallax (normalized units) between frames a and b over features seen in both,
   // and how many such features there are.
   double MeanParallax(int a, int b, int* count) const;
+  // The same with the rotation between the frames taken out: a's rays are rotated into b's
+  // left camera by R_Cb_Ca before projecting, so only translation (which triangulates) counts.
+  double MeanParallax(int a, int b, const Mat3& R_Cb_Ca, int* count) const;
   // Median of the same per-feature parallaxes (robust to a few bad tracks).
   double MedianParallax(int a, int b, int* count) const;
 
