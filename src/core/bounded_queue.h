@@ -41,6 +41,15 @@ class BoundedQueue {
     not_full_.notify_all();
   }
 
+  // Drops every queued item (a consumer busy with one keeps it); returns how many.
+  std::size_t Clear() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::size_t n = items_.size();
+    items_.clear();
+    not_full_.notify_all();
+    return n;
+  }
+
   std::size_t Size() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return items_.size();

@@ -262,15 +262,21 @@ Trajectory ReadEurocTrajectory(const std::string& path, Diagnostics* diag) {
 
 void WriteTumTrajectory(const std::string& path, const Trajectory& traj) {
   WriteAtomically(path, [&](std::ostream& out) {
-    out << "# timestamp(s) tx ty tz qx qy qz qw\n";
-    for (const auto& p : traj) {
-      const Vec3& t = p.T_W_B.t();
-      const Quat q = p.T_W_B.so3().normalized();
-      out << FormatNsAsSeconds(p.t) << ' ' << ShortestDouble(t.x()) << ' ' << ShortestDouble(t.y()) << ' '
-          << ShortestDouble(t.z()) << ' ' << ShortestDouble(q.x()) << ' ' << ShortestDouble(q.y()) << ' '
-          << ShortestDouble(q.z()) << ' ' << ShortestDouble(q.w()) << '\n';
-    }
+    out << kTumHeaderLine;
+    for (const auto& p : traj) out << FormatTumLine(p);
   });
+}
+
+std::string FormatTumLine(const StampedPose& p) {
+  const Vec3& t = p.T_W_B.t();
+  const Quat q = p.T_W_B.so3().normalized();
+  std::string line = FormatNsAsSeconds(p.t);
+  for (const double v : {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()}) {
+    line += ' ';
+    line += ShortestDouble(v);
+  }
+  line += '\n';
+  return line;
 }
 
 void WriteEurocTrajectory(const std::string& path, const Trajectory& traj) {

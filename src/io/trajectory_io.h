@@ -28,6 +28,10 @@ enum class TrajectoryFormat { kTum, kEurocCsv };
 
 Trajectory ReadTumTrajectory(const std::string& path, Diagnostics* diag = nullptr);
 void WriteTumTrajectory(const std::string& path, const Trajectory& traj);
+// The pieces WriteTumTrajectory writes, for writers that stream (io/tum_stream_writer.h):
+// the header line and one pose line, both ending with '\n'.
+inline constexpr const char* kTumHeaderLine = "# timestamp(s) tx ty tz qx qy qz qw\n";
+std::string FormatTumLine(const StampedPose& p);
 
 // Reads the pose columns (first 8) of any EuRoC-style csv, including ground-truth files.
 Trajectory ReadEurocTrajectory(const std::string& path, Diagnostics* diag = nullptr);

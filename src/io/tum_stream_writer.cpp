@@ -1,0 +1,74 @@
+#include "io/tum_stream_writer.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "io/trajectory_io.h"
+
+namespace dkvins {
+
+TumStreamWriter::TumStreamWriter(const std::string& path, double sync_period_s)
+    : path_(path),
+      sync_period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(sync_period_s))) {
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw DataError(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
+  last_sync_ = std::chrono::steady_clock::now();
+  WriteAll(kTumHeaderLine);
+}
+
+TumStreamWriter::~TumStreamWriter() {
+  if (fd_ >= 0) ::close(fd_);  // no sync, no throw: Close() is the checked path
+}
+
+void TumStreamWriter::WriteAll(const std::string& text) {
+  const char* p = text.data();
+  size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd_, p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) Fail(n < 0 ? std::strerror(errno) : "no progress");
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+  dirty_ = true;
+}
+
+void TumStreamWriter::Fail(const std::string& why) {
+  // A file that could not be written completely (disk full) is removed: a file under the final
+  // name holds whole lines only, and a failed run leaves no trajectory that looks usable.
+  ::close(fd_);
+  fd_ = -1;
+  ::unlink(path_.c_str());
+  throw DataError(fmt::format("{}: write failed: {}", path_, why));
+}
+
+void TumStreamWriter::Add(const StampedPose& pose) {
+  if (fd_ < 0) throw DataError(path_ + ": stream already closed");
+  WriteAll(FormatTumLine(pose));
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_sync_ >= sync_period_) {
+    ::fdatasync(fd_);  // best effort: a failing sync shows again at Close()
+    last_sync_ = now;
+    dirty_ = false;
+  }
+}
+
+void TumStreamWriter::Close() {
+  if (fd_ < 0) return;
+  if (dirty_ && ::fdatasync(fd_) != 0 && errno != EINVAL) Fail(std::strerror(errno));  // EINVAL: no sync there
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0) {
+    ::unlink(path_.c_str());
+    throw DataError(fmt::format("{}: write failed: {}", path_, std::strerror(errno)));
+  }
+}
+
+}  // namespace dkvins

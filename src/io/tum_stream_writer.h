@@ -1,0 +1,42 @@
+// A TUM trajectory written pose by pose while a run goes, so that a run that dies (SIGKILL, a
+// power cut, out of memory) leaves the poses it had estimated.
+//
+// The file gets the same header and lines as WriteTumTrajectory. Each pose line goes to the
+// kernel in one write(2) as it is added (a killed process loses no line it added, and leaves no
+// half line), and the file is fdatasync'ed at most once per `sync_period_s` of wall time while
+// poses arrive, and at Close(), so a power cut loses at most the last second. Unlike the
+// atomic writers the file exists (incomplete) under its final name while the run goes; a write
+// that fails (disk full) removes it, so the file never ends in half a line.
+#pragma once
+#include <chrono>
+#include <string>
+
+#include "core/trajectory.h"
+
+namespace dkvins {
+
+class TumStreamWriter {
+ public:
+  // Creates (truncates) `path` and writes the header; throws DataError naming the path.
+  explicit TumStreamWriter(const std::string& path, double sync_period_s = 1.0);
+  ~TumStreamWriter();
+  TumStreamWriter(const TumStreamWriter&) = delete;
+  TumStreamWriter& operator=(const TumStreamWriter&) = delete;
+
+  // Appends one pose; throws DataError when the write fails (disk full), after removing the file.
+  void Add(const StampedPose& pose);
+  // Syncs and closes (idempotent); throws DataError (and removes the file) when that fails.
+  void Close();
+  const std::string& path() const { return path_; }
+
+ private:
+  void WriteAll(const std::string& text);
+  [[noreturn]] void Fail(const std::string& why);
+  std::string path_;
+  int fd_ = -1;
+  std::chrono::steady_clock::duration sync_period_;
+  std::chrono::steady_clock::time_point last_sync_;
+  bool dirty_ = false;
+};
+
+}  // namespace dkvins
