@@ -1,5 +1,9 @@
 // dkvins run: VIO on an EuRoC folder (images) or a feature-track csv log.
+// SIGINT / SIGTERM, --max-seconds and --until stop the run cleanly (outputs written as for a
+// complete run; see pipeline/run_control.h); after a signal the exit status is 128 + signal.
 #include "command_registry.h"
+#include "core/error.h"
+#include "core/stop_token.h"
 #include "run_common.h"
 
 namespace dkvins::app {
@@ -8,19 +12,44 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   auto* cmd = app.add_subcommand("run", "Run visual-inertial odometry on a dataset");
   auto req = std::make_shared<RunRequest>();
   auto no_progress = std::make_shared<bool>(false);
+  auto no_stream = std::make_shared<bool>(false);
+  auto realtime = std::make_shared<bool>(false);
+  auto rate = std::make_shared<double>(1.0);
   cmd->add_option("--dataset", req->dataset, "EuRoC ASL folder (with mav0/) or feature-track .csv")->required();
   cmd->add_option("--config", req->config_path, "YAML config, e.g. configs/euroc/stereo_imu.yaml")->required();
   cmd->add_option("--out", req->out_dir, "output folder")->required();
   cmd->add_option("--gt", req->gt_path, "ground truth (TUM or EuRoC csv): print the ATE");
   cmd->add_flag("--deterministic", req->deterministic, "single thread, iteration-bounded solver: identical runs");
   cmd->add_option("--max-frames", req->max_frames, "stop after N frames");
+  cmd->add_option("--max-seconds", req->stop.max_seconds,
+                  "stop cleanly after S seconds of wall-clock time (as Ctrl-C, stats.json: interrupted)");
+  cmd->add_option("--until", req->stop.until_s,
+                  "stop cleanly after T seconds of data, counted from the first frame (a data bound: "
+                  "the same outputs as a run over that prefix)");
+  cmd->add_flag("--realtime", *realtime,
+                "real-time playback: frames at the dataset clock, dropped when the system is behind; stats.json "
+                "reports drops and latency (camera time to pose out)");
+  cmd->add_option("--rate", *rate, "--realtime: playback speed (2 = twice the dataset clock)")->capture_default_str();
   cmd->add_flag("--no-progress", *no_progress, "no progress bar");
+  cmd->add_flag("--no-stream", *no_stream, "write trajectory.tum only at the end, not pose by pose (benchmarks)");
   cmd->add_option("--save-map", req->save_map, "write the loop-closure map (keyframes, descriptors, pose graph) to FILE");
   cmd->add_option("--load-map", req->load_map, "localize against a saved map: outputs in that map's frame")
       ->check(CLI::ExistingFile);
-  return [req, no_progress] {
+  return [cmd, req, no_progress, no_stream, realtime, rate] {
     req->progress = !*no_progress;
-    return RunAndReport(*req, pipeline::SystemConfig::LoadFile(req->config_path));
+    req->stream_trajectory = !*no_stream;
+    if (cmd->count("--rate") && !*realtime) throw ConfigError("--rate: needs --realtime");
+    if (*realtime && !(*rate > 0)) throw ConfigError("--rate: must be > 0, got " + std::to_string(*rate));
+    if (*realtime) req->realtime_rate = *rate;
+    if (cmd->count("--max-seconds") && !(req->stop.max_seconds > 0))
+      throw ConfigError("--max-seconds: must be > 0 seconds, got " + std::to_string(req->stop.max_seconds));
+    if (cmd->count("--until") && !(req->stop.until_s >= 0))
+      throw ConfigError("--until: must be >= 0 seconds after the first frame, got " + std::to_string(req->stop.until_s));
+    InstallStopSignalHandlers();
+    req->stop.token = &ProcessStopToken();
+    const int status = RunAndReport(*req, pipeline::SystemConfig::LoadFile(req->config_path));
+    if (const int sig = ProcessStopToken().signal()) return ExitStatusForSignal(sig);
+    return status;
   };
 });
 }  // namespace

@@ -1,10 +1,15 @@
 // dkvins sim: writes a simulated EuRoC ASL sequence (images, IMU, ground truth), or with
 // --features-only the feature-level simulation (no images).
+// The sequence is written into OUT/sim.partial/mav0 and renamed to OUT/mav0 only once complete,
+// so an interrupted simulation never leaves a folder that looks complete: SIGINT / SIGTERM remove
+// the staging folder and exit 130 / 143; after SIGKILL only OUT/sim.partial is left.
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "command_registry.h"
 #include "core/error.h"
+#include "core/stop_token.h"
 #include "sim/euroc_writer.h"
 #include "sim/feature_sim.h"
 #include "sim/motion_model.h"
@@ -20,6 +25,44 @@ struct SimArgs {
   bool no_noise = false, no_bias = false, no_gravity = false, features_only = false, quiet = false;
   unsigned seed = 1;
 };
+
+namespace fs = std::filesystem;
+
+// OUT/sim.partial: where the sequence is written until it is complete.
+class StagedSequence {
+ public:
+  explicit StagedSequence(const std::string& out) : out_(out), stage_(fs::path(out) / "sim.partial") {
+    std::error_code ec;
+    fs::remove_all(stage_, ec);  // a leftover of a killed simulation
+    fs::create_directories(stage_, ec);
+    if (ec) throw DataError(stage_.string() + ": cannot create folder: " + ec.message());
+  }
+  ~StagedSequence() {
+    std::error_code ec;
+    fs::remove_all(stage_, ec);  // nothing left behind when interrupted or failed
+  }
+  std::string dir() const { return stage_.string(); }
+  // Moves the complete sequence into place (replacing an older OUT/mav0).
+  void Commit() {
+    const fs::path target = out_ / "mav0";
+    std::error_code ec;
+    fs::remove_all(target, ec);
+    if (ec) throw DataError(target.string() + ": cannot replace: " + ec.message());
+    fs::rename(stage_ / "mav0", target, ec);
+    if (ec) throw DataError(target.string() + ": cannot move the simulated sequence into place: " + ec.message());
+  }
+
+ private:
+  fs::path out_, stage_;
+};
+
+// Message and exit status of a simulation stopped by a signal.
+int Interrupted(const std::string& out) {
+  const int sig = ProcessStopToken().signal();
+  std::cerr << "dkvins sim: interrupted by " << SignalName(sig) << "; nothing written to " << out
+            << " (the partial sequence was removed)\n";
+  return ExitStatusForSignal(sig);
+}
 
 CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
   auto a = std::make_shared<SimArgs>();
@@ -53,20 +96,28 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
     o.progress = !a->quiet;
     if (const std::string e = o.Check(); !e.empty()) throw ConfigError("dkvins sim: " + e);
     const sim::MotionModel motion(o);
+    InstallStopSignalHandlers();
+    const StopToken& stop = ProcessStopToken();
+    StagedSequence stage(a->out);
     if (a->features_only) {
       const sim::FeatureSequence s = sim::SimulateFeatures(o);
-      sim::WriteFeatureSequence(s, a->out);
+      if (stop.stop_requested()) return Interrupted(a->out);
+      sim::WriteFeatureSequence(s, stage.dir());
+      if (stop.stop_requested()) return Interrupted(a->out);
+      stage.Commit();
       size_t obs = 0;
       for (const auto& f : s.frames) obs += f.features.size();
       std::cout << "wrote " << s.frames.size() << " feature frames (" << obs << " observations), " << s.imu.size()
                 << " IMU samples to " << a->out << "\n";
-      return 0;
+      return stop.signal() ? ExitStatusForSignal(stop.signal()) : 0;  // signalled after it was complete
     }
-    const sim::WriteSummary w = sim::WriteEurocSequence(o, a->out);
+    const sim::WriteSummary w = sim::WriteEurocSequence(o, stage.dir(), &stop);
+    if (w.interrupted || stop.stop_requested()) return Interrupted(a->out);
+    stage.Commit();
     std::cout << "wrote " << w.num_frames << " stereo frames and " << w.num_imu << " IMU samples ("
               << sim::ToString(o.trajectory) << ", mean speed " << motion.MeanSpeed() << " m/s, max rate "
               << motion.MaxAngularRate() << " rad/s) to " << a->out << " in " << w.render_seconds << " s\n";
-    return 0;
+    return stop.signal() ? ExitStatusForSignal(stop.signal()) : 0;  // signalled after it was complete
   };
 });
 

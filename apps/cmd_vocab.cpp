@@ -13,6 +13,7 @@
 
 #include "command_registry.h"
 #include "core/error.h"
+#include "core/stop_token.h"
 #include "frontend/frontend_options.h"
 #include "frontend/tracker.h"
 #include "io/euroc_dataset.h"
@@ -145,6 +146,7 @@ std::vector<loop::DescriptorSet> DescribeDatasets(const DescribeArgs& a, std::st
     int used = 0;
     for (std::size_t i = 0; i < ds.frames().size(); i += static_cast<std::size_t>(a.every)) {
       if (a.max_images > 0 && used >= a.max_images) break;
+      if (ProcessStopToken().stop_requested()) return docs;  // `vocab build` checks and stops
       cv::Mat left, right;
       if (!ds.LoadImages(ds.frames()[i], &left, a.both_cameras ? &right : nullptr)) continue;
       docs.push_back(describe(left, 0, ds.frames()[i].t));
@@ -162,14 +164,26 @@ struct BuildArgs {
   std::string out;
 };
 
+// SIGINT / SIGTERM during a build: the describing stops at the next image (the training step,
+// once started, runs to its end), nothing is written (SaveVocabulary goes through NAME.tmp +
+// rename, so a second signal cannot leave a half file either) and the exit status is 128 + signal.
+int Interrupted(const std::string& out) {
+  const int sig = ProcessStopToken().signal();
+  std::cerr << "dkvins vocab build: interrupted by " << SignalName(sig) << "; no vocabulary written to " << out << "\n";
+  return ExitStatusForSignal(sig);
+}
+
 int RunBuild(const BuildArgs& a) {
+  InstallStopSignalHandlers();
   const auto t0 = Clock::now();
   std::string name;
   const std::vector<loop::DescriptorSet> docs = DescribeDatasets(a.d, &name);
+  if (ProcessStopToken().stop_requested()) return Interrupted(a.out);
   const auto t1 = Clock::now();
   loop::VocabularyOptions vo = a.v;
   vo.descriptor_name = name;
   const loop::Vocabulary voc = loop::Vocabulary::Train(docs, vo);
+  if (ProcessStopToken().stop_requested()) return Interrupted(a.out);
   const auto t2 = Clock::now();
   std::filesystem::path out(a.out);
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
@@ -182,6 +196,7 @@ int RunBuild(const BuildArgs& a) {
       a.out, voc.k(), voc.levels(), voc.size(), voc.num_nodes(), voc.descriptor_bits(), name,
       voc.data().training_images, voc.data().training_descriptors, Seconds(t0, t1), Seconds(t1, t2), Seconds(t2, t3),
       voc.MemoryBytes() / 1048576.0, PeakRssMiB(), std::filesystem::file_size(a.out) / 1048576.0);
+  if (const int sig = ProcessStopToken().signal()) return ExitStatusForSignal(sig);  // signalled once complete
   return 0;
 }
 

@@ -18,6 +18,9 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   ro.max_frames = req.max_frames;
   ro.save_map = req.save_map;
   ro.load_map = req.load_map;
+  ro.stop = req.stop;
+  ro.stream_trajectory = req.stream_trajectory;
+  ro.realtime_rate = req.realtime_rate;
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
   const auto& s = r.stats;
   std::cout << fmt::format("dkvins run: {} frames ({} with estimate), {} keyframes, {} resets, mode {}\n",

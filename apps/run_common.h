@@ -13,6 +13,9 @@ struct RunRequest {
   bool progress = true;
   int max_frames = -1;
   std::string save_map, load_map;  // loop-closure map files ("" = none)
+  pipeline::StopOptions stop;      // early stop (signals, --max-seconds, --until)
+  bool stream_trajectory = true;
+  double realtime_rate = 0;        // --realtime: > 0
 };
 
 // Prints a short summary (and the ATE when gt_path is set); returns the exit status.

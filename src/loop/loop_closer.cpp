@@ -69,6 +69,12 @@ void LoopCloser::Finish() {
   }
 }
 
+int LoopCloser::AbandonQueued() {
+  const int dropped = queue_ && !finished_ ? static_cast<int>(queue_->Clear()) : 0;
+  Finish();
+  return dropped;
+}
+
 void LoopCloser::AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now,
                              std::shared_ptr<const ExtractedFeatures> features) {
   if (!options_.describer.reuse_frontend_features) features.reset();

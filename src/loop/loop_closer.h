@@ -70,6 +70,9 @@ class LoopCloser {
                    std::shared_ptr<const ExtractedFeatures> features = nullptr);
   // Processes everything queued and stops the thread. Idempotent.
   void Finish();
+  // For a run that is interrupted: drops the queued keyframes (the one being processed is
+  // finished) and stops the thread; returns how many were dropped. Idempotent.
+  int AbandonQueued();
 
   // Map-frame pose of an odometry pose at time t of the current run (after Finish, or any time:
   // uses the graph as optimized so far). nullopt while t's segment is not linked to the map.

@@ -16,8 +16,11 @@
 #include "core/log.h"
 #include "frontend/tracker.h"
 #include "io/trajectory_io.h"
+#include "io/tum_stream_writer.h"
 #include "loop/loop_closer.h"
 #include "loop/map_io.h"
+#include "pipeline/realtime_pacer.h"
+#include "pipeline/run_control.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::pipeline {
@@ -86,6 +89,15 @@ void WriteJsonAtomically(const std::string& path, const nlohmann::json& j) {
   if (ec) throw DataError(path + ": cannot rename temporary file: " + ec.message());
 }
 
+// The files a run writes at its end: removed when a run starts, so that a run killed before its
+// end never leaves an older run's stats.json (the mark of a finished run) beside its poses.
+void RemoveFinalOutputs(const std::string& dir) {
+  for (const char* name : {"stats.json", "keyframes.tum", "trajectory_loop.tum"}) {
+    std::error_code ec;
+    std::filesystem::remove(std::filesystem::path(dir) / name, ec);
+  }
+}
+
 }  // namespace
 
 RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOptions& options) {
@@ -136,13 +148,30 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   };
   std::vector<double> tracking_ms, frame_ms;
   int skipped = 0;
+  RunControl control(options.stop, options.max_frames);
+  int frames_read = 0;
+  std::unique_ptr<RealtimePacer> pacer;  // --realtime: frames at the dataset clock, drops when behind
+  if (options.realtime_rate > 0) {
+    if (options.deterministic) throw ConfigError("--realtime drops frames by wall time: it cannot be --deterministic");
+    pacer = std::make_unique<RealtimePacer>(options.realtime_rate);
+  }
+  int realtime_dropped = 0;
+  std::vector<double> latency_ms;  // --realtime: frame due -> pose out
 
   auto produce = [&](TrackedInput* out) -> bool {
     FrameInput in;
-    if (!source.Next(&in)) return false;
+    if (control.StopBeforeRead(frames_read) || !source.Next(&in)) return false;
+    ++frames_read;
+    if (control.StopAt(in.t)) return false;
+    const bool admitted = !pacer || pacer->Admit(in.t, options.stop.token);  // waits until the frame is due
     const auto t0 = std::chrono::steady_clock::now();
     out->imu = std::move(in.imu);
     out->valid = !in.skip;
+    if (!admitted) {
+      out->valid = false;  // behind: dropped, its IMU goes on to the next frame
+      ++realtime_dropped;
+      return true;
+    }
     if (in.skip) {
       ++skipped;
       return true;
@@ -170,8 +199,16 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   };
 
   RunResult result;
+  // trajectory.tum grows pose by pose while the run goes (see the header comment).
+  std::unique_ptr<TumStreamWriter> stream;
+  if (!options.out_dir.empty()) {
+    RemoveFinalOutputs(options.out_dir);
+    if (options.stream_trajectory) stream = std::make_unique<TumStreamWriter>(options.out_dir + "/trajectory.tum");
+  }
   ImuSamples pending_imu;  // IMU of skipped frames is carried to the next valid one
   int done = 0;
+  Timestamp last_frame_t = 0;
+  bool any_frame = false;
   const int total = options.max_frames > 0 ? std::min(options.max_frames, source.size()) : source.size();
   auto consume = [&](TrackedInput& in) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -179,7 +216,13 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     if (in.valid) {
       estimator.ProcessFrame(in.features, pending_imu);
       pending_imu.clear();
-      if (auto p = estimator.LatestPose()) result.trajectory.push_back(*p);
+      if (auto p = estimator.LatestPose()) {
+        result.trajectory.push_back(*p);
+        if (stream) stream->Add(*p);
+        if (pacer)
+          latency_ms.push_back(
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - pacer->Due(in.features.t)).count());
+      }
       for (const auto& k : estimator.TakeFinishedKeyframes()) result.keyframes.push_back(k);
       if (closer) {
         if (!in.left.empty()) keyframe_images[in.features.t] = KeyframeImage{in.left, in.left_features};
@@ -204,25 +247,28 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     }
     frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     ++done;
+    last_frame_t = in.features.t;
+    any_frame = true;
     if (options.progress && (done % 10 == 0 || done == total)) PrintProgress(done, total);
   };
 
   const auto wall0 = std::chrono::steady_clock::now();
+  control.Start();
+  int queued_at_stop = 0;  // frames tracked but not yet estimated when the reader stopped
   if (options.deterministic) {
     TrackedInput in;
-    while (done < total && produce(&in)) consume(in);
+    while (produce(&in)) consume(in);
   } else {
     BoundedQueue<TrackedInput> queue(config.queue_capacity);
     std::exception_ptr producer_error;
     std::thread producer([&] {
       try {
-        int n = 0;
         TrackedInput in;
-        while (n < total && produce(&in)) {
-          ++n;
+        while (produce(&in)) {
           if (!queue.Push(std::move(in))) break;
           in = TrackedInput();
         }
+        queued_at_stop = static_cast<int>(queue.Size());
       } catch (...) {
         producer_error = std::current_exception();
       }
@@ -239,13 +285,28 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     if (producer_error) std::rethrow_exception(producer_error);
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const bool interrupted = control.interrupted();
+  if (options.progress && total > 0 && done != total) std::fprintf(stderr, "\n");  // end the cut-off bar
+  if (interrupted)
+    spdlog::warn("run stopped ({}{}) after {} frames{}; writing the outputs", ToString(control.reason()),
+                 control.signal() ? ", " + SignalName(control.signal()) : std::string(), done,
+                 any_frame ? ", last frame t=" + FormatNsAsSeconds(last_frame_t) + " s" : std::string());
   for (const auto& k : estimator.WindowKeyframes()) result.keyframes.push_back(k);
+  int loop_abandoned = 0;
+  double loop_finish_s = 0;
   if (closer) {
-    const Timestamp last = result.trajectory.empty() ? 0 : result.trajectory.back().t;
-    for (const auto& kd : estimator.WindowKeyframeData()) {
-      add_keyframe(kd, last);
+    const auto f0 = std::chrono::steady_clock::now();
+    if (interrupted) {
+      // Bounded stop: finish the keyframe in hand, drop the backlog and the window's keyframes.
+      loop_abandoned = closer->AbandonQueued() + static_cast<int>(estimator.WindowKeyframeData().size());
+    } else {
+      const Timestamp last = result.trajectory.empty() ? 0 : result.trajectory.back().t;
+      for (const auto& kd : estimator.WindowKeyframeData()) {
+        add_keyframe(kd, last);
+      }
+      closer->Finish();
     }
-    closer->Finish();
+    loop_finish_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
     result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);
   }
 
@@ -279,6 +340,25 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   j["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
   j["peak_memory_mib"] = PeakMemoryMiB();
   j["deterministic"] = options.deterministic;
+  // How the run ended (pipeline/run_control.h).
+  j["interrupted"] = interrupted;
+  j["stop_reason"] = ToString(control.reason());
+  if (control.signal()) j["signal"] = SignalName(control.signal());
+  if (any_frame) {
+    j["last_frame_t"] = ToSeconds(last_frame_t);
+    j["last_frame_t_ns"] = last_frame_t;
+  }
+  if (control.reason() != StopReason::kEndOfData) {
+    // The reader stops first; frames already tracked are estimated, none is dropped.
+    j["stop"] = {{"queued_frames", "finished"}, {"queued_frames_finished", queued_at_stop}};
+    if (closer) j["stop"]["loop_keyframes_abandoned"] = loop_abandoned;
+    if (closer) j["stop"]["loop_finish_s"] = loop_finish_s;
+  }
+  j["trajectory_streamed"] = stream != nullptr;
+  if (pacer)
+    j["realtime"] = {{"rate", pacer->rate()},
+                     {"frames_dropped", realtime_dropped},
+                     {"latency", ToJson(Summarize(latency_ms))}};
   j["loop_enabled"] = closer != nullptr;
   if (closer) {
     j["loop"] = LoopStatsJson(closer->stats(), *closer);
@@ -289,6 +369,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
 
   if (!options.out_dir.empty()) {
     const std::string dir = options.out_dir;
+    if (stream) stream->Close();
+    // Rewritten atomically over the streamed file: the same content, and complete by construction.
     WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
     WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
     if (closer) WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);

@@ -1,9 +1,20 @@
 // Runs front-end + estimator over a frame source and writes the outputs:
 //   OUT/trajectory.tum  latest estimate of every frame (body in world, TUM)
 //   OUT/keyframes.tum   final keyframe poses
-//   OUT/stats.json      per-stage times (mean, median, p99, max), counts, peak memory
+//   OUT/stats.json      per-stage times (mean, median, p99, max), counts, peak memory, and how
+//                       the run ended: interrupted, stop_reason, signal, last_frame_t
 //   OUT/trajectory_loop.tum  loop-corrected trajectory (when loop closure runs: config
 //                       `loop.enabled` and a vocabulary), in the map frame
+// Streamed: trajectory.tum is written pose by pose while the run goes (one write per pose,
+// synced at least once a second while poses arrive), so a killed run (SIGKILL, power cut) leaves
+// every pose older than ~1 s; at the end it is rewritten atomically with the same content.
+// Final: keyframes.tum, trajectory_loop.tum and stats.json are written once at the end through
+// NAME.tmp + rename, so they exist complete or not at all.
+// A run that starts removes the FINAL files of an earlier run in OUT: a trajectory.tum without
+// stats.json is the trace of a run that was killed.
+// Early stops (RunOptions::stop: SIGINT/SIGTERM, --max-seconds, --until; see run_control.h) end
+// the run the clean way: the source stops reading, queued frames are estimated, and every output
+// is written as for a complete run of the frames read.
 // Threaded: the front-end (image loading + tracking) and the estimator run in two threads
 // joined by a bounded queue. Deterministic: one thread, iteration-bounded solver, so two
 // runs give identical files.
@@ -15,6 +26,7 @@
 
 #include "core/trajectory.h"
 #include "pipeline/frame_source.h"
+#include "pipeline/run_control.h"
 #include "pipeline/system_config.h"
 
 namespace dkvins::pipeline {
@@ -26,6 +38,9 @@ struct RunOptions {
   int max_frames = -1;          // stop after this many frames (-1: all)
   std::string save_map;         // write the loop-closure map here at the end ("" = no)
   std::string load_map;         // localize against this map (its frame becomes the output frame)
+  StopOptions stop;             // early stop: signals, wall-clock and data-time bounds
+  bool stream_trajectory = true;  // stream OUT/trajectory.tum while running (off: only at the end)
+  double realtime_rate = 0;     // > 0: real-time playback at this rate (realtime_pacer.h); threaded only
 };
 
 struct RunResult {

@@ -63,7 +63,7 @@ void RenderFrame(const Renderer& renderer, const MotionModel& motion, const SE3&
   }
 }
 
-WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir) {
+WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop) {
   if (const std::string e = o.Check(); !e.empty()) throw ConfigError("simulator options: " + e);
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path mav = fs::path(out_dir) / "mav0";
@@ -104,6 +104,10 @@ WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir)
   auto worker = [&] {
     std::vector<float> ideal;
     for (int k = next++; k < n; k = next++) {
+      if (stop && stop->stop_requested()) {
+        next = n;
+        return;
+      }
       try {
         const double t = ToSeconds(stamps[k] - o.start_time);
         for (int c = 0; c < 2; ++c) {
@@ -141,7 +145,8 @@ WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir)
   if (!error.empty()) throw DataError(error);
 
   WriteSummary s;
-  s.num_frames = n;
+  s.interrupted = stop && stop->stop_requested() && done < n;
+  s.num_frames = s.interrupted ? done.load() : n;
   s.num_imu = static_cast<int>(imu.size());
   s.render_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return s;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/lie.h"
+#include "core/stop_token.h"
 #include "sim/motion_model.h"
 #include "sim/renderer.h"
 #include "sim/sim_options.h"
@@ -17,6 +18,7 @@ struct WriteSummary {
   int num_frames = 0;       // stereo frames
   int num_imu = 0;          // IMU samples
   double render_seconds = 0.0;
+  bool interrupted = false;  // `stop` was requested: the images are incomplete (num_frames rendered)
 };
 
 // Image gain at time t (s since the start): exposure changes and low light (see SimOptions).
@@ -27,6 +29,9 @@ void RenderFrame(const Renderer& renderer, const MotionModel& motion, const SE3&
                  double t, std::vector<float>* image);
 
 // Throws ConfigError when o.Check() fails and DataError when a file cannot be written.
-WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir);
+// With `stop`, rendering stops at the next frame once a stop is requested and the summary says
+// interrupted: the folder is then incomplete, and the caller must remove it (`dkvins sim`
+// writes into a staging folder and renames it into place only when complete).
+WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop = nullptr);
 
 }  // namespace dkvins::sim
