@@ -201,6 +201,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   RunResult result;
   // trajectory.tum grows pose by pose while the run goes (see the header comment).
   std::unique_ptr<TumStreamWriter> stream;
+  std::vector<double> stream_ms;  // time of each streamed write (its cost, reported in stats.json)
   if (!options.out_dir.empty()) {
     RemoveFinalOutputs(options.out_dir);
     if (options.stream_trajectory) stream = std::make_unique<TumStreamWriter>(options.out_dir + "/trajectory.tum");
@@ -218,7 +219,11 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       pending_imu.clear();
       if (auto p = estimator.LatestPose()) {
         result.trajectory.push_back(*p);
-        if (stream) stream->Add(*p);
+        if (stream) {
+          const auto s0 = std::chrono::steady_clock::now();
+          stream->Add(*p);
+          stream_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count());
+        }
         if (pacer)
           latency_ms.push_back(
               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - pacer->Due(in.features.t)).count());
@@ -355,6 +360,12 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     if (closer) j["stop"]["loop_finish_s"] = loop_finish_s;
   }
   j["trajectory_streamed"] = stream != nullptr;
+  if (stream) {
+    double sum_ms = 0;
+    for (const double v : stream_ms) sum_ms += v;
+    j["timing"]["stream_write"] = ToJson(Summarize(stream_ms));
+    j["stream_write_total_s"] = sum_ms / 1e3;
+  }
   if (pacer)
     j["realtime"] = {{"rate", pacer->rate()},
                      {"frames_dropped", realtime_dropped},

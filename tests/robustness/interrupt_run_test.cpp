@@ -136,6 +136,25 @@ TEST_F(InterruptRun, SigintStopsTheThreadedPipelineToo) {
   EXPECT_EQ(ReadStats(out)["stop"].value("queued_frames", ""), "finished");
 }
 
+TEST_F(InterruptRun, SecondSigintExitsAtOnceWithoutHalfFiles) {
+  const fs::path out = dir_ / "out";
+  DkvinsChild child(Args(out), out.string() + "_logs");
+  ASSERT_TRUE(child.RunningUntil([&] { return PoseLines(out / "trajectory.tum").size() >= 10; })) << child.Describe();
+  child.Signal(SIGINT);
+  child.Signal(SIGINT);  // impatient user: the second one ends the process wherever it is
+  EXPECT_EQ(child.Wait(), 130) << child.Describe();
+  EXPECT_FALSE(child.killed_by_signal()) << child.Describe();
+  // Whatever was left is whole: the trajectory parses (streamed or final), a final file exists
+  // complete or not at all.
+  const std::vector<std::string> lines = PoseLines(out / "trajectory.tum");
+  EXPECT_EQ(ReadFiniteTrajectory(out / "trajectory.tum").size(), lines.size());
+  ExpectPrefixOfFullRun(lines);
+  if (fs::exists(out / "keyframes.tum")) ReadFiniteTrajectory(out / "keyframes.tum");
+  if (fs::exists(out / "stats.json")) {
+    EXPECT_TRUE(ReadStats(out).value("interrupted", false));
+  }
+}
+
 // SIGKILL `delay_s` after the run had streamed some poses: the streamed file parses and holds
 // every pose that was there at least `delay_s` before the kill. Returns the poses left.
 std::vector<std::string> KillAfter(const fs::path& out, std::vector<std::string> args, double delay_s) {
