@@ -245,5 +245,34 @@ TEST(InterruptRunOptions, BadStopOptionsAreErrors) {
   }
 }
 
+// Loop closure on real images (the micro EuRoC slice, threaded): an interrupted run finishes the
+// keyframe loop closure is on, abandons the rest within the 2 s bound, and still writes
+// trajectory_loop.tum. Needs the loop tests' vocabulary (ctest -R loop.fixture).
+TEST(InterruptRunLoop, SigintAbandonsTheLoopBacklogQuickly) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  const fs::path voc = test::BinaryDir() / "vocab/orb_default.bin";
+  if (!fs::exists(voc)) GTEST_SKIP() << voc << " not built (ctest -R loop.fixture)";
+  const fs::path dir = test::ScratchDir();
+  std::ifstream in(test::SourceDir() / "configs/euroc/stereo_imu.yaml");
+  std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  const size_t at = yaml.find("\nloop:\n");
+  ASSERT_NE(at, std::string::npos);
+  yaml.insert(at + 7, "  vocabulary: " + voc.string() + "\n");
+  std::ofstream(dir / "loop.yaml") << yaml;
+  const fs::path out = dir / "out";
+  DkvinsChild child({"run", "--dataset", (test::SharedDir() / "data/euroc_v101_micro").string(), "--config",
+                     (dir / "loop.yaml").string(), "--out", out.string(), "--no-progress"},
+                    dir / "logs");
+  ASSERT_TRUE(child.RunningUntil([&] { return PoseLines(out / "trajectory.tum").size() >= 30; })) << child.Describe();
+  child.Signal(SIGINT);
+  EXPECT_EQ(child.Wait(), 130) << child.Describe();
+  const nlohmann::json s = ReadStats(out);
+  EXPECT_TRUE(s.value("loop_enabled", false)) << s.dump(2);
+  EXPECT_EQ(s.value("signal", ""), "SIGINT");
+  ASSERT_TRUE(s.contains("stop")) << s.dump(2);
+  EXPECT_LE(s["stop"].value("loop_finish_s", 99.0), 2.0) << s.dump(2);
+  EXPECT_TRUE(fs::exists(out / "trajectory_loop.tum"));
+}
+
 }  // namespace
 }  // namespace dkvins::robustness
