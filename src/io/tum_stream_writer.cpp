@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -13,18 +14,38 @@
 
 namespace dkvins {
 
-TumStreamWriter::TumStreamWriter(const std::string& path, double sync_period_s)
-    : path_(path),
-      sync_period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-          std::chrono::duration<double>(sync_period_s))) {
+TumStreamWriter::TumStreamWriter(const std::string& path, double sync_period_s) : path_(path) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) throw DataError(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
-  last_sync_ = std::chrono::steady_clock::now();
-  WriteAll(kTumHeaderLine);
+  WriteAll(kTumHeaderLine);  // on failure Fail() closes and removes the file
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(sync_period_s));
+  const int fd = fd_;  // stays open until the syncer is joined
+  syncer_ = std::thread([this, fd, period] {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!wake_.wait_for(lock, period, [&] { return stopping_; })) {
+      if (dirty_.exchange(false)) {
+        lock.unlock();
+        ::fdatasync(fd);  // best effort here; Close() syncs once more and checks
+        lock.lock();
+      }
+    }
+  });
 }
 
 TumStreamWriter::~TumStreamWriter() {
+  StopSyncer();
   if (fd_ >= 0) ::close(fd_);  // no sync, no throw: Close() is the checked path
+}
+
+void TumStreamWriter::StopSyncer() {
+  if (!syncer_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  syncer_.join();
 }
 
 void TumStreamWriter::WriteAll(const std::string& text) {
@@ -43,6 +64,7 @@ void TumStreamWriter::WriteAll(const std::string& text) {
 void TumStreamWriter::Fail(const std::string& why) {
   // A file that could not be written completely (disk full) is removed: a file under the final
   // name holds whole lines only, and a failed run leaves no trajectory that looks usable.
+  StopSyncer();
   ::close(fd_);
   fd_ = -1;
   ::unlink(path_.c_str());
@@ -52,17 +74,12 @@ void TumStreamWriter::Fail(const std::string& why) {
 void TumStreamWriter::Add(const StampedPose& pose) {
   if (fd_ < 0) throw DataError(path_ + ": stream already closed");
   WriteAll(FormatTumLine(pose));
-  const auto now = std::chrono::steady_clock::now();
-  if (now - last_sync_ >= sync_period_) {
-    ::fdatasync(fd_);  // best effort: a failing sync shows again at Close()
-    last_sync_ = now;
-    dirty_ = false;
-  }
 }
 
 void TumStreamWriter::Close() {
   if (fd_ < 0) return;
-  if (dirty_ && ::fdatasync(fd_) != 0 && errno != EINVAL) Fail(std::strerror(errno));  // EINVAL: no sync there
+  StopSyncer();
+  if (::fdatasync(fd_) != 0 && errno != EINVAL) Fail(std::strerror(errno));  // EINVAL: no sync there
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) {

@@ -2,14 +2,18 @@
 // power cut, out of memory) leaves the poses it had estimated.
 //
 // The file gets the same header and lines as WriteTumTrajectory. Each pose line goes to the
-// kernel in one write(2) as it is added (a killed process loses no line it added, and leaves no
-// half line), and the file is fdatasync'ed at most once per `sync_period_s` of wall time while
-// poses arrive, and at Close(), so a power cut loses at most the last second. Unlike the
-// atomic writers the file exists (incomplete) under its final name while the run goes; a write
-// that fails (disk full) removes it, so the file never ends in half a line.
+// kernel in one write(2) as it is added: a killed process loses no line it added and leaves no
+// half line. A background thread fdatasync's the file once per `sync_period_s` while there is
+// something new (and Close() once more), so a power cut loses at most the last second; the sync
+// (milliseconds on a busy disk) never stalls the caller. Unlike the atomic writers the file
+// exists (incomplete) under its final name while the run goes; a write that fails (disk full)
+// removes it, so the file never ends in half a line.
 #pragma once
-#include <chrono>
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "core/trajectory.h"
 
@@ -31,12 +35,15 @@ class TumStreamWriter {
 
  private:
   void WriteAll(const std::string& text);
+  void StopSyncer();
   [[noreturn]] void Fail(const std::string& why);
   std::string path_;
   int fd_ = -1;
-  std::chrono::steady_clock::duration sync_period_;
-  std::chrono::steady_clock::time_point last_sync_;
-  bool dirty_ = false;
+  std::atomic<bool> dirty_{false};  // written since the last sync
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stopping_ = false;
+  std::thread syncer_;
 };
 
 }  // namespace dkvins

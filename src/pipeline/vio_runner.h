@@ -6,8 +6,9 @@
 //   OUT/trajectory_loop.tum  loop-corrected trajectory (when loop closure runs: config
 //                       `loop.enabled` and a vocabulary), in the map frame
 // Streamed: trajectory.tum is written pose by pose while the run goes (one write per pose,
-// synced at least once a second while poses arrive), so a killed run (SIGKILL, power cut) leaves
-// every pose older than ~1 s; at the end it is rewritten atomically with the same content.
+// fdatasync'ed once a second by a background thread: io/tum_stream_writer.h), so a killed run
+// (SIGKILL: every pose; power cut: every pose older than ~1 s) leaves its poses; at the end it is
+// rewritten atomically with the same content. There is no state csv yet; one would stream the same way.
 // Final: keyframes.tum, trajectory_loop.tum and stats.json are written once at the end through
 // NAME.tmp + rename, so they exist complete or not at all.
 // A run that starts removes the FINAL files of an earlier run in OUT: a trajectory.tum without

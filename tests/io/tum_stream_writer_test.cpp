@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "core/error.h"
 #include "io/trajectory_io.h"
@@ -54,6 +55,19 @@ TEST(TumStreamWriter, EveryAddedPoseIsReadableBeforeClose) {
     EXPECT_EQ(read.back().t, traj[i].t);
     EXPECT_EQ(Slurp(dir / "t.tum").back(), '\n');
   }
+}
+
+TEST(TumStreamWriter, SyncsInTheBackgroundWithoutStallingTheWriter) {
+  const fs::path dir = test::ScratchDir();
+  TumStreamWriter w((dir / "t.tum").string(), /*sync_period_s=*/0.01);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& p : Poses(50)) {
+    w.Add(p);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  w.Close();
+  EXPECT_EQ(ReadTumTrajectory((dir / "t.tum").string()).size(), 50u);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
 }
 
 TEST(TumStreamWriter, FullDiskRemovesTheFileAndNamesIt) {
