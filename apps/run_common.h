@@ -16,6 +16,9 @@ struct RunRequest {
   bool overwrite = false;  // --out may hold an earlier run: replace it (its stale files are removed)
   int max_frames = -1;
   std::string save_map, load_map;  // loop-closure map files ("" = none)
+  pipeline::StopOptions stop;      // early stop (signals, --max-seconds, --until)
+  bool stream_trajectory = true;
+  double realtime_rate = 0;        // --realtime: > 0
 };
 
 // Files a run writes into --out; one of them there means the folder holds an earlier run.
