@@ -68,6 +68,7 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("ransac_focal_px", &ransac_focal_px);
   n.Get("stereo", &stereo);
   n.Get("epipolar_threshold_px", &epipolar_threshold_px);
+  n.Get("gyro_prediction", &gyro_prediction);
   n.Get("equalize", &equalize);
   n.Get("clahe_clip_limit", &clahe_clip_limit);
   n.Get("clahe_tiles", &clahe_tiles);
@@ -108,6 +109,7 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["ransac_focal_px"] = ransac_focal_px;
   n["stereo"] = stereo;
   n["epipolar_threshold_px"] = epipolar_threshold_px;
+  n["gyro_prediction"] = gyro_prediction;
   n["equalize"] = equalize;
   n["clahe_clip_limit"] = clahe_clip_limit;
   n["clahe_tiles"] = clahe_tiles;
@@ -133,7 +135,8 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
          pyramid_levels == o.pyramid_levels && klt_max_iterations == o.klt_max_iterations &&
          klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px && use_ransac == o.use_ransac &&
          ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
-         stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px && equalize == o.equalize &&
+         stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px &&
+         gyro_prediction == o.gyro_prediction && equalize == o.equalize &&
          clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && equalization == o.equalization &&
          blur_sigma == o.blur_sigma && match_candidates == o.match_candidates &&
          match_radius_px == o.match_radius_px && stereo_band_px == o.stereo_band_px &&

@@ -34,6 +34,9 @@ struct FrontendOptions {
   // Stereo matching (left -> right LK, right -> left back-check, epipolar check).
   bool stereo = true;
   double epipolar_threshold_px = 1.0;
+  // The runner (IMU modes) integrates the gyro between frames and passes the camera rotation
+  // to the tracker (Tracker::SetPredictedRotation) as the initial guess of each track.
+  bool gyro_prediction = true;
   // Image preprocessing before tracking (image_preprocess.h): optional Gaussian blur, then
   // histogram equalisation. `equalize: false` turns equalisation off whatever `equalization`
   // says (the older key, kept for existing configs); otherwise `equalization` picks the kind.

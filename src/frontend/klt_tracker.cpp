@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
+#include <utility>
 
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
@@ -12,6 +13,7 @@
 #include "core/error.h"
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
+#include "frontend/shi_tomasi.h"
 
 namespace dkvins {
 namespace {
@@ -89,7 +91,8 @@ bool KltTracker::Inside(const cv::Point2f& p, const Camera& cam) const {
          p.y <= cam.height() - 1 - b;
 }
 
-std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv::Mat>& cur_pyr) {
+std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv::Mat>& cur_pyr,
+                                                           const std::optional<Mat3>& predicted_R) {
   std::vector<Feature> out;
   if (prev_.empty() || prev_pyr_.empty()) return out;
   const cv::Size win(opt_.klt_window, opt_.klt_window);
@@ -99,8 +102,8 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
   for (size_t i = 0; i < prev_.size(); ++i) {
     p0[i] = prev_[i].uv;
     p1[i] = prev_[i].uv;
-    if (predicted_R_) {  // rotate the bearing and project it: the initial guess for LK
-      const Vec3 r = *predicted_R_ * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
+    if (predicted_R) {  // rotate the bearing and project it: the initial guess for LK
+      const Vec3 r = *predicted_R * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
       Vec2 uv;
       if (r.z() > 1e-6 && cam0_.DistortFromNormalized(r.head<2>() / r.z(), &uv) && cam0_.InImage(uv))
         p1[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
@@ -177,8 +180,9 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
 
   const int need = opt_.max_features - static_cast<int>(features->size());
   if (need <= 0) return 0;
-  std::vector<cv::Point2f> corners;
-  cv::goodFeaturesToTrack(img, corners, need, opt_.quality_level, opt_.min_distance, mask);
+  // Same corners as cv::goodFeaturesToTrack with this mask, computed only where the mask is open.
+  const std::vector<cv::Point2f> corners =
+      DetectShiTomasiInMask(img, mask, need, opt_.quality_level, opt_.min_distance);
   int added = 0;
   for (const cv::Point2f& c : corners) {
     if (!Inside(c, cam0_) || !grid.Free(c)) continue;
@@ -241,13 +245,14 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
 FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
   FeatureFrame out;
   out.t = t;
+  // The hint is for this call only, also when the images below are rejected.
+  const std::optional<Mat3> hint = std::exchange(predicted_R_, std::nullopt);
   const cv::Mat img = Preprocess(left, cam0_, "left", t);
   const bool use_right = stereo_ && !right.empty();
   const cv::Mat right_img = use_right ? Preprocess(right, cam1_, "right", t) : cv::Mat();
   std::vector<cv::Mat> pyr = BuildPyramid(img);
 
-  std::vector<Feature> features = TrackTemporal(pyr);
-  predicted_R_.reset();
+  std::vector<Feature> features = TrackTemporal(pyr, hint);
   out.num_rejected_ransac = RejectWithRansac(&features);
   out.num_new = EnforceSpacingAndDetect(img, &features);
 

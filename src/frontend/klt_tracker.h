@@ -42,7 +42,8 @@ class KltTracker : public Tracker {
   cv::Mat Preprocess(const cv::Mat& img, const Camera& cam, const char* which, Timestamp t) const;
   std::vector<cv::Mat> BuildPyramid(const cv::Mat& img) const;
   // Forward LK prev -> cur with backward check; returns surviving features (uv, xy, length updated).
-  std::vector<Feature> TrackTemporal(const std::vector<cv::Mat>& cur_pyr);
+  // predicted_R: R_Ck_Ckm1 hint for the initial guesses, when given.
+  std::vector<Feature> TrackTemporal(const std::vector<cv::Mat>& cur_pyr, const std::optional<Mat3>& predicted_R);
   // Fundamental-matrix RANSAC between previous and current normalized points.
   int RejectWithRansac(std::vector<Feature>* features) const;
   // Drops features too close to longer tracks, then detects new corners up to max_features.

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -18,6 +19,7 @@
 #include "io/trajectory_io.h"
 #include "loop/loop_closer.h"
 #include "loop/map_io.h"
+#include "pipeline/gyro_prediction.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::pipeline {
@@ -136,11 +138,15 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   };
   std::vector<double> tracking_ms, frame_ms;
   int skipped = 0;
+  // Gyro hint for the tracker: camera rotation since the last tracked frame.
+  std::optional<GyroRotationPredictor> gyro;
+  if (config.frontend.gyro_prediction && backend::UsesImu(config.estimator.mode)) gyro.emplace(cams[0].T_B_C);
 
   auto produce = [&](TrackedInput* out) -> bool {
     FrameInput in;
     if (!source.Next(&in)) return false;
     const auto t0 = std::chrono::steady_clock::now();
+    if (gyro) gyro->AddImu(in.imu);
     out->imu = std::move(in.imu);
     out->valid = !in.skip;
     if (in.skip) {
@@ -154,8 +160,11 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
                                                             ? &cams[1]
                                                             : nullptr);
       try {
+        if (gyro)
+          if (const auto R = gyro->Predict(in.t)) tracker->SetPredictedRotation(*R);
         out->features = tracker->Track(in.t, in.left, backend::UsesStereo(config.estimator.mode) ? in.right : cv::Mat());
         if (closer && config.loop.describer.reuse_frontend_features) out->left_features = tracker->LastLeftFeatures();
+        if (gyro) gyro->FrameTracked(in.t);
       } catch (const DataError& e) {
         spdlog::warn("frame {}: {}; frame skipped", in.t, e.what());
         out->valid = false;
