@@ -63,6 +63,8 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("klt_max_iterations", &klt_max_iterations);
   n.Get("klt_epsilon", &klt_epsilon);
   n.Get("fb_threshold_px", &fb_threshold_px);
+  n.Get("temporal_back_check", &temporal_back_check);
+  n.Get("stereo_back_check", &stereo_back_check);
   n.Get("use_ransac", &use_ransac);
   n.Get("ransac_threshold_px", &ransac_threshold_px);
   n.Get("ransac_focal_px", &ransac_focal_px);
@@ -104,6 +106,8 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["klt_max_iterations"] = klt_max_iterations;
   n["klt_epsilon"] = klt_epsilon;
   n["fb_threshold_px"] = fb_threshold_px;
+  n["temporal_back_check"] = temporal_back_check;
+  n["stereo_back_check"] = stereo_back_check;
   n["use_ransac"] = use_ransac;
   n["ransac_threshold_px"] = ransac_threshold_px;
   n["ransac_focal_px"] = ransac_focal_px;
@@ -133,7 +137,8 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
   return tracker == o.tracker && max_features == o.max_features && min_distance == o.min_distance &&
          quality_level == o.quality_level && border_px == o.border_px && klt_window == o.klt_window &&
          pyramid_levels == o.pyramid_levels && klt_max_iterations == o.klt_max_iterations &&
-         klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px && use_ransac == o.use_ransac &&
+         klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px &&
+         temporal_back_check == o.temporal_back_check && stereo_back_check == o.stereo_back_check && use_ransac == o.use_ransac &&
          ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
          stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px &&
          gyro_prediction == o.gyro_prediction && equalize == o.equalize &&

@@ -26,6 +26,10 @@ struct FrontendOptions {
   int klt_max_iterations = 30;
   double klt_epsilon = 0.01;     // px, LK termination
   double fb_threshold_px = 0.5;  // forward-backward consistency bound
+  // KLT: run the backward LK of that check (each doubles the LK cost of its stage); off, temporal
+  // outliers are left to RANSAC and stereo ones to the epipolar check.
+  bool temporal_back_check = true;
+  bool stereo_back_check = true;
   // Temporal outlier rejection: fundamental-matrix RANSAC on undistorted points mapped to a
   // virtual pinhole with focal length ransac_focal_px (so the threshold is in pixels).
   bool use_ransac = true;
@@ -35,8 +39,10 @@ struct FrontendOptions {
   bool stereo = true;
   double epipolar_threshold_px = 1.0;
   // The runner (IMU modes) integrates the gyro between frames and passes the camera rotation
-  // to the tracker (Tracker::SetPredictedRotation) as the initial guess of each track.
-  bool gyro_prediction = true;
+  // to the tracker (Tracker::SetPredictedRotation) as the initial guess of each track. Off by
+  // default: KLT stereo_imu, 40 s sim seed 1, ATE easy 0.91 -> 0.84 cm but aggressive
+  // 0.77 -> 1.10 cm (the 3-level pyramid already follows ~35 px/frame there).
+  bool gyro_prediction = false;
   // Image preprocessing before tracking (image_preprocess.h): optional Gaussian blur, then
   // histogram equalisation. `equalize: false` turns equalisation off whatever `equalization`
   // says (the older key, kept for existing configs); otherwise `equalization` picks the kind.

@@ -114,8 +114,11 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
   cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr, p0, p1, st_fwd, err, win, opt_.pyramid_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   std::vector<cv::Point2f> back = p0;
-  cv::calcOpticalFlowPyrLK(cur_pyr, prev_pyr_, p1, back, st_bwd, err, win, opt_.pyramid_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (opt_.temporal_back_check)
+    cv::calcOpticalFlowPyrLK(cur_pyr, prev_pyr_, p1, back, st_bwd, err, win, opt_.pyramid_levels, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  else
+    st_bwd.assign(p0.size(), 1);  // back == p0: the check below passes
   const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
   for (size_t i = 0; i < prev_.size(); ++i) {
     if (!st_fwd[i] || !st_bwd[i] || !Inside(p1[i], cam0_)) continue;
@@ -220,8 +223,11 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
   std::vector<float> err;
   cv::calcOpticalFlowPyrLK(left_pyr, right_pyr, pl, pr, st_lr, err, win, opt_.pyramid_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
-  cv::calcOpticalFlowPyrLK(right_pyr, left_pyr, pr, back, st_rl, err, win, opt_.pyramid_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (opt_.stereo_back_check)
+    cv::calcOpticalFlowPyrLK(right_pyr, left_pyr, pr, back, st_rl, err, win, opt_.pyramid_levels, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  else
+    st_rl.assign(pl.size(), 1);  // back == pl: only the epipolar check below
   const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
   int rejected = 0;
   for (size_t i = 0; i < pl.size(); ++i) {

@@ -376,3 +376,48 @@ TEST(KltTracker, FactoryRejectsBadOptions) {
 
 }  // namespace
 }  // namespace dkvins
+
+namespace dkvins {
+namespace {
+
+// Without the backward LK passes (temporal_back_check / stereo_back_check off) tracks and stereo
+// matches are still right on clean motion, and the epipolar check still rejects a wrong rig.
+TEST(KltTracker, BackChecksOffStillTrackAndMatch) {
+  const BlobTexture big(8);
+  const CameraCalibration cam0 = PinholeCalibration(), cam1 = PinholeCalibration(Vec3(0.1, 0, 0));
+  FrontendOptions o;
+  o.equalize = false;
+  o.temporal_back_check = false;
+  o.stereo_back_check = false;
+  KltTracker tracker(o, cam0, &cam1);
+  Mat3 S = Mat3::Identity();
+  S(0, 2) = -23.0;  // stereo disparity of the plane
+  Mat3 M = Mat3::Identity();
+  M(0, 2) = 3.3;
+  M(1, 2) = -1.7;
+  const FeatureFrame f0 = tracker.Track(0, View(big, Mat3::Identity()), View(big, S));
+  const FeatureFrame f1 = tracker.Track(50'000'000, View(big, M), View(big, S * M));
+  const auto m0 = ById(f0);
+  int tracked = 0, matched = 0;
+  for (const auto& t : f1.features) {
+    if (t.has_right) {
+      ++matched;
+      EXPECT_NEAR(t.uv1.x(), t.uv0.x() - 23.0, 0.1);
+      EXPECT_NEAR(t.uv1.y(), t.uv0.y(), 0.1);
+    }
+    if (!m0.count(t.id)) continue;
+    ++tracked;
+    EXPECT_LT((t.uv0 - Apply(M, m0.at(t.id).uv0)).norm(), 0.1);
+  }
+  EXPECT_GE(tracked, static_cast<int>(0.9 * f0.features.size()));
+  EXPECT_GE(matched, static_cast<int>(0.8 * f1.features.size()));
+
+  Mat3 bad = S;
+  bad(1, 2) = 3.0;  // vertical offset: off the epipolar lines of this rig
+  KltTracker tracker2(o, cam0, &cam1);
+  const FeatureFrame g = tracker2.Track(0, View(big, Mat3::Identity()), View(big, bad));
+  for (const auto& t : g.features) EXPECT_FALSE(t.has_right);
+}
+
+}  // namespace
+}  // namespace dkvins

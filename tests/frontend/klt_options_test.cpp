@@ -1,0 +1,33 @@
+// The KLT speed / gyro options (gyro_prediction, temporal_back_check, stereo_back_check): saved,
+// loaded and compared like every other front-end option; defaults keep the earlier behaviour.
+#include <gtest/gtest.h>
+
+#include "frontend/frontend_options.h"
+
+namespace dkvins {
+namespace {
+
+TEST(KltOptions, DefaultsKeepBackChecksAndNoGyroHint) {
+  const FrontendOptions o;
+  EXPECT_TRUE(o.temporal_back_check);
+  EXPECT_TRUE(o.stereo_back_check);
+  EXPECT_FALSE(o.gyro_prediction);
+}
+
+TEST(KltOptions, EachNewFieldRoundTripsAndCountsForEquality) {
+  for (int field = 0; field < 3; ++field) {
+    FrontendOptions a;
+    if (field == 0) a.gyro_prediction = !a.gyro_prediction;
+    if (field == 1) a.temporal_back_check = !a.temporal_back_check;
+    if (field == 2) a.stereo_back_check = !a.stereo_back_check;
+    EXPECT_FALSE(a == FrontendOptions()) << field;
+    YAML::Node n;
+    a.Save(n);
+    FrontendOptions b;
+    b.Load(ConfigNode::LoadString(ToYamlString(n), "round_trip"));
+    EXPECT_TRUE(a == b) << field;
+  }
+}
+
+}  // namespace
+}  // namespace dkvins
