@@ -398,19 +398,23 @@ TEST(KltTracker, BackChecksOffStillTrackAndMatch) {
   const FeatureFrame f0 = tracker.Track(0, View(big, Mat3::Identity()), View(big, S));
   const FeatureFrame f1 = tracker.Track(50'000'000, View(big, M), View(big, S * M));
   const auto m0 = ById(f0);
-  int tracked = 0, matched = 0;
+  // Without the backward pass a few features whose window the border cuts are less accurate
+  // (the back check is what drops them): bound the bulk tightly and the worst loosely.
+  std::vector<double> temporal_err, stereo_err;
   for (const auto& t : f1.features) {
-    if (t.has_right) {
-      ++matched;
-      EXPECT_NEAR(t.uv1.x(), t.uv0.x() - 23.0, 0.1);
-      EXPECT_NEAR(t.uv1.y(), t.uv0.y(), 0.1);
-    }
-    if (!m0.count(t.id)) continue;
-    ++tracked;
-    EXPECT_LT((t.uv0 - Apply(M, m0.at(t.id).uv0)).norm(), 0.1);
+    if (t.has_right) stereo_err.push_back((t.uv1 - (t.uv0 - Vec2(23.0, 0.0))).norm());
+    if (m0.count(t.id)) temporal_err.push_back((t.uv0 - Apply(M, m0.at(t.id).uv0)).norm());
   }
-  EXPECT_GE(tracked, static_cast<int>(0.9 * f0.features.size()));
-  EXPECT_GE(matched, static_cast<int>(0.8 * f1.features.size()));
+  ASSERT_GE(temporal_err.size(), 0.9 * f0.features.size());
+  ASSERT_GE(stereo_err.size(), 0.8 * f1.features.size());
+  std::sort(temporal_err.begin(), temporal_err.end());
+  std::sort(stereo_err.begin(), stereo_err.end());
+  EXPECT_LT(Quantile(temporal_err, 0.5), 0.02);
+  EXPECT_LT(Quantile(temporal_err, 0.9), 0.1);
+  EXPECT_LT(temporal_err.back(), 1.0);
+  EXPECT_LT(Quantile(stereo_err, 0.5), 0.05);
+  EXPECT_LT(Quantile(stereo_err, 0.9), 0.1);
+  EXPECT_LT(stereo_err.back(), 1.0);
 
   Mat3 bad = S;
   bad(1, 2) = 3.0;  // vertical offset: off the epipolar lines of this rig
