@@ -63,11 +63,14 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("klt_max_iterations", &klt_max_iterations);
   n.Get("klt_epsilon", &klt_epsilon);
   n.Get("fb_threshold_px", &fb_threshold_px);
+  n.Get("temporal_back_check", &temporal_back_check);
+  n.Get("stereo_back_check", &stereo_back_check);
   n.Get("use_ransac", &use_ransac);
   n.Get("ransac_threshold_px", &ransac_threshold_px);
   n.Get("ransac_focal_px", &ransac_focal_px);
   n.Get("stereo", &stereo);
   n.Get("epipolar_threshold_px", &epipolar_threshold_px);
+  n.Get("gyro_prediction", &gyro_prediction);
   n.Get("equalize", &equalize);
   n.Get("clahe_clip_limit", &clahe_clip_limit);
   n.Get("clahe_tiles", &clahe_tiles);
@@ -103,11 +106,14 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["klt_max_iterations"] = klt_max_iterations;
   n["klt_epsilon"] = klt_epsilon;
   n["fb_threshold_px"] = fb_threshold_px;
+  n["temporal_back_check"] = temporal_back_check;
+  n["stereo_back_check"] = stereo_back_check;
   n["use_ransac"] = use_ransac;
   n["ransac_threshold_px"] = ransac_threshold_px;
   n["ransac_focal_px"] = ransac_focal_px;
   n["stereo"] = stereo;
   n["epipolar_threshold_px"] = epipolar_threshold_px;
+  n["gyro_prediction"] = gyro_prediction;
   n["equalize"] = equalize;
   n["clahe_clip_limit"] = clahe_clip_limit;
   n["clahe_tiles"] = clahe_tiles;
@@ -131,9 +137,11 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
   return tracker == o.tracker && max_features == o.max_features && min_distance == o.min_distance &&
          quality_level == o.quality_level && border_px == o.border_px && klt_window == o.klt_window &&
          pyramid_levels == o.pyramid_levels && klt_max_iterations == o.klt_max_iterations &&
-         klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px && use_ransac == o.use_ransac &&
+         klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px &&
+         temporal_back_check == o.temporal_back_check && stereo_back_check == o.stereo_back_check && use_ransac == o.use_ransac &&
          ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
-         stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px && equalize == o.equalize &&
+         stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px &&
+         gyro_prediction == o.gyro_prediction && equalize == o.equalize &&
          clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && equalization == o.equalization &&
          blur_sigma == o.blur_sigma && match_candidates == o.match_candidates &&
          match_radius_px == o.match_radius_px && stereo_band_px == o.stereo_band_px &&

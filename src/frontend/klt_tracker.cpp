@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
+#include <utility>
 
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
@@ -89,7 +90,8 @@ bool KltTracker::Inside(const cv::Point2f& p, const Camera& cam) const {
          p.y <= cam.height() - 1 - b;
 }
 
-std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv::Mat>& cur_pyr) {
+std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv::Mat>& cur_pyr,
+                                                           const std::optional<Mat3>& predicted_R) {
   std::vector<Feature> out;
   if (prev_.empty() || prev_pyr_.empty()) return out;
   const cv::Size win(opt_.klt_window, opt_.klt_window);
@@ -99,8 +101,8 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
   for (size_t i = 0; i < prev_.size(); ++i) {
     p0[i] = prev_[i].uv;
     p1[i] = prev_[i].uv;
-    if (predicted_R_) {  // rotate the bearing and project it: the initial guess for LK
-      const Vec3 r = *predicted_R_ * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
+    if (predicted_R) {  // rotate the bearing and project it: the initial guess for LK
+      const Vec3 r = *predicted_R * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
       Vec2 uv;
       if (r.z() > 1e-6 && cam0_.DistortFromNormalized(r.head<2>() / r.z(), &uv) && cam0_.InImage(uv))
         p1[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
@@ -111,8 +113,11 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
   cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr, p0, p1, st_fwd, err, win, opt_.pyramid_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   std::vector<cv::Point2f> back = p0;
-  cv::calcOpticalFlowPyrLK(cur_pyr, prev_pyr_, p1, back, st_bwd, err, win, opt_.pyramid_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (opt_.temporal_back_check)
+    cv::calcOpticalFlowPyrLK(cur_pyr, prev_pyr_, p1, back, st_bwd, err, win, opt_.pyramid_levels, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  else
+    st_bwd.assign(p0.size(), 1);  // back == p0: the check below passes
   const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
   for (size_t i = 0; i < prev_.size(); ++i) {
     if (!st_fwd[i] || !st_bwd[i] || !Inside(p1[i], cam0_)) continue;
@@ -216,8 +221,11 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
   std::vector<float> err;
   cv::calcOpticalFlowPyrLK(left_pyr, right_pyr, pl, pr, st_lr, err, win, opt_.pyramid_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
-  cv::calcOpticalFlowPyrLK(right_pyr, left_pyr, pr, back, st_rl, err, win, opt_.pyramid_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (opt_.stereo_back_check)
+    cv::calcOpticalFlowPyrLK(right_pyr, left_pyr, pr, back, st_rl, err, win, opt_.pyramid_levels, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  else
+    st_rl.assign(pl.size(), 1);  // back == pl: only the epipolar check below
   const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
   int rejected = 0;
   for (size_t i = 0; i < pl.size(); ++i) {
@@ -241,13 +249,14 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
 FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
   FeatureFrame out;
   out.t = t;
+  // The hint is for this call only, also when the images below are rejected.
+  const std::optional<Mat3> hint = std::exchange(predicted_R_, std::nullopt);
   const cv::Mat img = Preprocess(left, cam0_, "left", t);
   const bool use_right = stereo_ && !right.empty();
   const cv::Mat right_img = use_right ? Preprocess(right, cam1_, "right", t) : cv::Mat();
   std::vector<cv::Mat> pyr = BuildPyramid(img);
 
-  std::vector<Feature> features = TrackTemporal(pyr);
-  predicted_R_.reset();
+  std::vector<Feature> features = TrackTemporal(pyr, hint);
   out.num_rejected_ransac = RejectWithRansac(&features);
   out.num_new = EnforceSpacingAndDetect(img, &features);
 

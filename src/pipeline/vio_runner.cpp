@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -22,6 +23,7 @@
 #include "pipeline/progress.h"
 #include "pipeline/realtime_pacer.h"
 #include "pipeline/run_control.h"
+#include "pipeline/gyro_prediction.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::pipeline {
@@ -153,6 +155,9 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   }
   int realtime_dropped = 0;
   std::vector<double> latency_ms;  // --realtime: frame due -> pose out
+  // Gyro hint for the tracker: camera rotation since the last tracked frame.
+  std::optional<GyroRotationPredictor> gyro;
+  if (config.frontend.gyro_prediction && backend::UsesImu(config.estimator.mode)) gyro.emplace(cams[0].T_B_C);
 
   auto produce = [&](TrackedInput* out) -> bool {
     FrameInput in;
@@ -161,6 +166,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     if (control.StopAt(in.t)) return false;
     const bool admitted = !pacer || pacer->Admit(in.t, options.stop.token);  // waits until the frame is due
     const auto t0 = std::chrono::steady_clock::now();
+    if (gyro) gyro->AddImu(in.imu);
     out->imu = std::move(in.imu);
     out->valid = !in.skip;
     if (!admitted) {
@@ -179,8 +185,11 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
                                                             ? &cams[1]
                                                             : nullptr);
       try {
+        if (gyro)
+          if (const auto R = gyro->Predict(in.t)) tracker->SetPredictedRotation(*R);
         out->features = tracker->Track(in.t, in.left, backend::UsesStereo(config.estimator.mode) ? in.right : cv::Mat());
         if (closer && config.loop.describer.reuse_frontend_features) out->left_features = tracker->LastLeftFeatures();
+        if (gyro) gyro->FrameTracked(in.t);
       } catch (const DataError& e) {
         spdlog::warn("frame {}: {}; frame skipped", in.t, e.what());
         out->valid = false;

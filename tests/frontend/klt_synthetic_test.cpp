@@ -376,3 +376,52 @@ TEST(KltTracker, FactoryRejectsBadOptions) {
 
 }  // namespace
 }  // namespace dkvins
+
+namespace dkvins {
+namespace {
+
+// Without the backward LK passes (temporal_back_check / stereo_back_check off) tracks and stereo
+// matches are still right on clean motion, and the epipolar check still rejects a wrong rig.
+TEST(KltTracker, BackChecksOffStillTrackAndMatch) {
+  const BlobTexture big(8);
+  const CameraCalibration cam0 = PinholeCalibration(), cam1 = PinholeCalibration(Vec3(0.1, 0, 0));
+  FrontendOptions o;
+  o.equalize = false;
+  o.temporal_back_check = false;
+  o.stereo_back_check = false;
+  KltTracker tracker(o, cam0, &cam1);
+  Mat3 S = Mat3::Identity();
+  S(0, 2) = -23.0;  // stereo disparity of the plane
+  Mat3 M = Mat3::Identity();
+  M(0, 2) = 3.3;
+  M(1, 2) = -1.7;
+  const FeatureFrame f0 = tracker.Track(0, View(big, Mat3::Identity()), View(big, S));
+  const FeatureFrame f1 = tracker.Track(50'000'000, View(big, M), View(big, S * M));
+  const auto m0 = ById(f0);
+  // Without the backward pass a few features whose window the border cuts are less accurate
+  // (the back check is what drops them): bound the bulk tightly and the worst loosely.
+  std::vector<double> temporal_err, stereo_err;
+  for (const auto& t : f1.features) {
+    if (t.has_right) stereo_err.push_back((t.uv1 - (t.uv0 - Vec2(23.0, 0.0))).norm());
+    if (m0.count(t.id)) temporal_err.push_back((t.uv0 - Apply(M, m0.at(t.id).uv0)).norm());
+  }
+  ASSERT_GE(temporal_err.size(), 0.9 * f0.features.size());
+  ASSERT_GE(stereo_err.size(), 0.8 * f1.features.size());
+  std::sort(temporal_err.begin(), temporal_err.end());
+  std::sort(stereo_err.begin(), stereo_err.end());
+  EXPECT_LT(Quantile(temporal_err, 0.5), 0.02);
+  EXPECT_LT(Quantile(temporal_err, 0.9), 0.1);
+  EXPECT_LT(temporal_err.back(), 1.0);
+  EXPECT_LT(Quantile(stereo_err, 0.5), 0.05);
+  EXPECT_LT(Quantile(stereo_err, 0.9), 0.1);
+  EXPECT_LT(stereo_err.back(), 1.0);
+
+  Mat3 bad = S;
+  bad(1, 2) = 3.0;  // vertical offset: off the epipolar lines of this rig
+  KltTracker tracker2(o, cam0, &cam1);
+  const FeatureFrame g = tracker2.Track(0, View(big, Mat3::Identity()), View(big, bad));
+  for (const auto& t : g.features) EXPECT_FALSE(t.has_right);
+}
+
+}  // namespace
+}  // namespace dkvins
