@@ -64,11 +64,15 @@ FileTimes EarlierOutputs(const std::string& out_dir) {
   return t;
 }
 
+// The runner itself removes an earlier run's final files when it starts (pipeline/vio_runner.h),
+// so a file of the earlier run that is gone now was removed, not rewritten: say so as well.
 void RemoveStaleOutputs(const FileTimes& earlier) {
   std::error_code ec;
   for (const auto& [path, time] : earlier) {
-    if (!fs::exists(path, ec) || fs::last_write_time(path, ec) != time) continue;  // rewritten
-    fs::remove(path, ec);
+    if (fs::exists(path, ec)) {
+      if (fs::last_write_time(path, ec) != time) continue;  // rewritten by this run
+      fs::remove(path, ec);
+    }
     std::cout << "  removed " << path << " of the earlier run\n";
   }
 }

@@ -2,12 +2,12 @@
 #   cmake -DCMD="prog@@arg1@@arg2" -DEXPECT_EXIT="0" [-DEXPECT_REGEX=..] [-DFORBID_REGEX=..]
 #         [-DREQUIRE_PATH=..] [-DSHORT_ERROR=1] -P cli_check.cmake
 # EXPECT_EXIT is a regular expression for the exit code ("0", "2", "0|2"). REQUIRE_PATH missing:
-# exit 77 (the test's SKIP_RETURN_CODE) with a message. SHORT_ERROR: a failing command must print
+# prints "SKIPPED: ..." (the test's SKIP_REGULAR_EXPRESSION; CMake 3.25 has no exit code for -P scripts). SHORT_ERROR: a failing command must print
 # exactly one `dkvins: error:` line of at most 200 characters (paths
 # counted as one).
 if(DEFINED REQUIRE_PATH AND NOT EXISTS "${REQUIRE_PATH}")
   message("SKIPPED: ${REQUIRE_PATH} not found (shared data absent)")
-  cmake_language(EXIT 77)
+  return()
 endif()
 string(REPLACE "@@" ";" cmd "${CMD}")
 execute_process(COMMAND ${cmd} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)

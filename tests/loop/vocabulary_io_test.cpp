@@ -132,14 +132,16 @@ TEST(VocabularyIo, EachCorruptionGivesItsClearError) {
 
 TEST(VocabularyIo, DefaultVocabularyLoads) {
   const auto path = test::BinaryDir() / "vocab" / "orb_default.bin";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " absent (built by ctest fixture loop.fixture.*)";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " absent (built by the build: target vocab_default)";
   const Vocabulary voc = LoadVocabulary(path.string());
   EXPECT_EQ(voc.k(), 10);
   EXPECT_EQ(voc.levels(), 4);
   EXPECT_EQ(voc.descriptor_bits(), 256);
   EXPECT_EQ(voc.data().descriptor_name, "orb");
   EXPECT_GT(voc.size(), 5000u);
-  EXPECT_GT(voc.data().training_images, 95u);
+  // The simulated 3 s scene always (61 images), plus the 95-frame real slice where it is present.
+  const bool with_real = std::filesystem::exists(test::SharedDir() / "data" / "euroc_v101_micro" / "mav0" / "cam0" / "data.csv");
+  EXPECT_GT(voc.data().training_images, with_real ? 95u : 50u);
 }
 
 }  // namespace
