@@ -14,19 +14,21 @@
 
 namespace dkvins {
 
-TumStreamWriter::TumStreamWriter(const std::string& path, double sync_period_s) : path_(path) {
+TumStreamWriter::TumStreamWriter(const std::string& path, double sync_period_s, SyncMode mode) : path_(path) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) throw DataError(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
+  period_ = std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(sync_period_s));
+  last_sync_ = std::chrono::steady_clock::now();
   WriteAll(kTumHeaderLine);  // on failure Fail() closes and removes the file
-  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(sync_period_s));
+  if (mode == SyncMode::kInline) return;
   const int fd = fd_;  // stays open until the syncer is joined
-  syncer_ = std::thread([this, fd, period] {
+  syncer_ = std::thread([this, fd] {
     std::unique_lock<std::mutex> lock(mutex_);
-    while (!wake_.wait_for(lock, period, [&] { return stopping_; })) {
+    while (!wake_.wait_for(lock, period_, [&] { return stopping_; })) {
       if (dirty_.exchange(false)) {
         lock.unlock();
         ::fdatasync(fd);  // best effort here; Close() syncs once more and checks
+        ++syncs_;
         lock.lock();
       }
     }
@@ -74,6 +76,13 @@ void TumStreamWriter::Fail(const std::string& why) {
 void TumStreamWriter::Add(const StampedPose& pose) {
   if (fd_ < 0) throw DataError(path_ + ": stream already closed");
   WriteAll(FormatTumLine(pose));
+  if (syncer_.joinable()) return;  // kBackground
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_sync_ < period_) return;
+  last_sync_ = now;
+  dirty_ = false;
+  ::fdatasync(fd_);  // best effort here; Close() syncs once more and checks
+  ++syncs_;
 }
 
 void TumStreamWriter::Close() {

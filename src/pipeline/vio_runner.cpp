@@ -209,7 +209,11 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   std::vector<double> stream_ms;  // time of each streamed write (its cost, reported in stats.json)
   if (!options.out_dir.empty()) {
     RemoveFinalOutputs(options.out_dir);
-    if (options.stream_trajectory) stream = std::make_unique<TumStreamWriter>(options.out_dir + "/trajectory.tum");
+    // Deterministic runs are single-threaded: sync inline rather than start a thread (see the header).
+    if (options.stream_trajectory)
+      stream = std::make_unique<TumStreamWriter>(
+          options.out_dir + "/trajectory.tum", 1.0,
+          options.deterministic ? TumStreamWriter::SyncMode::kInline : TumStreamWriter::SyncMode::kBackground);
   }
   ImuSamples pending_imu;  // IMU of skipped frames is carried to the next valid one
   int done = 0;

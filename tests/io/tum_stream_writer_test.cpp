@@ -70,6 +70,36 @@ TEST(TumStreamWriter, SyncsInTheBackgroundWithoutStallingTheWriter) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
 }
 
+// Threads of this process, from /proc/self/status.
+int ThreadCount() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("Threads:", 0) == 0) return std::stoi(line.substr(8));
+  return -1;
+}
+
+TEST(TumStreamWriter, InlineSyncStartsNoThreadAndSyncsFromAdd) {
+  const fs::path dir = test::ScratchDir();
+  const int before = ThreadCount();
+  ASSERT_GT(before, 0);
+  TumStreamWriter w((dir / "t.tum").string(), /*sync_period_s=*/0.0, TumStreamWriter::SyncMode::kInline);
+  EXPECT_EQ(ThreadCount(), before);
+  for (const auto& p : Poses(5)) w.Add(p);
+  EXPECT_EQ(w.syncs(), 5);  // period 0: every Add syncs
+  w.Close();
+  EXPECT_EQ(ReadTumTrajectory((dir / "t.tum").string()).size(), 5u);
+}
+
+TEST(TumStreamWriter, InlineSyncWaitsForThePeriod) {
+  const fs::path dir = test::ScratchDir();
+  TumStreamWriter w((dir / "t.tum").string(), /*sync_period_s=*/3600.0, TumStreamWriter::SyncMode::kInline);
+  for (const auto& p : Poses(5)) w.Add(p);
+  EXPECT_EQ(w.syncs(), 0);
+  w.Close();
+  EXPECT_EQ(ReadTumTrajectory((dir / "t.tum").string()).size(), 5u);
+}
+
 TEST(TumStreamWriter, FullDiskRemovesTheFileAndNamesIt) {
   if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
   const fs::path dir = test::ScratchDir();
