@@ -1,4 +1,5 @@
 #include "backend/estimator.h"
+#include "core/elapsed.h"
 
 #include <algorithm>
 #include <chrono>
@@ -26,9 +27,6 @@
 namespace dkvins::backend {
 namespace {
 
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Rotation that maps the measured specific force direction (body up) onto world +z, yaw 0.
 Mat3 GravityAlignedRotation(const Vec3& accel_mean_B) {

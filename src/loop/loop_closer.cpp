@@ -1,4 +1,5 @@
 #include "loop/loop_closer.h"
+#include "core/elapsed.h"
 
 #include <algorithm>
 #include <chrono>
@@ -8,11 +9,6 @@
 #include "loop/vocabulary_io.h"
 
 namespace dkvins::loop {
-namespace {
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 std::shared_ptr<const Vocabulary> LoadLoopVocabulary(LoopOptions* options) {
   if (!options->enabled) return nullptr;

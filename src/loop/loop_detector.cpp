@@ -1,4 +1,5 @@
 #include "loop/loop_detector.h"
+#include "core/elapsed.h"
 
 #include <algorithm>
 #include <chrono>
@@ -12,11 +13,6 @@
 
 namespace dkvins::loop {
 
-namespace {
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 LoopDetector::LoopDetector(const LoopDetectorOptions& options, const CameraCalibration& cam0)
     : options_(options), cam_(cam0) {}

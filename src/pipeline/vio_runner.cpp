@@ -12,6 +12,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "backend/estimator.h"
+#include "core/elapsed.h"
 #include "core/bounded_queue.h"
 #include "core/error.h"
 #include "core/log.h"
@@ -199,7 +200,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       out->features = std::move(in.features);
     }
     out->features.t = in.t;
-    tracking_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    tracking_ms.push_back(MsSince(t0));
     return true;
   };
 
@@ -233,11 +234,11 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
         if (stream) {
           const auto s0 = std::chrono::steady_clock::now();
           stream->Add(*p);
-          stream_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count());
+          stream_ms.push_back(MsSince(s0));
         }
         if (pacer)
           latency_ms.push_back(
-              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - pacer->Due(in.features.t)).count());
+              MsSince(pacer->Due(in.features.t)));
       }
       for (const auto& k : estimator.TakeFinishedKeyframes()) result.keyframes.push_back(k);
       if (closer) {
@@ -261,7 +262,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
         }
       }
     }
-    frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    frame_ms.push_back(MsSince(t0));
     ++done;
     last_frame_t = in.features.t;
     any_frame = true;
@@ -300,7 +301,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     producer.join();
     if (producer_error) std::rethrow_exception(producer_error);
   }
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall_s = SecondsSince(wall0);
   if (progress) progress->Finish(done);
   const bool interrupted = control.interrupted();
   if (interrupted)
@@ -322,7 +323,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       }
       closer->Finish();
     }
-    loop_finish_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - f0).count();
+    loop_finish_s = SecondsSince(f0);
     result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);
   }
 
