@@ -12,20 +12,34 @@ function(dkvins_module name)
   target_compile_options(dkvins_${name} PRIVATE ${DKVINS_WARNINGS})
 endfunction()
 
-# dkvins_test(NAME SOURCES t.cpp DEPS dkvins_x ...)
-# A GoogleTest executable; tests find ../shared through DKVINS_SOURCE_DIR.
+# dkvins_test(NAME SOURCES t.cpp DEPS dkvins_x ... [E2E_SOURCES e.cpp ...])
+# A GoogleTest executable test_NAME; tests find ../shared through DKVINS_SOURCE_DIR.
+# E2E_SOURCES: whole-pipeline runs on simulated or real sequences, built into test_NAME_e2e
+# (ctest label e2e). Sanitizer builds leave them out: they exercise the same code as the unit
+# tests, on 10-100x more data, and the Release suite runs them (scripts/test.sh release).
 function(dkvins_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
-  if(NOT T_SOURCES)
-    return()
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS;E2E_SOURCES" ${ARGN})
+  if(T_SOURCES)
+    dkvins_gtest_executable(test_${name} unit "${T_SOURCES}" "${T_DEPS}")
   endif()
-  add_executable(test_${name} ${T_SOURCES})
-  target_link_libraries(test_${name} PRIVATE ${T_DEPS} dkvins_test_support GTest::gtest GTest::gtest_main)
-  target_compile_options(test_${name} PRIVATE ${DKVINS_WARNINGS})
-  gtest_discover_tests(test_${name}
+  if(T_E2E_SOURCES)
+    if(DKVINS_SANITIZE)
+      list(LENGTH T_E2E_SOURCES n)
+      message(STATUS "dkvins: sanitizer build: the ${n} end-to-end test files of ${name} run in the Release suite only")
+    else()
+      dkvins_gtest_executable(test_${name}_e2e e2e "${T_E2E_SOURCES}" "${T_DEPS}")
+    endif()
+  endif()
+endfunction()
+
+function(dkvins_gtest_executable target label sources deps)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ${deps} dkvins_test_support GTest::gtest GTest::gtest_main)
+  target_compile_options(${target} PRIVATE ${DKVINS_WARNINGS})
+  gtest_discover_tests(${target}
     DISCOVERY_TIMEOUT 120
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
     # One entry only: a ';' would split gtest_discover_tests' property list. The binary dir is
     # compiled into the test support library (DKVINS_DEFAULT_BINARY_DIR).
-    PROPERTIES ENVIRONMENT "DKVINS_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    PROPERTIES ENVIRONMENT "DKVINS_SOURCE_DIR=${PROJECT_SOURCE_DIR}" LABELS ${label})
 endfunction()

@@ -8,7 +8,7 @@ endif()
 
 # Was a real defect (core/config.cpp ReadNumberList assigned through a YAML::Node alias, so
 # "T_BS: {rows: 4, data: x}" threw YAML::BadSubscript instead of ConfigError; repro in
-# fuzz/regressions/), fixed: harnesses no longer tolerate YAML exceptions. ON only to triage.
+# fuzz/regressions/sensor_yaml/, replayed by scripts/fuzz.sh), fixed: harnesses no longer tolerate YAML exceptions. ON only to triage.
 option(DKVINS_FUZZ_TOLERATE_KNOWN "Harnesses tolerate YAML::Exception escapes (triage only)" OFF)
 
 function(dkvins_fuzzer name)

@@ -2,7 +2,8 @@
 # Builds the libFuzzer targets (clang, ASan+UBSan, build-fuzz/) and runs each for N seconds.
 # Usage: scripts/fuzz.sh [seconds per target, default 60] [target ...]
 # Seeds are generated from the repo configs and ../shared (not committed); the corpus grows in
-# BUILD/corpus/<target>, crashes land in BUILD/artifacts/<target>/. Exit 1 if any target failed.
+# BUILD/corpus/<target>, crashes land in BUILD/artifacts/<target>/; the inputs in
+# fuzz/regressions/<target>/ (once crashes, now fixed) are replayed first. Exit 1 if any target failed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${1:-60}
@@ -63,6 +64,16 @@ for t in "${targets[@]}"; do
   corpus="$build/corpus/$t"; art="$build/artifacts/$t/"
   mkdir -p "$corpus" "$art" "$build/seeds/$t"
   log="$build/fuzz_$t.log"
+  # Inputs that once failed (fuzz/regressions/<target>/) are replayed first, each must pass.
+  if [ -d "fuzz/regressions/$t" ]; then
+    if ! "$build/fuzz/fuzz_$t" fuzz/regressions/"$t"/* > "$build/replay_$t.log" 2>&1; then
+      echo "fuzz_$t: a regression input of fuzz/regressions/$t fails again:" | tee -a "$summary"
+      grep -a -m5 -E 'ERROR|SUMMARY|runtime error|Running' "$build/replay_$t.log" || true
+      status=1
+    else
+      echo "fuzz_$t: $(ls fuzz/regressions/$t | wc -l) regression input(s) replayed, all pass" | tee -a "$summary"
+    fi
+  fi
   set +e
   "$build/fuzz/fuzz_$t" "$corpus" "$build/seeds/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
     -max_len=8192 -print_final_stats=1 -artifact_prefix="$art" > "$log" 2>&1

@@ -1,5 +1,9 @@
 #!/usr/bin/env bash
-# Builds and runs the whole test suite. Usage: scripts/test.sh [release|asan]
+# Builds and runs the test suite. Usage: scripts/test.sh [release|asan]
+#   release: every test (unit and end-to-end, label e2e).
+#   asan:    AddressSanitizer + UBSan on the unit tests and the CLI/fault tests; the end-to-end
+#            runs are not built there (cmake/DkvinsModule.cmake), the release suite covers them.
+# Prints the ten slowest tests at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 flavor=${1:-release}
@@ -7,4 +11,13 @@ scripts/build.sh "$flavor"
 dir=build
 [ "$flavor" = asan ] && dir=build-asan
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900
+log="$dir/ctest_output.log"
+set +e
+ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900 2>&1 | tee "$log"
+rc=${PIPESTATUS[0]}
+set -e
+echo "test.sh ($flavor): the ten slowest tests"
+grep -aoE 'Test +#[0-9]+: [^ ]+ \.+[^0-9]*[0-9.]+ sec' "$log" |
+  sed -E 's/Test +#[0-9]+: ([^ ]+) \.+[^0-9]*([0-9.]+) sec/\2 \1/' | sort -rn | head -10 |
+  awk '{printf "  %8.1f s  %s\n", $1, $2}'
+exit "$rc"

@@ -497,12 +497,38 @@ void Estimator::Optimize() {
   }
   if (!imu) problem.SetParameterBlockConstant(frames_[0].pose);  // gauge of pure vision
   BuildResiduals(&last_residuals_);
+  // The solve works on a contiguous copy of the inverse depths, in the residuals' order: Ceres
+  // orders the blocks of an elimination group by address, and the tracks' own addresses depend on
+  // the allocation history (two runs in one process would sum in different orders).
+  std::vector<double*> depth_owner;
+  std::unordered_map<const double*, size_t> depth_at;
   for (const auto& r : last_residuals_)
+    for (size_t j = 0; j < r.blocks.size(); ++j)
+      if (r.cost->parameter_block_sizes()[j] == 1 && depth_at.emplace(r.blocks[j], depth_owner.size()).second)
+        depth_owner.push_back(r.blocks[j]);
+  std::vector<double> depths(depth_owner.size());
+  for (size_t i = 0; i < depths.size(); ++i) depths[i] = *depth_owner[i];
+  std::vector<double*> blocks;
+  for (const auto& r : last_residuals_) {
+    blocks = r.blocks;
+    for (size_t j = 0; j < blocks.size(); ++j)
+      if (r.cost->parameter_block_sizes()[j] == 1) blocks[j] = &depths[depth_at.at(r.blocks[j])];
     problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost.get()),
-                             const_cast<ceres::LossFunction*>(r.loss.get()), r.blocks);
+                             const_cast<ceres::LossFunction*>(r.loss.get()), blocks);
+  }
   if (!imu && count_ == 1) return;
   ceres::Solver::Options so;
   so.linear_solver_type = LinearSolverType(options_.linear_solver);
+  // Schur elimination of the inverse depths only (group 0), the states in the reduced system
+  // (group 1). Left to itself Ceres also eliminates every other speed-bias block (they are an
+  // independent set too), which mixes 15-row IMU rows into the eliminated part and forces its
+  // generic SchurEliminator<-1,-1,-1>; with depths only, every eliminated row is a 2-row
+  // reprojection and the <2,-1,-1> specialization runs (callgrind: see the closing note of issue 14).
+  // Ceres wants every block of the problem in the ordering, constant ones included.
+  problem.GetParameterBlocks(&blocks);
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (double* b : blocks) ordering->AddElementToGroup(b, problem.ParameterBlockSize(b) == 1 ? 0 : 1);
+  if (ordering->GroupSize(0) > 0 && ordering->GroupSize(1) > 0) so.linear_solver_ordering = ordering;
   so.trust_region_strategy_type = ceres::DOGLEG;
   so.max_num_iterations = options_.max_iterations;
   so.max_solver_time_in_seconds = options_.max_solver_time_s;
@@ -510,6 +536,7 @@ void Estimator::Optimize() {
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  for (size_t i = 0; i < depths.size(); ++i) *depth_owner[i] = depths[i];
   stats_.ceres_iterations += static_cast<int>(summary.iterations.size());
   // Repropagate preintegrations whose bias estimate moved far from its linearization point.
   if (imu)

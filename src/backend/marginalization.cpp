@@ -41,20 +41,21 @@ bool WellConditioned(const Eigen::LLT<Eigen::MatrixXd>& llt, double eps) {
 }
 
 // Folds a robust loss into residual and Jacobians the way Ceres' Corrector does, so that
-// J~^T r~ = rho' J^T r and J~^T J~ = J^T (rho' I + 2 rho'' r r^T) J (rho'' > 0 only).
-void ApplyLoss(const ceres::LossFunction& loss, Eigen::VectorXd& r, std::vector<RowMatrix>& J) {
+// J~^T r~ = rho' J^T r and J~^T J~ = J^T (rho' I + 2 rho'' r r^T) J (rho'' > 0 only); J[0..nb).
+void ApplyLoss(const ceres::LossFunction& loss, Eigen::VectorXd& r, std::vector<RowMatrix>& J, size_t nb) {
   const double s = r.squaredNorm();
   double rho[3];
   loss.Evaluate(s, rho);
   if (!(rho[1] > 0.0)) {  // no information left (e.g. beyond a redescending loss' cutoff)
     r.setZero();
-    for (RowMatrix& j : J) j.setZero();
+    for (size_t k = 0; k < nb; ++k) J[k].setZero();
     return;
   }
   const double sqrt_rho1 = std::sqrt(rho[1]);
   double alpha = 0.0;
   if (s > 0.0 && rho[2] > 0.0) alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
-  for (RowMatrix& j : J) {
+  for (size_t k = 0; k < nb; ++k) {
+    RowMatrix& j = J[k];
     if (alpha != 0.0) {
       j = sqrt_rho1 * (j - (alpha / s) * r * (r.transpose() * j));
     } else {
@@ -128,15 +129,20 @@ void MarginalizationInfo::AddResidualBlock(std::shared_ptr<const ceres::CostFunc
 }
 
 std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double eps) const {
-  // Tangent layout: dropped blocks first (m), then kept ones (k).
+  // Tangent layout: dropped blocks first (m: the 1-dimensional ones, e.g. inverse depths, then
+  // the others), then kept ones (k).
   std::unordered_map<const double*, int> offset;
   auto prior = std::make_shared<MarginalizationPrior>();
   int m = 0;
-  for (double* b : order_)
-    if (dropped_.count(b)) {
-      offset[b] = m;
-      m += TangentSizeOf(size_of_.at(b));
-    }
+  for (const bool scalar : {true, false})
+    for (double* b : order_)
+      if (dropped_.count(b) && (TangentSizeOf(size_of_.at(b)) == 1) == scalar) {
+        offset[b] = m;
+        m += TangentSizeOf(size_of_.at(b));
+      }
+  int dropped_scalars = 0;
+  for (double* b : order_) dropped_scalars += dropped_.count(b) && TangentSizeOf(size_of_.at(b)) == 1;
+  bool scalars_independent = true;  // no residual couples two dropped scalars: their H block is diagonal
   int n = m;
   for (double* b : order_)
     if (!dropped_.count(b)) {
@@ -153,47 +159,73 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
   if (k == 0) throw Error("marginalization: every parameter block is dropped, nothing left for the prior");
   prior->tangent_dim_ = k;
 
-  // Accumulate H = J^T J and b = -J^T r over all residual blocks (tangent space).
+  // Accumulate H = J^T J and b = -J^T r over all residual blocks (tangent space). Only the upper
+  // triangle's blocks are formed (mirrored below afterwards), into H without temporaries, with
+  // the Jacobian buffers reused across residuals: this loop was most of the marginalization's
+  // instructions (callgrind), not the Schur complement.
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
   const PoseManifold pose_manifold;
+  Eigen::VectorXd r;
+  std::vector<RowMatrix> J;
+  std::vector<Eigen::MatrixXd> Jt;  // tangent-space Jacobians
+  std::vector<double*> jptr;
+  std::vector<int> off;
   for (size_t ri = 0; ri < residuals_.size(); ++ri) {
     const Residual& res = residuals_[ri];
     const int nr = res.cost->num_residuals();
     const size_t nb = res.blocks.size();
-    Eigen::VectorXd r(nr);
-    std::vector<RowMatrix> J(nb);
-    std::vector<double*> jptr(nb);
+    r.resize(nr);
+    if (J.size() < nb) J.resize(nb), Jt.resize(nb), jptr.resize(nb), off.resize(nb);
+    int scalars_here = 0;
     for (size_t j = 0; j < nb; ++j) {
       J[j].setZero(nr, size_of_.at(res.blocks[j]));
       jptr[j] = J[j].data();
+      off[j] = offset.at(res.blocks[j]);
+      scalars_here += off[j] < dropped_scalars;
     }
+    if (scalars_here > 1) scalars_independent = false;
     if (!res.cost->Evaluate(res.blocks.data(), r.data(), jptr.data()))
       throw Error(fmt::format("marginalization: residual block {} failed to evaluate", ri));
     bool finite = r.allFinite();
-    for (const RowMatrix& j : J) finite = finite && j.allFinite();
+    for (size_t j = 0; j < nb; ++j) finite = finite && J[j].allFinite();
     if (!finite) throw Error(fmt::format("marginalization: residual block {} is not finite", ri));
-    if (res.loss) ApplyLoss(*res.loss, r, J);
-
-    std::vector<Eigen::MatrixXd> Jt(nb);  // tangent-space Jacobians
+    if (res.loss) ApplyLoss(*res.loss, r, J, nb);
     for (size_t j = 0; j < nb; ++j) {
       if (IsPoseBlock(static_cast<int>(J[j].cols()))) {
         Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
         pose_manifold.PlusJacobian(res.blocks[j], P.data());
-        Jt[j] = J[j] * P;
+        Jt[j].noalias() = J[j] * P;
       } else {
         Jt[j] = J[j];
       }
     }
     for (size_t a = 0; a < nb; ++a) {
-      const int oa = offset.at(res.blocks[a]);
       const int ta = static_cast<int>(Jt[a].cols());
       for (size_t c = 0; c < nb; ++c) {
-        const int oc = offset.at(res.blocks[c]);
-        H.block(oa, oc, ta, Jt[c].cols()) += Jt[a].transpose() * Jt[c];
+        if (off[c] < off[a]) continue;  // lower triangle: mirrored at the end
+        H.block(off[a], off[c], ta, Jt[c].cols()).noalias() += Jt[a].transpose() * Jt[c];
       }
-      b.segment(oa, ta) -= Jt[a].transpose() * r;
+      b.segment(off[a], ta).noalias() -= Jt[a].transpose() * r;
     }
+  }
+  H.triangularView<Eigen::StrictlyLower>() = H.transpose();
+
+  // Independent dropped scalars (the inverse depths anchored in the dropped frame) have a diagonal
+  // H block: eliminate them one by one (a rank update) before the dense Schur complement of the
+  // rest, instead of factorizing them with it. Exact; eigenvalues <= eps count as zero as below.
+  if (dropped_scalars > 0 && scalars_independent) {
+    const int s = dropped_scalars, rest = n - s;
+    Eigen::VectorXd inv(s);
+    for (int i = 0; i < s; ++i) inv(i) = H(i, i) > eps ? 1.0 / H(i, i) : 0.0;
+    const Eigen::MatrixXd W = H.bottomLeftCorner(rest, s) * inv.asDiagonal();  // H_rs H_ss^-1
+    Eigen::MatrixXd Hr = H.bottomRightCorner(rest, rest);
+    Hr.noalias() -= W * H.topRightCorner(s, rest);
+    const Eigen::VectorXd br = b.tail(rest) - W * b.head(s);
+    H = std::move(Hr);
+    b = br;
+    m -= s;
+    n = rest;
   }
 
   // Schur complement of the dropped part.

@@ -36,6 +36,8 @@ struct TrackedInput {
   cv::Mat left;  // kept for loop closure (keyframe descriptors)
   std::shared_ptr<const ExtractedFeatures> left_features;  // the tracker's, for loop closure
   bool valid = true;
+  bool tracked = false;    // the front-end ran on this frame (not skipped, not dropped)
+  double tracking_ms = 0;  // its time (0 when not tracked)
 };
 
 // What loop closure needs of a frame that may still become a keyframe.
@@ -145,7 +147,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), now);
     else closer->AddKeyframe(kd, it->second.image, now, it->second.features);
   };
-  std::vector<double> tracking_ms, frame_ms;
+  std::vector<double> tracked_ms, frame_ms;  // tracking time of the tracked frames; estimator time of every frame
   int skipped = 0;
   RunControl control(options.stop, options.max_frames);
   int frames_read = 0;
@@ -162,12 +164,14 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
 
   auto produce = [&](TrackedInput* out) -> bool {
     FrameInput in;
+    *out = TrackedInput();  // deterministic runs reuse one TrackedInput: no field of the last frame stays
     if (control.StopBeforeRead(frames_read) || !source.Next(&in)) return false;
     ++frames_read;
     if (control.StopAt(in.t)) return false;
     const bool admitted = !pacer || pacer->Admit(in.t, options.stop.token);  // waits until the frame is due
     const auto t0 = std::chrono::steady_clock::now();
     if (gyro) gyro->AddImu(in.imu);
+    out->features.t = in.t;  // also for skipped and dropped frames (timing, last_frame_t)
     out->imu = std::move(in.imu);
     out->valid = !in.skip;
     if (!admitted) {
@@ -199,8 +203,9 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     } else {
       out->features = std::move(in.features);
     }
-    out->features.t = in.t;
-    tracking_ms.push_back(MsSince(t0));
+    out->features.t = in.t;  // a feature source's frame replaced it
+    out->tracked = out->valid;
+    out->tracking_ms = out->tracked ? MsSince(t0) : 0.0;
     return true;
   };
 
@@ -262,7 +267,10 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
         }
       }
     }
+    // Recorded in the consumer, both times of the same frame together (skipped frames included).
     frame_ms.push_back(MsSince(t0));
+    result.frame_timing.push_back({in.features.t, in.tracked, in.tracking_ms, frame_ms.back()});
+    if (in.tracked) tracked_ms.push_back(in.tracking_ms);
     ++done;
     last_frame_t = in.features.t;
     any_frame = true;
@@ -328,8 +336,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   }
 
   // Per-frame total = tracking + estimator time of that frame.
-  std::vector<double> total_ms(frame_ms.size());
-  for (size_t i = 0; i < frame_ms.size(); ++i) total_ms[i] = frame_ms[i] + (i < tracking_ms.size() ? tracking_ms[i] : 0);
+  std::vector<double> total_ms;
+  for (const FrameTiming& f : result.frame_timing) total_ms.push_back(f.tracking_ms + f.estimator_ms);
   const auto& st = estimator.stats();
   double seq_s = 0;
   if (result.trajectory.size() >= 2) seq_s = ToSeconds(result.trajectory.back().t - result.trajectory.front().t);
@@ -347,7 +355,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   j["static_frames"] = st.static_frames;
   j["dynamic_init_attempts"] = st.dynamic_init_attempts;
   if (!st.last_init_failure.empty()) j["last_init_failure"] = st.last_init_failure;
-  j["timing"] = {{"tracking", ToJson(Summarize(tracking_ms))},
+  j["timing"] = {{"tracking", ToJson(Summarize(tracked_ms))},
                  {"preintegration", ToJson(Summarize(st.preintegration_ms))},
                  {"optimization", ToJson(Summarize(st.optimization_ms))},
                  {"marginalization", ToJson(Summarize(st.marginalization_ms))},

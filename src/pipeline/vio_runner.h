@@ -22,6 +22,7 @@
 #pragma once
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -45,7 +46,16 @@ struct RunOptions {
   double realtime_rate = 0;     // > 0: real-time playback at this rate (realtime_pacer.h); threaded only
 };
 
+// Time spent on one frame read from the source (skipped and dropped frames included).
+struct FrameTiming {
+  Timestamp t = 0;
+  bool tracked = false;       // the front-end ran on it
+  double tracking_ms = 0;     // front-end (0 when not tracked)
+  double estimator_ms = 0;    // estimator and bookkeeping of the consumer
+};
+
 struct RunResult {
+  std::vector<FrameTiming> frame_timing;  // one per frame, in order
   Trajectory trajectory;        // every frame with an estimate
   Trajectory keyframes;
   Trajectory trajectory_loop;   // loop-corrected (empty without loop closure)

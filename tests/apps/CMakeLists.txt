@@ -5,10 +5,15 @@ set(dk $<TARGET_FILE:dkvins>)
 set(micro ${PROJECT_SOURCE_DIR}/../shared/data/euroc_v101_micro)
 set(scene ${PROJECT_BINARY_DIR}/vocab/sim_scene)   # 3 s simulated, built with the default vocabulary
 
-# dkvins_cli_test(NAME EXIT code [REGEX r] [FORBID r] [REQUIRE path] [SHORT_ERROR] [TIMEOUT s]
+# dkvins_cli_test(NAME EXIT code [REGEX r] [FORBID r] [REQUIRE path] [SHORT_ERROR] [TIMEOUT s] [E2E]
 #                 [FIXTURES_REQUIRED f] [FIXTURES_SETUP f] COMMAND prog args...)
+# E2E: a whole run (demo, loop run, learned front-ends): Release suite only, like the e2e
+# gtest executables (cmake/DkvinsModule.cmake).
 function(dkvins_cli_test name)
-  cmake_parse_arguments(A "SHORT_ERROR;NO_FIXTURE" "EXIT;REGEX;FORBID;REQUIRE;TIMEOUT;FIXTURES_REQUIRED;FIXTURES_SETUP" "COMMAND" ${ARGN})
+  cmake_parse_arguments(A "SHORT_ERROR;NO_FIXTURE;E2E" "EXIT;REGEX;FORBID;REQUIRE;TIMEOUT;FIXTURES_REQUIRED;FIXTURES_SETUP" "COMMAND" ${ARGN})
+  if(A_E2E AND DKVINS_SANITIZE)
+    return()
+  endif()
   list(JOIN A_COMMAND "@@" cmd)
   set(args -DCMD=${cmd} -DEXPECT_EXIT=${A_EXIT})
   if(DEFINED A_REGEX)
@@ -27,8 +32,12 @@ function(dkvins_cli_test name)
     set(A_TIMEOUT 120)
   endif()
   add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} ${args} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake)
+  set(labels cli)
+  if(A_E2E)
+    list(APPEND labels e2e)
+  endif()
   set_tests_properties(cli.${name} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED: [^\n]* not found \\(shared data absent\\)"
-                       TIMEOUT ${A_TIMEOUT} LABELS cli)
+                       TIMEOUT ${A_TIMEOUT} LABELS "${labels}")
   if(NOT A_NO_FIXTURE)
     set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED "loop_sim_scene;${A_FIXTURES_REQUIRED}")
   endif()
@@ -107,11 +116,11 @@ dkvins_cli_test(missing_vocabulary_falls_back EXIT 0
 
 # --- the README's first command's flow: the demo, then a loop run that finds loops with only the
 # vocabulary the build made (no test fixture before it; run from another working directory)
-dkvins_cli_test(demo_has_loop_closure EXIT 0 TIMEOUT 300 NO_FIXTURE
+dkvins_cli_test(demo_has_loop_closure EXIT 0 TIMEOUT 300 NO_FIXTURE E2E
                 REGEX "loop closure: [0-9]+ keyframes, .*ATE \\(SE3-aligned"
                 FORBID "loop closure: off|no vocabulary"
                 COMMAND sh -c "cd ${cli_dir} && ${dk} demo --out ${cli_dir}/demo --duration 8 --quiet")
-dkvins_cli_test(loop_run_with_build_vocabulary_finds_loops EXIT 0 TIMEOUT 600 NO_FIXTURE
+dkvins_cli_test(loop_run_with_build_vocabulary_finds_loops EXIT 0 TIMEOUT 600 NO_FIXTURE E2E
                 REGEX "loop closure: [0-9]+ keyframes, [0-9]+ candidates, [1-9][0-9]* verified"
                 COMMAND sh -c "test -f ${cli_dir}/loop16/mav0/cam0/data.csv || ${dk} sim --out ${cli_dir}/loop16 --trajectory loop --duration 16 --seed 3 --quiet && cd / && ${dk} run --dataset ${cli_dir}/loop16 --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/loop16_run --overwrite --quiet")
 
@@ -121,10 +130,12 @@ file(GLOB shipped_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/euroc/
 foreach(cfg IN LISTS shipped_configs)
   get_filename_component(n ${cfg} NAME_WE)
   set(code 0)
+  set(kind)
   if(n MATCHES "aliked|xfeat|disk")
     set(code "0|2")   # 2 only with the one-line "model ... not found" / fetch_models.sh message
+    set(kind E2E)     # LibTorch inference: Release suite only
   endif()
-  dkvins_cli_test(config_runs_on_micro.${n} EXIT "${code}" SHORT_ERROR REQUIRE ${micro}/mav0/cam0/data.csv TIMEOUT 300
+  dkvins_cli_test(config_runs_on_micro.${n} EXIT "${code}" SHORT_ERROR REQUIRE ${micro}/mav0/cam0/data.csv TIMEOUT 300 ${kind}
                   REGEX "dkvins run: 2 frames|dkvins: error: [^\n]*(model|weights|fetch_models)"
                   COMMAND ${dk} run --dataset ${micro} --config ${cfg} --out ${cli_dir}/micro_${n} --overwrite --quiet
                           --max-frames 2)

@@ -60,31 +60,36 @@ add_test(NAME loop.cli.vocab_build_variant_needs_learned_frontend
 set_tests_properties(loop.cli.vocab_build_variant_needs_learned_frontend PROPERTIES
   PASS_REGULAR_EXPRESSION "error: frontend.tracker 'klt' is not a learned tracker")
 
-# Loop closure with a learned front-end, end to end: an XFeat vocabulary built from the
-# front-end's own extraction (loop.reuse_frontend_features), then a run whose keyframes are
-# described with the tracker's features instead of a second network run (all of them: the
-# images of the window's keyframes are kept through a static start).
-file(READ ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_xfeat.yaml xfeat_config)
-# The shipped config's own loop: block (ORB keyframe descriptors) is replaced by one on XFeat's.
-string(FIND "${xfeat_config}" "\nloop:" loop_at)
-if(loop_at GREATER -1)
-  string(SUBSTRING "${xfeat_config}" 0 ${loop_at} xfeat_config)
+if(NOT DKVINS_SANITIZE)
+  # Loop closure with a learned front-end, end to end: an XFeat vocabulary built from the
+  # front-end's own extraction (loop.reuse_frontend_features), then a run whose keyframes are
+  # described with the tracker's features instead of a second network run (all of them: the
+  # images of the window's keyframes are kept through a static start). LibTorch inference of a
+  # whole run: Release suite only (label e2e), like the e2e gtest executables.
+  file(READ ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_xfeat.yaml xfeat_config)
+  # The shipped config's own loop: block (ORB keyframe descriptors) is replaced by one on XFeat's.
+  string(FIND "${xfeat_config}" "\nloop:" loop_at)
+  if(loop_at GREATER -1)
+    string(SUBSTRING "${xfeat_config}" 0 ${loop_at} xfeat_config)
+  endif()
+  file(WRITE ${vocab_cli}/xfeat_loop.yaml "${xfeat_config}\nloop:\n  enabled: true\n  descriptor: frontend\n  vocabulary: ${vocab_cli}/xfeat.bin\n")
+  add_test(NAME loop.cli.vocab_build_xfeat_frontend_features
+    COMMAND dkvins vocab build --config ${vocab_cli}/xfeat_loop.yaml --dataset ${DKVINS_VOCAB_DIR}/sim_scene --every 3
+            --k 4 --levels 2 --seed 1 --out ${vocab_cli}/xfeat.bin)
+  set_tests_properties(loop.cli.vocab_build_xfeat_frontend_features PROPERTIES
+    FIXTURES_REQUIRED loop_sim_scene FIXTURES_SETUP loop_xfeat_vocab
+    PASS_REGULAR_EXPRESSION "keypoints: the front-end's extraction.*descriptor=xfeat from [0-9]+ images"
+    SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
+  add_test(NAME loop.cli.run_xfeat_describes_with_frontend_features
+    COMMAND dkvins run --dataset ${DKVINS_VOCAB_DIR}/sim_scene --config ${vocab_cli}/xfeat_loop.yaml
+            --out ${vocab_cli}/xfeat_run --deterministic --no-progress --overwrite)
+  set_tests_properties(loop.cli.run_xfeat_describes_with_frontend_features PROPERTIES
+    FIXTURES_REQUIRED "loop_sim_scene;loop_xfeat_vocab"
+    PASS_REGULAR_EXPRESSION "loop closure: all [1-9][0-9]* keyframes described with the front-end's features"
+    SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
+  set_tests_properties(loop.cli.vocab_build_xfeat_frontend_features loop.cli.run_xfeat_describes_with_frontend_features
+    PROPERTIES LABELS e2e)
 endif()
-file(WRITE ${vocab_cli}/xfeat_loop.yaml "${xfeat_config}\nloop:\n  enabled: true\n  descriptor: frontend\n  vocabulary: ${vocab_cli}/xfeat.bin\n")
-add_test(NAME loop.cli.vocab_build_xfeat_frontend_features
-  COMMAND dkvins vocab build --config ${vocab_cli}/xfeat_loop.yaml --dataset ${DKVINS_VOCAB_DIR}/sim_scene --every 3
-          --k 4 --levels 2 --seed 1 --out ${vocab_cli}/xfeat.bin)
-set_tests_properties(loop.cli.vocab_build_xfeat_frontend_features PROPERTIES
-  FIXTURES_REQUIRED loop_sim_scene FIXTURES_SETUP loop_xfeat_vocab
-  PASS_REGULAR_EXPRESSION "keypoints: the front-end's extraction.*descriptor=xfeat from [0-9]+ images"
-  SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
-add_test(NAME loop.cli.run_xfeat_describes_with_frontend_features
-  COMMAND dkvins run --dataset ${DKVINS_VOCAB_DIR}/sim_scene --config ${vocab_cli}/xfeat_loop.yaml
-          --out ${vocab_cli}/xfeat_run --deterministic --no-progress --overwrite)
-set_tests_properties(loop.cli.run_xfeat_describes_with_frontend_features PROPERTIES
-  FIXTURES_REQUIRED "loop_sim_scene;loop_xfeat_vocab"
-  PASS_REGULAR_EXPRESSION "loop closure: all [1-9][0-9]* keyframes described with the front-end's features"
-  SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
 
 file(GLOB loop_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 if(loop_tests AND TARGET dkvins_loop)
