@@ -5,4 +5,4 @@ set(pipeline_e2e vio_descriptor_test.cpp vio_feature_sim_test.cpp vio_image_sim_
 list(TRANSFORM pipeline_e2e PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 file(GLOB pipeline_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(REMOVE_ITEM pipeline_tests ${pipeline_e2e})
-dkvins_test(pipeline SOURCES ${pipeline_tests} E2E_SOURCES ${pipeline_e2e} DEPS dkvins_pipeline dkvins_sim)
+dkvins_test(pipeline SOURCES ${pipeline_tests} E2E_SOURCES ${pipeline_e2e} DEPS dkvins_pipeline dkvins_sim dkvins_test_products)

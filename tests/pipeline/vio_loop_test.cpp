@@ -5,17 +5,10 @@
 // Cost: ctest runs every TEST_F in its own process (in parallel), and rendering plus the
 // first VIO run dominate. Each expensive, deterministic product (the two rendered scenes, the
 // vocabulary, the first run on the loop scene with its map) is therefore built once per test
-// executable and shared through the build tree (SharedProduct): the first process that needs
-// it builds it under a file lock, the others wait and read it. The cache is keyed by the test
-// executable's size and mtime, so a rebuilt binary never reads results of older code.
-#include <fcntl.h>
-#include <sys/file.h>
-#include <sys/stat.h>
-#include <unistd.h>
+// executable and shared through the build tree (test::SharedProduct, support/shared_product.h).
 
 #include <gtest/gtest.h>
 
-#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +22,7 @@
 #include "loop/vocabulary_io.h"
 #include "pipeline/vio_runner.h"
 #include "sim/euroc_writer.h"
+#include "support/shared_product.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
@@ -46,68 +40,17 @@ constexpr int kSecondRunFrames = 60;
 // run and the "different scene" run against the loop scene's map.
 constexpr double kOtherSeconds = 4.0;
 
-// Folder of this executable's shared products: <build>/test_scratch/VioLoop.<size>-<mtime>.
-fs::path CacheRoot() {
-  struct stat st{};
-  std::string key = "nokey";
-  if (::stat("/proc/self/exe", &st) == 0)
-    key = std::to_string(st.st_size) + "-" + std::to_string(st.st_mtim.tv_sec) + "." +
-          std::to_string(st.st_mtim.tv_nsec);
-  return test::BinaryDir() / "test_scratch" / ("VioLoop." + key);
-}
-
-// Caches of other (older) builds of this executable, unused for an hour: removed.
-void RemoveStaleCaches(const fs::path& root) {
-  std::error_code ec;
-  const auto now = fs::file_time_type::clock::now();
-  for (const auto& e : fs::directory_iterator(root.parent_path(), ec)) {
-    const std::string n = e.path().filename().string();
-    // Cache folders only ("VioLoop.<size>-<mtime>"), not the tests' scratch folders.
-    if (n.rfind("VioLoop.", 0) != 0 || n.size() < 9 || !std::isdigit(static_cast<unsigned char>(n[8])) ||
-        e.path() == root)
-      continue;
-    const auto t = fs::last_write_time(e.path(), ec);
-    if (!ec && now - t > std::chrono::hours(1)) fs::remove_all(e.path(), ec);
-  }
-}
-
-// Builds CacheRoot()/name with `build` unless another process already did (or is doing it:
-// then waits on the lock). A build that throws leaves nothing behind.
+// This executable's shared products (support/shared_product.h).
 fs::path SharedProduct(const std::string& name, const std::function<void(const fs::path&)>& build) {
-  const fs::path root = CacheRoot(), dir = root / name, done = root / (name + ".done");
-  if (!fs::exists(root)) {
-    fs::create_directories(root);
-    RemoveStaleCaches(root);
-  }
-  const int fd = ::open((root / (name + ".lock")).c_str(), O_CREAT | O_RDWR, 0644);
-  if (fd < 0) throw std::runtime_error("cannot open lock file in " + root.string());
-  ::flock(fd, LOCK_EX);
-  try {
-    if (!fs::exists(done)) {
-      fs::remove_all(dir);
-      fs::create_directories(dir);
-      build(dir);
-      std::ofstream(done.string()) << "ok\n";
-    }
-  } catch (...) {
-    ::flock(fd, LOCK_UN);
-    ::close(fd);
-    throw;
-  }
-  ::flock(fd, LOCK_UN);
-  ::close(fd);
-  return dir;
+  return test::SharedProduct("VioLoop", name, build);
 }
 
 fs::path Render(const std::string& name, sim::TrajectoryKind kind, double duration, std::uint32_t seed) {
-  return SharedProduct(name, [&](const fs::path& dir) {
-    sim::SimOptions so;
-    so.trajectory = kind;
-    so.duration_s = duration;
-    so.seed = seed;
-    so.progress = false;
-    sim::WriteEurocSequence(so, dir.string());
-  });
+  sim::SimOptions so;
+  so.trajectory = kind;
+  so.duration_s = duration;
+  so.seed = seed;
+  return test::SharedRenderedSequence("VioLoop", name, so);
 }
 fs::path LoopScene() { return Render("loop_scene", sim::TrajectoryKind::kLoop, kLoopSeconds, 3); }
 fs::path OtherScene() { return Render("other_scene", sim::TrajectoryKind::kEasy, kOtherSeconds, 11); }
