@@ -1,6 +1,8 @@
-// dkvins run: VIO on an EuRoC folder (images) or a feature-track csv log.
+// dkvins run: VIO on an EuRoC folder (images), a ROS bag or a feature-track csv log.
 // SIGINT / SIGTERM, --max-seconds and --until stop the run cleanly (outputs written as for a
 // complete run; see pipeline/run_control.h); after a signal the exit status is 128 + signal.
+#include <filesystem>
+
 #include "command_registry.h"
 #include "core/error.h"
 #include "core/stop_token.h"
@@ -15,7 +17,16 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   auto no_stream = std::make_shared<bool>(false);
   auto realtime = std::make_shared<bool>(false);
   auto rate = std::make_shared<double>(1.0);
-  cmd->add_option("--dataset", req->dataset, "EuRoC ASL folder (with mav0/) or feature-track .csv")->required();
+  cmd->add_option("--dataset", req->dataset, "EuRoC ASL folder (with mav0/), ROS bag (.bag) or feature-track .csv")
+      ->required();
+  auto topics = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("--topics", *topics,
+                  "bag: image topic(s) cam0[,cam1] and IMU topic, comma-separated (default "
+                  "/cam0/image_raw,/cam1/image_raw,/imu0)")
+      ->delimiter(',');
+  cmd->add_option("--calib", req->bag.calib,
+                  "bag: folder with cam0/sensor.yaml [cam1/sensor.yaml] [imu0/sensor.yaml] (default: EuRoC's "
+                  "calibration for an EuRoC bag)");
   cmd->add_option("--config", req->config_path, "YAML config, e.g. configs/euroc/stereo_imu.yaml")->required();
   cmd->add_option("--out", req->out_dir, "output folder")->required();
   cmd->add_option("--gt", req->gt_path, "ground truth (TUM or EuRoC csv): print the ATE");
@@ -36,8 +47,14 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--save-map", req->save_map, "write the loop-closure map (keyframes, descriptors, pose graph) to FILE");
   cmd->add_option("--load-map", req->load_map, "localize against a saved map: outputs in that map's frame")
       ->check(CLI::ExistingFile);
-  return [cmd, req, no_progress, no_stream, realtime, rate] {
+  return [cmd, req, no_progress, no_stream, realtime, rate, topics] {
     req->progress = !*no_progress;
+    const bool is_bag = std::filesystem::path(req->dataset).extension() == ".bag";
+    for (const char* opt : {"--topics", "--calib"})
+      if (cmd->count(opt) && !is_bag)
+        throw ConfigError(std::string(opt) + ": only for a ROS bag dataset (--dataset X.bag); " + req->dataset +
+                          " reads its calibration from its sensor.yaml files");
+    if (!topics->empty()) req->bag.topics = *topics;
     req->stream_trajectory = !*no_stream;
     if (cmd->count("--rate") && !*realtime) throw ConfigError("--rate: needs --realtime");
     if (*realtime && !(*rate > 0)) throw ConfigError("--rate: must be > 0, got " + std::to_string(*rate));

@@ -80,7 +80,7 @@ void RemoveStaleOutputs(const FileTimes& earlier) {
 
 int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   CheckOutputFolder(req.out_dir, req.overwrite);
-  auto source = pipeline::OpenFrameSource(req.dataset);
+  auto source = pipeline::OpenFrameSource(req.dataset, req.bag);
   // Ground truth before the first frame: a wrong file or another sequence's must not waste the run.
   Trajectory gt;
   if (!req.gt_path.empty()) gt = ReadCheckedGroundTruth(req.gt_path, *source, req.max_frames);

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/trajectory.h"
+#include "pipeline/bag_frame_source.h"
 #include "pipeline/system_config.h"
 #include "pipeline/vio_runner.h"
 
@@ -19,6 +20,7 @@ struct RunRequest {
   pipeline::StopOptions stop;      // early stop (signals, --max-seconds, --until)
   bool stream_trajectory = true;
   double realtime_rate = 0;        // --realtime: > 0
+  pipeline::BagSourceOptions bag;  // --topics, --calib: for a .bag dataset
 };
 
 // Files a run writes into --out; one of them there means the folder holds an earlier run.

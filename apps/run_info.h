@@ -9,7 +9,7 @@
 
 namespace dkvins::app {
 
-// "euroc_asl" (images), "feature_sim" (`dkvins sim --features-only`), "feature_track_csv" (EqVIO log);
+// "euroc_asl" (images), "rosbag" (a .bag file), "feature_sim" (`dkvins sim --features-only`), "feature_track_csv" (EqVIO log);
 // the same rules as pipeline::OpenFrameSource.
 std::string DetectDatasetLayout(const std::string& path);
 

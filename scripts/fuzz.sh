@@ -11,7 +11,7 @@ build=${DKVINS_FUZZ_BUILD_DIR:-build-fuzz}
 shared=${DKVINS_SHARED_DIR:-../shared}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks)
+  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks rosbag)
   [ -f src/loop/vocabulary_io.cpp ] && targets+=(vocabulary)
   [ -f src/loop/map_io.cpp ] && targets+=(map)
 fi
@@ -48,6 +48,32 @@ for f in "$shared"/data/euroc_v101_eqvio_30s/*.csv; do
 done
 printf '#timestamp [ns],id,u0,v0,x0,y0,has_right,u1,v1,x1,y1,track_length\n1,1,10,20,0.1,0.2,1,5,20,0.05,0.2,1\n1,2,30,40,0.3,0.4,0,0,0,0,0,2\n2,1,11,21,0.11,0.21,1,6,21,0.06,0.21,2\n' | seed feature_tracks sim_features.csv
 
+# rosbag: tiny bags (8x6 stereo, 6 IMU samples) in each compression, written by python3-rosbag.
+if /usr/bin/python3 -c "import rosbag, PIL" 2>/dev/null; then
+  tiny="$build/seeds/rosbag_seq"
+  /usr/bin/python3 - "$tiny" <<'PY'
+import os, sys
+from PIL import Image
+root = sys.argv[1]
+for c in ('cam0', 'cam1'):
+    os.makedirs(os.path.join(root, 'mav0', c, 'data'), exist_ok=True)
+    with open(os.path.join(root, 'mav0', c, 'data.csv'), 'w') as f:
+        for i, t in enumerate((1000000000, 1050000000)):
+            Image.frombytes('L', (8, 6), bytes((i * 7 + k) % 256 for k in range(48))).save(
+                os.path.join(root, 'mav0', c, 'data', '%d.png' % t))
+            f.write('%d,%d.png\n' % (t, t))
+os.makedirs(os.path.join(root, 'mav0', 'imu0'), exist_ok=True)
+with open(os.path.join(root, 'mav0', 'imu0', 'data.csv'), 'w') as f:
+    for i in range(6):
+        f.write('%d,0.1,0.2,0.3,9.8,0.0,%d\n' % (1000000000 + i * 10000000, i))
+PY
+  mkdir -p "$build/seeds/rosbag"
+  for c in none bz2 lz4; do
+    /usr/bin/python3 tools/euroc_to_rosbag.py "$tiny" "$build/seeds/rosbag/tiny_$c.bag" --compression $c --chunk-kib 1 > /dev/null
+  done
+  /usr/bin/python3 tools/euroc_to_rosbag.py "$tiny" "$build/seeds/rosbag/tiny_png.bag" --encoding png > /dev/null
+fi
+
 if [ -x "$build/fuzz/fuzz_map_seed" ]; then
   mkdir -p "$build/seeds/map" && "$build/fuzz/fuzz_map_seed" "$build/seeds/map/tiny.map"
 fi
@@ -64,8 +90,10 @@ for t in "${targets[@]}"; do
   mkdir -p "$corpus" "$art" "$build/seeds/$t"
   log="$build/fuzz_$t.log"
   set +e
+  max_len=8192
+  [ "$t" = rosbag ] && max_len=32768  # a bag's header record alone is 4 KiB, message definitions a few more
   "$build/fuzz/fuzz_$t" "$corpus" "$build/seeds/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
-    -max_len=8192 -print_final_stats=1 -artifact_prefix="$art" > "$log" 2>&1
+    -max_len=$max_len -print_final_stats=1 -artifact_prefix="$art" > "$log" 2>&1
   rc=$?
   set -e
   runs=$(grep -ao 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')

@@ -7,6 +7,9 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev
   libspdlog-dev libfmt-dev nlohmann-json3-dev
   python3-numpy python3-matplotlib
+  # ROS bags: chunk decompression (libbz2, liblz4); the bag tests write bags with Debian's
+  # python3-rosbag (no ROS installation), python3-roslz4 for lz4 chunks
+  libbz2-dev liblz4-dev python3-rosbag python3-roslz4 python3-sensor-msgs
   libtorch-dev python3-torch python3-onnx clang libclang-rt-14-dev
   # Debian's LibTorch calls whatever libblas.so.3 is installed: with only the reference/ATLAS
   # BLAS, LightGlue's attention runs 5-6x slower. OpenBLAS (OpenMP build, so it follows

@@ -6,13 +6,10 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "io/feature_track_reader.h"
+#include "pipeline/bag_frame_source.h"
 #include "io/sim_feature_reader.h"
 
 namespace dkvins::pipeline {
-
-namespace {
-constexpr Timestamp kFirstFrameImuLead = 500'000'000;  // 0.5 s before the first frame
-}
 
 ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, size_t* cursor) {
   const Timestamp from = t_prev < 0 ? t - kFirstFrameImuLead : t_prev;
@@ -38,7 +35,7 @@ bool EurocFrameSource::Next(FrameInput* out) {
   out->t = ref.t;
   out->has_images = true;
   if (dataset_.has_imu()) // One sample past the frame lets the interval end be interpolated; overlaps are dropped downstream.
-    out->imu = dataset_.ImuBetween(prev < 0 ? ref.t - kFirstFrameImuLead - 1 : prev, ref.t + 20'000'000);
+    out->imu = dataset_.ImuBetween(prev < 0 ? ref.t - kFirstFrameImuLead - 1 : prev, ref.t + kImuPastFrame);
   const bool both = dataset_.LoadImages(ref, &out->left, &out->right, &image_diag_);
   if (out->left.empty()) {
     spdlog::warn("frame {}: image unreadable, frame skipped", ref.t);
@@ -66,8 +63,14 @@ bool FeatureFrameSource::Next(FrameInput* out) {
   return true;
 }
 
-std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path) {
+std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path) { return OpenFrameSource(path, BagSourceOptions{}); }
+
+std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagSourceOptions& bag) {
   namespace fs = std::filesystem;
+  if (fs::path(path).extension() == ".bag") {
+    if (!fs::is_regular_file(path)) throw DataError(path + ": bag file not found");
+    return std::make_unique<BagFrameSource>(path, bag);
+  }
   if (fs::is_regular_file(path) && fs::path(path).extension() == ".csv") {
     FeatureTrackLog log = ReadFeatureTrackCsv(path);
     CameraCalibration cam;

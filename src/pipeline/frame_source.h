@@ -16,6 +16,12 @@
 
 namespace dkvins::pipeline {
 
+// IMU window of a frame from an image source: the first frame also gets the samples of the
+// kFirstFrameImuLead before it; every frame gets those up to kImuPastFrame after it (the sample
+// past the frame lets the interval end be interpolated; overlaps are dropped downstream).
+constexpr Timestamp kFirstFrameImuLead = 500'000'000;  // 0.5 s
+constexpr Timestamp kImuPastFrame = 20'000'000;        // 20 ms
+
 struct FrameInput {
   Timestamp t = 0;
   ImuSamples imu;                  // samples in (previous frame, t]; the first frame gets ~0.5 s before it
@@ -71,10 +77,14 @@ class FeatureFrameSource : public FrameSource {
   size_t next_ = 0, imu_next_ = 0;
 };
 
-// Opens PATH as an EuRoC folder; as the feature-level simulation (`dkvins sim --features-only`)
-// when it holds mav0/features0/data.csv and no mav0/cam0/data.csv; or as a feature-track csv
-// log (EqVIO format) when PATH is a .csv file.
+struct BagSourceOptions;
+
+// Opens PATH as a ROS bag when it is a .bag file (pipeline/bag_frame_source.h; `bag` gives its
+// topics and calibration, default EuRoC's); as an EuRoC folder; as the feature-level simulation
+// (`dkvins sim --features-only`) when it holds mav0/features0/data.csv and no
+// mav0/cam0/data.csv; or as a feature-track csv log (EqVIO format) when PATH is a .csv file.
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path);
+std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagSourceOptions& bag);
 
 // IMU samples of `imu` (sorted) in (t_prev, t]; for the first frame (t_prev < 0) those in [t - lead, t].
 ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, size_t* cursor);

@@ -1,0 +1,62 @@
+#include "pipeline/bag_calibration.h"
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "io/sensor_yaml.h"
+#include "sim/euroc_calibration.h"
+
+namespace dkvins::pipeline {
+
+namespace fs = std::filesystem;
+
+namespace {
+RigCalibration FromSensorYamlFolder(const std::string& calib, const BagRigDescription& rig) {
+  fs::path dir = fs::path(calib);
+  if (fs::is_directory(dir / "mav0")) dir /= "mav0";
+  RigCalibration cal;
+  cal.source = dir.string();
+  for (int c = 0; c < rig.num_cameras; ++c) {
+    const fs::path yaml = dir / ("cam" + std::to_string(c)) / "sensor.yaml";
+    if (!fs::is_regular_file(yaml))
+      throw ConfigError(fmt::format("--calib {}: no {} (the bag's camera {} needs it)", calib, yaml.string(), c));
+    cal.cameras.push_back(ReadCameraSensorYaml(yaml.string()));
+  }
+  if (rig.has_imu) {
+    const fs::path yaml = dir / "imu0" / "sensor.yaml";
+    if (!fs::is_regular_file(yaml))
+      throw ConfigError(fmt::format("--calib {}: no {} (the bag has an IMU topic)", calib, yaml.string()));
+    cal.imu_noise = ReadImuSensorYaml(yaml.string()).noise;
+  }
+  return cal;
+}
+}  // namespace
+
+RigCalibration LoadBagRigCalibration(const std::string& calib, const BagRigDescription& rig) {
+  if (!calib.empty()) {
+    if (!fs::exists(calib)) throw ConfigError("--calib " + calib + ": not found");
+    if (!fs::is_directory(calib))
+      throw ConfigError("--calib " + calib +
+                        ": expected a folder with cam0/sensor.yaml, cam1/sensor.yaml and imu0/sensor.yaml "
+                        "(EuRoC format, see README 'Your own camera')");
+    return FromSensorYamlFolder(calib, rig);
+  }
+  const bool euroc_images = rig.image_width == 752 && rig.image_height == 480;
+  if (rig.euroc_topics && euroc_images) {
+    RigCalibration cal;
+    cal.cameras = {sim::EurocCam0()};
+    if (rig.num_cameras > 1) cal.cameras.push_back(sim::EurocCam1());
+    cal.imu_noise = sim::EurocImuNoise();
+    cal.source = "EuRoC's VI-Sensor calibration (EuRoC topics and 752x480 images, no --calib)";
+    return cal;
+  }
+  throw ConfigError(fmt::format(
+      "{}: bags carry no calibration and this is not an EuRoC bag ({}, {}x{} images): pass --calib DIR, a folder "
+      "with cam0/sensor.yaml{}{} (EuRoC format, README 'Your own camera')",
+      rig.bag_path, rig.euroc_topics ? "EuRoC topics" : "not EuRoC's topic names", rig.image_width, rig.image_height,
+      rig.num_cameras > 1 ? ", cam1/sensor.yaml" : "", rig.has_imu ? ", imu0/sensor.yaml" : ""));
+}
+
+}  // namespace dkvins::pipeline

@@ -1,0 +1,185 @@
+// pipeline::BagFrameSource on bags written by python3-rosbag from a simulated EuRoC sequence:
+// the frames (stamps, images, IMU windows) equal the folder's, for each compression and image
+// encoding, so a deterministic run on the bag writes the folder's trajectory; topics and
+// calibration are chosen as a user would expect, with clear errors otherwise.
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "pipeline/bag_frame_source.h"
+#include "pipeline/vio_runner.h"
+#include "sim/euroc_calibration.h"
+#include "sim/euroc_writer.h"
+#include "sim/sim_options.h"
+#include "support/bag_writer.h"
+#include "support/test_paths.h"
+
+namespace dkvins::pipeline {
+namespace {
+namespace fs = std::filesystem;
+
+class BagFrameSourceTest : public ::testing::Test {
+ protected:
+  // One 2 s simulated sequence for the whole suite (rendering is the slow part).
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(test::ScratchDir());
+    sim::SimOptions so;
+    so.trajectory = sim::TrajectoryKind::kEasy;
+    so.duration_s = 2.0;
+    so.seed = 2;
+    so.progress = false;
+    sim::WriteEurocSequence(so, (*dir_ / "seq").string());
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path Seq() { return *dir_ / "seq"; }
+  static fs::path Bag(const std::string& name) { return *dir_ / (name + ".bag"); }
+
+  static BagSourceOptions WithCalib() {
+    BagSourceOptions o;
+    o.calib = (Seq() / "mav0").string();
+    return o;
+  }
+
+  static void ExpectSameFrames(FrameSource& folder, FrameSource& bag) {
+    ASSERT_EQ(bag.size(), folder.size());
+    ASSERT_EQ(bag.cameras().size(), folder.cameras().size());
+    FrameInput a, b;
+    int n = 0;
+    while (folder.Next(&a)) {
+      ASSERT_TRUE(bag.Next(&b)) << "bag ended after " << n << " frames";
+      ASSERT_EQ(b.t, a.t) << "frame " << n;
+      EXPECT_EQ(b.skip, a.skip);
+      ASSERT_EQ(b.left.size(), a.left.size());
+      ASSERT_EQ(b.right.size(), a.right.size());
+      EXPECT_EQ(cv::norm(a.left, b.left, cv::NORM_INF), 0.0) << "frame " << n;
+      EXPECT_EQ(cv::norm(a.right, b.right, cv::NORM_INF), 0.0) << "frame " << n;
+      ASSERT_EQ(b.imu.size(), a.imu.size()) << "frame " << n;
+      for (size_t i = 0; i < a.imu.size(); ++i) {
+        EXPECT_EQ(b.imu[i].t, a.imu[i].t);
+        EXPECT_EQ(b.imu[i].gyro, a.imu[i].gyro);
+        EXPECT_EQ(b.imu[i].accel, a.imu[i].accel);
+      }
+      ++n;
+    }
+    EXPECT_FALSE(bag.Next(&b));
+    EXPECT_EQ(n, folder.size());
+  }
+
+  static fs::path* dir_;
+};
+fs::path* BagFrameSourceTest::dir_ = nullptr;
+
+TEST_F(BagFrameSourceTest, FramesEqualTheFoldersForEveryCompression) {
+  for (const std::string comp : {"none", "bz2", "lz4"}) {
+    SCOPED_TRACE(comp);
+    DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag(comp), comp);
+    EurocFrameSource folder(Seq().string());
+    BagFrameSource bag(Bag(comp).string(), WithCalib());
+    ExpectSameFrames(folder, bag);
+  }
+}
+
+TEST_F(BagFrameSourceTest, ColourAndPngImagesGiveTheFoldersFrames) {
+  for (const std::string enc : {"bgr8", "png"}) {
+    SCOPED_TRACE(enc);
+    DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag(enc), "lz4", enc);
+    EurocFrameSource folder(Seq().string());
+    BagFrameSource bag(Bag(enc).string(), WithCalib());
+    ExpectSameFrames(folder, bag);
+  }
+}
+
+TEST_F(BagFrameSourceTest, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+  const auto config = SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
+  RunOptions ro;
+  ro.deterministic = true;
+  EurocFrameSource folder(Seq().string());
+  const RunResult a = RunVio(folder, config, ro);
+  BagFrameSource bag(Bag("lz4").string(), WithCalib());
+  const RunResult b = RunVio(bag, config, ro);
+  ASSERT_GE(a.trajectory.size(), 35u);
+  ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
+  for (size_t i = 0; i < a.trajectory.size(); ++i) {
+    EXPECT_EQ(b.trajectory[i].t, a.trajectory[i].t);
+    EXPECT_EQ(b.trajectory[i].T_W_B.t(), a.trajectory[i].T_W_B.t()) << "pose " << i;
+    EXPECT_EQ(b.trajectory[i].T_W_B.so3().coeffs(), a.trajectory[i].T_W_B.so3().coeffs());
+  }
+}
+
+TEST_F(BagFrameSourceTest, EurocBagWithoutCalibUsesEurocsCalibration) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+  BagFrameSource bag(Bag("lz4").string());
+  EXPECT_NE(bag.calibration_source().find("EuRoC"), std::string::npos);
+  const auto rig = sim::EurocStereoRig();
+  ASSERT_EQ(bag.cameras().size(), 2u);
+  for (size_t c = 0; c < 2; ++c) {
+    EXPECT_EQ(bag.cameras()[c].camera.width(), rig[c].camera.width());
+    EXPECT_EQ(bag.cameras()[c].T_B_C.Matrix(), rig[c].T_B_C.Matrix());
+  }
+  EXPECT_EQ(bag.imu_noise().gyro_noise_density, sim::EurocImuNoise().gyro_noise_density);
+  EXPECT_TRUE(bag.has_imu());
+}
+
+TEST_F(BagFrameSourceTest, MonoTopicsGiveMonoFramesWithTheSameImu) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+  BagSourceOptions o = WithCalib();
+  o.topics = {"/imu0", "/cam0/image_raw"};  // any order: types tell images from the IMU
+  BagFrameSource bag(Bag("lz4").string(), o);
+  EurocFrameSource folder(Seq().string());
+  ASSERT_EQ(bag.cameras().size(), 1u);
+  FrameInput a, b;
+  int n = 0;
+  while (folder.Next(&a) && bag.Next(&b)) {
+    EXPECT_EQ(b.t, a.t);
+    EXPECT_TRUE(b.right.empty());
+    EXPECT_EQ(b.imu.size(), a.imu.size());
+    ++n;
+  }
+  EXPECT_EQ(n, folder.size());
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST_F(BagFrameSourceTest, WrongTopicsAndMissingCalibrationSayWhatToPass) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+  const std::string path = Bag("lz4").string();
+  BagSourceOptions o;
+  o.topics = {"/left/image_raw", "/imu0"};
+  std::string e = ErrorOf([&] { BagFrameSource s(path, o); });
+  EXPECT_NE(e.find("no topic '/left/image_raw'"), std::string::npos) << e;
+  EXPECT_NE(e.find("/cam0/image_raw (sensor_msgs/Image)"), std::string::npos) << e;
+  o.topics = {"/imu0"};
+  e = ErrorOf([&] { BagFrameSource s(path, o); });
+  EXPECT_NE(e.find("0 image topics given"), std::string::npos) << e;
+  o = BagSourceOptions();
+  o.calib = (*dir_ / "nowhere").string();
+  e = ErrorOf([&] { BagFrameSource s(path, o); });
+  EXPECT_NE(e.find("--calib " + o.calib + ": not found"), std::string::npos) << e;
+  fs::create_directories(*dir_ / "calib_no_imu/cam0");
+  fs::create_directories(*dir_ / "calib_no_imu/cam1");
+  fs::copy_file(Seq() / "mav0/cam0/sensor.yaml", *dir_ / "calib_no_imu/cam0/sensor.yaml", fs::copy_options::overwrite_existing);
+  fs::copy_file(Seq() / "mav0/cam1/sensor.yaml", *dir_ / "calib_no_imu/cam1/sensor.yaml", fs::copy_options::overwrite_existing);
+  o.calib = (*dir_ / "calib_no_imu").string();
+  e = ErrorOf([&] { BagFrameSource s(path, o); });
+  EXPECT_NE(e.find("imu0/sensor.yaml (the bag has an IMU topic)"), std::string::npos) << e;
+  BagRigDescription rig;
+  rig.bag_path = "my.bag";
+  rig.num_cameras = 2;
+  rig.has_imu = true;
+  rig.image_width = 640;
+  rig.image_height = 480;
+  e = ErrorOf([&] { LoadBagRigCalibration("", rig); });
+  EXPECT_NE(e.find("my.bag: bags carry no calibration and this is not an EuRoC bag"), std::string::npos) << e;
+  EXPECT_NE(e.find("pass --calib DIR, a folder with cam0/sensor.yaml, cam1/sensor.yaml, imu0/sensor.yaml"),
+            std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace dkvins::pipeline

@@ -1,0 +1,30 @@
+// Bags for tests, written by Debian's python3-rosbag (tools/euroc_to_rosbag.py) from an EuRoC
+// folder, so the reader is checked against bags from the reference implementation.
+#pragma once
+#include <filesystem>
+#include <string>
+
+namespace dkvins::test {
+
+struct BagWriteResult {
+  bool ok = false;
+  bool tool_missing = false;  // python3-rosbag absent: skip
+  std::string log;            // the tool's output
+};
+
+// compression: none | bz2 | lz4; encoding: mono8 | bgr8 | rgb8 | png (CompressedImage).
+BagWriteResult WriteEurocBag(const std::filesystem::path& seq, const std::filesystem::path& bag,
+                             const std::string& compression, const std::string& encoding = "mono8",
+                             const std::string& extra_args = "");
+
+}  // namespace dkvins::test
+
+// Writes the bag or skips the test with a clear message when python3-rosbag is absent.
+#define DKVINS_WRITE_BAG_OR_SKIP(seq, bag, ...)                                                   \
+  do {                                                                                            \
+    const auto dkvins_bag_result = ::dkvins::test::WriteEurocBag(seq, bag, __VA_ARGS__);          \
+    if (dkvins_bag_result.tool_missing)                                                           \
+      GTEST_SKIP() << "python3-rosbag not installed (apt-get install python3-rosbag python3-roslz4 " \
+                      "python3-sensor-msgs): no bag to test with";                                \
+    ASSERT_TRUE(dkvins_bag_result.ok) << dkvins_bag_result.log;                                   \
+  } while (0)
