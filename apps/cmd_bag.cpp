@@ -77,7 +77,9 @@ CommandRegistrar reg("bag", [](CLI::App& app) -> std::function<int()> {
   CLI::App* cc = c->add_subcommand("check", "Read every frame as `dkvins run` would; counts, time, peak memory");
   cc->add_option("file", *file, "the .bag file")->required();
   cc->add_option("--topics", *topics, "image topic(s) cam0[,cam1] and IMU topic (default EuRoC's)")->delimiter(',');
-  cc->add_option("--calib", options->calib, "folder with cam0/sensor.yaml ... (default: EuRoC's for an EuRoC bag)");
+  cc->add_option("--calib", options->calib,
+                 "Kalibr camchain.yaml or a folder with cam0/sensor.yaml ... (default: EuRoC's for an EuRoC bag)");
+  cc->add_option("--imu", options->imu_calib, "Kalibr imu.yaml (with --calib camchain.yaml)");
   return [ci, cc, file, options, topics]() -> int {
     if (ci->parsed()) return RunInfo(*file);
     if (!topics->empty()) options->topics = *topics;

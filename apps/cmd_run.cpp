@@ -21,12 +21,13 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
       ->required();
   auto topics = std::make_shared<std::vector<std::string>>();
   cmd->add_option("--topics", *topics,
-                  "bag: image topic(s) cam0[,cam1] and IMU topic, comma-separated (default "
-                  "/cam0/image_raw,/cam1/image_raw,/imu0)")
+                  "bag: image topic(s) cam0[,cam1] and IMU topic, comma-separated (default: the Kalibr "
+                  "files' rostopic, else /cam0/image_raw,/cam1/image_raw,/imu0)")
       ->delimiter(',');
   cmd->add_option("--calib", req->bag.calib,
-                  "bag: folder with cam0/sensor.yaml [cam1/sensor.yaml] [imu0/sensor.yaml] (default: EuRoC's "
-                  "calibration for an EuRoC bag)");
+                  "bag: Kalibr camchain.yaml, or a folder with cam0/sensor.yaml [cam1/sensor.yaml] [imu0/sensor.yaml] "
+                  "(default: EuRoC's calibration for an EuRoC bag)");
+  cmd->add_option("--imu", req->bag.imu_calib, "bag: Kalibr imu.yaml (with --calib camchain.yaml)");
   cmd->add_option("--config", req->config_path, "YAML config, e.g. configs/euroc/stereo_imu.yaml")->required();
   cmd->add_option("--out", req->out_dir, "output folder")->required();
   cmd->add_option("--gt", req->gt_path, "ground truth (TUM or EuRoC csv): print the ATE");
@@ -50,7 +51,7 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   return [cmd, req, no_progress, no_stream, realtime, rate, topics] {
     req->progress = !*no_progress;
     const bool is_bag = std::filesystem::path(req->dataset).extension() == ".bag";
-    for (const char* opt : {"--topics", "--calib"})
+    for (const char* opt : {"--topics", "--calib", "--imu"})
       if (cmd->count(opt) && !is_bag)
         throw ConfigError(std::string(opt) + ": only for a ROS bag dataset (--dataset X.bag); " + req->dataset +
                           " reads its calibration from its sensor.yaml files");

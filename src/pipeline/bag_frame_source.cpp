@@ -31,7 +31,6 @@ const std::vector<std::string>& EurocBagTopics() {
 }
 
 std::string BagSourceOptions::Check() const {
-  if (topics.empty()) return "topics: at least one image topic is needed";
   if (stereo_tolerance_ns < 0) return "stereo_tolerance_ns must be >= 0";
   if (max_waiting_images < 2) return "max_waiting_images must be >= 2";
   return "";
@@ -41,7 +40,10 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagSourceOptions& 
     : options_(options), reader_(io::BagReader::Open(path)) {
   const std::string err = options.Check();
   if (!err.empty()) throw ConfigError("bag source options: " + err);
-  ResolveTopics(options.topics);
+  std::vector<std::string> topics = options.topics;
+  if (topics.empty()) topics = CalibrationTopics(options.calib, options.imu_calib);
+  if (topics.empty()) topics = EurocBagTopics();
+  ResolveTopics(topics);
   refs_ = reader_->Select({left_topic_, right_topic_, imu_topic_});
   for (const auto& r : refs_)
     if (reader_->Connection(r.connection)->topic == left_topic_) ++num_left_;
@@ -59,7 +61,7 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagSourceOptions& 
     rig.image_width = left_.front().grey.cols;
     rig.image_height = left_.front().grey.rows;
   }
-  calibration_ = LoadBagRigCalibration(options.calib, rig);
+  calibration_ = LoadBagRigCalibration(options.calib, options.imu_calib, rig);
   spdlog::info("{}: cam0 {}{}{}; calibration: {}", path, left_topic_, right_topic_.empty() ? "" : ", cam1 " + right_topic_,
                imu_topic_.empty() ? "" : ", imu " + imu_topic_, calibration_.source);
 }
@@ -147,7 +149,8 @@ void BagFrameSource::ReadMessage() {
 bool BagFrameSource::Decided(Timestamp left_t) const {
   if (left_.size() >= options_.max_waiting_images) return true;
   const bool right_known = right_topic_.empty() || (!right_.empty() && right_.back().stamp > left_t + options_.stereo_tolerance_ns);
-  const bool imu_known = imu_topic_.empty() || (!imu_.empty() && imu_.back().t > left_t + kImuPastFrame);
+  const bool imu_known = imu_topic_.empty() ||
+                         (!imu_.empty() && imu_.back().t > left_t + calibration_.cam_time_shift_ns + kImuPastFrame);
   return right_known && imu_known;
 }
 
@@ -193,12 +196,11 @@ bool BagFrameSource::Next(FrameInput* out) {
   io::RosImage left = std::move(left_.front());
   left_.pop_front();
   *out = FrameInput();
-  out->t = left.stamp;
+  const Timestamp t = left.stamp + calibration_.cam_time_shift_ns;  // on the IMU's clock
+  out->t = t;
   out->has_images = true;
-  if (!imu_topic_.empty())
-    out->imu = TakeImu(prev_frame_t_ < 0 ? left.stamp - kFirstFrameImuLead - 1 : prev_frame_t_, left.stamp + kImuPastFrame,
-                       left.stamp);
-  prev_frame_t_ = left.stamp;
+  if (!imu_topic_.empty()) out->imu = TakeImu(prev_frame_t_ < 0 ? t - kFirstFrameImuLead - 1 : prev_frame_t_, t + kImuPastFrame, t);
+  prev_frame_t_ = t;
   if (!right_topic_.empty()) out->right = TakeRightPartner(left.stamp);
   const auto size_ok = [&](const cv::Mat& img, int cam) {
     const Camera& c = calibration_.cameras[static_cast<size_t>(cam)].camera;

@@ -22,9 +22,11 @@ const std::vector<std::string>& EurocBagTopics();
 
 struct BagSourceOptions {
   // Image topics in camera order (cam0, then cam1 for stereo) and at most one IMU topic, in
-  // any order: their message types tell which is which.
-  std::vector<std::string> topics = EurocBagTopics();
-  std::string calib;  // pipeline/bag_calibration.h; "" = EuRoC's when the bag is an EuRoC bag
+  // any order: their message types tell which is which. Empty: the calibration's rostopic
+  // keys (Kalibr), else EuRoC's topics.
+  std::vector<std::string> topics;
+  std::string calib;      // pipeline/bag_calibration.h; "" = EuRoC's when the bag is an EuRoC bag
+  std::string imu_calib;  // Kalibr imu.yaml, with a Kalibr camchain as `calib`
   Timestamp stereo_tolerance_ns = 1'000'000;
   // A left image waits for its right partner and the IMU past it; if this many images wait (a
   // stream stopped), the oldest is sent with what is there, so memory stays bounded.

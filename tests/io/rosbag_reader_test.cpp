@@ -191,7 +191,7 @@ TEST_F(RosbagReader, NotABagAndTruncatedBagsAreRefusedWithTheReason) {
 }
 
 TEST_F(RosbagReader, WrongOpCodesAndSizesAreRefusedNamingTheRecord) {
-  DKVINS_WRITE_BAG_OR_SKIP(dir_ / "seq", Bag("good"), "bz2");
+  DKVINS_WRITE_BAG_OR_SKIP(dir_ / "seq", Bag("good"), "bz2", "mono8", "--chunk-kib 4");
   const std::vector<uint8_t> good = ReadAll(Bag("good"));
   const BagChunkInfo chunk = BagReader::Open(Bag("good").string())->chunks().at(1);
   std::vector<uint8_t> bad_op = good;
