@@ -19,12 +19,15 @@ namespace fs = std::filesystem;
 
 class BagFrameSourceTest : public ::testing::Test {
  protected:
-  // One 2 s simulated sequence for the whole suite (rendering is the slow part).
+  // One 3 s simulated sequence for the whole suite (rendering is the slow part).
   static void SetUpTestSuite() {
-    dir_ = new fs::path(test::ScratchDir());
+    // ScratchDir() names folders after the running test; none runs yet.
+    dir_ = new fs::path(test::BinaryDir() / "test_scratch" / "BagFrameSourceTest");
+    fs::remove_all(*dir_);
+    fs::create_directories(*dir_);
     sim::SimOptions so;
     so.trajectory = sim::TrajectoryKind::kEasy;
-    so.duration_s = 2.0;
+    so.duration_s = 3.0;
     so.seed = 2;
     so.progress = false;
     sim::WriteEurocSequence(so, (*dir_ / "seq").string());
@@ -97,7 +100,7 @@ TEST_F(BagFrameSourceTest, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
   const RunResult a = RunVio(folder, config, ro);
   BagFrameSource bag(Bag("lz4").string(), WithCalib());
   const RunResult b = RunVio(bag, config, ro);
-  ASSERT_GE(a.trajectory.size(), 35u);
+  ASSERT_GE(a.trajectory.size(), 55u);
   ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
   for (size_t i = 0; i < a.trajectory.size(); ++i) {
     EXPECT_EQ(b.trajectory[i].t, a.trajectory[i].t);
@@ -175,7 +178,7 @@ TEST_F(BagFrameSourceTest, WrongTopicsAndMissingCalibrationSayWhatToPass) {
   rig.has_imu = true;
   rig.image_width = 640;
   rig.image_height = 480;
-  e = ErrorOf([&] { LoadBagRigCalibration("", rig); });
+  e = ErrorOf([&] { LoadBagRigCalibration("", "", rig); });
   EXPECT_NE(e.find("my.bag: bags carry no calibration and this is not an EuRoC bag"), std::string::npos) << e;
   EXPECT_NE(e.find("pass --calib DIR, a folder with cam0/sensor.yaml, cam1/sensor.yaml, imu0/sensor.yaml"),
             std::string::npos) << e;

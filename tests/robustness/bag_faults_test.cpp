@@ -27,10 +27,13 @@ void WriteAll(const fs::path& p, const std::vector<uint8_t>& b) {
 class BagFaults : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(test::ScratchDir());
+    // ScratchDir() names folders after the running test; none runs yet.
+    dir_ = new fs::path(test::BinaryDir() / "test_scratch" / "BagFaults");
+    fs::remove_all(*dir_);
+    fs::create_directories(*dir_);
     sim::SimOptions so;
     so.trajectory = sim::TrajectoryKind::kEasy;
-    so.duration_s = 2.5;
+    so.duration_s = 3.0;
     so.seed = 3;
     so.progress = false;
     sim::WriteEurocSequence(so, (*dir_ / "seq").string());

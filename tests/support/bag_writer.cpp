@@ -14,6 +14,10 @@ BagWriteResult WriteEurocBag(const std::filesystem::path& seq, const std::filesy
                              const std::string& compression, const std::string& encoding,
                              const std::string& extra_args) {
   BagWriteResult r;
+  if (std::filesystem::exists(bag)) {  // written earlier in this scratch folder
+    r.ok = true;
+    return r;
+  }
   const std::filesystem::path log = bag.string() + ".log";
   const std::string cmd = "/usr/bin/python3 '" + (SourceDir() / "tools/euroc_to_rosbag.py").string() + "' '" +
                           seq.string() + "' '" + bag.string() + "' --compression " + compression + " --encoding " +

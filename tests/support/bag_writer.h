@@ -13,6 +13,7 @@ struct BagWriteResult {
 };
 
 // compression: none | bz2 | lz4; encoding: mono8 | bgr8 | rgb8 | png (CompressedImage).
+// An existing file at `bag` is reused (one name per content in a scratch folder).
 BagWriteResult WriteEurocBag(const std::filesystem::path& seq, const std::filesystem::path& bag,
                              const std::string& compression, const std::string& encoding = "mono8",
                              const std::string& extra_args = "");
