@@ -41,7 +41,14 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagSourceOptions& 
   const std::string err = options.Check();
   if (!err.empty()) throw ConfigError("bag source options: " + err);
   std::vector<std::string> topics = options.topics;
-  if (topics.empty()) topics = CalibrationTopics(options.calib, options.imu_calib);
+  if (topics.empty() && IsKalibrCamchain(options.calib)) {
+    topics = CalibrationTopics(options.calib, options.imu_calib);
+    for (const auto& c : reader_->connections())
+      if (c.type == io::kRosImuType && options.imu_calib.empty() && !topics.empty())
+        throw ConfigError(fmt::format("{}: the bag has IMU topic {}: pass Kalibr's --imu imu.yaml with --calib {} "
+                                      "(or --topics without it to run without the IMU)",
+                                      path, c.topic, options.calib));
+  }
   if (topics.empty()) topics = EurocBagTopics();
   ResolveTopics(topics);
   refs_ = reader_->Select({left_topic_, right_topic_, imu_topic_});

@@ -4,6 +4,9 @@
 // calibration are chosen as a user would expect, with clear errors otherwise.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iomanip>
+
 #include "core/error.h"
 #include "pipeline/bag_frame_source.h"
 #include "pipeline/vio_runner.h"
@@ -139,6 +142,62 @@ TEST_F(BagFrameSourceTest, MonoTopicsGiveMonoFramesWithTheSameImu) {
     ++n;
   }
   EXPECT_EQ(n, folder.size());
+}
+
+// A Kalibr camchain.yaml + imu.yaml with the folder's calibration, EuRoC's topic names and a
+// camera-IMU time shift.
+void WriteKalibrFiles(const fs::path& dir, const EurocFrameSource& folder, double timeshift_s) {
+  std::ofstream cc(dir / "camchain.yaml");
+  cc.precision(17);
+  for (size_t c = 0; c < folder.cameras().size(); ++c) {
+    const CameraCalibration& cal = folder.cameras()[c];
+    const Mat4 T = cal.T_B_C.Inverse().Matrix();
+    cc << "cam" << c << ":\n  T_cam_imu:\n";
+    for (int r = 0; r < 4; ++r) cc << "  - [" << T(r, 0) << ", " << T(r, 1) << ", " << T(r, 2) << ", " << T(r, 3) << "]\n";
+    const CameraIntrinsics& k = cal.camera.intrinsics();
+    cc << "  camera_model: pinhole\n  distortion_model: radtan\n  distortion_coeffs: [" << k.coeffs[0] << ", "
+       << k.coeffs[1] << ", " << k.coeffs[2] << ", " << k.coeffs[3] << "]\n  intrinsics: [" << k.fx << ", " << k.fy
+       << ", " << k.cx << ", " << k.cy << "]\n  resolution: [" << k.width << ", " << k.height << "]\n"
+       << "  rostopic: /cam" << c << "/image_raw\n  timeshift_cam_imu: " << timeshift_s << "\n";
+  }
+  const ImuNoise& n = folder.imu_noise();
+  std::ofstream(dir / "imu.yaml") << std::setprecision(17) << "imu0:\n  accelerometer_noise_density: "
+                                  << n.accel_noise_density << "\n  accelerometer_random_walk: " << n.accel_random_walk
+                                  << "\n  gyroscope_noise_density: " << n.gyro_noise_density
+                                  << "\n  gyroscope_random_walk: " << n.gyro_random_walk
+                                  << "\n  rostopic: /imu0\n  update_rate: " << n.rate_hz << "\n";
+}
+
+TEST_F(BagFrameSourceTest, KalibrCalibrationGivesTheFoldersRigAndShiftsImagesOntoTheImuClock) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+  EurocFrameSource folder(Seq().string());
+  constexpr double kShift = 0.004;
+  WriteKalibrFiles(*dir_, folder, kShift);
+  BagSourceOptions o;
+  o.calib = (*dir_ / "camchain.yaml").string();
+  o.imu_calib = (*dir_ / "imu.yaml").string();
+  BagFrameSource bag(Bag("lz4").string(), o);  // topics from the files' rostopic keys
+  ASSERT_EQ(bag.cameras().size(), 2u);
+  for (size_t c = 0; c < 2; ++c) {
+    EXPECT_TRUE(bag.cameras()[c].T_B_C.Matrix().isApprox(folder.cameras()[c].T_B_C.Matrix(), 1e-12));
+    EXPECT_EQ(bag.cameras()[c].camera.intrinsics().fx, folder.cameras()[c].camera.intrinsics().fx);
+    EXPECT_EQ(bag.cameras()[c].camera.intrinsics().coeffs, folder.cameras()[c].camera.intrinsics().coeffs);
+  }
+  EXPECT_EQ(bag.imu_noise().gyro_random_walk, folder.imu_noise().gyro_random_walk);
+  FrameInput a, b;
+  ASSERT_TRUE(folder.Next(&a) && bag.Next(&b));
+  EXPECT_EQ(b.t, a.t + FromSeconds(kShift));
+  ASSERT_FALSE(b.imu.empty());
+  EXPECT_GT(b.imu.back().t, b.t);  // the window follows the shifted stamp
+  EXPECT_LE(b.imu.back().t, b.t + kImuPastFrame);
+  o.imu_calib.clear();
+  std::string e;
+  try {
+    BagFrameSource s(Bag("lz4").string(), o);
+  } catch (const ConfigError& err) {
+    e = err.what();
+  }
+  EXPECT_NE(e.find("the bag has IMU topic /imu0: pass Kalibr's --imu imu.yaml with --calib"), std::string::npos) << e;
 }
 
 std::string ErrorOf(const std::function<void()>& f) {
