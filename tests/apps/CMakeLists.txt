@@ -59,6 +59,15 @@ dkvins_cli_test(bad_log_level EXIT 2 SHORT_ERROR REGEX "dkvins: error: --log-lev
 dkvins_cli_test(missing_dataset EXIT 2 SHORT_ERROR REGEX "dkvins: error: .*nowhere.*not found"
                 COMMAND ${dk} run --dataset ${cli_dir}/nowhere --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml
                         --out ${cli_dir}/nowhere_out)
+# ROS bags (bags themselves are made by python3-rosbag in tests/io, tests/pipeline, tests/robustness)
+dkvins_cli_test(bag_missing EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: .*nowhere.bag: bag file not found"
+                COMMAND ${dk} run --dataset ${cli_dir}/nowhere.bag --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml
+                        --out ${cli_dir}/nowhere_bag_out)
+dkvins_cli_test(bag_info_missing EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: .*nowhere.bag: bag file not found"
+                COMMAND ${dk} bag info ${cli_dir}/nowhere.bag)
+dkvins_cli_test(topics_need_a_bag EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: --topics: only for a ROS bag dataset"
+                COMMAND ${dk} run --dataset ${cli_dir}/some_folder --topics /a,/b --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml
+                        --out ${cli_dir}/topics_out)
 # vocab info and vocab bench take the file the same way (--vocab FILE; FILE also works)
 dkvins_cli_test(vocab_info_flag EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info --vocab ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)
 dkvins_cli_test(vocab_info_positional EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)
