@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <tuple>
 
 #include "command_registry.h"
 #include "core/error.h"
@@ -35,12 +36,18 @@ void CheckOutputFolder(const std::string& out_dir, bool overwrite) {
 
 Trajectory ReadCheckedGroundTruth(const std::string& gt_path, const pipeline::FrameSource& source, int max_frames) {
   Trajectory gt = eval::ReadTrajectoryInput(gt_path, "--gt");
-  const auto* euroc = dynamic_cast<const pipeline::EurocFrameSource*>(&source);
-  if (!euroc) return gt;  // feature logs: checked when the ATE is computed
-  const auto& frames = euroc->dataset().frames();
-  if (frames.empty()) return gt;
-  const size_t n = max_frames > 0 ? std::min<size_t>(frames.size(), max_frames) : frames.size();
-  const Timestamp f0 = frames.front().t, f1 = frames[n - 1].t;
+  Timestamp f0 = 0, f1 = 0;
+  if (const auto* euroc = dynamic_cast<const pipeline::EurocFrameSource*>(&source)) {
+    const auto& frames = euroc->dataset().frames();
+    if (frames.empty()) return gt;
+    const size_t n = max_frames > 0 ? std::min<size_t>(frames.size(), max_frames) : frames.size();
+    f0 = frames.front().t;
+    f1 = frames[n - 1].t;
+  } else if (const auto* bag = dynamic_cast<const pipeline::BagFrameSource*>(&source)) {
+    std::tie(f0, f1) = bag->FrameTimeSpan(max_frames);  // record times: within ms of the stamps
+  } else {
+    return gt;  // feature logs: checked when the ATE is computed
+  }
   if (gt.back().t < f0 || gt.front().t > f1)
     throw ConfigError(fmt::format("--gt {}: its poses ({:.3f} .. {:.3f} s) do not overlap the dataset's frames "
                                   "({:.3f} .. {:.3f} s): ground truth of another sequence?",

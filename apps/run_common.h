@@ -30,7 +30,7 @@ const std::vector<std::string>& RunOutputFiles();
 void CheckOutputFolder(const std::string& out_dir, bool overwrite);
 
 // Reads the ground truth and checks that it overlaps the first `max_frames` frames of an EuRoC
-// source in time (before the run, so a wrong file does not waste it). ConfigError/DataError naming it.
+// or bag source in time (before the run, so a wrong file does not waste it). ConfigError/DataError naming it.
 Trajectory ReadCheckedGroundTruth(const std::string& gt_path, const pipeline::FrameSource& source, int max_frames);
 
 // Prints a short summary (and the ATE when gt_path is set); returns the exit status.

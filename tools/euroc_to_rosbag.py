@@ -4,7 +4,7 @@ using Debian's python3-rosbag (no ROS installation needed). Used by the bag test
 benchmark; handy to make a bag from any EuRoC-format folder.
 
   /usr/bin/python3 tools/euroc_to_rosbag.py SEQ OUT.bag [--compression none|bz2|lz4]
-      [--encoding mono8|bgr8|rgb8|png] [--repeat N] [--max-frames N] [--chunk-kib 768]
+      [--encoding mono8|bgr8|rgb8|png] [--repeat N] [--max-frames N] [--chunk-kib 768] [--cam1-frames N]
 
 Message stamps and record times are the csv timestamps; --encoding png writes
 sensor_msgs/CompressedImage; --repeat N plays the sequence N times, shifted in time (a large bag
@@ -72,7 +72,7 @@ def imu_msg(r):
     return m
 
 
-def events(mav0, max_frames, offset):
+def events(mav0, max_frames, offset, cam1_frames=0):
     """(t, order, topic, make) for every message, one stream per sensor."""
     streams = []
     for i, cam in enumerate(('cam0', 'cam1')):
@@ -80,6 +80,8 @@ def events(mav0, max_frames, offset):
         if not os.path.exists(csv_path):
             continue
         rs = list(rows(csv_path))[:max_frames] if max_frames else list(rows(csv_path))
+        if i == 1 and cam1_frames:
+            rs = rs[:cam1_frames]
         streams.append([(int(r[0]) + offset, i, '/%s/image_raw' % cam, os.path.join(mav0, cam, 'data', r[1]))
                         for r in rs])
     imu_csv = os.path.join(mav0, 'imu0', 'data.csv')
@@ -99,6 +101,7 @@ def main():
     ap.add_argument('--repeat', type=int, default=1)
     ap.add_argument('--max-frames', type=int, default=0)
     ap.add_argument('--chunk-kib', type=int, default=768)
+    ap.add_argument('--cam1-frames', type=int, default=0, help='cam1 stops after N images (a failing camera)')
     a = ap.parse_args()
     mav0 = os.path.join(a.seq, 'mav0') if os.path.isdir(os.path.join(a.seq, 'mav0')) else a.seq
     first = int(next(rows(os.path.join(mav0, 'cam0', 'data.csv')))[0])
@@ -108,7 +111,7 @@ def main():
     n = 0
     try:
         for k in range(a.repeat):
-            for t, kind, topic, src in events(mav0, a.max_frames, k * period):
+            for t, kind, topic, src in events(mav0, a.max_frames, k * period, a.cam1_frames):
                 msg = imu_msg([str(t)] + src[1:]) if kind == 2 else image_msg(src, t, a.encoding, 'cam%d' % kind)
                 bag.write(topic, msg, t=stamp(t))
                 n += 1

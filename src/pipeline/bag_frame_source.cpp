@@ -52,8 +52,11 @@ BagFrameSource::BagFrameSource(const std::string& path, const BagSourceOptions& 
   if (topics.empty()) topics = EurocBagTopics();
   ResolveTopics(topics);
   refs_ = reader_->Select({left_topic_, right_topic_, imu_topic_});
-  for (const auto& r : refs_)
-    if (reader_->Connection(r.connection)->topic == left_topic_) ++num_left_;
+  for (size_t i = 0; i < refs_.size(); ++i) {
+    const std::string& topic = reader_->Connection(refs_[i].connection)->topic;
+    num_left_ += topic == left_topic_;
+    end_of_[topic] = i + 1;
+  }
   if (num_left_ == 0) throw DataError(path + ": topic " + left_topic_ + " has no messages");
 
   BagRigDescription rig;
@@ -145,6 +148,7 @@ void BagFrameSource::ReadMessage() {
         return;
       }
       (topic == left_topic_ ? left_ : right_).push_back(std::move(img));
+      if (right_.size() > options_.max_waiting_images) DropOldestRight();  // cam0 stopped: bounded memory
     }
   } catch (const DataError& e) {
     Warn("undecodable " + topic, std::string(e.what()) + "; message skipped");
@@ -153,12 +157,36 @@ void BagFrameSource::ReadMessage() {
   last_stamp_[topic] = stamp;
 }
 
+std::pair<Timestamp, Timestamp> BagFrameSource::FrameTimeSpan(int n) const {
+  std::pair<Timestamp, Timestamp> span{0, 0};
+  int seen = 0;
+  for (const auto& r : refs_) {
+    if (reader_->Connection(r.connection)->topic != left_topic_) continue;
+    (seen == 0 ? span.first : span.second) = r.time + calibration_.cam_time_shift_ns;
+    if (seen == 0) span.second = span.first;
+    if (++seen == n) break;
+  }
+  return span;
+}
+
 bool BagFrameSource::Decided(Timestamp left_t) const {
   if (left_.size() >= options_.max_waiting_images) return true;
-  const bool right_known = right_topic_.empty() || (!right_.empty() && right_.back().stamp > left_t + options_.stereo_tolerance_ns);
-  const bool imu_known = imu_topic_.empty() ||
+  // A stream whose last message has been read holds no more (end_of_: index past its last).
+  const auto ended = [&](const std::string& topic) {
+    const auto it = end_of_.find(topic);
+    return it == end_of_.end() || next_ref_ >= it->second;
+  };
+  const bool right_known =
+      ended(right_topic_) || (!right_.empty() && right_.back().stamp > left_t + options_.stereo_tolerance_ns);
+  const bool imu_known = ended(imu_topic_) ||
                          (!imu_.empty() && imu_.back().t > left_t + calibration_.cam_time_shift_ns + kImuPastFrame);
   return right_known && imu_known;
+}
+
+void BagFrameSource::DropOldestRight() {
+  Warn("unpaired right", fmt::format("{}: {} image at {} has no {} partner; ignored", reader_->path(), right_topic_,
+                                     right_.front().stamp, left_topic_));
+  right_.pop_front();
 }
 
 cv::Mat BagFrameSource::TakeRightPartner(Timestamp left_t) {
@@ -173,11 +201,7 @@ cv::Mat BagFrameSource::TakeRightPartner(Timestamp left_t) {
     }
   }
   const Timestamp drop_before = best >= 0 ? right_[static_cast<size_t>(best)].stamp : left_t - options_.stereo_tolerance_ns;
-  while (!right_.empty() && right_.front().stamp < drop_before) {
-    Warn("unpaired right", fmt::format("{}: {} image at {} has no {} partner; ignored", reader_->path(), right_topic_,
-                                       right_.front().stamp, left_topic_));
-    right_.pop_front();
-  }
+  while (!right_.empty() && right_.front().stamp < drop_before) DropOldestRight();
   if (best < 0) {
     Warn("unpaired left", fmt::format("{}: no {} image within {} ns of {} frame {}; frame kept as mono", reader_->path(),
                                       right_topic_, options_.stereo_tolerance_ns, left_topic_, left_t));

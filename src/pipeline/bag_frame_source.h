@@ -29,7 +29,8 @@ struct BagSourceOptions {
   std::string imu_calib;  // Kalibr imu.yaml, with a Kalibr camchain as `calib`
   Timestamp stereo_tolerance_ns = 1'000'000;
   // A left image waits for its right partner and the IMU past it; if this many images wait (a
-  // stream stopped), the oldest is sent with what is there, so memory stays bounded.
+  // stream stopped), the oldest is sent with what is there (right images: dropped), so memory
+  // stays bounded.
   size_t max_waiting_images = 50;
   std::string Check() const;  // "" when valid
 };
@@ -45,12 +46,16 @@ class BagFrameSource : public FrameSource {
   bool has_imu() const override { return !imu_topic_.empty(); }
   const std::string& calibration_source() const { return calibration_.source; }
   const io::BagReader& reader() const { return *reader_; }
+  // Record times of the first and of the n-th cam0 message (n <= 0: the last), on the IMU clock:
+  // the time span of the frames, known before reading them.
+  std::pair<Timestamp, Timestamp> FrameTimeSpan(int n) const;
 
  private:
   void ResolveTopics(const std::vector<std::string>& topics);
   void ReadMessage();                       // the next indexed message into the queues
   bool Decided(Timestamp left_t) const;     // right partner and IMU past the frame are known
   cv::Mat TakeRightPartner(Timestamp left_t);
+  void DropOldestRight();  // with a warning
   ImuSamples TakeImu(Timestamp from, Timestamp to, Timestamp frame_t);
   void Warn(const std::string& kind, const std::string& message);
 
@@ -60,6 +65,7 @@ class BagFrameSource : public FrameSource {
   RigCalibration calibration_;
   std::vector<io::BagMessageRef> refs_;
   size_t next_ref_ = 0;
+  std::map<std::string, size_t> end_of_;  // per topic: index in refs_ past its last message
   int num_left_ = 0;
   std::deque<io::RosImage> left_, right_;
   std::deque<ImuSample> imu_;

@@ -14,6 +14,7 @@
 #include "sim/euroc_writer.h"
 #include "sim/sim_options.h"
 #include "support/bag_writer.h"
+#include "support/suite_scratch.h"
 #include "support/test_paths.h"
 
 namespace dkvins::pipeline {
@@ -24,16 +25,15 @@ class BagFrameSourceTest : public ::testing::Test {
  protected:
   // One 3 s simulated sequence for the whole suite (rendering is the slow part).
   static void SetUpTestSuite() {
-    // ScratchDir() names folders after the running test; none runs yet.
-    dir_ = new fs::path(test::BinaryDir() / "test_scratch" / "BagFrameSourceTest");
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
-    sim::SimOptions so;
-    so.trajectory = sim::TrajectoryKind::kEasy;
-    so.duration_s = 3.0;
-    so.seed = 2;
-    so.progress = false;
-    sim::WriteEurocSequence(so, (*dir_ / "seq").string());
+    // One sequence for the suite, made by the first of the test processes (ctest runs each alone).
+    dir_ = new fs::path(test::SuiteScratchDir("BagFrameSourceTest", [](const fs::path& dir) {
+      sim::SimOptions so;
+      so.trajectory = sim::TrajectoryKind::kEasy;
+      so.duration_s = 3.0;
+      so.seed = 2;
+      so.progress = false;
+      sim::WriteEurocSequence(so, (dir / "seq").string());
+    }));
   }
   static void TearDownTestSuite() { delete dir_; }
   static fs::path Seq() { return *dir_ / "seq"; }
@@ -142,6 +142,24 @@ TEST_F(BagFrameSourceTest, MonoTopicsGiveMonoFramesWithTheSameImu) {
     ++n;
   }
   EXPECT_EQ(n, folder.size());
+}
+
+TEST_F(BagFrameSourceTest, RightCameraStoppingGivesMonoFramesWithBoundedWaiting) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("cam1_stops"), "lz4", "mono8", "--cam1-frames 10");
+  BagSourceOptions o = WithCalib();
+  o.max_waiting_images = 4;
+  BagFrameSource bag(Bag("cam1_stops").string(), o);
+  EurocFrameSource folder(Seq().string());
+  FrameInput a, b;
+  int n = 0;
+  while (folder.Next(&a)) {
+    ASSERT_TRUE(bag.Next(&b)) << "frame " << n;
+    EXPECT_EQ(b.t, a.t);
+    EXPECT_EQ(b.right.empty(), n >= 10) << "frame " << n;
+    EXPECT_EQ(b.imu.size(), a.imu.size()) << "frame " << n;
+    ++n;
+  }
+  EXPECT_FALSE(bag.Next(&b));
 }
 
 // A Kalibr camchain.yaml + imu.yaml with the folder's calibration, EuRoC's topic names and a

@@ -10,6 +10,7 @@
 #include "io/rosbag/bag_reader.h"
 #include "sim/euroc_writer.h"
 #include "support/bag_writer.h"
+#include "support/suite_scratch.h"
 #include "support/test_paths.h"
 
 namespace dkvins::robustness {
@@ -27,16 +28,15 @@ void WriteAll(const fs::path& p, const std::vector<uint8_t>& b) {
 class BagFaults : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // ScratchDir() names folders after the running test; none runs yet.
-    dir_ = new fs::path(test::BinaryDir() / "test_scratch" / "BagFaults");
-    fs::remove_all(*dir_);
-    fs::create_directories(*dir_);
-    sim::SimOptions so;
-    so.trajectory = sim::TrajectoryKind::kEasy;
-    so.duration_s = 3.0;
-    so.seed = 3;
-    so.progress = false;
-    sim::WriteEurocSequence(so, (*dir_ / "seq").string());
+    // One sequence for the suite, made by the first of the test processes (ctest runs each alone).
+    dir_ = new fs::path(test::SuiteScratchDir("BagFaults", [](const fs::path& dir) {
+      sim::SimOptions so;
+      so.trajectory = sim::TrajectoryKind::kEasy;
+      so.duration_s = 3.0;
+      so.seed = 3;
+      so.progress = false;
+      sim::WriteEurocSequence(so, (dir / "seq").string());
+    }));
   }
   static void TearDownTestSuite() { delete dir_; }
   void SetUp() override {
@@ -114,6 +114,27 @@ TEST_F(BagFaults, CorruptChunkInTheMiddleSkipsOnlyItsMessages) {
   EXPECT_GT(est.size(), frames.size() / 2);
   EXPECT_LT(est.size(), frames.size());
   EXPECT_GT(est.back().t, bad.end_time);  // the run went on past the damage
+}
+
+TEST_F(BagFaults, GroundTruthIsCheckedAgainstTheBagBeforeTheRun) {
+  const fs::path gt = *dir_ / "seq/mav0/state_groundtruth_estimate0/data.csv";
+  CliResult r = RunDkvins({"run", "--dataset", Clean().string(), "--config",
+                           (test::SourceDir() / "configs/euroc/stereo_imu.yaml").string(), "--out",
+                           (*dir_ / "out_gt").string(), "--gt", gt.string(), "--deterministic", "--no-progress"},
+                          *dir_ / "out_gt_logs");
+  EXPECT_EQ(r.exit_code, 0) << r.Describe();
+  EXPECT_NE(r.out.find("ATE (SE3-aligned"), std::string::npos) << r.Describe();
+  // The same poses 1000 s later: another sequence's ground truth, refused before the first frame.
+  std::vector<std::string> lines = ReadLines(gt);
+  for (auto& l : lines)
+    if (!l.empty() && l[0] != '#') l = WithStamp(l, std::stoll(l.substr(0, l.find(','))) + 1'000'000'000'000LL);
+  WriteLines(*dir_ / "other_gt.csv", lines);
+  r = RunDkvins({"run", "--dataset", Clean().string(), "--config",
+                 (test::SourceDir() / "configs/euroc/stereo_imu.yaml").string(), "--out", (*dir_ / "out_other_gt").string(),
+                 "--gt", (*dir_ / "other_gt.csv").string(), "--no-progress"},
+                *dir_ / "out_other_gt_logs");
+  ExpectCleanError(r, "do not overlap the dataset's frames");
+  EXPECT_FALSE(fs::exists(*dir_ / "out_other_gt/trajectory.tum"));
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "support/bag_writer.h"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
@@ -18,10 +19,13 @@ BagWriteResult WriteEurocBag(const std::filesystem::path& seq, const std::filesy
     r.ok = true;
     return r;
   }
-  const std::filesystem::path log = bag.string() + ".log";
+  // Written under a name of this process, then renamed: tests running in parallel (ctest -j)
+  // may write the same bag at once, and each sees either none or a complete one.
+  const std::string tmp = bag.string() + "." + std::to_string(getpid()) + ".tmp";
+  const std::filesystem::path log = tmp + ".log";
   const std::string cmd = "/usr/bin/python3 '" + (SourceDir() / "tools/euroc_to_rosbag.py").string() + "' '" +
-                          seq.string() + "' '" + bag.string() + "' --compression " + compression + " --encoding " +
-                          encoding + " " + extra_args + " > '" + log.string() + "' 2>&1";
+                          seq.string() + "' '" + tmp + "' --compression " + compression + " --encoding " + encoding +
+                          " " + extra_args + " > '" + log.string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
   std::ifstream in(log);
   std::stringstream ss;
@@ -29,7 +33,12 @@ BagWriteResult WriteEurocBag(const std::filesystem::path& seq, const std::filesy
   r.log = cmd + "\n" + ss.str();
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.tool_missing = code == 77 || code == 127 || !std::filesystem::exists("/usr/bin/python3");
-  r.ok = code == 0 && std::filesystem::exists(bag);
+  std::error_code ec;
+  std::filesystem::remove(log, ec);
+  r.ok = code == 0 && std::filesystem::exists(tmp);
+  if (r.ok) std::filesystem::rename(tmp, bag, ec);
+  r.ok = r.ok && !ec;
+  if (!r.ok) std::filesystem::remove(tmp, ec);
   return r;
 }
 
