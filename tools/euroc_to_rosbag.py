@@ -82,6 +82,10 @@ def events(mav0, max_frames, offset, cam1_frames=0):
         rs = list(rows(csv_path))[:max_frames] if max_frames else list(rows(csv_path))
         if i == 1 and cam1_frames:
             rs = rs[:cam1_frames]
+        missing = [r for r in rs if not os.path.exists(os.path.join(mav0, cam, 'data', r[1]))]
+        for r in missing:  # as dkvins's EuRoC reader: the row is skipped
+            print('euroc_to_rosbag: %s/data/%s is missing; row skipped' % (cam, r[1]), file=sys.stderr)
+        rs = [r for r in rs if r not in missing]
         streams.append([(int(r[0]) + offset, i, '/%s/image_raw' % cam, os.path.join(mav0, cam, 'data', r[1]))
                         for r in rs])
     imu_csv = os.path.join(mav0, 'imu0', 'data.csv')

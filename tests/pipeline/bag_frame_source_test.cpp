@@ -126,6 +126,27 @@ TEST_F(BagFrameSourceTest, EurocBagWithoutCalibUsesEurocsCalibration) {
   EXPECT_TRUE(bag.has_imu());
 }
 
+// Real data: the EuRoC slice (95 frames of V1_01, cam1 rows with missing PNGs) as a bag, read
+// without --calib: EuRoC's built-in calibration equals the slice's sensor.yaml files and the
+// frames equal the folder's (so runs agree: `dkvins run` on both wrote identical trajectories).
+TEST_F(BagFrameSourceTest, RealEurocSliceAsBagGivesTheFoldersFramesAndCalibration) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro/mav0/cam0/data.csv");
+  const fs::path micro = test::SharedDir() / "data/euroc_v101_micro";
+  DKVINS_WRITE_BAG_OR_SKIP(micro, Bag("micro"), "lz4");
+  EurocFrameSource folder(micro.string());
+  BagFrameSource bag(Bag("micro").string());
+  ASSERT_EQ(bag.cameras().size(), folder.cameras().size());
+  for (size_t c = 0; c < bag.cameras().size(); ++c) {
+    const CameraIntrinsics &kb = bag.cameras()[c].camera.intrinsics(), &kf = folder.cameras()[c].camera.intrinsics();
+    EXPECT_EQ(kb.fx, kf.fx);
+    EXPECT_EQ(kb.cy, kf.cy);
+    EXPECT_EQ(kb.coeffs, kf.coeffs);
+    EXPECT_TRUE(bag.cameras()[c].T_B_C.Matrix().isApprox(folder.cameras()[c].T_B_C.Matrix(), 1e-9));
+  }
+  EXPECT_EQ(bag.imu_noise().accel_random_walk, folder.imu_noise().accel_random_walk);
+  ExpectSameFrames(folder, bag);
+}
+
 TEST_F(BagFrameSourceTest, MonoTopicsGiveMonoFramesWithTheSameImu) {
   DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
   BagSourceOptions o = WithCalib();
