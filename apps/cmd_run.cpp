@@ -1,11 +1,10 @@
 // dkvins run: VIO on an EuRoC folder (images), a ROS bag or a feature-track csv log.
 // SIGINT / SIGTERM, --max-seconds and --until stop the run cleanly (outputs written as for a
 // complete run; see pipeline/run_control.h); after a signal the exit status is 128 + signal.
-#include <filesystem>
-
 #include "command_registry.h"
 #include "core/error.h"
 #include "core/stop_token.h"
+#include "io/rosbag/bag_reader.h"
 #include "run_common.h"
 
 namespace dkvins::app {
@@ -50,7 +49,7 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
       ->check(CLI::ExistingFile);
   return [cmd, req, no_progress, no_stream, realtime, rate, topics] {
     req->progress = !*no_progress;
-    const bool is_bag = std::filesystem::path(req->dataset).extension() == ".bag";
+    const bool is_bag = io::IsRosbagPath(req->dataset);
     for (const char* opt : {"--topics", "--calib", "--imu"})
       if (cmd->count(opt) && !is_bag)
         throw ConfigError(std::string(opt) + ": only for a ROS bag dataset (--dataset X.bag); " + req->dataset +

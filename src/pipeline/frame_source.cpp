@@ -67,7 +67,7 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path) { return O
 
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagSourceOptions& bag) {
   namespace fs = std::filesystem;
-  if (fs::path(path).extension() == ".bag") {
+  if (io::IsRosbagPath(path)) {
     if (!fs::is_regular_file(path)) throw DataError(path + ": bag file not found");
     return std::make_unique<BagFrameSource>(path, bag);
   }

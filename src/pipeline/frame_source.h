@@ -79,7 +79,7 @@ class FeatureFrameSource : public FrameSource {
 
 struct BagSourceOptions;
 
-// Opens PATH as a ROS bag when it is a .bag file (pipeline/bag_frame_source.h; `bag` gives its
+// Opens PATH as a ROS bag when it is a .bag file (or starts with "#ROSBAG") (pipeline/bag_frame_source.h; `bag` gives its
 // topics and calibration, default EuRoC's); as an EuRoC folder; as the feature-level simulation
 // (`dkvins sim --features-only`) when it holds mav0/features0/data.csv and no
 // mav0/cam0/data.csv; or as a feature-track csv log (EqVIO format) when PATH is a .csv file.

@@ -190,6 +190,15 @@ TEST_F(RosbagReader, NotABagAndTruncatedBagsAreRefusedWithTheReason) {
   EXPECT_NE(OpenError(Bag("cut_index")).find("truncated bag?"), std::string::npos) << OpenError(Bag("cut_index"));
 }
 
+TEST_F(RosbagReader, BagsAreRecognizedByExtensionOrByTheirFirstLine) {
+  DKVINS_WRITE_BAG_OR_SKIP(dir_ / "seq", Bag("good"), "none");
+  fs::copy_file(Bag("good"), dir_ / "recording");
+  EXPECT_TRUE(IsRosbagPath((dir_ / "recording").string()));
+  EXPECT_TRUE(IsRosbagPath((dir_ / "absent.bag").string()));  // named a bag: opened as one, and its error says so
+  EXPECT_FALSE(IsRosbagPath((dir_ / "seq").string()));
+  EXPECT_FALSE(IsRosbagPath((dir_ / "seq/mav0/cam0/data.csv").string()));
+}
+
 TEST_F(RosbagReader, WrongOpCodesAndSizesAreRefusedNamingTheRecord) {
   DKVINS_WRITE_BAG_OR_SKIP(dir_ / "seq", Bag("good"), "bz2", "mono8", "--chunk-kib 4");
   const std::vector<uint8_t> good = ReadAll(Bag("good"));

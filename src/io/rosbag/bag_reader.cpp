@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <map>
 
 #include <fmt/format.h>
@@ -24,6 +26,15 @@ void ExpectOp(const BagRecord& rec, BagOp op, const std::string& where) {
                                 BagOpName(static_cast<uint8_t>(op)), static_cast<int>(op), got, BagOpName(got)));
 }
 }  // namespace
+
+bool IsRosbagPath(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::path(path).extension() == ".bag") return true;
+  if (!std::filesystem::is_regular_file(path, ec)) return false;
+  char head[8] = {};
+  std::ifstream(path, std::ios::binary).read(head, sizeof(head));
+  return std::memcmp(head, "#ROSBAG ", sizeof(head)) == 0;
+}
 
 double BagTopicInfo::RateHz() const {
   if (count < 2 || last <= first) return 0;

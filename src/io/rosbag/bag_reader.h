@@ -19,6 +19,9 @@
 
 namespace dkvins::io {
 
+// True for a regular file named *.bag or starting with "#ROSBAG" (whatever its name).
+bool IsRosbagPath(const std::string& path);
+
 struct BagConnection {
   uint32_t id = 0;
   std::string topic, type, md5sum, message_definition;
