@@ -5,6 +5,7 @@ benchmark; handy to make a bag from any EuRoC-format folder.
 
   /usr/bin/python3 tools/euroc_to_rosbag.py SEQ OUT.bag [--compression none|bz2|lz4]
       [--encoding mono8|bgr8|rgb8|png] [--repeat N] [--max-frames N] [--chunk-kib 768] [--cam1-frames N]
+      [--zero-header-stamps]
 
 Message stamps and record times are the csv timestamps; --encoding png writes
 sensor_msgs/CompressedImage; --repeat N plays the sequence N times, shifted in time (a large bag
@@ -106,6 +107,8 @@ def main():
     ap.add_argument('--max-frames', type=int, default=0)
     ap.add_argument('--chunk-kib', type=int, default=768)
     ap.add_argument('--cam1-frames', type=int, default=0, help='cam1 stops after N images (a failing camera)')
+    ap.add_argument('--zero-header-stamps', action='store_true',
+                    help='header stamps 0 (drivers that leave them unset); record times stay the csv stamps')
     a = ap.parse_args()
     mav0 = os.path.join(a.seq, 'mav0') if os.path.isdir(os.path.join(a.seq, 'mav0')) else a.seq
     first = int(next(rows(os.path.join(mav0, 'cam0', 'data.csv')))[0])
@@ -117,6 +120,8 @@ def main():
         for k in range(a.repeat):
             for t, kind, topic, src in events(mav0, a.max_frames, k * period, a.cam1_frames):
                 msg = imu_msg([str(t)] + src[1:]) if kind == 2 else image_msg(src, t, a.encoding, 'cam%d' % kind)
+                if a.zero_header_stamps:
+                    msg.header.stamp = genpy.Time(0, 0)
                 bag.write(topic, msg, t=stamp(t))
                 n += 1
     finally:

@@ -135,18 +135,14 @@ void BagFrameSource::ReadMessage() {
         return;
       }
       stamp = s.t;
-      if (last_stamp_.count(topic) && stamp <= last_stamp_[topic]) {
-        Warn("stamp order", fmt::format("{}: stamp {} is not after the previous {}; dropped", where, stamp, last_stamp_[topic]));
-        return;
-      }
+      if (!AcceptStamp(topic, msg.time, where, &stamp)) return;
       imu_.push_back(s);
+      imu_.back().t = stamp;
     } else {
       io::RosImage img = io::DecodeRosImage(msg.connection->type, msg.data, where);
       stamp = img.stamp;
-      if (last_stamp_.count(topic) && stamp <= last_stamp_[topic]) {
-        Warn("stamp order", fmt::format("{}: stamp {} is not after the previous {}; dropped", where, stamp, last_stamp_[topic]));
-        return;
-      }
+      if (!AcceptStamp(topic, msg.time, where, &stamp)) return;
+      img.stamp = stamp;
       (topic == left_topic_ ? left_ : right_).push_back(std::move(img));
       if (right_.size() > options_.max_waiting_images) DropOldestRight();  // cam0 stopped: bounded memory
     }
@@ -155,6 +151,21 @@ void BagFrameSource::ReadMessage() {
     return;
   }
   last_stamp_[topic] = stamp;
+}
+
+bool BagFrameSource::AcceptStamp(const std::string& topic, Timestamp record_time, const std::string& where,
+                                 Timestamp* stamp) {
+  if (*stamp == 0) {  // drivers that leave header.stamp unset: the recorder's receive time is all there is
+    Warn("zero stamp " + topic, fmt::format("{}: header stamp is 0; using the record time (receive time, later "
+                                            "than the exposure)", where));
+    *stamp = record_time;
+  }
+  const auto last = last_stamp_.find(topic);
+  if (last != last_stamp_.end() && *stamp <= last->second) {
+    Warn("stamp order", fmt::format("{}: stamp {} is not after the previous {}; dropped", where, *stamp, last->second));
+    return false;
+  }
+  return true;
 }
 
 std::pair<Timestamp, Timestamp> BagFrameSource::FrameTimeSpan(int n) const {

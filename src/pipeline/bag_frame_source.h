@@ -53,6 +53,8 @@ class BagFrameSource : public FrameSource {
  private:
   void ResolveTopics(const std::vector<std::string>& topics);
   void ReadMessage();                       // the next indexed message into the queues
+  // Header stamp 0 -> record time; false (warned) when it does not increase on its topic.
+  bool AcceptStamp(const std::string& topic, Timestamp record_time, const std::string& where, Timestamp* stamp);
   bool Decided(Timestamp left_t) const;     // right partner and IMU past the frame are known
   cv::Mat TakeRightPartner(Timestamp left_t);
   void DropOldestRight();  // with a warning

@@ -183,6 +183,13 @@ TEST_F(BagFrameSourceTest, RightCameraStoppingGivesMonoFramesWithBoundedWaiting)
   EXPECT_FALSE(bag.Next(&b));
 }
 
+TEST_F(BagFrameSourceTest, ZeroHeaderStampsFallBackToRecordTimes) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("zero_stamps"), "lz4", "mono8", "--zero-header-stamps");
+  EurocFrameSource folder(Seq().string());
+  BagFrameSource bag(Bag("zero_stamps").string(), WithCalib());
+  ExpectSameFrames(folder, bag);  // the tool's record times are the csv stamps
+}
+
 // A Kalibr camchain.yaml + imu.yaml with the folder's calibration, EuRoC's topic names and a
 // camera-IMU time shift.
 void WriteKalibrFiles(const fs::path& dir, const EurocFrameSource& folder, double timeshift_s) {
