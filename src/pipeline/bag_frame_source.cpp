@@ -233,7 +233,10 @@ ImuSamples BagFrameSource::TakeImu(Timestamp from, Timestamp to, Timestamp frame
 }
 
 bool BagFrameSource::Next(FrameInput* out) {
-  while (next_ref_ < refs_.size() && (left_.empty() || !Decided(left_.front().stamp))) ReadMessage();
+  // Once cam0's last message is read and sent, the rest of the bag (IMU, cam1) is not needed.
+  while (next_ref_ < refs_.size() && (left_.empty() || !Decided(left_.front().stamp)) &&
+         !(left_.empty() && next_ref_ >= end_of_[left_topic_]))
+    ReadMessage();
   if (left_.empty()) return false;
   io::RosImage left = std::move(left_.front());
   left_.pop_front();
