@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/trajectory.h"
+#include "pipeline/bag_frame_source.h"
 #include "pipeline/system_config.h"
 #include "pipeline/vio_runner.h"
 
@@ -19,6 +20,7 @@ struct RunRequest {
   pipeline::StopOptions stop;      // early stop (signals, --max-seconds, --until)
   bool stream_trajectory = true;
   double realtime_rate = 0;        // --realtime: > 0
+  pipeline::BagSourceOptions bag;  // --topics, --calib: for a .bag dataset
 };
 
 // Files a run writes into --out; one of them there means the folder holds an earlier run.
@@ -28,7 +30,7 @@ const std::vector<std::string>& RunOutputFiles();
 void CheckOutputFolder(const std::string& out_dir, bool overwrite);
 
 // Reads the ground truth and checks that it overlaps the first `max_frames` frames of an EuRoC
-// source in time (before the run, so a wrong file does not waste it). ConfigError/DataError naming it.
+// or bag source in time (before the run, so a wrong file does not waste it). ConfigError/DataError naming it.
 Trajectory ReadCheckedGroundTruth(const std::string& gt_path, const pipeline::FrameSource& source, int max_frames);
 
 // Prints a short summary (and the ATE when gt_path is set); returns the exit status.
