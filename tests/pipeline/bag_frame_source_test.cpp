@@ -14,7 +14,7 @@
 #include "sim/euroc_writer.h"
 #include "sim/sim_options.h"
 #include "support/bag_writer.h"
-#include "support/suite_scratch.h"
+#include "support/shared_product.h"
 #include "support/test_paths.h"
 
 namespace dkvins::pipeline {
@@ -26,7 +26,7 @@ class BagFrameSourceTest : public ::testing::Test {
   // One 3 s simulated sequence for the whole suite (rendering is the slow part).
   static void SetUpTestSuite() {
     // One sequence for the suite, made by the first of the test processes (ctest runs each alone).
-    dir_ = new fs::path(test::SuiteScratchDir("BagFrameSourceTest", [](const fs::path& dir) {
+    dir_ = new fs::path(test::SharedProduct("BagFrameSourceTest", "data", [](const fs::path& dir) {
       sim::SimOptions so;
       so.trajectory = sim::TrajectoryKind::kEasy;
       so.duration_s = 3.0;

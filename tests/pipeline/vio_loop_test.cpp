@@ -22,6 +22,7 @@
 #include "loop/vocabulary_io.h"
 #include "pipeline/vio_runner.h"
 #include "sim/euroc_writer.h"
+#include "support/rendered_sequence.h"
 #include "support/shared_product.h"
 #include "support/test_paths.h"
 

@@ -10,7 +10,7 @@
 #include "io/rosbag/bag_reader.h"
 #include "sim/euroc_writer.h"
 #include "support/bag_writer.h"
-#include "support/suite_scratch.h"
+#include "support/shared_product.h"
 #include "support/test_paths.h"
 
 namespace dkvins::robustness {
@@ -29,7 +29,7 @@ class BagFaults : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     // One sequence for the suite, made by the first of the test processes (ctest runs each alone).
-    dir_ = new fs::path(test::SuiteScratchDir("BagFaults", [](const fs::path& dir) {
+    dir_ = new fs::path(test::SharedProduct("BagFaults", "data", [](const fs::path& dir) {
       sim::SimOptions so;
       so.trajectory = sim::TrajectoryKind::kEasy;
       so.duration_s = 3.0;

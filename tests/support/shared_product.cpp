@@ -10,7 +10,6 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "sim/euroc_writer.h"
 #include "support/test_paths.h"
 
 namespace dkvins::test {
@@ -84,15 +83,6 @@ fs::path SharedProduct(const std::string& cache_name, const std::string& name,
     std::ofstream(done.string()) << "ok\n";
   }
   return dir;
-}
-
-fs::path SharedRenderedSequence(const std::string& cache_name, const std::string& name,
-                                const sim::SimOptions& options) {
-  return SharedProduct(cache_name, name, [&](const fs::path& dir) {
-    sim::SimOptions o = options;
-    o.progress = false;
-    sim::WriteEurocSequence(o, dir.string());
-  });
 }
 
 }  // namespace dkvins::test

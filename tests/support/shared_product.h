@@ -11,8 +11,6 @@
 #include <functional>
 #include <string>
 
-#include "sim/sim_options.h"
-
 namespace dkvins::test {
 
 // Folder of this executable's products, <build>/test_scratch/<cache_name>.<size>-<mtime>.
@@ -22,10 +20,5 @@ std::filesystem::path SharedProductRoot(const std::string& cache_name);
 // then this waits on the lock). A build that throws leaves nothing behind.
 std::filesystem::path SharedProduct(const std::string& cache_name, const std::string& name,
                                     const std::function<void(const std::filesystem::path&)>& build);
-
-// A simulated EuRoC folder (sim::WriteEurocSequence) rendered once per executable; `name`
-// must identify the options (the caller's choice, e.g. "easy_seed2_6s").
-std::filesystem::path SharedRenderedSequence(const std::string& cache_name, const std::string& name,
-                                             const sim::SimOptions& options);
 
 }  // namespace dkvins::test
