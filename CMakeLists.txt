@@ -28,6 +28,9 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# The browser viewer's HTTP server (src/viewer): Debian's libcpp-httplib-dev, a compiled library.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # LibTorch (Debian libtorch-dev, CPU) runs the exported TorchScript models of the learned
 # front-end (src/learned); its headers are included only by src/learned/*.cpp.
 find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
@@ -53,7 +56,7 @@ endif()
 include(cmake/DkvinsModule.cmake)
 
 # Modules, dependencies only downward (see ../shared/guide/ARCHITECTURE.md).
-set(DKVINS_MODULES core camera imu io sim eval learned frontend backend loop pipeline)
+set(DKVINS_MODULES core camera imu io sim eval learned frontend backend loop pipeline viewer)
 foreach(m IN LISTS DKVINS_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${m}/CMakeLists.txt)
     add_subdirectory(src/${m})

@@ -36,6 +36,14 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--save-map", req->save_map, "write the loop-closure map (keyframes, descriptors, pose graph) to FILE");
   cmd->add_option("--load-map", req->load_map, "localize against a saved map: outputs in that map's frame")
       ->check(CLI::ExistingFile);
+  cmd->add_flag("--viewer", req->viewer, "watch the run in a browser: serves the viewer page while it goes");
+  cmd->add_option("--viewer-port", req->viewer_options.port, "--viewer: TCP port (0: any free one)")
+      ->capture_default_str();
+  cmd->add_option("--viewer-bind", req->viewer_options.bind,
+                  "--viewer: address to listen on; the default serves this machine only (the viewer has no "
+                  "authentication: use SSH port forwarding, or 0.0.0.0 on a trusted network)")
+      ->capture_default_str();
+  cmd->add_flag("--viewer-hold", req->viewer_hold, "--viewer: keep serving after the run ends, until Ctrl-C");
   return [cmd, req, no_progress, no_stream, realtime, rate] {
     req->progress = !*no_progress;
     req->stream_trajectory = !*no_stream;
@@ -46,6 +54,8 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
       throw ConfigError("--max-seconds: must be > 0 seconds, got " + std::to_string(req->stop.max_seconds));
     if (cmd->count("--until") && !(req->stop.until_s >= 0))
       throw ConfigError("--until: must be >= 0 seconds after the first frame, got " + std::to_string(req->stop.until_s));
+    for (const char* o : {"--viewer-port", "--viewer-bind", "--viewer-hold"})
+      if (cmd->count(o) && !req->viewer) throw ConfigError(std::string(o) + ": needs --viewer");
     InstallStopSignalHandlers();
     req->stop.token = &ProcessStopToken();
     const int status = RunAndReport(*req, pipeline::SystemConfig::LoadFile(req->config_path));

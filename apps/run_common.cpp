@@ -4,7 +4,9 @@
 
 #include <filesystem>
 #include <iostream>
+#include <chrono>
 #include <map>
+#include <thread>
 
 #include "command_registry.h"
 #include "core/error.h"
@@ -12,6 +14,7 @@
 #include "eval/trajectory_input.h"
 #include "io/trajectory_io.h"
 #include "run_info.h"
+#include "viewer/live_state.h"
 
 namespace dkvins::app {
 namespace fs = std::filesystem;
@@ -96,7 +99,22 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   ro.stop = req.stop;
   ro.stream_trajectory = req.stream_trajectory;
   ro.realtime_rate = req.realtime_rate;
+  // --viewer: the server runs on its own threads; the runner only copies small values into `live`.
+  auto live = req.viewer ? std::make_shared<viewer::LiveState>() : nullptr;
+  std::unique_ptr<viewer::ViewerServer> server;
+  if (live) {
+    server = std::make_unique<viewer::ViewerServer>(req.viewer_options, live);
+    server->Start();
+    ro.observer = live.get();
+    std::cout << "viewer: " << server->url() << "\n" << std::flush;
+  }
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
+  if (server && req.viewer_hold) {
+    std::cout << "viewer: the run is done; still serving " << server->url() << " until Ctrl-C\n" << std::flush;
+    while (!(req.stop.token && req.stop.token->stop_requested()))
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  server.reset();
   RemoveStaleOutputs(earlier);
   const auto& s = r.stats;
   std::cout << fmt::format("dkvins run: {} frames ({} with estimate), {} keyframes, {} resets, mode {}, front-end {}\n",

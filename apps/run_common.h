@@ -6,6 +6,7 @@
 #include "core/trajectory.h"
 #include "pipeline/system_config.h"
 #include "pipeline/vio_runner.h"
+#include "viewer/viewer_server.h"
 
 namespace dkvins::app {
 
@@ -19,6 +20,9 @@ struct RunRequest {
   pipeline::StopOptions stop;      // early stop (signals, --max-seconds, --until)
   bool stream_trajectory = true;
   double realtime_rate = 0;        // --realtime: > 0
+  bool viewer = false;             // --viewer: serve the browser viewer while the run goes
+  bool viewer_hold = false;        // --viewer-hold: keep serving after the run until Ctrl-C
+  viewer::ViewerOptions viewer_options;  // --viewer-port, --viewer-bind
 };
 
 // Files a run writes into --out; one of them there means the folder holds an earlier run.

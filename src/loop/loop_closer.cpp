@@ -286,6 +286,10 @@ Trajectory LoopCloser::CorrectTrajectory(const Trajectory& odometry) const {
 
 Trajectory LoopCloser::CorrectedKeyframes() const {
   std::lock_guard<std::mutex> lock(mutex_);
+  return CorrectedKeyframesLocked();
+}
+
+Trajectory LoopCloser::CorrectedKeyframesLocked() const {
   Trajectory out;
   for (int n : run_nodes_)
     if (segments_[SegmentIndex(keyframes_[n].segment)].linked) out.push_back({graph_.time(n), graph_.pose(n)});
@@ -314,6 +318,14 @@ MapData LoopCloser::ExportMap() const {
     m.edges.push_back(e);
   }
   return m;
+}
+
+bool LoopCloser::TryPeek(std::vector<LoopMatch>* loops, Trajectory* corrected_keyframes) const {
+  std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return false;
+  *loops = stats_.loops;
+  *corrected_keyframes = CorrectedKeyframesLocked();
+  return true;
 }
 
 LoopStats LoopCloser::stats() const {

@@ -83,6 +83,9 @@ class LoopCloser {
   Trajectory CorrectedKeyframes() const;
   MapData ExportMap() const;
   LoopStats stats() const;
+  // For live viewers: the accepted loops and the corrected keyframes so far, without waiting.
+  // false (outputs untouched) while the loop thread holds the graph, e.g. optimizing it.
+  bool TryPeek(std::vector<LoopMatch>* loops, Trajectory* corrected_keyframes) const;
   // Data time (newest frame of the run) when this run was first linked to a loaded map.
   std::optional<Timestamp> first_map_link() const;
 
@@ -93,6 +96,7 @@ class LoopCloser {
   };
   void Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now, const ExtractedFeatures* features);
   void LinkSegment(int segment, int query_node, const SE3& desired_pose);
+  Trajectory CorrectedKeyframesLocked() const;  // mutex_ held
   int SegmentIndex(int segment) const { return segment + 1; }  // -1 (map) -> 0
 
   LoopOptions options_;

@@ -25,6 +25,7 @@
 #include "pipeline/realtime_pacer.h"
 #include "pipeline/run_control.h"
 #include "pipeline/gyro_prediction.h"
+#include "pipeline/observer_feed.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::pipeline {
@@ -36,6 +37,7 @@ struct TrackedInput {
   cv::Mat left;  // kept for loop closure (keyframe descriptors)
   std::shared_ptr<const ExtractedFeatures> left_features;  // the tracker's, for loop closure
   bool valid = true;
+  double tracking_ms = 0;
 };
 
 // What loop closure needs of a frame that may still become a keyframe.
@@ -180,7 +182,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       return true;
     }
     if (in.has_images) {
-      if (closer) out->left = in.left;
+      if (closer || options.observer) out->left = in.left;
       if (!tracker)
         tracker = MakeTracker(config.frontend, cams[0], cams.size() > 1 && backend::UsesStereo(config.estimator.mode)
                                                             ? &cams[1]
@@ -200,7 +202,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       out->features = std::move(in.features);
     }
     out->features.t = in.t;
-    tracking_ms.push_back(MsSince(t0));
+    tracking_ms.push_back(out->tracking_ms = MsSince(t0));
     return true;
   };
 
@@ -223,6 +225,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   const int total = options.max_frames > 0 ? std::min(options.max_frames, source.size()) : source.size();
   std::unique_ptr<ProgressReporter> progress;
   if (options.progress) progress = std::make_unique<ProgressReporter>(total, "frames");
+  ObserverFeed feed(options.observer);
   auto consume = [&](TrackedInput& in) {
     const auto t0 = std::chrono::steady_clock::now();
     pending_imu.insert(pending_imu.end(), in.imu.begin(), in.imu.end());
@@ -263,6 +266,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       }
     }
     frame_ms.push_back(MsSince(t0));
+    if (in.valid) feed.Frame(in.features, in.left, estimator, closer.get(), in.tracking_ms, frame_ms.back());
     ++done;
     last_frame_t = in.features.t;
     any_frame = true;
@@ -326,6 +330,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     loop_finish_s = SecondsSince(f0);
     result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);
   }
+  feed.Finished(result.trajectory_loop);
 
   // Per-frame total = tracking + estimator time of that frame.
   std::vector<double> total_ms(frame_ms.size());

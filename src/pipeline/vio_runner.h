@@ -27,6 +27,7 @@
 
 #include "core/trajectory.h"
 #include "pipeline/frame_source.h"
+#include "pipeline/run_observer.h"
 #include "pipeline/run_control.h"
 #include "pipeline/system_config.h"
 
@@ -43,6 +44,7 @@ struct RunOptions {
   StopOptions stop;             // early stop: signals, wall-clock and data-time bounds
   bool stream_trajectory = true;  // stream OUT/trajectory.tum while running (off: only at the end)
   double realtime_rate = 0;     // > 0: real-time playback at this rate (realtime_pacer.h); threaded only
+  RunObserver* observer = nullptr;  // live view of the run (run_observer.h), e.g. the browser viewer
 };
 
 struct RunResult {

@@ -1,0 +1,31 @@
+#include "viewer/jpeg_frame.h"
+
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace dkvins::viewer {
+
+std::string EncodeJpeg(const cv::Mat& image, int max_width, int quality) {
+  if (image.empty()) return {};
+  cv::Mat small = image;
+  if (image.cols > max_width) {
+    const double s = static_cast<double>(max_width) / image.cols;
+    cv::resize(image, small, cv::Size(), s, s, cv::INTER_AREA);
+  }
+  std::vector<uchar> buf;
+  cv::imencode(".jpg", small, buf, {cv::IMWRITE_JPEG_QUALITY, quality});
+  return std::string(buf.begin(), buf.end());
+}
+
+std::string JpegCache::Get(const cv::Mat& image, std::uint64_t version) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (version != version_ || jpeg_.empty()) {
+    jpeg_ = EncodeJpeg(image, max_width_, quality_);
+    version_ = version;
+  }
+  return jpeg_;
+}
+
+}  // namespace dkvins::viewer
