@@ -44,6 +44,8 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
                   "authentication: use SSH port forwarding, or 0.0.0.0 on a trusted network)")
       ->capture_default_str();
   cmd->add_flag("--viewer-hold", req->viewer_hold, "--viewer: keep serving after the run ends, until Ctrl-C");
+  cmd->add_option("--viewer-wait", req->viewer_wait_s,
+                  "--viewer: start the run once a page is connected, waiting at most S seconds");
   return [cmd, req, no_progress, no_stream, realtime, rate] {
     req->progress = !*no_progress;
     req->stream_trajectory = !*no_stream;
@@ -54,7 +56,7 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
       throw ConfigError("--max-seconds: must be > 0 seconds, got " + std::to_string(req->stop.max_seconds));
     if (cmd->count("--until") && !(req->stop.until_s >= 0))
       throw ConfigError("--until: must be >= 0 seconds after the first frame, got " + std::to_string(req->stop.until_s));
-    for (const char* o : {"--viewer-port", "--viewer-bind", "--viewer-hold"})
+    for (const char* o : {"--viewer-port", "--viewer-bind", "--viewer-hold", "--viewer-wait"})
       if (cmd->count(o) && !req->viewer) throw ConfigError(std::string(o) + ": needs --viewer");
     InstallStopSignalHandlers();
     req->stop.token = &ProcessStopToken();

@@ -107,6 +107,10 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
     server->Start();
     ro.observer = live.get();
     std::cout << "viewer: " << server->url() << "\n" << std::flush;
+    const auto w0 = std::chrono::steady_clock::now();
+    while (req.viewer_wait_s > 0 && server->clients() == 0 && !(req.stop.token && req.stop.token->stop_requested()) &&
+           std::chrono::steady_clock::now() - w0 < std::chrono::duration<double>(req.viewer_wait_s))
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
   if (server && req.viewer_hold) {

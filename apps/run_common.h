@@ -22,6 +22,7 @@ struct RunRequest {
   double realtime_rate = 0;        // --realtime: > 0
   bool viewer = false;             // --viewer: serve the browser viewer while the run goes
   bool viewer_hold = false;        // --viewer-hold: keep serving after the run until Ctrl-C
+  double viewer_wait_s = 0;        // --viewer-wait S: start the run once a page is connected (at most S s)
   viewer::ViewerOptions viewer_options;  // --viewer-port, --viewer-bind
 };
 

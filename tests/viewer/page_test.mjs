@@ -82,12 +82,18 @@ async function nonBackgroundFraction(page, png) {
 const out = path.join(work, 'live');
 let dk;
 let browser;
+let page;
+const consoleAll = [];
 try {
   fs.mkdirSync(work, { recursive: true });
+  // The run starts once the page is connected (--viewer-wait) and plays at half the dataset clock.
+  browser = await chromium.launch({ executablePath: chromiumPath,
+    args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist', '--no-sandbox'] });
   let url;
   if (mode === 'live') {
     [dk, url] = await startDkvins(['run', '--dataset', dataset, '--config', config, '--out', out, '--overwrite',
-      '--quiet', '--realtime', '--viewer', '--viewer-port', '0', '--viewer-hold']);
+      '--quiet', '--realtime', '--rate', '0.5', '--viewer', '--viewer-port', '0', '--viewer-hold',
+      '--viewer-wait', '60']);
   } else {
     if (!fs.existsSync(path.join(out, 'trajectory.tum'))) skip(`${out} has no run (the live test makes it)`);
     const off = path.join(work, 'offline');
@@ -96,11 +102,9 @@ try {
     writeSplatPly(path.join(off, 'map.ply'));
     [dk, url] = await startDkvins(['view', off, '--dataset', dataset, '--port', '0']);
   }
-  browser = await chromium.launch({ executablePath: chromiumPath,
-    args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist', '--no-sandbox'] });
-  const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+  page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
   const consoleErrors = [];
-  page.on('console', m => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('console', m => { consoleAll.push(`${m.type()}: ${m.text()}`); if (m.type() === 'error') consoleErrors.push(m.text()); });
   page.on('pageerror', e => consoleErrors.push(String(e)));
   await page.goto(url);
   if (mode === 'live') {
@@ -131,7 +135,10 @@ try {
   await page.screenshot({ path: path.join(work, `viewer_${mode}.png`) });
   if (consoleErrors.length) fail('console errors:\n  ' + consoleErrors.join('\n  '));
 } catch (e) {
-  fail(e.stack || String(e));
+  const seen = page ? await page.evaluate(() => JSON.stringify(window.dkvins) + ' | ' +
+    document.getElementById('status').textContent).catch(() => '') : '';
+  if (seen) console.error('page state: ' + seen);
+  fail((e.stack || String(e)) + '\npage console:\n  ' + consoleAll.slice(-20).join('\n  '));
 } finally {
   if (browser) await browser.close();
   if (dk && dk.exitCode === null) { dk.kill('SIGINT'); await new Promise(r => dk.on('exit', r)); }
