@@ -12,13 +12,26 @@ PACKAGES=(
   # BLAS, LightGlue's attention runs 5-6x slower. OpenBLAS (OpenMP build, so it follows
   # LibTorch's thread count) takes over the libblas.so.3 alternative.
   libopenblas0-openmp
+  # The browser viewer (src/viewer, web/): its HTTP server, npm for the page's JavaScript
+  # (three.js, gaussian-splats-3d), and headless Chromium for the page tests.
+  libcpp-httplib-dev nodejs npm chromium
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# The viewer page's npm packages (exact versions of web/package-lock.json) into web/node_modules;
+# the build embeds them into dkvins. Without them the build still succeeds (the viewer says so).
+install_web() {
+  local web
+  web="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/web"
+  if [ -d "$web/node_modules/three" ] && [ -d "$web/node_modules/playwright-core" ]; then return 0; fi
+  echo "install_deps: npm ci in $web"
+  (cd "$web" && npm ci --no-audit --no-fund) || echo "install_deps: npm ci failed: the viewer page will lack three.js"
+}
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all ${#PACKAGES[@]} packages present"
+  install_web
   exit 0
 fi
 SUDO=""
@@ -26,3 +39,4 @@ SUDO=""
 echo "install_deps: installing ${missing[*]}"
 $SUDO apt-get update -qq
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+install_web
