@@ -145,3 +145,11 @@ dkvins_cli_test(eval_no_overlap EXIT 2 SHORT_ERROR
 file(WRITE ${cli_dir}/not_a_trajectory.txt "hello world\nthis is text\n")
 dkvins_cli_test(eval_not_a_trajectory EXIT 2 SHORT_ERROR REGEX "dkvins: error: --est [^ ]*not_a_trajectory.txt"
                 COMMAND ${dk} eval --est ${cli_dir}/not_a_trajectory.txt --gt ${scene_gt})
+
+# --- viewer: options need --viewer; `view` names a folder that is not a run
+dkvins_cli_test(viewer_port_needs_viewer EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: --viewer-port: needs --viewer"
+                COMMAND ${dk} run --dataset ${cli_dir}/nowhere --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml
+                        --out ${cli_dir}/viewer_out --viewer-port 9000)
+dkvins_cli_test(view_refuses_a_folder_without_a_run EXIT 2 SHORT_ERROR NO_FIXTURE
+                REGEX "dkvins: error: [^ ]*/viewer_empty: no trajectory.tum with poses"
+                COMMAND sh -c "mkdir -p ${cli_dir}/viewer_empty && ${dk} view ${cli_dir}/viewer_empty --port 0")
