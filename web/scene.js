@@ -142,6 +142,7 @@ export class Scene3D {
       const viewer = new GS.DropInViewer({ sharedMemoryForWorkers: false, gpuAcceleratedSort: false });
       await viewer.addSplatScene(url, { format: GS.SceneFormat.Ply, showLoadingUI: false });
       this.scene.add(viewer);
+      this.splatCount = viewer.splatMesh ? viewer.splatMesh.getSplatCount() : 0;
       return 'splats (gaussian-splats-3d)';
     } catch (e) {
       const buf = await (await fetch(url)).arrayBuffer();
@@ -150,6 +151,7 @@ export class Scene3D {
       g.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
       g.setAttribute('color', new THREE.BufferAttribute(rgb, 3));
       this.scene.add(new THREE.Points(g, new THREE.PointsMaterial({ size: 2, sizeAttenuation: false, vertexColors: true })));
+      this.splatCount = xyz.length / 3;
       return 'splat centres as points (' + (e && e.message ? e.message : e) + ')';
     }
   }

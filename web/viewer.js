@@ -5,7 +5,7 @@ import { Scene3D } from './scene.js';
 import { ImagePanel, drawPlot, errorColor } from './panels.js';
 
 const $ = id => document.getElementById(id);
-const state = window.dkvins = { mode: '', trajectoryLength: 0, framesReceived: 0, finished: false, errors: [], map: '' };
+const state = window.dkvins = { mode: '', trajectoryLength: 0, framesReceived: 0, finished: false, errors: [], map: '', splatCount: 0 };
 const scene = new Scene3D($('canvas3d'));
 const image = new ImagePanel($('image'), $('features'));
 Object.defineProperty(state, 'imageUpdates', { get: () => image.updates });
@@ -85,6 +85,7 @@ async function offline() {
     notes.push(`ATE rmse ${(run.ate_rmse * 1000).toFixed(1)} mm (green 0 .. red ${(emax * 1000).toFixed(1)} mm)`);
   } else notes.push('no ground truth (pass --gt FILE or --dataset DIR with one)');
   if (run.map_ply) state.map = await scene.loadMap('/api/map.ply').catch(e => 'map.ply failed: ' + e.message);
+  state.splatCount = scene.splatCount || 0;
   if (run.stats && run.stats.timing) showStats({ frames: run.stats.frames, keyframes: run.stats.keyframes,
     resets: run.stats.resets, loops: (run.loops || []).length, fps: run.stats.wall_time_s ? run.stats.frames / run.stats.wall_time_s : 0,
     stage_ms: Object.fromEntries(Object.entries(run.stats.timing).map(([k, v]) => [k + ' (median)', v.median_ms || 0])) });

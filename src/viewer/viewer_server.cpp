@@ -35,10 +35,10 @@ std::string ViewerOptions::Check() const {
 }
 
 ViewerServer::ViewerServer(const ViewerOptions& options, std::shared_ptr<const LiveState> live)
-    : options_(options), live_(std::move(live)), jpeg_(options.image_max_width) {}
+    : options_(options), live_(std::move(live)), jpeg_(options.image_max_width, 80, options.image_max_hz) {}
 
 ViewerServer::ViewerServer(const ViewerOptions& options, std::shared_ptr<const OfflineRun> run)
-    : options_(options), run_(std::move(run)), jpeg_(options.image_max_width) {}
+    : options_(options), run_(std::move(run)), jpeg_(options.image_max_width, 80, options.image_max_hz) {}
 
 ViewerServer::~ViewerServer() { Stop(); }
 
@@ -129,8 +129,9 @@ void ViewerServer::AddLiveRoutes() {
     std::uint64_t version = 0;
     const cv::Mat image = live_->LatestImage(&version);
     if (image.empty()) return SetText(res, 404, "viewer: no image yet");
-    const std::string jpeg = jpeg_.Get(image, version);
-    res.set_header("X-Frame-Version", std::to_string(version));
+    std::uint64_t served = 0;
+    const std::string jpeg = jpeg_.Get(image, version, &served);
+    res.set_header("X-Frame-Version", std::to_string(served));
     res.set_header("Cache-Control", "no-store");
     res.set_content(jpeg, "image/jpeg");
   });

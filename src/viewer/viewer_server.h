@@ -28,6 +28,7 @@ struct ViewerOptions {
   int port = 8080;          // 0: any free port (see ViewerServer::port)
   int max_clients = 4;      // concurrent event streams
   int image_max_width = 480;
+  double image_max_hz = 10;      // JPEG encodings per second at most (the image panel's rate)
   int idle_keepalive_ms = 5000;  // a comment line to idle streams this often
   std::string Check() const;     // "" when valid
 };

@@ -120,7 +120,9 @@ try {
     await page.waitForFunction(() => window.dkvins && window.dkvins.finished, null, { timeout: 30000 });
     const map = await page.evaluate(() => window.dkvins.map);
     console.log(`map.ply drawn as: ${map}`);
-    if (!map) fail('map.ply was not drawn');
+    const splats = await page.evaluate(() => window.dkvins.splatCount);
+    console.log(`map.ply: ${splats} splats loaded`);
+    if (!map || splats !== 400) fail(`map.ply was not drawn (${map}, ${splats} of 400 splats)`);
     await page.waitForTimeout(1500);  // the splat renderer sorts on a worker
   }
   const length = await page.evaluate(() => window.dkvins.trajectoryLength);
