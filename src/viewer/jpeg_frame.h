@@ -17,7 +17,7 @@ std::string EncodeJpeg(const cv::Mat& image, int max_width, int quality);
 
 class JpegCache {
  public:
-  explicit JpegCache(int max_width = 480, int quality = 80, double max_hz = 10)
+  explicit JpegCache(int max_width = 376, int quality = 80, double max_hz = 10)
       : max_width_(max_width), quality_(quality), min_interval_s_(max_hz > 0 ? 1.0 / max_hz : 0.0) {}
   // The JPEG of `image` (frame `version`), or of an older version when the last encoding was
   // less than 1/max_hz ago; empty string for an empty image. *served: the version returned.

@@ -27,7 +27,7 @@ struct ViewerOptions {
   std::string bind = "127.0.0.1";
   int port = 8080;          // 0: any free port (see ViewerServer::port)
   int max_clients = 4;      // concurrent event streams
-  int image_max_width = 480;
+  int image_max_width = 376;     // half of a 752-px EuRoC image: a cheap 2x area downscale
   double image_max_hz = 10;      // JPEG encodings per second at most (the image panel's rate)
   int idle_keepalive_ms = 5000;  // a comment line to idle streams this often
   std::string Check() const;     // "" when valid
