@@ -34,7 +34,7 @@ namespace {
 struct TrackedInput {
   FeatureFrame features;
   ImuSamples imu;
-  cv::Mat left;  // kept for loop closure (keyframe descriptors)
+  cv::Mat left;  // kept for loop closure (keyframe descriptors) and the run observer
   std::shared_ptr<const ExtractedFeatures> left_features;  // the tracker's, for loop closure
   bool valid = true;
   double tracking_ms = 0;
