@@ -1,11 +1,10 @@
 // dkvins view OUT: the browser viewer for a finished run (time slider, ground truth, error
 // colouring, OUT/map.ply), served until Ctrl-C (exit 0).
-#include <chrono>
 #include <iostream>
-#include <thread>
 
 #include "command_registry.h"
 #include "core/stop_token.h"
+#include "run_common.h"
 #include "viewer/offline_run.h"
 #include "viewer/viewer_server.h"
 
@@ -32,10 +31,7 @@ CommandRegistrar reg("view", [](CLI::App& app) -> std::function<int()> {
     server.Start();
     std::cout << "viewer: " << server.url() << " (" << run->out_dir << "; Ctrl-C stops)\n" << std::flush;
     InstallStopSignalHandlers();
-    const auto t0 = std::chrono::steady_clock::now();
-    while (!ProcessStopToken().stop_requested() &&
-           !(*seconds > 0 && std::chrono::steady_clock::now() - t0 > std::chrono::duration<double>(*seconds)))
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    WaitForStopOr([] { return false; }, &ProcessStopToken(), *seconds);
     return kExitOk;
   };
 });

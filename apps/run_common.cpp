@@ -2,9 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <filesystem>
 #include <iostream>
-#include <chrono>
 #include <map>
 #include <thread>
 
@@ -79,7 +79,23 @@ void RemoveStaleOutputs(const FileTimes& earlier) {
     std::cout << "  removed " << path << " of the earlier run\n";
   }
 }
+
+// --viewer: serves `live`, prints the URL and, with --viewer-wait, waits for the first page.
+std::unique_ptr<viewer::ViewerServer> StartViewer(const RunRequest& req, std::shared_ptr<viewer::LiveState> live) {
+  auto server = std::make_unique<viewer::ViewerServer>(req.viewer_options, std::move(live));
+  server->Start();
+  std::cout << "viewer: " << server->url() << "\n" << std::flush;
+  if (req.viewer_wait_s > 0) WaitForStopOr([&] { return server->clients() > 0; }, req.stop.token, req.viewer_wait_s);
+  return server;
+}
 }  // namespace
+
+void WaitForStopOr(const std::function<bool()>& done, const StopToken* token, double timeout_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!done() && !(token && token->stop_requested()) &&
+         !(timeout_s > 0 && std::chrono::steady_clock::now() - t0 > std::chrono::duration<double>(timeout_s)))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
 
 int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   CheckOutputFolder(req.out_dir, req.overwrite);
@@ -101,22 +117,12 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   ro.realtime_rate = req.realtime_rate;
   // --viewer: the server runs on its own threads; the runner only copies small values into `live`.
   auto live = req.viewer ? std::make_shared<viewer::LiveState>() : nullptr;
-  std::unique_ptr<viewer::ViewerServer> server;
-  if (live) {
-    server = std::make_unique<viewer::ViewerServer>(req.viewer_options, live);
-    server->Start();
-    ro.observer = live.get();
-    std::cout << "viewer: " << server->url() << "\n" << std::flush;
-    const auto w0 = std::chrono::steady_clock::now();
-    while (req.viewer_wait_s > 0 && server->clients() == 0 && !(req.stop.token && req.stop.token->stop_requested()) &&
-           std::chrono::steady_clock::now() - w0 < std::chrono::duration<double>(req.viewer_wait_s))
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  std::unique_ptr<viewer::ViewerServer> server = live ? StartViewer(req, live) : nullptr;
+  if (live) ro.observer = live.get();
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
   if (server && req.viewer_hold) {
     std::cout << "viewer: the run is done; still serving " << server->url() << " until Ctrl-C\n" << std::flush;
-    while (!(req.stop.token && req.stop.token->stop_requested()))
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    WaitForStopOr([] { return false; }, req.stop.token, 0);
   }
   server.reset();
   RemoveStaleOutputs(earlier);

@@ -1,5 +1,6 @@
 // Shared by `dkvins run` and `dkvins demo`: run VIO on a dataset and report the ATE.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,9 @@ void CheckOutputFolder(const std::string& out_dir, bool overwrite);
 // Reads the ground truth and checks that it overlaps the first `max_frames` frames of an EuRoC
 // source in time (before the run, so a wrong file does not waste it). ConfigError/DataError naming it.
 Trajectory ReadCheckedGroundTruth(const std::string& gt_path, const pipeline::FrameSource& source, int max_frames);
+
+// Sleeps until done(), a stop request on `token` (may be null) or timeout_s seconds (<= 0: none).
+void WaitForStopOr(const std::function<bool()>& done, const StopToken* token, double timeout_s);
 
 // Prints a short summary (and the ATE when gt_path is set); returns the exit status.
 int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config);
