@@ -22,6 +22,7 @@ function showStats(s) {
 
 function live() {
   state.mode = 'live';
+  $('plot_error').style.display = 'none';  // no ground truth while running
   const timing = { tracking: { color: '#3af', points: [] }, estimator: { color: '#fa2', points: [] } };
   let keyframes = [], lastT = 0;
   const events = new EventSource('/api/events');
@@ -64,6 +65,7 @@ function live() {
 
 async function offline() {
   state.mode = 'offline';
+  $('plot_timing').style.display = 'none';  // stats.json holds summaries, not per-frame times
   const run = await (await fetch('/api/run')).json();
   const traj = run.trajectory;
   scene.appendOdometry(traj);
