@@ -47,7 +47,7 @@ function poseCount(file) {
   return fs.readFileSync(file, 'utf8').split('\n').filter(l => l.trim() && !l.startsWith('#')).length;
 }
 
-// A small 3D Gaussian-splat PLY (the INRIA 3DGS layout): a coloured ring of splats.
+// A small 3D Gaussian-splat PLY (the INRIA 3DGS layout): a coloured ring of splats, 0.6 m around the origin.
 function writeSplatPly(file, n = 400) {
   const props = ['x', 'y', 'z', 'nx', 'ny', 'nz', 'f_dc_0', 'f_dc_1', 'f_dc_2', 'opacity',
     'scale_0', 'scale_1', 'scale_2', 'rot_0', 'rot_1', 'rot_2', 'rot_3'];
@@ -56,7 +56,7 @@ function writeSplatPly(file, n = 400) {
   const body = Buffer.alloc(n * props.length * 4);
   for (let i = 0; i < n; i++) {
     const a = 2 * Math.PI * i / n;
-    const v = [2 * Math.cos(a), 2 * Math.sin(a), 0.5 * Math.sin(3 * a), 0, 0, 1,
+    const v = [0.6 * Math.cos(a), 0.6 * Math.sin(a), 0.2 * Math.sin(3 * a), 0, 0, 1,
       Math.cos(a), Math.sin(a), -Math.cos(a), 3, -3, -3, -3, 1, 0, 0, 0];
     v.forEach((x, k) => body.writeFloatLE(x, (i * props.length + k) * 4));
   }
