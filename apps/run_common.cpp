@@ -2,10 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <tuple>
+#include <thread>
 
 #include "command_registry.h"
 #include "core/error.h"
@@ -13,6 +15,7 @@
 #include "eval/trajectory_input.h"
 #include "io/trajectory_io.h"
 #include "run_info.h"
+#include "viewer/live_state.h"
 
 namespace dkvins::app {
 namespace fs = std::filesystem;
@@ -83,7 +86,23 @@ void RemoveStaleOutputs(const FileTimes& earlier) {
     std::cout << "  removed " << path << " of the earlier run\n";
   }
 }
+
+// --viewer: serves `live`, prints the URL and, with --viewer-wait, waits for the first page.
+std::unique_ptr<viewer::ViewerServer> StartViewer(const RunRequest& req, std::shared_ptr<viewer::LiveState> live) {
+  auto server = std::make_unique<viewer::ViewerServer>(req.viewer_options, std::move(live));
+  server->Start();
+  std::cout << "viewer: " << server->url() << "\n" << std::flush;
+  if (req.viewer_wait_s > 0) WaitForStopOr([&] { return server->clients() > 0; }, req.stop.token, req.viewer_wait_s);
+  return server;
+}
 }  // namespace
+
+void WaitForStopOr(const std::function<bool()>& done, const StopToken* token, double timeout_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!done() && !(token && token->stop_requested()) &&
+         !(timeout_s > 0 && std::chrono::steady_clock::now() - t0 > std::chrono::duration<double>(timeout_s)))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+}
 
 int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   CheckOutputFolder(req.out_dir, req.overwrite);
@@ -103,7 +122,16 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   ro.stop = req.stop;
   ro.stream_trajectory = req.stream_trajectory;
   ro.realtime_rate = req.realtime_rate;
+  // --viewer: the server runs on its own threads; the runner only copies small values into `live`.
+  auto live = req.viewer ? std::make_shared<viewer::LiveState>() : nullptr;
+  std::unique_ptr<viewer::ViewerServer> server = live ? StartViewer(req, live) : nullptr;
+  if (live) ro.observer = live.get();
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
+  if (server && req.viewer_hold) {
+    std::cout << "viewer: the run is done; still serving " << server->url() << " until Ctrl-C\n" << std::flush;
+    WaitForStopOr([] { return false; }, req.stop.token, 0);
+  }
+  server.reset();
   RemoveStaleOutputs(earlier);
   const auto& s = r.stats;
   std::cout << fmt::format("dkvins run: {} frames ({} with estimate), {} keyframes, {} resets, mode {}, front-end {}\n",

@@ -25,6 +25,7 @@
 #include "pipeline/realtime_pacer.h"
 #include "pipeline/run_control.h"
 #include "pipeline/gyro_prediction.h"
+#include "pipeline/observer_feed.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::pipeline {
@@ -33,7 +34,7 @@ namespace {
 struct TrackedInput {
   FeatureFrame features;
   ImuSamples imu;
-  cv::Mat left;  // kept for loop closure (keyframe descriptors)
+  cv::Mat left;  // kept for loop closure (keyframe descriptors) and the run observer
   std::shared_ptr<const ExtractedFeatures> left_features;  // the tracker's, for loop closure
   bool valid = true;
   bool tracked = false;    // the front-end ran on this frame (not skipped, not dropped)
@@ -184,7 +185,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       return true;
     }
     if (in.has_images) {
-      if (closer) out->left = in.left;
+      if (closer || options.observer) out->left = in.left;
       if (!tracker)
         tracker = MakeTracker(config.frontend, cams[0], cams.size() > 1 && backend::UsesStereo(config.estimator.mode)
                                                             ? &cams[1]
@@ -228,6 +229,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   const int total = options.max_frames > 0 ? std::min(options.max_frames, source.size()) : source.size();
   std::unique_ptr<ProgressReporter> progress;
   if (options.progress) progress = std::make_unique<ProgressReporter>(total, "frames");
+  ObserverFeed feed(options.observer);
   auto consume = [&](TrackedInput& in) {
     const auto t0 = std::chrono::steady_clock::now();
     pending_imu.insert(pending_imu.end(), in.imu.begin(), in.imu.end());
@@ -271,6 +273,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     frame_ms.push_back(MsSince(t0));
     result.frame_timing.push_back({in.features.t, in.tracked, in.tracking_ms, frame_ms.back()});
     if (in.tracked) tracked_ms.push_back(in.tracking_ms);
+    if (in.valid) feed.Frame(in.features, in.left, estimator, closer.get(), in.tracking_ms, frame_ms.back());
     ++done;
     last_frame_t = in.features.t;
     any_frame = true;
@@ -334,6 +337,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     loop_finish_s = SecondsSince(f0);
     result.trajectory_loop = closer->CorrectTrajectory(result.trajectory);
   }
+  feed.Finished(result.trajectory_loop);
 
   // Per-frame total = tracking + estimator time of that frame.
   std::vector<double> total_ms;
