@@ -19,6 +19,7 @@
 #include "backend/feature_manager.h"
 #include "backend/marginalization.h"
 #include "backend/pose_manifold.h"
+#include "backend/vio_estimator.h"
 #include "camera/camera.h"
 #include "core/feature_frame.h"
 #include "core/measurements.h"
@@ -65,33 +66,33 @@ enum class InitState {
   kTracking,       // initialized: every frame is solved in the sliding window
 };
 
-class Estimator {
+class Estimator : public VioEstimator {
  public:
   // cameras[0] is the left camera; cameras[1] (right) is needed in stereo modes.
   Estimator(const EstimatorOptions& options, const std::vector<CameraCalibration>& cameras,
             const ImuNoise& imu_noise);
 
   // imu: raw samples up to the frame's time (any overlap with earlier calls is ignored).
-  void ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu);
+  void ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) override;
 
   bool initialized() const { return state_ == InitState::kTracking; }
   InitState init_state() const { return state_; }
   // Latest estimate of the newest frame; nullopt before initialization.
-  std::optional<StampedPose> LatestPose() const;
-  std::optional<imu::NavState> LatestState() const;
+  std::optional<StampedPose> LatestPose() const override;
+  std::optional<imu::NavState> LatestState() const override;
   // Keyframes whose poses became final (left the window) since the last call.
-  std::vector<StampedPose> TakeFinishedKeyframes();
+  std::vector<StampedPose> TakeFinishedKeyframes() override;
   // Keyframes still in the window (for flushing at the end of a run).
-  std::vector<StampedPose> WindowKeyframes() const;
-  const EstimatorStats& stats() const { return stats_; }
+  std::vector<StampedPose> WindowKeyframes() const override;
+  const EstimatorStats& stats() const override { return stats_; }
   const EstimatorOptions& options() const { return options_; }
 
   // Keyframe data for loop closure (off by default: no cost, no behaviour change).
-  void EnableKeyframeData(bool on) { keyframe_data_ = on; }
+  void EnableKeyframeData(bool on) override { keyframe_data_ = on; }
   // Keyframes that left the window since the last call, with their features.
-  std::vector<KeyframeData> TakeFinishedKeyframeData();
+  std::vector<KeyframeData> TakeFinishedKeyframeData() override;
   // Frames still in the window (the same frames as WindowKeyframes), for flushing at the end.
-  std::vector<KeyframeData> WindowKeyframeData() const;
+  std::vector<KeyframeData> WindowKeyframeData() const override;
 
  private:
   struct FrameState {

@@ -24,6 +24,9 @@ std::string ToString(SensorMode m) {
 
 std::string EstimatorOptions::Check() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0; };
+  if (type != kSlidingWindowType && type != kMsckfType)
+    return "type must be sliding_window or msckf (got '" + type + "')";
+  if (type == kMsckfType && !UsesImu(mode)) return "type msckf needs mode stereo_imu or mono_imu";
   if (window_size < 3 || window_size > 50) return "window_size must be in [3, 50]";
   if (!pos(keyframe_parallax_px)) return "keyframe_parallax_px must be positive";
   if (!pos(max_keyframe_interval_s)) return "max_keyframe_interval_s must be positive";
@@ -61,6 +64,7 @@ std::string EstimatorOptions::Check() const {
 }
 
 void EstimatorOptions::Load(const ConfigNode& n) {
+  n.Get("type", &type);
   std::string m = ToString(mode);
   if (n.Get("mode", &m)) {
     try {
@@ -127,6 +131,7 @@ void EstimatorOptions::Load(const ConfigNode& n) {
 }
 
 void EstimatorOptions::Save(YAML::Node& n) const {
+  n["type"] = type;
   n["mode"] = ToString(mode);
   n["window_size"] = window_size;
   n["keyframe_parallax_px"] = keyframe_parallax_px;

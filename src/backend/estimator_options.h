@@ -15,7 +15,12 @@ std::string ToString(SensorMode m);
 inline bool UsesImu(SensorMode m) { return m != SensorMode::kStereo; }
 inline bool UsesStereo(SensorMode m) { return m != SensorMode::kMonoImu; }
 
+// estimator.type: which back-end runs (filter/make_estimator.h).
+inline constexpr const char* kSlidingWindowType = "sliding_window";
+inline constexpr const char* kMsckfType = "msckf";  // options in the `msckf:` block (filter/msckf_options.h)
+
 struct EstimatorOptions {
+  std::string type = kSlidingWindowType;  // sliding_window | msckf
   SensorMode mode = SensorMode::kStereoImu;
   int window_size = 10;                 // keyframes in the window (plus the newest frame)
   // Keyframe selection: parallax against the previous frames (pixels at focal_px) or too

@@ -6,6 +6,8 @@ std::string SystemConfig::Check() const {
   if (queue_capacity < 1) return "queue_capacity must be >= 1";
   std::string e = estimator.Check();
   if (!e.empty()) return "estimator: " + e;
+  e = msckf.Check();
+  if (!e.empty()) return "msckf: " + e;
   e = frontend.Check();
   if (!e.empty()) return "frontend: " + e;
   e = loop.Check();
@@ -15,6 +17,7 @@ std::string SystemConfig::Check() const {
 
 void SystemConfig::Load(const ConfigNode& n) {
   if (n.Has("estimator")) estimator.Load(n.Child("estimator"));
+  if (n.Has("msckf")) msckf.Load(n.Child("msckf"));
   if (n.Has("frontend")) frontend.Load(n.Child("frontend"));
   if (n.Has("loop")) loop.Load(n.Child("loop"));
   n.Get("queue_capacity", &queue_capacity);
@@ -26,11 +29,13 @@ void SystemConfig::Load(const ConfigNode& n) {
 }
 
 void SystemConfig::Save(YAML::Node& n) const {
-  YAML::Node e, f, l;
+  YAML::Node e, m, f, l;
   estimator.Save(e);
+  msckf.Save(m);
   frontend.Save(f);
   loop.Save(l);
   n["estimator"] = e;
+  n["msckf"] = m;
   n["frontend"] = f;
   n["loop"] = l;
   n["queue_capacity"] = queue_capacity;

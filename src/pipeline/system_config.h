@@ -7,6 +7,7 @@
 
 #include "backend/estimator_options.h"
 #include "core/config.h"
+#include "filter/msckf_options.h"
 #include "frontend/frontend_options.h"
 #include "loop/loop_options.h"
 
@@ -14,6 +15,7 @@ namespace dkvins::pipeline {
 
 struct SystemConfig {
   backend::EstimatorOptions estimator;
+  filter::MsckfOptions msckf;  // `msckf:` block, used when estimator.type is msckf
   FrontendOptions frontend;
   loop::LoopOptions loop;   // `loop:` block; off unless enabled
   int queue_capacity = 4;   // frames between the front-end and back-end threads

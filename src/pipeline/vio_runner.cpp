@@ -12,6 +12,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "backend/estimator.h"
+#include "filter/make_estimator.h"
 #include "core/elapsed.h"
 #include "core/bounded_queue.h"
 #include "core/error.h"
@@ -118,7 +119,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
                       std::to_string(cams.size()));
 
   std::unique_ptr<Tracker> tracker;
-  backend::Estimator estimator(config.estimator, cams, source.imu_noise());
+  const auto estimator_ptr = filter::MakeVioEstimator(config.estimator, config.msckf, cams, source.imu_noise());
+  backend::VioEstimator& estimator = *estimator_ptr;
   // Loop closure: needs images (keyframe descriptors) and a vocabulary.
   std::unique_ptr<loop::LoopCloser> closer;
   if (config.loop.enabled && dynamic_cast<const FeatureFrameSource*>(&source)) {

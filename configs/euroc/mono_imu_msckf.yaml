@@ -1,0 +1,36 @@
+# dkvins: monocular + IMU (cam0 only) on EuRoC-format data, MSCKF filter back-end.
+# Calibration (intrinsics, distortion, T_BS, IMU noise) is read from the dataset's
+# mav0/*/sensor.yaml files; this file holds only estimator and front-end settings.
+estimator:
+  type: msckf       # filter back-end (src/filter); sliding_window is the default
+  mode: mono_imu
+  window_size: 10
+  keyframe_parallax_px: 10.0
+  pixel_sigma: 1.5
+  max_iterations: 8
+  max_solver_time_s: 0.05
+msckf:
+  # Multi-state constraint Kalman filter (src/filter/msckf.h); the estimator block above still
+  # holds the shared options (mode, focal_px, noise scales, failure thresholds, the
+  # sliding-window initializer that seeds the filter).
+  max_clones: 11
+  first_estimate_jacobians: true
+  pixel_sigma: 1.0
+  min_observations: 3
+  max_features_per_update: 60
+  zero_velocity_update: true
+  init_settle_frames: 10
+frontend:
+  max_features: 150
+  min_distance: 30
+  stereo: false
+loop:
+  # Loop closure and relocalization (OUT/trajectory_loop.tum). The default vocabulary
+  # vocab/orb_default.bin is built by `bash scripts/build.sh` (target vocab_default) and found next
+  # to the dkvins executable; when it is missing, one warning says so and loop closure is off.
+  enabled: true
+  exclude_recent_s: 5.0
+  min_score: 0.05
+  min_inliers: 20
+  extra_fast_corners: 150
+  mode: 4dof

@@ -1,0 +1,78 @@
+#include "filter/ekf_update.h"
+
+#include <cmath>
+
+#include <Eigen/Dense>
+
+namespace dkvins::filter {
+namespace {
+
+// P(a, x) = gamma(a, x) / Gamma(a): series for x < a + 1, continued fraction otherwise.
+double RegularizedGammaP(double a, double x) {
+  if (x <= 0) return 0;
+  const double log_prefix = a * std::log(x) - x - std::lgamma(a);
+  if (x < a + 1) {
+    double term = 1.0 / a, sum = term;
+    for (int n = 1; n < 500 && std::abs(term) > 1e-15 * std::abs(sum); ++n) {
+      term *= x / (a + n);
+      sum += term;
+    }
+    return sum * std::exp(log_prefix);
+  }
+  // Lentz's continued fraction for Q(a, x).
+  double b = x + 1 - a, c = 1e300, d = 1 / b, h = d;
+  for (int i = 1; i < 500; ++i) {
+    const double an = -i * (i - a);
+    b += 2;
+    d = an * d + b;
+    if (std::abs(d) < 1e-300) d = 1e-300;
+    c = b + an / c;
+    if (std::abs(c) < 1e-300) c = 1e-300;
+    d = 1 / d;
+    const double delta = d * c;
+    h *= delta;
+    if (std::abs(delta - 1) < 1e-15) break;
+  }
+  return 1.0 - std::exp(log_prefix) * h;
+}
+
+}  // namespace
+
+double ChiSquareQuantile(int dof, double p) {
+  double lo = 0, hi = std::max(10.0, 10.0 * dof);
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (RegularizedGammaP(0.5 * dof, 0.5 * mid) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+double MahalanobisDistance(const MatX& H, const VecX& r, const MatX& P, double sigma2) {
+  MatX S = H * P * H.transpose();
+  S.diagonal().array() += sigma2;
+  return r.dot(S.ldlt().solve(r));
+}
+
+void CompressMeasurement(MatX* H, VecX* r) {
+  const int rows = static_cast<int>(H->rows()), cols = static_cast<int>(H->cols());
+  if (rows <= cols) return;
+  Eigen::HouseholderQR<MatX> qr(*H);
+  VecX qr_r = qr.householderQ().adjoint() * (*r);
+  *H = qr.matrixQR().topRows(cols).triangularView<Eigen::Upper>();
+  *r = qr_r.head(cols);
+}
+
+void JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
+  const MatX& P = s->P;
+  const MatX PHt = P * H.transpose();
+  MatX S = H * PHt;
+  S.diagonal() += noise_var;
+  const MatX K = S.ldlt().solve(PHt.transpose()).transpose();
+  MatX IKH = -K * H;
+  IKH.diagonal().array() += 1.0;
+  MatX Pn = IKH * P * IKH.transpose() + K * noise_var.asDiagonal() * K.transpose();
+  s->P = 0.5 * (Pn + Pn.transpose());
+  s->ApplyCorrection(K * r);
+}
+
+}  // namespace dkvins::filter

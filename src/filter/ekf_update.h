@@ -1,0 +1,22 @@
+// The EKF update of the filter: chi-square gating, QR compression of a tall stacked Jacobian
+// (Mourikis & Roumeliotis 2007, eq. 26) and the Joseph-form covariance update.
+#pragma once
+#include "filter/filter_state.h"
+
+namespace dkvins::filter {
+
+// Quantile of the chi-square distribution with `dof` degrees of freedom at probability p
+// (bisection on the regularized lower incomplete gamma function).
+double ChiSquareQuantile(int dof, double p);
+
+// Mahalanobis distance r^T (H P H^T + sigma2 I)^-1 r.
+double MahalanobisDistance(const MatX& H, const VecX& r, const MatX& P, double sigma2);
+
+// When H has more rows than columns, replaces H, r by the first cols rows of Q^T [H r]
+// (H = Q R): the same information for isotropic noise.
+void CompressMeasurement(MatX* H, VecX* r);
+
+// x += K r, P = (I - K H) P (I - K H)^T + K R K^T with R = diag(noise_var).
+void JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var);
+
+}  // namespace dkvins::filter

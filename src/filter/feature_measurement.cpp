@@ -1,0 +1,59 @@
+#include "filter/feature_measurement.h"
+
+#include <Eigen/QR>
+
+namespace dkvins::filter {
+
+bool ProjectFeature(const SE3& T_W_B, const SE3& T_B_C, const Vec3& p_W, Vec2* z, Mat23* J_theta, Mat23* J_p,
+                    Mat23* J_f) {
+  const Mat3 R_C_B = T_B_C.R().transpose();
+  const Mat3 R_B_W = T_W_B.R().transpose();
+  const Vec3 p_B = R_B_W * (p_W - T_W_B.t());
+  const Vec3 p_C = R_C_B * (p_B - T_B_C.t());
+  if (!(p_C.z() > 1e-6)) return false;
+  *z = p_C.head<2>() / p_C.z();
+  Mat23 Jz;
+  Jz << 1 / p_C.z(), 0, -p_C.x() / (p_C.z() * p_C.z()), 0, 1 / p_C.z(), -p_C.y() / (p_C.z() * p_C.z());
+  // R_W_B Exp(dtheta): p_B -> p_B + [p_B]x dtheta.
+  if (J_theta) *J_theta = Jz * R_C_B * Hat(p_B);
+  if (J_p) *J_p = -Jz * R_C_B * R_B_W;
+  if (J_f) *J_f = Jz * R_C_B * R_B_W;
+  return true;
+}
+
+bool LinearizeFeature(const FilterState& s, const std::vector<SE3>& T_B_C, const std::vector<FeatureObservation>& obs,
+                      const Vec3& p_W, bool first_estimates, FeatureLinearization* out) {
+  const int rows = 2 * static_cast<int>(obs.size());
+  out->H_x = MatX::Zero(rows, s.dim());
+  out->H_f.resize(rows, 3);
+  out->r.resize(rows);
+  for (size_t k = 0; k < obs.size(); ++k) {
+    const FeatureObservation& o = obs[k];
+    const Clone& c = s.clones[o.clone];
+    Vec2 z;
+    Mat23 Jth, Jp, Jf;
+    if (!ProjectFeature(c.T_W_B, T_B_C[o.cam], p_W, &z, &Jth, &Jp, &Jf)) return false;
+    if (first_estimates && !ProjectFeature(c.T_W_B_fej, T_B_C[o.cam], p_W, &z, &Jth, &Jp, &Jf)) return false;
+    if (first_estimates) ProjectFeature(c.T_W_B, T_B_C[o.cam], p_W, &z);  // residual at the current estimate
+    const int row = 2 * static_cast<int>(k), col = FilterState::CloneIndex(o.clone);
+    out->H_x.block<2, 3>(row, col) = Jth;
+    out->H_x.block<2, 3>(row, col + 3) = Jp;
+    out->H_f.block<2, 3>(row, 0) = Jf;
+    out->r.segment<2>(row) = o.xy - z;
+  }
+  return true;
+}
+
+void ProjectOutFeature(FeatureLinearization* f) {
+  const int rows = static_cast<int>(f->r.size());
+  Eigen::HouseholderQR<MatX> qr(f->H_f);
+  // Q^T [H_x r]: the first 3 rows see the point, the others (the left null space) do not.
+  MatX Hr(rows, f->H_x.cols() + 1);
+  Hr << f->H_x, f->r;
+  Hr.applyOnTheLeft(qr.householderQ().adjoint());
+  f->H_x = Hr.bottomLeftCorner(rows - 3, f->H_x.cols());
+  f->r = Hr.bottomRightCorner(rows - 3, 1);
+  f->H_f = (qr.householderQ().adjoint() * f->H_f).bottomRows(rows - 3);
+}
+
+}  // namespace dkvins::filter

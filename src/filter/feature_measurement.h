@@ -1,0 +1,40 @@
+// MSCKF feature measurement (Mourikis & Roumeliotis 2007, eqs. 20-24): the normalized image
+// coordinates of a triangulated point p_W seen from clone i through camera c,
+//   p_C = R_C_B (R_W_Bi^T (p_W - p_W_Bi)) + p_C_B,   z = (p_C.x / p_C.z, p_C.y / p_C.z),
+// linearized in the clone's error (dtheta_i, dp_i) and in p_W; then projected onto the left null
+// space of the feature Jacobian so that p_W drops out (Householder QR of H_f).
+// With first-estimate Jacobians the Jacobians use the clones' first estimates (and the same p_W
+// for H_x and H_f, so that the projection still removes the point), the residual the current ones.
+#pragma once
+#include <vector>
+
+#include "core/lie.h"
+#include "filter/filter_state.h"
+
+namespace dkvins::filter {
+
+struct FeatureObservation {
+  int clone = 0;  // index into FilterState::clones
+  int cam = 0;    // 0 left, 1 right
+  Vec2 xy = Vec2::Zero();
+};
+
+// z and its Jacobians for one observation (J_theta, J_p: the clone's error; J_f: p_W).
+// False when the point is not in front of the camera.
+bool ProjectFeature(const SE3& T_W_B, const SE3& T_B_C, const Vec3& p_W, Vec2* z, Mat23* J_theta = nullptr,
+                    Mat23* J_p = nullptr, Mat23* J_f = nullptr);
+
+struct FeatureLinearization {
+  MatX H_x;  // rows x FilterState::dim()
+  MatX H_f;  // rows x 3
+  VecX r;    // z - h(x_hat)
+};
+
+// Stacks all observations (2 rows each). False when one projection fails.
+bool LinearizeFeature(const FilterState& s, const std::vector<SE3>& T_B_C, const std::vector<FeatureObservation>& obs,
+                      const Vec3& p_W, bool first_estimates, FeatureLinearization* out);
+
+// Replaces H_x, r by their projection onto the left null space of H_f (rows - 3 rows).
+void ProjectOutFeature(FeatureLinearization* f);
+
+}  // namespace dkvins::filter

@@ -1,0 +1,67 @@
+// State of the MSCKF filter (Mourikis & Roumeliotis 2007; layout after Geneva et al. 2020).
+//
+// Conventions: Hamilton quaternions (Eigen), rotations R_W_B (body to world). The error state is
+// the manifold "minus" of backend/lie.h: rotation perturbed on the right (in the body frame),
+// everything else additive:
+//   R = R_hat Exp(dtheta),  p = p_hat + dp,  v = v_hat + dv,  bg = bg_hat + dbg,  ba = ba_hat + dba.
+// Error-state layout (order of P's rows/columns):
+//   [0,3) dtheta  [3,6) dp_W  [6,9) dv_W  [9,12) dbg  [12,15) dba   -- the IMU at the newest time
+//   15 + 6 i + [0,3) dtheta_i, 15 + 6 i + [3,6) dp_i                 -- clone i (IMU pose at its time)
+// Clones are kept oldest first.
+#pragma once
+#include <deque>
+
+#include <Eigen/Core>
+
+#include "core/lie.h"
+#include "core/time.h"
+#include "core/types.h"
+#include "imu/nav_state.h"
+
+namespace dkvins::filter {
+
+using MatX = Eigen::MatrixXd;
+using VecX = Eigen::VectorXd;
+using Mat15 = Eigen::Matrix<double, 15, 15>;
+
+constexpr int kImuDim = 15;
+constexpr int kCloneDim = 6;
+constexpr int kTheta = 0, kPos = 3, kVel = 6, kBg = 9, kBa = 12;
+
+struct ImuState {
+  Timestamp t = 0;
+  Mat3 R_W_B = Mat3::Identity();
+  Vec3 p_W = Vec3::Zero();
+  Vec3 v_W = Vec3::Zero();
+  Vec3 bg = Vec3::Zero();
+  Vec3 ba = Vec3::Zero();
+
+  imu::NavState ToNavState() const;
+  static ImuState FromNavState(Timestamp t, const imu::NavState& s);
+  // Applies a 15-vector error (layout above).
+  ImuState Plus(const Eigen::Matrix<double, 15, 1>& d) const;
+};
+
+struct Clone {
+  Timestamp t = 0;
+  SE3 T_W_B;       // current estimate
+  SE3 T_W_B_fej;   // first estimate (the value when the clone was taken)
+};
+
+struct FilterState {
+  ImuState imu;
+  ImuState imu_fej;  // FEJ of the IMU at imu.t: its value before the latest update
+  std::deque<Clone> clones;
+  MatX P;            // covariance of the error state, (15 + 6 n) square
+
+  int dim() const { return kImuDim + kCloneDim * static_cast<int>(clones.size()); }
+  static int CloneIndex(int i) { return kImuDim + kCloneDim * i; }
+  // Adds the IMU pose as a new (newest) clone: P grows by the copied rows/columns.
+  void AugmentClone();
+  // Removes clone i and its rows/columns from P.
+  void MarginalizeClone(int i);
+  // Applies an error vector of size dim() to the IMU and the clones.
+  void ApplyCorrection(const VecX& dx);
+};
+
+}  // namespace dkvins::filter

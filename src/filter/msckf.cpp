@@ -1,0 +1,299 @@
+#include "filter/msckf.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "core/elapsed.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "filter/imu_propagation.h"
+#include "imu/imu_interval.h"
+
+namespace dkvins::filter {
+
+Msckf::Msckf(const backend::EstimatorOptions& options, const MsckfOptions& msckf,
+             const std::vector<CameraCalibration>& cameras, const ImuNoise& imu_noise)
+    : options_(options), msckf_(msckf), cameras_(cameras), raw_noise_(imu_noise), noise_(imu_noise) {
+  std::string err = options_.Check();
+  if (!err.empty()) throw ConfigError("estimator options: " + err);
+  err = msckf_.Check();
+  if (!err.empty()) throw ConfigError("msckf options: " + err);
+  if (!backend::UsesImu(options_.mode))
+    throw ConfigError("estimator.type msckf needs an IMU mode (stereo_imu or mono_imu), got " + ToString(options_.mode));
+  if (cameras_.empty()) throw ConfigError("msckf needs at least one camera");
+  stereo_ = backend::UsesStereo(options_.mode);
+  if (stereo_ && cameras_.size() < 2) throw ConfigError("sensor mode stereo_imu needs two cameras");
+  for (const auto& c : cameras_) T_B_C_.push_back(c.T_B_C);
+  noise_.accel_noise_density *= options_.accel_noise_scale;
+  noise_.gyro_noise_density *= options_.gyro_noise_scale;
+  init_ = std::make_unique<backend::Estimator>(options_, cameras_, raw_noise_);
+}
+
+void Msckf::BufferImu(const ImuSamples& imu) {
+  for (const auto& m : imu) {
+    if (!imu_buffer_.empty() && m.t <= imu_buffer_.back().t) continue;
+    if (imu::IsFinite(m)) imu_buffer_.push_back(m);
+  }
+  if (init_) {  // the initializer keeps its own; here only what the filter start needs
+    const Timestamp oldest = imu_buffer_.empty() ? 0 : imu_buffer_.back().t - 1'000'000'000;
+    imu_buffer_.erase(imu_buffer_.begin(), std::lower_bound(imu_buffer_.begin(), imu_buffer_.end(), oldest,
+                                                            [](const ImuSample& m, Timestamp t) { return m.t < t; }));
+    return;
+  }
+  // Keep one sample at or before the filter time (the interpolation needs it).
+  if (imu_buffer_.size() > 2) {
+    auto first = std::upper_bound(imu_buffer_.begin(), imu_buffer_.end(), s_.imu.t,
+                                  [](Timestamp t, const ImuSample& m) { return t < m.t; });
+    if (first != imu_buffer_.begin()) --first;
+    imu_buffer_.erase(imu_buffer_.begin(), first);
+  }
+}
+
+void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
+  ++stats_.frames;
+  BufferImu(imu);
+  if (init_) {
+    StepInitializer(frame, imu);
+    return;
+  }
+  if (frame.t <= s_.imu.t) return;  // repeated or out-of-order frame
+  const Vec3 previous_position = s_.imu.p_W;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!Propagate(frame.t)) {
+    Restart(fmt::format("IMU does not cover {:.3f} s up to frame t={}", ToSeconds(frame.t - s_.imu.t), frame.t));
+    return;
+  }
+  stats_.preintegration_ms.push_back(MsSince(t0));
+  const auto t1 = std::chrono::steady_clock::now();
+  if (msckf_.zero_velocity_update && IsStatic(frame)) {
+    ++stats_.static_frames;
+    ZeroVelocityUpdate();
+  } else {
+    s_.AugmentClone();
+    if (keyframe_data_) clone_features_[frame.t] = frame.features;
+    AddObservations(frame);
+    UpdateWithFeatures(frame);
+  }
+  stats_.optimization_ms.push_back(MsSince(t1));
+  const auto t2 = std::chrono::steady_clock::now();
+  MarginalizeOldestClones();
+  stats_.marginalization_ms.push_back(MsSince(t2));
+  prev_xy_.clear();
+  for (const auto& f : frame.features) prev_xy_[f.id] = f.xy0;
+  const std::string failure = DetectFailure(previous_position, static_cast<int>(frame.features.size()));
+  if (!failure.empty()) Restart(failure);
+}
+
+// The sliding window initializes (and tracks a few frames); its newest state seeds the filter.
+void Msckf::StepInitializer(const FeatureFrame& frame, const ImuSamples& imu) {
+  init_->ProcessFrame(frame, imu);
+  for (const auto& k : init_->TakeFinishedKeyframes()) finished_.push_back(k);
+  for (auto& kd : init_->TakeFinishedKeyframeData()) {
+    kd.segment = segment_;
+    finished_data_.push_back(std::move(kd));
+  }
+  if (!init_->initialized()) {
+    init_tracked_frames_ = 0;
+    return;
+  }
+  if (++init_tracked_frames_ < msckf_.init_settle_frames) return;
+  const auto x = init_->LatestState();
+  const auto pose = init_->LatestPose();
+  if (!x || !pose) return;
+  // The initializer's window becomes final: its keyframes are handed on as they are.
+  for (const auto& k : init_->WindowKeyframes())
+    if (k.t != pose->t) finished_.push_back(k);
+  if (keyframe_data_)
+    for (auto& kd : init_->WindowKeyframeData())
+      if (kd.t != pose->t) {
+        kd.segment = segment_;
+        finished_data_.push_back(std::move(kd));
+      }
+  const auto& st = init_->stats();
+  stats_.init_method = st.init_method + fmt::format(" (sliding window, {} frames), then msckf", init_tracked_frames_);
+  stats_.dynamic_init_attempts += st.dynamic_init_attempts;
+  stats_.last_init_failure = st.last_init_failure;
+  StartFromState(*x, pose->t);
+}
+
+void Msckf::StartFromState(const imu::NavState& x, Timestamp t) {
+  s_ = FilterState();
+  s_.imu = ImuState::FromNavState(t, x);
+  s_.imu_fej = s_.imu;
+  Eigen::Matrix<double, 15, 1> sig;
+  const double rp = msckf_.init_roll_pitch_sigma_rad;
+  sig << rp, rp, msckf_.init_yaw_sigma_rad, Vec3::Constant(msckf_.init_position_sigma_m),
+      Vec3::Constant(msckf_.init_velocity_sigma), Vec3::Constant(msckf_.init_gyro_bias_sigma),
+      Vec3::Constant(msckf_.init_accel_bias_sigma);
+  s_.P = sig.cwiseAbs2().asDiagonal();
+  // Roll/pitch/yaw sigmas are about world axes; the error is in the body frame: R^T Sigma R.
+  const Mat3 R = s_.imu.R_W_B;
+  s_.P.topLeftCorner<3, 3>() = R.transpose() * s_.P.topLeftCorner<3, 3>() * R;
+  tracks_.clear();
+  points_.clear();
+  clone_features_.clear();
+  prev_xy_.clear();
+  bad_frames_ = 0;
+  init_.reset();
+  init_tracked_frames_ = 0;
+  ++stats_.initializations;
+  spdlog::info("msckf: filter started at t={} ({})", t, stats_.init_method);
+}
+
+bool Msckf::Propagate(Timestamp t) {
+  if (!imu::CoversInterval(imu_buffer_, s_.imu.t, t)) return false;
+  const ImuSamples samples = imu::SamplesInInterval(imu_buffer_, s_.imu.t, t);
+  for (size_t i = 1; i < samples.size(); ++i)
+    if (ToSeconds(samples[i].t - samples[i - 1].t) > options_.max_imu_gap_s) return false;
+  const ImuState start_fej = s_.imu_fej;
+  ImuPropagation pr = PropagateImu(s_.imu, samples, noise_);
+  if (msckf_.first_estimate_jacobians) ApplyFirstEstimates(start_fej, pr.state, &pr.Phi);
+  const int n = s_.dim(), nc = n - kImuDim;
+  MatX& P = s_.P;
+  const Mat15 Pii = pr.Phi * P.topLeftCorner<15, 15>() * pr.Phi.transpose() + pr.Q;
+  P.topLeftCorner<15, 15>() = 0.5 * (Pii + Pii.transpose());
+  if (nc > 0) {
+    const MatX Pic = pr.Phi * P.topRightCorner(kImuDim, nc);
+    P.topRightCorner(kImuDim, nc) = Pic;
+    P.bottomLeftCorner(nc, kImuDim) = Pic.transpose();
+  }
+  s_.imu = pr.state;
+  s_.imu_fej = pr.state;
+  return true;
+}
+
+bool Msckf::IsStatic(const FeatureFrame& frame) const {
+  std::vector<double> d;
+  for (const auto& f : frame.features) {
+    const auto it = prev_xy_.find(f.id);
+    if (it != prev_xy_.end()) d.push_back((f.xy0 - it->second).norm());
+  }
+  if (d.size() < 10) return false;
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  if (d[d.size() / 2] * options_.focal_px >= msckf_.static_parallax_px) return false;
+  // A pure rotation about the optical centre also leaves little image motion at long range:
+  // the bias-corrected gyro must be quiet too.
+  const ImuSamples samples = imu::SamplesInInterval(imu_buffer_, std::max(imu_buffer_.front().t, frame.t - 50'000'000), frame.t);
+  Vec3 w = Vec3::Zero();
+  for (const auto& m : samples) w += m.gyro;
+  if (samples.empty()) return false;
+  return (w / samples.size() - s_.imu.bg).norm() < msckf_.static_max_gyro;
+}
+
+std::string Msckf::DetectFailure(const Vec3& previous_position, int features_in_frame) {
+  const ImuState& x = s_.imu;
+  if (!x.p_W.allFinite() || !x.v_W.allFinite() || !x.R_W_B.allFinite() || !s_.P.allFinite())
+    return "non-finite state";
+  if (x.v_W.norm() > options_.max_speed_mps) return fmt::format("speed {:.1f} m/s", x.v_W.norm());
+  if (x.ba.norm() > options_.max_accel_bias) return fmt::format("accel bias {:.2f} m/s^2", x.ba.norm());
+  if (x.bg.norm() > options_.max_gyro_bias) return fmt::format("gyro bias {:.2f} rad/s", x.bg.norm());
+  if ((x.p_W - previous_position).norm() > options_.max_position_jump_m)
+    return fmt::format("position jump {:.2f} m", (x.p_W - previous_position).norm());
+  bad_frames_ = features_in_frame < options_.min_features_for_tracking ? bad_frames_ + 1 : 0;
+  if (bad_frames_ > options_.max_bad_frames) return fmt::format("{} frames without tracking", bad_frames_);
+  return "";
+}
+
+void Msckf::Restart(const std::string& reason) {
+  spdlog::warn("msckf: reset ({}), re-initializing", reason);
+  ++stats_.resets;
+  stats_.reset_reasons.push_back(reason);
+  for (const auto& c : s_.clones) {
+    finished_.push_back({c.t, c.T_W_B});
+    if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(c));
+  }
+  ++segment_;
+  init_ = std::make_unique<backend::Estimator>(options_, cameras_, raw_noise_);
+  init_->EnableKeyframeData(keyframe_data_);
+  // The initializer needs the recent IMU history (gravity at rest, preintegration).
+  init_tracked_frames_ = 0;
+  s_ = FilterState();
+  tracks_.clear();
+}
+
+void Msckf::MarginalizeOldestClones() {
+  while (static_cast<int>(s_.clones.size()) > msckf_.max_clones) {
+    const Clone& c = s_.clones.front();
+    finished_.push_back({c.t, c.T_W_B});
+    ++stats_.keyframes;
+    if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(c));
+    clone_features_.erase(c.t);
+    for (auto& [id, track] : tracks_)
+      track.erase(std::remove_if(track.begin(), track.end(), [&](const TrackObservation& o) { return o.t == c.t; }),
+                  track.end());
+    s_.MarginalizeClone(0);
+  }
+}
+
+backend::KeyframeData Msckf::MakeKeyframeData(const Clone& c) const {
+  backend::KeyframeData kd;
+  kd.t = c.t;
+  kd.T_W_B = c.T_W_B;
+  kd.segment = segment_;
+  const auto it = clone_features_.find(c.t);
+  if (it == clone_features_.end()) return kd;
+  for (const TrackedFeature& f : it->second) {
+    backend::KeyframeFeature kf;
+    kf.id = f.id;
+    kf.uv0 = f.uv0;
+    kf.xy0 = f.xy0;
+    const auto p = points_.find(f.id);
+    if (p != points_.end()) {
+      kf.p_W = p->second;
+      kf.has_point = true;
+    }
+    kd.features.push_back(kf);
+  }
+  return kd;
+}
+
+std::optional<StampedPose> Msckf::LatestPose() const {
+  if (init_) return init_->LatestPose();
+  return StampedPose{s_.imu.t, SE3(s_.imu.R_W_B, s_.imu.p_W)};
+}
+
+std::optional<imu::NavState> Msckf::LatestState() const {
+  if (init_) return init_->LatestState();
+  return s_.imu.ToNavState();
+}
+
+std::vector<StampedPose> Msckf::TakeFinishedKeyframes() {
+  std::vector<StampedPose> out;
+  out.swap(finished_);
+  return out;
+}
+
+std::vector<StampedPose> Msckf::WindowKeyframes() const {
+  if (init_) return init_->WindowKeyframes();
+  std::vector<StampedPose> out;
+  for (const auto& c : s_.clones) out.push_back({c.t, c.T_W_B});
+  return out;
+}
+
+void Msckf::EnableKeyframeData(bool on) {
+  keyframe_data_ = on;
+  if (init_) init_->EnableKeyframeData(on);
+}
+
+std::vector<backend::KeyframeData> Msckf::TakeFinishedKeyframeData() {
+  std::vector<backend::KeyframeData> out;
+  out.swap(finished_data_);
+  return out;
+}
+
+std::vector<backend::KeyframeData> Msckf::WindowKeyframeData() const {
+  std::vector<backend::KeyframeData> out;
+  if (!keyframe_data_) return out;
+  if (init_) {
+    out = init_->WindowKeyframeData();
+    for (auto& kd : out) kd.segment = segment_;
+    return out;
+  }
+  for (const auto& c : s_.clones) out.push_back(MakeKeyframeData(c));
+  return out;
+}
+
+}  // namespace dkvins::filter

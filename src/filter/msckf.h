@@ -1,0 +1,103 @@
+// Multi-state constraint Kalman filter (Mourikis & Roumeliotis 2007) behind backend::VioEstimator:
+// an error-state EKF over the IMU state (pose, velocity, biases) and a window of cloned IMU
+// poses, one per moving frame. Features are not in the state: when a track ends, or its oldest
+// observation is in the clone about to be marginalized, it is triangulated over the clones, its
+// measurement Jacobian projected onto the null space of the point, gated (chi-square) and all
+// gated features are stacked, QR-compressed and applied in one Joseph-form update.
+// First-estimate Jacobians (Li & Mourikis 2013) keep yaw and global position unobservable.
+// Stereo: the right camera is a second observation of the same feature (fixed extrinsics).
+//
+// Initialization reuses the sliding-window estimator (backend::Estimator: static, moving stereo
+// and mono SfM initializers): it runs until it has tracked MsckfOptions::init_settle_frames
+// frames, then its newest state seeds the filter. At rest (small feature motion, quiet gyro) a
+// zero-velocity / no-motion update replaces the clone. Failure checks as the sliding window's
+// (speed, biases, position jump, IMU gap, lost tracking) restart the initialization, as a new
+// segment.
+#pragma once
+#include <map>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+#include "backend/estimator.h"
+#include "backend/estimator_options.h"
+#include "backend/vio_estimator.h"
+#include "camera/camera.h"
+#include "filter/feature_measurement.h"
+#include "filter/filter_state.h"
+#include "filter/msckf_options.h"
+
+namespace dkvins::filter {
+
+class Msckf : public backend::VioEstimator {
+ public:
+  Msckf(const backend::EstimatorOptions& options, const MsckfOptions& msckf,
+        const std::vector<CameraCalibration>& cameras, const ImuNoise& imu_noise);
+
+  void ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) override;
+  std::optional<StampedPose> LatestPose() const override;
+  std::optional<imu::NavState> LatestState() const override;
+  std::vector<StampedPose> TakeFinishedKeyframes() override;
+  std::vector<StampedPose> WindowKeyframes() const override;
+  const backend::EstimatorStats& stats() const override { return stats_; }
+  void EnableKeyframeData(bool on) override;
+  std::vector<backend::KeyframeData> TakeFinishedKeyframeData() override;
+  std::vector<backend::KeyframeData> WindowKeyframeData() const override;
+
+  // Starts the filter at a known state with the initial covariance of MsckfOptions, skipping the
+  // initializer (tests with ground truth; a warm start).
+  void StartFromState(const imu::NavState& x, Timestamp t);
+  bool tracking() const { return !init_; }
+  // Filter state (valid while tracking()): for tests (NEES) and diagnostics.
+  const FilterState& state() const { return s_; }
+
+ private:
+  struct TrackObservation {
+    Timestamp t = 0;  // clone time
+    Vec2 xy0 = Vec2::Zero();
+    bool has_right = false;
+    Vec2 xy1 = Vec2::Zero();
+  };
+  using Track = std::vector<TrackObservation>;
+
+  // msckf.cpp: life cycle, propagation, outputs.
+  void StepInitializer(const FeatureFrame& frame, const ImuSamples& imu);
+  void BufferImu(const ImuSamples& imu);
+  bool Propagate(Timestamp t);  // false: the IMU does not cover the interval
+  bool IsStatic(const FeatureFrame& frame) const;
+  std::string DetectFailure(const Vec3& previous_position, int features_in_frame);
+  void Restart(const std::string& reason);
+  void MarginalizeOldestClones();
+  backend::KeyframeData MakeKeyframeData(const Clone& c) const;
+
+  // msckf_update.cpp: measurements.
+  void AddObservations(const FeatureFrame& frame);
+  void UpdateWithFeatures(const FeatureFrame& frame);
+  // Observations of one track as FeatureObservations (clone indices), stereo rays included.
+  std::vector<FeatureObservation> ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const;
+  void ZeroVelocityUpdate();
+
+  backend::EstimatorOptions options_;
+  MsckfOptions msckf_;
+  std::vector<CameraCalibration> cameras_;
+  std::vector<SE3> T_B_C_;
+  ImuNoise raw_noise_, noise_;  // as read; scaled by the estimator's noise scales
+  bool stereo_ = false;
+
+  std::unique_ptr<backend::Estimator> init_;  // non-null until the filter starts
+  int init_tracked_frames_ = 0;
+  FilterState s_;
+  ImuSamples imu_buffer_;
+  std::map<FeatureId, Track> tracks_;
+  std::unordered_map<FeatureId, Vec2> prev_xy_;  // previous frame's observations (static test)
+  std::unordered_map<FeatureId, Vec3> points_;   // last triangulated position of a feature
+  std::map<Timestamp, std::vector<TrackedFeature>> clone_features_;  // for keyframe data
+  int bad_frames_ = 0;
+  int segment_ = 0;
+  bool keyframe_data_ = false;
+  std::vector<StampedPose> finished_;
+  std::vector<backend::KeyframeData> finished_data_;
+  backend::EstimatorStats stats_;
+};
+
+}  // namespace dkvins::filter

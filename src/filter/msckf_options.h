@@ -1,0 +1,47 @@
+// Options of the MSCKF filter back-end (`msckf:` block of a run config; estimator.type: msckf).
+// The shared options (mode, focal_px, noise scales, failure thresholds, initialization) stay in
+// backend::EstimatorOptions: the filter reads them from there.
+#pragma once
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "core/config.h"
+
+namespace dkvins::filter {
+
+struct MsckfOptions {
+  int max_clones = 11;                  // cloned poses in the window (the oldest is marginalized)
+  bool first_estimate_jacobians = true; // FEJ (Li & Mourikis 2013): keeps yaw and position unobservable
+  double pixel_sigma = 1.0;             // measurement noise, px at estimator.focal_px
+  int min_observations = 3;             // rays (left + right) for a feature update
+  int max_features_per_update = 60;     // longest tracks first
+  double max_triangulation_rms_px = 3.0;  // triangulated features with a larger reprojection RMS are dropped
+  double min_triangulation_angle_deg = 0.5;  // parallax between the rays (stereo included)
+  double chi2_probability = 0.95;       // per-feature gate of the Mahalanobis test
+  // Zero-velocity update: frames whose features move less than static_parallax_px (median)
+  // while the IMU is quiet get v = 0 and no-motion measurements and no clone.
+  bool zero_velocity_update = true;
+  double static_parallax_px = 0.5;
+  double static_max_gyro = 0.05;        // rad/s, bias-corrected mean rate over the interval
+  double zero_velocity_sigma = 0.01;    // m/s
+  double zero_motion_sigma_m = 0.001;   // position change over a static interval
+  double zero_motion_sigma_rad = 0.001; // rotation change over a static interval
+  // Initialization: the sliding-window estimator's initializers run until it has tracked this
+  // many frames; its newest state seeds the filter.
+  int init_settle_frames = 10;
+  // Initial covariance at the hand-over (sigmas).
+  double init_position_sigma_m = 1e-3;
+  double init_yaw_sigma_rad = 1e-3;
+  double init_roll_pitch_sigma_rad = 0.02;
+  double init_velocity_sigma = 0.1;     // m/s
+  double init_gyro_bias_sigma = 0.01;   // rad/s
+  double init_accel_bias_sigma = 0.1;   // m/s^2
+
+  std::string Check() const;
+  void Load(const ConfigNode& n);
+  void Save(YAML::Node& n) const;
+  bool operator==(const MsckfOptions& o) const;
+};
+
+}  // namespace dkvins::filter

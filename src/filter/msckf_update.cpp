@@ -1,0 +1,129 @@
+// Msckf measurements: feature tracks, the MSCKF feature update and the zero-velocity update.
+#include <algorithm>
+
+#include "filter/ekf_update.h"
+#include "filter/feature_triangulation.h"
+#include "filter/msckf.h"
+
+namespace dkvins::filter {
+
+void Msckf::AddObservations(const FeatureFrame& frame) {
+  for (const auto& f : frame.features) {
+    TrackObservation o;
+    o.t = frame.t;
+    o.xy0 = f.xy0;
+    o.has_right = stereo_ && f.has_right;
+    o.xy1 = f.xy1;
+    tracks_[f.id].push_back(o);
+  }
+}
+
+std::vector<FeatureObservation> Msckf::ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const {
+  std::vector<FeatureObservation> out;
+  for (const auto& o : track) {
+    const auto it = clone_of.find(o.t);
+    if (it == clone_of.end()) continue;
+    out.push_back({it->second, 0, o.xy0});
+    if (o.has_right) out.push_back({it->second, 1, o.xy1});
+  }
+  return out;
+}
+
+// Features whose track ended in this frame, or that were seen by the clone about to be
+// marginalized, are used (all their observations) and their tracks closed.
+void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
+  std::unordered_map<FeatureId, bool> in_frame;
+  for (const auto& f : frame.features) in_frame[f.id] = true;
+  const bool window_full = static_cast<int>(s_.clones.size()) > msckf_.max_clones;
+  const Timestamp oldest = s_.clones.front().t;
+  std::map<Timestamp, int> clone_of;
+  for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
+
+  std::vector<std::pair<FeatureId, std::vector<FeatureObservation>>> used;
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    const bool lost = !in_frame.count(it->first);
+    const bool in_oldest = window_full && !it->second.empty() && it->second.front().t == oldest;
+    if (!lost && !in_oldest) {
+      ++it;
+      continue;
+    }
+    auto obs = ToObservations(it->second, clone_of);
+    if (static_cast<int>(obs.size()) >= msckf_.min_observations) used.emplace_back(it->first, std::move(obs));
+    it = tracks_.erase(it);
+  }
+  std::stable_sort(used.begin(), used.end(), [](const auto& a, const auto& b) { return a.second.size() > b.second.size(); });
+  if (static_cast<int>(used.size()) > msckf_.max_features_per_update) used.resize(msckf_.max_features_per_update);
+
+  TriangulationOptions to;
+  to.min_depth_m = options_.min_depth_m;
+  to.max_depth_m = options_.max_depth_m;
+  to.min_angle_deg = msckf_.min_triangulation_angle_deg;
+  to.max_rms = msckf_.max_triangulation_rms_px / options_.focal_px;
+  const double sigma = msckf_.pixel_sigma / options_.focal_px, sigma2 = sigma * sigma;
+  const int nc = s_.dim() - kImuDim;
+  const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
+  std::vector<FeatureLinearization> accepted;
+  int rows = 0;
+  for (const auto& [id, obs] : used) {
+    std::vector<SE3> T_W_C;
+    std::vector<Vec2> xy;
+    for (const auto& o : obs) {
+      T_W_C.push_back(s_.clones[o.clone].T_W_B * T_B_C_[o.cam]);
+      xy.push_back(o.xy);
+    }
+    const Triangulation tri = TriangulateFeature(T_W_C, xy, to);
+    if (!tri.ok) continue;
+    FeatureLinearization f;
+    if (!LinearizeFeature(s_, T_B_C_, obs, tri.p_W, msckf_.first_estimate_jacobians, &f)) continue;
+    ProjectOutFeature(&f);
+    const int dof = static_cast<int>(f.r.size());
+    if (dof < 1) continue;
+    // Feature rows are zero on the IMU block: gate with the clone block only.
+    const double d2 = MahalanobisDistance(f.H_x.rightCols(nc), f.r, Pcc, sigma2);
+    if (d2 > ChiSquareQuantile(dof, msckf_.chi2_probability)) continue;
+    points_[id] = tri.p_W;
+    rows += dof;
+    accepted.push_back(std::move(f));
+  }
+  if (accepted.empty()) return;
+  MatX H(rows, s_.dim());
+  VecX r(rows);
+  int row = 0;
+  for (const auto& f : accepted) {
+    H.middleRows(row, f.r.size()) = f.H_x;
+    r.segment(row, f.r.size()) = f.r;
+    row += static_cast<int>(f.r.size());
+  }
+  CompressMeasurement(&H, &r);
+  JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma2));
+  if (points_.size() > 20000) points_.clear();  // bounded memory over long runs
+}
+
+// At rest: v = 0 and, against the newest clone, no change of position and rotation.
+void Msckf::ZeroVelocityUpdate() {
+  const bool has_clone = !s_.clones.empty();
+  const int m = has_clone ? 9 : 3;
+  MatX H = MatX::Zero(m, s_.dim());
+  VecX r(m), var(m);
+  H.block<3, 3>(0, kVel).setIdentity();
+  r.head<3>() = -s_.imu.v_W;
+  var.head<3>().setConstant(msckf_.zero_velocity_sigma * msckf_.zero_velocity_sigma);
+  if (has_clone) {
+    const Clone& c = s_.clones.back();
+    const int ci = FilterState::CloneIndex(static_cast<int>(s_.clones.size()) - 1);
+    // Position: p_I - p_c = 0.
+    H.block<3, 3>(3, kPos).setIdentity();
+    H.block<3, 3>(3, ci + 3) = -Mat3::Identity();
+    r.segment<3>(3) = -(s_.imu.p_W - c.T_W_B.t());
+    // Rotation: Log(R_c^T R_I) = 0; d/d(dtheta_I) = Jr^-1(e), d/d(dtheta_c) = -Jl^-1(e).
+    const Vec3 e = so3::Log(Mat3(c.T_W_B.R().transpose() * s_.imu.R_W_B));
+    H.block<3, 3>(6, kTheta) = so3::RightJacobianInverse(e);
+    H.block<3, 3>(6, ci) = -so3::LeftJacobianInverse(e);
+    r.segment<3>(6) = -e;
+    var.segment<3>(3).setConstant(msckf_.zero_motion_sigma_m * msckf_.zero_motion_sigma_m);
+    var.segment<3>(6).setConstant(msckf_.zero_motion_sigma_rad * msckf_.zero_motion_sigma_rad);
+  }
+  JosephUpdate(&s_, H, r, var);
+}
+
+}  // namespace dkvins::filter

@@ -1,0 +1,94 @@
+// EKF update pieces: chi-square quantiles against tabulated values, QR compression keeping the
+// information, and the Joseph update against the textbook Kalman form.
+#include "filter/ekf_update.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace dkvins::filter {
+namespace {
+
+TEST(EkfUpdate, ChiSquareQuantilesMatchTables) {
+  EXPECT_NEAR(ChiSquareQuantile(1, 0.95), 3.8415, 1e-3);
+  EXPECT_NEAR(ChiSquareQuantile(2, 0.95), 5.9915, 1e-3);
+  EXPECT_NEAR(ChiSquareQuantile(7, 0.95), 14.067, 1e-3);
+  EXPECT_NEAR(ChiSquareQuantile(30, 0.95), 43.773, 1e-3);
+  EXPECT_NEAR(ChiSquareQuantile(120, 0.975), 152.21, 1e-2);
+  EXPECT_NEAR(ChiSquareQuantile(120, 0.025), 91.573, 1e-2);
+}
+
+MatX RandomSpd(int n, std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  MatX A(n, n);
+  for (int i = 0; i < n * n; ++i) A.data()[i] = g(rng);
+  return A * A.transpose() + MatX::Identity(n, n);
+}
+
+TEST(EkfUpdate, QrCompressionKeepsTheNormalEquations) {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> g(0, 1);
+  MatX H(40, 9);
+  VecX r(40);
+  for (int i = 0; i < H.size(); ++i) H.data()[i] = g(rng);
+  for (int i = 0; i < r.size(); ++i) r(i) = g(rng);
+  MatX Hc = H;
+  VecX rc = r;
+  CompressMeasurement(&Hc, &rc);
+  ASSERT_EQ(Hc.rows(), 9);
+  EXPECT_LT((Hc.transpose() * Hc - H.transpose() * H).norm(), 1e-10);
+  EXPECT_LT((Hc.transpose() * rc - H.transpose() * r).norm(), 1e-10);
+  MatX Hs = H.topRows(5);  // not taller than wide: unchanged
+  VecX rs = r.head(5);
+  CompressMeasurement(&Hs, &rs);
+  EXPECT_EQ(Hs.rows(), 5);
+}
+
+TEST(EkfUpdate, JosephUpdateMatchesTheStandardKalmanUpdate) {
+  std::mt19937 rng(2);
+  std::normal_distribution<double> g(0, 1);
+  FilterState s;
+  s.imu_fej = s.imu;
+  s.P = 1e-2 * RandomSpd(kImuDim, rng);
+  s.AugmentClone();
+  const int n = s.dim();
+  MatX H(8, n);
+  VecX r(8);
+  for (int i = 0; i < H.size(); ++i) H.data()[i] = g(rng);
+  for (int i = 0; i < r.size(); ++i) r(i) = 0.01 * g(rng);
+  const VecX var = VecX::Constant(8, 1e-3);
+  const MatX P = s.P;
+  const MatX S = H * P * H.transpose() + MatX(var.asDiagonal());
+  const MatX K = P * H.transpose() * S.inverse();
+  const MatX P_std = P - K * S * K.transpose();
+  const VecX dx = K * r;
+  const FilterState before = s;
+  JosephUpdate(&s, H, r, var);
+  EXPECT_LT((s.P - P_std).norm(), 1e-12 * P.norm() + 1e-14);
+  EXPECT_LT((s.imu.p_W - before.imu.p_W - dx.segment<3>(kPos)).norm(), 1e-12);
+  EXPECT_LT((s.imu.v_W - before.imu.v_W - dx.segment<3>(kVel)).norm(), 1e-12);
+  EXPECT_LT((s.clones[0].T_W_B.t() - before.clones[0].T_W_B.t() - dx.segment<3>(kImuDim + 3)).norm(), 1e-12);
+  // The first estimates are not touched by an update.
+  EXPECT_LT((s.clones[0].T_W_B_fej.t() - before.clones[0].T_W_B_fej.t()).norm(), 1e-15);
+}
+
+TEST(EkfUpdate, MahalanobisDistanceOfAConsistentResidualAveragesItsDimension) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  const MatX P = RandomSpd(6, rng);
+  MatX H(4, 6);
+  for (int i = 0; i < H.size(); ++i) H.data()[i] = g(rng);
+  const MatX S = H * P * H.transpose() + MatX::Identity(4, 4) * 0.5;
+  const Eigen::LLT<MatX> L(S);
+  double sum = 0;
+  const int runs = 4000;
+  for (int k = 0; k < runs; ++k) {
+    VecX w(4);
+    for (int i = 0; i < 4; ++i) w(i) = g(rng);
+    sum += MahalanobisDistance(H, L.matrixL() * w, P, 0.5);
+  }
+  EXPECT_NEAR(sum / runs, 4.0, 0.2);
+}
+
+}  // namespace
+}  // namespace dkvins::filter
