@@ -3,6 +3,8 @@
 // update at rest, a Monte-Carlo consistency (NEES) test, and bad options.
 #include "filter/msckf.h"
 
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -13,13 +15,14 @@
 namespace dkvins::filter {
 namespace {
 
-sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double duration_s, double static_s, std::uint32_t seed) {
+sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double duration_s, double static_s, std::uint32_t seed,
+                              double pixel_noise = 0.5) {
   sim::SimOptions o;
   o.trajectory = kind;
   o.duration_s = duration_s;
   o.static_s = static_s;
   o.num_landmarks = 800;
-  o.pixel_noise_sigma = 0.5;
+  o.pixel_noise_sigma = pixel_noise;
   o.seed = seed;
   o.progress = false;
   return sim::SimulateFeatures(o);
@@ -81,11 +84,12 @@ TEST(Msckf, StereoImuInitializesThroughTheSlidingWindowAndDriftsUnderOnePercent)
   const double len = PathLengthM(s, est.front().t, est.back().t);
   EXPECT_GT(len, 5.0);
   EXPECT_LT(FinalDriftM(est, s), 0.01 * len) << "path " << len << " m";
+  RecordProperty("drift_m", std::to_string(FinalDriftM(est, s)));
   EXPECT_FALSE(e->TakeFinishedKeyframes().empty());
   EXPECT_EQ(static_cast<int>(e->WindowKeyframes().size()), MsckfOptions{}.max_clones);
 }
 
-TEST(Msckf, MonoImuInitializesByStructureFromMotionAndTracks) {
+TEST(Msckf, MonoImuInitializesAndDriftsUnderThreePercent) {
   const auto s = Simulate(sim::TrajectoryKind::kEasy, 14.0, 0.0, 4);
   const auto e = MakeVioEstimator(MsckfType(backend::SensorMode::kMonoImu), MsckfOptions{}, s.cameras, s.noise);
   Trajectory est;
@@ -134,11 +138,14 @@ TEST(Msckf, MonteCarloPoseNeesIsWithinTheChiSquareBounds) {
   const double hi = ChiSquareQuantile(6 * runs, 0.975) / runs;
   EXPECT_GT(nees, lo);
   EXPECT_LT(nees, hi);
+  std::printf("average pose NEES over %d runs: %.2f (bounds %.2f .. %.2f)\n", runs, nees, lo, hi);
   RecordProperty("average_pose_nees", std::to_string(nees));
 }
 
 TEST(Msckf, AtRestTheZeroVelocityUpdateHoldsThePositionWithinOneCentimetre) {
-  const auto s = Simulate(sim::TrajectoryKind::kEasy, 6.0, 5.0, 5);  // 5 s at rest
+  const auto s = Simulate(sim::TrajectoryKind::kEasy, 7.0, 5.0, 5, 0.2);  // 5 s at rest
+  // 0.2 px: KLT's jitter on a still image; at 0.5 px i.i.d. per frame the median image motion
+  // of a still camera is ~0.8 px, above static_parallax_px.
   const auto e = MakeVioEstimator(MsckfType(backend::SensorMode::kStereoImu), MsckfOptions{}, s.cameras, s.noise);
   Trajectory est;
   const int rest_frames = 95;  // 4.75 s
@@ -151,7 +158,7 @@ TEST(Msckf, AtRestTheZeroVelocityUpdateHoldsThePositionWithinOneCentimetre) {
 }
 
 TEST(Msckf, RefusesVisionOnlyModeAndBadOptions) {
-  const auto s = Simulate(sim::TrajectoryKind::kEasy, 1.0, 1.0, 1);
+  const auto s = Simulate(sim::TrajectoryKind::kEasy, 3.0, 1.0, 1);
   backend::EstimatorOptions o = MsckfType(backend::SensorMode::kStereo);
   EXPECT_NE(o.Check().find("msckf needs mode"), std::string::npos);
   EXPECT_THROW(Msckf(o, MsckfOptions{}, s.cameras, s.noise), ConfigError);
