@@ -76,6 +76,7 @@ class Msckf : public backend::VioEstimator {
   // Observations of one track as FeatureObservations (clone indices), stereo rays included.
   std::vector<FeatureObservation> ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const;
   void ZeroVelocityUpdate();
+  double Chi2Threshold(int dof);  // cached ChiSquareQuantile(dof, chi2_probability)
 
   backend::EstimatorOptions options_;
   MsckfOptions msckf_;
@@ -98,6 +99,7 @@ class Msckf : public backend::VioEstimator {
   std::vector<StampedPose> finished_;
   std::vector<backend::KeyframeData> finished_data_;
   backend::EstimatorStats stats_;
+  std::vector<double> chi2_;  // by degrees of freedom
 };
 
 }  // namespace dkvins::filter

@@ -80,23 +80,32 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
     if (dof < 1) continue;
     // Feature rows are zero on the IMU block: gate with the clone block only.
     const double d2 = MahalanobisDistance(f.H_x.rightCols(nc), f.r, Pcc, sigma2);
-    if (d2 > ChiSquareQuantile(dof, msckf_.chi2_probability)) continue;
+    if (d2 > Chi2Threshold(dof)) continue;
     points_[id] = tri.p_W;
     rows += dof;
     accepted.push_back(std::move(f));
   }
   if (accepted.empty()) return;
-  MatX H(rows, s_.dim());
+  // Stacked over the clone columns only (the IMU columns are zero), compressed, then applied.
+  MatX Hc(rows, nc);
   VecX r(rows);
   int row = 0;
   for (const auto& f : accepted) {
-    H.middleRows(row, f.r.size()) = f.H_x;
+    Hc.middleRows(row, f.r.size()) = f.H_x.rightCols(nc);
     r.segment(row, f.r.size()) = f.r;
     row += static_cast<int>(f.r.size());
   }
-  CompressMeasurement(&H, &r);
+  CompressMeasurement(&Hc, &r);
+  MatX H = MatX::Zero(Hc.rows(), s_.dim());
+  H.rightCols(nc) = Hc;
   JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma2));
   if (points_.size() > 20000) points_.clear();  // bounded memory over long runs
+}
+
+double Msckf::Chi2Threshold(int dof) {
+  while (static_cast<int>(chi2_.size()) <= dof)
+    chi2_.push_back(ChiSquareQuantile(std::max<int>(1, chi2_.size()), msckf_.chi2_probability));
+  return chi2_[dof];
 }
 
 // At rest: v = 0 and, against the newest clone, no change of position and rotation.
