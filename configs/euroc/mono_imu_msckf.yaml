@@ -9,11 +9,15 @@ estimator:
   pixel_sigma: 1.5
   max_iterations: 8
   max_solver_time_s: 0.05
+  # The filter weighs the IMU by these densities alone (no window re-linearization): 2x the
+  # datasheet values (EqVIO V1_01 mono: 4.9 cm ATE vs 5.5 cm at 1x with 15 clones).
+  accel_noise_scale: 2.0
+  gyro_noise_scale: 2.0
 msckf:
   # Multi-state constraint Kalman filter (src/filter/msckf.h); the estimator block above still
   # holds the shared options (mode, focal_px, noise scales, failure thresholds, the
   # sliding-window initializer that seeds the filter).
-  max_clones: 11
+  max_clones: 15
   first_estimate_jacobians: true
   pixel_sigma: 1.0
   min_observations: 3
