@@ -47,7 +47,11 @@ Triangulation TriangulateFeature(const std::vector<SE3>& T_W_C, const std::vecto
   Triangulation r;
   const int n = static_cast<int>(xy.size());
   if (n < 2 || T_W_C.size() != xy.size()) return Failed("fewer than two observations");
-  if (MaxRayAngle(T_W_C, xy) < o.min_angle_deg * M_PI / 180.0) return Failed("too little parallax");
+  if (MaxRayAngle(T_W_C, xy) < o.min_angle_deg * M_PI / 180.0) {
+    r = Failed("too little parallax");
+    r.low_parallax = true;
+    return r;
+  }
   const SE3 T_A_W = T_W_C[0].Inverse();
   std::vector<SE3> T_C_A(n), T_A_C(n);
   for (int i = 0; i < n; ++i) {

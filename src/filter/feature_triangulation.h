@@ -22,6 +22,7 @@ struct Triangulation {
   Vec3 p_W = Vec3::Zero();
   double rms = 0;          // reprojection RMS, normalized units
   const char* why = "";    // failure reason
+  bool low_parallax = false;  // failed only because the rays are too parallel (may work later)
 };
 
 // T_W_C[i]: camera pose of observation i, xy[i]: its normalized coordinates (same length, >= 2).

@@ -59,6 +59,11 @@ class Msckf : public backend::VioEstimator {
     Vec2 xy1 = Vec2::Zero();
   };
   using Track = std::vector<TrackObservation>;
+  struct Candidate {  // a feature chosen for an update
+    FeatureId id = 0;
+    std::vector<FeatureObservation> obs;
+    bool lost = false;  // its track ended (else: it reached the oldest clone)
+  };
 
   // msckf.cpp: life cycle, propagation, outputs.
   void StepInitializer(const FeatureFrame& frame, const ImuSamples& imu);
@@ -73,6 +78,8 @@ class Msckf : public backend::VioEstimator {
   // msckf_update.cpp: measurements.
   void AddObservations(const FeatureFrame& frame);
   void UpdateWithFeatures(const FeatureFrame& frame);
+  std::vector<Candidate> SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of);
+  bool LinearizeCandidate(const Candidate& c, const MatX& Pcc, FeatureLinearization* f, bool* low_parallax);
   // Observations of one track as FeatureObservations (clone indices), stereo rays included.
   std::vector<FeatureObservation> ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const;
   void ZeroVelocityUpdate();

@@ -1,6 +1,7 @@
 // Msckf measurements: feature tracks, the MSCKF feature update and the zero-velocity update.
 #include <algorithm>
 
+#include "core/log.h"
 #include "filter/ekf_update.h"
 #include "filter/feature_triangulation.h"
 #include "filter/msckf.h"
@@ -30,61 +31,84 @@ std::vector<FeatureObservation> Msckf::ToObservations(const Track& track, const 
 }
 
 // Features whose track ended in this frame, or that were seen by the clone about to be
-// marginalized, are used (all their observations) and their tracks closed.
-void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
+// marginalized, longest first. Lost tracks are closed here; tracks in the oldest clone stay open
+// until the update decides (MarginalizeOldestClones drops their oldest observation).
+std::vector<Msckf::Candidate> Msckf::SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of) {
   std::unordered_map<FeatureId, bool> in_frame;
   for (const auto& f : frame.features) in_frame[f.id] = true;
   const bool window_full = static_cast<int>(s_.clones.size()) > msckf_.max_clones;
   const Timestamp oldest = s_.clones.front().t;
-  std::map<Timestamp, int> clone_of;
-  for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
-
-  std::vector<std::pair<FeatureId, std::vector<FeatureObservation>>> used;
+  std::vector<Candidate> out;
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     const bool lost = !in_frame.count(it->first);
     const bool in_oldest = window_full && !it->second.empty() && it->second.front().t == oldest;
-    if (!lost && !in_oldest) {
-      ++it;
-      continue;
+    if (lost || in_oldest) {
+      auto obs = ToObservations(it->second, clone_of);
+      if (static_cast<int>(obs.size()) >= msckf_.min_observations) out.push_back({it->first, std::move(obs), lost});
     }
-    auto obs = ToObservations(it->second, clone_of);
-    if (static_cast<int>(obs.size()) >= msckf_.min_observations) used.emplace_back(it->first, std::move(obs));
-    it = tracks_.erase(it);
+    it = lost ? tracks_.erase(it) : std::next(it);
   }
-  std::stable_sort(used.begin(), used.end(), [](const auto& a, const auto& b) { return a.second.size() > b.second.size(); });
-  if (static_cast<int>(used.size()) > msckf_.max_features_per_update) used.resize(msckf_.max_features_per_update);
+  std::stable_sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) { return a.obs.size() > b.obs.size(); });
+  if (static_cast<int>(out.size()) > msckf_.max_features_per_update) out.resize(msckf_.max_features_per_update);
+  return out;
+}
 
+// Triangulates, linearizes, projects out the point and gates one feature. False: not usable
+// (*low_parallax: only because the rays are still too parallel).
+bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, FeatureLinearization* f, bool* low_parallax) {
   TriangulationOptions to;
   to.min_depth_m = options_.min_depth_m;
   to.max_depth_m = options_.max_depth_m;
   to.min_angle_deg = msckf_.min_triangulation_angle_deg;
   to.max_rms = msckf_.max_triangulation_rms_px / options_.focal_px;
-  const double sigma = msckf_.pixel_sigma / options_.focal_px, sigma2 = sigma * sigma;
+  std::vector<SE3> T_W_C;
+  std::vector<Vec2> xy;
+  for (const auto& o : c.obs) {
+    T_W_C.push_back(s_.clones[o.clone].T_W_B * T_B_C_[o.cam]);
+    xy.push_back(o.xy);
+  }
+  const Triangulation tri = TriangulateFeature(T_W_C, xy, to);
+  *low_parallax = tri.low_parallax;
+  if (!tri.ok) {
+    spdlog::trace("msckf: feature {} ({} rays) not triangulated: {}", c.id, c.obs.size(), tri.why);
+    return false;
+  }
+  if (!LinearizeFeature(s_, T_B_C_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  ProjectOutFeature(f);
+  const int dof = static_cast<int>(f->r.size());
+  if (dof < 1) return false;
+  // Feature rows are zero on the IMU block: gate with the clone block only.
+  const double sigma = msckf_.pixel_sigma / options_.focal_px;
+  const double d2 = MahalanobisDistance(f->H_x.rightCols(Pcc.cols()), f->r, Pcc, sigma * sigma);
+  if (d2 > Chi2Threshold(dof)) {
+    spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", c.id, d2, Chi2Threshold(dof), dof);
+    return false;
+  }
+  points_[c.id] = tri.p_W;
+  return true;
+}
+
+void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
+  std::map<Timestamp, int> clone_of;
+  for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
+  const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
   const int nc = s_.dim() - kImuDim;
   const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
   std::vector<FeatureLinearization> accepted;
-  int rows = 0;
-  for (const auto& [id, obs] : used) {
-    std::vector<SE3> T_W_C;
-    std::vector<Vec2> xy;
-    for (const auto& o : obs) {
-      T_W_C.push_back(s_.clones[o.clone].T_W_B * T_B_C_[o.cam]);
-      xy.push_back(o.xy);
-    }
-    const Triangulation tri = TriangulateFeature(T_W_C, xy, to);
-    if (!tri.ok) continue;
+  int rows = 0, low_parallax = 0;
+  for (const Candidate& c : candidates) {
     FeatureLinearization f;
-    if (!LinearizeFeature(s_, T_B_C_, obs, tri.p_W, msckf_.first_estimate_jacobians, &f)) continue;
-    ProjectOutFeature(&f);
-    const int dof = static_cast<int>(f.r.size());
-    if (dof < 1) continue;
-    // Feature rows are zero on the IMU block: gate with the clone block only.
-    const double d2 = MahalanobisDistance(f.H_x.rightCols(nc), f.r, Pcc, sigma2);
-    if (d2 > Chi2Threshold(dof)) continue;
-    points_[id] = tri.p_W;
-    rows += dof;
+    bool parallel = false;
+    const bool ok = LinearizeCandidate(c, Pcc, &f, &parallel);
+    low_parallax += parallel;
+    // A track still seen keeps waiting for parallax; otherwise its measurements are spent.
+    if (!c.lost && (ok || !parallel)) tracks_.erase(c.id);
+    if (!ok) continue;
+    rows += static_cast<int>(f.r.size());
     accepted.push_back(std::move(f));
   }
+  spdlog::debug("msckf: t={} {} features: {} used, {} low parallax", frame.t, candidates.size(), accepted.size(),
+                low_parallax);
   if (accepted.empty()) return;
   // Stacked over the clone columns only (the IMU columns are zero), compressed, then applied.
   MatX Hc(rows, nc);
@@ -98,7 +122,8 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   CompressMeasurement(&Hc, &r);
   MatX H = MatX::Zero(Hc.rows(), s_.dim());
   H.rightCols(nc) = Hc;
-  JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma2));
+  const double sigma = msckf_.pixel_sigma / options_.focal_px;
+  JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma * sigma));
   if (points_.size() > 20000) points_.clear();  // bounded memory over long runs
 }
 

@@ -50,11 +50,13 @@ TEST(FeatureTriangulation, RefusesRaysWithoutParallaxAndPointsBehind) {
   const Triangulation t = TriangulateFeature(T, Observe(T, Vec3(0, 0, 10), 0, rng), TriangulationOptions{});
   EXPECT_FALSE(t.ok);
   EXPECT_STREQ(t.why, "too little parallax");
+  EXPECT_TRUE(t.low_parallax);  // may succeed later, with more motion
   const auto T2 = Cameras(5, 0.2);
   std::vector<Vec2> xy = Observe(T2, Vec3(0.3, 0, 3), 0, rng);
   xy[4] = Vec2(5.0, 3.0);  // an outlier far off
   const Triangulation t2 = TriangulateFeature(T2, xy, TriangulationOptions{});
   EXPECT_FALSE(t2.ok);
+  EXPECT_FALSE(t2.low_parallax);
   EXPECT_FALSE(TriangulateFeature({SE3()}, {Vec2::Zero()}, TriangulationOptions{}).ok);
 }
 
