@@ -68,9 +68,8 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   }
   stats_.preintegration_ms.push_back(MsSince(t0));
   const auto t1 = std::chrono::steady_clock::now();
-  if (msckf_.zero_velocity_update && IsStatic(frame)) {
+  if (msckf_.zero_velocity_update && IsStatic(frame) && ZeroVelocityUpdate()) {
     ++stats_.static_frames;
-    ZeroVelocityUpdate();
   } else {
     s_.AugmentClone();
     if (keyframe_data_) clone_features_[frame.t] = frame.features;
@@ -173,6 +172,7 @@ bool Msckf::IsStatic(const FeatureFrame& frame) const {
   }
   if (d.size() < 10) return false;
   std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  spdlog::trace("msckf: median image motion {:.2f} px", d[d.size() / 2] * options_.focal_px);
   if (d[d.size() / 2] * options_.focal_px >= msckf_.static_parallax_px) return false;
   // A pure rotation about the optical centre also leaves little image motion at long range:
   // the bias-corrected gyro must be quiet too.

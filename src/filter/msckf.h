@@ -82,7 +82,7 @@ class Msckf : public backend::VioEstimator {
   bool LinearizeCandidate(const Candidate& c, const MatX& Pcc, FeatureLinearization* f, bool* low_parallax);
   // Observations of one track as FeatureObservations (clone indices), stereo rays included.
   std::vector<FeatureObservation> ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const;
-  void ZeroVelocityUpdate();
+  bool ZeroVelocityUpdate();
   double Chi2Threshold(int dof);  // cached ChiSquareQuantile(dof, chi2_probability)
 
   backend::EstimatorOptions options_;

@@ -133,8 +133,9 @@ double Msckf::Chi2Threshold(int dof) {
   return chi2_[dof];
 }
 
-// At rest: v = 0 and, against the newest clone, no change of position and rotation.
-void Msckf::ZeroVelocityUpdate() {
+// At rest: v = 0 and, against the newest clone, no change of position and rotation. False (and
+// nothing applied) when the chi-square test says the filter does not believe it is at rest.
+bool Msckf::ZeroVelocityUpdate() {
   const bool has_clone = !s_.clones.empty();
   const int m = has_clone ? 9 : 3;
   MatX H = MatX::Zero(m, s_.dim());
@@ -157,7 +158,11 @@ void Msckf::ZeroVelocityUpdate() {
     var.segment<3>(3).setConstant(msckf_.zero_motion_sigma_m * msckf_.zero_motion_sigma_m);
     var.segment<3>(6).setConstant(msckf_.zero_motion_sigma_rad * msckf_.zero_motion_sigma_rad);
   }
+  MatX S = H * s_.P * H.transpose();
+  S.diagonal() += var;
+  if (r.dot(S.ldlt().solve(r)) > Chi2Threshold(m)) return false;
   JosephUpdate(&s_, H, r, var);
+  return true;
 }
 
 }  // namespace dkvins::filter
