@@ -84,6 +84,7 @@ struct Settings {
   std::string data_dir = std::string(DKVINS_SOURCE_DIR) + "/build/bench_data";
   std::string shared_dir;
   std::string config_dir = std::string(DKVINS_SOURCE_DIR) + "/configs/euroc";
+  std::string backend = "sliding_window";  // msckf: MODE_msckf.yaml, IMU cases only
   // Child mode (internal): run one case once and write its result.
   std::string child_case, child_out;
 };
@@ -138,6 +139,8 @@ std::vector<BenchCase> AllCases(const Settings& s) {
   v.push_back(e);
   for (auto& c : v)
     if (c.mode == "stereo_imu") c.ms_target = kSpeedTargetMs;
+  if (s.backend == "msckf")  // the filter needs the IMU
+    v.erase(std::remove_if(v.begin(), v.end(), [](const BenchCase& c) { return c.mode == "stereo"; }), v.end());
   return v;
 }
 
@@ -236,7 +239,8 @@ double MaxDistanceFromStart(const Trajectory& gt, Timestamp t0, Timestamp t1) {
 json RunCaseOnce(const Settings& s, const BenchCase& c) {
   json r;
   r["case"] = c.name;
-  const pipeline::SystemConfig config = pipeline::SystemConfig::LoadFile(s.config_dir + "/" + c.mode + ".yaml");
+  const std::string suffix = s.backend == "msckf" ? "_msckf" : "";
+  const pipeline::SystemConfig config = pipeline::SystemConfig::LoadFile(s.config_dir + "/" + c.mode + suffix + ".yaml");
   auto source = pipeline::OpenFrameSource(c.dataset);
   SpanRecorder rec(*source);
   pipeline::RunOptions ro;
@@ -295,7 +299,7 @@ json RunCaseInChild(const Settings& s, const BenchCase& c, int rep) {
   std::vector<std::string> args = {"dkvins_bench_vio", "--child-case", c.name, "--child-out", out,
                                    "--duration", fmt::format("{}", s.duration), "--seed", std::to_string(s.seed),
                                    "--data-dir", s.data_dir, "--shared-dir", s.shared_dir,
-                                   "--config-dir", s.config_dir};
+                                   "--config-dir", s.config_dir, "--backend", s.backend};
   if (s.deterministic) args.push_back("--deterministic");
   if (!s.save_dir.empty()) args.insert(args.end(), {"--save", s.save_dir});
   std::vector<char*> argv;
@@ -545,6 +549,9 @@ int Main(int argc, char** argv) {
   app.add_option("--shared-dir", s.shared_dir, "the shared folder holding data/ (default $DKVINS_SHARED_DIR or ../shared)")
       ->capture_default_str();
   app.add_option("--config-dir", s.config_dir, "folder of {stereo_imu,mono_imu,stereo}.yaml")->capture_default_str();
+  app.add_option("--backend", s.backend, "sliding_window, or msckf (configs MODE_msckf.yaml; IMU cases only)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sliding_window", "msckf"}));
   app.add_option("--save", s.save_dir, "keep each run's trajectory.tum/keyframes.tum/stats.json under this folder");
   app.add_flag("--in-process", s.in_process, "run all cases in this process (peak memory is then cumulative)");
   app.add_flag("--verbose", s.verbose, "show the runs' logs");

@@ -97,7 +97,7 @@ TEST(SystemConfig, EveryShippedConfigHasLoopClosureThatCanWork) {
       EXPECT_FALSE(std::filesystem::path(c.loop.vocabulary).is_absolute());
     }
   }
-  EXPECT_EQ(n, 11);
+  EXPECT_EQ(n, 13);  // 11 sliding-window configs + stereo_imu_msckf, mono_imu_msckf
 }
 }  // namespace
 }  // namespace dkvins
