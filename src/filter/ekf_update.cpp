@@ -53,13 +53,42 @@ double MahalanobisDistance(const MatX& H, const VecX& r, const MatX& P, double s
   return r.dot(S.ldlt().solve(r));
 }
 
+double MahalanobisDistance(const MatX& H, const VecX& r, const Eigen::TriangularView<const MatX, Eigen::Lower>& L,
+                           double sigma2) {
+  const MatX G = H * L;
+  MatX S = MatX::Identity(H.rows(), H.rows()) * sigma2;
+  S.selfadjointView<Eigen::Lower>().rankUpdate(G);
+  return r.dot(S.selfadjointView<Eigen::Lower>().ldlt().solve(r));
+}
+
 void CompressMeasurement(MatX* H, VecX* r) {
   const int rows = static_cast<int>(H->rows()), cols = static_cast<int>(H->cols());
   if (rows <= cols) return;
-  Eigen::HouseholderQR<MatX> qr(*H);
-  VecX qr_r = qr.householderQ().adjoint() * (*r);
-  *H = qr.matrixQR().topRows(cols).triangularView<Eigen::Upper>();
-  *r = qr_r.head(cols);
+  // H^T H = P^T L D L^T P (pivoted LDLT: positive semi-definite, the gauge directions give
+  // D ~ 0) and H' = D^1/2 L^T P, r' = D^-1/2 L^-1 P H^T r: H'^T H' = H^T H, H'^T r' = H^T r.
+  // The same update as Q^T [H r] of a QR (isotropic noise), at a quarter of the flops.
+  MatX A = MatX::Zero(cols, cols);
+  A.selfadjointView<Eigen::Lower>().rankUpdate(H->transpose());
+  const VecX b = H->transpose() * (*r);
+  const Eigen::LDLT<MatX, Eigen::Lower> ldlt(A.selfadjointView<Eigen::Lower>());
+  const VecX D = ldlt.vectorD();
+  const MatX L = ldlt.matrixL();
+  const MatX PtL = ldlt.transpositionsP().transpose() * L;
+  VecX y = ldlt.transpositionsP() * b;
+  L.triangularView<Eigen::UnitLower>().solveInPlace(y);
+  const double eps = 1e-12 * std::max(D.maxCoeff(), 1e-300);
+  int n = 0;
+  MatX Hc(cols, cols);
+  VecX rc(cols);
+  for (int i = 0; i < cols; ++i) {
+    if (!(D(i) > eps)) continue;
+    const double sd = std::sqrt(D(i));
+    Hc.row(n) = sd * PtL.col(i).transpose();
+    rc(n) = y(i) / sd;
+    ++n;
+  }
+  *H = Hc.topRows(n);
+  *r = rc.head(n);
 }
 
 void JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {

@@ -19,6 +19,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include <Eigen/Cholesky>
+
 #include "backend/estimator.h"
 #include "backend/estimator_options.h"
 #include "backend/vio_estimator.h"
@@ -79,7 +81,8 @@ class Msckf : public backend::VioEstimator {
   void AddObservations(const FeatureFrame& frame);
   void UpdateWithFeatures(const FeatureFrame& frame);
   std::vector<Candidate> SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of);
-  bool LinearizeCandidate(const Candidate& c, const MatX& Pcc, FeatureLinearization* f, bool* low_parallax);
+  bool LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureLinearization* f,
+                          bool* low_parallax);
   // Observations of one track as FeatureObservations (clone indices), stereo rays included.
   std::vector<FeatureObservation> ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const;
   bool ZeroVelocityUpdate();

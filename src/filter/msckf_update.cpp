@@ -55,7 +55,8 @@ std::vector<Msckf::Candidate> Msckf::SelectFeatures(const FeatureFrame& frame, c
 
 // Triangulates, linearizes, projects out the point and gates one feature. False: not usable
 // (*low_parallax: only because the rays are still too parallel).
-bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, FeatureLinearization* f, bool* low_parallax) {
+bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt,
+                               FeatureLinearization* f, bool* low_parallax) {
   TriangulationOptions to;
   to.min_depth_m = options_.min_depth_m;
   to.max_depth_m = options_.max_depth_m;
@@ -79,7 +80,10 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, FeatureLinea
   if (dof < 1) return false;
   // Feature rows are zero on the IMU block: gate with the clone block only.
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
-  const double d2 = MahalanobisDistance(f->H_x.rightCols(Pcc.cols()), f->r, Pcc, sigma * sigma);
+  const int nc = static_cast<int>(Pcc.rows());
+  const double d2 = Pcc_llt.info() == Eigen::Success
+                        ? MahalanobisDistance(f->H_x.rightCols(nc), f->r, Pcc_llt.matrixL(), sigma * sigma)
+                        : MahalanobisDistance(f->H_x.rightCols(nc), f->r, Pcc, sigma * sigma);
   if (d2 > Chi2Threshold(dof)) {
     spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", c.id, d2, Chi2Threshold(dof), dof);
     return false;
@@ -94,12 +98,13 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
   const int nc = s_.dim() - kImuDim;
   const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
+  const Eigen::LLT<MatX> Pcc_llt(Pcc);
   std::vector<FeatureLinearization> accepted;
   int rows = 0, low_parallax = 0;
   for (const Candidate& c : candidates) {
     FeatureLinearization f;
     bool parallel = false;
-    const bool ok = LinearizeCandidate(c, Pcc, &f, &parallel);
+    const bool ok = LinearizeCandidate(c, Pcc, Pcc_llt, &f, &parallel);
     low_parallax += parallel;
     // A track still seen keeps waiting for parallax; otherwise its measurements are spent.
     if (!c.lost && (ok || !parallel)) tracks_.erase(c.id);

@@ -25,7 +25,7 @@ MatX RandomSpd(int n, std::mt19937& rng) {
   return A * A.transpose() + MatX::Identity(n, n);
 }
 
-TEST(EkfUpdate, QrCompressionKeepsTheNormalEquations) {
+TEST(EkfUpdate, CompressionKeepsTheNormalEquationsAlsoWhenRankDeficient) {
   std::mt19937 rng(1);
   std::normal_distribution<double> g(0, 1);
   MatX H(40, 9);
@@ -38,6 +38,16 @@ TEST(EkfUpdate, QrCompressionKeepsTheNormalEquations) {
   ASSERT_EQ(Hc.rows(), 9);
   EXPECT_LT((Hc.transpose() * Hc - H.transpose() * H).norm(), 1e-10);
   EXPECT_LT((Hc.transpose() * rc - H.transpose() * r).norm(), 1e-10);
+  // Unobservable directions make H rank deficient: two columns repeat, one is zero.
+  MatX Hd = H;
+  Hd.col(3) = Hd.col(1);
+  Hd.col(5).setZero();
+  MatX Hdc = Hd;
+  VecX rdc = r;
+  CompressMeasurement(&Hdc, &rdc);
+  EXPECT_EQ(Hdc.rows(), 7);
+  EXPECT_LT((Hdc.transpose() * Hdc - Hd.transpose() * Hd).norm(), 1e-10);
+  EXPECT_LT((Hdc.transpose() * rdc - Hd.transpose() * r).norm(), 1e-10);
   MatX Hs = H.topRows(5);  // not taller than wide: unchanged
   VecX rs = r.head(5);
   CompressMeasurement(&Hs, &rs);
@@ -88,6 +98,11 @@ TEST(EkfUpdate, MahalanobisDistanceOfAConsistentResidualAveragesItsDimension) {
     sum += MahalanobisDistance(H, L.matrixL() * w, P, 0.5);
   }
   EXPECT_NEAR(sum / runs, 4.0, 0.2);
+  // The Cholesky form gives the same distance.
+  const Eigen::LLT<MatX> llt(P);
+  VecX r(4);
+  r << 0.3, -1.0, 2.0, 0.1;
+  EXPECT_NEAR(MahalanobisDistance(H, r, llt.matrixL(), 0.5), MahalanobisDistance(H, r, P, 0.5), 1e-10);
 }
 
 }  // namespace
