@@ -72,7 +72,7 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
     ++stats_.static_frames;
   } else {
     s_.AugmentClone();
-    if (keyframe_data_) clone_features_[frame.t] = frame.features;
+    clone_features_[frame.t] = frame.features;
     AddObservations(frame);
     UpdateWithFeatures(frame);
   }
@@ -134,6 +134,7 @@ void Msckf::StartFromState(const imu::NavState& x, Timestamp t) {
   tracks_.clear();
   points_.clear();
   clone_features_.clear();
+  last_keyframe_xy_.clear();
   prev_xy_.clear();
   bad_frames_ = 0;
   init_.reset();
@@ -217,15 +218,37 @@ void Msckf::Restart(const std::string& reason) {
 void Msckf::MarginalizeOldestClones() {
   while (static_cast<int>(s_.clones.size()) > msckf_.max_clones) {
     const Clone& c = s_.clones.front();
-    finished_.push_back({c.t, c.T_W_B});
-    ++stats_.keyframes;
-    if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(c));
+    if (IsKeyframe(c)) {
+      finished_.push_back({c.t, c.T_W_B});
+      ++stats_.keyframes;
+      if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(c));
+      last_keyframe_t_ = c.t;
+      last_keyframe_xy_.clear();
+      for (const auto& f : clone_features_[c.t]) last_keyframe_xy_[f.id] = f.xy0;
+    }
     clone_features_.erase(c.t);
     for (auto& [id, track] : tracks_)
       track.erase(std::remove_if(track.begin(), track.end(), [&](const TrackObservation& o) { return o.t == c.t; }),
                   track.end());
     s_.MarginalizeClone(0);
   }
+}
+
+// Every moving frame is a clone; the ones handed on as keyframes (keyframes.tum, loop closure)
+// are chosen as the sliding window chooses them: parallax or thin tracking against the last
+// keyframe, or max_keyframe_interval_s since it.
+bool Msckf::IsKeyframe(const Clone& c) const {
+  if (last_keyframe_xy_.empty() || ToSeconds(c.t - last_keyframe_t_) >= options_.max_keyframe_interval_s) return true;
+  const auto it = clone_features_.find(c.t);
+  if (it == clone_features_.end()) return true;
+  std::vector<double> d;
+  for (const auto& f : it->second) {
+    const auto k = last_keyframe_xy_.find(f.id);
+    if (k != last_keyframe_xy_.end()) d.push_back((f.xy0 - k->second).norm());
+  }
+  if (static_cast<int>(d.size()) < options_.keyframe_min_tracked) return true;
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2] * options_.focal_px >= options_.keyframe_parallax_px;
 }
 
 backend::KeyframeData Msckf::MakeKeyframeData(const Clone& c) const {

@@ -75,6 +75,7 @@ class Msckf : public backend::VioEstimator {
   std::string DetectFailure(const Vec3& previous_position, int features_in_frame);
   void Restart(const std::string& reason);
   void MarginalizeOldestClones();
+  bool IsKeyframe(const Clone& c) const;
   backend::KeyframeData MakeKeyframeData(const Clone& c) const;
 
   // msckf_update.cpp: measurements.
@@ -103,6 +104,8 @@ class Msckf : public backend::VioEstimator {
   std::unordered_map<FeatureId, Vec2> prev_xy_;  // previous frame's observations (static test)
   std::unordered_map<FeatureId, Vec3> points_;   // last triangulated position of a feature
   std::map<Timestamp, std::vector<TrackedFeature>> clone_features_;  // for keyframe data
+  Timestamp last_keyframe_t_ = 0;
+  std::unordered_map<FeatureId, Vec2> last_keyframe_xy_;  // features of the last keyframe handed on
   int bad_frames_ = 0;
   int segment_ = 0;
   bool keyframe_data_ = false;
