@@ -3,6 +3,7 @@
 // update at rest, a Monte-Carlo consistency (NEES) test, and bad options.
 #include "filter/msckf.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -155,6 +156,26 @@ TEST(Msckf, AtRestTheZeroVelocityUpdateHoldsThePositionWithinOneCentimetre) {
   double worst = 0;
   for (const auto& p : est) worst = std::max(worst, (p.T_W_B.t() - est.front().T_W_B.t()).norm());
   EXPECT_LT(worst, 0.01);
+}
+
+TEST(Msckf, ImuGapRestartsTheInitializerAndTrackingResumesAsANewSegment) {
+  auto s = Simulate(sim::TrajectoryKind::kEasy, 10.0, 1.0, 6);
+  const Timestamp gap0 = s.frames[100].t, gap1 = s.frames[130].t;  // 1.5 s without IMU
+  s.imu.erase(std::remove_if(s.imu.begin(), s.imu.end(), [&](const ImuSample& m) { return m.t > gap0 && m.t < gap1; }),
+              s.imu.end());
+  const auto e = MakeVioEstimator(MsckfType(backend::SensorMode::kStereoImu), MsckfOptions{}, s.cameras, s.noise);
+  e->EnableKeyframeData(true);
+  Trajectory est;
+  Feed(*e, s, 0, -1, &est);
+  EXPECT_GE(e->stats().resets, 1);
+  EXPECT_NE(e->stats().reset_reasons.front().find("IMU"), std::string::npos) << e->stats().reset_reasons.front();
+  EXPECT_TRUE(dynamic_cast<Msckf*>(e.get())->tracking());
+  EXPECT_EQ(e->stats().initializations, 2);
+  const auto data = e->TakeFinishedKeyframeData();
+  ASSERT_FALSE(data.empty());
+  EXPECT_EQ(data.front().segment, 0);
+  EXPECT_EQ(data.back().segment, 1);  // keyframes after the restart belong to a new segment
+  for (const auto& p : est) ASSERT_TRUE(p.T_W_B.t().allFinite());
 }
 
 TEST(Msckf, RefusesVisionOnlyModeAndBadOptions) {
