@@ -62,8 +62,14 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   if (frame.t <= s_.imu.t) return;  // repeated or out-of-order frame
   const Vec3 previous_position = s_.imu.p_W;
   const auto t0 = std::chrono::steady_clock::now();
+  if (!imu::CoversInterval(imu_buffer_, s_.imu.t, frame.t)) {
+    // A short dropout: wait for the IMU (the frame is skipped); a long one restarts.
+    if (ToSeconds(frame.t - s_.imu.t) <= options_.max_imu_gap_s) return;
+    Restart(fmt::format("no IMU for {:.3f} s up to frame t={}", ToSeconds(frame.t - s_.imu.t), frame.t));
+    return;
+  }
   if (!Propagate(frame.t)) {
-    Restart(fmt::format("IMU does not cover {:.3f} s up to frame t={}", ToSeconds(frame.t - s_.imu.t), frame.t));
+    Restart(fmt::format("IMU gap longer than {:.1f} s before frame t={}", options_.max_imu_gap_s, frame.t));
     return;
   }
   stats_.preintegration_ms.push_back(MsSince(t0));
@@ -144,7 +150,6 @@ void Msckf::StartFromState(const imu::NavState& x, Timestamp t) {
 }
 
 bool Msckf::Propagate(Timestamp t) {
-  if (!imu::CoversInterval(imu_buffer_, s_.imu.t, t)) return false;
   const ImuSamples samples = imu::SamplesInInterval(imu_buffer_, s_.imu.t, t);
   for (size_t i = 1; i < samples.size(); ++i)
     if (ToSeconds(samples[i].t - samples[i - 1].t) > options_.max_imu_gap_s) return false;

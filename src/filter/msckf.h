@@ -70,7 +70,7 @@ class Msckf : public backend::VioEstimator {
   // msckf.cpp: life cycle, propagation, outputs.
   void StepInitializer(const FeatureFrame& frame, const ImuSamples& imu);
   void BufferImu(const ImuSamples& imu);
-  bool Propagate(Timestamp t);  // false: the IMU does not cover the interval
+  bool Propagate(Timestamp t);  // false: a gap between samples longer than max_imu_gap_s
   bool IsStatic(const FeatureFrame& frame) const;
   std::string DetectFailure(const Vec3& previous_position, int features_in_frame);
   void Restart(const std::string& reason);

@@ -178,6 +178,19 @@ TEST(Msckf, ImuGapRestartsTheInitializerAndTrackingResumesAsANewSegment) {
   for (const auto& p : est) ASSERT_TRUE(p.T_W_B.t().allFinite());
 }
 
+TEST(Msckf, ShortImuDropoutIsBridgedWithoutAReset) {
+  auto s = Simulate(sim::TrajectoryKind::kEasy, 8.0, 1.0, 7);
+  const Timestamp gap0 = s.frames[100].t, gap1 = s.frames[104].t;  // 0.2 s without IMU
+  s.imu.erase(std::remove_if(s.imu.begin(), s.imu.end(), [&](const ImuSample& m) { return m.t > gap0 && m.t < gap1; }),
+              s.imu.end());
+  const auto e = MakeVioEstimator(MsckfType(backend::SensorMode::kStereoImu), MsckfOptions{}, s.cameras, s.noise);
+  Trajectory est;
+  Feed(*e, s, 0, -1, &est);
+  EXPECT_EQ(e->stats().resets, 0);
+  const double len = PathLengthM(s, est.front().t, est.back().t);
+  EXPECT_LT(FinalDriftM(est, s), 0.02 * len);
+}
+
 TEST(Msckf, RefusesVisionOnlyModeAndBadOptions) {
   const auto s = Simulate(sim::TrajectoryKind::kEasy, 3.0, 1.0, 1);
   backend::EstimatorOptions o = MsckfType(backend::SensorMode::kStereo);
