@@ -69,7 +69,7 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
     return;
   }
   if (!Propagate(frame.t)) {
-    Restart(fmt::format("IMU gap longer than {:.1f} s before frame t={}", options_.max_imu_gap_s, frame.t));
+    Restart(fmt::format("no IMU for {:.3f} s before frame t={}", LongestImuGapS(frame.t), frame.t));
     return;
   }
   stats_.preintegration_ms.push_back(MsSince(t0));
@@ -149,10 +149,21 @@ void Msckf::StartFromState(const imu::NavState& x, Timestamp t) {
   spdlog::info("msckf: filter started at t={} ({})", t, stats_.init_method);
 }
 
+double Msckf::LongestImuGapS(Timestamp t) const {
+  double longest = 0;
+  for (size_t i = 1; i < imu_buffer_.size(); ++i) {
+    if (imu_buffer_[i].t <= s_.imu.t) continue;
+    longest = std::max(longest, ToSeconds(imu_buffer_[i].t - imu_buffer_[i - 1].t));
+    if (imu_buffer_[i].t >= t) break;
+  }
+  return longest;
+}
+
 bool Msckf::Propagate(Timestamp t) {
+  // The raw samples, not the interpolated ones: a gap is bridged by interpolation only up to
+  // max_imu_gap_s.
+  if (LongestImuGapS(t) > options_.max_imu_gap_s) return false;
   const ImuSamples samples = imu::SamplesInInterval(imu_buffer_, s_.imu.t, t);
-  for (size_t i = 1; i < samples.size(); ++i)
-    if (ToSeconds(samples[i].t - samples[i - 1].t) > options_.max_imu_gap_s) return false;
   const ImuState start_fej = s_.imu_fej;
   ImuPropagation pr = PropagateImu(s_.imu, samples, noise_);
   if (msckf_.first_estimate_jacobians) ApplyFirstEstimates(start_fej, pr.state, &pr.Phi);

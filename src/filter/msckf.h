@@ -71,6 +71,7 @@ class Msckf : public backend::VioEstimator {
   void StepInitializer(const FeatureFrame& frame, const ImuSamples& imu);
   void BufferImu(const ImuSamples& imu);
   bool Propagate(Timestamp t);  // false: a gap between samples longer than max_imu_gap_s
+  double LongestImuGapS(Timestamp t) const;  // between the raw samples over (filter time, t]
   bool IsStatic(const FeatureFrame& frame) const;
   std::string DetectFailure(const Vec3& previous_position, int features_in_frame);
   void Restart(const std::string& reason);

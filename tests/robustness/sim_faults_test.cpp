@@ -13,7 +13,8 @@
 namespace dkvins::robustness {
 namespace {
 
-class SimFaults : public ::testing::Test {
+// Parameter: the config, the sliding window or the MSCKF back-end (issue 20).
+class SimFaults : public ::testing::TestWithParam<std::string> {
  protected:
   void Prepare(const sim::SimOptions& o = DefaultSimOptions()) {
     dir_ = test::ScratchDir();
@@ -29,7 +30,7 @@ class SimFaults : public ::testing::Test {
   fs::path imu() const { return mav0_ / "imu0/data.csv"; }
   // Runs the CLI; asserts exit 0, no crash, a finite trajectory.
   Trajectory RunOk() {
-    result_ = RunPipeline(data_, dir_ / "out");
+    result_ = RunPipeline(data_, dir_ / "out", GetParam());
     EXPECT_FALSE(result_.crashed) << result_.Describe();
     EXPECT_EQ(result_.exit_code, 0) << result_.Describe();
     if (!fs::exists(dir_ / "out/trajectory.tum")) {
@@ -69,14 +70,14 @@ class SimFaults : public ::testing::Test {
   CliResult result_;
 };
 
-TEST_F(SimFaults, Clean) {
+TEST_P(SimFaults, Clean) {
   Prepare();
   const Trajectory est = RunOk();
   ExpectGood(est, 0.1, 10.0, 0.98, 0.03);
 }
 
 // Case 1: one frame missing, and a 1 s burst of missing frames.
-TEST_F(SimFaults, DroppedSingleFrame) {
+TEST_P(SimFaults, DroppedSingleFrame) {
   Prepare();
   const long long drop = frames_[100];
   EditCsv(features(), [&](std::string&, long long t) { return t != drop; });
@@ -85,7 +86,7 @@ TEST_F(SimFaults, DroppedSingleFrame) {
   ExpectGood(est, 0.1, 10.0, 0.97);
 }
 
-TEST_F(SimFaults, DroppedBurstOf1s) {
+TEST_P(SimFaults, DroppedBurstOf1s) {
   Prepare();
   EditCsv(features(), [&](std::string&, long long t) { return t < T(4) || t >= T(5); });
   const Trajectory est = RunOk();
@@ -95,7 +96,7 @@ TEST_F(SimFaults, DroppedBurstOf1s) {
 }
 
 // Case 2: IMU gaps, rows out of order, duplicate rows.
-TEST_F(SimFaults, ImuGapHalfSecond) {
+TEST_P(SimFaults, ImuGapHalfSecond) {
   Prepare();
   EditCsv(imu(), [&](std::string&, long long t) { return t < T(4) || t >= T(4.5); });
   const Trajectory est = RunOk();
@@ -105,19 +106,19 @@ TEST_F(SimFaults, ImuGapHalfSecond) {
   ExpectGood(est, 4.5, 10.0, 0.9, 0.1);
 }
 
-TEST_F(SimFaults, ImuGapThreeSeconds) {
+TEST_P(SimFaults, ImuGapThreeSeconds) {
   Prepare();
   EditCsv(imu(), [&](std::string&, long long t) { return t < T(4) || t >= T(7); });
   const Trajectory est = RunOk();
   EXPECT_TRUE(ErrHas("warning: IMU gap of 30")) << result_.Describe();
   ExpectGood(est, 0.1, 4.0);
   // The estimator re-initializes once the IMU has been silent for max_imu_gap_s (1 s).
-  EXPECT_TRUE(ErrHas("no IMU samples for")) << result_.Describe();
+  EXPECT_TRUE(ErrHas("no IMU samples for") || ErrHas("no IMU for")) << result_.Describe();
   EXPECT_GE(Stats()["resets"].get<int>(), 1);
   ExpectGood(est, 8.0, 10.0, 0.9, 0.02);
 }
 
-TEST_F(SimFaults, ImuRowsOutOfOrderAndDuplicated) {
+TEST_P(SimFaults, ImuRowsOutOfOrderAndDuplicated) {
   Prepare();
   auto lines = ReadLines(imu());
   const int swap = LineOf(imu(), T(3));       // rows swap+0 and swap+1 exchanged
@@ -133,7 +134,7 @@ TEST_F(SimFaults, ImuRowsOutOfOrderAndDuplicated) {
   ExpectGood(est, 0.1, 10.0, 0.97);
 }
 
-TEST_F(SimFaults, FeatureRowsDuplicatedAndOutOfOrder) {
+TEST_P(SimFaults, FeatureRowsDuplicatedAndOutOfOrder) {
   Prepare();
   auto lines = ReadLines(features());
   const int dup = LineOf(features(), frames_[50]);
@@ -148,7 +149,7 @@ TEST_F(SimFaults, FeatureRowsDuplicatedAndOutOfOrder) {
 }
 
 // Case 3: every clock jumps forward by 10 s at t = 5 s; camera and IMU clocks 20 ms apart.
-TEST_F(SimFaults, TimestampJump10s) {
+TEST_P(SimFaults, TimestampJump10s) {
   Prepare();
   const long long jump = 10'000'000'000;
   for (const fs::path& p : {features(), imu(), mav0_ / "state_groundtruth_estimate0/data.csv"})
@@ -165,7 +166,7 @@ TEST_F(SimFaults, TimestampJump10s) {
   ExpectGood(est, 5.0 + 10.0 + 1.5, 10.0 + 10.0, 0.9, 0.1);
 }
 
-TEST_F(SimFaults, CameraImuClockOffset20ms) {
+TEST_P(SimFaults, CameraImuClockOffset20ms) {
   Prepare();
   EditCsv(imu(), [&](std::string& l, long long t) {
     l = WithStamp(l, t + 20'000'000);
@@ -177,7 +178,7 @@ TEST_F(SimFaults, CameraImuClockOffset20ms) {
 }
 
 // Case 4: NaN, Inf and 1e6 m/s^2 in IMU rows are dropped with a warning naming file:line.
-TEST_F(SimFaults, ImuNanInfAbsurd) {
+TEST_P(SimFaults, ImuNanInfAbsurd) {
   Prepare();
   const int l_nan = LineOf(imu(), T(3)), l_inf = LineOf(imu(), T(3.2)), l_big = LineOf(imu(), T(3.4));
   auto lines = ReadLines(imu());
@@ -195,7 +196,7 @@ TEST_F(SimFaults, ImuNanInfAbsurd) {
 }
 
 // Case 7: no static start (moving fast from the first frame), and no motion at all.
-TEST_F(SimFaults, StartsMovingFast) {
+TEST_P(SimFaults, StartsMovingFast) {
   sim::SimOptions o = DefaultSimOptions();
   o.trajectory = sim::TrajectoryKind::kAggressive;
   o.static_s = 0;
@@ -208,7 +209,7 @@ TEST_F(SimFaults, StartsMovingFast) {
   ExpectGood(est, 3.0, 10.0, 0.9, 0.1);
 }
 
-TEST_F(SimFaults, NeverMoves) {
+TEST_P(SimFaults, NeverMoves) {
   sim::SimOptions o = DefaultSimOptions();
   o.static_s = 9.9;
   o.blend_s = 0;
@@ -226,6 +227,13 @@ TEST_F(SimFaults, NeverMoves) {
   EXPECT_EQ(Stats()["resets"].get<int>(), 0);
   EXPECT_GE(Coverage(est, frames_, T(0.5), T(9.75)), 0.95);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, SimFaults,
+                         ::testing::Values("configs/euroc/stereo_imu.yaml", "configs/euroc/stereo_imu_msckf.yaml"),
+                         [](const ::testing::TestParamInfo<std::string>& i) {
+                           return i.param.find("msckf") != std::string::npos ? std::string("msckf")
+                                                                              : std::string("sliding_window");
+                         });
 
 }  // namespace
 }  // namespace dkvins::robustness
