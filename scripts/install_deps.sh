@@ -17,8 +17,11 @@ PACKAGES=(
   libopenblas0-openmp
   # The browser viewer (src/viewer, web/): its HTTP server, npm for the page's JavaScript
   # (three.js, gaussian-splats-3d), and headless Chromium for the page tests.
-  libcpp-httplib-dev nodejs npm chromium
+  libcpp-httplib-dev chromium
 )
+# Node.js with npm: Debian's packages unless the machine already has both (a nodesource nodejs,
+# which bundles npm, conflicts with Debian's npm package).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then PACKAGES+=(nodejs npm); fi
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -7,7 +7,7 @@ namespace {
 double Last(const std::vector<double>& v) { return v.empty() ? 0.0 : v.back(); }
 }  // namespace
 
-void ObserverFeed::Frame(const FeatureFrame& features, const cv::Mat& left, const backend::Estimator& estimator,
+void ObserverFeed::Frame(const FeatureFrame& features, const cv::Mat& left, const backend::VioEstimator& estimator,
                          const loop::LoopCloser* closer, double tracking_ms, double estimator_ms) {
   if (!observer_) return;
   ++frames_;
@@ -28,7 +28,7 @@ void ObserverFeed::Frame(const FeatureFrame& features, const cv::Mat& left, cons
   }
 }
 
-void ObserverFeed::Slow(const backend::Estimator& estimator, const loop::LoopCloser* closer, double tracking_ms,
+void ObserverFeed::Slow(const backend::VioEstimator& estimator, const loop::LoopCloser* closer, double tracking_ms,
                         double estimator_ms) {
   window_.landmarks.clear();
   for (const auto& kd : estimator.WindowKeyframeData())

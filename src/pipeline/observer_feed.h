@@ -5,7 +5,7 @@
 #pragma once
 #include <chrono>
 
-#include "backend/estimator.h"
+#include "backend/vio_estimator.h"
 #include "loop/loop_closer.h"
 #include "pipeline/run_observer.h"
 
@@ -17,12 +17,12 @@ class ObserverFeed {
       : observer_(observer), slow_period_s_(slow_period_s) {}
 
   // After the estimator processed `features` (left: its raw left image, may be empty).
-  void Frame(const FeatureFrame& features, const cv::Mat& left, const backend::Estimator& estimator,
+  void Frame(const FeatureFrame& features, const cv::Mat& left, const backend::VioEstimator& estimator,
              const loop::LoopCloser* closer, double tracking_ms, double estimator_ms);
   void Finished(const Trajectory& trajectory_loop);
 
  private:
-  void Slow(const backend::Estimator& estimator, const loop::LoopCloser* closer, double tracking_ms,
+  void Slow(const backend::VioEstimator& estimator, const loop::LoopCloser* closer, double tracking_ms,
             double estimator_ms);
 
   RunObserver* observer_;

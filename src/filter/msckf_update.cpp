@@ -1,0 +1,173 @@
+// Msckf measurements: feature tracks, the MSCKF feature update and the zero-velocity update.
+#include <algorithm>
+
+#include "core/log.h"
+#include "filter/ekf_update.h"
+#include "filter/feature_triangulation.h"
+#include "filter/msckf.h"
+
+namespace dkvins::filter {
+
+void Msckf::AddObservations(const FeatureFrame& frame) {
+  for (const auto& f : frame.features) {
+    TrackObservation o;
+    o.t = frame.t;
+    o.xy0 = f.xy0;
+    o.has_right = stereo_ && f.has_right;
+    o.xy1 = f.xy1;
+    tracks_[f.id].push_back(o);
+  }
+}
+
+std::vector<FeatureObservation> Msckf::ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const {
+  std::vector<FeatureObservation> out;
+  for (const auto& o : track) {
+    const auto it = clone_of.find(o.t);
+    if (it == clone_of.end()) continue;
+    out.push_back({it->second, 0, o.xy0});
+    if (o.has_right) out.push_back({it->second, 1, o.xy1});
+  }
+  return out;
+}
+
+// Features whose track ended in this frame, or that were seen by the clone about to be
+// marginalized, longest first. Lost tracks are closed here; tracks in the oldest clone stay open
+// until the update decides (MarginalizeOldestClones drops their oldest observation).
+std::vector<Msckf::Candidate> Msckf::SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of) {
+  std::unordered_map<FeatureId, bool> in_frame;
+  for (const auto& f : frame.features) in_frame[f.id] = true;
+  const bool window_full = static_cast<int>(s_.clones.size()) > msckf_.max_clones;
+  const Timestamp oldest = s_.clones.front().t;
+  std::vector<Candidate> out;
+  for (auto it = tracks_.begin(); it != tracks_.end();) {
+    const bool lost = !in_frame.count(it->first);
+    const bool in_oldest = window_full && !it->second.empty() && it->second.front().t == oldest;
+    if (lost || in_oldest) {
+      auto obs = ToObservations(it->second, clone_of);
+      if (static_cast<int>(obs.size()) >= msckf_.min_observations) out.push_back({it->first, std::move(obs), lost});
+    }
+    it = lost ? tracks_.erase(it) : std::next(it);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) { return a.obs.size() > b.obs.size(); });
+  if (static_cast<int>(out.size()) > msckf_.max_features_per_update) out.resize(msckf_.max_features_per_update);
+  return out;
+}
+
+// Triangulates, linearizes, projects out the point and gates one feature. False: not usable
+// (*low_parallax: only because the rays are still too parallel).
+bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt,
+                               FeatureLinearization* f, bool* low_parallax) {
+  TriangulationOptions to;
+  to.min_depth_m = options_.min_depth_m;
+  to.max_depth_m = options_.max_depth_m;
+  to.min_angle_deg = msckf_.min_triangulation_angle_deg;
+  to.max_rms = msckf_.max_triangulation_rms_px / options_.focal_px;
+  std::vector<SE3> T_W_C;
+  std::vector<Vec2> xy;
+  for (const auto& o : c.obs) {
+    T_W_C.push_back(s_.clones[o.clone].T_W_B * T_B_C_[o.cam]);
+    xy.push_back(o.xy);
+  }
+  const Triangulation tri = TriangulateFeature(T_W_C, xy, to);
+  *low_parallax = tri.low_parallax;
+  if (!tri.ok) {
+    spdlog::trace("msckf: feature {} ({} rays) not triangulated: {}", c.id, c.obs.size(), tri.why);
+    return false;
+  }
+  if (!LinearizeFeature(s_, T_B_C_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  ProjectOutFeature(f);
+  const int dof = static_cast<int>(f->r.size());
+  if (dof < 1) return false;
+  // Feature rows are zero on the IMU block: gate with the clone block only.
+  const double sigma = msckf_.pixel_sigma / options_.focal_px;
+  const int nc = static_cast<int>(Pcc.rows());
+  const double d2 = Pcc_llt.info() == Eigen::Success
+                        ? MahalanobisDistance(f->H_x.rightCols(nc), f->r, Pcc_llt.matrixL(), sigma * sigma)
+                        : MahalanobisDistance(f->H_x.rightCols(nc), f->r, Pcc, sigma * sigma);
+  if (d2 > Chi2Threshold(dof)) {
+    spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", c.id, d2, Chi2Threshold(dof), dof);
+    return false;
+  }
+  points_[c.id] = tri.p_W;
+  return true;
+}
+
+void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
+  std::map<Timestamp, int> clone_of;
+  for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
+  const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
+  const int nc = s_.dim() - kImuDim;
+  const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
+  const Eigen::LLT<MatX> Pcc_llt(Pcc);
+  std::vector<FeatureLinearization> accepted;
+  int rows = 0, low_parallax = 0;
+  for (const Candidate& c : candidates) {
+    FeatureLinearization f;
+    bool parallel = false;
+    const bool ok = LinearizeCandidate(c, Pcc, Pcc_llt, &f, &parallel);
+    low_parallax += parallel;
+    // A track still seen keeps waiting for parallax; otherwise its measurements are spent.
+    if (!c.lost && (ok || !parallel)) tracks_.erase(c.id);
+    if (!ok) continue;
+    rows += static_cast<int>(f.r.size());
+    accepted.push_back(std::move(f));
+  }
+  spdlog::debug("msckf: t={} {} features: {} used, {} low parallax", frame.t, candidates.size(), accepted.size(),
+                low_parallax);
+  if (accepted.empty()) return;
+  // Stacked over the clone columns only (the IMU columns are zero), compressed, then applied.
+  MatX Hc(rows, nc);
+  VecX r(rows);
+  int row = 0;
+  for (const auto& f : accepted) {
+    Hc.middleRows(row, f.r.size()) = f.H_x.rightCols(nc);
+    r.segment(row, f.r.size()) = f.r;
+    row += static_cast<int>(f.r.size());
+  }
+  CompressMeasurement(&Hc, &r);
+  MatX H = MatX::Zero(Hc.rows(), s_.dim());
+  H.rightCols(nc) = Hc;
+  const double sigma = msckf_.pixel_sigma / options_.focal_px;
+  JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma * sigma));
+  if (points_.size() > 20000) points_.clear();  // bounded memory over long runs
+}
+
+double Msckf::Chi2Threshold(int dof) {
+  while (static_cast<int>(chi2_.size()) <= dof)
+    chi2_.push_back(ChiSquareQuantile(std::max<int>(1, chi2_.size()), msckf_.chi2_probability));
+  return chi2_[dof];
+}
+
+// At rest: v = 0 and, against the newest clone, no change of position and rotation. False (and
+// nothing applied) when the chi-square test says the filter does not believe it is at rest.
+bool Msckf::ZeroVelocityUpdate() {
+  const bool has_clone = !s_.clones.empty();
+  const int m = has_clone ? 9 : 3;
+  MatX H = MatX::Zero(m, s_.dim());
+  VecX r(m), var(m);
+  H.block<3, 3>(0, kVel).setIdentity();
+  r.head<3>() = -s_.imu.v_W;
+  var.head<3>().setConstant(msckf_.zero_velocity_sigma * msckf_.zero_velocity_sigma);
+  if (has_clone) {
+    const Clone& c = s_.clones.back();
+    const int ci = FilterState::CloneIndex(static_cast<int>(s_.clones.size()) - 1);
+    // Position: p_I - p_c = 0.
+    H.block<3, 3>(3, kPos).setIdentity();
+    H.block<3, 3>(3, ci + 3) = -Mat3::Identity();
+    r.segment<3>(3) = -(s_.imu.p_W - c.T_W_B.t());
+    // Rotation: Log(R_c^T R_I) = 0; d/d(dtheta_I) = Jr^-1(e), d/d(dtheta_c) = -Jl^-1(e).
+    const Vec3 e = so3::Log(Mat3(c.T_W_B.R().transpose() * s_.imu.R_W_B));
+    H.block<3, 3>(6, kTheta) = so3::RightJacobianInverse(e);
+    H.block<3, 3>(6, ci) = -so3::LeftJacobianInverse(e);
+    r.segment<3>(6) = -e;
+    var.segment<3>(3).setConstant(msckf_.zero_motion_sigma_m * msckf_.zero_motion_sigma_m);
+    var.segment<3>(6).setConstant(msckf_.zero_motion_sigma_rad * msckf_.zero_motion_sigma_rad);
+  }
+  MatX S = H * s_.P * H.transpose();
+  S.diagonal() += var;
+  if (r.dot(S.ldlt().solve(r)) > Chi2Threshold(m)) return false;
+  JosephUpdate(&s_, H, r, var);
+  return true;
+}
+
+}  // namespace dkvins::filter
