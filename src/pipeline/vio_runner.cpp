@@ -136,6 +136,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       estimator.EnableKeyframeData(true);
     }
   }
+  // The observer (viewer) shows the window's landmarks, which only the keyframe data carries.
+  if (options.observer) estimator.EnableKeyframeData(true);
   if (!options.load_map.empty()) {
     if (!closer) throw ConfigError("--load-map needs loop closure (loop.enabled: true and a vocabulary)");
     closer->LoadMap(loop::LoadMap(options.load_map));
@@ -250,6 +252,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
               MsSince(pacer->Due(in.features.t)));
       }
       for (const auto& k : estimator.TakeFinishedKeyframes()) result.keyframes.push_back(k);
+      if (!closer && options.observer) estimator.TakeFinishedKeyframeData();  // only the window's are shown
       if (closer) {
         if (!in.left.empty()) keyframe_images[in.features.t] = KeyframeImage{in.left, in.left_features};
         for (const auto& kd : estimator.TakeFinishedKeyframeData()) {

@@ -5,46 +5,7 @@ set(dk $<TARGET_FILE:dkvins>)
 set(micro ${PROJECT_SOURCE_DIR}/../shared/data/euroc_v101_micro)
 set(scene ${PROJECT_BINARY_DIR}/vocab/sim_scene)   # 3 s simulated, built with the default vocabulary
 
-# dkvins_cli_test(NAME EXIT code [REGEX r] [FORBID r] [REQUIRE path] [SHORT_ERROR] [TIMEOUT s] [E2E]
-#                 [FIXTURES_REQUIRED f] [FIXTURES_SETUP f] COMMAND prog args...)
-# E2E: a whole run (demo, loop run, learned front-ends): Release suite only, like the e2e
-# gtest executables (cmake/DkvinsModule.cmake).
-function(dkvins_cli_test name)
-  cmake_parse_arguments(A "SHORT_ERROR;NO_FIXTURE;E2E" "EXIT;REGEX;FORBID;REQUIRE;TIMEOUT;FIXTURES_REQUIRED;FIXTURES_SETUP" "COMMAND" ${ARGN})
-  if(A_E2E AND DKVINS_SANITIZE)
-    return()
-  endif()
-  list(JOIN A_COMMAND "@@" cmd)
-  set(args -DCMD=${cmd} -DEXPECT_EXIT=${A_EXIT})
-  if(DEFINED A_REGEX)
-    list(APPEND args "-DEXPECT_REGEX=${A_REGEX}")
-  endif()
-  if(DEFINED A_FORBID)
-    list(APPEND args "-DFORBID_REGEX=${A_FORBID}")
-  endif()
-  if(DEFINED A_REQUIRE)
-    list(APPEND args -DREQUIRE_PATH=${A_REQUIRE})
-  endif()
-  if(A_SHORT_ERROR)
-    list(APPEND args -DSHORT_ERROR=1)
-  endif()
-  if(NOT A_TIMEOUT)
-    set(A_TIMEOUT 120)
-  endif()
-  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} ${args} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake)
-  set(labels cli)
-  if(A_E2E)
-    list(APPEND labels e2e)
-  endif()
-  set_tests_properties(cli.${name} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED: [^\n]* not found \\(shared data absent\\)"
-                       TIMEOUT ${A_TIMEOUT} LABELS "${labels}")
-  if(NOT A_NO_FIXTURE)
-    set_tests_properties(cli.${name} PROPERTIES FIXTURES_REQUIRED "loop_sim_scene;${A_FIXTURES_REQUIRED}")
-  endif()
-  if(A_FIXTURES_SETUP)
-    set_tests_properties(cli.${name} PROPERTIES FIXTURES_SETUP ${A_FIXTURES_SETUP})
-  endif()
-endfunction()
+# dkvins_cli_test: cmake/DkvinsCliTest.cmake.
 
 # The 3 s scene and the default vocabulary come from the build (vocab_default, in ALL); the
 # loop_sim_scene fixture of tests/loop only makes sure a partial build made them. The demo and

@@ -8,25 +8,15 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "support/error_text.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
 namespace {
 namespace fs = std::filesystem;
 
-std::string WriteFile(const fs::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-  return p.string();
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string ErrorOf(const std::function<void()>& f) { return test::ErrorOf<ConfigError>(f); }
+using test::WriteFile;
 
 TEST(KalibrYaml, UzhFpvCamchainGivesInvertedExtrinsicsTimeShiftAndConsistentChain) {
   DKVINS_REQUIRE_SHARED("data/calibrations/uzhfpv_indoor/camchain.yaml");

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "support/error_text.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
@@ -14,19 +15,8 @@ namespace fs = std::filesystem;
 
 const char* kMicro = "data/euroc_v101_micro/mav0";
 
-std::string WriteFile(const fs::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-  return p.string();
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string ErrorOf(const std::function<void()>& f) { return test::ErrorOf<ConfigError>(f); }
+using test::WriteFile;
 
 TEST(SensorYaml, ReadsEurocCam0) {
   DKVINS_REQUIRE_SHARED(kMicro);

@@ -19,46 +19,38 @@ set(vocab_cli ${DKVINS_VOCAB_DIR}/cli)
 set(vocab_tiny --dataset ${DKVINS_VOCAB_DIR}/sim_scene --max-images 1 --k 4 --levels 2 --seed 1)
 file(WRITE ${vocab_cli}/bad_yaml.yaml "frontend: [tracker: aliked\n")
 file(WRITE ${vocab_cli}/bad_key.yaml "frontend:\n  trackr: aliked\n")
-add_test(NAME loop.cli.vocab_build_config_klt
-  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml ${vocab_tiny}
+set(dk $<TARGET_FILE:dkvins>)
+set(no_model "model '[^']*' not found")
+# Each checks the exit code and the output (dkvins_cli_test, cmake/DkvinsCliTest.cmake).
+dkvins_cli_test(vocab_build_config_klt PREFIX loop.cli EXIT 0
+  REGEX "frontend.tracker=klt \\(orb\\).*descriptor=orb from 1 images"
+  COMMAND ${dk} vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml ${vocab_tiny}
           --out ${vocab_cli}/klt.bin)
-set_tests_properties(loop.cli.vocab_build_config_klt PROPERTIES FIXTURES_REQUIRED loop_sim_scene
-  PASS_REGULAR_EXPRESSION "frontend.tracker=klt \\(orb\\).*descriptor=orb from 1 images")
-add_test(NAME loop.cli.vocab_build_config_aliked_t16
-  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked_t16.yaml ${vocab_tiny}
+dkvins_cli_test(vocab_build_config_aliked_t16 PREFIX loop.cli EXIT 0 TIMEOUT 300 SKIP_REGEX "${no_model}"
+  REGEX "frontend.tracker=aliked learned.variant=t16.*from 1 images"
+  COMMAND ${dk} vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked_t16.yaml ${vocab_tiny}
           --features 200 --out ${vocab_cli}/aliked_t16.bin)
-set_tests_properties(loop.cli.vocab_build_config_aliked_t16 PROPERTIES FIXTURES_REQUIRED loop_sim_scene
-  PASS_REGULAR_EXPRESSION "frontend.tracker=aliked learned.variant=t16.*from 1 images"
-  SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
-add_test(NAME loop.cli.vocab_build_variant_overrides_config
-  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked.yaml --variant t16
+dkvins_cli_test(vocab_build_variant_overrides_config PREFIX loop.cli EXIT 0 TIMEOUT 300 SKIP_REGEX "${no_model}"
+  REGEX "frontend.tracker=aliked learned.variant=t16.*from 1 images"
+  COMMAND ${dk} vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked.yaml --variant t16
           ${vocab_tiny} --features 200 --out ${vocab_cli}/aliked_t16_variant.bin)
-set_tests_properties(loop.cli.vocab_build_variant_overrides_config PROPERTIES FIXTURES_REQUIRED loop_sim_scene
-  PASS_REGULAR_EXPRESSION "frontend.tracker=aliked learned.variant=t16.*from 1 images"
-  SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
-add_test(NAME loop.cli.vocab_build_frontend_overrides_config
-  COMMAND dkvins vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked.yaml --frontend klt
+dkvins_cli_test(vocab_build_frontend_overrides_config PREFIX loop.cli EXIT 0
+  REGEX "frontend.tracker=klt .*descriptor=orb from 1 images"
+  COMMAND ${dk} vocab build --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_aliked.yaml --frontend klt
           ${vocab_tiny} --out ${vocab_cli}/klt_override.bin)
-set_tests_properties(loop.cli.vocab_build_frontend_overrides_config PROPERTIES FIXTURES_REQUIRED loop_sim_scene
-  PASS_REGULAR_EXPRESSION "frontend.tracker=klt .*descriptor=orb from 1 images")
-add_test(NAME loop.cli.vocab_build_missing_config
-  COMMAND dkvins vocab build --config ${vocab_cli}/no_such.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
-set_tests_properties(loop.cli.vocab_build_missing_config PROPERTIES
-  PASS_REGULAR_EXPRESSION "error: .*cli/no_such.yaml: cannot open file")
-add_test(NAME loop.cli.vocab_build_bad_yaml
-  COMMAND dkvins vocab build --config ${vocab_cli}/bad_yaml.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
-set_tests_properties(loop.cli.vocab_build_bad_yaml PROPERTIES PASS_REGULAR_EXPRESSION "error: .*bad_yaml.yaml")
-add_test(NAME loop.cli.vocab_build_unknown_key
-  COMMAND dkvins vocab build --config ${vocab_cli}/bad_key.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
-set_tests_properties(loop.cli.vocab_build_unknown_key PROPERTIES PASS_REGULAR_EXPRESSION "error: .*bad_key.yaml.*trackr")
-add_test(NAME loop.cli.vocab_build_bad_variant
-  COMMAND dkvins vocab build --frontend aliked --variant x9 ${vocab_tiny} --out ${vocab_cli}/x.bin)
-set_tests_properties(loop.cli.vocab_build_bad_variant PROPERTIES
-  PASS_REGULAR_EXPRESSION "error: frontend.learned.variant: ALIKED has t16, n16, n32, got 'x9'")
-add_test(NAME loop.cli.vocab_build_variant_needs_learned_frontend
-  COMMAND dkvins vocab build --variant t16 ${vocab_tiny} --out ${vocab_cli}/x.bin)
-set_tests_properties(loop.cli.vocab_build_variant_needs_learned_frontend PROPERTIES
-  PASS_REGULAR_EXPRESSION "error: frontend.tracker 'klt' is not a learned tracker")
+dkvins_cli_test(vocab_build_missing_config PREFIX loop.cli EXIT 2 SHORT_ERROR NO_FIXTURE
+  REGEX "error: .*cli/no_such.yaml: cannot open file"
+  COMMAND ${dk} vocab build --config ${vocab_cli}/no_such.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
+dkvins_cli_test(vocab_build_bad_yaml PREFIX loop.cli EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "error: .*bad_yaml.yaml"
+  COMMAND ${dk} vocab build --config ${vocab_cli}/bad_yaml.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
+dkvins_cli_test(vocab_build_unknown_key PREFIX loop.cli EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "error: .*bad_key.yaml.*trackr"
+  COMMAND ${dk} vocab build --config ${vocab_cli}/bad_key.yaml ${vocab_tiny} --out ${vocab_cli}/x.bin)
+dkvins_cli_test(vocab_build_bad_variant PREFIX loop.cli EXIT 2 SHORT_ERROR NO_FIXTURE
+  REGEX "error: frontend.learned.variant: ALIKED has t16, n16, n32, got 'x9'"
+  COMMAND ${dk} vocab build --frontend aliked --variant x9 ${vocab_tiny} --out ${vocab_cli}/x.bin)
+dkvins_cli_test(vocab_build_variant_needs_learned_frontend PREFIX loop.cli EXIT 2 SHORT_ERROR NO_FIXTURE
+  REGEX "error: frontend.tracker 'klt' is not a learned tracker"
+  COMMAND ${dk} vocab build --variant t16 ${vocab_tiny} --out ${vocab_cli}/x.bin)
 
 if(NOT DKVINS_SANITIZE)
   # Loop closure with a learned front-end, end to end: an XFeat vocabulary built from the
@@ -73,22 +65,16 @@ if(NOT DKVINS_SANITIZE)
     string(SUBSTRING "${xfeat_config}" 0 ${loop_at} xfeat_config)
   endif()
   file(WRITE ${vocab_cli}/xfeat_loop.yaml "${xfeat_config}\nloop:\n  enabled: true\n  descriptor: frontend\n  vocabulary: ${vocab_cli}/xfeat.bin\n")
-  add_test(NAME loop.cli.vocab_build_xfeat_frontend_features
-    COMMAND dkvins vocab build --config ${vocab_cli}/xfeat_loop.yaml --dataset ${DKVINS_VOCAB_DIR}/sim_scene --every 3
+  dkvins_cli_test(vocab_build_xfeat_frontend_features PREFIX loop.cli EXIT 0 E2E TIMEOUT 300 SKIP_REGEX "${no_model}"
+    FIXTURES_SETUP loop_xfeat_vocab
+    REGEX "keypoints: the front-end's extraction.*descriptor=xfeat from [0-9]+ images"
+    COMMAND ${dk} vocab build --config ${vocab_cli}/xfeat_loop.yaml --dataset ${DKVINS_VOCAB_DIR}/sim_scene --every 3
             --k 4 --levels 2 --seed 1 --out ${vocab_cli}/xfeat.bin)
-  set_tests_properties(loop.cli.vocab_build_xfeat_frontend_features PROPERTIES
-    FIXTURES_REQUIRED loop_sim_scene FIXTURES_SETUP loop_xfeat_vocab
-    PASS_REGULAR_EXPRESSION "keypoints: the front-end's extraction.*descriptor=xfeat from [0-9]+ images"
-    SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
-  add_test(NAME loop.cli.run_xfeat_describes_with_frontend_features
-    COMMAND dkvins run --dataset ${DKVINS_VOCAB_DIR}/sim_scene --config ${vocab_cli}/xfeat_loop.yaml
+  dkvins_cli_test(run_xfeat_describes_with_frontend_features PREFIX loop.cli EXIT 0 E2E SKIP_REGEX "${no_model}"
+    FIXTURES_REQUIRED loop_xfeat_vocab TIMEOUT 600
+    REGEX "loop closure: all [1-9][0-9]* keyframes described with the front-end's features"
+    COMMAND ${dk} run --dataset ${DKVINS_VOCAB_DIR}/sim_scene --config ${vocab_cli}/xfeat_loop.yaml
             --out ${vocab_cli}/xfeat_run --deterministic --no-progress --overwrite)
-  set_tests_properties(loop.cli.run_xfeat_describes_with_frontend_features PROPERTIES
-    FIXTURES_REQUIRED "loop_sim_scene;loop_xfeat_vocab"
-    PASS_REGULAR_EXPRESSION "loop closure: all [1-9][0-9]* keyframes described with the front-end's features"
-    SKIP_REGULAR_EXPRESSION "model '[^']*' not found")
-  set_tests_properties(loop.cli.vocab_build_xfeat_frontend_features loop.cli.run_xfeat_describes_with_frontend_features
-    PROPERTIES LABELS e2e)
 endif()
 
 file(GLOB loop_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)

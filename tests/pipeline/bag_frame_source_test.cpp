@@ -15,6 +15,7 @@
 #include "sim/sim_options.h"
 #include "support/bag_writer.h"
 #include "support/shared_product.h"
+#include "support/error_text.h"
 #include "support/test_paths.h"
 
 namespace dkvins::pipeline {
@@ -246,14 +247,7 @@ TEST_F(BagFrameSourceTest, KalibrCalibrationGivesTheFoldersRigAndShiftsImagesOnt
   EXPECT_NE(e.find("the bag has IMU topic /imu0: pass Kalibr's --imu imu.yaml with --calib"), std::string::npos) << e;
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string ErrorOf(const std::function<void()>& f) { return test::ErrorOf<Error>(f); }
 
 TEST_F(BagFrameSourceTest, WrongTopicsAndMissingCalibrationSayWhatToPass) {
   DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
