@@ -27,6 +27,7 @@ endfunction()
 set(option_sources
   ${PROJECT_SOURCE_DIR}/src/pipeline/system_config.cpp
   ${PROJECT_SOURCE_DIR}/src/backend/estimator_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/filter/msckf_options.cpp
   ${PROJECT_SOURCE_DIR}/src/imu/preintegration_options.cpp
   ${PROJECT_SOURCE_DIR}/src/frontend/frontend_options.cpp
   ${PROJECT_SOURCE_DIR}/src/frontend/descriptor_options.cpp
