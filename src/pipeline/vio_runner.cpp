@@ -152,7 +152,6 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), now);
     else closer->AddKeyframe(kd, it->second.image, now, it->second.features);
   };
-  std::vector<double> tracked_ms, frame_ms;  // tracking time of the tracked frames; estimator time of every frame
   int skipped = 0;
   RunControl control(options.stop, options.max_frames);
   int frames_read = 0;
@@ -275,10 +274,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       }
     }
     // Recorded in the consumer, both times of the same frame together (skipped frames included).
-    frame_ms.push_back(MsSince(t0));
-    result.frame_timing.push_back({in.features.t, in.tracked, in.tracking_ms, frame_ms.back()});
-    if (in.tracked) tracked_ms.push_back(in.tracking_ms);
-    if (in.valid) feed.Frame(in.features, in.left, estimator, closer.get(), in.tracking_ms, frame_ms.back());
+    result.frame_timing.push_back({in.features.t, in.tracked, in.tracking_ms, MsSince(t0)});
+    if (in.valid) feed.Frame(in.features, in.left, estimator, closer.get(), in.tracking_ms, result.frame_timing.back().estimator_ms);
     ++done;
     last_frame_t = in.features.t;
     any_frame = true;
@@ -345,8 +342,13 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   feed.Finished(result.trajectory_loop);
 
   // Per-frame total = tracking + estimator time of that frame.
-  std::vector<double> total_ms;
-  for (const FrameTiming& f : result.frame_timing) total_ms.push_back(f.tracking_ms + f.estimator_ms);
+  // Summaries of result.frame_timing: tracking over the tracked frames, the rest over every frame.
+  std::vector<double> tracked_ms, frame_ms, total_ms;
+  for (const FrameTiming& f : result.frame_timing) {
+    if (f.tracked) tracked_ms.push_back(f.tracking_ms);
+    frame_ms.push_back(f.estimator_ms);
+    total_ms.push_back(f.tracking_ms + f.estimator_ms);
+  }
   const auto& st = estimator.stats();
   double seq_s = 0;
   if (result.trajectory.size() >= 2) seq_s = ToSeconds(result.trajectory.back().t - result.trajectory.front().t);
