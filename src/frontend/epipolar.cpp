@@ -14,4 +14,17 @@ double EpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, do
   return std::abs(Vec3(xy1.x(), xy1.y(), 1.0).dot(l)) / n * focal_px;
 }
 
+bool TriangulateDepths(const Vec2& xy0, const Vec2& xy1, const Mat3& R, const Vec3& t, double* d0, double* d1) {
+  const Vec3 a = R * Vec3(xy0.x(), xy0.y(), 1.0);
+  const Vec3 b = Vec3(xy1.x(), xy1.y(), 1.0);
+  // Normal equations of [a, -b] d = -t.
+  const double aa = a.dot(a), ab = -a.dot(b), bb = b.dot(b);
+  const double ra = -a.dot(t), rb = b.dot(t);
+  const double det = aa * bb - ab * ab;
+  if (!(std::abs(det) > 1e-12 * aa * bb)) return false;
+  *d0 = (bb * ra - ab * rb) / det;
+  *d1 = (aa * rb - ab * ra) / det;
+  return std::isfinite(*d0) && std::isfinite(*d1);
+}
+
 }  // namespace dkvins

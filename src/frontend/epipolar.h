@@ -17,4 +17,8 @@ Mat3 EssentialMatrix(const SE3& T_C1_C0);
 // Returns +inf when the line is undefined (x0 on the baseline).
 double EpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, double focal_px);
 
+// Depths (d0, d1) of the point seen at xy0 in cam0 and xy1 in cam1, with p1 = R p0 + t, by least
+// squares on d1 x1 = d0 R x0 + t. False when the rays are (nearly) parallel.
+bool TriangulateDepths(const Vec2& xy0, const Vec2& xy1, const Mat3& R, const Vec3& t, double* d0, double* d1);
+
 }  // namespace dkvins

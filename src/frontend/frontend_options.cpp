@@ -47,6 +47,10 @@ std::string FrontendOptions::Check() const {
     return fmt::format("refine_window must be odd, in [3, 61], got {}", refine_window);
   if (!(std::isfinite(refine_max_px) && refine_max_px > 0.0 && refine_max_px <= 20.0))
     return fmt::format("refine_max_px must be in (0, 20], got {}", refine_max_px);
+  if (describe_interval < 1 || describe_interval > 100)
+    return fmt::format("describe_interval must be in [1, 100] frames, got {}", describe_interval);
+  if (!(describe_below_tracked >= 0.0 && describe_below_tracked <= 1.0))
+    return fmt::format("describe_below_tracked must be in [0, 1], got {}", describe_below_tracked);
   if (std::string e = descriptor.Check(); !e.empty()) return e;
   if (std::string e = learned.Check(); !e.empty()) return e;
   return "";
@@ -83,6 +87,8 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("refine_lk", &refine_lk);
   n.Get("refine_window", &refine_window);
   n.Get("refine_max_px", &refine_max_px);
+  n.Get("describe_interval", &describe_interval);
+  n.Get("describe_below_tracked", &describe_below_tracked);
   if (n.Has("descriptor")) descriptor.Load(n.Child("descriptor"));
   if (n.Has("learned")) learned.Load(n.Child("learned"));
   n.CheckNoUnknownKeys();
@@ -126,6 +132,8 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["refine_lk"] = refine_lk;
   n["refine_window"] = refine_window;
   n["refine_max_px"] = refine_max_px;
+  n["describe_interval"] = describe_interval;
+  n["describe_below_tracked"] = describe_below_tracked;
   YAML::Node d, l;
   descriptor.Save(d);
   learned.Save(l);
@@ -146,7 +154,9 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
          blur_sigma == o.blur_sigma && match_candidates == o.match_candidates &&
          match_radius_px == o.match_radius_px && stereo_band_px == o.stereo_band_px &&
          skip_ransac_for_learned_matcher == o.skip_ransac_for_learned_matcher && refine_lk == o.refine_lk &&
-         refine_window == o.refine_window && refine_max_px == o.refine_max_px && descriptor == o.descriptor &&
+         refine_window == o.refine_window && refine_max_px == o.refine_max_px &&
+         describe_interval == o.describe_interval && describe_below_tracked == o.describe_below_tracked &&
+         descriptor == o.descriptor &&
          learned == o.learned;
 }
 

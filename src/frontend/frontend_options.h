@@ -66,6 +66,13 @@ struct FrontendOptions {
   bool refine_lk = false;
   int refine_window = 21;          // px, odd: LK window
   double refine_max_px = 4.0;      // largest accepted move from the detected keypoint
+  // Matching front-ends between descriptor frames (matching_tracker.cpp): the extractor, descriptor
+  // matching and stereo matching run on every describe_interval-th frame only, or sooner when
+  // fewer than describe_below_tracked x max_features tracks are left; in between, the tracks are
+  // followed by LK (klt_window, pyramid_levels, fb_threshold_px), temporal and stereo. 1 = every
+  // frame (no LK following).
+  int describe_interval = 1;
+  double describe_below_tracked = 0.0;
   // Family-specific options (YAML children frontend.descriptor / frontend.learned).
   DescriptorOptions descriptor;
   LearnedOptions learned;

@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
+#include "frontend/lk_flow.h"
 
 namespace dkvins {
 namespace {
@@ -78,11 +79,7 @@ cv::Mat KltTracker::Preprocess(const cv::Mat& img, const Camera& cam, const char
   return preprocessor_.Apply(gray);
 }
 
-std::vector<cv::Mat> KltTracker::BuildPyramid(const cv::Mat& img) const {
-  std::vector<cv::Mat> pyr;
-  cv::buildOpticalFlowPyramid(img, pyr, cv::Size(opt_.klt_window, opt_.klt_window), opt_.pyramid_levels, true);
-  return pyr;
-}
+std::vector<cv::Mat> KltTracker::BuildPyramid(const cv::Mat& img) const { return BuildLkPyramid(img, opt_); }
 
 bool KltTracker::Inside(const cv::Point2f& p, const Camera& cam) const {
   const double b = opt_.border_px;
@@ -94,9 +91,6 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
                                                            const std::optional<Mat3>& predicted_R) {
   std::vector<Feature> out;
   if (prev_.empty() || prev_pyr_.empty()) return out;
-  const cv::Size win(opt_.klt_window, opt_.klt_window);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_max_iterations,
-                              opt_.klt_epsilon);
   std::vector<cv::Point2f> p0(prev_.size()), p1(prev_.size());
   for (size_t i = 0; i < prev_.size(); ++i) {
     p0[i] = prev_[i].uv;
@@ -108,21 +102,9 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
         p1[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
     }
   }
-  std::vector<uchar> st_fwd, st_bwd;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(prev_pyr_, cur_pyr, p0, p1, st_fwd, err, win, opt_.pyramid_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
-  std::vector<cv::Point2f> back = p0;
-  if (opt_.temporal_back_check)
-    cv::calcOpticalFlowPyrLK(cur_pyr, prev_pyr_, p1, back, st_bwd, err, win, opt_.pyramid_levels, crit,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-  else
-    st_bwd.assign(p0.size(), 1);  // back == p0: the check below passes
-  const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
+  const std::vector<char> ok = FollowLk(prev_pyr_, cur_pyr, p0, &p1, opt_, opt_.temporal_back_check);
   for (size_t i = 0; i < prev_.size(); ++i) {
-    if (!st_fwd[i] || !st_bwd[i] || !Inside(p1[i], cam0_)) continue;
-    const double dx = back[i].x - p0[i].x, dy = back[i].y - p0[i].y;
-    if (dx * dx + dy * dy > fb2) continue;
+    if (!ok[i] || !Inside(p1[i], cam0_)) continue;
     Feature f = prev_[i];
     f.prev_xy = f.xy;
     f.uv = p1[i];
@@ -202,36 +184,22 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
 int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, FeatureFrame* out) const {
   if (out->features.empty()) return 0;
   const std::vector<cv::Mat> right_pyr = BuildPyramid(right);
-  const cv::Size win(opt_.klt_window, opt_.klt_window);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt_.klt_max_iterations,
-                              opt_.klt_epsilon);
   std::vector<cv::Point2f> pl(out->features.size());
   for (size_t i = 0; i < pl.size(); ++i)
     pl[i] = cv::Point2f(static_cast<float>(out->features[i].uv0.x()), static_cast<float>(out->features[i].uv0.y()));
   // Initial guess: where the point would appear at infinite depth (the inter-camera rotation
   // and the different intrinsics applied); the true match lies at a disparity from there.
-  std::vector<cv::Point2f> pr = pl, back = pl;
+  std::vector<cv::Point2f> pr = pl;
   for (size_t i = 0; i < pl.size(); ++i) {
     const Vec3 ray = R_10_ * Vec3(out->features[i].xy0.x(), out->features[i].xy0.y(), 1.0);
     Vec2 uv;
     if (ray.z() > 1e-6 && cam1_.DistortFromNormalized(ray.head<2>() / ray.z(), &uv) && cam1_.InImage(uv))
       pr[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
   }
-  std::vector<uchar> st_lr, st_rl;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(left_pyr, right_pyr, pl, pr, st_lr, err, win, opt_.pyramid_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
-  if (opt_.stereo_back_check)
-    cv::calcOpticalFlowPyrLK(right_pyr, left_pyr, pr, back, st_rl, err, win, opt_.pyramid_levels, crit,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-  else
-    st_rl.assign(pl.size(), 1);  // back == pl: only the epipolar check below
-  const double fb2 = opt_.fb_threshold_px * opt_.fb_threshold_px;
+  const std::vector<char> ok = FollowLk(left_pyr, right_pyr, pl, &pr, opt_, opt_.stereo_back_check);
   int rejected = 0;
   for (size_t i = 0; i < pl.size(); ++i) {
-    if (!st_lr[i] || !st_rl[i] || !Inside(pr[i], cam1_)) continue;
-    const double dx = back[i].x - pl[i].x, dy = back[i].y - pl[i].y;
-    if (dx * dx + dy * dy > fb2) continue;
+    if (!ok[i] || !Inside(pr[i], cam1_)) continue;
     TrackedFeature& f = out->features[i];
     Vec2 xy1;
     if (!cam1_.UndistortToNormalized(ToVec(pr[i]), &xy1)) continue;

@@ -11,6 +11,13 @@
 // epipolar_threshold_px (MVG eq. 9.12) that triangulate in front of both cameras. With
 // refine_lk, continued tracks and right observations are refined by Lucas-Kanade (Bouguet's
 // pyramidal LK, cv::calcOpticalFlowPyrLK) started at the matched keypoint.
+//
+// With describe_interval > 1 (or describe_below_tracked > 0) steps (1)-(5) run on descriptor
+// frames only. In between, the output tracks are followed by LK with the forward-backward check
+// (lk_flow.h) and the same RANSAC, and their right observations by LK from the left image,
+// started where the previous right observation moved with the left one; no new tracks start
+// there. A track keeps the descriptor of its last descriptor frame, at its LK-followed position,
+// for the matching on the next descriptor frame.
 #include "frontend/matching_tracker.h"
 
 #include <algorithm>
@@ -24,11 +31,19 @@
 #include "core/error.h"
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
+#include "frontend/lk_flow.h"
 
 namespace dkvins {
 namespace {
 
 Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
+
+// Pixel in `cam` of the normalized point xy rotated by R (an LK start); false
+// when the ray leaves the front or the image.
+bool ProjectRotated(const Mat3& R, const Vec2& xy, const Camera& cam, Vec2* uv) {
+  const Vec3 ray = R * Vec3(xy.x(), xy.y(), 1.0);
+  return ray.z() > 1e-6 && cam.DistortFromNormalized(ray.head<2>() / ray.z(), uv) && cam.InImage(*uv);
+}
 
 // Keypoints of one image with their normalized coordinates and track state.
 struct FrameState {
@@ -37,6 +52,8 @@ struct FrameState {
   std::vector<char> valid;     // undistortion succeeded and inside the border
   std::vector<FeatureId> id;   // 0 = not an output track in this frame
   std::vector<int> length;     // track length when id != 0
+  std::vector<Vec2> uv1;       // right observation of an output track (when has_right)
+  std::vector<char> has_right;
 };
 
 // Border mask: 0 within border_px of the image edge.
@@ -45,21 +62,6 @@ cv::Mat BorderMask(const Camera& cam, int border_px) {
   const int b = border_px;
   if (cam.width() > 2 * b && cam.height() > 2 * b) m(cv::Rect(b, b, cam.width() - 2 * b, cam.height() - 2 * b)).setTo(255);
   return m;
-}
-
-// Depths (d0, d1) of the point seen at x0 in cam0 and x1 in cam1, with p1 = R p0 + t, by least
-// squares on d1 x1 = d0 R x0 + t. False when the rays are (nearly) parallel.
-bool TriangulateDepths(const Vec2& xy0, const Vec2& xy1, const Mat3& R, const Vec3& t, double* d0, double* d1) {
-  const Vec3 a = R * Vec3(xy0.x(), xy0.y(), 1.0);
-  const Vec3 b = Vec3(xy1.x(), xy1.y(), 1.0);
-  // Normal equations of [a, -b] d = -t.
-  const double aa = a.dot(a), ab = -a.dot(b), bb = b.dot(b);
-  const double ra = -a.dot(t), rb = b.dot(t);
-  const double det = aa * bb - ab * ab;
-  if (!(std::abs(det) > 1e-12 * aa * bb)) return false;
-  *d0 = (bb * ra - ab * rb) / det;
-  *d1 = (aa * rb - ab * ra) / det;
-  return std::isfinite(*d0) && std::isfinite(*d1);
 }
 
 }  // namespace
@@ -81,7 +83,11 @@ struct MatchingTracker::Impl {
   FeatureId next_id = 1;
   std::optional<Mat3> predicted_R;
   std::string who;
-  cv::Mat prev_img;  // preprocessed left image of `prev` (for refine_lk)
+  cv::Mat prev_img;  // preprocessed left image of `prev` (for refine_lk and LK following)
+  std::vector<cv::Mat> prev_pyr;  // its LK pyramid (LK following only)
+  bool follow = false;            // describe_interval > 1 or describe_below_tracked > 0
+  int frames_since_described = 0;
+  bool last_described = false;    // the last frame ran the extractor (LastLeftFeatures valid)
 
   Impl(const FrontendOptions& o, const CameraCalibration& c0)
       : opt(o), cam0(c0.camera), pre(o) {}
@@ -139,6 +145,8 @@ struct MatchingTracker::Impl {
     s->valid.assign(n, 0);
     s->id.assign(n, 0);
     s->length.assign(n, 0);
+    s->uv1.assign(n, Vec2::Zero());
+    s->has_right.assign(n, 0);
     for (int i = 0; i < n; ++i) {
       const cv::Point2f& p = s->feats.keypoints[i].pt;
       s->valid[i] = Inside(p, cam) && cam.UndistortToNormalized(ToVec(p), &s->xy[i]);
@@ -267,6 +275,12 @@ struct MatchingTracker::Impl {
     return chosen;
   }
 
+  // The stereo pair (x0 in cam0, x1 in cam1) triangulates in front of both cameras.
+  bool InFrontOfBoth(const Vec2& x0, const Vec2& x1) const {
+    double d0 = 0, d1 = 0;
+    return TriangulateDepths(x0, x1, R_10, t_10, &d0, &d1) && d0 > 0.0 && d1 > 0.0;
+  }
+
   // Right observations for out->features (left keypoints `chosen` of cur); returns the number
   // of descriptor matches rejected by the epipolar / depth check.
   int MatchStereo(const cv::Mat& left_img, const cv::Mat& right_img, const FrameState& cur, const std::vector<int>& chosen,
@@ -285,10 +299,7 @@ struct MatchingTracker::Impl {
       left.keypoints.push_back(cur.feats.keypoints[chosen[s]]);
       cur.feats.descriptors.row(chosen[s]).copyTo(left.descriptors.row(s));
     }
-    auto depth_ok = [&](const Vec2& x0, const Vec2& x1) {
-      double d0 = 0, d1 = 0;
-      return TriangulateDepths(x0, x1, R_10, t_10, &d0, &d1) && d0 > 0.0 && d1 > 0.0;
-    };
+    auto depth_ok = [&](const Vec2& x0, const Vec2& x1) { return InFrontOfBoth(x0, x1); };
     cv::Mat allowed(nl, nr, CV_8UC1, cv::Scalar(0));
     for (int s = 0; s < nl; ++s) {
       const Vec2& x0 = cur.xy[chosen[s]];
@@ -336,12 +347,130 @@ struct MatchingTracker::Impl {
     return rejected;
   }
 
+  // Whether this frame runs the extractor: always without LK following, else on the first frame,
+  // every describe_interval-th frame and when the tracks thinned out.
+  bool DescribeThisFrame() const {
+    if (!follow || !have_prev || prev_pyr.empty()) return true;
+    if (frames_since_described + 1 >= opt.describe_interval) return true;
+    const int tracks = static_cast<int>(std::count_if(prev.id.begin(), prev.id.end(), [](FeatureId id) { return id != 0; }));
+    return tracks < opt.describe_below_tracked * opt.max_features;
+  }
+
+  // A frame between descriptor frames: the previous output tracks followed by LK, RANSAC, and
+  // their right observations by LK (see the header comment).
+  FeatureFrame FollowFrame(FeatureFrame out, const cv::Mat& img, const cv::Mat& right_img, bool use_right) {
+    std::vector<cv::Mat> pyr = BuildLkPyramid(img, opt);
+    std::vector<int> src;
+    std::vector<cv::Point2f> a, b;
+    for (int i = 0; i < prev.feats.size(); ++i) {
+      if (prev.id[i] == 0) continue;
+      src.push_back(i);
+      a.push_back(prev.feats.keypoints[i].pt);
+      b.push_back(a.back());
+      Vec2 uv;  // the rotation hint gives the initial guess for LK
+      if (predicted_R && ProjectRotated(*predicted_R, prev.xy[i], cam0, &uv))
+        b.back() = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+    }
+    predicted_R.reset();
+    const std::vector<char> ok = FollowLk(prev_pyr, pyr, a, &b, opt, opt.temporal_back_check);
+    // Survivors as a FrameState (their descriptors carried along), then RANSAC on (prev, cur) pairs.
+    FrameState moved;
+    moved.feats.type = prev.feats.type;
+    moved.feats.image_size = prev.feats.image_size;
+    std::vector<int> rows;
+    std::vector<cv::DMatch> pairs;
+    for (size_t k = 0; k < src.size(); ++k) {
+      if (!ok[k] || !Inside(b[k], cam0)) continue;
+      cv::KeyPoint kp = prev.feats.keypoints[src[k]];
+      kp.pt = b[k];
+      pairs.emplace_back(src[k], moved.feats.size(), 0.0f);
+      moved.feats.keypoints.push_back(kp);
+      rows.push_back(src[k]);
+    }
+    Describe(cam0, &moved);
+    const std::vector<char> keep = opt.use_ransac ? Ransac(pairs, moved) : std::vector<char>(pairs.size(), 1);
+    FrameState cur;
+    cur.feats.type = moved.feats.type;
+    cur.feats.image_size = moved.feats.image_size;
+    std::vector<int> kept_rows;
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      if (!moved.valid[k]) continue;
+      if (!keep[k]) {
+        ++out.num_rejected_ransac;
+        continue;
+      }
+      cur.feats.keypoints.push_back(moved.feats.keypoints[k]);
+      kept_rows.push_back(rows[k]);
+    }
+    cur.feats.descriptors.create(static_cast<int>(kept_rows.size()), prev.feats.descriptors.cols,
+                                 prev.feats.descriptors.type());
+    for (size_t k = 0; k < kept_rows.size(); ++k) prev.feats.descriptors.row(kept_rows[k]).copyTo(cur.feats.descriptors.row(k));
+    Describe(cam0, &cur);
+    for (int j = 0; j < cur.feats.size(); ++j) {
+      cur.id[j] = prev.id[kept_rows[j]];
+      cur.length[j] = prev.length[kept_rows[j]] + 1;
+      TrackedFeature f;
+      f.id = cur.id[j];
+      f.uv0 = ToVec(cur.feats.keypoints[j].pt);
+      f.xy0 = cur.xy[j];
+      f.track_length = cur.length[j];
+      out.features.push_back(f);
+    }
+    if (use_right) out.num_rejected_epipolar = FollowStereo(pyr, right_img, kept_rows, &cur, &out);
+    prev = std::move(cur);
+    prev_img = img;
+    prev_pyr = std::move(pyr);
+    ++frames_since_described;
+    last_described = false;
+    return out;
+  }
+
+  // Right observations of a followed frame by LK from the left image; prev_rows[j] is the
+  // previous-frame keypoint of cur's keypoint j. Returns the number rejected by the epipolar check.
+  int FollowStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right_img, const std::vector<int>& prev_rows,
+                   FrameState* cur, FeatureFrame* out) const {
+    if (out->features.empty()) return 0;
+    const std::vector<cv::Mat> right_pyr = BuildLkPyramid(right_img, opt);
+    std::vector<cv::Point2f> pl, pr;
+    for (size_t j = 0; j < out->features.size(); ++j) {
+      const TrackedFeature& f = out->features[j];
+      pl.emplace_back(static_cast<float>(f.uv0.x()), static_cast<float>(f.uv0.y()));
+      const int i = prev_rows[j];
+      Vec2 guess = f.uv0;
+      if (prev.has_right[i]) {  // the previous disparity, moved with the left observation
+        guess = prev.uv1[i] + (f.uv0 - ToVec(prev.feats.keypoints[i].pt));
+      } else {  // infinite depth: the inter-camera rotation and the right intrinsics applied
+        Vec2 uv;
+        if (ProjectRotated(R_10, f.xy0, cam1, &uv)) guess = uv;
+      }
+      pr.emplace_back(static_cast<float>(guess.x()), static_cast<float>(guess.y()));
+    }
+    const std::vector<char> ok = FollowLk(left_pyr, right_pyr, pl, &pr, opt, opt.stereo_back_check);
+    int rejected = 0;
+    for (size_t j = 0; j < pl.size(); ++j) {
+      Vec2 xy1;
+      if (!ok[j] || !Inside(pr[j], cam1) || !cam1.UndistortToNormalized(ToVec(pr[j]), &xy1)) continue;
+      TrackedFeature& f = out->features[j];
+      if (!(EpipolarDistancePx(f.xy0, xy1, E_10, focal1) < opt.epipolar_threshold_px) || !InFrontOfBoth(f.xy0, xy1)) {
+        ++rejected;
+        continue;
+      }
+      f.has_right = true;
+      f.uv1 = ToVec(pr[j]);
+      f.xy1 = xy1;
+      cur->has_right[j] = 1;
+      cur->uv1[j] = f.uv1;
+    }
+    return rejected;
+  }
+
   FeatureFrame Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
     FeatureFrame out;
     out.t = t;
     const cv::Mat img = pre.Apply(CheckedGray(left, cam0, who, "left", t));
     const bool use_right = stereo && !right.empty();
     const cv::Mat right_img = use_right ? pre.Apply(CheckedGray(right, cam1, who, "right", t)) : cv::Mat();
+    if (!DescribeThisFrame()) return FollowFrame(std::move(out), img, right_img, use_right);
 
     FrameState cur;
     cur.feats = extractor->Extract(img, opt.match_candidates, mask0);
@@ -386,10 +515,17 @@ struct MatchingTracker::Impl {
       out.features.push_back(f);
     }
     if (use_right) out.num_rejected_epipolar = MatchStereo(img, right_img, cur, chosen, &out);
+    for (size_t s = 0; s < chosen.size(); ++s) {
+      cur.has_right[chosen[s]] = out.features[s].has_right;
+      cur.uv1[chosen[s]] = out.features[s].uv1;
+    }
 
     prev = std::move(cur);
-    if (opt.refine_lk) prev_img = img;
+    if (opt.refine_lk || follow) prev_img = img;
+    if (follow) prev_pyr = BuildLkPyramid(img, opt);
     have_prev = true;
+    frames_since_described = 0;
+    last_described = true;
     return out;
   }
 };
@@ -403,6 +539,7 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
   if (!extractor || !temporal_matcher) throw ConfigError("MatchingTracker: needs an extractor and a temporal matcher");
   impl_ = std::make_unique<Impl>(options, cam0);
   Impl& m = *impl_;
+  m.follow = options.describe_interval > 1 || options.describe_below_tracked > 0.0;
   m.who = "MatchingTracker(" + extractor->name() + ")";
   m.extractor = std::move(extractor);
   m.temporal = std::move(temporal_matcher);
@@ -434,14 +571,16 @@ void MatchingTracker::SetPredictedRotation(const Mat3& R_Ck_Ckm1) { impl_->predi
 void MatchingTracker::Reset() {
   impl_->prev = FrameState();
   impl_->prev_img.release();
+  impl_->prev_pyr.clear();
   impl_->have_prev = false;
+  impl_->last_described = false;
   impl_->predicted_R.reset();
 }
 
 const ExtractedFeatures& MatchingTracker::last_left() const { return impl_->prev.feats; }
 
 std::shared_ptr<const ExtractedFeatures> MatchingTracker::LastLeftFeatures() const {
-  if (!impl_->have_prev) return nullptr;
+  if (!impl_->have_prev || !impl_->last_described) return nullptr;  // a followed frame extracted nothing
   auto f = std::make_shared<ExtractedFeatures>(impl_->prev.feats);
   f->descriptors = impl_->prev.feats.descriptors.clone();
   return f;

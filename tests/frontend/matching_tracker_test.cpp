@@ -365,5 +365,71 @@ TEST(MatchingTracker, BadImagesAndOptions) {
   EXPECT_THROW(MatchingTracker(OrbOptions(), cam, nullptr, nullptr, nullptr, nullptr), ConfigError);
 }
 
+// describe_interval 3: frames 1, 2, 4, 5 follow the tracks by LK (exact on integer shifts), keep
+// their ids, start no track and extract nothing; frames 0, 3, 6 are descriptor frames.
+TEST(MatchingTracker, DescribeIntervalFollowsTracksByLkBetweenDescriptorFrames) {
+  const CameraCalibration cam0 = Pinhole(), cam1 = Pinhole(Vec3(0.1, 0.0, 0.0));
+  FrontendOptions o = OrbOptions();
+  o.describe_interval = 3;
+  auto tracker = MakeOrb(o, cam0, &cam1);
+  const int dx = 5, dy = -3;
+  FeatureFrame prev;
+  int followed = 0, stereo = 0, described_new = 0;
+  for (int k = 0; k < 7; ++k) {
+    const FeatureFrame f = tracker->Track(1000 * k, Frame(k * dx, k * dy), Frame(k * dx - 20, k * dy));
+    const bool described = k % 3 == 0;
+    EXPECT_EQ(tracker->LastLeftFeatures() != nullptr, described) << "frame " << k;
+    if (k > 0 && described) described_new += f.num_new;
+    if (k > 0 && !described) {
+      EXPECT_EQ(f.num_new, 0) << "frame " << k;
+      const Motion m = CompareFrames(prev, f, Vec2(dx, dy));
+      EXPECT_EQ(m.continued, static_cast<int>(f.features.size())) << "frame " << k;  // only continued tracks
+      EXPECT_GE(m.continued, 0.9 * prev.features.size()) << "frame " << k;
+      EXPECT_LT(MedianOf(m.err), 0.05) << "frame " << k;
+      EXPECT_EQ(m.off, 0) << "frame " << k;
+      followed += m.continued;
+      for (const auto& a : f.features) {
+        EXPECT_NEAR(a.xy0.x(), (a.uv0.x() - 320.0) / kF, 1e-9);
+        if (!a.has_right) continue;
+        ++stereo;
+        EXPECT_LT((a.uv1 - (a.uv0 - Vec2(20.0, 0.0))).norm(), 0.1);
+        EXPECT_NEAR(a.xy1.x(), (a.uv1.x() - 320.0) / kF, 1e-9);
+      }
+    }
+    prev = f;
+  }
+  EXPECT_GE(stereo, 0.8 * followed);
+  EXPECT_GT(described_new, 0);  // descriptor frames refill the budget
+  // Tracks started on frame 0 survive the descriptor frames 3 and 6 (descriptor re-matching).
+  int full = 0;
+  for (const auto& a : prev.features) full += a.track_length == 7;
+  EXPECT_GE(full, 10);
+  // A reset starts over with a descriptor frame.
+  tracker->Reset();
+  tracker->Track(9000, Frame(0, 0), Frame(-20, 0));
+  EXPECT_NE(tracker->LastLeftFeatures(), nullptr);
+}
+
+// describe_below_tracked: fewer tracks than that fraction of max_features force a descriptor frame.
+TEST(MatchingTracker, ThinTracksForceADescriptorFrame) {
+  FrontendOptions o = OrbOptions();
+  o.describe_interval = 100;
+  o.describe_below_tracked = 1.0;
+  o.max_features = 400;  // more than fit 40 px apart in 640 x 480: every frame describes
+  o.min_distance = 40.0;
+  auto tracker = MakeOrb(o, Pinhole(), nullptr);
+  for (int k = 0; k < 3; ++k) {
+    const FeatureFrame f = tracker->Track(1000 * k, Frame(4 * k, 0), cv::Mat());
+    ASSERT_LT(static_cast<int>(f.features.size()), o.max_features);
+    EXPECT_NE(tracker->LastLeftFeatures(), nullptr) << "frame " << k;
+  }
+  FrontendOptions bad = OrbOptions();
+  bad.describe_interval = 0;
+  EXPECT_THROW(MakeOrb(bad, Pinhole(), nullptr), ConfigError);
+  bad = OrbOptions();
+  bad.describe_below_tracked = 1.5;
+  EXPECT_THROW(MakeOrb(bad, Pinhole(), nullptr), ConfigError);
+}
+
 }  // namespace
 }  // namespace dkvins

@@ -1,0 +1,23 @@
+// Pyramidal Lucas-Kanade with a forward-backward check (Bouguet's pyramidal LK,
+// cv::calcOpticalFlowPyrLK): the one place where the trackers follow points by optical flow.
+// Used by KltTracker (temporal and stereo) and by MatchingTracker between descriptor frames.
+#pragma once
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "frontend/frontend_options.h"
+
+namespace dkvins {
+
+// Image pyramid with the window and levels of `opt` (klt_window, pyramid_levels).
+std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& opt);
+
+// Follows points `from` of from_pyr into to_pyr. `to` holds the initial guesses on entry and the
+// results on exit. ok[k] is set when the forward LK converged and, with back_check, the backward
+// LK from to[k] lands within fb_threshold_px of from[k]. The caller checks image bounds.
+std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vector<cv::Mat>& to_pyr,
+                           const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to,
+                           const FrontendOptions& opt, bool back_check);
+
+}  // namespace dkvins
