@@ -142,6 +142,12 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   std::cout << fmt::format("  time per frame: median {:.2f} ms, p99 {:.2f} ms; real-time factor {:.2f}; peak memory {:.1f} MiB\n",
                            tot["median_ms"].get<double>(), tot["p99_ms"].get<double>(),
                            s["real_time_factor"].get<double>(), s["peak_memory_mib"].get<double>());
+  if (s["timing"].contains("frontend_extract")) {
+    const auto& t = s["timing"];
+    std::cout << fmt::format("  front-end per frame (mean): extract {:.2f} ms, match {:.2f} ms, geometry {:.2f} ms; estimator {:.2f} ms\n",
+                             t["frontend_extract"]["mean_ms"].get<double>(), t["frontend_match"]["mean_ms"].get<double>(),
+                             t["frontend_geometry"]["mean_ms"].get<double>(), t["estimator_per_frame"]["mean_ms"].get<double>());
+  }
   if (s.contains("loop")) {
     const auto& l = s["loop"];
     std::cout << fmt::format("  loop closure: {} keyframes, {} candidates, {} verified, {} rejected, {} relocalizations\n",

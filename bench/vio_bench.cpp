@@ -85,6 +85,7 @@ struct Settings {
   std::string shared_dir;
   std::string config_dir = std::string(DKVINS_SOURCE_DIR) + "/configs/euroc";
   std::string backend = "sliding_window";  // msckf: MODE_msckf.yaml, IMU cases only
+  std::string config_file;  // one config for the cases of its estimator.mode (the others are dropped)
   // Child mode (internal): run one case once and write its result.
   std::string child_case, child_out;
 };
@@ -141,6 +142,10 @@ std::vector<BenchCase> AllCases(const Settings& s) {
     if (c.mode == "stereo_imu") c.ms_target = kSpeedTargetMs;
   if (s.backend == "msckf")  // the filter needs the IMU
     v.erase(std::remove_if(v.begin(), v.end(), [](const BenchCase& c) { return c.mode == "stereo"; }), v.end());
+  if (!s.config_file.empty()) {
+    const std::string mode = backend::ToString(pipeline::SystemConfig::LoadFile(s.config_file).estimator.mode);
+    v.erase(std::remove_if(v.begin(), v.end(), [&](const BenchCase& c) { return c.mode != mode; }), v.end());
+  }
   return v;
 }
 
@@ -240,7 +245,8 @@ json RunCaseOnce(const Settings& s, const BenchCase& c) {
   json r;
   r["case"] = c.name;
   const std::string suffix = s.backend == "msckf" ? "_msckf" : "";
-  const pipeline::SystemConfig config = pipeline::SystemConfig::LoadFile(s.config_dir + "/" + c.mode + suffix + ".yaml");
+  const pipeline::SystemConfig config = pipeline::SystemConfig::LoadFile(
+      s.config_file.empty() ? s.config_dir + "/" + c.mode + suffix + ".yaml" : s.config_file);
   auto source = pipeline::OpenFrameSource(c.dataset);
   SpanRecorder rec(*source);
   pipeline::RunOptions ro;
@@ -259,6 +265,14 @@ json RunCaseOnce(const Settings& s, const BenchCase& c) {
   r["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
   r["ms_median"] = tot["median_ms"];
   r["ms_p99"] = tot["p99_ms"];
+  // Means of the stages (the real-time factor follows the mean; descriptor frames make medians lie).
+  const json& timing = st["timing"];
+  auto mean = [&](const char* k) { return timing.contains(k) ? timing[k]["mean_ms"].get<double>() : 0.0; };
+  r["stage_mean_ms"] = {{"tracking", mean("tracking")},
+                        {"frontend_extract", mean("frontend_extract")},
+                        {"frontend_match", mean("frontend_match")},
+                        {"frontend_geometry", mean("frontend_geometry")},
+                        {"estimator", mean("estimator_per_frame")}};
   r["resets"] = st["resets"];
   r["keyframes"] = st["keyframes"];
   r["init_method"] = st["init_method"];
@@ -300,6 +314,7 @@ json RunCaseInChild(const Settings& s, const BenchCase& c, int rep) {
                                    "--duration", fmt::format("{}", s.duration), "--seed", std::to_string(s.seed),
                                    "--data-dir", s.data_dir, "--shared-dir", s.shared_dir,
                                    "--config-dir", s.config_dir, "--backend", s.backend};
+  if (!s.config_file.empty()) args.insert(args.end(), {"--config", s.config_file});
   if (s.deterministic) args.push_back("--deterministic");
   if (!s.save_dir.empty()) args.insert(args.end(), {"--save", s.save_dir});
   std::vector<char*> argv;
@@ -549,6 +564,9 @@ int Main(int argc, char** argv) {
   app.add_option("--shared-dir", s.shared_dir, "the shared folder holding data/ (default $DKVINS_SHARED_DIR or ../shared)")
       ->capture_default_str();
   app.add_option("--config-dir", s.config_dir, "folder of {stereo_imu,mono_imu,stereo}.yaml")->capture_default_str();
+  app.add_option("--config", s.config_file,
+                 "one config for the cases of its estimator.mode, the others dropped (e.g. configs/euroc/stereo_imu_xfeat.yaml)")
+      ->check(CLI::ExistingFile);
   app.add_option("--backend", s.backend, "sliding_window, or msckf (configs MODE_msckf.yaml; IMU cases only)")
       ->capture_default_str()
       ->check(CLI::IsMember({"sliding_window", "msckf"}));
@@ -607,9 +625,15 @@ int Main(int argc, char** argv) {
       } else {
         r = RunCaseInChild(s, c, rep);
       }
-      if (r.value("ok", false))
-        std::cout << fmt::format(" {:.1f} s wall, {:.2f} ms/frame median\n", r["wall_s"].get<double>(),
-                                 r["ms_median"].get<double>());
+      if (r.value("ok", false)) {
+        const json& m = r["stage_mean_ms"];
+        std::cout << fmt::format(
+            " {:.1f} s wall, {:.2f} ms/frame median, RTF {:.2f}; means: tracking {:.1f} ms (extract {:.1f}, match {:.1f}, "
+            "geometry {:.1f}), estimator {:.1f} ms\n",
+            r["wall_s"].get<double>(), r["ms_median"].get<double>(), r["real_time_factor"].get<double>(),
+            m["tracking"].get<double>(), m["frontend_extract"].get<double>(), m["frontend_match"].get<double>(),
+            m["frontend_geometry"].get<double>(), m["estimator"].get<double>());
+      }
       else
         std::cout << " error: " << r.value("error", std::string("?")) << "\n";
       runs.push_back(r);

@@ -25,6 +25,9 @@ frontend:
   refine_window: 21
   refine_max_px: 4.0
   equalization: none
+  # Descriptor frames every 8th frame or when tracks thin out; LK in between (see stereo_imu_xfeat.yaml).
+  describe_interval: 8
+  describe_below_tracked: 0.5
   skip_ransac_for_learned_matcher: false
   learned:
     variant: ""

@@ -22,6 +22,12 @@ frontend:
   refine_window: 21
   refine_max_px: 4.0
   equalization: none
+  # Descriptor frames (the network on both images, descriptor matching) every 8th frame, or sooner
+  # when fewer than half of max_features tracks are left; LK follows the tracks in between
+  # (matching_tracker.cpp). Simulated easy 40 s, deterministic: XFeat+NN ATE 1.54 -> 0.73 cm
+  # (KLT 0.91) at 41 CPU ms per frame instead of ~200 (scripts/bench_degraded_vio.sh, issue 16).
+  describe_interval: 8
+  describe_below_tracked: 0.5
   learned:
     variant: ""
     device: cpu

@@ -20,6 +20,13 @@ struct TrackedFeature {
   int track_length = 1;     // number of frames this id has been seen in, this one included
 };
 
+// Where a front-end's time went on one frame, ms (the matching front-ends fill it; KLT leaves 0).
+struct FrontendTiming {
+  double extract_ms = 0.0;   // detection + description (the network's inference), left and right
+  double match_ms = 0.0;     // descriptor matching, temporal and stereo
+  double geometry_ms = 0.0;  // the rest: gates, RANSAC, epipolar checks, LK refinement and following
+};
+
 struct FeatureFrame {
   Timestamp t = 0;
   std::vector<TrackedFeature> features;
@@ -27,6 +34,7 @@ struct FeatureFrame {
   int num_new = 0;
   int num_rejected_ransac = 0;
   int num_rejected_epipolar = 0;
+  FrontendTiming timing;
 };
 
 }  // namespace dkvins

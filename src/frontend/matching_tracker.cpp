@@ -21,6 +21,7 @@
 #include "frontend/matching_tracker.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <optional>
 
@@ -28,6 +29,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "core/elapsed.h"
 #include "core/error.h"
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
@@ -286,7 +288,9 @@ struct MatchingTracker::Impl {
   int MatchStereo(const cv::Mat& left_img, const cv::Mat& right_img, const FrameState& cur, const std::vector<int>& chosen,
                   FeatureFrame* out) {
     FrameState r;
+    const auto t_extract = std::chrono::steady_clock::now();
     r.feats = extractor->Extract(right_img, opt.match_candidates, mask1);
+    out->timing.extract_ms += MsSince(t_extract);
     Describe(cam1, &r);
     const int nl = static_cast<int>(chosen.size()), nr = r.feats.size();
     if (nl == 0 || nr == 0) return 0;
@@ -309,8 +313,10 @@ struct MatchingTracker::Impl {
           row[k] = 1;
     }
     std::vector<cv::DMatch> matches;
+    const auto t_match = std::chrono::steady_clock::now();
     for (const cv::DMatch& m : stereo_matcher->Match(left, r.feats, allowed))
       if (m.queryIdx >= 0 && m.queryIdx < nl && m.trainIdx >= 0 && m.trainIdx < nr) matches.push_back(m);
+    out->timing.match_ms += MsSince(t_match);
     // Right positions: the matched keypoints, or their LK refinement.
     std::vector<cv::Point2f> uv1(matches.size());
     std::vector<Vec2> x1(matches.size());
@@ -465,6 +471,13 @@ struct MatchingTracker::Impl {
   }
 
   FeatureFrame Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
+    const auto t0 = std::chrono::steady_clock::now();
+    FeatureFrame out = TrackUntimed(t, left, right);
+    out.timing.geometry_ms = std::max(0.0, MsSince(t0) - out.timing.extract_ms - out.timing.match_ms);
+    return out;
+  }
+
+  FeatureFrame TrackUntimed(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
     FeatureFrame out;
     out.t = t;
     const cv::Mat img = pre.Apply(CheckedGray(left, cam0, who, "left", t));
@@ -473,7 +486,9 @@ struct MatchingTracker::Impl {
     if (!DescribeThisFrame()) return FollowFrame(std::move(out), img, right_img, use_right);
 
     FrameState cur;
+    const auto t_extract = std::chrono::steady_clock::now();
     cur.feats = extractor->Extract(img, opt.match_candidates, mask0);
+    out.timing.extract_ms += MsSince(t_extract);
     if (cur.feats.descriptors.rows != cur.feats.size())
       throw DataError(fmt::format("{}: extractor returned {} descriptors for {} keypoints at t={} ns", who,
                                   cur.feats.descriptors.rows, cur.feats.size(), t));
@@ -483,7 +498,10 @@ struct MatchingTracker::Impl {
     if (have_prev && prev.feats.size() > 0 && cur.feats.size() > 0) {
       const cv::Mat allowed = TemporalGate(cur);
       std::vector<cv::DMatch> pairs;
-      for (const cv::DMatch& m : temporal->Match(prev.feats, cur.feats, allowed)) {
+      const auto t_match = std::chrono::steady_clock::now();
+      const std::vector<cv::DMatch> matched = temporal->Match(prev.feats, cur.feats, allowed);
+      out.timing.match_ms += MsSince(t_match);
+      for (const cv::DMatch& m : matched) {
         if (m.queryIdx < 0 || m.queryIdx >= prev.feats.size() || m.trainIdx < 0 || m.trainIdx >= cur.feats.size())
           continue;
         if (!prev.valid[m.queryIdx] || !cur.valid[m.trainIdx]) continue;

@@ -274,7 +274,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       }
     }
     // Recorded in the consumer, both times of the same frame together (skipped frames included).
-    result.frame_timing.push_back({in.features.t, in.tracked, in.tracking_ms, MsSince(t0)});
+    result.frame_timing.push_back({in.features.t, in.tracked, in.tracking_ms, MsSince(t0), in.features.timing});
     if (in.valid) feed.Frame(in.features, in.left, estimator, closer.get(), in.tracking_ms, result.frame_timing.back().estimator_ms);
     ++done;
     last_frame_t = in.features.t;
@@ -343,9 +343,16 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
 
   // Per-frame total = tracking + estimator time of that frame.
   // Summaries of result.frame_timing: tracking over the tracked frames, the rest over every frame.
-  std::vector<double> tracked_ms, frame_ms, total_ms;
+  std::vector<double> tracked_ms, frame_ms, total_ms, extract_ms, match_ms, geometry_ms;
+  bool split = false;  // the front-end reports its stages (matching front-ends)
   for (const FrameTiming& f : result.frame_timing) {
-    if (f.tracked) tracked_ms.push_back(f.tracking_ms);
+    if (f.tracked) {
+      tracked_ms.push_back(f.tracking_ms);
+      extract_ms.push_back(f.frontend.extract_ms);
+      match_ms.push_back(f.frontend.match_ms);
+      geometry_ms.push_back(f.frontend.geometry_ms);
+      split = split || f.frontend.extract_ms > 0.0;
+    }
     frame_ms.push_back(f.estimator_ms);
     total_ms.push_back(f.tracking_ms + f.estimator_ms);
   }
@@ -372,6 +379,11 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
                  {"marginalization", ToJson(Summarize(st.marginalization_ms))},
                  {"estimator_per_frame", ToJson(Summarize(frame_ms))},
                  {"total_per_frame", ToJson(Summarize(total_ms))}};
+  if (split) {
+    j["timing"]["frontend_extract"] = ToJson(Summarize(extract_ms));
+    j["timing"]["frontend_match"] = ToJson(Summarize(match_ms));
+    j["timing"]["frontend_geometry"] = ToJson(Summarize(geometry_ms));
+  }
   j["wall_time_s"] = wall_s;
   j["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
   j["peak_memory_mib"] = PeakMemoryMiB();

@@ -54,6 +54,7 @@ struct FrameTiming {
   bool tracked = false;       // the front-end ran on it
   double tracking_ms = 0;     // front-end (0 when not tracked)
   double estimator_ms = 0;    // estimator and bookkeeping of the consumer
+  FrontendTiming frontend;    // the front-end's split of tracking_ms (core/feature_frame.h)
 };
 
 struct RunResult {

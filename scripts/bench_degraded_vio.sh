@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# The degraded-case table of issue 16: each shipped stereo+IMU config (KLT and the learned
+# front-ends) on simulated sequences that separate front-ends, deterministic runs; one Markdown
+# row per (case, config): ATE RMSE (SE3), resets, front-end and total ms per frame (means), the
+# split of the front-end's time, peak memory.
+#   scripts/bench_degraded_vio.sh [--build DIR] [--out DIR] [--duration S] [--cases a,b] [--configs a.yaml,b.yaml]
+# Cases (dkvins sim): clean (easy), fast_blur (aggressive, 20 ms motion blur), low_light (easy,
+# gain 0.25, shot and read noise), exposure (easy, smoothly varying gain). Sequences are rendered
+# once into OUT/sim/ and reused. Prints the table and writes OUT/table.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=build OUT=/tmp/dkvins_degraded DURATION=40 CASES=clean,fast_blur,low_light,exposure
+CONFIGS=stereo_imu.yaml,stereo_imu_xfeat.yaml,stereo_imu_xfeat_lightglue.yaml,stereo_imu_aliked_t16.yaml
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --build) BUILD=$2; shift 2 ;;
+    --out) OUT=$2; shift 2 ;;
+    --duration) DURATION=$2; shift 2 ;;
+    --cases) CASES=$2; shift 2 ;;
+    --configs) CONFIGS=$2; shift 2 ;;
+    *) echo "bench_degraded_vio.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+BIN=$BUILD/dkvins
+[[ -x "$BIN" ]] || { echo "bench_degraded_vio.sh: $BIN not found: run scripts/build.sh first" >&2; exit 1; }
+mkdir -p "$OUT/sim" "$OUT/runs"
+
+sim_args() {
+  case "$1" in
+    clean) echo "--trajectory easy" ;;
+    fast_blur) echo "--trajectory aggressive --blur 20 --blur-samples 6" ;;
+    low_light) echo "--trajectory easy --low-light" ;;
+    exposure) echo "--trajectory easy --exposure-changes" ;;
+    *) echo "bench_degraded_vio.sh: unknown case '$1'" >&2; exit 2 ;;
+  esac
+}
+
+row() {  # row CASE CONFIG
+  local case=$1 cfg=$2 seq="$OUT/sim/$1" run="$OUT/runs/$1_${2%.yaml}"
+  local gt="$seq/mav0/state_groundtruth_estimate0/data.csv" rc=0
+  /usr/bin/time -o "$run.time" -f "%M" "$BIN" run --dataset "$seq" --config "configs/euroc/$cfg" --out "$run" \
+    --deterministic --no-progress --overwrite > "$run.log" 2>&1 || rc=$?
+  local ate="n/a"
+  if [[ $rc == 0 ]]; then
+    ate=$("$BIN" eval --est "$run/trajectory.tum" --gt "$gt" 2>/dev/null | awk '$1 == "ATE" { print $2; exit }')
+  fi
+  python3 - "$case" "$cfg" "$run/stats.json" "$ate" "$rc" "$(cat "$run.time" 2>/dev/null || echo 0)" <<'PY'
+import json, sys
+case, cfg, stats, ate, rc, peak_kb = sys.argv[1:]
+try:
+    s = json.load(open(stats))
+except (OSError, ValueError):
+    print(f"| {case} | {cfg} | failed (exit {rc}) | | | | | |"); sys.exit()
+t = s["timing"]
+mean = lambda k: t[k]["mean_ms"] if k in t else 0.0
+split = (f"{mean('frontend_extract'):.1f} / {mean('frontend_match'):.1f} / {mean('frontend_geometry'):.1f}"
+         if "frontend_extract" in t else "-")
+ate_cm = f"{float(ate) * 100:.2f}" if ate not in ("", "n/a") else "n/a"
+print(f"| {case} | {cfg} | {ate_cm} | {s['resets']} | {mean('tracking'):.1f} | {split} | "
+      f"{mean('total_per_frame'):.1f} | {int(peak_kb) / 1024:.0f} |")
+PY
+}
+
+{
+  echo "| case | config | ATE cm | resets | front-end ms | extract / match / geometry ms | total ms | peak MiB |"
+  echo "|---|---|---|---|---|---|---|---|"
+} > "$OUT/table.md"
+cat "$OUT/table.md"
+for case in ${CASES//,/ }; do
+  if [[ ! -f "$OUT/sim/$case/mav0/cam0/data.csv" ]]; then
+    # shellcheck disable=SC2046
+    "$BIN" sim --out "$OUT/sim/$case" --duration "$DURATION" --quiet $(sim_args "$case") > "$OUT/sim/$case.log" 2>&1
+  fi
+  for cfg in ${CONFIGS//,/ }; do row "$case" "$cfg" | tee -a "$OUT/table.md"; done
+done
+echo "wrote $OUT/table.md ($DURATION s sequences, $(git rev-parse --short HEAD 2>/dev/null || echo unknown), $(nproc) CPUs)"
