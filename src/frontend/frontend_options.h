@@ -68,7 +68,9 @@ struct FrontendOptions {
   double refine_max_px = 4.0;      // largest accepted move from the detected keypoint
   // Matching front-ends between descriptor frames (matching_tracker.cpp): the extractor, descriptor
   // matching and stereo matching run on every describe_interval-th frame only, or sooner when
-  // fewer than describe_below_tracked x max_features tracks are left; in between, the tracks are
+  // fewer than describe_below_tracked x the tracks of the last descriptor frame are left (relative
+  // to what the detector gave: a dark image with few keypoints does not force every frame); in
+  // between, the tracks are
   // followed by LK (klt_window, pyramid_levels, fb_threshold_px), temporal and stereo. 1 = every
   // frame (no LK following).
   int describe_interval = 1;

@@ -89,6 +89,7 @@ struct MatchingTracker::Impl {
   std::vector<cv::Mat> prev_pyr;  // its LK pyramid (LK following only)
   bool follow = false;            // describe_interval > 1 or describe_below_tracked > 0
   int frames_since_described = 0;
+  int tracks_when_described = 0;  // output tracks of the last descriptor frame
   bool last_described = false;    // the last frame ran the extractor (LastLeftFeatures valid)
 
   Impl(const FrontendOptions& o, const CameraCalibration& c0)
@@ -359,7 +360,7 @@ struct MatchingTracker::Impl {
     if (!follow || !have_prev || prev_pyr.empty()) return true;
     if (frames_since_described + 1 >= opt.describe_interval) return true;
     const int tracks = static_cast<int>(std::count_if(prev.id.begin(), prev.id.end(), [](FeatureId id) { return id != 0; }));
-    return tracks < opt.describe_below_tracked * opt.max_features;
+    return tracks < opt.describe_below_tracked * tracks_when_described;
   }
 
   // A frame between descriptor frames: the previous output tracks followed by LK, RANSAC, and
@@ -543,6 +544,7 @@ struct MatchingTracker::Impl {
     if (follow) prev_pyr = BuildLkPyramid(img, opt);
     have_prev = true;
     frames_since_described = 0;
+    tracks_when_described = static_cast<int>(chosen.size());
     last_described = true;
     return out;
   }

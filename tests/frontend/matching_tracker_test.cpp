@@ -410,18 +410,31 @@ TEST(MatchingTracker, DescribeIntervalFollowsTracksByLkBetweenDescriptorFrames) 
   EXPECT_NE(tracker->LastLeftFeatures(), nullptr);
 }
 
-// describe_below_tracked: fewer tracks than that fraction of max_features force a descriptor frame.
+// describe_below_tracked: when fewer than that fraction of the last descriptor frame's tracks
+// are left, the next frame is a descriptor frame; with fewer detections (half the image blank)
+// the threshold follows what the detector gave.
 TEST(MatchingTracker, ThinTracksForceADescriptorFrame) {
   FrontendOptions o = OrbOptions();
   o.describe_interval = 100;
-  o.describe_below_tracked = 1.0;
-  o.max_features = 400;  // more than fit 40 px apart in 640 x 480: every frame describes
-  o.min_distance = 40.0;
-  auto tracker = MakeOrb(o, Pinhole(), nullptr);
-  for (int k = 0; k < 3; ++k) {
-    const FeatureFrame f = tracker->Track(1000 * k, Frame(4 * k, 0), cv::Mat());
-    ASSERT_LT(static_cast<int>(f.features.size()), o.max_features);
-    EXPECT_NE(tracker->LastLeftFeatures(), nullptr) << "frame " << k;
+  o.describe_below_tracked = 0.8;
+  for (int half_blank = 0; half_blank < 2; ++half_blank) {
+    auto tracker = MakeOrb(o, Pinhole(), nullptr);
+    auto image = [&](int k) {
+      cv::Mat img = Frame(4 * k, 0);
+      if (half_blank) img(cv::Rect(0, 0, kW / 2, kH)).setTo(128);
+      return img;
+    };
+    const FeatureFrame first = tracker->Track(0, image(0), cv::Mat());
+    // The same image again: LK keeps every track, no descriptor frame for 100 frames.
+    const FeatureFrame same = tracker->Track(1000, image(0), cv::Mat());
+    EXPECT_EQ(same.features.size(), first.features.size());
+    EXPECT_EQ(tracker->LastLeftFeatures(), nullptr) << "half blank " << half_blank;
+    // A jump of 300 px: most tracks leave the image, LK keeps few, the next frame describes.
+    const FeatureFrame jumped = tracker->Track(2000, Frame(300, 0), cv::Mat());
+    ASSERT_LT(jumped.features.size(), 0.8 * same.features.size());
+    EXPECT_EQ(tracker->LastLeftFeatures(), nullptr);
+    tracker->Track(3000, Frame(300, 0), cv::Mat());
+    EXPECT_NE(tracker->LastLeftFeatures(), nullptr) << "half blank " << half_blank;
   }
   FrontendOptions bad = OrbOptions();
   bad.describe_interval = 0;
