@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
+#include "camera/unified_models.h"
 #include "core/error.h"
 
 namespace dkvins {
@@ -147,6 +148,50 @@ bool KbSolveTheta(const std::vector<double>& k, double max_theta, double target,
   return true;
 }
 
+// Largest angle to the optical axis inside the projection's valid region (z > -w d) of the
+// double sphere (d = |p|, w = w2) and extended unified (d = sqrt(beta rho^2 + z^2)) models.
+double UnifiedMaxTheta(DistortionModel m, const std::vector<double>& c) {
+  if (m == DistortionModel::kDoubleSphere) {
+    const double xi = c[0], w1 = camera_models::UnifiedW(c[1]);
+    const double w2 = (w1 + xi) / std::sqrt(2.0 * w1 * xi + xi * xi + 1.0);
+    return std::acos(std::clamp(-w2, -1.0, 1.0));
+  }
+  const double w = camera_models::UnifiedW(c[0]), beta = c[1];
+  if (w >= 1.0) return M_PI;
+  return M_PI_2 + std::atan(w * std::sqrt(beta) / std::sqrt(1.0 - w * w));
+}
+
+// Fisheye models that take any ray: ray -> distorted normalized coordinates, J = d xd / d p.
+bool DistortRay(const CameraIntrinsics& k, double max_theta, const Vec3& p, Vec2* d, Mat23* J) {
+  switch (k.distortion) {
+    case DistortionModel::kEquidistant:
+      return KbDistortRay(k.coeffs, max_theta, p, d, J);
+    case DistortionModel::kDoubleSphere:
+      return camera_models::DoubleSphereProject(k.coeffs[0], k.coeffs[1], p, d, J);
+    case DistortionModel::kExtendedUnified:
+      return camera_models::ExtendedUnifiedProject(k.coeffs[0], k.coeffs[1], p, d, J);
+    default:
+      return false;
+  }
+}
+
+bool IsRayModel(DistortionModel m) {
+  return m == DistortionModel::kEquidistant || m == DistortionModel::kDoubleSphere ||
+         m == DistortionModel::kExtendedUnified;
+}
+
+size_t CoefficientCount(DistortionModel m) {
+  switch (m) {
+    case DistortionModel::kNone:
+      return 0;
+    case DistortionModel::kDoubleSphere:
+    case DistortionModel::kExtendedUnified:
+      return 2;
+    default:
+      return 4;
+  }
+}
+
 }  // namespace
 
 DistortionModel ParseDistortionModel(const std::string& name) {
@@ -154,10 +199,14 @@ DistortionModel ParseDistortionModel(const std::string& name) {
   if (n == "none" || n == "pinhole" || n.empty()) return DistortionModel::kNone;
   if (n == "radial-tangential" || n == "radtan" || n == "radial_tangential" || n == "plumb_bob")
     return DistortionModel::kRadialTangential;
-  if (n == "equidistant" || n == "kannala-brandt" || n == "kannala_brandt" || n == "fisheye" || n == "equi")
+  if (n == "equidistant" || n == "kannala-brandt" || n == "kannala_brandt" || n == "fisheye" || n == "equi" ||
+      n == "kb4")
     return DistortionModel::kEquidistant;
+  if (n == "double-sphere" || n == "double_sphere" || n == "ds") return DistortionModel::kDoubleSphere;
+  if (n == "extended-unified" || n == "extended_unified" || n == "eucm") return DistortionModel::kExtendedUnified;
   throw ConfigError(fmt::format(
-      "unknown distortion model '{}' (expected none, radial-tangential/radtan, equidistant/kannala-brandt/fisheye)",
+      "unknown distortion model '{}' (expected none, radial-tangential/radtan, equidistant/kannala-brandt/fisheye, "
+      "double-sphere/ds, extended-unified/eucm)",
       name));
 }
 
@@ -169,6 +218,10 @@ std::string ToString(DistortionModel m) {
       return "radial-tangential";
     case DistortionModel::kEquidistant:
       return "equidistant";
+    case DistortionModel::kDoubleSphere:
+      return "double-sphere";
+    case DistortionModel::kExtendedUnified:
+      return "extended-unified";
   }
   return "none";
 }
@@ -179,7 +232,7 @@ std::string CameraIntrinsics::Check() const {
     return fmt::format("focal lengths must be positive numbers, got fx={} fy={}", fx, fy);
   if (!std::isfinite(cx) || !std::isfinite(cy) || cx < 0.0 || cx > width || cy < 0.0 || cy > height)
     return fmt::format("principal point ({}, {}) must lie inside the {}x{} image", cx, cy, width, height);
-  const size_t expected = distortion == DistortionModel::kNone ? 0 : 4;
+  const size_t expected = CoefficientCount(distortion);
   if (coeffs.size() != expected)
     return fmt::format("distortion model {} needs {} coefficients, got {}", ToString(distortion), expected,
                        coeffs.size());
@@ -203,6 +256,9 @@ std::string CameraIntrinsics::Check() const {
     if (th < 0.5)  // < ~29 deg of valid field of view: not a fisheye calibration
       return fmt::format("equidistant distortion folds over at theta={:.3f} rad", th);
   }
+  if (distortion == DistortionModel::kDoubleSphere) return camera_models::DoubleSphereCheck(coeffs[0], coeffs[1]);
+  if (distortion == DistortionModel::kExtendedUnified)
+    return camera_models::ExtendedUnifiedCheck(coeffs[0], coeffs[1]);
   return "";
 }
 
@@ -217,7 +273,9 @@ Camera::Camera(const CameraIntrinsics& intrinsics) : k_(intrinsics) {
   const std::string err = k_.Check();
   if (!err.empty()) throw ConfigError("invalid camera intrinsics: " + err);
   max_r2_ = k_.distortion == DistortionModel::kRadialTangential ? RadTanMaxR2(k_.coeffs[0], k_.coeffs[1]) : kInf;
-  max_theta_ = k_.distortion == DistortionModel::kEquidistant ? KbMaxTheta(k_.coeffs) : M_PI_2;
+  max_theta_ = k_.distortion == DistortionModel::kEquidistant ? KbMaxTheta(k_.coeffs)
+               : IsRayModel(k_.distortion)                    ? UnifiedMaxTheta(k_.distortion, k_.coeffs)
+                                                              : M_PI_2;
 }
 
 Mat3 Camera::K() const {
@@ -231,10 +289,10 @@ Mat3 Camera::K() const {
 
 bool Camera::Project(const Vec3& p_C, Vec2* uv, Mat23* J) const {
   if (!p_C.allFinite()) return false;
-  if (k_.distortion == DistortionModel::kEquidistant) {
+  if (IsRayModel(k_.distortion)) {
     Vec2 d;
     Mat23 Jd;
-    if (!KbDistortRay(k_.coeffs, max_theta_, p_C, &d, J ? &Jd : nullptr)) return false;
+    if (!DistortRay(k_, max_theta_, p_C, &d, J ? &Jd : nullptr)) return false;
     *uv = Vec2(k_.fx * d.x() + k_.cx, k_.fy * d.y() + k_.cy);
     if (J) {
       J->row(0) = k_.fx * Jd.row(0);
@@ -267,9 +325,11 @@ bool Camera::DistortFromNormalized(const Vec2& xy, Vec2* uv, Mat2* J) const {
       if (xy.squaredNorm() >= max_r2_) return false;
       d = RadTanDistort(k_.coeffs, xy, J ? &Jd : nullptr);
       break;
-    case DistortionModel::kEquidistant: {
+    case DistortionModel::kEquidistant:
+    case DistortionModel::kDoubleSphere:
+    case DistortionModel::kExtendedUnified: {
       Mat23 J3;
-      if (!KbDistortRay(k_.coeffs, max_theta_, Vec3(xy.x(), xy.y(), 1.0), &d, J ? &J3 : nullptr)) return false;
+      if (!DistortRay(k_, max_theta_, Vec3(xy.x(), xy.y(), 1.0), &d, J ? &J3 : nullptr)) return false;
       Jd = J3.leftCols<2>();  // d p / d xy = [I; 0] for p = (x, y, 1)
       break;
     }
@@ -289,7 +349,9 @@ bool Camera::UndistortToNormalized(const Vec2& uv, Vec2* xy) const {
     case DistortionModel::kNone:
       *xy = d;
       return true;
-    case DistortionModel::kEquidistant: {
+    case DistortionModel::kEquidistant:
+    case DistortionModel::kDoubleSphere:
+    case DistortionModel::kExtendedUnified: {
       Vec3 b;
       if (!Unproject(uv, &b) || !(b.z() > 1e-9)) return false;
       *xy = Vec2(b.x() / b.z(), b.y() / b.z());
@@ -336,6 +398,18 @@ bool Camera::UndistortToNormalized(const Vec2& uv, Vec2* xy) const {
 
 bool Camera::Unproject(const Vec2& uv, Vec3* bearing) const {
   if (!uv.allFinite()) return false;
+  if (k_.distortion == DistortionModel::kDoubleSphere || k_.distortion == DistortionModel::kExtendedUnified) {
+    const Vec2 m((uv.x() - k_.cx) / k_.fx, (uv.y() - k_.cy) / k_.fy);
+    Vec3 b;
+    const bool ok = k_.distortion == DistortionModel::kDoubleSphere
+                        ? camera_models::DoubleSphereUnproject(k_.coeffs[0], k_.coeffs[1], m, &b)
+                        : camera_models::ExtendedUnifiedUnproject(k_.coeffs[0], k_.coeffs[1], m, &b);
+    // Keep only rays the projection accepts, so that Unproject and Project describe one region.
+    Vec2 m2;
+    if (!ok || !DistortRay(k_, max_theta_, b, &m2, nullptr)) return false;
+    *bearing = b;
+    return true;
+  }
   if (k_.distortion == DistortionModel::kEquidistant) {
     const Vec2 d((uv.x() - k_.cx) / k_.fx, (uv.y() - k_.cy) / k_.fy);
     const double thd = d.norm();

@@ -81,11 +81,11 @@ TEST(DistortionModel, ParseAndPrint) {
   EXPECT_EQ(ParseDistortionModel("none"), DistortionModel::kNone);
   for (auto m : {DistortionModel::kNone, DistortionModel::kRadialTangential, DistortionModel::kEquidistant})
     EXPECT_EQ(ParseDistortionModel(ToString(m)), m);
-  EXPECT_THROW(ParseDistortionModel("double-sphere"), ConfigError);
+  EXPECT_THROW(ParseDistortionModel("omni"), ConfigError);
   try {
-    ParseDistortionModel("double-sphere");
+    ParseDistortionModel("omni");
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("double-sphere"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("omni"), std::string::npos);
   }
 }
 
