@@ -180,18 +180,6 @@ bool IsRayModel(DistortionModel m) {
          m == DistortionModel::kExtendedUnified;
 }
 
-size_t CoefficientCount(DistortionModel m) {
-  switch (m) {
-    case DistortionModel::kNone:
-      return 0;
-    case DistortionModel::kDoubleSphere:
-    case DistortionModel::kExtendedUnified:
-      return 2;
-    default:
-      return 4;
-  }
-}
-
 }  // namespace
 
 DistortionModel ParseDistortionModel(const std::string& name) {
@@ -226,13 +214,33 @@ std::string ToString(DistortionModel m) {
   return "none";
 }
 
+size_t DistortionCoefficientCount(DistortionModel m) {
+  switch (m) {
+    case DistortionModel::kNone:
+      return 0;
+    case DistortionModel::kDoubleSphere:
+    case DistortionModel::kExtendedUnified:
+      return 2;
+    case DistortionModel::kRadialTangential:
+    case DistortionModel::kEquidistant:
+      return 4;
+  }
+  return 4;
+}
+
+std::string CameraModelName(DistortionModel m) {
+  if (m == DistortionModel::kDoubleSphere) return "ds";
+  if (m == DistortionModel::kExtendedUnified) return "eucm";
+  return "pinhole";
+}
+
 std::string CameraIntrinsics::Check() const {
   if (width <= 0 || height <= 0) return fmt::format("resolution must be positive, got {}x{}", width, height);
   if (!std::isfinite(fx) || !std::isfinite(fy) || fx <= 0.0 || fy <= 0.0)
     return fmt::format("focal lengths must be positive numbers, got fx={} fy={}", fx, fy);
   if (!std::isfinite(cx) || !std::isfinite(cy) || cx < 0.0 || cx > width || cy < 0.0 || cy > height)
     return fmt::format("principal point ({}, {}) must lie inside the {}x{} image", cx, cy, width, height);
-  const size_t expected = CoefficientCount(distortion);
+  const size_t expected = DistortionCoefficientCount(distortion);
   if (coeffs.size() != expected)
     return fmt::format("distortion model {} needs {} coefficients, got {}", ToString(distortion), expected,
                        coeffs.size());

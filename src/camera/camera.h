@@ -21,6 +21,7 @@
 // theta >= 90 deg (z <= 0) inside the valid region (fisheye lenses see past 90 deg);
 // UndistortToNormalized needs z > 0, so wide-angle users work with bearings (Unproject).
 #pragma once
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,10 @@ enum class DistortionModel { kNone, kRadialTangential, kEquidistant, kDoubleSphe
 // "double-sphere" (also "ds"), "extended-unified" (also "eucm").
 DistortionModel ParseDistortionModel(const std::string& name);  // throws ConfigError
 std::string ToString(DistortionModel m);
+// Coefficients the model takes: none 0, double-sphere / extended-unified 2, radtan / equidistant 4.
+size_t DistortionCoefficientCount(DistortionModel m);
+// The camera_model that sensor.yaml and Kalibr write for a model: "ds", "eucm", else "pinhole".
+std::string CameraModelName(DistortionModel m);
 
 struct CameraIntrinsics {
   int width = 752;

@@ -4,5 +4,6 @@ find_package(BZip2 REQUIRED)
 find_path(LZ4_INCLUDE_DIR lz4frame.h REQUIRED)
 find_library(LZ4_LIBRARY lz4 REQUIRED)
 dkvins_module(io SOURCES ${io_sources}
-              DEPS dkvins_core dkvins_camera opencv_core opencv_imgcodecs opencv_imgproc BZip2::BZip2 ${LZ4_LIBRARY})
+              DEPS dkvins_core dkvins_camera opencv_core opencv_imgcodecs opencv_imgproc BZip2::BZip2 ${LZ4_LIBRARY}
+                   nlohmann_json::nlohmann_json)
 target_include_directories(dkvins_io PRIVATE ${LZ4_INCLUDE_DIR})

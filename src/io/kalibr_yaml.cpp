@@ -34,11 +34,19 @@ SE3 ReadRowsTransform(const ConfigNode& n, const std::string& key) {
   return RigidTransformFromRowMajor(data, n.file() + ": key '" + n.KeyPath(key) + "'");
 }
 
+// Kalibr's camera models (camera_model + distortion_model, its "pinhole-radtan", "ds-none", ...):
+// pinhole with radtan / equidistant (also "equi") / none; ds and eucm with distortion none and
+// their two parameters first in `intrinsics` ([xi, alpha, fu, fv, pu, pv], [alpha, beta, ...]).
 CameraIntrinsics ReadIntrinsics(const ConfigNode& c) {
   std::string model = "pinhole";
   c.Get("camera_model", &model);
-  if (model != "pinhole")
-    c.Fail("camera_model", "'" + model + "' is not supported yet (pinhole with radtan or equidistant distortion)");
+  const bool unified = model == "ds" || model == "eucm";
+  if (model == "omni")
+    c.Fail("camera_model",
+           "'omni' (unified model + radtan, Kalibr's omni-radtan) is not supported: calibrate with ds-none or "
+           "eucm-none (double sphere / extended unified, the same lenses) or pinhole-equi");
+  if (model != "pinhole" && !unified)
+    c.Fail("camera_model", "'" + model + "' is not supported yet (pinhole, ds, eucm)");
   CameraIntrinsics k;
   std::vector<int> res;
   c.Require("resolution", &res);
@@ -47,25 +55,40 @@ CameraIntrinsics ReadIntrinsics(const ConfigNode& c) {
   k.height = res[1];
   std::vector<double> in;
   c.Require("intrinsics", &in);
-  if (in.size() != 4) c.Fail("intrinsics", fmt::format("expected [fu, fv, pu, pv], got {} numbers", in.size()));
-  k.fx = in[0];
-  k.fy = in[1];
-  k.cx = in[2];
-  k.cy = in[3];
+  const size_t num_intrinsics = unified ? 6 : 4;
+  if (in.size() != num_intrinsics)
+    c.Fail("intrinsics", fmt::format("camera_model {} expects {}, got {} numbers", model,
+                                     model == "ds"     ? "[xi, alpha, fu, fv, pu, pv]"
+                                     : model == "eucm" ? "[alpha, beta, fu, fv, pu, pv]"
+                                                       : "[fu, fv, pu, pv]",
+                                     in.size()));
+  const size_t f = num_intrinsics - 4;  // index of fu
+  k.fx = in[f];
+  k.fy = in[f + 1];
+  k.cx = in[f + 2];
+  k.cy = in[f + 3];
   std::string dist;
   c.Require("distortion_model", &dist);
-  if (dist == "radtan")
-    k.distortion = DistortionModel::kRadialTangential;
-  else if (dist == "equidistant")
-    k.distortion = DistortionModel::kEquidistant;
-  else if (dist == "none")
-    k.distortion = DistortionModel::kNone;
-  else
-    c.Fail("distortion_model", "'" + dist + "' is not supported yet (radtan, equidistant; fisheye models come later)");
   c.Require("distortion_coeffs", &k.coeffs);
-  if (k.distortion == DistortionModel::kNone) k.coeffs.clear();
-  if (k.distortion != DistortionModel::kNone && k.coeffs.size() != 4)
-    c.Fail("distortion_coeffs", fmt::format("{} needs 4 coefficients, got {}", dist, k.coeffs.size()));
+  if (unified) {
+    if (dist != "none" || !k.coeffs.empty())
+      c.Fail("distortion_model", "camera_model " + model + " takes distortion_model none and no distortion_coeffs, got '" +
+                                     dist + "'");
+    k.distortion = model == "ds" ? DistortionModel::kDoubleSphere : DistortionModel::kExtendedUnified;
+    k.coeffs = {in[0], in[1]};
+  } else if (dist == "radtan") {
+    k.distortion = DistortionModel::kRadialTangential;
+  } else if (dist == "equidistant" || dist == "equi") {
+    k.distortion = DistortionModel::kEquidistant;
+  } else if (dist == "none") {
+    k.distortion = DistortionModel::kNone;
+    k.coeffs.clear();
+  } else {
+    c.Fail("distortion_model", "'" + dist + "' is not supported yet (radtan, equidistant, none)");
+  }
+  if (k.coeffs.size() != DistortionCoefficientCount(k.distortion))
+    c.Fail("distortion_coeffs", fmt::format("{} needs {} coefficients, got {}", dist,
+                                            DistortionCoefficientCount(k.distortion), k.coeffs.size()));
   if (const std::string err = k.Check(); !err.empty()) c.Fail("intrinsics", err);
   return k;
 }

@@ -103,7 +103,8 @@ CameraCalibration ReadCameraSensorYaml(const std::string& path) {
 
   std::string model = "pinhole";
   n.Get("camera_model", &model);
-  if (model != "pinhole") n.Fail("camera_model", "only 'pinhole' is supported, got '" + model + "'");
+  if (model != "pinhole" && model != "ds" && model != "eucm")
+    n.Fail("camera_model", "expected pinhole, ds or eucm, got '" + model + "'");
 
   CameraIntrinsics k;
   std::vector<int> res;
@@ -131,9 +132,13 @@ CameraCalibration ReadCameraSensorYaml(const std::string& path) {
     for (double c : k.coeffs)
       if (c != 0.0) n.Fail("distortion_coefficients", "must be empty or zero for distortion_model none");
     k.coeffs.clear();
-  } else if (k.coeffs.size() != 4) {
-    n.Fail("distortion_coefficients",
-           fmt::format("{} needs 4 coefficients, got {}", ToString(k.distortion), k.coeffs.size()));
+  }
+  if (model != CameraModelName(k.distortion))
+    n.Fail("camera_model", fmt::format("'{}' does not go with distortion_model {} (expected camera_model {})", model,
+                                       ToString(k.distortion), CameraModelName(k.distortion)));
+  if (k.distortion != DistortionModel::kNone && k.coeffs.size() != DistortionCoefficientCount(k.distortion)) {
+    n.Fail("distortion_coefficients", fmt::format("{} needs {} coefficients, got {}", ToString(k.distortion),
+                                                  DistortionCoefficientCount(k.distortion), k.coeffs.size()));
   }
   const std::string err = k.Check();
   if (!err.empty()) n.Fail("intrinsics", err);
@@ -169,7 +174,7 @@ std::string CameraSensorYamlString(const CameraCalibration& cal, const std::stri
   s += "# Camera specific definitions.\n";
   s += "rate_hz: " + Num(cal.rate_hz) + "\n";
   s += fmt::format("resolution: [{}, {}]\n", k.width, k.height);
-  s += "camera_model: pinhole\n";
+  s += "camera_model: " + CameraModelName(k.distortion) + "\n";
   s += "intrinsics: " + List({k.fx, k.fy, k.cx, k.cy}) + " #fu, fv, cu, cv\n";
   s += "distortion_model: " + ToString(k.distortion) + "\n";
   s += "distortion_coefficients: " + List(k.coeffs) + "\n";

@@ -1,8 +1,10 @@
 // EuRoC / Kalibr-style per-sensor calibration files (mav0/<sensor>/sensor.yaml).
 //
 // Camera:  T_BS {rows: 4, cols: 4, data: [16 row-major]} (sensor -> body, i.e. T_B_C),
-//          rate_hz, resolution [w, h], camera_model: pinhole, intrinsics [fu, fv, cu, cv],
-//          distortion_model (radial-tangential | equidistant | none), distortion_coefficients.
+//          rate_hz, resolution [w, h], camera_model: pinhole | ds | eucm, intrinsics [fu, fv, cu, cv],
+//          distortion_model (radial-tangential | equidistant | none; double-sphere with camera_model ds,
+//          extended-unified with eucm), distortion_coefficients (radtan: k1 k2 p1 p2, equidistant:
+//          k1..k4, double-sphere: xi alpha, extended-unified: alpha beta).
 // IMU:     T_BS (T_B_I), rate_hz, gyroscope_noise_density, gyroscope_random_walk,
 //          accelerometer_noise_density, accelerometer_random_walk.
 // Files start with "%YAML:1.0" (OpenCV FileStorage header). Errors are ConfigError

@@ -52,7 +52,7 @@ void WriteCameraSensorYaml(const std::string& path, const CameraCalibration& cam
   s << "# Sensor extrinsics wrt. the body-frame.\n" << FormatTBS(cam.T_B_C.Matrix()) << "\n";
   s << "# Camera specific definitions.\nrate_hz: " << Num(cam.rate_hz, 12) << "\n";
   s << "resolution: [" << k.width << ", " << k.height << "]\n";
-  s << "camera_model: pinhole\n";
+  s << "camera_model: " << CameraModelName(k.distortion) << "\n";
   s << "intrinsics: [" << Num(k.fx, 12) << ", " << Num(k.fy, 12) << ", " << Num(k.cx, 12) << ", "
     << Num(k.cy, 12) << "] #fu, fv, cu, cv\n";
   s << "distortion_model: " << (k.distortion == DistortionModel::kNone ? std::string("none") : ToString(k.distortion))

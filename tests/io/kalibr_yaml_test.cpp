@@ -106,7 +106,9 @@ TEST(KalibrYaml, UnsupportedModelsAndInconsistentChainsAreRefusedByName) {
   text = kCam0;
   text.replace(text.find("pinhole"), 7, "omni");
   e = ErrorOf([&] { ReadKalibrCamchain(WriteFile(dir / "omni.yaml", text)); });
-  EXPECT_NE(e.find("key 'cam0.camera_model': 'omni' is not supported yet"), std::string::npos) << e;
+  EXPECT_NE(e.find("key 'cam0.camera_model': 'omni' (unified model + radtan, Kalibr's omni-radtan) is not supported"),
+            std::string::npos)
+      << e;
   text = std::string(kCam0) + R"(cam1:
   T_cam_imu:
   - [0.0, 1.0, 0.0, 0.1]
@@ -134,6 +136,48 @@ TEST(KalibrYaml, UnsupportedModelsAndInconsistentChainsAreRefusedByName) {
   EXPECT_NE(e.find("no cam0 (expected a Kalibr camchain.yaml)"), std::string::npos) << e;
   e = ErrorOf([&] { ReadKalibrImu(WriteFile(dir / "imu.yaml", "imu0:\n  update_rate: 200\n")); });
   EXPECT_NE(e.find("accelerometer_noise_density"), std::string::npos) << e;
+}
+
+// Kalibr's ds-none and eucm-none: the model's two parameters lead the intrinsics.
+TEST(KalibrYaml, DoubleSphereAndExtendedUnifiedCamerasRead) {
+  const auto dir = test::ScratchDir();
+  auto camchain = [](const std::string& model, const std::string& intrinsics, const std::string& dist = "none",
+                     const std::string& coeffs = "[]") {
+    return std::string(R"(cam0:
+  T_cam_imu:
+  - [1.0, 0.0, 0.0, 0.0]
+  - [0.0, 1.0, 0.0, 0.0]
+  - [0.0, 0.0, 1.0, 0.0]
+  - [0.0, 0.0, 0.0, 1.0]
+  camera_model: )") + model + "\n  distortion_coeffs: " + coeffs + "\n  distortion_model: " + dist +
+           "\n  intrinsics: " + intrinsics + "\n  resolution: [512, 512]\n  rostopic: /cam0/image_raw\n";
+  };
+  auto cams = ReadKalibrCamchain(WriteFile(dir / "ds.yaml", camchain("ds", "[-0.17, 0.59, 158.3, 158.2, 255.0, 256.9]")));
+  CameraIntrinsics k = cams[0].calibration.camera.intrinsics();
+  EXPECT_EQ(k.distortion, DistortionModel::kDoubleSphere);
+  EXPECT_EQ(k.coeffs, (std::vector<double>{-0.17, 0.59}));
+  EXPECT_DOUBLE_EQ(k.fx, 158.3);
+  EXPECT_DOUBLE_EQ(k.cy, 256.9);
+  cams = ReadKalibrCamchain(WriteFile(dir / "eucm.yaml", camchain("eucm", "[0.63, 1.04, 191.1, 191.1, 255.0, 256.9]")));
+  k = cams[0].calibration.camera.intrinsics();
+  EXPECT_EQ(k.distortion, DistortionModel::kExtendedUnified);
+  EXPECT_EQ(k.coeffs, (std::vector<double>{0.63, 1.04}));
+  EXPECT_DOUBLE_EQ(k.fx, 191.1);
+  cams = ReadKalibrCamchain(
+      WriteFile(dir / "equi.yaml", camchain("pinhole", "[190.9, 190.9, 254.9, 256.8]", "equi", "[0.003, 0.0007, -0.002, 0.0002]")));
+  EXPECT_EQ(cams[0].calibration.camera.intrinsics().distortion, DistortionModel::kEquidistant);
+
+  std::string e = ErrorOf([&] { ReadKalibrCamchain(WriteFile(dir / "ds4.yaml", camchain("ds", "[158.3, 158.2, 255.0, 256.9]"))); });
+  EXPECT_NE(e.find("key 'cam0.intrinsics': camera_model ds expects [xi, alpha, fu, fv, pu, pv], got 4 numbers"),
+            std::string::npos)
+      << e;
+  e = ErrorOf([&] {
+    ReadKalibrCamchain(WriteFile(dir / "dsradtan.yaml", camchain("ds", "[-0.17, 0.59, 158.3, 158.2, 255.0, 256.9]",
+                                                                 "radtan", "[0.1, 0, 0, 0]")));
+  });
+  EXPECT_NE(e.find("key 'cam0.distortion_model': camera_model ds takes distortion_model none"), std::string::npos) << e;
+  e = ErrorOf([&] { ReadKalibrCamchain(WriteFile(dir / "dsbad.yaml", camchain("ds", "[-0.17, 1.5, 158.3, 158.2, 255.0, 256.9]"))); });
+  EXPECT_NE(e.find("alpha must be in [0, 1)"), std::string::npos) << e;
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "io/sensor_yaml.h"
 
 #include <fstream>
+#include <iterator>
 
 #include <gtest/gtest.h>
 
@@ -55,13 +56,16 @@ CameraCalibration SomeCamera(DistortionModel m) {
   k.distortion = m;
   if (m == DistortionModel::kNone) k.coeffs.clear();
   if (m == DistortionModel::kEquidistant) k.coeffs = {0.0034, 0.0007, -0.0020, 0.0002};
+  if (m == DistortionModel::kDoubleSphere) k.coeffs = {-0.17213086034353243, 0.5931177593944744};
+  if (m == DistortionModel::kExtendedUnified) k.coeffs = {0.6291060881178562, 1.0418067381860868};
   CameraCalibration c{Camera(k), SE3(so3::ExpQuat(Vec3(0.1, -0.4, 2.0)), Vec3(0.1, -0.02, 0.003)), 30.0};
   return c;
 }
 
 TEST(SensorYaml, CameraWriteReadRoundTrip) {
   const fs::path dir = test::ScratchDir();
-  for (auto m : {DistortionModel::kNone, DistortionModel::kRadialTangential, DistortionModel::kEquidistant}) {
+  for (auto m : {DistortionModel::kNone, DistortionModel::kRadialTangential, DistortionModel::kEquidistant,
+                 DistortionModel::kDoubleSphere, DistortionModel::kExtendedUnified}) {
     const CameraCalibration c = SomeCamera(m);
     const std::string path = (dir / "sensor.yaml").string();
     WriteCameraSensorYaml(path, c, "sim \"cam\"");
@@ -74,6 +78,31 @@ TEST(SensorYaml, CameraWriteReadRoundTrip) {
     EXPECT_DOUBLE_EQ(r.rate_hz, 30.0);
     EXPECT_LT(r.T_B_C.Minus(c.T_B_C).norm(), 1e-14);
   }
+}
+
+// camera_model names the fisheye models as Kalibr does (ds, eucm); it must agree with
+// distortion_model, and the coefficient count is the model's.
+TEST(SensorYaml, FisheyeCameraModelMustMatchDistortionModel) {
+  const fs::path dir = test::ScratchDir();
+  const std::string path = (dir / "sensor.yaml").string();
+  WriteCameraSensorYaml(path, SomeCamera(DistortionModel::kDoubleSphere));
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_NE(text.find("camera_model: ds\n"), std::string::npos) << text;
+  ASSERT_NE(text.find("distortion_model: double-sphere\n"), std::string::npos) << text;
+  auto error_for = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), to);
+    std::ofstream(path) << t;
+    return test::ErrorOf<ConfigError>([&] { ReadCameraSensorYaml(path); });
+  };
+  std::string e = error_for("camera_model: ds", "camera_model: pinhole");
+  EXPECT_NE(e.find("key 'camera_model': 'pinhole' does not go with distortion_model double-sphere"), std::string::npos)
+      << e;
+  e = error_for("camera_model: ds", "camera_model: omni");
+  EXPECT_NE(e.find("expected pinhole, ds or eucm, got 'omni'"), std::string::npos) << e;
+  e = error_for("distortion_coefficients: [", "distortion_coefficients: [0.1, ");
+  EXPECT_NE(e.find("double-sphere needs 2 coefficients, got 3"), std::string::npos) << e;
 }
 
 TEST(SensorYaml, ImuWriteReadRoundTrip) {
