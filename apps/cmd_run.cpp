@@ -24,9 +24,10 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
                   "files' rostopic, else /cam0/image_raw,/cam1/image_raw,/imu0)")
       ->delimiter(',');
   cmd->add_option("--calib", req->bag.calib,
-                  "bag: Kalibr camchain.yaml, or a folder with cam0/sensor.yaml [cam1/sensor.yaml] [imu0/sensor.yaml] "
-                  "(default: EuRoC's calibration for an EuRoC bag)");
-  cmd->add_option("--imu", req->bag.imu_calib, "bag: Kalibr imu.yaml (with --calib camchain.yaml)");
+                  "bag or EuRoC folder: Kalibr camchain.yaml, Basalt calib.json, or a folder with cam0/sensor.yaml "
+                  "[cam1/sensor.yaml] [imu0/sensor.yaml] (default: the folder's sensor.yaml files; EuRoC's "
+                  "calibration for an EuRoC bag)");
+  cmd->add_option("--imu", req->bag.imu_calib, "Kalibr imu.yaml (with --calib camchain.yaml)");
   cmd->add_option("--config", req->config_path, "YAML config, e.g. configs/euroc/stereo_imu.yaml")->required();
   cmd->add_option("--out", req->out_dir, "output folder")->required();
   cmd->add_option("--gt", req->gt_path, "ground truth (TUM or EuRoC csv): print the ATE");
@@ -60,10 +61,13 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   return [cmd, req, no_progress, no_stream, realtime, rate, topics] {
     req->progress = !*no_progress;
     const bool is_bag = io::IsRosbagPath(req->dataset);
-    for (const char* opt : {"--topics", "--calib", "--imu"})
-      if (cmd->count(opt) && !is_bag)
-        throw ConfigError(std::string(opt) + ": only for a ROS bag dataset (--dataset X.bag); " + req->dataset +
-                          " reads its calibration from its sensor.yaml files");
+    if (cmd->count("--topics") && !is_bag)
+      throw ConfigError("--topics: only for a ROS bag dataset (--dataset X.bag)");
+    const bool is_csv = req->dataset.size() > 4 && req->dataset.substr(req->dataset.size() - 4) == ".csv";
+    for (const char* opt : {"--calib", "--imu"})
+      if (cmd->count(opt) && is_csv)
+        throw ConfigError(std::string(opt) + ": not for a feature-track log (" + req->dataset +
+                          " carries its calibration)");
     if (!topics->empty()) req->bag.topics = *topics;
     req->stream_trajectory = !*no_stream;
     if (cmd->count("--rate") && !*realtime) throw ConfigError("--rate: needs --realtime");

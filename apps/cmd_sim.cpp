@@ -21,6 +21,7 @@ namespace {
 struct SimArgs {
   std::string out;
   std::string trajectory = "easy";
+  std::string camera = "radtan";
   sim::SimOptions o;
   bool no_noise = false, no_bias = false, no_gravity = false, features_only = false, quiet = false;
   unsigned seed = 1;
@@ -69,6 +70,10 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
   CLI::App* c = app.add_subcommand("sim", "Simulate a stereo+IMU sequence in EuRoC ASL format");
   c->add_option("--out", a->out, "Output folder (gets mav0/...)")->required();
   c->add_option("--trajectory", a->trajectory, "easy | aggressive | loop")->capture_default_str();
+  c->add_option("--camera", a->camera,
+                "stereo lens model: radtan (EuRoC's 752x480 pinhole) | kb4 | ds | eucm (TUM-VI's 512x512 fisheye "
+                "in that model)")
+      ->capture_default_str();
   c->add_option("--duration", a->o.duration_s, "Duration in seconds")->capture_default_str();
   c->add_option("--seed", a->seed, "Random seed (scene texture, phases, noise)")->capture_default_str();
   c->add_flag("--no-noise", a->no_noise, "No IMU noise, no image noise, no pixel noise");
@@ -89,6 +94,7 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
     if (!c->parsed()) return 1;
     sim::SimOptions o = a->o;
     o.trajectory = sim::ParseTrajectoryKind(a->trajectory);
+    o.camera = sim::ParseSimCamera(a->camera);
     o.seed = a->seed;
     if (a->no_noise) o.DisableNoise();
     if (a->no_bias) o.imu_bias = false;
@@ -115,7 +121,7 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
     if (w.interrupted || stop.stop_requested()) return Interrupted(a->out);
     stage.Commit();
     std::cout << "wrote " << w.num_frames << " stereo frames and " << w.num_imu << " IMU samples ("
-              << sim::ToString(o.trajectory) << ", mean speed " << motion.MeanSpeed() << " m/s, max rate "
+              << sim::ToString(o.trajectory) << ", camera " << sim::ToString(o.camera) << ", mean speed " << motion.MeanSpeed() << " m/s, max rate "
               << motion.MaxAngularRate() << " rad/s) to " << a->out << " in " << w.render_seconds << " s\n";
     return stop.signal() ? ExitStatusForSignal(stop.signal()) : 0;  // signalled after it was complete
   };

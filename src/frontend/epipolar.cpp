@@ -1,5 +1,6 @@
 #include "frontend/epipolar.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -12,6 +13,25 @@ double EpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, do
   const double n = std::hypot(l.x(), l.y());
   if (!(n > 1e-15)) return std::numeric_limits<double>::infinity();
   return std::abs(Vec3(xy1.x(), xy1.y(), 1.0).dot(l)) / n * focal_px;
+}
+
+double EpipolarAngleDistancePx(const Vec3& b0, const Vec3& b1, const Mat3& E_10, double focal_px) {
+  const Vec3 n = E_10 * b0;
+  const double nn = n.norm() * b1.norm();
+  if (!(nn > 1e-15)) return std::numeric_limits<double>::infinity();
+  return std::asin(std::min(1.0, std::abs(b1.dot(n)) / nn)) * focal_px;
+}
+
+bool IsWideAngle(const Camera& camera) {
+  const DistortionModel m = camera.intrinsics().distortion;
+  return m == DistortionModel::kEquidistant || m == DistortionModel::kDoubleSphere ||
+         m == DistortionModel::kExtendedUnified;
+}
+
+double StereoEpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, double focal_px,
+                                bool wide_angle) {
+  if (!wide_angle) return EpipolarDistancePx(xy0, xy1, E_10, focal_px);
+  return EpipolarAngleDistancePx(Vec3(xy0.x(), xy0.y(), 1.0), Vec3(xy1.x(), xy1.y(), 1.0), E_10, focal_px);
 }
 
 }  // namespace dkvins

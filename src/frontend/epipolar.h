@@ -1,9 +1,11 @@
-// Stereo epipolar geometry on undistorted normalized coordinates.
+// Stereo epipolar geometry on undistorted normalized coordinates, and on bearings (unit rays,
+// any direction: fisheye lenses see past 90 deg).
 //
 // With p_C1 = R p_C0 + t (T_C1_C0 = (R, t)) the essential matrix is E = [t]x R and a correct
 // match satisfies x1^T E x0 = 0 for the homogeneous normalized points x0 = (xy0, 1),
 // x1 = (xy1, 1) (Hartley & Zisserman, Multiple View Geometry, eq. 9.12).
 #pragma once
+#include "camera/camera.h"
 #include "core/lie.h"
 #include "core/types.h"
 
@@ -16,5 +18,21 @@ Mat3 EssentialMatrix(const SE3& T_C1_C0);
 // |x1^T E x0| / ||(l0, l1)|| * focal_px, i.e. pixels for a camera of that focal length.
 // Returns +inf when the line is undefined (x0 on the baseline).
 double EpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, double focal_px);
+
+// Angle between the bearing b1 (cam1) and the epipolar plane of b0 (cam0; normal n = E b0):
+// asin(|b1 . n| / (|b1| |n|)), times focal_px (pixels of a camera with that focal length at the
+// image centre). Defined for rays in any direction, z <= 0 included (+inf when b0 lies on the
+// baseline). For rays near the optical axis it equals EpipolarDistancePx.
+double EpipolarAngleDistancePx(const Vec3& b0, const Vec3& b1, const Mat3& E_10, double focal_px);
+
+// The stereo check a camera pair needs: EpipolarDistancePx for pinhole-like cameras (radtan,
+// none: the normalized plane is their image), EpipolarAngleDistancePx on the bearings for the
+// fisheye models (equidistant, double sphere, extended unified), whose normalized coordinates
+// stretch without bound towards 90 deg.
+double StereoEpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, double focal_px,
+                                bool wide_angle);
+// True for the camera models that take rays at and beyond 90 deg (equidistant, double sphere,
+// extended unified): their pairs use the angular stereo check.
+bool IsWideAngle(const Camera& camera);
 
 }  // namespace dkvins

@@ -63,6 +63,7 @@ KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& 
     E_10_ = EssentialMatrix(T_C1_C0);
     R_10_ = T_C1_C0.R();
     focal1_ = 0.5 * (cam1_.intrinsics().fx + cam1_.intrinsics().fy);
+    wide_angle_ = IsWideAngle(cam0_) || IsWideAngle(cam1_);
   }
 }
 
@@ -101,10 +102,10 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
   for (size_t i = 0; i < prev_.size(); ++i) {
     p0[i] = prev_[i].uv;
     p1[i] = prev_[i].uv;
-    if (predicted_R) {  // rotate the bearing and project it: the initial guess for LK
+    if (predicted_R) {  // rotate the bearing and project it (fisheye: also past 90 deg): the initial guess for LK
       const Vec3 r = *predicted_R * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
       Vec2 uv;
-      if (r.z() > 1e-6 && cam0_.DistortFromNormalized(r.head<2>() / r.z(), &uv) && cam0_.InImage(uv))
+      if (cam0_.Project(r, &uv) && cam0_.InImage(uv))
         p1[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
     }
   }
@@ -214,7 +215,7 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
   for (size_t i = 0; i < pl.size(); ++i) {
     const Vec3 ray = R_10_ * Vec3(out->features[i].xy0.x(), out->features[i].xy0.y(), 1.0);
     Vec2 uv;
-    if (ray.z() > 1e-6 && cam1_.DistortFromNormalized(ray.head<2>() / ray.z(), &uv) && cam1_.InImage(uv))
+    if (cam1_.Project(ray, &uv) && cam1_.InImage(uv))  // fisheye: the ray may be past 90 deg in cam1
       pr[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
   }
   std::vector<uchar> st_lr, st_rl;
@@ -235,7 +236,7 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
     TrackedFeature& f = out->features[i];
     Vec2 xy1;
     if (!cam1_.UndistortToNormalized(ToVec(pr[i]), &xy1)) continue;
-    if (EpipolarDistancePx(f.xy0, xy1, E_10_, focal1_) > opt_.epipolar_threshold_px) {
+    if (StereoEpipolarDistancePx(f.xy0, xy1, E_10_, focal1_, wide_angle_) > opt_.epipolar_threshold_px) {
       ++rejected;
       continue;
     }

@@ -60,6 +60,7 @@ class KltTracker : public Tracker {
   Mat3 E_10_ = Mat3::Zero();
   Mat3 R_10_ = Mat3::Identity();
   double focal1_ = 1.0;
+  bool wide_angle_ = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   ImagePreprocessor preprocessor_;  // blur + equalisation, built once
 
   std::vector<cv::Mat> prev_pyr_;

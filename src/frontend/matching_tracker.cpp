@@ -72,6 +72,7 @@ struct MatchingTracker::Impl {
   Mat3 R_10 = Mat3::Identity();
   Vec3 t_10 = Vec3::Zero();
   double focal1 = 1.0;
+  bool wide_angle = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   std::unique_ptr<FeatureExtractor> extractor;
   std::unique_ptr<DescriptorMatcher> temporal, stereo_matcher;
   ImagePreprocessor pre;
@@ -167,7 +168,7 @@ struct MatchingTracker::Impl {
       if (predicted_R) {
         const Vec3 ray = *predicted_R * Vec3(prev.xy[i].x(), prev.xy[i].y(), 1.0);
         Vec2 uv;
-        if (ray.z() > 1e-6 && cam0.DistortFromNormalized(ray.head<2>() / ray.z(), &uv)) pred = uv;
+        if (cam0.Project(ray, &uv)) pred = uv;  // fisheye: also past 90 deg
       }
       // Far outside the image (or not finite): no candidate, and no int overflow below.
       if (!(std::abs(pred.x()) < 1e6 && std::abs(pred.y()) < 1e6)) continue;
@@ -294,7 +295,8 @@ struct MatchingTracker::Impl {
       const Vec2& x0 = cur.xy[chosen[s]];
       uchar* row = allowed.ptr<uchar>(s);
       for (int k = 0; k < nr; ++k)
-        if (r.valid[k] && EpipolarDistancePx(x0, r.xy[k], E_10, focal1) < opt.stereo_band_px && depth_ok(x0, r.xy[k]))
+        if (r.valid[k] && StereoEpipolarDistancePx(x0, r.xy[k], E_10, focal1, wide_angle) < opt.stereo_band_px &&
+            depth_ok(x0, r.xy[k]))
           row[k] = 1;
     }
     std::vector<cv::DMatch> matches;
@@ -324,7 +326,7 @@ struct MatchingTracker::Impl {
     int rejected = 0;
     for (size_t k = 0; k < matches.size(); ++k) {
       TrackedFeature& f = out->features[matches[k].queryIdx];
-      if (!ok[k] || !(EpipolarDistancePx(f.xy0, x1[k], E_10, focal1) < opt.epipolar_threshold_px) ||
+      if (!ok[k] || !(StereoEpipolarDistancePx(f.xy0, x1[k], E_10, focal1, wide_angle) < opt.epipolar_threshold_px) ||
           !depth_ok(f.xy0, x1[k])) {
         ++rejected;
         continue;
@@ -417,6 +419,7 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
     m.R_10 = T_C1_C0.R();
     m.t_10 = T_C1_C0.t();
     m.focal1 = 0.5 * (m.cam1.intrinsics().fx + m.cam1.intrinsics().fy);
+    m.wide_angle = IsWideAngle(m.cam0) || IsWideAngle(m.cam1);
     m.mask1 = BorderMask(m.cam1, options.border_px);
   }
 }

@@ -136,6 +136,7 @@ std::string EurocReadOptions::Check() const {
   if (stereo_tolerance_ns < 0) return "stereo_tolerance_ns must be >= 0";
   if (!(imu_gap_factor > 1.0)) return "imu_gap_factor must be > 1";
   if (!(max_abs_accel > 0.0) || !(max_abs_gyro > 0.0)) return "max_abs_accel and max_abs_gyro must be positive";
+  if (cameras.size() > 2) return "at most two cameras (cam0, cam1)";
   return "";
 }
 
@@ -153,13 +154,16 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
   Diagnostics* diag = &ds.diagnostics_;
 
   // Cameras.
-  ds.cameras_.push_back(ReadCameraYaml(mav0 / "cam0"));
-  const std::vector<ImageRow> left = ReadImageList(mav0 / "cam0", options.images_required, diag);
+  const bool external = !options.cameras.empty();
+  ds.cameras_.push_back(external ? options.cameras[0] : ReadCameraYaml(mav0 / "cam0"));
+  std::vector<ImageRow> left = ReadImageList(mav0 / "cam0", options.images_required, diag);
   std::vector<ImageRow> right;
-  if (fs::is_directory(mav0 / "cam1")) {
-    ds.cameras_.push_back(ReadCameraYaml(mav0 / "cam1"));
+  if (fs::is_directory(mav0 / "cam1") && (!external || options.cameras.size() > 1)) {
+    ds.cameras_.push_back(external ? options.cameras[1] : ReadCameraYaml(mav0 / "cam1"));
     right = ReadImageList(mav0 / "cam1", options.images_required, diag);
   }
+  for (auto* rows : {&left, &right})
+    for (ImageRow& r : *rows) r.t += options.cam_time_shift_ns;
   if (left.empty() && options.images_required) throw DataError((mav0 / "cam0" / "data.csv").string() + ": no usable image rows");
 
   // Pair by timestamp: nearest cam1 stamp within the tolerance, each used once.
@@ -203,13 +207,17 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
   const fs::path imu_dir = mav0 / "imu0";
   if (fs::is_directory(imu_dir)) {
     const fs::path yaml = imu_dir / "sensor.yaml";
-    if (!fs::exists(yaml)) throw DataError(yaml.string() + ": missing IMU calibration");
-    try {
-      const ImuCalibration cal = ReadImuSensorYaml(yaml.string());
-      ds.imu_noise_ = cal.noise;
-      ds.T_B_I_ = cal.T_B_I;
-    } catch (const ConfigError& e) {
-      throw DataError(e.what());
+    if (options.has_imu_noise) {
+      ds.imu_noise_ = options.imu_noise;  // the body is the IMU: T_B_I stays identity
+    } else {
+      if (!fs::exists(yaml)) throw DataError(yaml.string() + ": missing IMU calibration");
+      try {
+        const ImuCalibration cal = ReadImuSensorYaml(yaml.string());
+        ds.imu_noise_ = cal.noise;
+        ds.T_B_I_ = cal.T_B_I;
+      } catch (const ConfigError& e) {
+        throw DataError(e.what());
+      }
     }
     const std::string csv = (imu_dir / "data.csv").string();
     if (!fs::exists(csv)) throw DataError(csv + ": missing IMU data");

@@ -27,6 +27,14 @@ struct EurocReadOptions {
   bool read_ground_truth = true;
   // false: cam0/data.csv may be absent (feature-level simulation: features0/ instead of images).
   bool images_required = true;
+  // Calibration from elsewhere (`dkvins run --calib` Kalibr / Basalt files): when `cameras` is
+  // not empty the cameras' sensor.yaml files are not read (cam1 is used when the folder has it
+  // and `cameras` has two), `imu_noise` (when `has_imu_noise`) replaces imu0/sensor.yaml, and the
+  // image stamps move onto the IMU clock: t = t_cam + cam_time_shift_ns.
+  std::vector<CameraCalibration> cameras;
+  bool has_imu_noise = false;
+  ImuNoise imu_noise;
+  Timestamp cam_time_shift_ns = 0;
   std::string Check() const;  // "" when valid
 };
 

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "io/basalt_calib.h"
 #include "io/kalibr_yaml.h"
 #include "io/sensor_yaml.h"
 #include "sim/euroc_calibration.h"
@@ -33,6 +34,18 @@ RigCalibration FromSensorYamlFolder(const std::string& calib, const BagRigDescri
   }
   return cal;
 }
+RigCalibration FromBasalt(const std::string& json, const BagRigDescription& rig) {
+  const BasaltCalibration b = ReadBasaltCalibration(json);
+  if (static_cast<int>(b.cameras.size()) < rig.num_cameras)
+    throw ConfigError(fmt::format("--calib {}: {} camera(s), the data needs {}", json, b.cameras.size(), rig.num_cameras));
+  RigCalibration cal;
+  cal.cameras.assign(b.cameras.begin(), b.cameras.begin() + rig.num_cameras);
+  cal.imu_noise = b.imu_noise;
+  cal.cam_time_shift_ns = b.cam_time_offset_ns;
+  cal.source = "Basalt " + json;
+  return cal;
+}
+
 RigCalibration FromKalibr(const std::string& camchain, const std::string& imu_yaml, const BagRigDescription& rig) {
   const std::vector<KalibrCamera> cams = ReadKalibrCamchain(camchain);
   if (static_cast<int>(cams.size()) < rig.num_cameras)
@@ -52,6 +65,10 @@ RigCalibration FromKalibr(const std::string& camchain, const std::string& imu_ya
   return cal;
 }
 }  // namespace
+
+bool IsBasaltCalibration(const std::string& calib) {
+  return fs::path(calib).extension() == ".json" && !fs::is_directory(calib);
+}
 
 bool IsKalibrCamchain(const std::string& calib) {
   const std::string ext = fs::path(calib).extension().string();
@@ -79,9 +96,10 @@ RigCalibration LoadBagRigCalibration(const std::string& calib, const std::string
   if (!calib.empty()) {
     if (!fs::exists(calib)) throw ConfigError("--calib " + calib + ": not found");
     if (IsKalibrCamchain(calib)) return FromKalibr(calib, imu_calib, rig);
+    if (IsBasaltCalibration(calib)) return FromBasalt(calib, rig);
     if (!fs::is_directory(calib))
       throw ConfigError("--calib " + calib +
-                        ": expected a Kalibr camchain.yaml or a folder with cam0/sensor.yaml, cam1/sensor.yaml and "
+                        ": expected a Kalibr camchain.yaml, a Basalt calib.json or a folder with cam0/sensor.yaml, cam1/sensor.yaml and "
                         "imu0/sensor.yaml (EuRoC format, see README 'Your own camera')");
     return FromSensorYamlFolder(calib, rig);
   }

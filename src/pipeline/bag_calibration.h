@@ -1,9 +1,11 @@
-// Calibration of a rig recorded in a ROS bag (bags carry no calibration):
+// Calibration of a rig recorded in a ROS bag (bags carry no calibration), or of an EuRoC folder
+// run with --calib instead of its sensor.yaml files (then BagRigDescription describes the folder):
 //   --calib DIR   a folder with cam0/sensor.yaml [cam1/sensor.yaml] [imu0/sensor.yaml] (a mav0
 //                 folder, or the folder holding mav0/), in the EuRoC format of io/sensor_yaml.h;
 //   --calib camchain.yaml [--imu imu.yaml]   Kalibr's files (io/kalibr_yaml.h); their rostopic
 //                 keys are the default topics, cam0's timeshift_cam_imu moves the image stamps
 //                 onto the IMU clock;
+//   --calib calib.json   Basalt's calibration (io/basalt_calib.h), IMU noise included;
 //   no --calib    EuRoC's VI-Sensor calibration when the bag is an EuRoC bag (EuRoC's topic
 //                 names and 752x480 images), else an error saying what to pass.
 #pragma once
@@ -33,6 +35,8 @@ struct BagRigDescription {
 
 // True when --calib names a Kalibr camchain (a .yaml file) rather than a sensor.yaml folder.
 bool IsKalibrCamchain(const std::string& calib);
+// True when --calib names a Basalt calibration (a .json file).
+bool IsBasaltCalibration(const std::string& calib);
 // The topics the calibration names (Kalibr rostopic keys: cameras in order, then the IMU's);
 // empty when it names none.
 std::vector<std::string> CalibrationTopics(const std::string& calib, const std::string& imu_calib);

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "core/log.h"
 #include "io/feature_track_reader.h"
+#include "io/kalibr_yaml.h"
 #include "pipeline/bag_frame_source.h"
 #include "io/sim_feature_reader.h"
 
@@ -24,7 +25,29 @@ ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, siz
   return out;
 }
 
-EurocFrameSource::EurocFrameSource(const std::string& dir) : dataset_(EurocDataset::Open(dir)) {}
+EurocFrameSource::EurocFrameSource(const std::string& dir, const EurocReadOptions& options)
+    : dataset_(EurocDataset::Open(dir, options)) {}
+
+namespace {
+// `dkvins run --dataset DIR --calib ...`: the rig calibration of an EuRoC folder from Kalibr /
+// Basalt files instead of its sensor.yaml files.
+EurocReadOptions ExternalCalibration(const std::filesystem::path& mav0, const BagSourceOptions& bag) {
+  namespace fs = std::filesystem;
+  BagRigDescription rig;
+  rig.bag_path = mav0.string();
+  rig.num_cameras = fs::is_directory(mav0 / "cam1") ? 2 : 1;
+  rig.has_imu = fs::is_directory(mav0 / "imu0");
+  if (rig.num_cameras > 1 && IsKalibrCamchain(bag.calib) && ReadKalibrCamchain(bag.calib).size() < 2) rig.num_cameras = 1;
+  const RigCalibration cal = LoadBagRigCalibration(bag.calib, bag.imu_calib, rig);
+  spdlog::info("calibration: {}", cal.source);
+  EurocReadOptions ro;
+  ro.cameras = cal.cameras;
+  ro.has_imu_noise = rig.has_imu;
+  ro.imu_noise = cal.imu_noise;
+  ro.cam_time_shift_ns = cal.cam_time_shift_ns;
+  return ro;
+}
+}  // namespace
 
 bool EurocFrameSource::Next(FrameInput* out) {
   if (next_ >= dataset_.frames().size()) return false;
@@ -95,6 +118,8 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
     if (frames.empty()) throw DataError(csv + ": no usable feature rows");
     return std::make_unique<FeatureFrameSource>(std::move(frames), ds.imu(), ds.cameras(), ds.imu_noise());
   }
+  if (!bag.calib.empty()) return std::make_unique<EurocFrameSource>(path, ExternalCalibration(mav0, bag));
+  if (!bag.imu_calib.empty()) throw ConfigError("--imu " + bag.imu_calib + ": only with --calib camchain.yaml");
   return std::make_unique<EurocFrameSource>(path);
 }
 

@@ -44,7 +44,7 @@ class FrameSource {
 // Images and IMU of an EuRoC ASL folder.
 class EurocFrameSource : public FrameSource {
  public:
-  explicit EurocFrameSource(const std::string& dir);
+  explicit EurocFrameSource(const std::string& dir, const EurocReadOptions& options = {});
   bool Next(FrameInput* out) override;
   int size() const override { return static_cast<int>(dataset_.frames().size()); }
   const std::vector<CameraCalibration>& cameras() const override { return dataset_.cameras(); }
@@ -80,7 +80,9 @@ class FeatureFrameSource : public FrameSource {
 struct BagSourceOptions;
 
 // Opens PATH as a ROS bag when it is a .bag file (or starts with "#ROSBAG") (pipeline/bag_frame_source.h; `bag` gives its
-// topics and calibration, default EuRoC's); as an EuRoC folder; as the feature-level simulation
+// topics and calibration, default EuRoC's); as an EuRoC folder (calibration: its sensor.yaml
+// files, or `bag.calib` [+ `bag.imu_calib`]: Kalibr camchain.yaml + imu.yaml, Basalt calib.json
+// or a sensor.yaml folder, pipeline/bag_calibration.h); as the feature-level simulation
 // (`dkvins sim --features-only`) when it holds mav0/features0/data.csv and no
 // mav0/cam0/data.csv; or as a feature-track csv log (EqVIO format) when PATH is a .csv file.
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path);

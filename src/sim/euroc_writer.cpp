@@ -74,12 +74,17 @@ WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir,
   SimOptions oi = o;
   oi.imu_noise_model.rate_hz = o.imu_rate_hz;
   const ImuSamples imu = SynthesizeImu(motion, oi, &gt);
-  std::vector<CameraCalibration> cams = EurocStereoRig();
+  std::vector<CameraCalibration> cams = SimStereoRig(o.camera);
   for (auto& c : cams) c.rate_hz = o.camera_rate_hz;
 
   WriteBodyYaml((mav / "body.yaml").string());
-  WriteCameraSensorYaml((mav / "cam0/sensor.yaml").string(), cams[0], "VI-Sensor cam0 (MT9M034), dkvins simulated");
-  WriteCameraSensorYaml((mav / "cam1/sensor.yaml").string(), cams[1], "VI-Sensor cam1 (MT9M034), dkvins simulated");
+  for (int c = 0; c < 2; ++c) {
+    const std::string cam = "cam" + std::to_string(c);
+    const std::string comment = o.camera == SimCamera::kRadtan
+                                    ? "VI-Sensor " + cam + " (MT9M034), dkvins simulated"
+                                    : "TUM-VI " + ToString(o.camera) + " fisheye " + cam + ", dkvins simulated";
+    WriteCameraSensorYaml((mav / cam / "sensor.yaml").string(), cams[static_cast<size_t>(c)], comment);
+  }
   WriteImuSensorYaml((mav / "imu0/sensor.yaml").string(), oi.imu_noise_model, "VI-Sensor IMU (ADIS16448), dkvins simulated");
   WriteImuCsv((mav / "imu0/data.csv").string(), imu);
   WriteGroundTruthSensorYaml((mav / "state_groundtruth_estimate0/sensor.yaml").string());

@@ -25,7 +25,7 @@ FeatureSequence SimulateFeatures(const SimOptions& o) {
   if (const std::string e = o.Check(); !e.empty()) throw ConfigError("simulator options: " + e);
   FeatureSequence s;
   s.start_time = o.start_time;
-  s.cameras = EurocStereoRig();
+  s.cameras = SimStereoRig(o.camera);
   for (auto& c : s.cameras) c.rate_hz = o.camera_rate_hz;
   SimOptions oi = o;
   oi.imu_noise_model.rate_hz = o.imu_rate_hz;

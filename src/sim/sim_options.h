@@ -5,6 +5,7 @@
 
 #include "core/measurements.h"
 #include "core/time.h"
+#include "sim/sim_cameras.h"
 
 namespace dkvins::sim {
 
@@ -35,6 +36,7 @@ struct SimOptions {
   double initial_accel_bias_sigma = 0.03;   // m/s^2, per axis
 
   // Images.
+  SimCamera camera = SimCamera::kRadtan;  // the stereo rig's lens model (sim/sim_cameras.h)
   double camera_rate_hz = 20.0;
   double image_noise_sigma = 2.0;  // grey levels, 0 = none
   double blur_exposure_ms = 0.0;   // motion blur exposure time (0 = off), centred on the stamp

@@ -67,5 +67,45 @@ TEST(Epipolar, DegenerateLineIsInfinite) {
   EXPECT_TRUE(std::isinf(EpipolarDistancePx(Vec2(0.1, 0.2), Vec2(0.1, 0.2), Mat3::Zero(), 400.0)));
 }
 
+// Fisheye rays: true matches at and beyond 90 deg off the axis (z <= 0) have zero angular
+// distance, and a bearing tilted out of the epipolar plane by an angle a has distance f * a.
+TEST(Epipolar, AngleDistanceWorksForRaysBeyond90Degrees) {
+  const SE3 T_C1_C0 = TestRig();
+  const Mat3 E = EssentialMatrix(T_C1_C0);
+  const double f = 158.0;
+  std::mt19937 rng(9);
+  std::normal_distribution<double> g;
+  std::uniform_real_distribution<double> depth(0.5, 20.0);
+  int beyond90 = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 b0 = Vec3(g(rng), g(rng), g(rng)).normalized();
+    const Vec3 P1 = T_C1_C0 * (b0 * depth(rng));
+    const Vec3 b1 = P1.normalized();
+    beyond90 += b0.z() <= 0.0;
+    EXPECT_LT(EpipolarAngleDistancePx(b0, b1, E, f), 1e-9) << b0.transpose();
+    // Tilt b1 out of the epipolar plane (about the in-plane axis perpendicular to b1).
+    const Vec3 n = (E * b0).normalized();
+    const Vec3 axis = n.cross(b1).normalized();
+    for (double a : {0.002, 0.02}) {
+      const Vec3 tilted = so3::Exp(axis * a) * b1;
+      EXPECT_NEAR(EpipolarAngleDistancePx(b0, tilted, E, f), f * a, 1e-9);
+    }
+  }
+  EXPECT_GT(beyond90, 50);
+  EXPECT_TRUE(std::isinf(EpipolarAngleDistancePx(Vec3(0, 0, 1), Vec3(0, 0, 1), Mat3::Zero(), f)));
+}
+
+// Near the optical axis both distances agree; the stereo check picks by camera kind.
+TEST(Epipolar, AngleAndPlanarDistancesAgreeNearTheAxis) {
+  const SE3 T_C1_C0 = TestRig();
+  const Mat3 E = EssentialMatrix(T_C1_C0);
+  const Vec3 P0(0.01, -0.02, 3.0);
+  const Vec2 xy0 = Normalize(P0), xy1 = Normalize(T_C1_C0 * P0) + Vec2(0, 2.0 / 460.0);
+  const double planar = EpipolarDistancePx(xy0, xy1, E, 460.0);
+  EXPECT_NEAR(planar, 2.0, 0.01);
+  EXPECT_NEAR(StereoEpipolarDistancePx(xy0, xy1, E, 460.0, true), planar, 0.01);
+  EXPECT_EQ(StereoEpipolarDistancePx(xy0, xy1, E, 460.0, false), planar);
+}
+
 }  // namespace
 }  // namespace dkvins
