@@ -28,6 +28,17 @@ bool IsWideAngle(const Camera& camera) {
          m == DistortionModel::kExtendedUnified;
 }
 
+RayToNormalized::RayToNormalized(double max_ray_angle_deg)
+    : max_tan2_(max_ray_angle_deg >= 90.0 ? std::numeric_limits<double>::infinity()
+                                          : std::pow(std::tan(max_ray_angle_deg * M_PI / 180.0), 2)) {}
+
+bool RayToNormalized::operator()(const Camera& camera, const Vec2& uv, Vec2* xy) const {
+  Vec2 n;
+  if (!camera.UndistortToNormalized(uv, &n) || !(n.squaredNorm() <= max_tan2_)) return false;
+  *xy = n;
+  return true;
+}
+
 double StereoEpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_10, double focal_px,
                                 bool wide_angle) {
   if (!wide_angle) return EpipolarDistancePx(xy0, xy1, E_10, focal_px);

@@ -35,4 +35,15 @@ double StereoEpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_
 // extended unified): their pairs use the angular stereo check.
 bool IsWideAngle(const Camera& camera);
 
+// Pixel -> normalized coordinates for the estimator: Camera::UndistortToNormalized, refused
+// (false) when the ray is more than max_ray_angle_deg off the optical axis.
+class RayToNormalized {
+ public:
+  explicit RayToNormalized(double max_ray_angle_deg);
+  bool operator()(const Camera& camera, const Vec2& uv, Vec2* xy) const;
+
+ private:
+  double max_tan2_;  // +inf at 90 deg
+};
+
 }  // namespace dkvins

@@ -29,6 +29,8 @@ std::string FrontendOptions::Check() const {
     return fmt::format("ransac_threshold_px must be a finite number > 0, got {}", ransac_threshold_px);
   if (!(ransac_focal_px > 0.0 && std::isfinite(ransac_focal_px)))
     return fmt::format("ransac_focal_px must be a finite number > 0, got {}", ransac_focal_px);
+  if (!(max_ray_angle_deg > 0.0 && max_ray_angle_deg <= 90.0))
+    return fmt::format("max_ray_angle_deg must be in (0, 90], got {}", max_ray_angle_deg);
   if (!(epipolar_threshold_px > 0.0 && std::isfinite(epipolar_threshold_px)))
     return fmt::format("epipolar_threshold_px must be a finite number > 0, got {}", epipolar_threshold_px);
   if (!(clahe_clip_limit > 0.0 && std::isfinite(clahe_clip_limit)))
@@ -68,6 +70,7 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("use_ransac", &use_ransac);
   n.Get("ransac_threshold_px", &ransac_threshold_px);
   n.Get("ransac_focal_px", &ransac_focal_px);
+  n.Get("max_ray_angle_deg", &max_ray_angle_deg);
   n.Get("stereo", &stereo);
   n.Get("epipolar_threshold_px", &epipolar_threshold_px);
   n.Get("gyro_prediction", &gyro_prediction);
@@ -111,6 +114,7 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["use_ransac"] = use_ransac;
   n["ransac_threshold_px"] = ransac_threshold_px;
   n["ransac_focal_px"] = ransac_focal_px;
+  n["max_ray_angle_deg"] = max_ray_angle_deg;
   n["stereo"] = stereo;
   n["epipolar_threshold_px"] = epipolar_threshold_px;
   n["gyro_prediction"] = gyro_prediction;
@@ -140,6 +144,7 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
          klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px &&
          temporal_back_check == o.temporal_back_check && stereo_back_check == o.stereo_back_check && use_ransac == o.use_ransac &&
          ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
+         max_ray_angle_deg == o.max_ray_angle_deg &&
          stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px &&
          gyro_prediction == o.gyro_prediction && equalize == o.equalize &&
          clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && equalization == o.equalization &&

@@ -35,6 +35,10 @@ struct FrontendOptions {
   bool use_ransac = true;
   double ransac_threshold_px = 1.0;
   double ransac_focal_px = 460.0;
+  // Features whose ray is more than this off the optical axis are not handed over (fisheye
+  // lenses: the estimator's normalized coordinates stretch as 1 / cos^2 towards 90 deg, which
+  // inflates their residuals and parallax); 90 takes every ray in front of the camera.
+  double max_ray_angle_deg = 90.0;
   // Stereo matching (left -> right LK, right -> left back-check, epipolar check).
   bool stereo = true;
   double epipolar_threshold_px = 1.0;

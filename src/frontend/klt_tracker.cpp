@@ -53,7 +53,7 @@ Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
 }  // namespace
 
 KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& cam0, const CameraCalibration* cam1)
-    : opt_(options), cam0_(cam0.camera), preprocessor_(options) {
+    : opt_(options), cam0_(cam0.camera), preprocessor_(options), to_normalized_(options.max_ray_angle_deg) {
   const std::string err = opt_.Check();
   if (!err.empty()) throw ConfigError("KltTracker: frontend options: " + err);
   if (cam1 != nullptr && opt_.stereo) {
@@ -127,7 +127,7 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
     Feature f = prev_[i];
     f.prev_xy = f.xy;
     f.uv = p1[i];
-    if (!cam0_.UndistortToNormalized(ToVec(f.uv), &f.xy)) continue;
+    if (!to_normalized_(cam0_, ToVec(f.uv), &f.xy)) continue;
     f.length += 1;
     out.push_back(f);
   }
@@ -190,7 +190,7 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
     if (!Inside(c, cam0_) || !grid.Free(c)) continue;
     Feature f;
     f.uv = c;
-    if (!cam0_.UndistortToNormalized(ToVec(c), &f.xy)) continue;
+    if (!to_normalized_(cam0_, ToVec(c), &f.xy)) continue;
     f.id = next_id_++;
     f.length = 1;
     grid.Add(c);
@@ -235,7 +235,7 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
     if (dx * dx + dy * dy > fb2) continue;
     TrackedFeature& f = out->features[i];
     Vec2 xy1;
-    if (!cam1_.UndistortToNormalized(ToVec(pr[i]), &xy1)) continue;
+    if (!to_normalized_(cam1_, ToVec(pr[i]), &xy1)) continue;
     if (StereoEpipolarDistancePx(f.xy0, xy1, E_10_, focal1_, wide_angle_) > opt_.epipolar_threshold_px) {
       ++rejected;
       continue;

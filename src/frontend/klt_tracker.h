@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
 #include "frontend/tracker.h"
 
@@ -62,6 +63,7 @@ class KltTracker : public Tracker {
   double focal1_ = 1.0;
   bool wide_angle_ = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   ImagePreprocessor preprocessor_;  // blur + equalisation, built once
+  RayToNormalized to_normalized_;   // pixel -> normalized, within opt_.max_ray_angle_deg
 
   std::vector<cv::Mat> prev_pyr_;
   std::vector<Feature> prev_;  // features of the previous frame

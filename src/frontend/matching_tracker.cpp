@@ -72,6 +72,7 @@ struct MatchingTracker::Impl {
   Mat3 R_10 = Mat3::Identity();
   Vec3 t_10 = Vec3::Zero();
   double focal1 = 1.0;
+  RayToNormalized to_normalized{90.0};  // set from opt.max_ray_angle_deg
   bool wide_angle = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   std::unique_ptr<FeatureExtractor> extractor;
   std::unique_ptr<DescriptorMatcher> temporal, stereo_matcher;
@@ -128,7 +129,7 @@ struct MatchingTracker::Impl {
     const auto refined = Refine(prev_img, img, a, b, cam0);
     for (size_t k = 0; k < js.size(); ++k) {
       Vec2 xy;
-      if (!refined[k] || !cam0.UndistortToNormalized(ToVec(*refined[k]), &xy)) continue;
+      if (!refined[k] || !to_normalized(cam0, ToVec(*refined[k]), &xy)) continue;
       cur->feats.keypoints[js[k]].pt = *refined[k];
       cur->xy[js[k]] = xy;
     }
@@ -142,7 +143,7 @@ struct MatchingTracker::Impl {
     s->length.assign(n, 0);
     for (int i = 0; i < n; ++i) {
       const cv::Point2f& p = s->feats.keypoints[i].pt;
-      s->valid[i] = Inside(p, cam) && cam.UndistortToNormalized(ToVec(p), &s->xy[i]);
+      s->valid[i] = Inside(p, cam) && to_normalized(cam, ToVec(p), &s->xy[i]);
     }
   }
 
@@ -317,7 +318,7 @@ struct MatchingTracker::Impl {
       const auto refined = Refine(left_img, right_img, a, uv1, cam1);
       for (size_t k = 0; k < matches.size(); ++k) {
         Vec2 xy;
-        if (!refined[k] || !cam1.UndistortToNormalized(ToVec(*refined[k]), &xy)) continue;
+        if (!refined[k] || !to_normalized(cam1, ToVec(*refined[k]), &xy)) continue;
         uv1[k] = *refined[k];
         x1[k] = xy;
         ok[k] = 1;
@@ -410,6 +411,7 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
   m.temporal = std::move(temporal_matcher);
   m.stereo_matcher = std::move(stereo_matcher);
   m.mask0 = BorderMask(m.cam0, options.border_px);
+  m.to_normalized = RayToNormalized(options.max_ray_angle_deg);
   if (cam1 != nullptr && options.stereo) {
     if (!m.stereo_matcher) throw ConfigError("MatchingTracker: stereo is on but no stereo matcher was given");
     m.cam1 = cam1->camera;

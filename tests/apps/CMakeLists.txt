@@ -111,6 +111,55 @@ foreach(cfg IN LISTS shipped_configs)
                           --max-frames 2)
 endforeach()
 
+# --- the real micro slice with other calibrations of its cameras: Basalt's double-sphere JSON,
+# and the same numbers as Kalibr's ds-none camchain + imu.yaml (instead of its sensor.yaml files)
+set(basalt ${PROJECT_SOURCE_DIR}/../shared/data/calibrations/basalt)
+file(WRITE ${cli_dir}/euroc_ds_camchain.yaml "cam0:
+  T_cam_imu:
+  - [0.014883169612, 0.999670680003, -0.020905090389, 0.069273333579]
+  - [-0.999889070175, 0.014892081222, 0.000270667911, -0.015747674792]
+  - [0.000581899078, 0.020898742995, 0.999781428081, -0.003687501482]
+  - [0.0, 0.0, 0.0, 1.0]
+  camera_model: ds
+  distortion_coeffs: []
+  distortion_model: none
+  intrinsics: [-0.240957394218, 0.566996899163, 349.756002305041, 348.724542299770, 365.894407625901, 249.329955657087]
+  resolution: [752, 480]
+  timeshift_cam_imu: 0.0
+cam1:
+  T_cam_imu:
+  - [0.012740190445, 0.999681510308, -0.021784524244, -0.040988626726]
+  - [-0.999802992496, 0.013067316140, 0.014940597215, -0.015657841275]
+  - [0.015220504054, 0.021589886476, 0.999651045645, -0.003823186938]
+  - [0.0, 0.0, 0.0, 1.0]
+  camera_model: ds
+  distortion_coeffs: []
+  distortion_model: none
+  intrinsics: [-0.213008353848, 0.576700862504, 361.671388380053, 360.585649368930, 379.408183940809, 255.977296852204]
+  resolution: [752, 480]
+")
+file(WRITE ${cli_dir}/euroc_imu.yaml "imu0:
+  accelerometer_noise_density: 0.016
+  accelerometer_random_walk: 0.001
+  gyroscope_noise_density: 0.000282
+  gyroscope_random_walk: 0.0001
+  update_rate: 200.0
+")
+dkvins_cli_test(run_micro_with_basalt_double_sphere_json EXIT 0 REQUIRE ${basalt}/euroc_ds_calib.json TIMEOUT 300
+                REGEX "calibration: Basalt [^\n]*euroc_ds_calib.json.*dkvins run: 30 frames"
+                COMMAND ${dk} run --dataset ${micro} --calib ${basalt}/euroc_ds_calib.json
+                        --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/micro_basalt_ds
+                        --overwrite --no-progress --max-frames 30)
+dkvins_cli_test(run_micro_with_kalibr_ds_camchain EXIT 0 REQUIRE ${micro}/mav0/cam0/data.csv TIMEOUT 300
+                REGEX "calibration: Kalibr [^\n]*euroc_ds_camchain.yaml \\+ [^\n]*euroc_imu.yaml.*dkvins run: 30 frames"
+                COMMAND ${dk} run --dataset ${micro} --calib ${cli_dir}/euroc_ds_camchain.yaml --imu ${cli_dir}/euroc_imu.yaml
+                        --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/micro_kalibr_ds
+                        --overwrite --no-progress --max-frames 30)
+dkvins_cli_test(kalibr_camchain_needs_imu_yaml EXIT 2 SHORT_ERROR REQUIRE ${micro}/mav0/cam0/data.csv
+                REGEX "dkvins: error: --calib [^ ]*euroc_ds_camchain.yaml is a Kalibr camchain: the IMU's noise needs --imu imu.yaml"
+                COMMAND ${dk} run --dataset ${micro} --calib ${cli_dir}/euroc_ds_camchain.yaml
+                        --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/micro_kalibr_noimu --overwrite)
+
 # --- eval: several estimates in one table and one plot, rotation in degrees, clear input errors
 set(evref ${PROJECT_SOURCE_DIR}/../shared/data/eval_reference)
 set(scene_gt ${scene}/mav0/state_groundtruth_estimate0/data.csv)

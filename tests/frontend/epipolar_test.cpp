@@ -107,5 +107,27 @@ TEST(Epipolar, AngleAndPlanarDistancesAgreeNearTheAxis) {
   EXPECT_EQ(StereoEpipolarDistancePx(xy0, xy1, E, 460.0, false), planar);
 }
 
+// The estimator's normalized coordinates, refused past max_ray_angle_deg (a double-sphere lens).
+TEST(Epipolar, RayToNormalizedRefusesRaysPastTheMaximumAngle) {
+  CameraIntrinsics k;
+  k.width = k.height = 512;
+  k.fx = k.fy = 158.3;
+  k.cx = k.cy = 256.0;
+  k.distortion = DistortionModel::kDoubleSphere;
+  k.coeffs = {-0.17, 0.59};
+  const Camera cam(k);
+  const RayToNormalized to60(60.0), to90(90.0);
+  for (double deg : {10.0, 59.0, 61.0, 89.0, 95.0}) {
+    const double a = deg * M_PI / 180.0;
+    Vec2 uv, xy;
+    ASSERT_TRUE(cam.Project(Vec3(std::sin(a), 0.0, std::cos(a)), &uv)) << deg;
+    EXPECT_EQ(to60(cam, uv, &xy), deg < 60.0) << deg;
+    EXPECT_EQ(to90(cam, uv, &xy), deg < 90.0) << deg;
+    if (deg < 90.0) {
+      EXPECT_NEAR(xy.x(), std::tan(a), 1e-6 * std::max(1.0, std::tan(a))) << deg;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace dkvins

@@ -36,6 +36,7 @@ TEST(FrontendOptions, RoundTrip) {
   a.fb_threshold_px = 1.0 / 3.0;
   a.epipolar_threshold_px = 2.5;
   a.ransac_focal_px = 500.0;
+  a.max_ray_angle_deg = 70.0;
   YAML::Node n;
   a.Save(n);
   FrontendOptions b;
@@ -79,6 +80,9 @@ TEST(FrontendOptions, InvalidValuesAreRejected) {
   o = FrontendOptions();
   o.epipolar_threshold_px = -1;
   EXPECT_NE(o.Check(), "");
+  o = FrontendOptions();
+  o.max_ray_angle_deg = 95.0;  // the estimator takes no ray at or past 90 deg
+  EXPECT_NE(o.Check().find("max_ray_angle_deg must be in (0, 90]"), std::string::npos) << o.Check();
 
   auto n = ConfigNode::LoadString("fb_threshold_px: -0.5\n", "bad.yaml");
   try {
