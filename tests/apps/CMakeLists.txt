@@ -146,12 +146,12 @@ file(WRITE ${cli_dir}/euroc_imu.yaml "imu0:
   update_rate: 200.0
 ")
 dkvins_cli_test(run_micro_with_basalt_double_sphere_json EXIT 0 REQUIRE ${basalt}/euroc_ds_calib.json TIMEOUT 300
-                REGEX "calibration: Basalt [^\n]*euroc_ds_calib.json.*dkvins run: 30 frames"
+                REGEX "dkvins run: 30 frames.*calibration: Basalt [^\n]*euroc_ds_calib.json"
                 COMMAND ${dk} run --dataset ${micro} --calib ${basalt}/euroc_ds_calib.json
                         --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/micro_basalt_ds
                         --overwrite --no-progress --max-frames 30)
 dkvins_cli_test(run_micro_with_kalibr_ds_camchain EXIT 0 REQUIRE ${micro}/mav0/cam0/data.csv TIMEOUT 300
-                REGEX "calibration: Kalibr [^\n]*euroc_ds_camchain.yaml \\+ [^\n]*euroc_imu.yaml.*dkvins run: 30 frames"
+                REGEX "dkvins run: 30 frames.*calibration: Kalibr [^\n]*euroc_ds_camchain.yaml \\+ [^\n]*euroc_imu.yaml"
                 COMMAND ${dk} run --dataset ${micro} --calib ${cli_dir}/euroc_ds_camchain.yaml --imu ${cli_dir}/euroc_imu.yaml
                         --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/micro_kalibr_ds
                         --overwrite --no-progress --max-frames 30)
