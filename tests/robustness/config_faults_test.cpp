@@ -62,7 +62,7 @@ const YamlFault kFaults[] = {
      "key 'T_BS': expected a 4x4 matrix (16 numbers), got 15 numbers"},
     {"CamRotationNotOrthonormal", "cam0/sensor.yaml", "data: [0.", "data: [0.5", "key 'T_BS': rotation block is not orthonormal"},
     {"Cam1MatrixRows3", "cam1/sensor.yaml", "rows: 4", "rows: 3", "key 'T_BS': 'rows' must be 4"},
-    {"CamUnknownModel", "cam0/sensor.yaml", "pinhole", "fisheye9", "key 'camera_model': only 'pinhole' is supported"},
+    {"CamUnknownModel", "cam0/sensor.yaml", "pinhole", "fisheye9", "key 'camera_model': expected pinhole, ds or eucm, got 'fisheye9'"},
     {"CamNanDistortion", "cam0/sensor.yaml", "distortion_coefficients: [", "distortion_coefficients: [nan, ",
      "key 'distortion_coefficients'"},
     {"CamYamlSyntax", "cam0/sensor.yaml", "resolution: [752, 480]", "resolution: [752, 480", "line 17: malformed YAML"},
