@@ -146,6 +146,38 @@ TEST(EurocDataset, CleanSyntheticFolderHasNoWarnings) {
   EXPECT_EQ(l.at<uint8_t>(10, 10), 34);
 }
 
+// `dkvins run --calib`: the calibration comes from the options (no sensor.yaml read), the image
+// stamps move onto the IMU clock by the camera time shift.
+TEST(EurocDataset, ExternalCalibrationReplacesSensorYamlAndShiftsImageStamps) {
+  const FakeEuroc f(test::ScratchDir());
+  fs::remove(f.mav0 / "cam0/sensor.yaml");
+  fs::remove(f.mav0 / "cam1/sensor.yaml");
+  fs::remove(f.mav0 / "imu0/sensor.yaml");
+  EXPECT_THROW(EurocDataset::Open(f.Open()), DataError);  // without them the folder is refused
+  CameraIntrinsics k;  // a double-sphere camera for the 752x480 images
+  k.fx = 350.0;
+  k.fy = 349.0;
+  k.distortion = DistortionModel::kDoubleSphere;
+  k.coeffs = {-0.24, 0.57};
+  EurocReadOptions o;
+  o.cameras = {CameraCalibration{Camera(k), SE3(), 20.0}, CameraCalibration{Camera(k), SE3(Quat::Identity(), Vec3(0.1, 0, 0)), 20.0}};
+  o.has_imu_noise = true;
+  o.imu_noise.gyro_noise_density = 0.000282;
+  o.cam_time_shift_ns = -16'684'572;  // UZH-FPV's timeshift_cam_imu
+  const EurocDataset ds = EurocDataset::Open(f.Open(), o);
+  ASSERT_EQ(ds.cameras().size(), 2u);
+  EXPECT_EQ(ds.cameras()[0].camera.intrinsics().distortion, DistortionModel::kDoubleSphere);
+  EXPECT_EQ(ds.cameras()[1].T_B_C.t().x(), 0.1);
+  EXPECT_EQ(ds.imu_noise().gyro_noise_density, 0.000282);
+  ASSERT_EQ(ds.frames().size(), 6u);
+  EXPECT_EQ(ds.frames()[2].t, f.cam_t[2] - 16'684'572);
+  EXPECT_EQ(ds.NumStereoPairs(), 6);               // both cameras shifted alike
+  EXPECT_EQ(ds.imu().front().t, f.imu_t.front());  // the IMU clock is the reference
+  // One external camera: the folder runs mono even though it has cam1.
+  o.cameras.pop_back();
+  EXPECT_EQ(EurocDataset::Open(f.Open(), o).cameras().size(), 1u);
+}
+
 TEST(EurocDataset, DuplicateAndOutOfOrderImageStampsAreDropped) {
   const FakeEuroc f(test::ScratchDir());
   // line 4 (frame 2) duplicates frame 1's stamp; line 6 (frame 4) jumps back before frame 3
