@@ -14,6 +14,7 @@
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
 #include "frontend/lk_flow.h"
+#include "frontend/temporal_ransac.h"
 
 namespace dkvins {
 namespace {
@@ -54,7 +55,7 @@ Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
 }  // namespace
 
 KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& cam0, const CameraCalibration* cam1)
-    : opt_(options), cam0_(cam0.camera), preprocessor_(options) {
+    : opt_(options), cam0_(cam0.camera), preprocessor_(options), to_normalized_(options.max_ray_angle_deg) {
   const std::string err = opt_.Check();
   if (!err.empty()) throw ConfigError("KltTracker: frontend options: " + err);
   if (cam1 != nullptr && opt_.stereo) {
@@ -64,6 +65,7 @@ KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& 
     E_10_ = EssentialMatrix(T_C1_C0);
     R_10_ = T_C1_C0.R();
     focal1_ = 0.5 * (cam1_.intrinsics().fx + cam1_.intrinsics().fy);
+    wide_angle_ = IsWideAngle(cam0_) || IsWideAngle(cam1_);
   }
 }
 
@@ -95,10 +97,10 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
   for (size_t i = 0; i < prev_.size(); ++i) {
     p0[i] = prev_[i].uv;
     p1[i] = prev_[i].uv;
-    if (predicted_R) {  // rotate the bearing and project it: the initial guess for LK
+    if (predicted_R) {  // rotate the bearing and project it (fisheye: also past 90 deg): the initial guess for LK
       const Vec3 r = *predicted_R * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
       Vec2 uv;
-      if (r.z() > 1e-6 && cam0_.DistortFromNormalized(r.head<2>() / r.z(), &uv) && cam0_.InImage(uv))
+      if (cam0_.Project(r, &uv) && cam0_.InImage(uv))
         p1[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
     }
   }
@@ -108,7 +110,7 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
     Feature f = prev_[i];
     f.prev_xy = f.xy;
     f.uv = p1[i];
-    if (!cam0_.UndistortToNormalized(ToVec(f.uv), &f.xy)) continue;
+    if (!to_normalized_(cam0_, ToVec(f.uv), &f.xy)) continue;
     f.length += 1;
     out.push_back(f);
   }
@@ -117,20 +119,12 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
 
 int KltTracker::RejectWithRansac(std::vector<Feature>* after) const {
   if (!opt_.use_ransac || after->size() < 8) return 0;
-  // Virtual pinhole with focal f centred at the principal point: pixel threshold independent of
-  // the real intrinsics and free of distortion.
-  const double f = opt_.ransac_focal_px, cx = 0.5 * cam0_.width(), cy = 0.5 * cam0_.height();
-  std::vector<cv::Point2f> a, b;
-  a.reserve(after->size());
-  b.reserve(after->size());
+  std::vector<Vec2> x0, x1;
   for (const Feature& ft : *after) {
-    const Vec2& x0 = ft.prev_xy;
-    a.emplace_back(static_cast<float>(f * x0.x() + cx), static_cast<float>(f * x0.y() + cy));
-    b.emplace_back(static_cast<float>(f * ft.xy.x() + cx), static_cast<float>(f * ft.xy.y() + cy));
+    x0.push_back(ft.prev_xy);
+    x1.push_back(ft.xy);
   }
-  std::vector<uchar> inlier;
-  const cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, opt_.ransac_threshold_px, 0.99, inlier);
-  if (F.empty() || inlier.size() != after->size()) return 0;  // degenerate: keep all
+  const std::vector<char> inlier = FundamentalInliers(x0, x1, cv::Size(cam0_.width(), cam0_.height()), opt_);
   std::vector<Feature> kept;
   kept.reserve(after->size());
   for (size_t i = 0; i < after->size(); ++i)
@@ -171,7 +165,7 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
     if (!Inside(c, cam0_) || !grid.Free(c)) continue;
     Feature f;
     f.uv = c;
-    if (!cam0_.UndistortToNormalized(ToVec(c), &f.xy)) continue;
+    if (!to_normalized_(cam0_, ToVec(c), &f.xy)) continue;
     f.id = next_id_++;
     f.length = 1;
     grid.Add(c);
@@ -193,7 +187,7 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
   for (size_t i = 0; i < pl.size(); ++i) {
     const Vec3 ray = R_10_ * Vec3(out->features[i].xy0.x(), out->features[i].xy0.y(), 1.0);
     Vec2 uv;
-    if (ray.z() > 1e-6 && cam1_.DistortFromNormalized(ray.head<2>() / ray.z(), &uv) && cam1_.InImage(uv))
+    if (cam1_.Project(ray, &uv) && cam1_.InImage(uv))  // fisheye: the ray may be past 90 deg in cam1
       pr[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
   }
   const std::vector<char> ok = FollowLk(left_pyr, right_pyr, pl, &pr, opt_, opt_.stereo_back_check);
@@ -202,8 +196,8 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
     if (!ok[i] || !Inside(pr[i], cam1_)) continue;
     TrackedFeature& f = out->features[i];
     Vec2 xy1;
-    if (!cam1_.UndistortToNormalized(ToVec(pr[i]), &xy1)) continue;
-    if (EpipolarDistancePx(f.xy0, xy1, E_10_, focal1_) > opt_.epipolar_threshold_px) {
+    if (!to_normalized_(cam1_, ToVec(pr[i]), &xy1)) continue;
+    if (StereoEpipolarDistancePx(f.xy0, xy1, E_10_, focal1_, wide_angle_) > opt_.epipolar_threshold_px) {
       ++rejected;
       continue;
     }

@@ -3,8 +3,7 @@
 // Per frame: (1) preprocess and extract match_candidates keypoints on the left image; (2) match
 // the previous frame's keypoints (tracked ones and untracked candidates) to them, candidates
 // gated to match_radius_px around the position predicted by the gyro rotation hint; (3) reject
-// temporal outliers by fundamental-matrix RANSAC on undistorted points on a virtual pinhole
-// (Hartley & Zisserman, MVG, sec. 11.6); (4) choose at most max_features tracks, min_distance
+// temporal outliers by RANSAC (temporal_ransac.h); (4) choose at most max_features tracks, min_distance
 // apart: continued tracks (longest first), then repeatable candidates (matched to an untracked
 // keypoint), then the strongest unmatched keypoints; (5) stereo: match the chosen left features
 // to right keypoints inside a band around the calibrated epipolar line, keep those within
@@ -13,11 +12,9 @@
 // pyramidal LK, cv::calcOpticalFlowPyrLK) started at the matched keypoint.
 //
 // With describe_interval > 1 (or describe_below_tracked > 0) steps (1)-(5) run on descriptor
-// frames only. In between, the output tracks are followed by LK with the forward-backward check
-// (lk_flow.h) and the same RANSAC, and their right observations by LK from the left image,
-// started where the previous right observation moved with the left one; no new tracks start
-// there. A track keeps the descriptor of its last descriptor frame, at its LK-followed position,
-// for the matching on the next descriptor frame.
+// frames only; in between, LK (lk_flow.h) follows the output tracks, then RANSAC, and their right
+// observations from the left image, started at the previous disparity; no track starts there. A
+// track keeps its last descriptor frame's descriptor for the next descriptor frame's matching.
 #include "frontend/matching_tracker.h"
 
 #include <algorithm>
@@ -26,7 +23,6 @@
 #include <optional>
 
 #include <fmt/format.h>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/video/tracking.hpp>
 
 #include "core/elapsed.h"
@@ -34,17 +30,18 @@
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
 #include "frontend/lk_flow.h"
+#include "frontend/temporal_ransac.h"
 
 namespace dkvins {
 namespace {
 
 Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
 
-// Pixel in `cam` of the normalized point xy rotated by R (an LK start); false
-// when the ray leaves the front or the image.
+// Pixel in `cam` of the normalized point xy rotated by R (an LK start); false when the camera
+// cannot project the ray or it falls outside the image.
 bool ProjectRotated(const Mat3& R, const Vec2& xy, const Camera& cam, Vec2* uv) {
   const Vec3 ray = R * Vec3(xy.x(), xy.y(), 1.0);
-  return ray.z() > 1e-6 && cam.DistortFromNormalized(ray.head<2>() / ray.z(), uv) && cam.InImage(*uv);
+  return cam.Project(ray, uv) && cam.InImage(*uv);  // fisheye: also past 90 deg
 }
 
 // Keypoints of one image with their normalized coordinates and track state.
@@ -76,6 +73,8 @@ struct MatchingTracker::Impl {
   Mat3 R_10 = Mat3::Identity();
   Vec3 t_10 = Vec3::Zero();
   double focal1 = 1.0;
+  RayToNormalized to_normalized{90.0};  // set from opt.max_ray_angle_deg
+  bool wide_angle = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   std::unique_ptr<FeatureExtractor> extractor;
   std::unique_ptr<DescriptorMatcher> temporal, stereo_matcher;
   ImagePreprocessor pre;
@@ -136,7 +135,7 @@ struct MatchingTracker::Impl {
     const auto refined = Refine(prev_img, img, a, b, cam0);
     for (size_t k = 0; k < js.size(); ++k) {
       Vec2 xy;
-      if (!refined[k] || !cam0.UndistortToNormalized(ToVec(*refined[k]), &xy)) continue;
+      if (!refined[k] || !to_normalized(cam0, ToVec(*refined[k]), &xy)) continue;
       cur->feats.keypoints[js[k]].pt = *refined[k];
       cur->xy[js[k]] = xy;
     }
@@ -152,7 +151,7 @@ struct MatchingTracker::Impl {
     s->has_right.assign(n, 0);
     for (int i = 0; i < n; ++i) {
       const cv::Point2f& p = s->feats.keypoints[i].pt;
-      s->valid[i] = Inside(p, cam) && cam.UndistortToNormalized(ToVec(p), &s->xy[i]);
+      s->valid[i] = Inside(p, cam) && to_normalized(cam, ToVec(p), &s->xy[i]);
     }
   }
 
@@ -178,7 +177,7 @@ struct MatchingTracker::Impl {
       if (predicted_R) {
         const Vec3 ray = *predicted_R * Vec3(prev.xy[i].x(), prev.xy[i].y(), 1.0);
         Vec2 uv;
-        if (ray.z() > 1e-6 && cam0.DistortFromNormalized(ray.head<2>() / ray.z(), &uv)) pred = uv;
+        if (cam0.Project(ray, &uv)) pred = uv;  // fisheye: also past 90 deg
       }
       // Far outside the image (or not finite): no candidate, and no int overflow below.
       if (!(std::abs(pred.x()) < 1e6 && std::abs(pred.y()) < 1e6)) continue;
@@ -199,26 +198,14 @@ struct MatchingTracker::Impl {
     return allowed;
   }
 
-  // Inlier flags of fundamental-matrix RANSAC on the pairs (prev i, cur j); all true when
-  // there are fewer than 8 pairs or the estimate is degenerate.
+  // Temporal RANSAC (temporal_ransac.h) on the pairs (prev i, cur j): their inlier flags.
   std::vector<char> Ransac(const std::vector<cv::DMatch>& pairs, const FrameState& cur) const {
-    std::vector<char> keep(pairs.size(), 1);
-    if (pairs.size() < 8) return keep;
-    const double f = opt.ransac_focal_px, cx = 0.5 * cam0.width(), cy = 0.5 * cam0.height();
-    std::vector<cv::Point2f> a, b;
-    a.reserve(pairs.size());
-    b.reserve(pairs.size());
+    std::vector<Vec2> x0, x1;
     for (const cv::DMatch& m : pairs) {
-      const Vec2& x0 = prev.xy[m.queryIdx];
-      const Vec2& x1 = cur.xy[m.trainIdx];
-      a.emplace_back(static_cast<float>(f * x0.x() + cx), static_cast<float>(f * x0.y() + cy));
-      b.emplace_back(static_cast<float>(f * x1.x() + cx), static_cast<float>(f * x1.y() + cy));
+      x0.push_back(prev.xy[m.queryIdx]);
+      x1.push_back(cur.xy[m.trainIdx]);
     }
-    std::vector<uchar> inlier;
-    const cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, opt.ransac_threshold_px, 0.99, inlier);
-    if (F.empty() || inlier.size() != pairs.size()) return keep;
-    for (size_t k = 0; k < pairs.size(); ++k) keep[k] = inlier[k] != 0;
-    return keep;
+    return FundamentalInliers(x0, x1, cv::Size(cam0.width(), cam0.height()), opt);
   }
 
   // Chooses the output tracks among cur's keypoints; fills cur->id / length. Returns the indices
@@ -310,7 +297,8 @@ struct MatchingTracker::Impl {
       const Vec2& x0 = cur.xy[chosen[s]];
       uchar* row = allowed.ptr<uchar>(s);
       for (int k = 0; k < nr; ++k)
-        if (r.valid[k] && EpipolarDistancePx(x0, r.xy[k], E_10, focal1) < opt.stereo_band_px && depth_ok(x0, r.xy[k]))
+        if (r.valid[k] && StereoEpipolarDistancePx(x0, r.xy[k], E_10, focal1, wide_angle) < opt.stereo_band_px &&
+            depth_ok(x0, r.xy[k]))
           row[k] = 1;
     }
     std::vector<cv::DMatch> matches;
@@ -333,7 +321,7 @@ struct MatchingTracker::Impl {
       const auto refined = Refine(left_img, right_img, a, uv1, cam1);
       for (size_t k = 0; k < matches.size(); ++k) {
         Vec2 xy;
-        if (!refined[k] || !cam1.UndistortToNormalized(ToVec(*refined[k]), &xy)) continue;
+        if (!refined[k] || !to_normalized(cam1, ToVec(*refined[k]), &xy)) continue;
         uv1[k] = *refined[k];
         x1[k] = xy;
         ok[k] = 1;
@@ -342,7 +330,7 @@ struct MatchingTracker::Impl {
     int rejected = 0;
     for (size_t k = 0; k < matches.size(); ++k) {
       TrackedFeature& f = out->features[matches[k].queryIdx];
-      if (!ok[k] || !(EpipolarDistancePx(f.xy0, x1[k], E_10, focal1) < opt.epipolar_threshold_px) ||
+      if (!ok[k] || !(StereoEpipolarDistancePx(f.xy0, x1[k], E_10, focal1, wide_angle) < opt.epipolar_threshold_px) ||
           !depth_ok(f.xy0, x1[k])) {
         ++rejected;
         continue;
@@ -456,9 +444,10 @@ struct MatchingTracker::Impl {
     int rejected = 0;
     for (size_t j = 0; j < pl.size(); ++j) {
       Vec2 xy1;
-      if (!ok[j] || !Inside(pr[j], cam1) || !cam1.UndistortToNormalized(ToVec(pr[j]), &xy1)) continue;
+      if (!ok[j] || !Inside(pr[j], cam1) || !to_normalized(cam1, ToVec(pr[j]), &xy1)) continue;
       TrackedFeature& f = out->features[j];
-      if (!(EpipolarDistancePx(f.xy0, xy1, E_10, focal1) < opt.epipolar_threshold_px) || !InFrontOfBoth(f.xy0, xy1)) {
+      if (!(StereoEpipolarDistancePx(f.xy0, xy1, E_10, focal1, wide_angle) < opt.epipolar_threshold_px) ||
+          !InFrontOfBoth(f.xy0, xy1)) {
         ++rejected;
         continue;
       }
@@ -565,6 +554,7 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
   m.temporal = std::move(temporal_matcher);
   m.stereo_matcher = std::move(stereo_matcher);
   m.mask0 = BorderMask(m.cam0, options.border_px);
+  m.to_normalized = RayToNormalized(options.max_ray_angle_deg);
   if (cam1 != nullptr && options.stereo) {
     if (!m.stereo_matcher) throw ConfigError("MatchingTracker: stereo is on but no stereo matcher was given");
     m.cam1 = cam1->camera;
@@ -574,6 +564,7 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
     m.R_10 = T_C1_C0.R();
     m.t_10 = T_C1_C0.t();
     m.focal1 = 0.5 * (m.cam1.intrinsics().fx + m.cam1.intrinsics().fy);
+    m.wide_angle = IsWideAngle(m.cam0) || IsWideAngle(m.cam1);
     m.mask1 = BorderMask(m.cam1, options.border_px);
   }
 }
