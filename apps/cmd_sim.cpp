@@ -84,6 +84,9 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
   c->add_option("--landmarks", a->o.num_landmarks, "Feature mode: number of landmarks")->capture_default_str();
   c->add_option("--pixel-noise", a->o.pixel_noise_sigma, "Feature mode: pixel noise sigma")->capture_default_str();
   c->add_option("--outliers", a->o.outlier_fraction, "Feature mode: outlier fraction")->capture_default_str();
+  c->add_option("--cam-time-shift-ms", a->o.cam_time_shift_ms,
+                 "Camera stamps written as true time + this (ms); IMU and ground truth keep the IMU clock")
+      ->capture_default_str();
   c->add_flag("--quiet", a->quiet, "No progress output");
   return [c, a]() -> int {
     if (!c->parsed()) return 1;

@@ -63,6 +63,18 @@ Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCa
   imu_noise_.gyro_noise_density *= options_.gyro_noise_scale;
   for (int c = 0; c < 2; ++c) PoseToBlock(cameras_[std::min<size_t>(c, cameras_.size() - 1)].T_B_C, ext_[c]);
   frames_.resize(options_.window_size + 1);
+  td_[0] = options_.td_s;
+  td_in_factors_ = options_.estimate_td || options_.td_s != 0.0;
+  if (options_.estimate_td) td_prior_ = std::make_shared<TimeOffsetPriorFactor>(options_.td_s, options_.td_sigma_s);
+  if (options_.estimate_extrinsics)
+    for (int c = 0; c < 2; ++c)
+      ext_prior_[c] = std::make_shared<PosePriorFactor>(PoseFromBlock(ext_[c]), options_.extrinsic_sigma_m,
+                                                        options_.extrinsic_sigma_rad, options_.extrinsic_sigma_rad);
+  stats_.calibration.td_estimated = options_.estimate_td;
+  stats_.calibration.extrinsics_estimated = options_.estimate_extrinsics;
+  if (options_.estimate_extrinsics)
+    stats_.calibration.extrinsics_status = UsesImu(options_.mode) ? "not excited yet" : "fixed (needs an IMU mode)";
+  UpdateCalibrationStats();
 }
 
 void Estimator::BufferImu(const ImuSamples& imu) {
@@ -197,19 +209,23 @@ bool Estimator::ImuGapForcesReset(Timestamp t) {
   // frame in the window passed every check: the restart starts there.
   const int k = count_;
   if (!initialized() || k == 0 || !UsesImu(options_.mode)) return false;
-  const double gap = ImuGapS(frames_[k - 1].t, t);
+  const double gap = ImuGapS(frames_[k - 1].t_imu, StateTime(t));
   if (gap <= options_.max_imu_gap_s) return false;
   Reset(fmt::format("no IMU samples for {:.2f} s (max_imu_gap_s {:.2f})", gap, options_.max_imu_gap_s), k - 1);
   return true;
 }
 
 int Estimator::AddToWindow(const FeatureFrame& frame) {
+  RetimeNewest();
   const int k = count_;
   FrameState& cur = frames_[k];
   cur = FrameState();
   cur.t = frame.t;
+  cur.t_imu = StateTime(frame.t);
+  if (k > 0 && cur.t_imu <= frames_[k - 1].t_imu) cur.t_imu = frames_[k - 1].t_imu + 1;  // order kept
+  cur.td_frame = ToSeconds(cur.t_imu - cur.t);
   if (k > 0 && UsesImu(options_.mode)) {
-    cur.pre = Preintegrate(frames_[k - 1].t, frame.t, frames_[k - 1]);
+    cur.pre = Preintegrate(frames_[k - 1].t_imu, cur.t_imu, frames_[k - 1]);
     if (!cur.pre) spdlog::warn("estimator: no IMU between {} and {} ns", frames_[k - 1].t, frame.t);
   }
   ++count_;
@@ -429,7 +445,7 @@ void Estimator::RefinePoseByPnP(int frame) {
 
 void Estimator::BuildResiduals(std::vector<Residual>* out) {
   out->clear();
-  const bool imu = UsesImu(options_.mode), stereo = UsesStereo(options_.mode);
+  const bool imu = UsesImu(options_.mode);
   auto loss = std::make_shared<ceres::CauchyLoss>(options_.robust_loss_px);
   if (prior_) out->push_back({std::make_shared<MarginalizationFactor>(prior_), nullptr, prior_->parameter_blocks()});
   if (imu && init_prior_ && init_prior_frame_ >= 0 && init_prior_frame_ < count_) {
@@ -456,26 +472,7 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
                             nullptr, {frames_[k - 1].pose, frames_[k].pose}});
         }
   }
-  for (auto& [id, t] : features_.tracks()) {
-    if (!t.HasDepth()) continue;
-    int n_obs = 0;
-    for (const auto& o : t.obs) n_obs += 1 + (stereo && o.has_right);
-    if (n_obs < options_.min_observations) continue;
-    const FeatureObservation& a = t.obs.front();
-    double* pa = frames_[a.frame].pose;
-    if (stereo && a.has_right)
-      out->push_back({std::make_shared<ProjectionOneFrameTwoCamFactor>(a.xy0, a.xy1, sqrt_info_), loss,
-                      {ext_[0], ext_[1], &t.inv_depth}});
-    for (size_t j = 1; j < t.obs.size(); ++j) {
-      const FeatureObservation& o = t.obs[j];
-      double* po = frames_[o.frame].pose;
-      out->push_back({std::make_shared<ProjectionTwoFrameOneCamFactor>(a.xy0, o.xy0, sqrt_info_), loss,
-                      {pa, po, ext_[0], &t.inv_depth}});
-      if (stereo && o.has_right)
-        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamFactor>(a.xy0, o.xy1, sqrt_info_), loss,
-                        {pa, po, ext_[0], ext_[1], &t.inv_depth}});
-    }
-  }
+  AddVisualResiduals(loss, out);
 }
 
 void Estimator::Optimize() {
@@ -491,9 +488,15 @@ void Estimator::Optimize() {
     problem.AddParameterBlock(frames_[i].pose, 7, &pose_manifold_);
     if (imu) problem.AddParameterBlock(frames_[i].sb, 9);
   }
-  for (auto& e : ext_) {
-    problem.AddParameterBlock(e, 7, &pose_manifold_);
-    problem.SetParameterBlockConstant(e);
+  extrinsics_free_ = ExtrinsicsExcited();
+  for (int c = 0; c < 2; ++c) {
+    problem.AddParameterBlock(ext_[c], 7, &pose_manifold_);
+    if (!extrinsics_free_ || (c == 1 && !UsesStereo(options_.mode))) problem.SetParameterBlockConstant(ext_[c]);
+  }
+  td_free_ = TimeOffsetExcited();
+  if (td_in_factors_) {
+    problem.AddParameterBlock(td_, 1);
+    if (!td_free_) problem.SetParameterBlockConstant(td_);
   }
   if (!imu) problem.SetParameterBlockConstant(frames_[0].pose);  // gauge of pure vision
   BuildResiduals(&last_residuals_);
@@ -504,7 +507,8 @@ void Estimator::Optimize() {
   std::unordered_map<const double*, size_t> depth_at;
   for (const auto& r : last_residuals_)
     for (size_t j = 0; j < r.blocks.size(); ++j)
-      if (r.cost->parameter_block_sizes()[j] == 1 && depth_at.emplace(r.blocks[j], depth_owner.size()).second)
+      if (r.cost->parameter_block_sizes()[j] == 1 && r.blocks[j] != td_ &&
+          depth_at.emplace(r.blocks[j], depth_owner.size()).second)
         depth_owner.push_back(r.blocks[j]);
   std::vector<double> depths(depth_owner.size());
   for (size_t i = 0; i < depths.size(); ++i) depths[i] = *depth_owner[i];
@@ -512,7 +516,7 @@ void Estimator::Optimize() {
   for (const auto& r : last_residuals_) {
     blocks = r.blocks;
     for (size_t j = 0; j < blocks.size(); ++j)
-      if (r.cost->parameter_block_sizes()[j] == 1) blocks[j] = &depths[depth_at.at(r.blocks[j])];
+      if (r.cost->parameter_block_sizes()[j] == 1 && r.blocks[j] != td_) blocks[j] = &depths[depth_at.at(r.blocks[j])];
     problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost.get()),
                              const_cast<ceres::LossFunction*>(r.loss.get()), blocks);
   }
@@ -527,7 +531,7 @@ void Estimator::Optimize() {
   // Ceres wants every block of the problem in the ordering, constant ones included.
   problem.GetParameterBlocks(&blocks);
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (double* b : blocks) ordering->AddElementToGroup(b, problem.ParameterBlockSize(b) == 1 ? 0 : 1);
+  for (double* b : blocks) ordering->AddElementToGroup(b, problem.ParameterBlockSize(b) == 1 && b != td_ ? 0 : 1);
   if (ordering->GroupSize(0) > 0 && ordering->GroupSize(1) > 0) so.linear_solver_ordering = ordering;
   so.trust_region_strategy_type = ceres::DOGLEG;
   so.max_num_iterations = options_.max_iterations;
@@ -538,6 +542,7 @@ void Estimator::Optimize() {
   ceres::Solve(so, &problem, &summary);
   for (size_t i = 0; i < depths.size(); ++i) *depth_owner[i] = depths[i];
   stats_.ceres_iterations += static_cast<int>(summary.iterations.size());
+  UpdateCalibrationStats();
   // Repropagate preintegrations whose bias estimate moved far from its linearization point.
   if (imu)
     for (int k = 1; k < count_; ++k) {
@@ -554,6 +559,7 @@ void Estimator::Optimize() {
 
 void Estimator::RemoveOutliers() {
   const CameraPoses cams = CurrentCameraPoses();
+  RefreshAngularRates();  // the window may have slid since the solve
   const bool stereo = UsesStereo(options_.mode);
   const double thr = options_.outlier_threshold_px / options_.focal_px;
   std::vector<FeatureId> bad;
@@ -572,8 +578,8 @@ void Estimator::RemoveOutliers() {
       ++n;
     };
     for (const auto& o : t.obs) {
-      if (o.frame != t.anchor()) add(cams.T_W_C0[o.frame], o.xy0);
-      if (stereo && o.has_right) add(cams.T_W_C1[o.frame], o.xy1);
+      if (o.frame != t.anchor()) add(cams.T_W_C0[o.frame], CorrectedXy(o, false, p_W));
+      if (stereo && o.has_right) add(cams.T_W_C1[o.frame], CorrectedXy(o, true, p_W));
     }
     if (n > 0 && err / n > thr) bad.push_back(id);
   }
@@ -671,12 +677,15 @@ void Estimator::MarginalizeOldest() {
   // 2. Shift the window by one frame.
   const CameraPoses before = CurrentCameraPoses();
   if (initialized()) {
-    finished_.push_back({frames_[0].t, PoseFromBlock(frames_[0].pose)});
+    finished_.push_back({frames_[0].t_imu, PoseFromBlock(frames_[0].pose)});
+    stats_.calibration.td_history.emplace_back(frames_[0].t_imu, td_[0]);
     if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(0, before));
     ++stats_.keyframes;
   }
   for (int i = 0; i + 1 < count_; ++i) {
     frames_[i].t = frames_[i + 1].t;
+    frames_[i].t_imu = frames_[i + 1].t_imu;
+    frames_[i].td_frame = frames_[i + 1].td_frame;
     std::copy(frames_[i + 1].pose, frames_[i + 1].pose + 7, frames_[i].pose);
     std::copy(frames_[i + 1].sb, frames_[i + 1].sb + 9, frames_[i].sb);
     frames_[i].pre = frames_[i + 1].pre;
@@ -704,6 +713,7 @@ void Estimator::AdoptPrior(std::shared_ptr<MarginalizationPrior> prior,
   }
   remap[ext_[0]] = ext_[0];
   remap[ext_[1]] = ext_[1];
+  remap[td_] = td_;
   try {
     prior->Remap(remap);
     prior_ = std::move(prior);
@@ -747,6 +757,8 @@ void Estimator::MarginalizeSecondNewest() {
   }
   const CameraPoses before = CurrentCameraPoses();
   frames_[s].t = frames_[n].t;
+  frames_[s].t_imu = frames_[n].t_imu;
+  frames_[s].td_frame = frames_[n].td_frame;
   std::copy(frames_[n].pose, frames_[n].pose + 7, frames_[s].pose);
   std::copy(frames_[n].sb, frames_[n].sb + 9, frames_[s].sb);
   frames_[s].pre = frames_[n].pre;
@@ -763,7 +775,7 @@ void Estimator::MarginalizeSecondNewest() {
 
 std::optional<StampedPose> Estimator::LatestPose() const {
   if (!initialized() || count_ == 0) return std::nullopt;
-  return StampedPose{frames_[count_ - 1].t, PoseFromBlock(frames_[count_ - 1].pose)};
+  return StampedPose{frames_[count_ - 1].t_imu, PoseFromBlock(frames_[count_ - 1].pose)};
 }
 
 std::optional<imu::NavState> Estimator::LatestState() const {
@@ -779,10 +791,11 @@ std::vector<StampedPose> Estimator::TakeFinishedKeyframes() {
 
 KeyframeData Estimator::MakeKeyframeData(int frame, const CameraPoses& cams) const {
   KeyframeData kd;
-  kd.t = frames_[frame].t;
+  kd.t = frames_[frame].t_imu;
+  kd.t_cam = frames_[frame].t;
   kd.T_W_B = PoseFromBlock(frames_[frame].pose);
   kd.segment = segment_;
-  const auto it = frame_features_.find(kd.t);
+  const auto it = frame_features_.find(frames_[frame].t);
   if (it == frame_features_.end()) return kd;
   const auto& tracks = features_.tracks();
   for (const TrackedFeature& f : it->second) {
@@ -817,7 +830,7 @@ std::vector<KeyframeData> Estimator::WindowKeyframeData() const {
 std::vector<StampedPose> Estimator::WindowKeyframes() const {
   std::vector<StampedPose> out;
   if (!initialized()) return out;
-  for (int i = 0; i < count_; ++i) out.push_back({frames_[i].t, PoseFromBlock(frames_[i].pose)});
+  for (int i = 0; i < count_; ++i) out.push_back({frames_[i].t_imu, PoseFromBlock(frames_[i].pose)});
   return out;
 }
 

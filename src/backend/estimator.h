@@ -18,6 +18,7 @@
 #include "backend/estimator_options.h"
 #include "backend/feature_manager.h"
 #include "backend/marginalization.h"
+#include "backend/online_calibration.h"
 #include "backend/pose_manifold.h"
 #include "backend/vio_estimator.h"
 #include "camera/camera.h"
@@ -41,6 +42,7 @@ struct EstimatorStats {
   int static_frames = 0;
   int dynamic_init_attempts = 0;
   std::string last_init_failure;              // frames detected as stationary (zero-velocity factor)
+  CalibrationStats calibration;               // online time offset and extrinsics
 };
 
 // A keyframe as the loop closer needs it: final pose and its features, with the world
@@ -53,7 +55,9 @@ struct KeyframeFeature {
   Vec3 p_W = Vec3::Zero();  // when has_point
 };
 struct KeyframeData {
-  Timestamp t = 0;
+  Timestamp t = 0;       // IMU clock (the pose's stamp)
+  Timestamp t_cam = -1;  // camera stamp of its image (-1: the same as t)
+  Timestamp CameraStamp() const { return t_cam >= 0 ? t_cam : t; }
   SE3 T_W_B;
   int segment = 0;  // number of estimator resets before this keyframe (a new segment after each)
   std::vector<KeyframeFeature> features;
@@ -85,6 +89,8 @@ class Estimator : public VioEstimator {
   // Keyframes still in the window (for flushing at the end of a run).
   std::vector<StampedPose> WindowKeyframes() const override;
   const EstimatorStats& stats() const override { return stats_; }
+  Timestamp ImuClockStamp(Timestamp t_cam) const override;
+  double time_offset_s() const { return td_[0]; }
   const EstimatorOptions& options() const { return options_; }
 
   // Keyframe data for loop closure (off by default: no cost, no behaviour change).
@@ -96,7 +102,9 @@ class Estimator : public VioEstimator {
 
  private:
   struct FrameState {
-    Timestamp t = 0;
+    Timestamp t = 0;      // camera time: the frame's key (frame_features_, front-end)
+    Timestamp t_imu = 0;  // IMU-clock time of the state: t + td_frame; its IMU intervals end here
+    double td_frame = 0;  // time offset (s) when the frame was added (reprojection_factors.h)
     double pose[7] = {0, 0, 0, 0, 0, 0, 1};
     double sb[9] = {0};
     std::shared_ptr<imu::Preintegration> pre;  // previous frame -> this frame
@@ -144,6 +152,26 @@ class Estimator : public VioEstimator {
   double sqrt_info_;
   PoseManifold pose_manifold_;
   double ext_[2][7];
+  // Online calibration (online_calibration.h). td_[0]: camera-IMU time offset in s.
+  double td_[1] = {0.0};
+  bool td_in_factors_ = false;  // observations follow td (estimated, or a non-zero fixed td_s)
+  bool extrinsics_free_ = false;  // released in the current solve
+  bool td_free_ = false;          // td estimated in the current solve (estimate_td and the images move)
+  std::shared_ptr<const ceres::CostFunction> td_prior_;
+  std::shared_ptr<const ceres::CostFunction> ext_prior_[2];
+  Timestamp StateTime(Timestamp t_cam) const;  // t_cam + td, within the IMU received so far
+  void RetimeNewest();  // moves a frame placed early by StateTime to t + td once the IMU is there
+  bool ExtrinsicsExcited() const;
+  bool TimeOffsetExcited() const;
+  void UpdateCalibrationStats();
+  // Reprojection factors of every track with depth, and the calibration priors.
+  void AddVisualResiduals(const std::shared_ptr<const ceres::LossFunction>& loss, std::vector<Residual>* out);
+  // Image-plane velocity of observation o of the point p_W (see estimator_calibration.cpp) and
+  // the observation moved to its frame's state time at the current td.
+  Vec2 ObservationVelocity(const FeatureObservation& o, bool right, const Vec3& p_W) const;
+  Vec2 CorrectedXy(const FeatureObservation& o, bool right, const Vec3& p_W) const;
+  std::vector<std::optional<Vec3>> angular_rate_;  // per window frame, refreshed before each solve
+  void RefreshAngularRates();
 
   std::vector<FrameState> frames_;  // fixed size window_size + 1: addresses stay stable
   int count_ = 0;                   // frames in the window

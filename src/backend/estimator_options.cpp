@@ -60,6 +60,12 @@ std::string EstimatorOptions::Check() const {
     return "pnp_reprojection_px, pnp_max_translation_m, pnp_max_rotation_rad must be positive";
   if (!pos(accel_noise_scale) || !pos(gyro_noise_scale)) return "accel_noise_scale, gyro_noise_scale must be positive";
   if (min_observations < 2) return "min_observations must be >= 2";
+  if (!(std::isfinite(td_s) && std::abs(td_s) < 1.0)) return "td_s must be a finite time offset below 1 s";
+  if (!pos(td_sigma_s)) return "td_sigma_s must be positive (seconds)";
+  if (!(std::isfinite(td_min_image_speed_px_s) && td_min_image_speed_px_s >= 0))
+    return "td_min_image_speed_px_s must be >= 0";
+  if (!pos(extrinsic_sigma_m) || !pos(extrinsic_sigma_rad) || !pos(extrinsic_min_rotation_deg))
+    return "extrinsic_sigma_m, extrinsic_sigma_rad, extrinsic_min_rotation_deg must be positive";
   return preintegration.Check();
 }
 
@@ -124,6 +130,14 @@ void EstimatorOptions::Load(const ConfigNode& n) {
   n.Get("accel_noise_scale", &accel_noise_scale);
   n.Get("gyro_noise_scale", &gyro_noise_scale);
   n.Get("marginalization_prior", &marginalization_prior);
+  n.Get("estimate_td", &estimate_td);
+  n.Get("td_s", &td_s);
+  n.Get("td_sigma_s", &td_sigma_s);
+  n.Get("td_min_image_speed_px_s", &td_min_image_speed_px_s);
+  n.Get("estimate_extrinsics", &estimate_extrinsics);
+  n.Get("extrinsic_sigma_m", &extrinsic_sigma_m);
+  n.Get("extrinsic_sigma_rad", &extrinsic_sigma_rad);
+  n.Get("extrinsic_min_rotation_deg", &extrinsic_min_rotation_deg);
   if (n.Has("preintegration")) preintegration.Load(n.Child("preintegration"));
   n.CheckNoUnknownKeys();
   const std::string err = Check();
@@ -184,6 +198,14 @@ void EstimatorOptions::Save(YAML::Node& n) const {
   n["accel_noise_scale"] = accel_noise_scale;
   n["gyro_noise_scale"] = gyro_noise_scale;
   n["marginalization_prior"] = marginalization_prior;
+  n["estimate_td"] = estimate_td;
+  n["td_s"] = td_s;
+  n["td_sigma_s"] = td_sigma_s;
+  n["td_min_image_speed_px_s"] = td_min_image_speed_px_s;
+  n["estimate_extrinsics"] = estimate_extrinsics;
+  n["extrinsic_sigma_m"] = extrinsic_sigma_m;
+  n["extrinsic_sigma_rad"] = extrinsic_sigma_rad;
+  n["extrinsic_min_rotation_deg"] = extrinsic_min_rotation_deg;
   YAML::Node p;
   preintegration.Save(p);
   n["preintegration"] = p;

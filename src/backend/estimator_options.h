@@ -88,6 +88,23 @@ struct EstimatorOptions {
   double accel_noise_scale = 1.0;
   double gyro_noise_scale = 1.0;
   bool marginalization_prior = true;     // false: old states are simply dropped (for comparison)
+  // Online calibration (issue 18). Camera-IMU time offset td, t_imu = t_cam + td: estimated as a
+  // window parameter (observations moved along their image-plane velocity, Qin & Shen 2018) with
+  // a prior td_s +- td_sigma_s; when not estimated td stays td_s (0: the clocks agree).
+  bool estimate_td = false;
+  double td_s = 0.0;
+  double td_sigma_s = 0.01;
+  // td is released only while the newest frame's features move faster than this (median, pixels
+  // per second at focal_px): at rest the velocities are pixel noise, which fits the noise rather
+  // than the clock and would stay in the marginalization prior.
+  double td_min_image_speed_px_s = 20.0;
+  // Extrinsics T_B_C of every camera as window parameters with a prior (the sensor.yaml value,
+  // sigmas per axis), released only while the window rotates by extrinsic_min_rotation_deg
+  // about each of two axes (otherwise they are unobservable and stay fixed).
+  bool estimate_extrinsics = false;
+  double extrinsic_sigma_m = 0.05;
+  double extrinsic_sigma_rad = 0.05;
+  double extrinsic_min_rotation_deg = 10.0;
   imu::ImuPreintegrationOptions preintegration;
 
   std::string Check() const;

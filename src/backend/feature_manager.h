@@ -14,6 +14,7 @@ struct FeatureObservation {
   Vec2 xy0 = Vec2::Zero();
   bool has_right = false;
   Vec2 xy1 = Vec2::Zero();
+  Vec2 vel0 = Vec2::Zero(), vel1 = Vec2::Zero();  // image-plane velocities (per s), FeatureFrame's
 };
 
 struct FeatureTrack {

@@ -46,6 +46,7 @@ struct Transfer {
   Vec3 h;
   Mat36 d_pose_i, d_pose_j, d_ex0, d_exc;
   Vec3 d_rho;
+  Mat3 d_u;  // d h / d (x_i, y_i, 1): moves of the anchor observation
 };
 
 Transfer ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, const Rigid& Tc, double rho,
@@ -65,7 +66,8 @@ Transfer ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, cons
   out.d_pose_j.leftCols<3>() = -rho * Rcj;
   out.d_pose_j.rightCols<3>() = Rc_t * Hat(hBj);
   out.d_ex0.leftCols<3>() = rho * Rcj * Ti.R;
-  out.d_ex0.rightCols<3>() = -Rcj * Ti.R * T0.R * Hat(u);
+  out.d_u = Rcj * Ti.R * T0.R;
+  out.d_ex0.rightCols<3>() = -out.d_u * Hat(u);
   out.d_exc.leftCols<3>() = -rho * Rc_t;
   out.d_exc.rightCols<3>() = Hat(out.h);
   out.d_rho = Rc_t * (Tj.R.transpose() * (Ti.R * T0.t + Ti.t - Tj.t) - Tc.t);
@@ -180,6 +182,89 @@ bool ProjectionOneFrameTwoCamFactor::Evaluate(double const* const* parameters, d
   FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_ex0);
   FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_exc);
   FillRhoJacobian(jacobians[2], valid, d_r_d_h, tr.d_rho);
+  return true;
+}
+
+namespace {
+
+// d r / d td (see the header), zero for an invalid point.
+void FillTdJacobian(double* jac, bool valid, const Mat23& d_r_d_h, const Transfer& tr, const TimedObservation& i,
+                    const TimedObservation& j, double sqrt_info) {
+  if (!jac) return;
+  Eigen::Map<Vec2> J(jac);
+  if (valid) {
+    J = d_r_d_h * tr.d_u.leftCols<2>() * (-i.vel) + sqrt_info * j.vel;
+  } else {
+    J.setZero();
+  }
+}
+
+}  // namespace
+
+ProjectionTwoFrameOneCamTdFactor::ProjectionTwoFrameOneCamTdFactor(const TimedObservation& i,
+                                                                   const TimedObservation& j, double sqrt_info)
+    : i_(i), j_(j), sqrt_info_(sqrt_info) {}
+
+bool ProjectionTwoFrameOneCamTdFactor::Evaluate(double const* const* parameters, double* residuals,
+                                                double** jacobians) const {
+  const double td = parameters[4][0];
+  const Rigid Tbc = RigidFromBlock(parameters[2]);
+  const double rho = parameters[3][0];
+  const bool want = AnyJacobian(jacobians, 5);
+  const Transfer tr = ComputeTransfer(RigidFromBlock(parameters[0]), RigidFromBlock(parameters[1]), Tbc, Tbc, rho,
+                                      i_.At(td), want);
+  Mat23 d_r_d_h = Mat23::Zero();
+  const bool valid = Project(tr.h, rho, j_.At(td), sqrt_info_, residuals, &d_r_d_h);
+  if (!want) return true;
+  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
+  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
+  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0 + tr.d_exc);
+  FillRhoJacobian(jacobians[3], valid, d_r_d_h, tr.d_rho);
+  FillTdJacobian(jacobians[4], valid, d_r_d_h, tr, i_, j_, sqrt_info_);
+  return true;
+}
+
+ProjectionTwoFrameTwoCamTdFactor::ProjectionTwoFrameTwoCamTdFactor(const TimedObservation& i,
+                                                                   const TimedObservation& j, double sqrt_info)
+    : i_(i), j_(j), sqrt_info_(sqrt_info) {}
+
+bool ProjectionTwoFrameTwoCamTdFactor::Evaluate(double const* const* parameters, double* residuals,
+                                                double** jacobians) const {
+  const double td = parameters[5][0];
+  const double rho = parameters[4][0];
+  const bool want = AnyJacobian(jacobians, 6);
+  const Transfer tr = ComputeTransfer(RigidFromBlock(parameters[0]), RigidFromBlock(parameters[1]),
+                                      RigidFromBlock(parameters[2]), RigidFromBlock(parameters[3]), rho, i_.At(td), want);
+  Mat23 d_r_d_h = Mat23::Zero();
+  const bool valid = Project(tr.h, rho, j_.At(td), sqrt_info_, residuals, &d_r_d_h);
+  if (!want) return true;
+  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
+  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
+  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0);
+  FillPoseJacobian(jacobians[3], valid, d_r_d_h, tr.d_exc);
+  FillRhoJacobian(jacobians[4], valid, d_r_d_h, tr.d_rho);
+  FillTdJacobian(jacobians[5], valid, d_r_d_h, tr, i_, j_, sqrt_info_);
+  return true;
+}
+
+ProjectionOneFrameTwoCamTdFactor::ProjectionOneFrameTwoCamTdFactor(const TimedObservation& i,
+                                                                   const TimedObservation& j, double sqrt_info)
+    : i_(i), j_(j), sqrt_info_(sqrt_info) {}
+
+bool ProjectionOneFrameTwoCamTdFactor::Evaluate(double const* const* parameters, double* residuals,
+                                                double** jacobians) const {
+  const double td = parameters[3][0];
+  const double rho = parameters[2][0];
+  const bool want = AnyJacobian(jacobians, 4);
+  const Transfer tr = ComputeTransfer(kIdentity, kIdentity, RigidFromBlock(parameters[0]),
+                                      RigidFromBlock(parameters[1]), rho, i_.At(td), want);
+  Mat23 d_r_d_h = Mat23::Zero();
+  const bool valid = Project(tr.h, rho, j_.At(td), sqrt_info_, residuals, &d_r_d_h);
+  if (!want) return true;
+  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_ex0);
+  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_exc);
+  FillRhoJacobian(jacobians[2], valid, d_r_d_h, tr.d_rho);
+  FillTdJacobian(jacobians[3], valid, d_r_d_h, tr, i_, j_, sqrt_info_);
   return true;
 }
 

@@ -81,6 +81,51 @@ class ProjectionOneFrameTwoCamFactor : public ceres::SizedCostFunction<2, 7, 7, 
   double sqrt_info_;
 };
 
+// The camera-IMU time offset td (t_imu = t_cam + td) enters through the observations (Qin & Shen
+// 2018, "Online temporal calibration for monocular visual-inertial systems", Sec. IV): a frame's
+// state sits at IMU time t_cam + td_frame (td_frame: the estimate when the frame was added) while
+// the image was taken at t_cam + td, so to first order the feature at the state's time is at
+//     xy(td) = xy + (td_frame - td) * vel     (vel: image-plane velocity, normalized units / s).
+struct TimedObservation {
+  Vec2 xy = Vec2::Zero();
+  Vec2 vel = Vec2::Zero();
+  double td_frame = 0.0;  // s
+  Vec2 At(double td) const { return xy + (td_frame - td) * vel; }
+};
+
+// The three factors above with td (1 double, seconds) as an extra last parameter block; both
+// ends of the factor move with td. Jacobian wrt td:
+//     d r / d td = d r/d xy_i * (-vel_i) + sqrt_info * vel_j.
+class ProjectionTwoFrameOneCamTdFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 1> {
+ public:
+  ProjectionTwoFrameOneCamTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  TimedObservation i_, j_;
+  double sqrt_info_;
+};
+
+class ProjectionTwoFrameTwoCamTdFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1, 1> {
+ public:
+  ProjectionTwoFrameTwoCamTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  TimedObservation i_, j_;
+  double sqrt_info_;
+};
+
+class ProjectionOneFrameTwoCamTdFactor : public ceres::SizedCostFunction<2, 7, 7, 1, 1> {
+ public:
+  ProjectionOneFrameTwoCamTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  TimedObservation i_, j_;
+  double sqrt_info_;
+};
+
 // Depth of the anchored feature in the observing camera (p_Cj.z); +-inf for rho == 0 (sign of
 // the viewing direction), <= 0 when behind the camera. Poses as 7-blocks; pass the
 // same pointer twice for pose_i == pose_j or T_B_C0 == T_B_C1. For outlier rejection.

@@ -27,6 +27,9 @@ class VioEstimator {
   // Keyframes still in the window (for flushing at the end of a run).
   virtual std::vector<StampedPose> WindowKeyframes() const = 0;
   virtual const EstimatorStats& stats() const = 0;
+  // Stamp in the IMU clock that the outputs (poses, keyframes) give the frame taken at camera
+  // time t_cam: t_cam + the camera-IMU time offset (the same time when no offset is estimated).
+  virtual Timestamp ImuClockStamp(Timestamp t_cam) const { return t_cam; }
   // Keyframe data for loop closure (off by default).
   virtual void EnableKeyframeData(bool on) = 0;
   virtual std::vector<KeyframeData> TakeFinishedKeyframeData() = 0;

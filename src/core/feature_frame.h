@@ -18,6 +18,11 @@ struct TrackedFeature {
   Vec2 uv1 = Vec2::Zero();  // right (cam1) pixel
   Vec2 xy1 = Vec2::Zero();  // right normalized undistorted coordinates
   int track_length = 1;     // number of frames this id has been seen in, this one included
+  // Image-plane velocity of the track in normalized coordinates per second (left, right), from
+  // its position in the previous frame (frontend/feature_velocity.h); zero on a track's first
+  // frame. Used by the online camera-IMU time offset (backend, Qin & Shen 2018).
+  Vec2 vel0 = Vec2::Zero();
+  Vec2 vel1 = Vec2::Zero();
 };
 
 struct FeatureFrame {

@@ -17,11 +17,13 @@
 #include "core/bounded_queue.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "frontend/feature_velocity.h"
 #include "frontend/tracker.h"
 #include "io/trajectory_io.h"
 #include "io/tum_stream_writer.h"
 #include "loop/loop_closer.h"
 #include "loop/map_io.h"
+#include "pipeline/calibration_report.h"
 #include "pipeline/progress.h"
 #include "pipeline/realtime_pacer.h"
 #include "pipeline/run_control.h"
@@ -74,12 +76,12 @@ nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& c
   return j;
 }
 
-void WriteJsonAtomically(const std::string& path, const nlohmann::json& j) {
+void WriteTextAtomically(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp);
     if (!f) throw DataError(path + ": cannot write (is the output directory writable?)");
-    f << j.dump(2) << "\n";
+    f << text;
     f.flush();
     if (!f) throw DataError(path + ": write failed (disk full?)");
   }
@@ -88,10 +90,12 @@ void WriteJsonAtomically(const std::string& path, const nlohmann::json& j) {
   if (ec) throw DataError(path + ": cannot rename temporary file: " + ec.message());
 }
 
+void WriteJsonAtomically(const std::string& path, const nlohmann::json& j) { WriteTextAtomically(path, j.dump(2) + "\n"); }
+
 // The files a run writes at its end: removed when a run starts, so that a run killed before its
 // end never leaves an older run's stats.json (the mark of a finished run) beside its poses.
 void RemoveFinalOutputs(const std::string& dir) {
-  for (const char* name : {"stats.json", "keyframes.tum", "trajectory_loop.tum"}) {
+  for (const char* name : {"stats.json", "keyframes.tum", "trajectory_loop.tum", "calibration.yaml"}) {
     std::error_code ec;
     std::filesystem::remove(std::filesystem::path(dir) / name, ec);
   }
@@ -148,7 +152,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   // Hands a keyframe that left the window (or is flushed at the end) to loop closure, with its
   // image and front-end features when they were kept.
   auto add_keyframe = [&](const backend::KeyframeData& kd, Timestamp now) {
-    const auto it = keyframe_images.find(kd.t);
+    const auto it = keyframe_images.find(kd.CameraStamp());
     if (it == keyframe_images.end()) closer->AddKeyframe(kd, cv::Mat(), now);
     else closer->AddKeyframe(kd, it->second.image, now, it->second.features);
   };
@@ -166,6 +170,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   std::optional<GyroRotationPredictor> gyro;
   if (config.frontend.gyro_prediction && backend::UsesImu(config.estimator.mode)) gyro.emplace(cams[0].T_B_C);
 
+  FeatureVelocity velocity;  // fills the features' image-plane velocities, whatever the source
   auto produce = [&](TrackedInput* out) -> bool {
     FrameInput in;
     *out = TrackedInput();  // deterministic runs reuse one TrackedInput: no field of the last frame stays
@@ -208,6 +213,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       out->features = std::move(in.features);
     }
     out->features.t = in.t;  // a feature source's frame replaced it
+    if (out->valid) velocity.Fill(&out->features);  // image-plane velocities (online time offset)
     out->tracked = out->valid;
     out->tracking_ms = out->tracked ? MsSince(t0) : 0.0;
     return true;
@@ -266,7 +272,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
           std::set<Timestamp> in_window;
           for (const auto& k : window) in_window.insert(k.t);
           for (auto it = keyframe_images.begin(); it != keyframe_images.end();)
-            it = in_window.count(it->first) ? std::next(it) : keyframe_images.erase(it);
+            it = in_window.count(estimator.ImuClockStamp(it->first)) ? std::next(it) : keyframe_images.erase(it);
         } else {
           while (static_cast<int>(keyframe_images.size()) > config.estimator.window_size + 2)
             keyframe_images.erase(keyframe_images.begin());
@@ -407,6 +413,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     j["loop"]["frames_with_loop_estimate"] = result.trajectory_loop.size();
     j["peak_memory_mib"] = PeakMemoryMiB();
   }
+  const bool sliding_window = config.estimator.type == backend::kSlidingWindowType;
+  if (sliding_window) j["calibration"] = CalibrationJson(st.calibration);
   if (!options.run_info.is_null()) j["run"] = options.run_info;
   result.stats = j;
 
@@ -417,6 +425,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
     WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
     if (closer) WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);
+    if (sliding_window) WriteTextAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
     WriteJsonAtomically(dir + "/stats.json", j);
   }
   if (closer && !options.save_map.empty()) loop::SaveMap(closer->ExportMap(), options.save_map);

@@ -1,4 +1,5 @@
 #include "sim/euroc_writer.h"
+#include "sim/camera_time_shift.h"
 
 #include <algorithm>
 #include <atomic>
@@ -86,8 +87,9 @@ WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir,
   WriteGroundTruthCsv((mav / "state_groundtruth_estimate0/data.csv").string(), gt);
 
   const std::vector<Timestamp> stamps = SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz);
-  WriteCameraCsv((mav / "cam0/data.csv").string(), stamps);
-  WriteCameraCsv((mav / "cam1/data.csv").string(), stamps);
+  const std::vector<Timestamp> written = CameraStamps(o, stamps);  // the camera's clock
+  WriteCameraCsv((mav / "cam0/data.csv").string(), written);
+  WriteCameraCsv((mav / "cam1/data.csv").string(), written);
 
   const Scene scene = Scene::MakeRoom(o.seed, o.texel_size_m);
   const Renderer r0(scene, cams[0].camera), r1(scene, cams[1].camera);
@@ -117,7 +119,7 @@ WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir,
           std::vector<std::uint8_t> px =
               ApplySensorModel(ideal, ImageGain(o, t), read, shot, Mix(Mix(o.seed, static_cast<std::uint64_t>(k)), c));
           const cv::Mat img(renderers[c]->height(), renderers[c]->width(), CV_8UC1, px.data());
-          const fs::path file = mav / (c == 0 ? "cam0/data" : "cam1/data") / (std::to_string(stamps[k]) + ".png");
+          const fs::path file = mav / (c == 0 ? "cam0/data" : "cam1/data") / (std::to_string(written[k]) + ".png");
           if (!cv::imwrite(file.string(), img, png_params)) throw DataError(file.string() + ": cannot write PNG");
         }
       } catch (const std::exception& e) {

@@ -1,4 +1,5 @@
 #include "sim/feature_sim.h"
+#include "sim/camera_time_shift.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -95,6 +96,7 @@ FeatureSequence SimulateFeatures(const SimOptions& o) {
     s.frames.push_back(std::move(f));
     s.outlier.push_back(std::move(outl));
   }
+  ShiftCameraStamps(o, &s.frames);
   return s;
 }
 

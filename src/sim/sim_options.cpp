@@ -54,6 +54,8 @@ std::string SimOptions::Check() const {
   if (!finite_nonneg(pixel_noise_sigma)) return "pixel_noise_sigma must be >= 0";
   if (!std::isfinite(outlier_fraction) || outlier_fraction < 0.0 || outlier_fraction > 1.0)
     return "outlier_fraction must be in [0, 1]";
+  if (!std::isfinite(cam_time_shift_ms) || std::abs(cam_time_shift_ms) >= 1000.0)
+    return "cam_time_shift_ms must be a finite shift below 1000 ms";
   return "";
 }
 

@@ -50,6 +50,10 @@ struct SimOptions {
   double pixel_noise_sigma = 0.0;  // px, on the raw pixel; normalized coords follow from it
   double outlier_fraction = 0.0;   // fraction of observations replaced by random pixels
 
+  // Camera clock offset (sim/camera_time_shift.h): camera stamps are written as the true (IMU
+  // clock) time + this; IMU and ground truth stay in the IMU clock, so td = -shift.
+  double cam_time_shift_ms = 0.0;
+
   bool progress = true;  // percent to stderr
 
   // Switches off IMU noise and bias and image noise.

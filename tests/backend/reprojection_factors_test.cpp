@@ -232,5 +232,67 @@ TEST(ProjectionTwoFrameOneCam, FiniteAtInfinityAndBehindCamera) {
               PointInCamera(s, s.T_W_Bj, s.T_B_C0).z(), 1e-9);
 }
 
+// Time offset (Qin & Shen 2018): observations moving at a random image-plane velocity, frames
+// added with their own td_frame, td anywhere within +-30 ms.
+TimedObservation RandomTimed(std::mt19937& rng, const Vec2& xy) {
+  std::normal_distribution<double> vel(0.0, 0.5), td(0.0, 0.01);
+  return TimedObservation{xy, Vec2(vel(rng), vel(rng)), td(rng)};
+}
+
+TEST(ProjectionTdFactors, JacobiansMatchNumericIncludingTheTimeOffset) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> utd(-0.03, 0.03);
+  for (int seed = 0; seed < 20; ++seed) {
+    const Scene s = RandomScene(rng);
+    const TimedObservation i = RandomTimed(rng, s.xy_i);
+    const Block td = {utd(rng)};
+    const TimedObservation j0 = RandomTimed(rng, Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)));
+    const TimedObservation j1 = RandomTimed(rng, Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C1)));
+    const TimedObservation i1 = RandomTimed(rng, Normalized(PointInCamera(s, s.T_W_Bi, s.T_B_C1)));
+    ProjectionTwoFrameOneCamTdFactor a(i, j0, kSqrtInfo);
+    CheckJacobians(a, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}, td}, 1e-6);
+    ProjectionTwoFrameTwoCamTdFactor b(i, j1, kSqrtInfo);
+    CheckJacobians(b, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}, td},
+                   1e-6);
+    ProjectionOneFrameTwoCamTdFactor c(i, i1, kSqrtInfo);
+    CheckJacobians(c, {ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}, td}, 1e-6);
+  }
+}
+
+TEST(ProjectionTdFactors, AtTheFramesOwnOffsetTheyEqualThePlainFactors) {
+  std::mt19937 rng(22);
+  for (int seed = 0; seed < 10; ++seed) {
+    const Scene s = RandomScene(rng);
+    TimedObservation i = RandomTimed(rng, s.xy_i), j = RandomTimed(rng, Vec2(0.1, -0.2));
+    j.td_frame = i.td_frame;  // both frames added with the same estimate: no correction at td = td_frame
+    ProjectionTwoFrameOneCamTdFactor f(i, j, kSqrtInfo);
+    ProjectionTwoFrameOneCamFactor g(i.xy, j.xy, kSqrtInfo);
+    const std::vector<Block> blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}};
+    std::vector<Block> with_td = blocks;
+    with_td.push_back({i.td_frame});
+    EXPECT_LT((EvaluateResidual(f, with_td) - EvaluateResidual(g, blocks)).norm(), 1e-12);
+  }
+}
+
+TEST(ProjectionTdFactors, TheTrueOffsetCancelsTheImageLag) {
+  // The image was taken td_true - td_frame later than the states' time: the features moved on by
+  // vel * (td_true - td_frame). At td = td_true the residual vanishes; at td_frame it does not.
+  std::mt19937 rng(23);
+  const double td_true = 0.02;
+  for (int seed = 0; seed < 10; ++seed) {
+    const Scene s = RandomScene(rng);
+    TimedObservation i = RandomTimed(rng, s.xy_i), j = RandomTimed(rng, Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)));
+    i.td_frame = 0.0;
+    j.td_frame = -0.005;
+    i.xy += (td_true - i.td_frame) * i.vel;
+    j.xy += (td_true - j.td_frame) * j.vel;
+    ProjectionTwoFrameOneCamTdFactor f(i, j, kSqrtInfo);
+    std::vector<Block> blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}, {td_true}};
+    EXPECT_LT(EvaluateResidual(f, blocks).norm(), 1e-9);
+    blocks.back() = {0.0};
+    EXPECT_GT(EvaluateResidual(f, blocks).norm(), 0.1);
+  }
+}
+
 }  // namespace
 }  // namespace dkvins::backend

@@ -1,0 +1,180 @@
+// Estimator: the visual residuals and the online calibration (time offset td and extrinsics,
+// issue 18). The td model is in reprojection_factors.h, its pieces in online_calibration.h.
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "backend/estimator.h"
+#include "backend/parameter_blocks.h"
+#include "backend/reprojection_factors.h"
+#include "imu/imu_interval.h"
+
+namespace dkvins::backend {
+
+Timestamp Estimator::StateTime(Timestamp t_cam) const {
+  if (!td_in_factors_) return t_cam;
+  const Timestamp t = t_cam + FromSeconds(td_[0]);
+  // A positive offset would need IMU samples the source has not handed over yet (they come up to
+  // the camera time): the state is placed at the newest sample instead, never before t_cam, and
+  // its td_frame says so (the observation model absorbs the rest to first order).
+  if (t > t_cam && UsesImu(options_.mode) && !imu_buffer_.empty())
+    return std::max(t_cam, std::min(t, imu_buffer_.back().t));
+  return t;
+}
+
+void Estimator::RetimeNewest() {
+  const int p = count_ - 1;
+  if (!td_in_factors_ || !UsesImu(options_.mode) || p < 1 || !frames_[p].pre || imu_buffer_.empty()) return;
+  const Timestamp want = std::min(frames_[p].t + FromSeconds(td_[0]), imu_buffer_.back().t);
+  if (want <= frames_[p].t_imu) return;
+  const ImuSamples extra = imu::SamplesInInterval(imu_buffer_, frames_[p].t_imu, want);
+  if (extra.size() < 2) return;
+  const imu::Preintegration& pre = *frames_[p].pre;
+  auto longer = std::make_shared<imu::Preintegration>(pre.bg_lin(), pre.ba_lin(), imu_noise_, options_.preintegration);
+  longer->Add(pre.samples());
+  for (size_t i = 1; i < extra.size(); ++i) longer->Add(extra[i]);
+  // The state moves along the IMU over the added stretch (at most td).
+  const imu::NavState before = StateOf(p);
+  imu::Preintegration step(before.bg, before.ba, imu_noise_, options_.preintegration);
+  step.Add(extra);
+  imu::NavState after = step.Predict(before);
+  after.bg = before.bg;
+  after.ba = before.ba;
+  SetState(p, after);
+  frames_[p].pre = longer;
+  frames_[p].t_imu = want;
+  frames_[p].td_frame = ToSeconds(want - frames_[p].t);
+}
+
+Timestamp Estimator::ImuClockStamp(Timestamp t_cam) const {
+  for (int i = 0; i < count_; ++i)
+    if (frames_[i].t == t_cam) return frames_[i].t_imu;
+  return StateTime(t_cam);
+}
+
+void Estimator::RefreshAngularRates() {
+  // Body angular rate at each window frame's state time: the gyro sample at the end of the IMU
+  // interval ending there (the oldest frame: at the start of the next one), minus the gyro bias.
+  angular_rate_.assign(count_, std::nullopt);
+  if (!td_in_factors_ || !UsesImu(options_.mode)) return;
+  for (int i = 0; i < count_; ++i) {
+    const ImuSample* s = nullptr;
+    if (frames_[i].pre && !frames_[i].pre->samples().empty()) s = &frames_[i].pre->samples().back();
+    else if (i + 1 < count_ && frames_[i + 1].pre && !frames_[i + 1].pre->samples().empty())
+      s = &frames_[i + 1].pre->samples().front();
+    if (s) angular_rate_[i] = s->gyro - Eigen::Map<const Vec3>(frames_[i].sb + 3);
+  }
+}
+
+// The velocity the time offset moves an observation along. Measured velocities (the front-end's
+// differences of positions) carry the pixel noise of window observations, and the td fitted with
+// them leans on that noise (tests/backend/time_offset_test.cpp measured -20 ms shifts estimated
+// near 0 at 0.5 px noise); in IMU modes the velocity is therefore the one the state predicts for
+// the point, held fixed within a solve (the factors treat it as a constant):
+//     d p_B/dt = -w_B x p_B - v_B,  p_C = T_B_C^-1 p_B,  d xy/dt = (dp_C.xy p_C.z - p_C.xy dp_C.z) / p_C.z^2.
+// The front-end's velocity is the fallback (no IMU, no rate, point behind the camera).
+Vec2 Estimator::ObservationVelocity(const FeatureObservation& o, bool right, const Vec3& p_W) const {
+  const Vec2& measured = right ? o.vel1 : o.vel0;
+  if (o.frame >= static_cast<int>(angular_rate_.size()) || !angular_rate_[o.frame] || !p_W.allFinite()) return measured;
+  const SE3 T_W_B = PoseFromBlock(frames_[o.frame].pose);
+  const SE3 T_B_C = PoseFromBlock(ext_[right ? 1 : 0]);
+  const Vec3 v_B = T_W_B.R().transpose() * Eigen::Map<const Vec3>(frames_[o.frame].sb);
+  const Vec3 p_B = T_W_B.Inverse() * p_W;
+  const Vec3 dp_C = T_B_C.R().transpose() * (-angular_rate_[o.frame]->cross(p_B) - v_B);
+  const Vec3 p_C = T_B_C.Inverse() * p_B;
+  if (!(p_C.z() > 1e-3)) return measured;
+  return (dp_C.head<2>() * p_C.z() - p_C.head<2>() * dp_C.z()) / (p_C.z() * p_C.z());
+}
+
+Vec2 Estimator::CorrectedXy(const FeatureObservation& o, bool right, const Vec3& p_W) const {
+  const Vec2& xy = right ? o.xy1 : o.xy0;
+  if (!td_in_factors_) return xy;
+  return TimedObservation{xy, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame}.At(td_[0]);
+}
+
+bool Estimator::ExtrinsicsExcited() const {
+  if (!options_.estimate_extrinsics || !UsesImu(options_.mode) || !initialized()) return false;
+  std::vector<Mat3> R;
+  for (int i = 0; i < count_; ++i) R.push_back(PoseFromBlock(frames_[i].pose).R());
+  return SecondAxisRotationDeg(R) >= options_.extrinsic_min_rotation_deg;
+}
+
+bool Estimator::TimeOffsetExcited() const {
+  if (!options_.estimate_td || count_ < 2) return false;
+  std::vector<double> speed;
+  for (const auto& [id, t] : features_.tracks()) {
+    const FeatureObservation& o = t.obs.back();
+    if (o.frame == count_ - 1 && o.vel0 != Vec2::Zero()) speed.push_back(o.vel0.norm());
+  }
+  if (speed.size() < 10) return false;
+  std::nth_element(speed.begin(), speed.begin() + speed.size() / 2, speed.end());
+  return speed[speed.size() / 2] * options_.focal_px >= options_.td_min_image_speed_px_s;
+}
+
+void Estimator::UpdateCalibrationStats() {
+  CalibrationStats& c = stats_.calibration;
+  c.td_s = td_[0];
+  c.T_B_C.clear();
+  for (size_t k = 0; k < std::min<size_t>(2, cameras_.size()); ++k) c.T_B_C.push_back(PoseFromBlock(ext_[k]));
+  if (!options_.estimate_extrinsics || !UsesImu(options_.mode) || !initialized()) return;
+  if (extrinsics_free_) {
+    ++c.solves_extrinsics_released;
+    c.extrinsics_status = "estimated";
+  } else {
+    ++c.solves_extrinsics_fixed;
+    if (c.solves_extrinsics_released == 0)
+      c.extrinsics_status = "not excited: the window never rotated about two axes (fixed at sensor.yaml)";
+  }
+}
+
+void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFunction>& loss,
+                                   std::vector<Residual>* out) {
+  const bool stereo = UsesStereo(options_.mode);
+  if (td_prior_) out->push_back({td_prior_, nullptr, {td_}});
+  if (extrinsics_free_)
+    for (int c = 0; c < (stereo ? 2 : 1); ++c) out->push_back({ext_prior_[c], nullptr, {ext_[c]}});
+  RefreshAngularRates();
+  const CameraPoses cams = td_in_factors_ ? CurrentCameraPoses() : CameraPoses();
+  Vec3 p_W = Vec3::Zero();
+  auto timed = [&](const FeatureObservation& o, bool right) {
+    return TimedObservation{right ? o.xy1 : o.xy0, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame};
+  };
+  // td fixed in this solve (or not estimated): the observations at the current td, no td block.
+  auto xy = [&](const FeatureObservation& o, bool right) { return CorrectedXy(o, right, p_W); };
+  for (auto& [id, t] : features_.tracks()) {
+    if (!t.HasDepth()) continue;
+    int n_obs = 0;
+    for (const auto& o : t.obs) n_obs += 1 + (stereo && o.has_right);
+    if (n_obs < options_.min_observations) continue;
+    if (td_in_factors_) p_W = FeatureManager::PointInWorld(t, cams);
+    const FeatureObservation& a = t.obs.front();
+    double* pa = frames_[a.frame].pose;
+    if (stereo && a.has_right) {
+      if (td_free_)
+        out->push_back({std::make_shared<ProjectionOneFrameTwoCamTdFactor>(timed(a, false), timed(a, true), sqrt_info_),
+                        loss, {ext_[0], ext_[1], &t.inv_depth, td_}});
+      else
+        out->push_back({std::make_shared<ProjectionOneFrameTwoCamFactor>(xy(a, false), xy(a, true), sqrt_info_), loss,
+                        {ext_[0], ext_[1], &t.inv_depth}});
+    }
+    for (size_t j = 1; j < t.obs.size(); ++j) {
+      const FeatureObservation& o = t.obs[j];
+      double* po = frames_[o.frame].pose;
+      if (td_free_)
+        out->push_back({std::make_shared<ProjectionTwoFrameOneCamTdFactor>(timed(a, false), timed(o, false), sqrt_info_),
+                        loss, {pa, po, ext_[0], &t.inv_depth, td_}});
+      else
+        out->push_back({std::make_shared<ProjectionTwoFrameOneCamFactor>(xy(a, false), xy(o, false), sqrt_info_), loss,
+                        {pa, po, ext_[0], &t.inv_depth}});
+      if (!(stereo && o.has_right)) continue;
+      if (td_free_)
+        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamTdFactor>(timed(a, false), timed(o, true), sqrt_info_),
+                        loss, {pa, po, ext_[0], ext_[1], &t.inv_depth, td_}});
+      else
+        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamFactor>(xy(a, false), xy(o, true), sqrt_info_), loss,
+                        {pa, po, ext_[0], ext_[1], &t.inv_depth}});
+    }
+  }
+}
+
+}  // namespace dkvins::backend

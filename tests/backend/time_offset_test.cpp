@@ -1,0 +1,78 @@
+// Online camera-IMU time offset (issue 18) on the feature-level simulation: camera stamps shifted
+// by a constant (SimOptions::cam_time_shift_ms, truth td = -shift), the estimator started at
+// td = 0. td must reach the truth within 1 ms after 10 s, and the trajectory (stamped in the IMU
+// clock) stay as accurate as the unshifted run's.
+#include <gtest/gtest.h>
+
+#include "backend/estimator.h"
+#include "eval/metrics.h"
+#include "frontend/feature_velocity.h"
+#include "sim/feature_sim.h"
+
+namespace dkvins::backend {
+namespace {
+
+struct TdRun {
+  double td_s = 0;         // final estimate
+  double td_at_10s = 0;    // estimate of the last keyframe that left the window by 10 s
+  double ate_m = 0;
+  int resets = 0;
+};
+
+TdRun RunShifted(double shift_ms, bool estimate_td) {
+  sim::SimOptions o;
+  o.trajectory = sim::TrajectoryKind::kEasy;
+  o.duration_s = 12.0;
+  o.num_landmarks = 400;
+  o.pixel_noise_sigma = 0.5;
+  o.seed = 5;
+  o.progress = false;
+  o.cam_time_shift_ms = shift_ms;
+  const sim::FeatureSequence s = sim::SimulateFeatures(o);
+  EstimatorOptions eo;
+  eo.estimate_td = estimate_td;
+  Estimator e(eo, s.cameras, s.noise);
+  FeatureVelocity velocity;
+  Trajectory est;
+  size_t next_imu = 0;
+  for (FeatureFrame f : s.frames) {
+    ImuSamples imu;
+    while (next_imu < s.imu.size() && s.imu[next_imu].t <= f.t) imu.push_back(s.imu[next_imu++]);
+    velocity.Fill(&f);
+    e.ProcessFrame(f, imu);
+    if (auto p = e.LatestPose()) est.push_back(*p);
+  }
+  Trajectory gt;
+  for (const auto& g : s.gt) gt.push_back({g.t, g.T_W_B});
+  TdRun r;
+  r.td_s = e.time_offset_s();
+  const Timestamp t10 = s.frames.front().t + FromSeconds(10.0);
+  for (const auto& [t, td] : e.stats().calibration.td_history)
+    if (t <= t10) r.td_at_10s = td;
+  r.ate_m = eval::ComputeAte(est, gt, eval::EvalOptions{}).stats.rmse;
+  r.resets = e.stats().resets;
+  return r;
+}
+
+TEST(OnlineTimeOffset, ConvergesWithinOneMillisecondForCameraStampsLateAndEarly) {
+  const TdRun base = RunShifted(0.0, false);
+  for (const double shift_ms : {20.0, -15.0}) {
+    const TdRun r = RunShifted(shift_ms, true);
+    const double truth = -shift_ms * 1e-3;
+    std::cout << "shift " << shift_ms << " ms: td " << r.td_s * 1e3 << " ms (at 10 s " << r.td_at_10s * 1e3
+              << " ms, truth " << truth * 1e3 << "), ATE " << r.ate_m << " m vs " << base.ate_m << " m unshifted, resets " << r.resets << "\n";
+    EXPECT_EQ(r.resets, 0);
+    EXPECT_NEAR(r.td_at_10s, truth, 1e-3);
+    EXPECT_NEAR(r.td_s, truth, 1e-3);
+    EXPECT_LT(r.ate_m, 1.2 * base.ate_m + 0.002);
+  }
+}
+
+TEST(OnlineTimeOffset, SynchronizedDataKeepsTheOffsetNearZero) {
+  const TdRun r = RunShifted(0.0, true);
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_NEAR(r.td_s, 0.0, 1e-3);
+}
+
+}  // namespace
+}  // namespace dkvins::backend
