@@ -23,7 +23,7 @@ TdRun RunShifted(double shift_ms, bool estimate_td) {
   sim::SimOptions o;
   o.trajectory = sim::TrajectoryKind::kEasy;
   o.duration_s = 12.0;
-  o.num_landmarks = 400;
+  o.num_landmarks = 800;
   o.pixel_noise_sigma = 0.5;
   o.seed = 5;
   o.progress = false;
@@ -54,22 +54,34 @@ TdRun RunShifted(double shift_ms, bool estimate_td) {
   return r;
 }
 
-TEST(OnlineTimeOffset, ConvergesWithinOneMillisecondForCameraStampsLateAndEarly) {
-  const TdRun base = RunShifted(0.0, false);
-  for (const double shift_ms : {20.0, -15.0}) {
-    const TdRun r = RunShifted(shift_ms, true);
-    const double truth = -shift_ms * 1e-3;
-    std::cout << "shift " << shift_ms << " ms: td " << r.td_s * 1e3 << " ms (at 10 s " << r.td_at_10s * 1e3
-              << " ms, truth " << truth * 1e3 << "), ATE " << r.ate_m << " m vs " << base.ate_m << " m unshifted, resets " << r.resets << "\n";
-    EXPECT_EQ(r.resets, 0);
-    EXPECT_NEAR(r.td_at_10s, truth, 1e-3);
-    EXPECT_NEAR(r.td_s, truth, 1e-3);
-    EXPECT_LT(r.ate_m, 1.2 * base.ate_m + 0.002);
-  }
+// The unshifted run with td off: the ATE the shifted runs are compared with.
+double UnshiftedAte() {
+  static const double ate = RunShifted(0.0, false).ate_m;
+  return ate;
 }
+
+void ExpectRecovered(double shift_ms) {
+  const TdRun r = RunShifted(shift_ms, true);
+  const double truth = -shift_ms * 1e-3;
+  std::cout << "shift " << shift_ms << " ms: td " << r.td_s * 1e3 << " ms (at 10 s " << r.td_at_10s * 1e3
+            << " ms, truth " << truth * 1e3 << "), ATE " << r.ate_m << " m vs " << UnshiftedAte()
+            << " m unshifted, resets " << r.resets << "\n";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_NEAR(r.td_at_10s, truth, 1e-3);
+  EXPECT_NEAR(r.td_s, truth, 1e-3);
+  EXPECT_LT(r.ate_m, 1.2 * UnshiftedAte());
+}
+
+// Camera stamps 20 ms late (td = -20 ms): the frames' states move back in time with td.
+TEST(OnlineTimeOffset, CameraStampsLateBy20msRecoveredWithinOneMillisecond) { ExpectRecovered(20.0); }
+
+// Camera stamps 15 ms early (td = +15 ms): the IMU up to t + td arrives with the next frame, so
+// each frame is first placed at its stamp and moved to t + td one frame later (RetimeNewest).
+TEST(OnlineTimeOffset, CameraStampsEarlyBy15msRecoveredWithinOneMillisecond) { ExpectRecovered(-15.0); }
 
 TEST(OnlineTimeOffset, SynchronizedDataKeepsTheOffsetNearZero) {
   const TdRun r = RunShifted(0.0, true);
+  std::cout << "no shift: td " << r.td_s * 1e3 << " ms, ATE " << r.ate_m << " m\n";
   EXPECT_EQ(r.resets, 0);
   EXPECT_NEAR(r.td_s, 0.0, 1e-3);
 }
