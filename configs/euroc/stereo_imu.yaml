@@ -8,6 +8,15 @@ estimator:
   pixel_sigma: 1.5
   max_iterations: 8
   max_solver_time_s: 0.05
+  # Online calibration (issue 18), off: EuRoC's cameras and IMU are hardware-synchronized and
+  # calibrated. estimate_td: camera-IMU time offset (t_imu = t_cam + td) with a prior td_s +-
+  # td_sigma_s; estimate_extrinsics: T_B_C released while the window rotates about two axes.
+  estimate_td: false
+  td_s: 0.0
+  td_sigma_s: 0.01
+  estimate_extrinsics: false
+  extrinsic_sigma_m: 0.05
+  extrinsic_sigma_rad: 0.05
 frontend:
   max_features: 150
   min_distance: 30

@@ -1,0 +1,88 @@
+// Online extrinsics (issue 18) on the feature-level simulation: cam0's T_B_C given to the
+// estimator perturbed by 2 deg and 3 cm (the observations come from the true rig). On the
+// aggressive trajectory the window rotates about several axes and the extrinsics are released and
+// recovered; the excitation test itself is checked on synthetic rotations.
+#include <gtest/gtest.h>
+
+#include "backend/estimator.h"
+#include "backend/online_calibration.h"
+#include "eval/metrics.h"
+#include "frontend/feature_velocity.h"
+#include "sim/feature_sim.h"
+
+namespace dkvins::backend {
+namespace {
+
+struct ExtrinsicRun {
+  double rot_err_deg = 0, trans_err_m = 0, ate_m = 0;
+  CalibrationStats calib;
+  int resets = 0;
+};
+
+const SE3 kPerturbation(so3::ExpQuat(Vec3(1.0, -1.0, 0.5).normalized() * (2.0 * M_PI / 180.0)),
+                        Vec3(0.02, -0.015, 0.0158));  // 2 deg, 3 cm
+
+ExtrinsicRun RunPerturbed(sim::TrajectoryKind kind, bool estimate) {
+  sim::SimOptions o;
+  o.trajectory = kind;
+  o.duration_s = 12.0;
+  o.num_landmarks = 800;
+  o.pixel_noise_sigma = 0.5;
+  o.seed = 7;
+  o.progress = false;
+  const sim::FeatureSequence s = sim::SimulateFeatures(o);
+  std::vector<CameraCalibration> cams = s.cameras;
+  const SE3 truth = cams[0].T_B_C;
+  cams[0].T_B_C = truth * kPerturbation;
+  EstimatorOptions eo;
+  eo.estimate_extrinsics = estimate;
+  Estimator e(eo, cams, s.noise);
+  FeatureVelocity velocity;
+  Trajectory est;
+  size_t next_imu = 0;
+  for (FeatureFrame f : s.frames) {
+    ImuSamples imu;
+    while (next_imu < s.imu.size() && s.imu[next_imu].t <= f.t) imu.push_back(s.imu[next_imu++]);
+    velocity.Fill(&f);
+    e.ProcessFrame(f, imu);
+    if (auto p = e.LatestPose()) est.push_back(*p);
+  }
+  Trajectory gt;
+  for (const auto& g : s.gt) gt.push_back({g.t, g.T_W_B});
+  ExtrinsicRun r;
+  r.calib = e.stats().calibration;
+  const SE3 d = truth.Inverse() * r.calib.T_B_C.at(0);
+  r.rot_err_deg = so3::Log(d.so3()).norm() * 180.0 / M_PI;
+  r.trans_err_m = (r.calib.T_B_C.at(0).t() - truth.t()).norm();
+  r.ate_m = eval::ComputeAte(est, gt, eval::EvalOptions{}).stats.rmse;
+  r.resets = e.stats().resets;
+  return r;
+}
+
+TEST(OnlineExtrinsics, Cam0PerturbedBy2DegAnd3cmIsRecoveredOnAggressiveMotion) {
+  const ExtrinsicRun fixed = RunPerturbed(sim::TrajectoryKind::kAggressive, false);
+  const ExtrinsicRun r = RunPerturbed(sim::TrajectoryKind::kAggressive, true);
+  std::cout << "aggressive: cam0 error " << r.rot_err_deg << " deg, " << r.trans_err_m * 100 << " cm ("
+            << r.calib.extrinsics_status << ", released in " << r.calib.solves_extrinsics_released << " solves, fixed in "
+            << r.calib.solves_extrinsics_fixed << "); ATE " << r.ate_m << " m vs " << fixed.ate_m << " m fixed\n";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_GT(r.calib.solves_extrinsics_released, 0);
+  EXPECT_LT(r.rot_err_deg, 0.3);
+  EXPECT_LT(r.trans_err_m, 0.01);
+  EXPECT_LE(r.ate_m, fixed.ate_m * 1.05);
+}
+
+TEST(OnlineExtrinsics, SecondAxisRotationSeesTwoAxesButNotOne) {
+  std::vector<Mat3> yaw_only, two_axes;
+  for (int k = 0; k < 10; ++k) {
+    const double a = 0.05 * k;
+    yaw_only.push_back(so3::Exp(Vec3(0, 0, a)));
+    two_axes.push_back(so3::Exp(Vec3(0.5 * a * std::sin(k), 0, a)));
+  }
+  EXPECT_LT(SecondAxisRotationDeg(yaw_only), 1e-6);
+  EXPECT_GT(SecondAxisRotationDeg(two_axes), 2.0);
+  EXPECT_EQ(SecondAxisRotationDeg({Mat3::Identity()}), 0.0);
+}
+
+}  // namespace
+}  // namespace dkvins::backend
