@@ -600,6 +600,7 @@ std::string Estimator::DetectFailure() {
     for (double v : frames_[i].sb)
       if (!std::isfinite(v)) return "non-finite velocity or bias";
   }
+  if (!std::isfinite(td_[0]) || std::abs(td_[0]) > 1.0) return "time offset estimate out of bounds";
   const imu::NavState s = StateOf(k);
   if (UsesImu(options_.mode)) {
     if (s.v_W.norm() > options_.max_speed_mps) return "implausible speed " + std::to_string(s.v_W.norm()) + " m/s";
@@ -635,6 +636,7 @@ void Estimator::Reset(const std::string& reason, int newest_good) {
     s.ba.setZero();
     if (s.T_W_B.t().allFinite() && s.T_W_B.so3().coeffs().allFinite()) restart_state_ = s;
   }
+  if (!std::isfinite(td_[0]) || std::abs(td_[0]) > 1.0) td_[0] = options_.td_s;  // calibration survives otherwise
   features_.Clear();
   prior_.reset();
   last_residuals_.clear();

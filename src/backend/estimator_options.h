@@ -104,7 +104,7 @@ struct EstimatorOptions {
   bool estimate_extrinsics = false;
   double extrinsic_sigma_m = 0.05;
   double extrinsic_sigma_rad = 0.05;
-  double extrinsic_min_rotation_deg = 10.0;
+  double extrinsic_min_rotation_deg = 1.5;   // rms about the second axis (SecondAxisRotationDeg)
   imu::ImuPreintegrationOptions preintegration;
 
   std::string Check() const;

@@ -72,6 +72,26 @@ TEST(OnlineExtrinsics, Cam0PerturbedBy2DegAnd3cmIsRecoveredOnAggressiveMotion) {
   EXPECT_LE(r.ate_m, fixed.ate_m * 1.05);
 }
 
+// Gentle motion: either the window never rotates about two axes (the extrinsics stay at the
+// perturbed sensor.yaml value and the stats say so) or they are recovered; never worse than fixed.
+TEST(OnlineExtrinsics, OnEasyMotionRecoveredOrReportedNotExcitedAndNeverWorseThanFixed) {
+  const ExtrinsicRun fixed = RunPerturbed(sim::TrajectoryKind::kEasy, false);
+  const ExtrinsicRun r = RunPerturbed(sim::TrajectoryKind::kEasy, true);
+  std::cout << "easy: cam0 error " << r.rot_err_deg << " deg, " << r.trans_err_m * 100 << " cm ("
+            << r.calib.extrinsics_status << ", released in " << r.calib.solves_extrinsics_released << " solves); ATE "
+            << r.ate_m << " m vs " << fixed.ate_m << " m fixed\n";
+  EXPECT_EQ(r.resets, 0);
+  if (r.calib.solves_extrinsics_released == 0) {
+    EXPECT_EQ(r.calib.extrinsics_status.rfind("not excited", 0), 0u) << r.calib.extrinsics_status;
+    EXPECT_NEAR(r.rot_err_deg, 2.0, 1e-6);
+  } else {
+    EXPECT_EQ(r.calib.extrinsics_status, "estimated");
+    EXPECT_LT(r.rot_err_deg, 0.3);
+    EXPECT_LT(r.trans_err_m, 0.01);
+  }
+  EXPECT_LE(r.ate_m, fixed.ate_m * 1.05);
+}
+
 TEST(OnlineExtrinsics, SecondAxisRotationSeesTwoAxesButNotOne) {
   std::vector<Mat3> yaw_only, two_axes;
   for (int k = 0; k < 10; ++k) {
