@@ -216,7 +216,7 @@ bool Estimator::ImuGapForcesReset(Timestamp t) {
 }
 
 int Estimator::AddToWindow(const FeatureFrame& frame) {
-  RetimeNewest();
+  CompleteNewestImu();
   const int k = count_;
   FrameState& cur = frames_[k];
   cur = FrameState();
@@ -225,6 +225,7 @@ int Estimator::AddToWindow(const FeatureFrame& frame) {
   if (k > 0 && cur.t_imu <= frames_[k - 1].t_imu) cur.t_imu = frames_[k - 1].t_imu + 1;  // order kept
   cur.td_frame = ToSeconds(cur.t_imu - cur.t);
   if (k > 0 && UsesImu(options_.mode)) {
+    cur.imu_end = imu_buffer_.empty() ? 0 : imu_buffer_.back().t;
     cur.pre = Preintegrate(frames_[k - 1].t_imu, cur.t_imu, frames_[k - 1]);
     if (!cur.pre) spdlog::warn("estimator: no IMU between {} and {} ns", frames_[k - 1].t, frame.t);
   }
@@ -688,6 +689,7 @@ void Estimator::MarginalizeOldest() {
     frames_[i].t = frames_[i + 1].t;
     frames_[i].t_imu = frames_[i + 1].t_imu;
     frames_[i].td_frame = frames_[i + 1].td_frame;
+    frames_[i].imu_end = frames_[i + 1].imu_end;
     std::copy(frames_[i + 1].pose, frames_[i + 1].pose + 7, frames_[i].pose);
     std::copy(frames_[i + 1].sb, frames_[i + 1].sb + 9, frames_[i].sb);
     frames_[i].pre = frames_[i + 1].pre;
@@ -761,6 +763,7 @@ void Estimator::MarginalizeSecondNewest() {
   frames_[s].t = frames_[n].t;
   frames_[s].t_imu = frames_[n].t_imu;
   frames_[s].td_frame = frames_[n].td_frame;
+  frames_[s].imu_end = frames_[n].imu_end;
   std::copy(frames_[n].pose, frames_[n].pose + 7, frames_[s].pose);
   std::copy(frames_[n].sb, frames_[n].sb + 9, frames_[s].sb);
   frames_[s].pre = frames_[n].pre;

@@ -105,6 +105,7 @@ class Estimator : public VioEstimator {
     Timestamp t = 0;      // camera time: the frame's key (frame_features_, front-end)
     Timestamp t_imu = 0;  // IMU-clock time of the state: t + td_frame; its IMU intervals end here
     double td_frame = 0;  // time offset (s) when the frame was added (reprojection_factors.h)
+    Timestamp imu_end = 0;  // newest IMU sample when `pre` was made: pre holds its last sample after it
     double pose[7] = {0, 0, 0, 0, 0, 0, 1};
     double sb[9] = {0};
     std::shared_ptr<imu::Preintegration> pre;  // previous frame -> this frame
@@ -159,8 +160,8 @@ class Estimator : public VioEstimator {
   bool td_free_ = false;          // td estimated in the current solve (estimate_td and the images move)
   std::shared_ptr<const ceres::CostFunction> td_prior_;
   std::shared_ptr<const ceres::CostFunction> ext_prior_[2];
-  Timestamp StateTime(Timestamp t_cam) const;  // t_cam + td, within the IMU received so far
-  void RetimeNewest();  // moves a frame placed early by StateTime to t + td once the IMU is there
+  Timestamp StateTime(Timestamp t_cam) const;  // t_cam + td (t_cam when td is not in the factors)
+  void CompleteNewestImu();  // re-cuts the newest interval once the IMU reaches its end
   bool ExtrinsicsExcited() const;
   bool TimeOffsetExcited() const;
   void UpdateCalibrationStats();

@@ -12,38 +12,30 @@
 namespace dkvins::backend {
 
 Timestamp Estimator::StateTime(Timestamp t_cam) const {
-  if (!td_in_factors_) return t_cam;
-  const Timestamp t = t_cam + FromSeconds(td_[0]);
-  // A positive offset would need IMU samples the source has not handed over yet (they come up to
-  // the camera time): the state is placed at the newest sample instead, never before t_cam, and
-  // its td_frame says so (the observation model absorbs the rest to first order).
-  if (t > t_cam && UsesImu(options_.mode) && !imu_buffer_.empty())
-    return std::max(t_cam, std::min(t, imu_buffer_.back().t));
-  return t;
+  return td_in_factors_ ? t_cam + FromSeconds(td_[0]) : t_cam;
 }
 
-void Estimator::RetimeNewest() {
+// With td > 0 a frame's state time t + td lies beyond the IMU handed over with it (the sources
+// give the samples up to the camera stamp): its interval is first integrated with the newest
+// sample held (imu::SamplesInInterval), and re-cut from the real samples here, when the next
+// frame brings them. No-op when the interval was complete.
+void Estimator::CompleteNewestImu() {
   const int p = count_ - 1;
-  if (!td_in_factors_ || !UsesImu(options_.mode) || p < 1 || !frames_[p].pre || imu_buffer_.empty()) return;
-  const Timestamp want = std::min(frames_[p].t + FromSeconds(td_[0]), imu_buffer_.back().t);
-  if (want <= frames_[p].t_imu) return;
-  const ImuSamples extra = imu::SamplesInInterval(imu_buffer_, frames_[p].t_imu, want);
-  if (extra.size() < 2) return;
+  if (p < 1 || !frames_[p].pre || frames_[p].imu_end >= frames_[p].t_imu || imu_buffer_.empty() ||
+      imu_buffer_.back().t < frames_[p].t_imu)
+    return;
   const imu::Preintegration& pre = *frames_[p].pre;
-  auto longer = std::make_shared<imu::Preintegration>(pre.bg_lin(), pre.ba_lin(), imu_noise_, options_.preintegration);
-  longer->Add(pre.samples());
-  for (size_t i = 1; i < extra.size(); ++i) longer->Add(extra[i]);
-  // The state moves along the IMU over the added stretch (at most td).
-  const imu::NavState before = StateOf(p);
-  imu::Preintegration step(before.bg, before.ba, imu_noise_, options_.preintegration);
-  step.Add(extra);
-  imu::NavState after = step.Predict(before);
-  after.bg = before.bg;
-  after.ba = before.ba;
-  SetState(p, after);
-  frames_[p].pre = longer;
-  frames_[p].t_imu = want;
-  frames_[p].td_frame = ToSeconds(want - frames_[p].t);
+  ImuSamples real;
+  for (const ImuSample& m : pre.samples())
+    if (m.t <= frames_[p].imu_end) real.push_back(m);
+  frames_[p].imu_end = frames_[p].t_imu;  // done (or impossible): never again
+  if (real.size() < 2) return;
+  const ImuSamples rest = imu::SamplesInInterval(imu_buffer_, real.back().t, frames_[p].t_imu);
+  if (rest.size() < 2) return;
+  auto full = std::make_shared<imu::Preintegration>(pre.bg_lin(), pre.ba_lin(), imu_noise_, options_.preintegration);
+  full->Add(real);
+  for (size_t i = 1; i < rest.size(); ++i) full->Add(rest[i]);
+  frames_[p].pre = full;
 }
 
 Timestamp Estimator::ImuClockStamp(Timestamp t_cam) const {

@@ -76,7 +76,8 @@ void ExpectRecovered(double shift_ms) {
 TEST(OnlineTimeOffset, CameraStampsLateBy20msRecoveredWithinOneMillisecond) { ExpectRecovered(20.0); }
 
 // Camera stamps 15 ms early (td = +15 ms): the IMU up to t + td arrives with the next frame, so
-// each frame is first placed at its stamp and moved to t + td one frame later (RetimeNewest).
+// each frame is first integrated with the newest sample held and re-cut when the next frame brings
+// the rest (Estimator::CompleteNewestImu).
 TEST(OnlineTimeOffset, CameraStampsEarlyBy15msRecoveredWithinOneMillisecond) { ExpectRecovered(-15.0); }
 
 TEST(OnlineTimeOffset, SynchronizedDataKeepsTheOffsetNearZero) {
