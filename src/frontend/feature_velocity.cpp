@@ -10,7 +10,7 @@ template <typename Seen>
 void Difference(const Seen& a, const Seen& b, Vec2* v0, Vec2* v1) {
   v0->setZero();
   v1->setZero();
-  if (b.t <= a.t || a.t == 0) return;
+  if (b.t <= a.t) return;
   const double inv_dt = 1.0 / ToSeconds(b.t - a.t);
   *v0 = (b.xy0 - a.xy0) * inv_dt;
   if (a.has_right && b.has_right) *v1 = (b.xy1 - a.xy1) * inv_dt;
@@ -32,12 +32,11 @@ void FeatureVelocity::Fill(FeatureFrame* frame) {
     if (it == history_.end() || it->second.last.t != t_prev_) {
       f.vel0.setZero();  // new, or lost for a frame: no velocity yet
       f.vel1.setZero();
-    } else if (it->second.before.t == 0) {
-      Difference(it->second.last, now, &f.vel0, &f.vel1);
-      h.before = it->second.last;
     } else {
-      Difference(it->second.before, it->second.last, &f.vel0, &f.vel1);
+      if (it->second.has_before) Difference(it->second.before, it->second.last, &f.vel0, &f.vel1);
+      else Difference(it->second.last, now, &f.vel0, &f.vel1);  // only two positions so far
       h.before = it->second.last;
+      h.has_before = true;
     }
     next[f.id] = h;
   }

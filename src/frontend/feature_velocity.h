@@ -32,7 +32,8 @@ class FeatureVelocity {
     bool has_right = false;
   };
   struct History {
-    Seen last, before;  // the track's two newest positions (before.t == 0: only one so far)
+    Seen last, before;  // the track's two newest positions
+    bool has_before = false;
   };
   Timestamp t_prev_ = 0;
   std::unordered_map<FeatureId, History> history_;
