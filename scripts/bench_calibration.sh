@@ -130,7 +130,7 @@ def calib(o): return json.load(open(o + "/stats.json")).get("calibration", {})
 def td_at(o, s):
     h = calib(o).get("td_history", [])
     if not h: return float("nan")
-    t0 = h[0][0]; v = [td for t, td in h if t - t0 <= s]
+    t0 = h[0][0]; v = [td for t, td in h if (t - t0) * 1e-9 <= s]
     return v[-1] if v else float("nan")
 def T_of(path):
     s = open(path).read(); m = re.search(r"T_BS:.*?data:\s*\[([^\]]*)\]", s, re.S)

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "io/trajectory_io.h"
+
 namespace dkvins::pipeline {
 namespace {
 
@@ -24,8 +26,8 @@ nlohmann::json CalibrationJson(const backend::CalibrationStats& c) {
   j["td_estimated"] = c.td_estimated;
   j["td_s"] = c.td_s;
   nlohmann::json h = nlohmann::json::array();
-  for (const auto& [t, td] : c.td_history) h.push_back({ToSeconds(t), td});
-  j["td_history"] = h;  // [keyframe t (s, IMU clock), td (s)]
+  for (const auto& [t, td] : c.td_history) h.push_back({t, td});
+  j["td_history"] = h;  // [keyframe t (ns, IMU clock), td (s)]
   j["extrinsics_estimated"] = c.extrinsics_estimated;
   j["extrinsics_status"] = c.extrinsics_status;
   j["solves_extrinsics_released"] = c.solves_extrinsics_released;
@@ -44,7 +46,7 @@ std::string CalibrationYaml(const backend::CalibrationStats& c) {
   e << YAML::Key << "td_history" << YAML::Comment("[keyframe t (s, IMU clock), td (s)] per keyframe") << YAML::Value
     << YAML::BeginSeq;
   for (const auto& [t, td] : c.td_history)
-    e << YAML::Flow << YAML::BeginSeq << fmt::format("{:.9f}", ToSeconds(t)) << td << YAML::EndSeq;
+    e << YAML::Flow << YAML::BeginSeq << FormatNsAsSeconds(t) << td << YAML::EndSeq;
   e << YAML::EndSeq;
   e << YAML::Key << "extrinsics_estimated" << YAML::Value << c.extrinsics_estimated;
   e << YAML::Key << "extrinsics_status" << YAML::Value << c.extrinsics_status;

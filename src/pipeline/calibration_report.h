@@ -12,7 +12,7 @@
 namespace dkvins::pipeline {
 
 nlohmann::json CalibrationJson(const backend::CalibrationStats& c);
-// calibration.yaml text: td_s (t_imu = t_cam + td), td_history [[t_s, td_s], ...], T_B_C per
+// calibration.yaml text: td_s (t_imu = t_cam + td), td_history [[t (s, exact ns), td_s], ...]; stats.json gives t in ns, T_B_C per
 // camera (row-major 4x4 as in sensor.yaml), the extrinsics status.
 std::string CalibrationYaml(const backend::CalibrationStats& c);
 

@@ -3,6 +3,8 @@
 // EuRoC is hardware-synchronized, so the estimate on the shifted copy must be the unshifted
 // run's estimate minus 20 ms (within 1 ms), and the ATE stay within 1.2x of the unshifted run with
 // td off.
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -52,7 +54,7 @@ struct RealRun {
   double td_s = 0, ate_m = 0;
 };
 
-RealRun Run(const std::string& csv, bool estimate_td) {
+RealRun RunTracks(const std::string& csv, bool estimate_td) {
   auto config = pipeline::SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/mono_imu.yaml").string());
   config.estimator.estimate_td = estimate_td;
   auto source = pipeline::OpenFrameSource(csv);
@@ -69,9 +71,9 @@ RealRun Run(const std::string& csv, bool estimate_td) {
 TEST(OnlineTimeOffsetReal, EqvioTracksShiftedBy20msGiveTheUnshiftedOffsetMinus20ms) {
   DKVINS_REQUIRE_SHARED(kTracks);
   DKVINS_REQUIRE_SHARED(kGroundTruth);
-  const RealRun base = Run((test::SharedDir() / kTracks).string(), false);
-  const RealRun unshifted = Run((test::SharedDir() / kTracks).string(), true);
-  const RealRun shifted = Run(ShiftedCopy(0.020), true);
+  const RealRun base = RunTracks((test::SharedDir() / kTracks).string(), false);
+  const RealRun unshifted = RunTracks((test::SharedDir() / kTracks).string(), true);
+  const RealRun shifted = RunTracks(ShiftedCopy(0.020), true);
   std::cout << "real V1_01 tracks: td unshifted " << unshifted.td_s * 1e3 << " ms, shifted +20 ms: "
             << shifted.td_s * 1e3 << " ms; ATE " << shifted.ate_m << " m (td off, unshifted: " << base.ate_m
             << " m, td on, unshifted: " << unshifted.ate_m << " m)\n";
