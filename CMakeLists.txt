@@ -56,7 +56,7 @@ endif()
 include(cmake/DkvinsModule.cmake)
 
 # Modules, dependencies only downward (see ../shared/guide/ARCHITECTURE.md).
-set(DKVINS_MODULES core camera imu io sim eval learned frontend backend filter loop pipeline viewer)
+set(DKVINS_MODULES core camera imu io sim eval learned frontend backend filter loop map pipeline viewer)
 foreach(m IN LISTS DKVINS_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${m}/CMakeLists.txt)
     add_subdirectory(src/${m})

@@ -1,0 +1,212 @@
+#include "map/rasterizer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <thread>
+
+#include "core/error.h"
+
+namespace dkvins::map {
+
+std::string RasterOptions::Check() const {
+  if (tile_size < 1) return "tile_size must be >= 1";
+  if (!(near_plane > 0)) return "near_plane must be > 0";
+  if (!(dilation >= 0)) return "dilation must be >= 0";
+  if (!(min_alpha > 0 && min_alpha < max_alpha && max_alpha < 1)) return "need 0 < min_alpha < max_alpha < 1";
+  if (!(min_transmittance > 0 && min_transmittance < 1)) return "min_transmittance must be in (0, 1)";
+  if (threads < 1) return "threads must be >= 1";
+  return "";
+}
+
+namespace {
+
+struct TileGrid {
+  int nx, ny, size;
+  int count() const { return nx * ny; }
+};
+
+TileGrid Grid(const View& view, const RasterOptions& o) {
+  return {(view.width() + o.tile_size - 1) / o.tile_size, (view.height() + o.tile_size - 1) / o.tile_size,
+          o.tile_size};
+}
+
+// Runs job(tile) for every tile on o.threads threads (tiles handed out by an atomic counter).
+template <typename Job>
+void ForEachTile(int tiles, int threads, const Job& job) {
+  std::atomic<int> next{0};
+  auto worker = [&] {
+    for (int t = next++; t < tiles; t = next++) job(t);
+  };
+  const int n = std::min(threads, tiles);
+  std::vector<std::thread> pool;
+  for (int i = 1; i < n; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+}
+
+// Gaussian falloff of splat s at pixel (x, y): the exponent -0.5 d^T conic d.
+inline double Power(const Splat2D& s, double x, double y, double* dx, double* dy) {
+  *dx = x - s.uv.x();
+  *dy = y - s.uv.y();
+  return -0.5 * (s.conic[0] * *dx * *dx + s.conic[2] * *dy * *dy) - s.conic[1] * *dx * *dy;
+}
+
+void BuildTileLists(const std::vector<Splat2D>& splats, const TileGrid& grid, RenderResult* r) {
+  std::vector<int> count(grid.count() + 1, 0);
+  for (const Splat2D& s : splats) {
+    if (!s.visible) continue;
+    for (int ty = s.tile_y0; ty <= s.tile_y1; ++ty)
+      for (int tx = s.tile_x0; tx <= s.tile_x1; ++tx) ++count[ty * grid.nx + tx + 1];
+  }
+  for (int t = 0; t < grid.count(); ++t) count[t + 1] += count[t];
+  r->tile_start = count;
+  r->list.assign(count.back(), 0);
+  std::vector<int> fill(count.begin(), count.end() - 1);
+  for (int i = 0; i < static_cast<int>(splats.size()); ++i) {
+    const Splat2D& s = splats[i];
+    if (!s.visible) continue;
+    for (int ty = s.tile_y0; ty <= s.tile_y1; ++ty)
+      for (int tx = s.tile_x0; tx <= s.tile_x1; ++tx) r->list[fill[ty * grid.nx + tx]++] = i;
+  }
+}
+
+}  // namespace
+
+RenderResult Render(const GaussianSet& set, const View& view, const RasterOptions& o) {
+  if (const std::string err = o.Check(); !err.empty()) throw ConfigError("map raster options: " + err);
+  const int W = view.width(), H = view.height(), C = set.channels;
+  RenderResult r;
+  r.image = Image(W, H, C);
+  r.transmittance.assign(size_t(W) * H, 1.0);
+  r.last_entry.assign(size_t(W) * H, 0);
+  r.splats.resize(set.size());
+  for (size_t i = 0; i < set.size(); ++i) r.splats[i] = ProjectGaussian(set.gaussians[i], view, o);
+  const TileGrid grid = Grid(view, o);
+  BuildTileLists(r.splats, grid, &r);
+
+  ForEachTile(grid.count(), o.threads, [&](int t) {
+    const int b = r.tile_start[t], e = r.tile_start[t + 1];
+    std::sort(r.list.begin() + b, r.list.begin() + e, [&](int i, int j) {
+      return r.splats[i].depth < r.splats[j].depth || (r.splats[i].depth == r.splats[j].depth && i < j);
+    });
+    const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
+    for (int y = y0; y < std::min(H, y0 + grid.size); ++y) {
+      for (int x = x0; x < std::min(W, x0 + grid.size); ++x) {
+        double T = 1.0, col[3] = {0, 0, 0};
+        int last = b;
+        for (int k = b; k < e; ++k) {
+          const int gi = r.list[k];
+          const Splat2D& s = r.splats[gi];
+          double dx, dy;
+          const double power = Power(s, x, y, &dx, &dy);
+          if (power > 0) continue;
+          const double alpha = std::min(o.max_alpha, s.opacity * std::exp(power));
+          if (alpha < o.min_alpha) continue;
+          const double next_T = T * (1.0 - alpha);
+          if (next_T < o.min_transmittance) break;
+          const Gaussian& g = set.gaussians[gi];
+          for (int c = 0; c < C; ++c) col[c] += g.colour(c) * alpha * T;
+          T = next_T;
+          last = k + 1;
+        }
+        const size_t pix = size_t(y) * W + x;
+        r.transmittance[pix] = T;
+        r.last_entry[pix] = last;
+        for (int c = 0; c < C; ++c) r.image.at(c, y, x) = col[c] + T * o.background[c];
+      }
+    }
+  });
+  return r;
+}
+
+Image Coverage(const RenderResult& r) {
+  Image cov(r.image.width, r.image.height, 1);
+  for (size_t i = 0; i < r.transmittance.size(); ++i) cov.data[i] = 1.0 - r.transmittance[i];
+  return cov;
+}
+
+RenderGradients RenderBackward(const GaussianSet& set, const View& view, const RasterOptions& o,
+                               const RenderResult& r, const Image& dL_dimage) {
+  if (!dL_dimage.SameShape(r.image)) throw Error("RenderBackward: gradient image shape differs from the render");
+  const int W = view.width(), H = view.height(), C = set.channels;
+  const TileGrid grid = Grid(view, o);
+  std::vector<Splat2DGrad> entry_grad(r.list.size());  // one slot per (tile, Gaussian) entry
+
+  ForEachTile(grid.count(), o.threads, [&](int t) {
+    const int b = r.tile_start[t];
+    const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
+    for (int y = y0; y < std::min(H, y0 + grid.size); ++y) {
+      for (int x = x0; x < std::min(W, x0 + grid.size); ++x) {
+        const size_t pix = size_t(y) * W + x;
+        const double T_final = r.transmittance[pix];
+        double dC[3] = {0, 0, 0}, bg_dot = 0;
+        for (int c = 0; c < C; ++c) {
+          dC[c] = dL_dimage.at(c, y, x);
+          bg_dot += o.background[c] * dC[c];
+        }
+        double T = T_final, accum[3] = {0, 0, 0}, last_alpha = 0, last_col[3] = {0, 0, 0};
+        for (int k = r.last_entry[pix] - 1; k >= b; --k) {
+          const int gi = r.list[k];
+          const Splat2D& s = r.splats[gi];
+          double dx, dy;
+          const double power = Power(s, x, y, &dx, &dy);
+          if (power > 0) continue;
+          const double G = std::exp(power);
+          const double raw_alpha = s.opacity * G;
+          const double alpha = std::min(o.max_alpha, raw_alpha);
+          if (alpha < o.min_alpha) continue;
+          T /= (1.0 - alpha);  // transmittance in front of this splat
+          const Gaussian& g = set.gaussians[gi];
+          Splat2DGrad& eg = entry_grad[k];
+          double dL_dalpha = 0;
+          for (int c = 0; c < C; ++c) {
+            eg.colour[c] += alpha * T * dC[c];
+            // accum = colour blended behind this splat (normalized by its transmittance).
+            accum[c] = last_alpha * last_col[c] + (1.0 - last_alpha) * accum[c];
+            last_col[c] = g.colour(c);
+            dL_dalpha += (g.colour(c) - accum[c]) * T * dC[c];
+          }
+          dL_dalpha -= T_final / (1.0 - alpha) * bg_dot;
+          last_alpha = alpha;
+          if (raw_alpha >= o.max_alpha) continue;  // clamped: no gradient to opacity or shape
+          eg.opacity += G * dL_dalpha;
+          const double dL_dpower = s.opacity * G * dL_dalpha;
+          // power = -0.5 (a dx^2 + c dy^2) - b dx dy, d = pixel - uv.
+          eg.uv.x() += dL_dpower * (s.conic[0] * dx + s.conic[1] * dy);
+          eg.uv.y() += dL_dpower * (s.conic[1] * dx + s.conic[2] * dy);
+          eg.conic[0] += -0.5 * dx * dx * dL_dpower;
+          eg.conic[1] += -dx * dy * dL_dpower;
+          eg.conic[2] += -0.5 * dy * dy * dL_dpower;
+        }
+      }
+    }
+  });
+
+  // Sum the entries per Gaussian in list order (deterministic), then the chain rule per Gaussian.
+  const size_t n = set.size();
+  std::vector<Splat2DGrad> g2(n);
+  for (size_t k = 0; k < r.list.size(); ++k) {
+    Splat2DGrad& d = g2[r.list[k]];
+    const Splat2DGrad& e = entry_grad[k];
+    d.uv += e.uv;
+    d.opacity += e.opacity;
+    for (int j = 0; j < 3; ++j) {
+      d.conic[j] += e.conic[j];
+      d.colour[j] += e.colour[j];
+    }
+  }
+  RenderGradients out;
+  out.params.assign(n, GaussianGrad{});
+  out.uv_norm.assign(n, 0.0);
+  out.visible.assign(n, false);
+  for (size_t i = 0; i < n; ++i) {
+    if (!r.splats[i].visible) continue;
+    out.visible[i] = true;
+    ProjectGaussianBackward(set.gaussians[i], view, o, g2[i], &out.params[i]);
+    out.uv_norm[i] = std::hypot(g2[i].uv.x() * 0.5 * W, g2[i].uv.y() * 0.5 * H);
+  }
+  return out;
+}
+
+}  // namespace dkvins::map

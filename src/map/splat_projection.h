@@ -1,0 +1,34 @@
+// Projection of one 3D Gaussian into a view (EWA splatting, Zwicker et al. 2002, as used in
+// Kerbl et al. 2023 eq. 5): Sigma' = J W Sigma W^T J^T + dilation * I, where W = R_C_W and J is
+// the projection's Jacobian at the mean (view.h), and the backward pass of that projection.
+#pragma once
+#include "map/gaussian_set.h"
+#include "map/raster_options.h"
+#include "map/view.h"
+
+namespace dkvins::map {
+
+struct Splat2D {
+  bool visible = false;
+  Vec2 uv = Vec2::Zero();   // pixel of the mean
+  double depth = 0;         // z of the mean in the camera frame (sort key)
+  double conic[3] = {0, 0, 0};  // inverse 2D covariance (a, b, c) = [[a, b], [b, c]]
+  double opacity = 0;
+  int tile_x0 = 0, tile_y0 = 0, tile_x1 = -1, tile_y1 = -1;  // inclusive tile range
+};
+
+// Gradient of the loss with respect to a splat's 2D quantities (filled by the rasterizer).
+struct Splat2DGrad {
+  Vec2 uv = Vec2::Zero();
+  double conic[3] = {0, 0, 0};
+  double opacity = 0;
+  double colour[3] = {0, 0, 0};
+};
+
+Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions& options);
+
+// Chain rule from the 2D gradient to the Gaussian's parameters; adds into *grad.
+void ProjectGaussianBackward(const Gaussian& g, const View& view, const RasterOptions& options,
+                             const Splat2DGrad& d2, GaussianGrad* grad);
+
+}  // namespace dkvins::map

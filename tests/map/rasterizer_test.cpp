@@ -1,0 +1,152 @@
+// Rasterizer forward (closed-form cases, determinism) and backward (every parameter's analytic
+// gradient against central differences of the rendered loss).
+#include "map/rasterizer.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace dkvins::map {
+namespace {
+
+View SmallPinholeView() {
+  View v;
+  v.pinhole = {40.0, 42.0, 19.5, 15.0, 40, 30};  // 3 x 2 tiles of 16 px
+  v.T_C_W = SE3(Quat(Eigen::AngleAxisd(0.1, Vec3(0.2, 1, 0.3).normalized())), Vec3(0.05, -0.02, 0.1));
+  return v;
+}
+
+GaussianSet RandomSet(int n, int channels, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  GaussianSet set;
+  set.channels = channels;
+  for (int i = 0; i < n; ++i) {
+    Gaussian g = MakeGaussian(Vec3(0.4 * u(rng), 0.3 * u(rng), 2.0 + 0.5 * u(rng)), 0.1, 0.6 + 0.3 * u(rng), 0.5);
+    for (int k = 0; k < 3; ++k) g.p[kLogScale + k] = std::log(0.08 + 0.05 * u(rng));
+    g.set_rotation(Quat(1.0 + 0.2 * u(rng), 0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng)));  // not unit
+    for (int c = 0; c < 3; ++c) g.p[kColour + c] = 0.5 + 0.4 * u(rng);
+    set.gaussians.push_back(g);
+  }
+  return set;
+}
+
+Image RandomWeights(int w, int h, int c, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Image img(w, h, c);
+  for (double& v : img.data) v = u(rng);
+  return img;
+}
+
+double WeightedSum(const Image& img, const Image& w) {
+  double s = 0;
+  for (size_t i = 0; i < img.data.size(); ++i) s += img.data[i] * w.data[i];
+  return s;
+}
+
+// Analytic vs central-difference gradient of sum(w * render) for every parameter of every Gaussian.
+void ExpectGradientsMatch(GaussianSet set, const View& view, RasterOptions o, double tol) {
+  const Image w = RandomWeights(view.width(), view.height(), set.channels, 7);
+  const RenderResult r = Render(set, view, o);
+  const RenderGradients grads = RenderBackward(set, view, o, r, w);
+  const double h = 1e-6;
+  int checked = 0;
+  for (size_t i = 0; i < set.size(); ++i) {
+    ASSERT_TRUE(grads.visible[i]) << "Gaussian " << i << " is outside the test view";
+    for (int k = 0; k < kNumParams; ++k) {
+      if (k >= kColour + set.channels) continue;
+      GaussianSet plus = set, minus = set;
+      plus.gaussians[i].p[k] += h;
+      minus.gaussians[i].p[k] -= h;
+      const double numeric =
+          (WeightedSum(Render(plus, view, o).image, w) - WeightedSum(Render(minus, view, o).image, w)) / (2 * h);
+      const double analytic = grads.params[i][k];
+      EXPECT_NEAR(analytic, numeric, tol * std::max(1.0, std::abs(numeric)))
+          << "Gaussian " << i << " parameter " << k;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 0);
+}
+
+TEST(MapRasterizer, SingleGaussianCentrePixelIsOpacityTimesColour) {
+  View v;
+  v.pinhole = {50, 50, 10, 10, 21, 21};
+  GaussianSet set;
+  set.gaussians.push_back(MakeGaussian(Vec3(0, 0, 2), 0.05, 0.7, 0.8));
+  RasterOptions o;
+  const RenderResult r = Render(set, v, o);
+  EXPECT_NEAR(r.image.at(0, 10, 10), 0.7 * 0.8, 1e-12);
+  EXPECT_NEAR(r.transmittance[10 * 21 + 10], 0.3, 1e-12);
+  // Isotropic: sigma^2 = (fx s / z)^2 + dilation; one pixel right of the centre.
+  const double var = std::pow(50 * 0.05 / 2, 2) + o.dilation;
+  EXPECT_NEAR(r.image.at(0, 10, 11), 0.7 * std::exp(-0.5 / var) * 0.8, 1e-12);
+  EXPECT_EQ(r.image.at(0, 0, 0), 0.0);  // far outside the 3-sigma footprint
+}
+
+TEST(MapRasterizer, FrontGaussianOccludesBackOneWhateverTheListOrder) {
+  View v;
+  v.pinhole = {50, 50, 10, 10, 21, 21};
+  GaussianSet set;
+  set.gaussians.push_back(MakeGaussian(Vec3(0, 0, 4), 0.2, 0.9, 0.2));  // behind, listed first
+  set.gaussians.push_back(MakeGaussian(Vec3(0, 0, 2), 0.2, 0.9, 1.0));  // in front
+  const RenderResult r = Render(set, v, RasterOptions{});
+  const double a = 0.9;  // both are ~flat at the centre pixel
+  EXPECT_NEAR(r.image.at(0, 10, 10), a * 1.0 + (1 - a) * a * 0.2, 1e-9);
+}
+
+TEST(MapRasterizer, EarlyStopLeavesTransmittanceAboveThreshold) {
+  View v;
+  v.pinhole = {50, 50, 10, 10, 21, 21};
+  GaussianSet set;
+  for (int i = 0; i < 10; ++i) set.gaussians.push_back(MakeGaussian(Vec3(0, 0, 2 + 0.1 * i), 0.3, 0.99, 0.5));
+  RasterOptions o;
+  const RenderResult r = Render(set, v, o);
+  const double T = r.transmittance[10 * 21 + 10];
+  EXPECT_GE(T, o.min_transmittance);
+  EXPECT_LT(T, 1e-3);  // 0.01^k: stopped after two splats
+  EXPECT_EQ(r.last_entry[10 * 21 + 10] - r.tile_start[0], 2);
+}
+
+TEST(MapRasterizer, ResultDoesNotDependOnThreadCount) {
+  const View v = SmallPinholeView();
+  const GaussianSet set = RandomSet(30, 3, 3);
+  RasterOptions one, four;
+  one.threads = 1;
+  four.threads = 4;
+  const RenderResult a = Render(set, v, one), b = Render(set, v, four);
+  EXPECT_EQ(a.image.data, b.image.data);
+  const Image w = RandomWeights(v.width(), v.height(), 3, 1);
+  const RenderGradients ga = RenderBackward(set, v, one, a, w), gb = RenderBackward(set, v, four, b, w);
+  EXPECT_EQ(ga.params, gb.params);
+}
+
+TEST(MapRasterizer, PinholeGradientsMatchFiniteDifferencesGrey) {
+  ExpectGradientsMatch(RandomSet(6, 1, 11), SmallPinholeView(), RasterOptions{}, 1e-5);
+}
+
+TEST(MapRasterizer, PinholeGradientsMatchFiniteDifferencesRgbWithBackground) {
+  RasterOptions o;
+  o.background = {0.2, 0.5, 0.9};
+  ExpectGradientsMatch(RandomSet(6, 3, 12), SmallPinholeView(), o, 1e-5);
+}
+
+TEST(MapRasterizer, DistortedCameraGradientsMatchFiniteDifferences) {
+  CameraIntrinsics k;
+  k.width = 40;
+  k.height = 30;
+  k.fx = 40;
+  k.fy = 42;
+  k.cx = 19.5;
+  k.cy = 15;
+  k.coeffs = {-0.28, 0.07, 0.0002, 0.00002};  // EuRoC-like radial-tangential
+  const Camera cam(k);
+  View v = SmallPinholeView();
+  v.camera = &cam;
+  // dJ/dp is a central difference of the analytic J: a looser tolerance.
+  ExpectGradientsMatch(RandomSet(6, 1, 13), v, RasterOptions{}, 1e-4);
+}
+
+}  // namespace
+}  // namespace dkvins::map
