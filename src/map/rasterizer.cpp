@@ -45,11 +45,47 @@ void ForEachTile(int tiles, int threads, const Job& job) {
   for (auto& th : pool) th.join();
 }
 
+// Runs job(begin, end) over [0, n) in `threads` contiguous chunks (each index written by one job).
+template <typename Job>
+void ParallelRange(size_t n, int threads, const Job& job) {
+  const size_t chunks = std::max<size_t>(1, std::min<size_t>(threads, n / 256 + 1));
+  std::vector<std::thread> pool;
+  for (size_t c = 1; c < chunks; ++c) pool.emplace_back([&, c] { job(n * c / chunks, n * (c + 1) / chunks); });
+  job(0, n / chunks);
+  for (auto& th : pool) th.join();
+}
+
 // Gaussian falloff of splat s at pixel (x, y): the exponent -0.5 d^T conic d.
 inline double Power(const Splat2D& s, double x, double y, double* dx, double* dy) {
   *dx = x - s.uv.x();
   *dy = y - s.uv.y();
   return -0.5 * (s.conic[0] * *dx * *dx + s.conic[2] * *dy * *dy) - s.conic[1] * *dx * *dy;
+}
+
+// A tile's splats in blending order, with their pixel support boxes, copied contiguously.
+struct TileSplat {
+  const Splat2D* s;
+  int gi, entry;
+  double x0, x1, y0, y1;
+  double min_power;  // below this exponent alpha < min_alpha: skipped without evaluating exp
+};
+
+std::vector<TileSplat> TileSplats(const RenderResult& r, int b, int e, double min_alpha) {
+  std::vector<TileSplat> out;
+  out.reserve(e - b);
+  for (int k = b; k < e; ++k) {
+    const Splat2D& s = r.splats[r.list[k]];
+    out.push_back({&s, r.list[k], k, s.uv.x() - s.radius, s.uv.x() + s.radius, s.uv.y() - s.radius,
+                   s.uv.y() + s.radius, std::log(min_alpha / s.opacity) - 1e-9});
+  }
+  return out;
+}
+
+// Indices into `splats` of those whose support box covers row y (in blending order).
+void RowSplats(const std::vector<TileSplat>& splats, int y, std::vector<int>* row) {
+  row->clear();
+  for (int i = 0; i < static_cast<int>(splats.size()); ++i)
+    if (splats[i].y0 <= y && y <= splats[i].y1) row->push_back(i);
 }
 
 void BuildTileLists(const std::vector<Splat2D>& splats, const TileGrid& grid, RenderResult* r) {
@@ -81,7 +117,9 @@ RenderResult Render(const GaussianSet& set, const View& view, const RasterOption
   r.transmittance.assign(size_t(W) * H, 1.0);
   r.last_entry.assign(size_t(W) * H, 0);
   r.splats.resize(set.size());
-  for (size_t i = 0; i < set.size(); ++i) r.splats[i] = ProjectGaussian(set.gaussians[i], view, o);
+  ParallelRange(set.size(), o.threads, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) r.splats[i] = ProjectGaussian(set.gaussians[i], view, o);
+  });
   const TileGrid grid = Grid(view, o);
   BuildTileLists(r.splats, grid, &r);
 
@@ -91,24 +129,28 @@ RenderResult Render(const GaussianSet& set, const View& view, const RasterOption
       return r.splats[i].depth < r.splats[j].depth || (r.splats[i].depth == r.splats[j].depth && i < j);
     });
     const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
+    const std::vector<TileSplat> ts = TileSplats(r, b, e, o.min_alpha);
+    std::vector<int> row;
     for (int y = y0; y < std::min(H, y0 + grid.size); ++y) {
+      RowSplats(ts, y, &row);
       for (int x = x0; x < std::min(W, x0 + grid.size); ++x) {
         double T = 1.0, col[3] = {0, 0, 0};
         int last = b;
-        for (int k = b; k < e; ++k) {
-          const int gi = r.list[k];
-          const Splat2D& s = r.splats[gi];
+        for (int i : row) {
+          const TileSplat& sp = ts[i];
+          if (x < sp.x0 || x > sp.x1) continue;
+          const Splat2D& s = *sp.s;
           double dx, dy;
           const double power = Power(s, x, y, &dx, &dy);
-          if (power > 0) continue;
+          if (power > 0 || power < sp.min_power) continue;
           const double alpha = std::min(o.max_alpha, s.opacity * std::exp(power));
           if (alpha < o.min_alpha) continue;
           const double next_T = T * (1.0 - alpha);
           if (next_T < o.min_transmittance) break;
-          const Gaussian& g = set.gaussians[gi];
+          const Gaussian& g = set.gaussians[sp.gi];
           for (int c = 0; c < C; ++c) col[c] += g.colour(c) * alpha * T;
           T = next_T;
-          last = k + 1;
+          last = sp.entry + 1;
         }
         const size_t pix = size_t(y) * W + x;
         r.transmittance[pix] = T;
@@ -134,9 +176,12 @@ RenderGradients RenderBackward(const GaussianSet& set, const View& view, const R
   std::vector<Splat2DGrad> entry_grad(r.list.size());  // one slot per (tile, Gaussian) entry
 
   ForEachTile(grid.count(), o.threads, [&](int t) {
-    const int b = r.tile_start[t];
+    const int b = r.tile_start[t], e = r.tile_start[t + 1];
     const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
+    const std::vector<TileSplat> ts = TileSplats(r, b, e, o.min_alpha);
+    std::vector<int> row;
     for (int y = y0; y < std::min(H, y0 + grid.size); ++y) {
+      RowSplats(ts, y, &row);
       for (int x = x0; x < std::min(W, x0 + grid.size); ++x) {
         const size_t pix = size_t(y) * W + x;
         const double T_final = r.transmittance[pix];
@@ -146,12 +191,15 @@ RenderGradients RenderBackward(const GaussianSet& set, const View& view, const R
           bg_dot += o.background[c] * dC[c];
         }
         double T = T_final, accum[3] = {0, 0, 0}, last_alpha = 0, last_col[3] = {0, 0, 0};
-        for (int k = r.last_entry[pix] - 1; k >= b; --k) {
-          const int gi = r.list[k];
-          const Splat2D& s = r.splats[gi];
+        const int last = r.last_entry[pix];
+        for (int ri = static_cast<int>(row.size()) - 1; ri >= 0; --ri) {
+          const TileSplat& sp = ts[row[ri]];
+          if (sp.entry >= last || x < sp.x0 || x > sp.x1) continue;
+          const int gi = sp.gi, k = sp.entry;
+          const Splat2D& s = *sp.s;
           double dx, dy;
           const double power = Power(s, x, y, &dx, &dy);
-          if (power > 0) continue;
+          if (power > 0 || power < sp.min_power) continue;
           const double G = std::exp(power);
           const double raw_alpha = s.opacity * G;
           const double alpha = std::min(o.max_alpha, raw_alpha);
@@ -200,12 +248,14 @@ RenderGradients RenderBackward(const GaussianSet& set, const View& view, const R
   out.params.assign(n, GaussianGrad{});
   out.uv_norm.assign(n, 0.0);
   out.visible.assign(n, false);
-  for (size_t i = 0; i < n; ++i) {
-    if (!r.splats[i].visible) continue;
-    out.visible[i] = true;
-    ProjectGaussianBackward(set.gaussians[i], view, o, g2[i], &out.params[i]);
-    out.uv_norm[i] = std::hypot(g2[i].uv.x() * 0.5 * W, g2[i].uv.y() * 0.5 * H);
-  }
+  ParallelRange(n, o.threads, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) {
+      if (!r.splats[i].visible) continue;
+      out.visible[i] = true;
+      ProjectGaussianBackward(set.gaussians[i], view, o, g2[i], &out.params[i]);
+      out.uv_norm[i] = std::hypot(g2[i].uv.x() * 0.5 * W, g2[i].uv.y() * 0.5 * H);
+    }
+  });
   return out;
 }
 

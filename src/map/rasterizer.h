@@ -2,7 +2,8 @@
 // Gaussian is projected (splat_projection.h), listed in each 16x16 tile its 3-sigma footprint
 // touches, each tile's list is sorted front to back by depth (ties by index), and each pixel
 // blends front to back, C = sum_i c_i a_i T_i, T_i = prod_{j<i} (1 - a_j),
-// a_i = o_i exp(-0.5 d^T Sigma'^-1 d), stopping once T would fall below min_transmittance.
+// a_i = o_i exp(-0.5 d^T Sigma'^-1 d) inside the splat's support box (uv +- 3 sigma), stopping
+// once T would fall below min_transmittance.
 // Tiles run on several threads; each pixel is owned by one tile, and the backward pass writes
 // per-(tile, Gaussian) gradients that are summed in list order, so results do not depend on
 // the thread count.

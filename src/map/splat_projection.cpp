@@ -43,6 +43,7 @@ Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions
   if (s.tile_x0 > s.tile_x1 || s.tile_y0 > s.tile_y1) return s;
   s.visible = true;
   s.uv = uv;
+  s.radius = radius;
   s.depth = p_C.z();
   s.conic[0] = c.s11 / det;
   s.conic[1] = -c.s01 / det;

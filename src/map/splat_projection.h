@@ -14,6 +14,7 @@ struct Splat2D {
   double depth = 0;         // z of the mean in the camera frame (sort key)
   double conic[3] = {0, 0, 0};  // inverse 2D covariance (a, b, c) = [[a, b], [b, c]]
   double opacity = 0;
+  double radius = 0;        // px: the splat's support is the box uv +- radius
   int tile_x0 = 0, tile_y0 = 0, tile_x1 = -1, tile_y1 = -1;  // inclusive tile range
 };
 

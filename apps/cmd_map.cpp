@@ -1,0 +1,262 @@
+// dkvins map: a dense Gaussian-splat map from a finished run's keyframes (issue 21).
+//   dkvins map --run OUT --dataset DIR [--poses estimated|ground-truth] -> OUT/map.ply, OUT/map_report.json
+//   dkvins map render --run OUT --pose "tx ty tz qx qy qz qw" | --time T --png FILE
+// Frames: the run's keyframes are the training views, except every --held-out-every'th frame of
+// the dataset, which is never trained on and gives the held-out PSNR/SSIM. Images are rectified
+// (cam0/cam1) and scaled by --scale; the rectified left camera is the map's camera.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "command_registry.h"
+#include "core/elapsed.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "io/euroc_dataset.h"
+#include "io/trajectory_io.h"
+#include "map/map_builder.h"
+#include "map/ply.h"
+#include "map/rasterizer.h"
+#include "map/stereo_rectify.h"
+#include "pipeline/stage_stats.h"
+
+namespace dkvins::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct MapArgs {
+  std::string run, dataset, poses = "estimated", out;
+  double scale = 0.5;
+  int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1;
+};
+
+struct RenderArgs {
+  std::string run, pose, png;
+  double time = -1;
+};
+
+// Pose at t by linear / spherical interpolation between the bracketing samples (false outside).
+bool PoseAt(const Trajectory& traj, Timestamp t, SE3* T) {
+  const auto it = std::lower_bound(traj.begin(), traj.end(), t, [](const StampedPose& p, Timestamp v) { return p.t < v; });
+  if (it == traj.end()) return false;
+  if (it->t == t) {
+    *T = it->T_W_B;
+    return true;
+  }
+  if (it == traj.begin()) return false;
+  const StampedPose& a = *(it - 1);
+  const StampedPose& b = *it;
+  if (b.t - a.t > 200'000'000) return false;  // no pose within 0.2 s
+  const double s = double(t - a.t) / double(b.t - a.t);
+  *T = SE3(a.T_W_B.so3().slerp(s, b.T_W_B.so3()), (1 - s) * a.T_W_B.t() + s * b.T_W_B.t());
+  return true;
+}
+
+Trajectory ReadPoses(const MapArgs& a, const EurocDataset& ds, const std::string& file) {
+  if (a.poses == "ground-truth") {
+    if (ds.ground_truth().empty()) throw DataError(a.dataset + ": no ground truth for --poses ground-truth");
+    return ToTrajectory(ds.ground_truth());
+  }
+  const std::string path = (fs::path(a.run) / file).string();
+  if (!fs::exists(path)) throw DataError(path + ": missing (is --run the --out folder of a finished `dkvins run`?)");
+  return ReadTumTrajectory(path);
+}
+
+std::vector<map::MapFrame> LoadFrames(const MapArgs& a, const EurocDataset& ds, const map::StereoRectifier& rect) {
+  const std::string kf_path = (fs::path(a.run) / "keyframes.tum").string();
+  if (!fs::exists(kf_path)) throw DataError(kf_path + ": missing (is --run the --out folder of a finished `dkvins run`?)");
+  std::set<Timestamp> keyframes;
+  for (const StampedPose& p : ReadTumTrajectory(kf_path)) keyframes.insert(p.t);
+  const Trajectory poses = ReadPoses(a, ds, "trajectory.tum");
+  std::vector<map::MapFrame> frames;
+  int trained = 0, keyframe_index = -1;
+  const auto& refs = ds.frames();
+  for (size_t i = 0; i < refs.size(); ++i) {
+    const bool held_out = a.held_out_every > 0 && i % a.held_out_every == 0;
+    // Keyframe stamps are written in seconds: match within 1 ms.
+    const auto kf = keyframes.lower_bound(refs[i].t - 1'000'000);
+    const bool is_keyframe = kf != keyframes.end() && std::llabs(*kf - refs[i].t) <= 1'000'000;
+    if (!held_out && !is_keyframe) continue;
+    if (!held_out && ++keyframe_index % a.keyframe_stride != 0) continue;
+    SE3 T_W_B;
+    if (!PoseAt(poses, refs[i].t, &T_W_B)) continue;
+    cv::Mat left, right;
+    if (!refs[i].has_right || !ds.LoadImages(refs[i], &left, &right)) continue;
+    map::MapFrame f;
+    f.t = refs[i].t;
+    f.T_W_C = T_W_B * rect.T_B_C;
+    f.held_out = held_out;
+    map::RectifyPair(rect, left, right, &f.left, &f.right);
+    f.image = map::ImageFromMat(f.left);
+    if (held_out) f.right.release();
+    trained += held_out ? 0 : 1;
+    frames.push_back(std::move(f));
+  }
+  if (trained == 0) throw DataError(a.run + ": no keyframe of keyframes.tum matches a stereo frame of " + a.dataset);
+  return frames;
+}
+
+nlohmann::json MetricsJson(const map::ImageMetrics& m) {
+  return {{"frames", m.frames}, {"psnr_db", m.psnr}, {"ssim", m.ssim}};
+}
+
+// Real image | rendered image, side by side, for the docs.
+void WriteComparison(const std::string& path, const map::GaussianSet& set, const map::MapFrame& f,
+                     const map::Pinhole& k, const map::RasterOptions& o) {
+  map::View v;
+  v.pinhole = k;
+  v.T_C_W = f.T_W_C.Inverse();
+  const cv::Mat rendered = map::MatFromImage(map::Render(set, v, o).image);
+  cv::Mat both;
+  cv::hconcat(f.left, rendered, both);
+  if (!cv::imwrite(path, both)) throw DataError(path + ": cannot write PNG");
+}
+
+int RunBuild(const MapArgs& a) {
+  if (a.keyframe_stride < 1 || a.held_out_every < 0 || !(a.scale > 0 && a.scale <= 1) || a.iterations < 0)
+    throw ConfigError("dkvins map: need --keyframe-stride >= 1, --held-out-every >= 0, 0 < --scale <= 1, --iterations >= 0");
+  if (a.poses != "estimated" && a.poses != "ground-truth")
+    throw ConfigError("--poses must be 'estimated' or 'ground-truth', not '" + a.poses + "'");
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string out = a.out.empty() ? a.run : a.out;
+  fs::create_directories(out);
+  const EurocDataset ds = EurocDataset::Open(a.dataset);
+  if (!ds.is_stereo()) throw DataError(a.dataset + ": the map needs a stereo pair (cam0 and cam1) for seeding");
+  const map::StereoRectifier rect = map::MakeStereoRectifier(ds.cameras()[0], ds.cameras()[1], a.scale);
+  const std::vector<map::MapFrame> frames = LoadFrames(a, ds, rect);
+  map::MapBuildOptions o;
+  o.train.iterations = a.iterations;
+  o.train.densify_until = a.iterations * 2 / 3;
+  o.train.raster.threads = a.threads;
+  o.seed.grid_step = a.grid_step;
+  const map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
+    spdlog::info("map: {}", s);
+  });
+  map::WritePly((fs::path(out) / "map.ply").string(), r.set);
+  for (const map::MapFrame& f : frames)
+    if (f.held_out && &f - frames.data() >= static_cast<long>(frames.size() / 2)) {
+      WriteComparison((fs::path(out) / "map_heldout_compare.png").string(), r.set, f, rect.pinhole, o.train.raster);
+      break;
+    }
+  const double minutes = SecondsSince(t0) / 60.0;
+  nlohmann::json j;
+  j["run"] = a.run;
+  j["dataset"] = a.dataset;
+  j["poses"] = a.poses;
+  j["scale"] = a.scale;
+  j["camera"] = {{"fx", rect.pinhole.fx}, {"fy", rect.pinhole.fy}, {"cx", rect.pinhole.cx}, {"cy", rect.pinhole.cy},
+                 {"width", rect.pinhole.width}, {"height", rect.pinhole.height}, {"baseline_m", rect.baseline}};
+  const Quat q = rect.T_B_C.so3();
+  j["T_B_C"] = {{"t", {rect.T_B_C.t().x(), rect.T_B_C.t().y(), rect.T_B_C.t().z()}},
+                {"q_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
+  j["keyframes_trained"] = static_cast<int>(std::count_if(frames.begin(), frames.end(), [](auto& f) { return !f.held_out; }));
+  j["held_out_every"] = a.held_out_every;
+  j["iterations"] = a.iterations;
+  j["gaussians"] = r.set.size();
+  j["seeded"] = r.seeded;
+  j["densify"] = {{"cloned", r.densify.cloned}, {"split", r.densify.split}, {"pruned", r.densify.pruned}};
+  j["scene_extent_m"] = r.scene_extent;
+  j["final_loss"] = r.final_loss;
+  j["held_out"] = MetricsJson(r.held_out);
+  j["training"] = MetricsJson(r.training);
+  j["lpips"] = "not available: LPIPS needs pretrained network weights, which are not available here";
+  j["minutes"] = minutes;
+  j["seed_seconds"] = r.seed_seconds;
+  j["train_seconds"] = r.train_seconds;
+  j["peak_memory_mib"] = pipeline::PeakMemoryMiB();
+  j["command"] = Globals().argv;
+  std::ofstream((fs::path(out) / "map_report.json").string()) << j.dump(2) << "\n";
+  std::cout << fmt::format("map: {} Gaussians; held-out PSNR {:.2f} dB SSIM {:.3f} ({} frames); training PSNR {:.2f} dB "
+                           "SSIM {:.3f}; {:.1f} min, peak {:.0f} MiB -> {}/map.ply\n",
+                           r.set.size(), r.held_out.psnr, r.held_out.ssim, r.held_out.frames, r.training.psnr,
+                           r.training.ssim, minutes, pipeline::PeakMemoryMiB(), out);
+  return kExitOk;
+}
+
+SE3 ParsePose(const std::string& text) {
+  std::istringstream in(text);
+  double v[7];
+  for (double& x : v)
+    if (!(in >> x)) throw ConfigError("--pose must be 7 numbers 'tx ty tz qx qy qz qw', got '" + text + "'");
+  const Quat q(v[6], v[3], v[4], v[5]);
+  if (q.norm() < 1e-9) throw ConfigError("--pose: the quaternion is zero");
+  return SE3(q, Vec3(v[0], v[1], v[2]));
+}
+
+int RunRender(const RenderArgs& a) {
+  const fs::path report_path = fs::path(a.run) / "map_report.json";
+  std::ifstream in(report_path);
+  if (!in) throw DataError(report_path.string() + ": missing (run `dkvins map --run " + a.run + "` first)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw DataError(report_path.string() + ": not valid JSON: " + e.what());
+  }
+  map::Pinhole k;
+  SE3 T_B_C;
+  try {
+    const auto& c = j.at("camera");
+    k = {c.at("fx"), c.at("fy"), c.at("cx"), c.at("cy"), c.at("width"), c.at("height")};
+    const auto& t = j.at("T_B_C").at("t");
+    const auto& q = j.at("T_B_C").at("q_wxyz");
+    T_B_C = SE3(Quat(q[0], q[1], q[2], q[3]), Vec3(t[0], t[1], t[2]));
+  } catch (const std::exception& e) {
+    throw DataError(report_path.string() + ": no camera (" + e.what() + ")");
+  }
+  SE3 T_W_B;
+  if (!a.pose.empty()) {
+    T_W_B = ParsePose(a.pose);
+  } else if (a.time >= 0) {
+    const std::string traj = (fs::path(a.run) / "trajectory.tum").string();
+    if (!PoseAt(ReadTumTrajectory(traj), static_cast<Timestamp>(std::llround(a.time * 1e9)), &T_W_B))
+      throw DataError(fmt::format("{}: no pose at t = {:.3f} s", traj, a.time));
+  } else {
+    throw ConfigError("dkvins map render: give --pose or --time");
+  }
+  const map::GaussianSet set = map::ReadPly((fs::path(a.run) / "map.ply").string());
+  map::View v;
+  v.pinhole = k;
+  v.T_C_W = (T_W_B * T_B_C).Inverse();
+  const cv::Mat img = map::MatFromImage(map::Render(set, v, map::RasterOptions{}).image);
+  if (!cv::imwrite(a.png, img)) throw DataError(a.png + ": cannot write PNG");
+  std::cout << "map render: " << set.size() << " Gaussians -> " << a.png << "\n";
+  return kExitOk;
+}
+
+CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
+  auto* cmd = app.add_subcommand("map", "Dense Gaussian-splat map from a finished run's keyframes: OUT/map.ply, "
+                                        "OUT/map_report.json; `map render` renders a pose");
+  auto a = std::make_shared<MapArgs>();
+  cmd->add_option("--run", a->run, "the --out folder of a finished `dkvins run` (keyframes.tum, trajectory.tum)");
+  cmd->add_option("--dataset", a->dataset, "the run's EuRoC folder (stereo images)");
+  cmd->add_option("--poses", a->poses, "estimated (the run's) or ground-truth (the dataset's)")->capture_default_str();
+  cmd->add_option("--out", a->out, "output folder (default: --run)");
+  cmd->add_option("--scale", a->scale, "image scale (0.5: half resolution)")->capture_default_str();
+  cmd->add_option("--iterations", a->iterations, "optimization iterations")->capture_default_str();
+  cmd->add_option("--held-out-every", a->held_out_every, "every N-th frame is held out (never trained on)")
+      ->capture_default_str();
+  cmd->add_option("--grid-step", a->grid_step, "pixels between stereo seeds")->capture_default_str();
+  cmd->add_option("--keyframe-stride", a->keyframe_stride, "train on every N-th keyframe")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "rasterizer threads")->capture_default_str();
+  auto* render = cmd->add_subcommand("render", "Render map.ply at a body pose into a PNG");
+  auto r = std::make_shared<RenderArgs>();
+  render->add_option("--run", r->run, "folder holding map.ply and map_report.json")->required();
+  render->add_option("--pose", r->pose, "body pose T_W_B as 'tx ty tz qx qy qz qw' (the TUM order)");
+  render->add_option("--time", r->time, "or: the run's trajectory.tum pose at this time (s)");
+  render->add_option("--png", r->png, "output PNG")->required();
+  return [cmd, render, a, r] {
+    if (render->parsed()) return RunRender(*r);
+    if (a->run.empty() || a->dataset.empty()) throw ConfigError("dkvins map: --run and --dataset are required");
+    return RunBuild(*a);
+  };
+});
+
+}  // namespace
+}  // namespace dkvins::app

@@ -1,0 +1,60 @@
+#include "map/adam.h"
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace dkvins::map {
+
+void GaussianAdam::Step(const std::vector<GaussianGrad>& grads, const std::array<double, kNumParams>& lr,
+                        GaussianSet* set) {
+  if (grads.size() != set->size() || m_.size() != set->size())
+    throw Error("GaussianAdam: gradient, state and set sizes differ");
+  for (size_t i = 0; i < set->size(); ++i) {
+    const int t = ++steps_[i];
+    const double c1 = 1.0 - std::pow(o_.beta1, t), c2 = 1.0 - std::pow(o_.beta2, t);
+    auto& p = set->gaussians[i].p;
+    for (int k = 0; k < kNumParams; ++k) {
+      const double g = grads[i][k];
+      m_[i][k] = o_.beta1 * m_[i][k] + (1 - o_.beta1) * g;
+      v_[i][k] = o_.beta2 * v_[i][k] + (1 - o_.beta2) * g * g;
+      p[k] -= lr[k] * (m_[i][k] / c1) / (std::sqrt(v_[i][k] / c2) + o_.epsilon);
+    }
+  }
+}
+
+void GaussianAdam::Resize(size_t n) {
+  m_.resize(n, GaussianGrad{});
+  v_.resize(n, GaussianGrad{});
+  steps_.resize(n, 0);
+}
+
+void GaussianAdam::Keep(const std::vector<bool>& keep) {
+  size_t j = 0;
+  for (size_t i = 0; i < m_.size(); ++i) {
+    if (!keep[i]) continue;
+    m_[j] = m_[i];
+    v_[j] = v_[i];
+    steps_[j] = steps_[i];
+    ++j;
+  }
+  Resize(j);
+  m_.resize(j);
+  v_.resize(j);
+  steps_.resize(j);
+}
+
+void GaussianAdam::Append(size_t /*source*/) { Resize(m_.size() + 1); }
+
+void VectorAdam::Step(const std::vector<size_t>& active, const std::vector<double>& grad, double lr,
+                      std::vector<double>* x) {
+  for (size_t i : active) {
+    const int t = ++steps_[i];
+    m_[i] = o_.beta1 * m_[i] + (1 - o_.beta1) * grad[i];
+    v_[i] = o_.beta2 * v_[i] + (1 - o_.beta2) * grad[i] * grad[i];
+    const double mh = m_[i] / (1.0 - std::pow(o_.beta1, t)), vh = v_[i] / (1.0 - std::pow(o_.beta2, t));
+    (*x)[i] -= lr * mh / (std::sqrt(vh) + o_.epsilon);
+  }
+}
+
+}  // namespace dkvins::map

@@ -1,0 +1,134 @@
+#include "map/map_builder.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "core/elapsed.h"
+#include "core/error.h"
+#include "map/rasterizer.h"
+
+namespace dkvins::map {
+
+std::string MapBuildOptions::Check() const {
+  if (std::string e = seed.Check(); !e.empty()) return e;
+  if (std::string e = train.Check(); !e.empty()) return e;
+  if (!(min_scene_extent > 0)) return "min_scene_extent must be > 0";
+  return "";
+}
+
+namespace {
+
+// 3DGS: 1.1 x the largest distance of a camera centre from their mean.
+double SceneExtent(const std::vector<MapFrame>& frames, double min_extent) {
+  Vec3 mean = Vec3::Zero();
+  for (const MapFrame& f : frames) mean += f.T_W_C.t();
+  mean /= double(std::max<size_t>(1, frames.size()));
+  double r = 0;
+  for (const MapFrame& f : frames) r = std::max(r, (f.T_W_C.t() - mean).norm());
+  return std::max(min_extent, 1.1 * r);
+}
+
+View MakeView(const Pinhole& k, const SE3& T_W_C) {
+  View v;
+  v.pinhole = k;
+  v.T_C_W = T_W_C.Inverse();
+  return v;
+}
+
+int NearestTime(const std::vector<Timestamp>& times, Timestamp t) {
+  const auto it = std::lower_bound(times.begin(), times.end(), t);
+  if (it == times.begin()) return 0;
+  if (it == times.end()) return static_cast<int>(times.size()) - 1;
+  const int i = static_cast<int>(it - times.begin());
+  return (t - times[i - 1] <= times[i] - t) ? i - 1 : i;
+}
+
+}  // namespace
+
+ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frames, const std::vector<int>& which,
+                      const Pinhole& pinhole, const std::vector<Timestamp>& exposure_times,
+                      const std::vector<Exposure>& exposures, const MapBuildOptions& o) {
+  ImageMetrics m;
+  for (int i : which) {
+    const MapFrame& f = frames[i];
+    const RenderResult r = Render(set, MakeView(pinhole, f.T_W_C), o.train.raster);
+    const Exposure e = exposure_times.empty() ? Exposure{} : exposures[NearestTime(exposure_times, f.t)];
+    Image out = ApplyExposure(r.image, e);
+    for (double& v : out.data) v = std::clamp(v, 0.0, 1.0);
+    m.psnr += Psnr(out, f.image);
+    m.ssim += Ssim(out, f.image, o.train.loss);
+    ++m.frames;
+  }
+  if (m.frames > 0) {
+    m.psnr /= m.frames;
+    m.ssim /= m.frames;
+  }
+  return m;
+}
+
+MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinhole, double baseline,
+                        const MapBuildOptions& o, const std::function<void(const std::string&)>& log) {
+  if (const std::string err = o.Check(); !err.empty()) throw ConfigError("map options: " + err);
+  MapBuildResult res;
+  std::vector<int> train, test;
+  for (int i = 0; i < static_cast<int>(frames.size()); ++i) (frames[i].held_out ? test : train).push_back(i);
+  if (train.empty()) throw Error("map: no training keyframes");
+  res.set.channels = frames[train[0]].image.channels;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<TrainingView> views;
+  std::vector<Timestamp> exposure_times;
+  for (int i : train) {
+    const MapFrame& f = frames[i];
+    const View view = MakeView(pinhole, f.T_W_C);
+    SeedInput in;
+    const cv::Mat disparity = StereoDisparity(f.left, f.right, o.seed);
+    RenderResult r;
+    Image coverage;
+    if (res.set.size() > 0) {
+      r = Render(res.set, view, o.train.raster);
+      coverage = Coverage(r);
+      in.rendered = &r.image;
+      in.coverage = &coverage;
+    }
+    in.disparity = &disparity;
+    in.image = &f.image;
+    in.pinhole = pinhole;
+    in.baseline = baseline;
+    in.T_W_C = f.T_W_C;
+    in.keyframe = static_cast<int>(views.size());
+    const std::vector<Gaussian> seeds = SeedFromStereo(in, o.seed);
+    res.set.gaussians.insert(res.set.gaussians.end(), seeds.begin(), seeds.end());
+    res.seeded += seeds.size();
+    views.push_back({view, f.image, static_cast<int>(views.size())});
+    exposure_times.push_back(f.t);
+  }
+  res.seed_seconds = SecondsSince(t0);
+  if (log) log(fmt::format("seeded {} Gaussians from {} keyframes in {:.1f} s", res.seeded, train.size(), res.seed_seconds));
+
+  res.scene_extent = SceneExtent(frames, o.min_scene_extent);
+  const auto t1 = std::chrono::steady_clock::now();
+  Trainer trainer(&res.set, &views, static_cast<int>(views.size()), res.scene_extent, o.train);
+  std::vector<double> recent;
+  trainer.Train([&](const TrainProgress& p) {
+    recent.push_back(p.loss);
+    if (recent.size() > 100) recent.erase(recent.begin());
+    if (log && (p.iteration % 250 == 0 || p.iteration == o.train.iterations))
+      log(fmt::format("iteration {}/{}: loss {:.4f}, {} Gaussians, {:.0f} s", p.iteration, o.train.iterations, p.loss,
+                      p.gaussians, SecondsSince(t1)));
+  });
+  res.train_seconds = SecondsSince(t1);
+  for (double l : recent) res.final_loss += l / double(recent.size());
+  res.densify = trainer.densify_totals();
+
+  res.held_out = Evaluate(res.set, frames, test, pinhole, exposure_times, trainer.exposures(), o);
+  std::vector<int> train_sample;  // every 4th training keyframe, for the training figures
+  for (size_t k = 0; k < train.size(); k += 4) train_sample.push_back(train[k]);
+  res.training = Evaluate(res.set, frames, train_sample, pinhole, exposure_times, trainer.exposures(), o);
+  return res;
+}
+
+}  // namespace dkvins::map

@@ -1,0 +1,59 @@
+// Offline map building from a finished run's keyframes: seed from each training keyframe's
+// stereo pair in time order (where the map built so far does not explain it), then optimize
+// over all training keyframes, then evaluate on held-out frames that were never trained on.
+// Each training keyframe has its own exposure slot; a held-out frame uses the exposure of the
+// training keyframe nearest in time (it has no image to fit one to without training on it).
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/time.h"
+#include "map/gaussian_set.h"
+#include "map/seeding.h"
+#include "map/trainer.h"
+
+namespace dkvins::map {
+
+struct MapFrame {
+  Timestamp t = 0;
+  SE3 T_W_C;            // rectified left camera in the world
+  Image image;          // rectified left image in [0, 1]
+  cv::Mat left, right;  // rectified 8-bit pair (seeding; right may be empty for held-out frames)
+  bool held_out = false;
+};
+
+struct MapBuildOptions {
+  SeedOptions seed;
+  TrainOptions train;
+  double min_scene_extent = 1.0;  // m: lower bound of the extent for near-static sequences
+  std::string Check() const;
+};
+
+struct ImageMetrics {
+  int frames = 0;
+  double psnr = 0, ssim = 0;  // means over the frames
+};
+
+struct MapBuildResult {
+  GaussianSet set;
+  size_t seeded = 0;
+  DensifyResult densify;
+  double scene_extent = 0;
+  double final_loss = 0;  // mean photometric loss of the last 100 iterations
+  ImageMetrics held_out, training;
+  double seed_seconds = 0, train_seconds = 0;
+};
+
+// Pinhole of the frames (all the same). `log` gets progress lines.
+MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinhole, double baseline,
+                        const MapBuildOptions& options, const std::function<void(const std::string&)>& log = {});
+
+// Metrics of the set rendered at the given frames (exposure: nearest training frame's).
+ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frames, const std::vector<int>& which,
+                      const Pinhole& pinhole, const std::vector<Timestamp>& exposure_times,
+                      const std::vector<Exposure>& exposures, const MapBuildOptions& options);
+
+}  // namespace dkvins::map

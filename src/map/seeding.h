@@ -1,0 +1,49 @@
+// Seeding new Gaussians from a rectified stereo keyframe: SGBM disparity (cv::StereoSGBM),
+// back-projected to 3D on a pixel grid where the current map does not explain the image
+// (its rendered coverage is low or its rendered intensity is far from the image). Each seed is
+// an isotropic Gaussian with the pixel's intensity; its size is the mean distance to its grid
+// neighbours in 3D (their spacing on the surface), clamped.
+#pragma once
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "map/gaussian_set.h"
+#include "map/image.h"
+#include "map/view.h"
+
+namespace dkvins::map {
+
+struct SeedOptions {
+  int grid_step = 3;                // pixels between seeds
+  int num_disparities = 64;         // SGBM search range (multiple of 16)
+  int block_size = 5;               // SGBM window
+  double min_disparity = 1.0;       // px: farther points are not seeded
+  double min_depth = 0.2, max_depth = 20.0;  // m
+  double coverage_threshold = 0.3;  // seed where rendered coverage is below this (one layer of fresh
+                                    // seeds covers initial_opacity) ...
+  double error_threshold = 0.4;     // ... or |render - image| above this (only large errors: the
+                                    // seeds are not optimized yet, small errors are everywhere)
+  double initial_opacity = 0.5;
+  double max_neighbour_ratio = 3.0; // neighbour distance clamped to this x the pixel footprint
+  std::string Check() const;
+};
+
+// Disparity in pixels of a rectified 8-bit grey pair (left reference); < 0 where invalid.
+cv::Mat StereoDisparity(const cv::Mat& left, const cv::Mat& right, const SeedOptions& options);
+
+struct SeedInput {
+  const cv::Mat* disparity = nullptr;  // CV_32F, from StereoDisparity
+  const Image* image = nullptr;        // the keyframe's rectified left image
+  const Image* rendered = nullptr;     // the current map rendered there (nullptr: empty map)
+  const Image* coverage = nullptr;     // its coverage 1 - T (nullptr: empty map)
+  Pinhole pinhole;
+  double baseline = 0;
+  SE3 T_W_C;
+  int keyframe = -1;
+};
+
+std::vector<Gaussian> SeedFromStereo(const SeedInput& in, const SeedOptions& options);
+
+}  // namespace dkvins::map
