@@ -42,3 +42,9 @@ target_compile_options(dkvins_bench_learned PRIVATE ${DKVINS_WARNINGS})
 target_compile_definitions(dkvins_bench_learned PRIVATE DKVINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            DKVINS_BINARY_DIR="${PROJECT_BINARY_DIR}")
 set_target_properties(dkvins_bench_learned PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# dkvins_bench_map: rasterizer forward/backward and photometric loss timings (issue 21).
+add_executable(dkvins_bench_map map_bench.cpp)
+target_link_libraries(dkvins_bench_map PRIVATE dkvins_map CLI11::CLI11 fmt::fmt)
+target_compile_options(dkvins_bench_map PRIVATE ${DKVINS_WARNINGS})
+set_target_properties(dkvins_bench_map PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -6,11 +6,12 @@
 
 namespace dkvins::map {
 
-void GaussianAdam::Step(const std::vector<GaussianGrad>& grads, const std::array<double, kNumParams>& lr,
-                        GaussianSet* set) {
-  if (grads.size() != set->size() || m_.size() != set->size())
+void GaussianAdam::Step(const std::vector<GaussianGrad>& grads, const std::vector<bool>& active,
+                        const std::array<double, kNumParams>& lr, GaussianSet* set) {
+  if (grads.size() != set->size() || m_.size() != set->size() || active.size() != set->size())
     throw Error("GaussianAdam: gradient, state and set sizes differ");
   for (size_t i = 0; i < set->size(); ++i) {
+    if (!active[i]) continue;
     const int t = ++steps_[i];
     const double c1 = 1.0 - std::pow(o_.beta1, t), c2 = 1.0 - std::pow(o_.beta2, t);
     auto& p = set->gaussians[i].p;

@@ -15,9 +15,11 @@ struct AdamOptions {
 class GaussianAdam {
  public:
   explicit GaussianAdam(AdamOptions o = {}) : o_(o) {}
-  // One step for every Gaussian; lr[k] is parameter k's learning rate. Gradients and the set
-  // must have the same size as the optimizer's state (Resize/Keep after densification).
-  void Step(const std::vector<GaussianGrad>& grads, const std::array<double, kNumParams>& lr, GaussianSet* set);
+  // One step for every Gaussian with active[i] (sparse Adam: each Gaussian counts its own steps,
+  // the others keep parameters and moments); lr[k] is parameter k's learning rate. Gradients
+  // and the set must have the size of the optimizer's state (Resize/Keep after densification).
+  void Step(const std::vector<GaussianGrad>& grads, const std::vector<bool>& active,
+            const std::array<double, kNumParams>& lr, GaussianSet* set);
   void Resize(size_t n);                    // new entries start with zero moments
   void Keep(const std::vector<bool>& keep);  // drops the state of removed Gaussians
   void Append(size_t source);               // state for a copy of Gaussian `source` (zero moments)

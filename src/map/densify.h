@@ -14,12 +14,13 @@
 namespace dkvins::map {
 
 struct DensifyOptions {
-  double grad_threshold = 2e-4;   // average |dL/d uv_ndc|
+  double grad_threshold = 8e-4;   // average |dL/d uv_ndc|; 3DGS uses 2e-4 at ~1.6 Mpx, where the
+                                  // per-pixel mean loss gives ~4x smaller gradients than at 376x240
   double percent_dense = 0.01;    // clone when max scale <= this * scene extent, else split
   double split_factor = 1.6;
   double min_opacity = 0.005;     // prune below
   double max_scale = 0.1;         // prune when max scale > this * scene extent
-  size_t max_gaussians = 300000;  // no growth beyond
+  size_t max_gaussians = 250000;  // no growth beyond
   std::string Check() const;
 };
 

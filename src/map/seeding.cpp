@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
 
 #include "core/error.h"
 
@@ -25,9 +26,14 @@ cv::Mat StereoDisparity(const cv::Mat& left, const cv::Mat& right, const SeedOpt
   const int b = o.block_size;
   cv::Ptr<cv::StereoSGBM> sgbm = cv::StereoSGBM::create(0, o.num_disparities, b, 8 * b * b, 32 * b * b, 1, 63, 10,
                                                          100, 2, cv::StereoSGBM::MODE_SGBM);
-  cv::Mat fixed, disparity;
-  sgbm->compute(left, right, fixed);
-  fixed.convertTo(disparity, CV_32F, 1.0 / 16.0);  // SGBM returns 4 fractional bits
+  // SGBM leaves the first num_disparities columns empty; padding both images on the left lets
+  // it match those pixels whose true disparity is at most their column.
+  const int pad = o.num_disparities;
+  cv::Mat l, r, fixed, disparity;
+  cv::copyMakeBorder(left, l, 0, 0, pad, 0, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::copyMakeBorder(right, r, 0, 0, pad, 0, cv::BORDER_CONSTANT, cv::Scalar(0));
+  sgbm->compute(l, r, fixed);
+  fixed(cv::Rect(pad, 0, left.cols, left.rows)).convertTo(disparity, CV_32F, 1.0 / 16.0);  // 4 fractional bits
   return disparity;
 }
 

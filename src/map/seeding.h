@@ -21,11 +21,11 @@ struct SeedOptions {
   int block_size = 5;               // SGBM window
   double min_disparity = 1.0;       // px: farther points are not seeded
   double min_depth = 0.2, max_depth = 20.0;  // m
-  double coverage_threshold = 0.3;  // seed where rendered coverage is below this (one layer of fresh
-                                    // seeds covers initial_opacity) ...
+  double coverage_threshold = 0.5;  // seed where rendered coverage is below this ...
   double error_threshold = 0.4;     // ... or |render - image| above this (only large errors: the
                                     // seeds are not optimized yet, small errors are everywhere)
-  double initial_opacity = 0.5;
+  double initial_opacity = 0.9;     // stereo depth is good: start nearly opaque (3DGS starts at 0.1
+                                    // with no depth and 30k iterations to raise it)
   double max_neighbour_ratio = 3.0; // neighbour distance clamped to this x the pixel footprint
   std::string Check() const;
 };

@@ -22,6 +22,13 @@ Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions
   Splat2D s;
   const Vec3 p_C = view.T_C_W * g.mean();
   if (p_C.z() < o.near_plane) return s;
+  // Cheap frustum test before the covariance: the mean's direction within 1.5x the view's
+  // half-angles (pinhole; distorted models are tested after projection).
+  if (!view.camera) {
+    const Pinhole& k = view.pinhole;
+    const double tx = 1.5 * std::max(k.cx + 1, k.width - k.cx) / k.fx, ty = 1.5 * std::max(k.cy + 1, k.height - k.cy) / k.fy;
+    if (std::abs(p_C.x()) > tx * p_C.z() || std::abs(p_C.y()) > ty * p_C.z()) return s;
+  }
   Vec2 uv;
   Mat23 J;
   if (!ProjectPoint(view, p_C, &uv, &J, nullptr)) return s;

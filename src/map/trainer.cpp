@@ -27,11 +27,14 @@ Image ApplyExposure(const Image& image, const Exposure& e) {
   return out;
 }
 
-double IsotropyLoss(const GaussianSet& set, double weight, std::vector<GaussianGrad>* grads) {
-  if (weight <= 0 || set.size() == 0) return 0.0;
-  const double norm = weight / double(set.size());
+double IsotropyLoss(const GaussianSet& set, double weight, std::vector<GaussianGrad>* grads,
+                    const std::vector<bool>& active) {
+  const size_t n = active.empty() ? set.size() : static_cast<size_t>(std::count(active.begin(), active.end(), true));
+  if (weight <= 0 || n == 0) return 0.0;
+  const double norm = weight / double(n);
   double loss = 0;
   for (size_t i = 0; i < set.size(); ++i) {
+    if (!active.empty() && !active[i]) continue;
     const Vec3 s = set.gaussians[i].scale();
     const double mean = s.mean();
     Vec3 sign;
@@ -102,8 +105,8 @@ double Trainer::Step(int view_index) {
     dL_dimage.data[i] *= gain;
   }
   RenderGradients g = RenderBackward(*set_, tv.view, o_.raster, r, dL_dimage);
-  IsotropyLoss(*set_, o_.isotropy_weight, &g.params);
-  adam_.Step(g.params, LearningRates(), set_);
+  IsotropyLoss(*set_, o_.isotropy_weight, &g.params, g.visible);
+  adam_.Step(g.params, g.visible, LearningRates(), set_);
   if (o_.optimize_exposure) {
     std::vector<double> x(2 * exposures_.size()), grad(x.size(), 0.0);
     for (size_t k = 0; k < exposures_.size(); ++k) {

@@ -2,7 +2,7 @@
 // each iteration renders one training view, applies its affine exposure (out = exp(a) C + b,
 // one (a, b) per exposure slot: EuRoC's auto exposure), evaluates L1 + lambda D-SSIM plus an
 // isotropy regularizer w * mean_i sum_j |s_ij - mean_j s_ij| on the scales (keeps splats from
-// becoming needles), back-propagates and takes an Adam step; every densify_every iterations
+// becoming needles), back-propagates and takes a sparse Adam step on the Gaussians it sees; every densify_every iterations
 // within [densify_from, densify_until] it clones, splits and prunes (densify.h).
 #pragma once
 #include <cstdint>
@@ -47,8 +47,10 @@ struct TrainOptions {
   std::string Check() const;  // "" when valid
 };
 
-// Isotropy regularizer value and its gradient (added into grads' log-scale entries).
-double IsotropyLoss(const GaussianSet& set, double weight, std::vector<GaussianGrad>* grads);
+// Isotropy regularizer over the Gaussians with active[i] (all when active is empty), its value
+// and its gradient (added into grads' log-scale entries).
+double IsotropyLoss(const GaussianSet& set, double weight, std::vector<GaussianGrad>* grads,
+                    const std::vector<bool>& active = {});
 
 struct TrainProgress {
   int iteration = 0;
