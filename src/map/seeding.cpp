@@ -75,17 +75,22 @@ std::vector<Gaussian> SeedFromStereo(const SeedInput& in, const SeedOptions& o) 
       const int i = gy * gw + gx, x = gx * step, y = gy * step;
       if (!valid[i] || Explained(in, o, x, y)) continue;
       const double footprint = step * p_C[i].z() / k.fx;  // grid spacing on a fronto-parallel surface
-      double sum = 0;
-      int n = 0;
+      // Neighbours on the same surface (depth within max_relative_depth_step); a seed without two
+      // of them is an SGBM outlier or sits on a depth edge and is skipped.
+      std::vector<double> dist;
       const int nb[4][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
       for (const auto& d : nb) {
         const int nx = gx + d[0], ny = gy + d[1];
         if (nx < 0 || ny < 0 || nx >= gw || ny >= gh || !valid[ny * gw + nx]) continue;
-        sum += std::min((p_C[ny * gw + nx] - p_C[i]).norm(), o.max_neighbour_ratio * footprint);
-        ++n;
+        const Vec3& q = p_C[ny * gw + nx];
+        if (std::abs(q.z() - p_C[i].z()) > o.max_relative_depth_step * p_C[i].z()) continue;
+        dist.push_back((q - p_C[i]).norm());
       }
-      const double scale = n > 0 ? std::max(0.5 * footprint, sum / n) : footprint;
-      Gaussian g = MakeGaussian(in.T_W_C * p_C[i], 0.5 * scale, o.initial_opacity, 0.0);
+      if (dist.size() < 2) continue;
+      std::sort(dist.begin(), dist.end());
+      const double median = 0.5 * (dist[(dist.size() - 1) / 2] + dist[dist.size() / 2]);
+      const double scale = std::clamp(median, 0.5 * footprint, o.max_neighbour_ratio * footprint);
+      Gaussian g = MakeGaussian(in.T_W_C * p_C[i], 0.5 * scale, o.initial_opacity, 0.0);  // sigma: half the spacing
       for (int c = 0; c < in.image->channels; ++c) g.p[kColour + c] = in.image->at(c, y, x);
       g.seed_keyframe = in.keyframe;
       seeds.push_back(g);

@@ -1,8 +1,9 @@
 // Seeding new Gaussians from a rectified stereo keyframe: SGBM disparity (cv::StereoSGBM),
 // back-projected to 3D on a pixel grid where the current map does not explain the image
 // (its rendered coverage is low or its rendered intensity is far from the image). Each seed is
-// an isotropic Gaussian with the pixel's intensity; its size is the mean distance to its grid
-// neighbours in 3D (their spacing on the surface), clamped.
+// an isotropic Gaussian with the pixel's intensity; its size is the median distance to its grid
+// neighbours on the same surface in 3D (their spacing), clamped; seeds with fewer than two such
+// neighbours (SGBM outliers, depth edges) are skipped.
 #pragma once
 #include <string>
 #include <vector>
@@ -26,7 +27,8 @@ struct SeedOptions {
                                     // seeds are not optimized yet, small errors are everywhere)
   double initial_opacity = 0.9;     // stereo depth is good: start nearly opaque (3DGS starts at 0.1
                                     // with no depth and 30k iterations to raise it)
-  double max_neighbour_ratio = 3.0; // neighbour distance clamped to this x the pixel footprint
+  double max_neighbour_ratio = 1.5; // neighbour distance clamped to [0.5, this] x the grid footprint
+  double max_relative_depth_step = 0.1;  // neighbours deeper/shallower than this fraction: other surface
   std::string Check() const;
 };
 
