@@ -33,7 +33,7 @@ namespace fs = std::filesystem;
 struct MapArgs {
   std::string run, dataset, poses = "estimated", out;
   double scale = 0.5;
-  int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1;
+  int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1, compare_frame = -1;
 };
 
 struct RenderArgs {
@@ -139,11 +139,14 @@ int RunBuild(const MapArgs& a) {
     spdlog::info("map: {}", s);
   });
   map::WritePly((fs::path(out) / "map.ply").string(), r.set);
+  std::vector<const map::MapFrame*> held_out;
   for (const map::MapFrame& f : frames)
-    if (f.held_out && &f - frames.data() >= static_cast<long>(frames.size() / 2)) {
-      WriteComparison((fs::path(out) / "map_heldout_compare.png").string(), r.set, f, rect.pinhole, o.train.raster);
-      break;
-    }
+    if (f.held_out) held_out.push_back(&f);
+  if (!held_out.empty()) {
+    const size_t pick = a.compare_frame >= 0 ? std::min<size_t>(a.compare_frame, held_out.size() - 1) : held_out.size() / 2;
+    WriteComparison((fs::path(out) / "map_heldout_compare.png").string(), r.set, *held_out[pick], rect.pinhole,
+                    o.train.raster);
+  }
   const double minutes = SecondsSince(t0) / 60.0;
   nlohmann::json j;
   j["run"] = a.run;
@@ -245,6 +248,8 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--grid-step", a->grid_step, "pixels between stereo seeds")->capture_default_str();
   cmd->add_option("--keyframe-stride", a->keyframe_stride, "train on every N-th keyframe")->capture_default_str();
   cmd->add_option("--threads", a->threads, "rasterizer threads")->capture_default_str();
+  cmd->add_option("--compare-frame", a->compare_frame,
+                  "held-out frame (index among them) drawn next to its render in map_heldout_compare.png (default: the middle one)");
   auto* render = cmd->add_subcommand("render", "Render map.ply at a body pose into a PNG");
   auto r = std::make_shared<RenderArgs>();
   render->add_option("--run", r->run, "folder holding map.ply and map_report.json")->required();
