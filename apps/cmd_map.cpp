@@ -32,7 +32,7 @@ namespace fs = std::filesystem;
 
 struct MapArgs {
   std::string run, dataset, poses = "estimated", out;
-  double scale = 0.5;
+  double scale = 0.5, lr_colour = map::TrainOptions{}.lr_colour, lr_log_scale = map::TrainOptions{}.lr_log_scale;
   int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1, compare_frame = -1;
 };
 
@@ -134,6 +134,8 @@ int RunBuild(const MapArgs& a) {
   o.train.iterations = a.iterations;
   o.train.densify_until = a.iterations * 2 / 3;
   o.train.raster.threads = a.threads;
+  o.train.lr_colour = a.lr_colour;
+  o.train.lr_log_scale = a.lr_log_scale;
   o.seed.grid_step = a.grid_step;
   const map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
     spdlog::info("map: {}", s);
@@ -161,6 +163,8 @@ int RunBuild(const MapArgs& a) {
   j["keyframes_trained"] = static_cast<int>(std::count_if(frames.begin(), frames.end(), [](auto& f) { return !f.held_out; }));
   j["held_out_every"] = a.held_out_every;
   j["iterations"] = a.iterations;
+  j["lr_colour"] = a.lr_colour;
+  j["lr_log_scale"] = a.lr_log_scale;
   j["gaussians"] = r.set.size();
   j["seeded"] = r.seeded;
   j["densify"] = {{"cloned", r.densify.cloned}, {"split", r.densify.split}, {"pruned", r.densify.pruned}};
@@ -248,6 +252,9 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--grid-step", a->grid_step, "pixels between stereo seeds")->capture_default_str();
   cmd->add_option("--keyframe-stride", a->keyframe_stride, "train on every N-th keyframe")->capture_default_str();
   cmd->add_option("--threads", a->threads, "rasterizer threads")->capture_default_str();
+  cmd->add_option("--lr-colour", a->lr_colour, "Adam learning rate of the colours (3DGS: 0.0025 over 30k iterations)")
+      ->capture_default_str();
+  cmd->add_option("--lr-log-scale", a->lr_log_scale, "Adam learning rate of the log scales")->capture_default_str();
   cmd->add_option("--compare-frame", a->compare_frame,
                   "held-out frame (index among them) drawn next to its render in map_heldout_compare.png (default: the middle one)");
   auto* render = cmd->add_subcommand("render", "Render map.ply at a body pose into a PNG");
