@@ -221,7 +221,10 @@ int RunRender(const RenderArgs& a) {
   if (!a.pose.empty()) {
     T_W_B = ParsePose(a.pose);
   } else if (a.time >= 0) {
-    const std::string traj = (fs::path(a.run) / "trajectory.tum").string();
+    // The map folder, or the run it was built from (map_report.json's "run").
+    std::string traj = (fs::path(a.run) / "trajectory.tum").string();
+    if (!fs::exists(traj) && j.contains("run") && j["run"].is_string())
+      traj = (fs::path(j["run"].get<std::string>()) / "trajectory.tum").string();
     if (!PoseAt(ReadTumTrajectory(traj), static_cast<Timestamp>(std::llround(a.time * 1e9)), &T_W_B))
       throw DataError(fmt::format("{}: no pose at t = {:.3f} s", traj, a.time));
   } else {
