@@ -1,0 +1,147 @@
+// Estimator: sliding the window, by marginalizing the oldest frame into the prior or dropping
+// the second newest (not a keyframe), and adopting the new prior.
+#include "backend/estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "backend/parameter_blocks.h"
+#include "backend/reprojection_factors.h"
+#include "core/elapsed.h"
+#include "core/log.h"
+
+namespace dkvins::backend {
+
+void Estimator::SlideWindow(bool marginalize_old) {
+  const auto start = std::chrono::steady_clock::now();
+  if (marginalize_old)
+    MarginalizeOldest();
+  else
+    MarginalizeSecondNewest();
+  stats_.marginalization_ms.push_back(MsSince(start));
+}
+
+void Estimator::MarginalizeOldest() {
+  // 1. Linearize every residual touching frame 0 (and features anchored there) into a prior.
+  std::unordered_set<const double*> drop = {frames_[0].pose, frames_[0].sb};
+  for (auto& [id, t] : features_.tracks())
+    if (t.anchor() == 0) drop.insert(&t.inv_depth);
+  MarginalizationInfo info;
+  for (const auto& r : last_residuals_) {
+    std::vector<int> idx;
+    for (size_t b = 0; b < r.blocks.size(); ++b)
+      if (drop.count(r.blocks[b])) idx.push_back(static_cast<int>(b));
+    if (!idx.empty()) info.AddResidualBlock(r.cost, r.loss, r.blocks, idx);
+  }
+  std::shared_ptr<MarginalizationPrior> prior;
+  if (options_.marginalization_prior && info.num_residual_blocks() > 0) {
+    try {
+      prior = info.Marginalize();
+    } catch (const Error& e) {
+      spdlog::warn("estimator: marginalization failed ({}); prior dropped", e.what());
+    }
+  }
+  // 2. Shift the window by one frame.
+  const CameraPoses before = CurrentCameraPoses();
+  if (initialized()) {
+    finished_.push_back({frames_[0].t_imu, PoseFromBlock(frames_[0].pose)});
+    stats_.calibration.td_history.emplace_back(frames_[0].t_imu, td_[0]);
+    if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(0, before));
+    ++stats_.keyframes;
+  }
+  for (int i = 0; i + 1 < count_; ++i) {
+    frames_[i].t = frames_[i + 1].t;
+    frames_[i].t_imu = frames_[i + 1].t_imu;
+    frames_[i].td_frame = frames_[i + 1].td_frame;
+    frames_[i].imu_end = frames_[i + 1].imu_end;
+    std::copy(frames_[i + 1].pose, frames_[i + 1].pose + 7, frames_[i].pose);
+    std::copy(frames_[i + 1].sb, frames_[i + 1].sb + 9, frames_[i].sb);
+    frames_[i].pre = frames_[i + 1].pre;
+    frames_[i].is_static = frames_[i + 1].is_static;
+  }
+  frames_[0].pre = nullptr;
+  --count_;
+  features_.RemoveFrame(0, before);
+  if (init_prior_frame_ >= 0) --init_prior_frame_;  // frame 0's prior now lives in prior_
+  // 3. Re-point the prior to the shifted blocks.
+  std::vector<std::pair<int, int>> moved;
+  for (int i = 1; i <= count_; ++i) moved.emplace_back(i, i - 1);
+  AdoptPrior(prior, moved);
+}
+
+void Estimator::AdoptPrior(std::shared_ptr<MarginalizationPrior> prior,
+                           const std::vector<std::pair<int, int>>& old_to_new_frame) {
+  prior_.reset();
+  last_residuals_.clear();
+  if (!prior) return;
+  std::unordered_map<const double*, double*> remap;
+  for (const auto& [from, to] : old_to_new_frame) {
+    remap[frames_[from].pose] = frames_[to].pose;
+    remap[frames_[from].sb] = frames_[to].sb;
+  }
+  remap[ext_[0]] = ext_[0];
+  remap[ext_[1]] = ext_[1];
+  remap[td_] = td_;
+  try {
+    prior->Remap(remap);
+    prior_ = std::move(prior);
+  } catch (const Error& e) {
+    spdlog::warn("estimator: prior remap failed ({}); prior dropped", e.what());
+  }
+}
+
+void Estimator::MarginalizeSecondNewest() {
+  const int s = count_ - 2, n = count_ - 1;
+  std::shared_ptr<MarginalizationPrior> prior = prior_;
+  // Only the prior links the dropped frame's state once its visual terms are discarded.
+  if (prior_) {
+    const auto& blocks = prior_->parameter_blocks();
+    const bool involved = std::find(blocks.begin(), blocks.end(), frames_[s].pose) != blocks.end() ||
+                          std::find(blocks.begin(), blocks.end(), frames_[s].sb) != blocks.end();
+    if (involved) {
+      MarginalizationInfo info;
+      std::vector<int> idx;
+      for (size_t b = 0; b < blocks.size(); ++b)
+        if (blocks[b] == frames_[s].pose || blocks[b] == frames_[s].sb) idx.push_back(static_cast<int>(b));
+      info.AddResidualBlock(std::make_shared<MarginalizationFactor>(prior_), nullptr, blocks, idx);
+      try {
+        prior = info.Marginalize();
+      } catch (const Error& e) {
+        spdlog::warn("estimator: marginalization failed ({}); prior dropped", e.what());
+        prior = nullptr;
+      }
+    }
+  }
+  // Merge the two IMU intervals (s-1 -> s -> n) into one.
+  if (frames_[s].pre && frames_[n].pre) {
+    auto merged = std::make_shared<imu::Preintegration>(frames_[s].pre->bg_lin(), frames_[s].pre->ba_lin(),
+                                                        imu_noise_, options_.preintegration);
+    merged->Add(frames_[s].pre->samples());
+    const auto& second = frames_[n].pre->samples();
+    for (size_t i = 1; i < second.size(); ++i) merged->Add(second[i]);
+    frames_[n].pre = merged;
+  } else if (UsesImu(options_.mode)) {
+    frames_[n].pre = nullptr;
+  }
+  const CameraPoses before = CurrentCameraPoses();
+  frames_[s].t = frames_[n].t;
+  frames_[s].t_imu = frames_[n].t_imu;
+  frames_[s].td_frame = frames_[n].td_frame;
+  frames_[s].imu_end = frames_[n].imu_end;
+  std::copy(frames_[n].pose, frames_[n].pose + 7, frames_[s].pose);
+  std::copy(frames_[n].sb, frames_[n].sb + 9, frames_[s].sb);
+  frames_[s].pre = frames_[n].pre;
+  frames_[s].is_static = frames_[n].is_static;
+  if (init_prior_frame_ == s) init_prior_frame_ = -1;
+  if (init_prior_frame_ == n) init_prior_frame_ = s;
+  --count_;
+  features_.RemoveFrame(s, before);
+  std::vector<std::pair<int, int>> moved;
+  for (int i = 0; i < s; ++i) moved.emplace_back(i, i);
+  moved.emplace_back(n, s);
+  AdoptPrior(prior, moved);
+}
+
+}  // namespace dkvins::backend
