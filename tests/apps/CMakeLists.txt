@@ -59,7 +59,7 @@ dkvins_cli_test(out_refuses_earlier_run EXIT 2 SHORT_ERROR
                 COMMAND sh -c "${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo.yaml --out ${cli_dir}/earlier --overwrite --quiet --max-frames 20 >/dev/null && ${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo.yaml --out ${cli_dir}/earlier --max-frames 20")
 file(WRITE ${cli_dir}/loop_off.yaml "estimator:\n  mode: stereo\nloop:\n  enabled: false\n")
 dkvins_cli_test(overwrite_removes_stale_outputs EXIT 0
-                REGEX "removed [^ ]*/stale/trajectory_loop.tum of the earlier run.*loop closure: off.*stale: trajectory.tum stats.json keyframes.tum end"
+                REGEX "removed [^ ]*/stale/trajectory_loop.tum of the earlier run.*loop closure: off.*stale: trajectory.tum stats.json keyframes.tum calibration.yaml end"
                 COMMAND sh -c "mkdir -p ${cli_dir}/stale && echo '1 0 0 0 0 0 0 1' > ${cli_dir}/stale/trajectory_loop.tum && echo old > ${cli_dir}/stale/stats.json && ${dk} run --dataset ${scene} --config ${cli_dir}/loop_off.yaml --out ${cli_dir}/stale --overwrite --quiet --max-frames 20 && printf 'stale: ' && ls ${cli_dir}/stale | grep -v tmp | sort -r | tr '\\n' ' ' && echo end")
 
 # --- --gt is read and checked before the first frame

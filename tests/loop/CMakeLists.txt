@@ -64,6 +64,14 @@ if(NOT DKVINS_SANITIZE)
   if(loop_at GREATER -1)
     string(SUBSTRING "${xfeat_config}" 0 ${loop_at} xfeat_config)
   endif()
+  # Every frame a descriptor frame, so that every keyframe has the front-end's features to reuse
+  # (with the shipped describe_interval only the keyframes on descriptor frames have them, the
+  # others are described by the loop closer's own extraction).
+  string(REPLACE "describe_interval: 8" "describe_interval: 1" xfeat_config "${xfeat_config}")
+  string(FIND "${xfeat_config}" "describe_interval: 1" every_frame_at)
+  if(every_frame_at EQUAL -1)
+    message(FATAL_ERROR "tests/loop: configs/euroc/stereo_imu_xfeat.yaml no longer says 'describe_interval: 8'")
+  endif()
   file(WRITE ${vocab_cli}/xfeat_loop.yaml "${xfeat_config}\nloop:\n  enabled: true\n  descriptor: frontend\n  vocabulary: ${vocab_cli}/xfeat.bin\n")
   dkvins_cli_test(vocab_build_xfeat_frontend_features PREFIX loop.cli EXIT 0 E2E TIMEOUT 300 SKIP_REGEX "${no_model}"
     FIXTURES_SETUP loop_xfeat_vocab
