@@ -348,7 +348,7 @@ struct MatchingTracker::Impl {
     if (!follow || !have_prev || prev_pyr.empty()) return true;
     if (frames_since_described + 1 >= opt.describe_interval) return true;
     const int tracks = static_cast<int>(std::count_if(prev.id.begin(), prev.id.end(), [](FeatureId id) { return id != 0; }));
-    return tracks < opt.describe_below_tracked * tracks_when_described;
+    return tracks == 0 || tracks < opt.describe_below_tracked * tracks_when_described;  // none left: at once
   }
 
   // A frame between descriptor frames: the previous output tracks followed by LK, RANSAC, and
