@@ -436,13 +436,12 @@ TEST(MatchingTracker, ThinTracksForceADescriptorFrame) {
     tracker->Track(3000, Frame(300, 0), cv::Mat());
     EXPECT_NE(tracker->LastLeftFeatures(), nullptr) << "half blank " << half_blank;
   }
-  // A descriptor frame that found nothing (blank image): the next frame describes at once.
+  // No track left (a descriptor frame on a blank image found nothing): the next frame describes
+  // at once, whatever the interval and the ratio.
   o.describe_below_tracked = 0.0;
   auto tracker = MakeOrb(o, Pinhole(), nullptr);
-  tracker->Track(0, Frame(0, 0), cv::Mat());
-  tracker->Track(1000, cv::Mat(kH, kW, CV_8U, cv::Scalar(90)), cv::Mat());  // LK loses every track
-  EXPECT_EQ(tracker->LastLeftFeatures(), nullptr);
-  EXPECT_FALSE(tracker->Track(2000, Frame(0, 0), cv::Mat()).features.empty());
+  EXPECT_TRUE(tracker->Track(0, cv::Mat(kH, kW, CV_8U, cv::Scalar(90)), cv::Mat()).features.empty());
+  EXPECT_FALSE(tracker->Track(1000, Frame(0, 0), cv::Mat()).features.empty());
   EXPECT_NE(tracker->LastLeftFeatures(), nullptr);
   FrontendOptions bad = OrbOptions();
   bad.describe_interval = 0;
