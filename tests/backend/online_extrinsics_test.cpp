@@ -7,8 +7,8 @@
 #include "backend/estimator.h"
 #include "backend/online_calibration.h"
 #include "eval/metrics.h"
-#include "frontend/feature_velocity.h"
 #include "sim/feature_sim.h"
+#include "support/feature_sequence_run.h"
 
 namespace dkvins::backend {
 namespace {
@@ -37,18 +37,8 @@ ExtrinsicRun RunPerturbed(sim::TrajectoryKind kind, bool estimate) {
   EstimatorOptions eo;
   eo.estimate_extrinsics = estimate;
   Estimator e(eo, cams, s.noise);
-  FeatureVelocity velocity;
-  Trajectory est;
-  size_t next_imu = 0;
-  for (FeatureFrame f : s.frames) {
-    ImuSamples imu;
-    while (next_imu < s.imu.size() && s.imu[next_imu].t <= f.t) imu.push_back(s.imu[next_imu++]);
-    velocity.Fill(&f);
-    e.ProcessFrame(f, imu);
-    if (auto p = e.LatestPose()) est.push_back(*p);
-  }
-  Trajectory gt;
-  for (const auto& g : s.gt) gt.push_back({g.t, g.T_W_B});
+  const Trajectory est = test::RunOnFeatureSequence(s, &e);
+  const Trajectory gt = test::GroundTruthOf(s);
   ExtrinsicRun r;
   r.calib = e.stats().calibration;
   const SE3 d = truth.Inverse() * r.calib.T_B_C.at(0);

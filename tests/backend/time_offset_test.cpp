@@ -6,8 +6,8 @@
 
 #include "backend/estimator.h"
 #include "eval/metrics.h"
-#include "frontend/feature_velocity.h"
 #include "sim/feature_sim.h"
+#include "support/feature_sequence_run.h"
 
 namespace dkvins::backend {
 namespace {
@@ -32,18 +32,8 @@ TdRun RunShifted(double shift_ms, bool estimate_td) {
   EstimatorOptions eo;
   eo.estimate_td = estimate_td;
   Estimator e(eo, s.cameras, s.noise);
-  FeatureVelocity velocity;
-  Trajectory est;
-  size_t next_imu = 0;
-  for (FeatureFrame f : s.frames) {
-    ImuSamples imu;
-    while (next_imu < s.imu.size() && s.imu[next_imu].t <= f.t) imu.push_back(s.imu[next_imu++]);
-    velocity.Fill(&f);
-    e.ProcessFrame(f, imu);
-    if (auto p = e.LatestPose()) est.push_back(*p);
-  }
-  Trajectory gt;
-  for (const auto& g : s.gt) gt.push_back({g.t, g.T_W_B});
+  const Trajectory est = test::RunOnFeatureSequence(s, &e);
+  const Trajectory gt = test::GroundTruthOf(s);
   TdRun r;
   r.td_s = e.time_offset_s();
   const Timestamp t10 = s.frames.front().t + FromSeconds(10.0);

@@ -1,0 +1,32 @@
+// Runs an estimator over a feature-level simulated sequence the way the runner does (the IMU up
+// to each frame, image-plane velocities filled), for the back-end tests.
+#pragma once
+#include "backend/vio_estimator.h"
+#include "core/trajectory.h"
+#include "frontend/feature_velocity.h"
+#include "sim/feature_sim.h"
+
+namespace dkvins::test {
+
+// Every frame's latest pose, in order.
+inline Trajectory RunOnFeatureSequence(const sim::FeatureSequence& s, backend::VioEstimator* e) {
+  FeatureVelocity velocity;
+  Trajectory est;
+  size_t next_imu = 0;
+  for (FeatureFrame f : s.frames) {
+    ImuSamples imu;
+    while (next_imu < s.imu.size() && s.imu[next_imu].t <= f.t) imu.push_back(s.imu[next_imu++]);
+    velocity.Fill(&f);
+    e->ProcessFrame(f, imu);
+    if (auto p = e->LatestPose()) est.push_back(*p);
+  }
+  return est;
+}
+
+inline Trajectory GroundTruthOf(const sim::FeatureSequence& s) {
+  Trajectory gt;
+  for (const auto& g : s.gt) gt.push_back({g.t, g.T_W_B});
+  return gt;
+}
+
+}  // namespace dkvins::test
