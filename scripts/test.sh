@@ -18,6 +18,6 @@ rc=${PIPESTATUS[0]}
 set -e
 echo "test.sh ($flavor): the ten slowest tests"
 grep -aoE 'Test +#[0-9]+: [^ ]+ \.+[^0-9]*[0-9.]+ sec' "$log" |
-  sed -E 's/Test +#[0-9]+: ([^ ]+) \.+[^0-9]*([0-9.]+) sec/\2 \1/' | sort -rn | head -10 |
-  awk '{printf "  %8.1f s  %s\n", $1, $2}'
+  sed -E 's/Test +#[0-9]+: ([^ ]+) \.+[^0-9]*([0-9.]+) sec/\2 \1/' | sort -rn |
+  awk 'NR <= 10 {printf "  %8.1f s  %s\n", $1, $2}'  # awk reads all input: no SIGPIPE under pipefail
 exit "$rc"
