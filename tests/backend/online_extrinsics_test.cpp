@@ -1,7 +1,8 @@
 // Online extrinsics (issue 18) on the feature-level simulation: cam0's T_B_C given to the
 // estimator perturbed by 2 deg and 3 cm (the observations come from the true rig). On the
 // aggressive trajectory the window rotates about several axes and the extrinsics are released and
-// recovered; the excitation test itself is checked on synthetic rotations.
+// recovered. Whole runs: Release suite only (the excitation test itself, on synthetic rotations, is
+// in online_calibration_test.cpp).
 #include <gtest/gtest.h>
 
 #include "backend/estimator.h"
@@ -80,18 +81,6 @@ TEST(OnlineExtrinsics, OnEasyMotionRecoveredOrReportedNotExcitedAndNeverWorseTha
     EXPECT_LT(r.trans_err_m, 0.01);
   }
   EXPECT_LE(r.ate_m, fixed.ate_m * 1.05);
-}
-
-TEST(OnlineExtrinsics, SecondAxisRotationSeesTwoAxesButNotOne) {
-  std::vector<Mat3> yaw_only, two_axes;
-  for (int k = 0; k < 10; ++k) {
-    const double a = 0.05 * k;
-    yaw_only.push_back(so3::Exp(Vec3(0, 0, a)));
-    two_axes.push_back(so3::Exp(Vec3(0.5 * a * std::sin(k), 0, a)));
-  }
-  EXPECT_LT(SecondAxisRotationDeg(yaw_only), 1e-6);
-  EXPECT_GT(SecondAxisRotationDeg(two_axes), 2.0);
-  EXPECT_EQ(SecondAxisRotationDeg({Mat3::Identity()}), 0.0);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // pipeline::BagFrameSource on bags written by python3-rosbag from a simulated EuRoC sequence:
 // the frames (stamps, images, IMU windows) equal the folder's, for each compression and image
-// encoding, so a deterministic run on the bag writes the folder's trajectory; topics and
-// calibration are chosen as a user would expect, with clear errors otherwise.
+// encoding (so a deterministic run on the bag writes the folder's trajectory: bag_run_test.cpp);
+// topics and calibration are chosen as a user would expect, with clear errors otherwise.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -9,10 +9,10 @@
 
 #include "core/error.h"
 #include "pipeline/bag_frame_source.h"
-#include "pipeline/vio_runner.h"
 #include "sim/euroc_calibration.h"
 #include "sim/euroc_writer.h"
 #include "sim/sim_options.h"
+#include "bag_sequence_fixture.h"
 #include "support/bag_writer.h"
 #include "support/shared_product.h"
 #include "support/error_text.h"
@@ -22,58 +22,7 @@ namespace dkvins::pipeline {
 namespace {
 namespace fs = std::filesystem;
 
-class BagFrameSourceTest : public ::testing::Test {
- protected:
-  // One 3 s simulated sequence for the whole suite (rendering is the slow part).
-  static void SetUpTestSuite() {
-    // One sequence for the suite, made by the first of the test processes (ctest runs each alone).
-    dir_ = new fs::path(test::SharedProduct("BagFrameSourceTest", "data", [](const fs::path& dir) {
-      sim::SimOptions so;
-      so.trajectory = sim::TrajectoryKind::kEasy;
-      so.duration_s = 3.0;
-      so.seed = 2;
-      so.progress = false;
-      sim::WriteEurocSequence(so, (dir / "seq").string());
-    }));
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static fs::path Seq() { return *dir_ / "seq"; }
-  static fs::path Bag(const std::string& name) { return *dir_ / (name + ".bag"); }
-
-  static BagSourceOptions WithCalib() {
-    BagSourceOptions o;
-    o.calib = (Seq() / "mav0").string();
-    return o;
-  }
-
-  static void ExpectSameFrames(FrameSource& folder, FrameSource& bag) {
-    ASSERT_EQ(bag.size(), folder.size());
-    ASSERT_EQ(bag.cameras().size(), folder.cameras().size());
-    FrameInput a, b;
-    int n = 0;
-    while (folder.Next(&a)) {
-      ASSERT_TRUE(bag.Next(&b)) << "bag ended after " << n << " frames";
-      ASSERT_EQ(b.t, a.t) << "frame " << n;
-      EXPECT_EQ(b.skip, a.skip);
-      ASSERT_EQ(b.left.size(), a.left.size());
-      ASSERT_EQ(b.right.size(), a.right.size());
-      EXPECT_EQ(cv::norm(a.left, b.left, cv::NORM_INF), 0.0) << "frame " << n;
-      EXPECT_EQ(cv::norm(a.right, b.right, cv::NORM_INF), 0.0) << "frame " << n;
-      ASSERT_EQ(b.imu.size(), a.imu.size()) << "frame " << n;
-      for (size_t i = 0; i < a.imu.size(); ++i) {
-        EXPECT_EQ(b.imu[i].t, a.imu[i].t);
-        EXPECT_EQ(b.imu[i].gyro, a.imu[i].gyro);
-        EXPECT_EQ(b.imu[i].accel, a.imu[i].accel);
-      }
-      ++n;
-    }
-    EXPECT_FALSE(bag.Next(&b));
-    EXPECT_EQ(n, folder.size());
-  }
-
-  static fs::path* dir_;
-};
-fs::path* BagFrameSourceTest::dir_ = nullptr;
+using BagFrameSourceTest = test::BagSequenceFixture;
 
 TEST_F(BagFrameSourceTest, FramesEqualTheFoldersForEveryCompression) {
   for (const std::string comp : {"none", "bz2", "lz4"}) {
@@ -92,24 +41,6 @@ TEST_F(BagFrameSourceTest, ColourAndPngImagesGiveTheFoldersFrames) {
     EurocFrameSource folder(Seq().string());
     BagFrameSource bag(Bag(enc).string(), WithCalib());
     ExpectSameFrames(folder, bag);
-  }
-}
-
-TEST_F(BagFrameSourceTest, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
-  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
-  const auto config = SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
-  RunOptions ro;
-  ro.deterministic = true;
-  EurocFrameSource folder(Seq().string());
-  const RunResult a = RunVio(folder, config, ro);
-  BagFrameSource bag(Bag("lz4").string(), WithCalib());
-  const RunResult b = RunVio(bag, config, ro);
-  ASSERT_GE(a.trajectory.size(), 55u);
-  ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
-  for (size_t i = 0; i < a.trajectory.size(); ++i) {
-    EXPECT_EQ(b.trajectory[i].t, a.trajectory[i].t);
-    EXPECT_EQ(b.trajectory[i].T_W_B.t(), a.trajectory[i].T_W_B.t()) << "pose " << i;
-    EXPECT_EQ(b.trajectory[i].T_W_B.so3().coeffs(), a.trajectory[i].T_W_B.so3().coeffs());
   }
 }
 

@@ -1,0 +1,35 @@
+// A deterministic run on a bag written from a simulated EuRoC folder gives the folder's
+// trajectory bit for bit (the frames themselves are compared in bag_frame_source_test.cpp).
+#include <gtest/gtest.h>
+
+#include "bag_sequence_fixture.h"
+#include "pipeline/system_config.h"
+#include "pipeline/vio_runner.h"
+#include "support/bag_writer.h"
+#include "support/test_paths.h"
+
+namespace dkvins::pipeline {
+namespace {
+
+using BagRun = test::BagSequenceFixture;
+
+TEST_F(BagRun, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+  const auto config = SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
+  RunOptions ro;
+  ro.deterministic = true;
+  EurocFrameSource folder(Seq().string());
+  const RunResult a = RunVio(folder, config, ro);
+  BagFrameSource bag(Bag("lz4").string(), WithCalib());
+  const RunResult b = RunVio(bag, config, ro);
+  ASSERT_GE(a.trajectory.size(), 55u);
+  ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
+  for (size_t i = 0; i < a.trajectory.size(); ++i) {
+    EXPECT_EQ(b.trajectory[i].t, a.trajectory[i].t);
+    EXPECT_EQ(b.trajectory[i].T_W_B.t(), a.trajectory[i].T_W_B.t()) << "pose " << i;
+    EXPECT_EQ(b.trajectory[i].T_W_B.so3().coeffs(), a.trajectory[i].T_W_B.so3().coeffs());
+  }
+}
+
+}  // namespace
+}  // namespace dkvins::pipeline
