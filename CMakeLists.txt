@@ -32,8 +32,13 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # LibTorch (Debian libtorch-dev, CPU) runs the exported TorchScript models of the learned
-# front-end (src/learned); its headers are included only by src/learned/*.cpp.
-find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
+# front-end, in the plugin libdkvins_torch.so (src/learned/CMakeLists.txt). OFF builds the
+# classical system without it; the learned configs then stop with one line saying so (the test
+# suite needs it: tests of the learned front-ends would fail).
+option(DKVINS_WITH_TORCH "Build the LibTorch plugin of the learned front-ends" ON)
+if(DKVINS_WITH_TORCH)
+  find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
+endif()
 # LibTorch calls the BLAS symbols (sgemm_) of whichever library the dynamic linker searches
 # first. Debian's Ceres links ATLAS's libf77blas.so.3 directly, so in our executables it came
 # before the libblas.so.3 alternative (OpenBLAS, scripts/install_deps.sh) and LightGlue's

@@ -83,35 +83,56 @@ if [ -x "$build/fuzz/fuzz_vocabulary_seed" ]; then
 fi
 
 # ---- run ----
-status=0
-summary="$build/fuzz_summary.txt"
-: > "$summary"
-for t in "${targets[@]}"; do
-  corpus="$build/corpus/$t"; art="$build/artifacts/$t/"
+# One target per core at a time (each libFuzzer process is single-threaded); the summary lines are
+# printed in the targets' order once all have run.
+fuzz_one() {  # fuzz_one TARGET: writes $build/result_TARGET (summary lines) and exits 1 on a failure
+  local t=$1 corpus="$build/corpus/$1" art="$build/artifacts/$1/" log="$build/fuzz_$1.log" out="$build/result_$1"
+  local failed=0
   mkdir -p "$corpus" "$art" "$build/seeds/$t"
-  log="$build/fuzz_$t.log"
+  : > "$out"
   # Inputs that once failed (fuzz/regressions/<target>/) are replayed first, each must pass.
   if [ -d "fuzz/regressions/$t" ]; then
     if ! "$build/fuzz/fuzz_$t" fuzz/regressions/"$t"/* > "$build/replay_$t.log" 2>&1; then
-      echo "fuzz_$t: a regression input of fuzz/regressions/$t fails again:" | tee -a "$summary"
-      grep -a -m5 -E 'ERROR|SUMMARY|runtime error|Running' "$build/replay_$t.log" || true
-      status=1
+      echo "fuzz_$t: a regression input of fuzz/regressions/$t fails again:" >> "$out"
+      grep -a -m5 -E 'ERROR|SUMMARY|runtime error|Running' "$build/replay_$t.log" >> "$out" || true
+      failed=1
     else
-      echo "fuzz_$t: $(ls fuzz/regressions/$t | wc -l) regression input(s) replayed, all pass" | tee -a "$summary"
+      echo "fuzz_$t: $(ls fuzz/regressions/$t | wc -l) regression input(s) replayed, all pass" >> "$out"
     fi
   fi
-  set +e
-  max_len=8192
+  local max_len=8192
   [ "$t" = rosbag ] && max_len=32768  # a bag's header record alone is 4 KiB, message definitions a few more
+  set +e
   "$build/fuzz/fuzz_$t" "$corpus" "$build/seeds/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
     -max_len=$max_len -print_final_stats=1 -artifact_prefix="$art" > "$log" 2>&1
-  rc=$?
+  local rc=$?
   set -e
+  local runs cov crashes
   runs=$(grep -ao 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo '?')
   cov=$(grep -ao 'cov: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*' || echo '?')
   crashes=$(find "$art" -type f | wc -l)
-  line="fuzz_$t: ${secs} s, $runs executions, coverage $cov edges, exit $rc, $crashes artifact(s)"
-  echo "$line" | tee -a "$summary"
-  if [ $rc -ne 0 ] || [ "$crashes" -ne 0 ]; then status=1; grep -a -m5 -E 'ERROR|SUMMARY|runtime error' "$log" || true; fi
+  echo "fuzz_$t: ${secs} s, $runs executions, coverage $cov edges, exit $rc, $crashes artifact(s)" >> "$out"
+  if [ $rc -ne 0 ] || [ "$crashes" -ne 0 ]; then
+    failed=1
+    grep -a -m5 -E 'ERROR|SUMMARY|runtime error' "$log" >> "$out" || true
+  fi
+  return $failed
+}
+jobs_max=${DKVINS_JOBS:-$(nproc)}
+status=0
+running=0
+for t in "${targets[@]}"; do
+  if [ "$running" -ge "$jobs_max" ]; then
+    wait -n || status=1
+    running=$((running - 1))
+  fi
+  fuzz_one "$t" &
+  running=$((running + 1))
 done
+while [ "$running" -gt 0 ]; do
+  wait -n || status=1
+  running=$((running - 1))
+done
+summary="$build/fuzz_summary.txt"
+for t in "${targets[@]}"; do cat "$build/result_$t"; done | tee "$summary"
 exit $status

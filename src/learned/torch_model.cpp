@@ -1,48 +1,21 @@
 #include "learned/torch_model.h"
 
-#include <unistd.h>
+#include <dlfcn.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
+#include <mutex>
 
 #include <fmt/format.h>
-#include <torch/cuda.h>
-#include <ATen/Parallel.h>
-#include <torch/csrc/jit/runtime/graph_executor.h>
-#include <torch/script.h>
 
 #include "core/error.h"
+#include "learned/torch_plugin.h"
 
 namespace dkvins::learned {
 namespace fs = std::filesystem;
 
 namespace {
-
-const char* KindName(ArgKind k) {
-  switch (k) {
-    case ArgKind::kTensor: return "Tensor";
-    case ArgKind::kInt: return "int";
-    case ArgKind::kFloat: return "float";
-  }
-  return "?";
-}
-
-bool Matches(const c10::TypePtr& t, ArgKind k) {
-  switch (k) {
-    case ArgKind::kTensor: return t->kind() == c10::TypeKind::TensorType;
-    case ArgKind::kInt: return t->kind() == c10::TypeKind::IntType;
-    case ArgKind::kFloat: return t->kind() == c10::TypeKind::FloatType;
-  }
-  return false;
-}
-
-std::string ExpectedSignature(const std::vector<ArgKind>& signature) {
-  std::string s = "forward(self";
-  for (ArgKind k : signature) s += fmt::format(", {}", KindName(k));
-  return s + ")";
-}
 
 // First bytes of a TorchScript archive: a zip file ("PK\x03\x04").
 bool LooksLikeZip(const std::string& path) {
@@ -52,16 +25,61 @@ bool LooksLikeZip(const std::string& path) {
   return f.gcount() == 4 && magic[0] == 'P' && magic[1] == 'K' && magic[2] == 3 && magic[3] == 4;
 }
 
-std::string FirstLine(const std::string& s) { return s.substr(0, s.find('\n')); }
+// Where libdkvins_torch.so is looked for, first hit wins: next to the running executable, then
+// the build tree (DKVINS_TORCH_PLUGIN_PATH; empty when built without LibTorch). $DKVINS_TORCH_PLUGIN,
+// when set, is the only place.
+std::vector<fs::path> PluginCandidates() {
+  if (const char* env = std::getenv("DKVINS_TORCH_PLUGIN"); env != nullptr && *env != '\0') return {fs::path(env)};
+  std::vector<fs::path> c;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) c.push_back(exe.parent_path() / "libdkvins_torch.so");
+  if (*DKVINS_TORCH_PLUGIN_PATH != '\0') c.emplace_back(DKVINS_TORCH_PLUGIN_PATH);
+  return c;
+}
+
+const plugin::PluginApi& LoadPlugin() {
+  std::string searched;
+  for (const fs::path& p : PluginCandidates()) {
+    searched += (searched.empty() ? "" : ", ") + p.string();
+    if (!fs::is_regular_file(p)) continue;
+    // Never closed: LibTorch does not support being unloaded.
+    void* handle = ::dlopen(p.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (handle == nullptr) throw ConfigError(fmt::format("the LibTorch plugin '{}' could not be loaded: {}", p.string(), ::dlerror()));
+    auto entry = reinterpret_cast<plugin::EntryPointFn>(::dlsym(handle, plugin::kEntryPoint));
+    const plugin::PluginApi* api = entry != nullptr ? entry() : nullptr;
+    if (api == nullptr || api->abi_version != plugin::kAbiVersion)
+      throw ConfigError(fmt::format("'{}' is not a LibTorch plugin of this dkvins build (rebuild it)", p.string()));
+    return *api;
+  }
+  throw ConfigError(fmt::format("the learned front-ends need LibTorch, loaded at run time from libdkvins_torch.so: "
+                                "not found ({}); built with dkvins where libtorch-dev is installed and "
+                                "DKVINS_WITH_TORCH=ON",
+                                searched.empty() ? "this build has none" : "searched " + searched));
+}
+
+// Loaded on first use; a failure is rethrown on every later use.
+const plugin::PluginApi& Plugin() {
+  static std::once_flag once;
+  static const plugin::PluginApi* api = nullptr;
+  static std::string failure;
+  std::call_once(once, [] {
+    try {
+      api = &LoadPlugin();
+    } catch (const ConfigError& e) {
+      failure = e.what();
+    }
+  });
+  if (api == nullptr) throw ConfigError(failure);
+  return *api;
+}
 
 }  // namespace
 
 struct TorchModel::Impl {
   std::string path;
   std::string device_name;
-  torch::Device device{torch::kCPU};
-  torch::jit::Module module;
-  int threads = 0;  // > 0: applied in every thread that calls Forward
+  std::unique_ptr<plugin::PluginModule> module;
 };
 
 TorchModel::TorchModel(const std::string& path, const std::vector<ArgKind>& signature,
@@ -69,44 +87,17 @@ TorchModel::TorchModel(const std::string& path, const std::vector<ArgKind>& sign
     : impl_(std::make_unique<Impl>()) {
   impl_->path = path;
   impl_->device_name = options.device;
-  if (options.device == "cuda") {
-    if (!torch::cuda::is_available())
-      throw ConfigError(fmt::format("model '{}': device 'cuda' requested but this LibTorch build has no usable "
-                                    "CUDA device (use learned.device: cpu)",
-                                    path));
-    impl_->device = torch::Device(torch::kCUDA);
-  } else if (options.device != "cpu") {
+  if (options.device != "cpu" && options.device != "cuda")
     throw ConfigError(fmt::format("model '{}': device must be cpu or cuda, got '{}'", path, options.device));
-  }
-  impl_->threads = options.threads;
-  if (options.threads > 0) SetTorchThreads(options.threads);
-  torch::jit::setGraphExecutorOptimize(options.jit_optimize);
   if (!fs::is_regular_file(path))
     throw ConfigError(fmt::format("model file '{}' not found; {}", path, HowToProduceModels()));
   if (!LooksLikeZip(path))
     throw ConfigError(fmt::format("model file '{}' is not a TorchScript archive (expected a zip written by "
                                   "torch.jit.save); {}",
                                   path, HowToProduceModels()));
-  try {
-    impl_->module = torch::jit::load(path, impl_->device);
-  } catch (const c10::Error& e) {
-    throw ConfigError(fmt::format("model file '{}' could not be loaded as TorchScript: {}", path,
-                                  FirstLine(e.what_without_backtrace())));
-  }
-  impl_->module.eval();
-  auto method = impl_->module.find_method("forward");
-  if (!method) throw ConfigError(fmt::format("model '{}' has no forward() method", path));
-  const auto& schema = method->function().getSchema();
-  const auto& args = schema.arguments();  // args[0] is self
-  bool ok = args.size() == signature.size() + 1;
-  for (size_t i = 0; ok && i < signature.size(); ++i) ok = Matches(args[i + 1].type(), signature[i]);
-  if (!ok) {
-    std::ostringstream got;
-    got << schema;
-    throw ConfigError(fmt::format("model '{}' does not follow the expected contract: its forward is '{}', "
-                                  "expected {}",
-                                  path, got.str(), ExpectedSignature(signature)));
-  }
+  plugin::PluginFailure failure;
+  impl_->module.reset(Plugin().load(path, signature, options, &failure));
+  if (!impl_->module) throw ConfigError(failure.message);
 }
 
 TorchModel::~TorchModel() = default;
@@ -115,61 +106,10 @@ const std::string& TorchModel::path() const { return impl_->path; }
 const std::string& TorchModel::device() const { return impl_->device_name; }
 
 std::vector<HostTensor> TorchModel::Forward(const std::vector<Arg>& args, int num_outputs) const {
-  // LibTorch's intra-op pool is OpenMP, whose thread count is per calling thread: a tracker
-  // thread other than the one that loaded the model would otherwise run (and spin-wait) with
-  // one OpenMP thread per core, whatever the configured count.
-  SetTorchThreads(impl_->threads);
-  torch::NoGradGuard no_grad;
-  std::vector<torch::jit::IValue> inputs;
-  inputs.reserve(args.size());
-  for (const Arg& a : args) {
-    if (const auto* t = std::get_if<HostTensor>(&a)) {
-      torch::Tensor x;
-      if (t->type == HostTensor::Type::kFloat32)
-        x = torch::from_blob(const_cast<float*>(t->f32.data()), t->shape, torch::kFloat32);
-      else
-        x = torch::from_blob(const_cast<int64_t*>(t->i64.data()), t->shape, torch::kInt64);
-      inputs.emplace_back(x.to(impl_->device));
-    } else if (const auto* i = std::get_if<int64_t>(&a)) {
-      inputs.emplace_back(*i);
-    } else {
-      inputs.emplace_back(std::get<double>(a));
-    }
-  }
-  torch::jit::IValue out;
-  try {
-    out = impl_->module.forward(inputs);
-  } catch (const c10::Error& e) {
-    throw DataError(fmt::format("model '{}' failed: {}", impl_->path, FirstLine(e.what_without_backtrace())));
-  }
-  if (!out.isTuple())
-    throw DataError(fmt::format("model '{}' returned {} instead of a tuple of {} tensors", impl_->path,
-                                out.tagKind(), num_outputs));
-  const auto& elems = out.toTupleRef().elements();
-  if (static_cast<int>(elems.size()) != num_outputs)
-    throw DataError(fmt::format("model '{}' returned a tuple of {} values, expected {}", impl_->path, elems.size(),
-                                num_outputs));
-  std::vector<HostTensor> result(elems.size());
-  for (size_t k = 0; k < elems.size(); ++k) {
-    if (!elems[k].isTensor())
-      throw DataError(fmt::format("model '{}': output {} is {}, expected a tensor", impl_->path, k, elems[k].tagKind()));
-    torch::Tensor t = elems[k].toTensor().to(torch::kCPU).contiguous();
-    HostTensor& h = result[k];
-    h.shape.assign(t.sizes().begin(), t.sizes().end());
-    if (t.is_floating_point()) {
-      t = t.to(torch::kFloat32);
-      h.type = HostTensor::Type::kFloat32;
-      h.f32.assign(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
-    } else if (t.scalar_type() != torch::kBool && !t.is_complex()) {
-      t = t.to(torch::kInt64);
-      h.type = HostTensor::Type::kInt64;
-      h.i64.assign(t.data_ptr<int64_t>(), t.data_ptr<int64_t>() + t.numel());
-    } else {
-      throw DataError(fmt::format("model '{}': output {} has unsupported type {}", impl_->path, k,
-                                  c10::toString(t.scalar_type())));
-    }
-  }
-  return result;
+  std::vector<HostTensor> outputs;
+  plugin::PluginFailure failure;
+  if (!impl_->module->Forward(args, num_outputs, &outputs, &failure)) throw DataError(failure.message);
+  return outputs;
 }
 
 std::string HowToProduceModels() {
@@ -210,10 +150,8 @@ std::string ResolveModelFile(const std::string& option_dir, const std::string& f
                                 file, searched, HowToProduceModels()));
 }
 
-void SetTorchThreads(int threads) {
-  if (threads > 0 && at::get_num_threads() != threads) at::set_num_threads(threads);
-}
-int TorchThreads() { return at::get_num_threads(); }
-bool CudaAvailable() { return torch::cuda::is_available(); }
+void SetTorchThreads(int threads) { Plugin().set_threads(threads); }
+int TorchThreads() { return Plugin().threads(); }
+bool CudaAvailable() { return Plugin().cuda_available(); }
 
 }  // namespace dkvins::learned
