@@ -10,7 +10,10 @@ flavor=${1:-release}
 scripts/build.sh "$flavor"
 dir=build
 [ "$flavor" = asan ] && dir=build-asan
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# intercept_tls_get_addr=0: LibTorch's thread-locals are dynamic TLS (the plugin is dlopen'ed), whose
+# ranges GCC 12's LeakSanitizer misreads on Debian 12's glibc and crashes on at exit ("Tracer caught
+# signal 11"); not intercepting __tls_get_addr leaves them out of the leak scan.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:intercept_tls_get_addr=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 log="$dir/ctest_output.log"
 set +e
 ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900 2>&1 | tee "$log"

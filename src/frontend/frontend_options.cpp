@@ -53,6 +53,9 @@ std::string FrontendOptions::Check() const {
     return fmt::format("describe_interval must be in [1, 100] frames, got {}", describe_interval);
   if (!(describe_below_tracked >= 0.0 && describe_below_tracked <= 1.0))
     return fmt::format("describe_below_tracked must be in [0, 1], got {}", describe_below_tracked);
+  if (follow_equalization != "same" && follow_equalization != "none" && follow_equalization != "clahe" &&
+      follow_equalization != "global")
+    return fmt::format("follow_equalization must be same, none, clahe or global, got '{}'", follow_equalization);
   if (std::string e = descriptor.Check(); !e.empty()) return e;
   if (std::string e = learned.Check(); !e.empty()) return e;
   return "";
@@ -92,6 +95,7 @@ void FrontendOptions::Load(const ConfigNode& n) {
   n.Get("refine_max_px", &refine_max_px);
   n.Get("describe_interval", &describe_interval);
   n.Get("describe_below_tracked", &describe_below_tracked);
+  n.Get("follow_equalization", &follow_equalization);
   if (n.Has("descriptor")) descriptor.Load(n.Child("descriptor"));
   if (n.Has("learned")) learned.Load(n.Child("learned"));
   n.CheckNoUnknownKeys();
@@ -138,6 +142,7 @@ void FrontendOptions::Save(YAML::Node& n) const {
   n["refine_max_px"] = refine_max_px;
   n["describe_interval"] = describe_interval;
   n["describe_below_tracked"] = describe_below_tracked;
+  n["follow_equalization"] = follow_equalization;
   YAML::Node d, l;
   descriptor.Save(d);
   learned.Save(l);
@@ -161,6 +166,7 @@ bool FrontendOptions::operator==(const FrontendOptions& o) const {
          skip_ransac_for_learned_matcher == o.skip_ransac_for_learned_matcher && refine_lk == o.refine_lk &&
          refine_window == o.refine_window && refine_max_px == o.refine_max_px &&
          describe_interval == o.describe_interval && describe_below_tracked == o.describe_below_tracked &&
+         follow_equalization == o.follow_equalization &&
          descriptor == o.descriptor &&
          learned == o.learned;
 }

@@ -79,12 +79,20 @@ struct FrontendOptions {
   // frame (no LK following).
   int describe_interval = 1;
   double describe_below_tracked = 0.0;
+  // Equalisation of the images LK follows between descriptor frames: "same" (what the extractor
+  // sees, EffectiveEqualization()) or none | clahe | global. The networks want raw images; LK in a
+  // dark or flickering image loses tracks that it keeps on an equalised one.
+  std::string follow_equalization = "same";
   // Family-specific options (YAML children frontend.descriptor / frontend.learned).
   DescriptorOptions descriptor;
   LearnedOptions learned;
 
   // "none", "clahe" or "global": what preprocessing applies (equalization, or none when !equalize).
   std::string EffectiveEqualization() const { return equalize ? equalization : "none"; }
+  // The same for the LK-followed images ("same" resolved).
+  std::string EffectiveFollowEqualization() const {
+    return follow_equalization == "same" ? EffectiveEqualization() : follow_equalization;
+  }
 
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n);  // unknown keys -> ConfigError

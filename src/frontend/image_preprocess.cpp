@@ -28,7 +28,10 @@ cv::Mat CheckedGray(const cv::Mat& img, const Camera& cam, const std::string& wh
 }
 
 ImagePreprocessor::ImagePreprocessor(const FrontendOptions& options)
-    : blur_sigma_(options.blur_sigma), mode_(options.EffectiveEqualization()) {
+    : ImagePreprocessor(options, options.EffectiveEqualization()) {}
+
+ImagePreprocessor::ImagePreprocessor(const FrontendOptions& options, const std::string& mode)
+    : blur_sigma_(options.blur_sigma), mode_(mode) {
   if (mode_ == "clahe")
     clahe_ = cv::createCLAHE(options.clahe_clip_limit, cv::Size(options.clahe_tiles, options.clahe_tiles));
 }
@@ -49,6 +52,13 @@ cv::Mat ImagePreprocessor::Apply(const cv::Mat& gray) const {
     out = img.data == gray.data ? img.clone() : img;
   }
   return out;
+}
+
+cv::Mat BorderMask(const Camera& cam, int border_px) {
+  cv::Mat m(cam.height(), cam.width(), CV_8UC1, cv::Scalar(0));
+  const int b = border_px;
+  if (cam.width() > 2 * b && cam.height() > 2 * b) m(cv::Rect(b, b, cam.width() - 2 * b, cam.height() - 2 * b)).setTo(255);
+  return m;
 }
 
 }  // namespace dkvins

@@ -19,7 +19,9 @@ cv::Mat CheckedGray(const cv::Mat& img, const Camera& cam, const std::string& wh
 
 class ImagePreprocessor {
  public:
+  // mode: none | clahe | global (default: options.EffectiveEqualization()).
   explicit ImagePreprocessor(const FrontendOptions& options);
+  ImagePreprocessor(const FrontendOptions& options, const std::string& mode);
   // Blur then equalise a gray image (returns a new buffer).
   cv::Mat Apply(const cv::Mat& gray) const;
 
@@ -28,5 +30,8 @@ class ImagePreprocessor {
   std::string mode_;  // none | clahe | global
   cv::Ptr<cv::CLAHE> clahe_;
 };
+
+// Border mask: 0 within border_px of the image edge, 255 inside.
+cv::Mat BorderMask(const Camera& cam, int border_px);
 
 }  // namespace dkvins

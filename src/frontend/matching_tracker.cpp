@@ -15,6 +15,7 @@
 // frames only; in between, LK (lk_flow.h) follows the output tracks, then RANSAC, and their right
 // observations from the left image, started at the previous disparity; no track starts there. A
 // track keeps its last descriptor frame's descriptor for the next descriptor frame's matching.
+// LK follows images equalised by follow_equalization (the extractor's own by default).
 #include "frontend/matching_tracker.h"
 
 #include <algorithm>
@@ -55,14 +56,6 @@ struct FrameState {
   std::vector<char> has_right;
 };
 
-// Border mask: 0 within border_px of the image edge.
-cv::Mat BorderMask(const Camera& cam, int border_px) {
-  cv::Mat m(cam.height(), cam.width(), CV_8UC1, cv::Scalar(0));
-  const int b = border_px;
-  if (cam.width() > 2 * b && cam.height() > 2 * b) m(cv::Rect(b, b, cam.width() - 2 * b, cam.height() - 2 * b)).setTo(255);
-  return m;
-}
-
 }  // namespace
 
 struct MatchingTracker::Impl {
@@ -77,22 +70,24 @@ struct MatchingTracker::Impl {
   bool wide_angle = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   std::unique_ptr<FeatureExtractor> extractor;
   std::unique_ptr<DescriptorMatcher> temporal, stereo_matcher;
-  ImagePreprocessor pre;
+  ImagePreprocessor pre, follow_pre;  // the extractor's images, the LK-followed ones
+  bool follow_own = false;            // follow_pre differs from pre
   cv::Mat mask0, mask1;
   FrameState prev;
   bool have_prev = false;
   FeatureId next_id = 1;
   std::optional<Mat3> predicted_R;
   std::string who;
-  cv::Mat prev_img;  // preprocessed left image of `prev` (for refine_lk and LK following)
-  std::vector<cv::Mat> prev_pyr;  // its LK pyramid (LK following only)
+  cv::Mat prev_img;  // preprocessed left image of `prev` (for refine_lk)
+  std::vector<cv::Mat> prev_pyr;  // LK pyramid of its follow_pre image (LK following only)
   bool follow = false;            // describe_interval > 1 or describe_below_tracked > 0
   int frames_since_described = 0;
   int tracks_when_described = 0;  // output tracks of the last descriptor frame
   bool last_described = false;    // the last frame ran the extractor (LastLeftFeatures valid)
 
   Impl(const FrontendOptions& o, const CameraCalibration& c0)
-      : opt(o), cam0(c0.camera), pre(o) {}
+      : opt(o), cam0(c0.camera), pre(o), follow_pre(o, o.EffectiveFollowEqualization()),
+        follow_own(o.EffectiveFollowEqualization() != o.EffectiveEqualization()) {}
 
   bool Inside(const cv::Point2f& p, const Camera& cam) const {
     const double b = opt.border_px;
@@ -353,7 +348,9 @@ struct MatchingTracker::Impl {
 
   // A frame between descriptor frames: the previous output tracks followed by LK, RANSAC, and
   // their right observations by LK (see the header comment).
-  FeatureFrame FollowFrame(FeatureFrame out, const cv::Mat& img, const cv::Mat& right_img, bool use_right) {
+  // img, right_img: follow_pre images; net_img: the extractor's left image (kept for refine_lk).
+  FeatureFrame FollowFrame(FeatureFrame out, const cv::Mat& img, const cv::Mat& right_img, const cv::Mat& net_img,
+                           bool use_right) {
     std::vector<cv::Mat> pyr = BuildLkPyramid(img, opt);
     std::vector<int> src;
     std::vector<cv::Point2f> a, b;
@@ -413,7 +410,7 @@ struct MatchingTracker::Impl {
     }
     if (use_right) out.num_rejected_epipolar = FollowStereo(pyr, right_img, kept_rows, &cur, &out);
     prev = std::move(cur);
-    prev_img = img;
+    prev_img = net_img;
     prev_pyr = std::move(pyr);
     ++frames_since_described;
     last_described = false;
@@ -470,10 +467,13 @@ struct MatchingTracker::Impl {
   FeatureFrame TrackUntimed(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
     FeatureFrame out;
     out.t = t;
-    const cv::Mat img = pre.Apply(CheckedGray(left, cam0, who, "left", t));
+    const cv::Mat gray = CheckedGray(left, cam0, who, "left", t);
+    const cv::Mat img = pre.Apply(gray), follow_img = follow_own ? follow_pre.Apply(gray) : img;
     const bool use_right = stereo && !right.empty();
-    const cv::Mat right_img = use_right ? pre.Apply(CheckedGray(right, cam1, who, "right", t)) : cv::Mat();
-    if (!DescribeThisFrame()) return FollowFrame(std::move(out), img, right_img, use_right);
+    const cv::Mat gray1 = use_right ? CheckedGray(right, cam1, who, "right", t) : cv::Mat();
+    if (!DescribeThisFrame())
+      return FollowFrame(std::move(out), follow_img, use_right ? follow_pre.Apply(gray1) : cv::Mat(), img, use_right);
+    const cv::Mat right_img = use_right ? pre.Apply(gray1) : cv::Mat();
 
     FrameState cur;
     const auto t_extract = std::chrono::steady_clock::now();
@@ -530,7 +530,7 @@ struct MatchingTracker::Impl {
 
     prev = std::move(cur);
     if (opt.refine_lk || follow) prev_img = img;
-    if (follow) prev_pyr = BuildLkPyramid(img, opt);
+    if (follow) prev_pyr = BuildLkPyramid(follow_img, opt);
     have_prev = true;
     frames_since_described = 0;
     tracks_when_described = static_cast<int>(chosen.size());

@@ -451,5 +451,37 @@ TEST(MatchingTracker, ThinTracksForceADescriptorFrame) {
   EXPECT_THROW(MakeOrb(bad, Pinhole(), nullptr), ConfigError);
 }
 
+// follow_equalization: the followed frames are darkened to 30 % and offset (the extractor sees
+// them raw: equalization none). LK on the raw images is not gain invariant; on globally equalised
+// images (a monotone intensity change leaves the equalised image nearly the same) it keeps the
+// tracks at their true positions.
+TEST(MatchingTracker, FollowEqualizationKeepsTracksThroughAGainChange) {
+  FrontendOptions o = OrbOptions();
+  o.equalization = "none";
+  o.describe_interval = 100;
+  std::map<std::string, int> kept;
+  for (const std::string mode : {"same", "global"}) {
+    o.follow_equalization = mode;
+    auto tracker = MakeOrb(o, Pinhole(), nullptr);
+    const FeatureFrame first = tracker->Track(0, Frame(0, 0), cv::Mat());
+    ASSERT_GT(first.features.size(), 50u);
+    cv::Mat dark;
+    Frame(6, -4).convertTo(dark, CV_8U, 0.3, 20.0);
+    const FeatureFrame f = tracker->Track(1000, dark, cv::Mat());
+    EXPECT_EQ(tracker->LastLeftFeatures(), nullptr) << mode;  // a followed frame
+    const Motion m = CompareFrames(first, f, Vec2(6, -4));
+    kept[mode] = m.continued - m.off;
+    if (mode == "global") {
+      EXPECT_GE(m.continued, 0.9 * first.features.size());
+      EXPECT_EQ(m.off, 0);
+      EXPECT_LT(MedianOf(m.err), 0.2);
+    }
+  }
+  EXPECT_LT(kept["same"], 0.7 * kept["global"]) << "raw LK kept " << kept["same"] << ", equalised " << kept["global"];
+  FrontendOptions bad = OrbOptions();
+  bad.follow_equalization = "gamma";
+  EXPECT_THROW(MakeOrb(bad, Pinhole(), nullptr), ConfigError);
+}
+
 }  // namespace
 }  // namespace dkvins
