@@ -5,7 +5,7 @@
 namespace dkvins::filter {
 
 bool ProjectFeature(const SE3& T_W_B, const SE3& T_B_C, const Vec3& p_W, Vec2* z, Mat23* J_theta, Mat23* J_p,
-                    Mat23* J_f) {
+                    Mat23* J_f, Mat23* J_ext_theta, Mat23* J_ext_p) {
   const Mat3 R_C_B = T_B_C.R().transpose();
   const Mat3 R_B_W = T_W_B.R().transpose();
   const Vec3 p_B = R_B_W * (p_W - T_W_B.t());
@@ -18,11 +18,14 @@ bool ProjectFeature(const SE3& T_W_B, const SE3& T_B_C, const Vec3& p_W, Vec2* z
   if (J_theta) *J_theta = Jz * R_C_B * Hat(p_B);
   if (J_p) *J_p = -Jz * R_C_B * R_B_W;
   if (J_f) *J_f = Jz * R_C_B * R_B_W;
+  // R_B_C Exp(dphi): R_C_B -> Exp(-dphi) R_C_B, p_C -> p_C + [p_C]x dphi.
+  if (J_ext_theta) *J_ext_theta = Jz * Hat(p_C);
+  if (J_ext_p) *J_ext_p = -Jz * R_C_B;
   return true;
 }
 
-bool LinearizeFeature(const FilterState& s, const std::vector<SE3>& T_B_C, const std::vector<FeatureObservation>& obs,
-                      const Vec3& p_W, bool first_estimates, FeatureLinearization* out) {
+bool LinearizeFeature(const FilterState& s, const std::vector<FeatureObservation>& obs, const Vec3& p_W,
+                      bool first_estimates, FeatureLinearization* out) {
   const int rows = 2 * static_cast<int>(obs.size());
   out->H_x = MatX::Zero(rows, s.dim());
   out->H_f.resize(rows, 3);
@@ -30,14 +33,20 @@ bool LinearizeFeature(const FilterState& s, const std::vector<SE3>& T_B_C, const
   for (size_t k = 0; k < obs.size(); ++k) {
     const FeatureObservation& o = obs[k];
     const Clone& c = s.clones[o.clone];
+    const SE3& T_B_C = s.T_B_C.at(static_cast<size_t>(o.cam));
     Vec2 z;
-    Mat23 Jth, Jp, Jf;
-    if (!ProjectFeature(c.T_W_B, T_B_C[o.cam], p_W, &z, &Jth, &Jp, &Jf)) return false;
-    if (first_estimates && !ProjectFeature(c.T_W_B_fej, T_B_C[o.cam], p_W, &z, &Jth, &Jp, &Jf)) return false;
-    if (first_estimates) ProjectFeature(c.T_W_B, T_B_C[o.cam], p_W, &z);  // residual at the current estimate
-    const int row = 2 * static_cast<int>(k), col = FilterState::CloneIndex(o.clone);
+    Mat23 Jth, Jp, Jf, Jeth, Jep;
+    if (!ProjectFeature(c.T_W_B, T_B_C, p_W, &z, &Jth, &Jp, &Jf, &Jeth, &Jep)) return false;
+    if (first_estimates && !ProjectFeature(c.T_W_B_fej, T_B_C, p_W, &z, &Jth, &Jp, &Jf, &Jeth, &Jep)) return false;
+    if (first_estimates) ProjectFeature(c.T_W_B, T_B_C, p_W, &z);  // residual at the current estimate
+    const int row = 2 * static_cast<int>(k), col = s.CloneIndex(o.clone);
     out->H_x.block<2, 3>(row, col) = Jth;
     out->H_x.block<2, 3>(row, col + 3) = Jp;
+    if (o.cam < s.extrinsics_in_state) {
+      const int e = s.ExtrinsicIndex(o.cam);
+      out->H_x.block<2, 3>(row, e) = Jeth;
+      out->H_x.block<2, 3>(row, e + 3) = Jep;
+    }
     out->H_f.block<2, 3>(row, 0) = Jf;
     out->r.segment<2>(row) = o.xy - z;
   }

@@ -32,17 +32,21 @@ ImuState ImuState::Plus(const Eigen::Matrix<double, 15, 1>& d) const {
   return x;
 }
 
-void FilterState::AugmentClone() {
+void FilterState::AugmentClone(Timestamp t_cam, const Vec6& dclone_dtd) {
   const int n = dim();
-  // The clone's error is a copy of the IMU pose error: J = [I_6 0] on the IMU block.
+  // The clone's error is J dx with J = [I_6 0] on the IMU block (+ dclone_dtd on td).
+  MatX JP = P.topRows(kCloneDim);
+  if (td_in_state) JP += dclone_dtd * P.row(TdIndex());
   MatX Pn = MatX::Zero(n + kCloneDim, n + kCloneDim);
   Pn.topLeftCorner(n, n) = P;
-  Pn.block(n, 0, kCloneDim, n) = P.topRows(kCloneDim);
-  Pn.block(0, n, n, kCloneDim) = P.leftCols(kCloneDim);
-  Pn.block<kCloneDim, kCloneDim>(n, n) = P.topLeftCorner<kCloneDim, kCloneDim>();
+  Pn.block(n, 0, kCloneDim, n) = JP;
+  Pn.block(0, n, n, kCloneDim) = JP.transpose();
+  Mat6 Pcc = JP.leftCols<kCloneDim>();
+  if (td_in_state) Pcc += JP.col(TdIndex()) * dclone_dtd.transpose();
+  Pn.block<kCloneDim, kCloneDim>(n, n) = 0.5 * (Pcc + Pcc.transpose());
   P = std::move(Pn);
   const SE3 T(imu.R_W_B, imu.p_W);
-  clones.push_back({imu.t, T, SE3(imu_fej.R_W_B, imu_fej.p_W)});
+  clones.push_back({imu.t, t_cam, T, SE3(imu_fej.R_W_B, imu_fej.p_W)});
 }
 
 void FilterState::MarginalizeClone(int i) {
@@ -58,6 +62,12 @@ void FilterState::MarginalizeClone(int i) {
 
 void FilterState::ApplyCorrection(const VecX& dx) {
   imu = imu.Plus(dx.head<kImuDim>());
+  if (td_in_state) td += dx(TdIndex());
+  for (int c = 0; c < extrinsics_in_state; ++c) {
+    const auto d = dx.segment<kCloneDim>(ExtrinsicIndex(c));
+    SE3& T = T_B_C[static_cast<size_t>(c)];
+    T = SE3(so3::Orthonormalize(T.R() * so3::Exp(d.head<3>())), T.t() + d.tail<3>());
+  }
   for (size_t i = 0; i < clones.size(); ++i) {
     const auto d = dx.segment<kCloneDim>(CloneIndex(static_cast<int>(i)));
     SE3& T = clones[i].T_W_B;

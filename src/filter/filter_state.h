@@ -6,10 +6,17 @@
 //   R = R_hat Exp(dtheta),  p = p_hat + dp,  v = v_hat + dv,  bg = bg_hat + dbg,  ba = ba_hat + dba.
 // Error-state layout (order of P's rows/columns):
 //   [0,3) dtheta  [3,6) dp_W  [6,9) dv_W  [9,12) dbg  [12,15) dba   -- the IMU at the newest time
-//   15 + 6 i + [0,3) dtheta_i, 15 + 6 i + [3,6) dp_i                 -- clone i (IMU pose at its time)
-// Clones are kept oldest first.
+//   then the calibration states (each only while estimated, Geneva et al. 2020):
+//   TdIndex(): dtd (s), the camera-IMU time offset, t_imu = t_cam + td;
+//   ExtrinsicIndex(c) + [0,3) dtheta, + [3,6) dp of camera c's T_B_C = (R_B_C Exp(dtheta), p_B_C + dp)
+//   CloneIndex(i) + [0,3) dtheta_i, + [3,6) dp_i                    -- clone i (IMU pose at its time)
+// Clones are kept oldest first. A clone is the IMU pose at the true time of its image,
+// t_cam + td: with td in the state it is cloned at t_cam + td_hat and correlated with td through
+// d(clone)/d(td) = (w_B, v_W) (Li & Mourikis 2014, "Online temporal calibration for camera-IMU
+// systems"), so the feature measurements need no td column of their own.
 #pragma once
 #include <deque>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -43,7 +50,8 @@ struct ImuState {
 };
 
 struct Clone {
-  Timestamp t = 0;
+  Timestamp t = 0;      // IMU clock: t_cam + td_hat when it was taken
+  Timestamp t_cam = 0;  // camera stamp of its image
   SE3 T_W_B;       // current estimate
   SE3 T_W_B_fej;   // first estimate (the value when the clone was taken)
 };
@@ -51,13 +59,21 @@ struct Clone {
 struct FilterState {
   ImuState imu;
   ImuState imu_fej;  // FEJ of the IMU at imu.t: its value before the latest update
+  double td = 0.0;            // camera-IMU time offset (s): a state when td_in_state, else fixed
+  bool td_in_state = false;
+  std::vector<SE3> T_B_C;     // every camera's extrinsics: states for the first extrinsics_in_state
+  int extrinsics_in_state = 0;
   std::deque<Clone> clones;
-  MatX P;            // covariance of the error state, (15 + 6 n) square
+  MatX P;            // covariance of the error state, dim() square
 
-  int dim() const { return kImuDim + kCloneDim * static_cast<int>(clones.size()); }
-  static int CloneIndex(int i) { return kImuDim + kCloneDim * i; }
-  // Adds the IMU pose as a new (newest) clone: P grows by the copied rows/columns.
-  void AugmentClone();
+  int CalibrationDim() const { return (td_in_state ? 1 : 0) + kCloneDim * extrinsics_in_state; }
+  int dim() const { return kImuDim + CalibrationDim() + kCloneDim * static_cast<int>(clones.size()); }
+  int TdIndex() const { return kImuDim; }
+  int ExtrinsicIndex(int cam) const { return kImuDim + (td_in_state ? 1 : 0) + kCloneDim * cam; }
+  int CloneIndex(int i) const { return kImuDim + CalibrationDim() + kCloneDim * i; }
+  // Adds the IMU pose as a new (newest) clone: P grows by the copied rows/columns. dclone_dtd:
+  // d(clone error)/d(td) = (w_B, v_W) at the clone (CloneTimeJacobian), used when td_in_state.
+  void AugmentClone(Timestamp t_cam = 0, const Vec6& dclone_dtd = Vec6::Zero());
   // Removes clone i and its rows/columns from P.
   void MarginalizeClone(int i);
   // Applies an error vector of size dim() to the IMU and the clones.

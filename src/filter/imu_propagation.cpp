@@ -75,6 +75,12 @@ void ApplyFirstEstimates(const ImuState& s, const ImuState& e, Mat15* Phi) {
   Phi->block<3, 3>(kPos, kTheta) = -Hat(e.p_W - s.p_W - s.v_W * dt - 0.5 * g * dt * dt) * s.R_W_B;
 }
 
+Vec6 CloneTimeJacobian(const ImuState& x, const Vec3& gyro) {
+  Vec6 J;
+  J << gyro - x.bg, x.v_W;
+  return J;
+}
+
 Eigen::Matrix<double, 15, 4> ImuNullspace(const ImuState& x) {
   // A global translation moves p only; a yaw alpha about world z gives
   // dtheta = R^T z alpha, dp = -[p]x z alpha, dv = -[v]x z alpha.

@@ -38,6 +38,11 @@ ImuPropagation PropagateImu(const ImuState& x, const ImuSamples& samples, const 
 // Rewrites Phi of the interval [fej_start.t, end.t] with first estimates (see the header).
 void ApplyFirstEstimates(const ImuState& fej_start, const ImuState& end, Mat15* Phi);
 
+// d(IMU pose error)/d(time) at x, in the error state of filter_state.h: R(t + dt) = R Exp(w_B dt),
+// p(t + dt) = p + v_W dt, so (w_B, v_W) with w_B = gyro - bg (gyro: the raw rate at x.t). The
+// clone's Jacobian on the time offset td (Li & Mourikis 2014).
+Vec6 CloneTimeJacobian(const ImuState& x, const Vec3& gyro);
+
 // Unobservable directions of the IMU error state at x: columns 0-2 global translation, 3 yaw.
 Eigen::Matrix<double, 15, 4> ImuNullspace(const ImuState& x);
 

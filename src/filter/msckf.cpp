@@ -26,7 +26,7 @@ Msckf::Msckf(const backend::EstimatorOptions& options, const MsckfOptions& msckf
   if (cameras_.empty()) throw ConfigError("msckf needs at least one camera");
   stereo_ = backend::UsesStereo(options_.mode);
   if (stereo_ && cameras_.size() < 2) throw ConfigError("sensor mode stereo_imu needs two cameras");
-  for (const auto& c : cameras_) T_B_C_.push_back(c.T_B_C);
+  td_active_ = options_.estimate_td || options_.td_s != 0.0;
   noise_.accel_noise_density *= options_.accel_noise_scale;
   noise_.gyro_noise_density *= options_.gyro_noise_scale;
   init_ = std::make_unique<backend::Estimator>(options_, cameras_, raw_noise_);
@@ -59,26 +59,30 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
     StepInitializer(frame, imu);
     return;
   }
-  if (frame.t <= s_.imu.t) return;  // repeated or out-of-order frame
+  if (frame.t <= last_cam_t_) return;  // repeated or out-of-order frame
   const Vec3 previous_position = s_.imu.p_W;
   const auto t0 = std::chrono::steady_clock::now();
-  if (!imu::CoversInterval(imu_buffer_, s_.imu.t, frame.t)) {
+  const Timestamp t_state = StateTime(frame.t);
+  // The IMU is given up to the camera stamp: beyond it (td > 0) the newest sample is held.
+  if (!imu::CoversInterval(imu_buffer_, s_.imu.t, std::max(s_.imu.t, std::min(t_state, frame.t)))) {
     // A short dropout: wait for the IMU (the frame is skipped); a long one restarts.
     if (ToSeconds(frame.t - s_.imu.t) <= options_.max_imu_gap_s) return;
     Restart(fmt::format("no IMU for {:.3f} s up to frame t={}", ToSeconds(frame.t - s_.imu.t), frame.t));
     return;
   }
-  if (!Propagate(frame.t)) {
-    Restart(fmt::format("no IMU for {:.3f} s before frame t={}", LongestImuGapS(frame.t), frame.t));
+  Vec3 gyro = Vec3::Zero();
+  if (!Propagate(t_state, &gyro)) {
+    Restart(fmt::format("no IMU for {:.3f} s before frame t={}", LongestImuGapS(t_state), frame.t));
     return;
   }
+  last_cam_t_ = frame.t;
   stats_.preintegration_ms.push_back(MsSince(t0));
   const auto t1 = std::chrono::steady_clock::now();
   if (msckf_.zero_velocity_update && IsStatic(frame) && ZeroVelocityUpdate()) {
     ++stats_.static_frames;
   } else {
-    s_.AugmentClone();
-    clone_features_[frame.t] = frame.features;
+    CloneNewestState(frame.t, gyro);
+    clone_features_[s_.clones.back().t] = frame.features;
     AddObservations(frame);
     UpdateWithFeatures(frame);
   }
@@ -86,6 +90,7 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   const auto t2 = std::chrono::steady_clock::now();
   MarginalizeOldestClones();
   stats_.marginalization_ms.push_back(MsSince(t2));
+  UpdateCalibrationStats();
   prev_xy_.clear();
   for (const auto& f : frame.features) prev_xy_[f.id] = f.xy0;
   const std::string failure = DetectFailure(previous_position, static_cast<int>(frame.features.size()));
@@ -137,6 +142,8 @@ void Msckf::StartFromState(const imu::NavState& x, Timestamp t) {
   // Roll/pitch/yaw sigmas are about world axes; the error is in the body frame: R^T Sigma R.
   const Mat3 R = s_.imu.R_W_B;
   s_.P.topLeftCorner<3, 3>() = R.transpose() * s_.P.topLeftCorner<3, 3>() * R;
+  StartCalibration();  // reads the initializer's estimates
+  last_cam_t_ = td_active_ ? t - FromSeconds(s_.td) : t;
   tracks_.clear();
   points_.clear();
   clone_features_.clear();
@@ -159,11 +166,12 @@ double Msckf::LongestImuGapS(Timestamp t) const {
   return longest;
 }
 
-bool Msckf::Propagate(Timestamp t) {
+bool Msckf::Propagate(Timestamp t, Vec3* gyro) {
   // The raw samples, not the interpolated ones: a gap is bridged by interpolation only up to
   // max_imu_gap_s.
   if (LongestImuGapS(t) > options_.max_imu_gap_s) return false;
   const ImuSamples samples = imu::SamplesInInterval(imu_buffer_, s_.imu.t, t);
+  if (!samples.empty()) *gyro = samples.back().gyro;
   const ImuState start_fej = s_.imu_fej;
   ImuPropagation pr = PropagateImu(s_.imu, samples, noise_);
   if (msckf_.first_estimate_jacobians) ApplyFirstEstimates(start_fej, pr.state, &pr.Phi);
@@ -237,6 +245,7 @@ void Msckf::MarginalizeOldestClones() {
     if (IsKeyframe(c)) {
       finished_.push_back({c.t, c.T_W_B});
       ++stats_.keyframes;
+      RecordKeyframeTd(c.t);
       if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(c));
       last_keyframe_t_ = c.t;
       last_keyframe_xy_.clear();
@@ -270,6 +279,7 @@ bool Msckf::IsKeyframe(const Clone& c) const {
 backend::KeyframeData Msckf::MakeKeyframeData(const Clone& c) const {
   backend::KeyframeData kd;
   kd.t = c.t;
+  kd.t_cam = c.t_cam;
   kd.T_W_B = c.T_W_B;
   kd.segment = segment_;
   const auto it = clone_features_.find(c.t);

@@ -5,7 +5,14 @@
 // measurement Jacobian projected onto the null space of the point, gated (chi-square) and all
 // gated features are stacked, QR-compressed and applied in one Joseph-form update.
 // First-estimate Jacobians (Li & Mourikis 2013) keep yaw and global position unobservable.
-// Stereo: the right camera is a second observation of the same feature (fixed extrinsics).
+// Stereo: the right camera is a second observation of the same feature.
+//
+// Online calibration (estimator.estimate_td / estimate_extrinsics, the sliding window's options):
+// the camera-IMU time offset td (t_imu = t_cam + td) and the extrinsics T_B_C of the cameras in
+// use are filter states between the IMU block and the clones (filter_state.h), started from the
+// initializer's estimates with the prior sigmas td_sigma_s, extrinsic_sigma_*. Each frame is
+// cloned at t_cam + td_hat (IMU clock; the IMU past the newest sample is held, imu_interval.h);
+// outputs are stamped there, as the sliding window stamps them.
 //
 // Initialization reuses the sliding-window estimator (backend::Estimator: static, moving stereo
 // and mono SfM initializers): it runs until it has tracked MsckfOptions::init_settle_frames
@@ -42,6 +49,7 @@ class Msckf : public backend::VioEstimator {
   std::vector<StampedPose> TakeFinishedKeyframes() override;
   std::vector<StampedPose> WindowKeyframes() const override;
   const backend::EstimatorStats& stats() const override { return stats_; }
+  Timestamp ImuClockStamp(Timestamp t_cam) const override;
   void EnableKeyframeData(bool on) override;
   std::vector<backend::KeyframeData> TakeFinishedKeyframeData() override;
   std::vector<backend::KeyframeData> WindowKeyframeData() const override;
@@ -70,7 +78,8 @@ class Msckf : public backend::VioEstimator {
   // msckf.cpp: life cycle, propagation, outputs.
   void StepInitializer(const FeatureFrame& frame, const ImuSamples& imu);
   void BufferImu(const ImuSamples& imu);
-  bool Propagate(Timestamp t);  // false: a gap between samples longer than max_imu_gap_s
+  // false: a gap between samples longer than max_imu_gap_s. *gyro: the raw rate at t.
+  bool Propagate(Timestamp t, Vec3* gyro);
   double LongestImuGapS(Timestamp t) const;  // between the raw samples over (filter time, t]
   bool IsStatic(const FeatureFrame& frame) const;
   std::string DetectFailure(const Vec3& previous_position, int features_in_frame);
@@ -78,6 +87,15 @@ class Msckf : public backend::VioEstimator {
   void MarginalizeOldestClones();
   bool IsKeyframe(const Clone& c) const;
   backend::KeyframeData MakeKeyframeData(const Clone& c) const;
+
+  // msckf_calibration.cpp: the time offset and extrinsics states.
+  // Sets s_'s calibration (the initializer's estimates, else the options') and grows s_.P by
+  // their prior covariance; called with P holding the IMU block only.
+  void StartCalibration();
+  Timestamp StateTime(Timestamp t_cam) const;  // t_cam + td_hat, after the filter time
+  void CloneNewestState(Timestamp t_cam, const Vec3& gyro);  // AugmentClone with td's Jacobian
+  void UpdateCalibrationStats();
+  void RecordKeyframeTd(Timestamp t);
 
   // msckf_update.cpp: measurements.
   void AddObservations(const FeatureFrame& frame);
@@ -93,9 +111,10 @@ class Msckf : public backend::VioEstimator {
   backend::EstimatorOptions options_;
   MsckfOptions msckf_;
   std::vector<CameraCalibration> cameras_;
-  std::vector<SE3> T_B_C_;
   ImuNoise raw_noise_, noise_;  // as read; scaled by the estimator's noise scales
   bool stereo_ = false;
+  bool td_active_ = false;  // frames are shifted by td (estimated, or a non-zero fixed td_s)
+  Timestamp last_cam_t_ = 0;  // camera stamp of the newest frame the filter took
 
   std::unique_ptr<backend::Estimator> init_;  // non-null until the filter starts
   int init_tracked_frames_ = 0;

@@ -11,7 +11,7 @@ namespace dkvins::filter {
 void Msckf::AddObservations(const FeatureFrame& frame) {
   for (const auto& f : frame.features) {
     TrackObservation o;
-    o.t = frame.t;
+    o.t = s_.clones.back().t;  // the frame's clone
     o.xy0 = f.xy0;
     o.has_right = stereo_ && f.has_right;
     o.xy1 = f.xy1;
@@ -65,7 +65,7 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
   std::vector<SE3> T_W_C;
   std::vector<Vec2> xy;
   for (const auto& o : c.obs) {
-    T_W_C.push_back(s_.clones[o.clone].T_W_B * T_B_C_[o.cam]);
+    T_W_C.push_back(s_.clones[o.clone].T_W_B * s_.T_B_C[static_cast<size_t>(o.cam)]);
     xy.push_back(o.xy);
   }
   const Triangulation tri = TriangulateFeature(T_W_C, xy, to);
@@ -74,7 +74,7 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
     spdlog::trace("msckf: feature {} ({} rays) not triangulated: {}", c.id, c.obs.size(), tri.why);
     return false;
   }
-  if (!LinearizeFeature(s_, T_B_C_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
   ProjectOutFeature(f);
   const int dof = static_cast<int>(f->r.size());
   if (dof < 1) return false;
@@ -150,7 +150,7 @@ bool Msckf::ZeroVelocityUpdate() {
   var.head<3>().setConstant(msckf_.zero_velocity_sigma * msckf_.zero_velocity_sigma);
   if (has_clone) {
     const Clone& c = s_.clones.back();
-    const int ci = FilterState::CloneIndex(static_cast<int>(s_.clones.size()) - 1);
+    const int ci = s_.CloneIndex(static_cast<int>(s_.clones.size()) - 1);
     // Position: p_I - p_c = 0.
     H.block<3, 3>(3, kPos).setIdentity();
     H.block<3, 3>(3, ci + 3) = -Mat3::Identity();

@@ -425,8 +425,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     j["loop"]["frames_with_loop_estimate"] = result.trajectory_loop.size();
     j["peak_memory_mib"] = PeakMemoryMiB();
   }
-  const bool sliding_window = config.estimator.type == backend::kSlidingWindowType;
-  if (sliding_window) j["calibration"] = CalibrationJson(st.calibration);
+  j["calibration"] = CalibrationJson(st.calibration);  // both back-ends fill it
   if (!options.run_info.is_null()) j["run"] = options.run_info;
   result.stats = j;
 
@@ -437,7 +436,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
     WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
     if (closer) WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);
-    if (sliding_window) WriteTextAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
+    WriteTextAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
     WriteJsonAtomically(dir + "/stats.json", j);
   }
   if (closer && !options.save_map.empty()) loop::SaveMap(closer->ExportMap(), options.save_map);

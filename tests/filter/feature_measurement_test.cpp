@@ -59,7 +59,7 @@ MatX CloneNullspace(const FilterState& s, bool fej) {
   MatX N = MatX::Zero(s.dim(), 4);
   for (size_t i = 0; i < s.clones.size(); ++i) {
     const SE3& T = fej ? s.clones[i].T_W_B_fej : s.clones[i].T_W_B;
-    const int c = FilterState::CloneIndex(static_cast<int>(i));
+    const int c = s.CloneIndex(static_cast<int>(i));
     N.block<3, 3>(c + 3, 0).setIdentity();
     N.block<3, 1>(c, 3) = T.R().transpose() * Vec3::UnitZ();
     N.block<3, 1>(c + 3, 3) = -Hat(T.t()) * Vec3::UnitZ();
@@ -69,7 +69,7 @@ MatX CloneNullspace(const FilterState& s, bool fej) {
 
 TEST(FeatureMeasurement, NullSpaceProjectionRemovesThePointAndKeepsTheResidualsOfTheClones) {
   std::mt19937 rng(7);
-  const FilterState s = WindowLookingAt(5, rng);
+  FilterState s = WindowLookingAt(5, rng);
   const Vec3 p_W(5.0, 0.6, 0.2);
   std::vector<FeatureObservation> obs;
   for (int i = 0; i < 5; ++i) {
@@ -78,7 +78,8 @@ TEST(FeatureMeasurement, NullSpaceProjectionRemovesThePointAndKeepsTheResidualsO
     obs.push_back({i, 0, z + Vec2(1e-3 * i, -2e-3)});
   }
   FeatureLinearization f;
-  ASSERT_TRUE(LinearizeFeature(s, {kT_B_C}, obs, p_W, false, &f));
+  s.T_B_C = {kT_B_C};
+  ASSERT_TRUE(LinearizeFeature(s, obs, p_W, false, &f));
   const MatX H_f = f.H_f;
   const VecX r = f.r;
   ASSERT_EQ(H_f.rows(), 10);
@@ -108,9 +109,10 @@ TEST(FeatureMeasurement, ProjectedFirstEstimateJacobianAnnihilatesYawAndTranslat
       ASSERT_TRUE(ProjectFeature(s.clones[i].T_W_B, c ? T_B_C1 : kT_B_C, p_W, &z));
       obs.push_back({i, c, z});
     }
+  s.T_B_C = {kT_B_C, T_B_C1};
   for (bool fej : {false, true}) {
     FeatureLinearization f;
-    ASSERT_TRUE(LinearizeFeature(s, {kT_B_C, T_B_C1}, obs, p_W, fej, &f));
+    ASSERT_TRUE(LinearizeFeature(s, obs, p_W, fej, &f));
     ProjectOutFeature(&f);
     EXPECT_LT((f.H_x * CloneNullspace(s, fej)).norm(), 1e-9) << (fej ? "first estimates" : "current estimates");
   }
