@@ -95,6 +95,9 @@ class Msckf : public backend::VioEstimator {
   Timestamp StateTime(Timestamp t_cam) const;  // t_cam + td_hat, after the filter time
   void CloneNewestState(Timestamp t_cam, const Vec3& gyro);  // AugmentClone with td's Jacobian
   void UpdateCalibrationStats();
+  // The extrinsics' columns are used only while the clones rotate about two axes (the sliding
+  // window's test, backend::SecondAxisRotationDeg): else they are held as if fixed.
+  bool ExtrinsicsExcited() const;
   void RecordKeyframeTd(Timestamp t);
 
   // msckf_update.cpp: measurements.
@@ -115,6 +118,7 @@ class Msckf : public backend::VioEstimator {
   bool stereo_ = false;
   bool td_active_ = false;  // frames are shifted by td (estimated, or a non-zero fixed td_s)
   Timestamp last_cam_t_ = 0;  // camera stamp of the newest frame the filter took
+  bool extrinsics_free_ = false;  // this frame's update uses the extrinsics' columns
 
   std::unique_ptr<backend::Estimator> init_;  // non-null until the filter starts
   int init_tracked_frames_ = 0;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/log.h"
+#include "backend/online_calibration.h"
 #include "filter/imu_propagation.h"
 #include "filter/msckf.h"
 
@@ -63,6 +64,13 @@ void Msckf::RecordKeyframeTd(Timestamp t) {
   if (s_.td_in_state) spdlog::debug("msckf: td {:.3f} ms +- {:.3f} ms at t={}", s_.td * 1e3, std::sqrt(s_.P(s_.TdIndex(), s_.TdIndex())) * 1e3, t);
 }
 
+bool Msckf::ExtrinsicsExcited() const {
+  if (s_.extrinsics_in_state == 0) return false;
+  std::vector<Mat3> R;
+  for (const Clone& c : s_.clones) R.push_back(c.T_W_B.R());
+  return backend::SecondAxisRotationDeg(R) >= options_.extrinsic_min_rotation_deg;
+}
+
 void Msckf::UpdateCalibrationStats() {
   backend::CalibrationStats& c = stats_.calibration;
   c.td_estimated = options_.estimate_td;
@@ -70,8 +78,14 @@ void Msckf::UpdateCalibrationStats() {
   c.extrinsics_estimated = options_.estimate_extrinsics;
   c.T_B_C.assign(s_.T_B_C.begin(), s_.T_B_C.begin() + std::min<size_t>(2, s_.T_B_C.size()));
   if (s_.extrinsics_in_state == 0) return;
-  c.extrinsics_status = "estimated";
-  ++c.solves_extrinsics_released;  // filter frames with the extrinsics in the state
+  if (extrinsics_free_) {  // filter updates with the extrinsics' columns ("solves" of the window)
+    ++c.solves_extrinsics_released;
+    c.extrinsics_status = "estimated";
+  } else {
+    ++c.solves_extrinsics_fixed;
+    if (c.solves_extrinsics_released == 0)
+      c.extrinsics_status = "not excited: the clones never rotated about two axes (fixed at sensor.yaml)";
+  }
 }
 
 }  // namespace dkvins::filter

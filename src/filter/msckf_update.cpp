@@ -75,6 +75,8 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
     return false;
   }
   if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  if (!extrinsics_free_ && s_.extrinsics_in_state > 0)  // held: as if fixed in this update
+    f->H_x.middleCols(s_.ExtrinsicIndex(0), kCloneDim * s_.extrinsics_in_state).setZero();
   ProjectOutFeature(f);
   const int dof = static_cast<int>(f->r.size());
   if (dof < 1) return false;
@@ -96,6 +98,7 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   std::map<Timestamp, int> clone_of;
   for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
   const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
+  extrinsics_free_ = ExtrinsicsExcited();
   const int nc = s_.dim() - kImuDim;
   const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
   const Eigen::LLT<MatX> Pcc_llt(Pcc);
