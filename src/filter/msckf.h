@@ -95,9 +95,12 @@ class Msckf : public backend::VioEstimator {
   Timestamp StateTime(Timestamp t_cam) const;  // t_cam + td_hat, after the filter time
   void CloneNewestState(Timestamp t_cam, const Vec3& gyro);  // AugmentClone with td's Jacobian
   void UpdateCalibrationStats();
-  // The extrinsics' columns are used only while the clones rotate about two axes (the sliding
-  // window's test, backend::SecondAxisRotationDeg): else they are held as if fixed.
-  bool ExtrinsicsExcited() const;
+  // Projector (body frame) onto the extrinsic translations the clones' rotation makes
+  // observable (Yang et al. 2019: rotation about one axis leaves the translation along it
+  // unobservable, no rotation all of it): the identity once they rotate about two axes by
+  // extrinsic_min_rotation_deg (backend::RotationScatter), the plane normal to the one axis, or 0.
+  // The rotations are always estimated. Held directions are updated as if fixed.
+  Mat3 ObservableExtrinsicTranslations() const;
   void RecordKeyframeTd(Timestamp t);
 
   // msckf_update.cpp: measurements.
@@ -118,7 +121,9 @@ class Msckf : public backend::VioEstimator {
   bool stereo_ = false;
   bool td_active_ = false;  // frames are shifted by td (estimated, or a non-zero fixed td_s)
   Timestamp last_cam_t_ = 0;  // camera stamp of the newest frame the filter took
-  bool extrinsics_free_ = false;  // this frame's update uses the extrinsics' columns
+  int extrinsic_axes_ = 0;  // rotation axes excited in this frame's update (0: no update, 1, 2+)
+  Mat3 extrinsic_translation_projector_ = Mat3::Zero();  // ObservableExtrinsicTranslations()
+  bool partly_excited_ = false;  // some update had one axis excited (calibration stats)
 
   std::unique_ptr<backend::Estimator> init_;  // non-null until the filter starts
   int init_tracked_frames_ = 0;

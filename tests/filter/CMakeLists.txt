@@ -1,2 +1,6 @@
+# Whole 12 s runs with online calibration: Release suite only (dkvins_test, cmake/DkvinsModule.cmake).
+set(filter_e2e msckf_calibration_test.cpp)
+list(TRANSFORM filter_e2e PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 file(GLOB filter_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-dkvins_test(filter SOURCES ${filter_tests} DEPS dkvins_filter dkvins_sim)
+list(REMOVE_ITEM filter_tests ${filter_e2e})
+dkvins_test(filter SOURCES ${filter_tests} E2E_SOURCES ${filter_e2e} DEPS dkvins_filter dkvins_sim dkvins_eval dkvins_frontend)

@@ -1,0 +1,152 @@
+// Online calibration in the MSCKF (issue 20) on the feature-level simulation, the targets of the
+// sliding window's tests (tests/backend/time_offset_test.cpp, online_extrinsics_test.cpp) run
+// through the filter: camera stamps shifted by +20 / -15 ms (truth td = -shift) recovered within
+// 2 ms after 10 s with the trajectory as accurate as the unshifted run's; cam0's T_B_C perturbed
+// by 2 deg and 3 cm recovered within 0.3 deg and 1 cm on aggressive motion.
+#include <iostream>
+
+#include <gtest/gtest.h>
+
+#include "backend/estimator.h"
+#include "eval/metrics.h"
+#include "filter/make_estimator.h"
+#include "sim/feature_sim.h"
+#include "support/feature_sequence_run.h"
+
+namespace dkvins::filter {
+namespace {
+
+sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double shift_ms, std::uint32_t seed) {
+  sim::SimOptions o;
+  o.trajectory = kind;
+  o.duration_s = 12.0;
+  o.num_landmarks = 800;
+  o.pixel_noise_sigma = 0.5;
+  o.seed = seed;
+  o.progress = false;
+  o.cam_time_shift_ms = shift_ms;
+  return sim::SimulateFeatures(o);
+}
+
+struct CalibratedRun {
+  backend::CalibrationStats calib;
+  double td_at_10s = 0;  // estimate of the last keyframe that left the window by 10 s
+  double ate_m = 0;
+  int resets = 0;
+};
+
+CalibratedRun RunMsckf(const sim::FeatureSequence& s, const std::vector<CameraCalibration>& cams,
+                       const backend::EstimatorOptions& eo) {
+  backend::EstimatorOptions o = eo;
+  o.type = backend::kMsckfType;
+  MsckfOptions mo;
+  mo.max_clones = 15;  // as configs/euroc/stereo_imu_msckf.yaml
+  const auto e = MakeVioEstimator(o, mo, cams, s.noise);
+  const Trajectory est = test::RunOnFeatureSequence(s, e.get());
+  CalibratedRun r;
+  r.calib = e->stats().calibration;
+  const Timestamp t10 = s.frames.front().t + FromSeconds(10.0);
+  for (const auto& [t, td] : r.calib.td_history)
+    if (t <= t10) r.td_at_10s = td;
+  r.ate_m = eval::ComputeAte(est, test::GroundTruthOf(s), eval::EvalOptions{}).stats.rmse;
+  r.resets = e->stats().resets;
+  return r;
+}
+
+backend::EstimatorOptions WithTd(bool estimate_td, double td_s = 0.0) {
+  backend::EstimatorOptions o;
+  o.estimate_td = estimate_td;
+  o.td_s = td_s;
+  return o;
+}
+
+double UnshiftedAte() {
+  static const double ate = [] {
+    const auto s = Simulate(sim::TrajectoryKind::kEasy, 0.0, 5);
+    return RunMsckf(s, s.cameras, WithTd(false)).ate_m;
+  }();
+  return ate;
+}
+
+void ExpectTdRecovered(double shift_ms) {
+  const auto s = Simulate(sim::TrajectoryKind::kEasy, shift_ms, 5);
+  const CalibratedRun r = RunMsckf(s, s.cameras, WithTd(true));
+  const double truth = -shift_ms * 1e-3;
+  std::cout << "msckf shift " << shift_ms << " ms: td " << r.calib.td_s * 1e3 << " ms (at 10 s " << r.td_at_10s * 1e3
+            << ", truth " << truth * 1e3 << "), ATE " << r.ate_m << " m vs " << UnshiftedAte() << " m unshifted\n";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_TRUE(r.calib.td_estimated);
+  EXPECT_GT(r.calib.td_history.size(), 50u);
+  EXPECT_NEAR(r.td_at_10s, truth, 2e-3);
+  EXPECT_NEAR(r.calib.td_s, truth, 2e-3);
+  EXPECT_LT(r.ate_m, 1.3 * UnshiftedAte());
+}
+
+TEST(MsckfCalibration, CameraStampsLateBy20msGiveTdWithin2msAfter10s) { ExpectTdRecovered(20.0); }
+
+// td > 0: each frame's clone lies past the IMU handed over with it (the newest sample is held).
+TEST(MsckfCalibration, CameraStampsEarlyBy15msGiveTdWithin2msAfter10s) { ExpectTdRecovered(-15.0); }
+
+TEST(MsckfCalibration, SynchronizedDataKeepsTdNearZero) {
+  const auto s = Simulate(sim::TrajectoryKind::kEasy, 0.0, 5);
+  const CalibratedRun r = RunMsckf(s, s.cameras, WithTd(true));
+  std::cout << "msckf no shift: td " << r.calib.td_s * 1e3 << " ms, ATE " << r.ate_m << " m\n";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_NEAR(r.calib.td_s, 0.0, 2e-3);
+  EXPECT_LT(r.ate_m, 1.3 * UnshiftedAte());
+}
+
+// A known offset (estimator.td_s, not estimated) shifts the clones without a td state.
+TEST(MsckfCalibration, KnownFixedOffsetGivesTheUnshiftedAccuracy) {
+  const auto s = Simulate(sim::TrajectoryKind::kEasy, 20.0, 5);
+  const CalibratedRun off = RunMsckf(s, s.cameras, WithTd(false));
+  const CalibratedRun fixed = RunMsckf(s, s.cameras, WithTd(false, -0.020));
+  std::cout << "msckf shift 20 ms: ATE " << off.ate_m << " m ignored, " << fixed.ate_m << " m with td_s = -20 ms\n";
+  EXPECT_TRUE(fixed.calib.td_history.empty());
+  EXPECT_DOUBLE_EQ(fixed.calib.td_s, -0.020);
+  EXPECT_LT(fixed.ate_m, 1.1 * UnshiftedAte());
+  EXPECT_LT(fixed.ate_m, off.ate_m);
+}
+
+const SE3 kPerturbation(so3::ExpQuat(Vec3(1.0, -1.0, 0.5).normalized() * (2.0 * M_PI / 180.0)),
+                        Vec3(0.02, -0.015, 0.0158));  // 2 deg, 3 cm
+
+struct ExtrinsicResult {
+  CalibratedRun run, fixed;
+  double rot_err_deg = 0, trans_err_m = 0;
+};
+
+ExtrinsicResult RunPerturbed(sim::TrajectoryKind kind) {
+  const auto s = Simulate(kind, 0.0, 7);
+  std::vector<CameraCalibration> cams = s.cameras;
+  const SE3 truth = cams[0].T_B_C;
+  cams[0].T_B_C = truth * kPerturbation;
+  backend::EstimatorOptions o;
+  o.estimate_extrinsics = true;
+  ExtrinsicResult r;
+  r.run = RunMsckf(s, cams, o);
+  r.fixed = RunMsckf(s, cams, backend::EstimatorOptions{});
+  const double ate_true = RunMsckf(s, s.cameras, backend::EstimatorOptions{}).ate_m;
+  std::cout << "msckf with the true extrinsics: ATE " << ate_true << " m\n";
+  const SE3& est = r.run.calib.T_B_C.at(0);
+  r.rot_err_deg = so3::Log((truth.Inverse() * est).so3()).norm() * 180.0 / M_PI;
+  r.trans_err_m = (est.t() - truth.t()).norm();
+  const auto& c = r.run.calib;
+  std::cout << "msckf cam0 error " << r.rot_err_deg << " deg, " << r.trans_err_m * 100 << " cm (" << c.extrinsics_status
+            << ", released in " << c.solves_extrinsics_released << " frames, fixed in " << c.solves_extrinsics_fixed
+            << "); ATE " << r.run.ate_m << " m vs " << r.fixed.ate_m << " m fixed\n";
+  return r;
+}
+
+TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredOnAggressiveMotion) {
+  const ExtrinsicResult r = RunPerturbed(sim::TrajectoryKind::kAggressive);
+  EXPECT_EQ(r.run.resets, 0);
+  EXPECT_GT(r.run.calib.solves_extrinsics_released, 0);
+  EXPECT_EQ(r.run.calib.extrinsics_status, "estimated");
+  EXPECT_LT(r.rot_err_deg, 0.3);
+  EXPECT_LT(r.trans_err_m, 0.01);
+  EXPECT_LT(r.run.ate_m, r.fixed.ate_m);
+}
+
+}  // namespace
+}  // namespace dkvins::filter
