@@ -33,9 +33,6 @@ class TimeOffsetPriorFactor : public ceres::SizedCostFunction<1, 1> {
 // axis only leaves the extrinsic translation along it unobservable (Yang et al., "Degenerate
 // motion analysis for aided INS", IROS 2019), so the extrinsics are released only above a bound.
 double SecondAxisRotationDeg(const std::vector<Mat3>& R_W_B);
-// The scatter S itself (rad^2), in the first frame's body axes (shared with the MSCKF, which
-// releases the extrinsics direction by direction).
-Mat3 RotationScatter(const std::vector<Mat3>& R_W_B);
 
 // What a run reports about the online calibration (stats.json "calibration", OUT/calibration.yaml).
 struct CalibrationStats {

@@ -78,7 +78,7 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
   last_cam_t_ = frame.t;
   stats_.preintegration_ms.push_back(MsSince(t0));
   const auto t1 = std::chrono::steady_clock::now();
-  extrinsic_axes_ = 0;  // UpdateWithFeatures decides
+  extrinsic_translations_free_ = false;  // UpdateWithFeatures decides
   if (msckf_.zero_velocity_update && IsStatic(frame) && ZeroVelocityUpdate()) {
     ++stats_.static_frames;
   } else {

@@ -95,12 +95,12 @@ class Msckf : public backend::VioEstimator {
   Timestamp StateTime(Timestamp t_cam) const;  // t_cam + td_hat, after the filter time
   void CloneNewestState(Timestamp t_cam, const Vec3& gyro);  // AugmentClone with td's Jacobian
   void UpdateCalibrationStats();
-  // Projector (body frame) onto the extrinsic translations the clones' rotation makes
-  // observable (Yang et al. 2019: rotation about one axis leaves the translation along it
-  // unobservable, no rotation all of it): the identity once they rotate about two axes by
-  // extrinsic_min_rotation_deg (backend::RotationScatter), the plane normal to the one axis, or 0.
-  // The rotations are always estimated. Held directions are updated as if fixed.
-  Mat3 ObservableExtrinsicTranslations() const;
+  // The extrinsic rotations are always estimated; the translations only while the clones rotate
+  // about two axes by extrinsic_min_rotation_deg (the sliding window's test,
+  // backend::SecondAxisRotationDeg): about one axis the translation along it is unobservable
+  // (Yang et al. 2019) and the filter drifts along it (and, released in the other two, still
+  // loses accuracy on the easy simulation). Held, they are updated as if fixed.
+  bool ExtrinsicTranslationsExcited() const;
   void RecordKeyframeTd(Timestamp t);
 
   // msckf_update.cpp: measurements.
@@ -121,9 +121,7 @@ class Msckf : public backend::VioEstimator {
   bool stereo_ = false;
   bool td_active_ = false;  // frames are shifted by td (estimated, or a non-zero fixed td_s)
   Timestamp last_cam_t_ = 0;  // camera stamp of the newest frame the filter took
-  int extrinsic_axes_ = 0;  // rotation axes excited in this frame's update (0: no update, 1, 2+)
-  Mat3 extrinsic_translation_projector_ = Mat3::Zero();  // ObservableExtrinsicTranslations()
-  bool partly_excited_ = false;  // some update had one axis excited (calibration stats)
+  bool extrinsic_translations_free_ = false;  // in this frame's update
 
   std::unique_ptr<backend::Estimator> init_;  // non-null until the filter starts
   int init_tracked_frames_ = 0;

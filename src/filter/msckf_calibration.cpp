@@ -5,8 +5,6 @@
 
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
-
 #include "core/log.h"
 #include "backend/online_calibration.h"
 #include "filter/imu_propagation.h"
@@ -66,17 +64,10 @@ void Msckf::RecordKeyframeTd(Timestamp t) {
   if (s_.td_in_state) spdlog::debug("msckf: td {:.3f} ms +- {:.3f} ms at t={}", s_.td * 1e3, std::sqrt(s_.P(s_.TdIndex(), s_.TdIndex())) * 1e3, t);
 }
 
-Mat3 Msckf::ObservableExtrinsicTranslations() const {
+bool Msckf::ExtrinsicTranslationsExcited() const {
   std::vector<Mat3> R;
   for (const Clone& c : s_.clones) R.push_back(c.T_W_B.R());
-  const Eigen::SelfAdjointEigenSolver<Mat3> eig(backend::RotationScatter(R));
-  const double min_rad = options_.extrinsic_min_rotation_deg * M_PI / 180.0;
-  const Vec3 ev = eig.eigenvalues();  // ascending
-  if (ev(1) >= min_rad * min_rad) return Mat3::Identity();
-  if (!(ev(2) >= min_rad * min_rad)) return Mat3::Zero();
-  // One axis (in the oldest clone's body frame; the clones' rotations about it are small).
-  const Vec3 a = eig.eigenvectors().col(2);
-  return Mat3::Identity() - a * a.transpose();
+  return backend::SecondAxisRotationDeg(R) >= options_.extrinsic_min_rotation_deg;
 }
 
 void Msckf::UpdateCalibrationStats() {
@@ -86,19 +77,16 @@ void Msckf::UpdateCalibrationStats() {
   c.extrinsics_estimated = options_.estimate_extrinsics;
   c.T_B_C.assign(s_.T_B_C.begin(), s_.T_B_C.begin() + std::min<size_t>(2, s_.T_B_C.size()));
   if (s_.extrinsics_in_state == 0) return;
-  // Per filter frame ("solves" of the window): released = every direction estimated.
-  if (extrinsic_axes_ >= 2) {
+  // Per filter frame ("solves" of the window): released = the translations estimated too.
+  if (extrinsic_translations_free_) {
     ++c.solves_extrinsics_released;
     c.extrinsics_status = "estimated";
     return;
   }
   ++c.solves_extrinsics_fixed;
-  if (extrinsic_axes_ == 1) partly_excited_ = true;
-  if (c.solves_extrinsics_released > 0) return;
-  c.extrinsics_status = partly_excited_ ? "partly excited: rotations estimated, the clones rotated about one axis only "
-                                          "(translation along it fixed at sensor.yaml)"
-                                        : "rotations estimated; translations not excited: the clones never rotated "
-                                          "(fixed at sensor.yaml)";
+  if (c.solves_extrinsics_released == 0)
+    c.extrinsics_status =
+        "rotations estimated; translations not excited: the clones never rotated about two axes (fixed at sensor.yaml)";
 }
 
 }  // namespace dkvins::filter

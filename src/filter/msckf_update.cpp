@@ -75,11 +75,8 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
     return false;
   }
   if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
-  if (extrinsic_axes_ < 2)  // the translations' unobservable directions held, as if fixed
-    for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) {
-      auto H_t = f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3);
-      H_t = H_t * extrinsic_translation_projector_;
-    }
+  if (!extrinsic_translations_free_)  // held: as if fixed in this update
+    for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3).setZero();
   ProjectOutFeature(f);
   const int dof = static_cast<int>(f->r.size());
   if (dof < 1) return false;
@@ -101,11 +98,7 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   std::map<Timestamp, int> clone_of;
   for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
   const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
-  if (s_.extrinsics_in_state > 0) {
-    extrinsic_translation_projector_ = ObservableExtrinsicTranslations();
-    const double rank = extrinsic_translation_projector_.trace();
-    extrinsic_axes_ = rank > 2.5 ? 2 : rank > 1.5 ? 1 : 0;
-  }
+  extrinsic_translations_free_ = s_.extrinsics_in_state > 0 && ExtrinsicTranslationsExcited();
   const int nc = s_.dim() - kImuDim;
   const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
   const Eigen::LLT<MatX> Pcc_llt(Pcc);

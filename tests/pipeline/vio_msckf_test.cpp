@@ -2,6 +2,7 @@
 // simulated feature sequences against ground truth and against the sliding window, a
 // deterministic rerun, and the real data in ../shared/data (at-rest slice, EqVIO tracks).
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "eval/metrics.h"
 #include "io/trajectory_io.h"
@@ -72,6 +73,40 @@ TEST(MsckfRunner, DeterministicRunsAreIdentical) {
     ASSERT_EQ(a.trajectory[i].t, b.trajectory[i].t);
     ASSERT_EQ(a.trajectory[i].T_W_B.t(), b.trajectory[i].T_W_B.t()) << "pose " << i;
     ASSERT_EQ(a.trajectory[i].T_W_B.so3().coeffs(), b.trajectory[i].T_W_B.so3().coeffs()) << "pose " << i;
+  }
+}
+
+// estimate_td through the runner: the filter's estimates reach stats.json and
+// OUT/calibration.yaml as the sliding window's do, and a rerun is identical. (With
+// estimate_extrinsics the sliding-window initializer's first poses differ by ~1e-10 m between two
+// runs in one process, with either back-end: a sliding-window matter, not checked here.)
+TEST(MsckfRunner, OnlineCalibrationIsReportedAndDeterministic) {
+  pipeline::SystemConfig c = ShippedConfig("stereo_imu_msckf");
+  c.estimator.estimate_td = true;
+  const auto& seq = EasySequence();
+  pipeline::RunResult r[2];
+  for (int k = 0; k < 2; ++k) {
+    pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
+    pipeline::RunOptions ro;
+    ro.deterministic = true;
+    if (k == 0) ro.out_dir = test::ScratchDir().string();
+    r[k] = pipeline::RunVio(source, c, ro);
+    if (k == 0) {
+      const YAML::Node y = YAML::LoadFile(ro.out_dir + "/calibration.yaml");
+      EXPECT_TRUE(y["td_estimated"].as<bool>());
+      EXPECT_GT(y["td_history"].size(), 10u);
+      EXPECT_FALSE(y["extrinsics_estimated"].as<bool>());
+      EXPECT_EQ(y["cam1"]["T_BS"]["data"].size(), 16u);
+    }
+  }
+  const auto& cal = r[0].stats["calibration"];
+  EXPECT_TRUE(cal["td_estimated"].get<bool>());
+  EXPECT_LT(std::abs(cal["td_s"].get<double>()), 0.003);  // synchronized data
+  EXPECT_LT(Ate(r[0]), 0.01);
+  ASSERT_EQ(r[0].trajectory.size(), r[1].trajectory.size());
+  for (size_t i = 0; i < r[0].trajectory.size(); ++i) {
+    ASSERT_EQ(r[0].trajectory[i].t, r[1].trajectory[i].t);
+    ASSERT_EQ(r[0].trajectory[i].T_W_B.t(), r[1].trajectory[i].T_W_B.t()) << "pose " << i;
   }
 }
 
