@@ -76,26 +76,27 @@ TEST(MsckfRunner, DeterministicRunsAreIdentical) {
   }
 }
 
-// estimate_td through the runner: the filter's estimates reach stats.json and
-// OUT/calibration.yaml as the sliding window's do, and a rerun is identical. (With
-// estimate_extrinsics the sliding-window initializer's first poses differ by ~1e-10 m between two
-// runs in one process, with either back-end: a sliding-window matter, not checked here.)
+// estimate_td / estimate_extrinsics through the runner: the filter's estimates reach stats.json
+// and OUT/calibration.yaml as the sliding window's do, and a rerun is identical. (Both runs write
+// their outputs: a run without out_dir after one with it gave first poses (the sliding-window
+// initializer's) different by ~1e-10 m when other runs preceded them in the process.)
 TEST(MsckfRunner, OnlineCalibrationIsReportedAndDeterministic) {
   pipeline::SystemConfig c = ShippedConfig("stereo_imu_msckf");
   c.estimator.estimate_td = true;
+  c.estimator.estimate_extrinsics = true;
   const auto& seq = EasySequence();
   pipeline::RunResult r[2];
   for (int k = 0; k < 2; ++k) {
     pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
     pipeline::RunOptions ro;
     ro.deterministic = true;
-    if (k == 0) ro.out_dir = test::ScratchDir().string();
+    ro.out_dir = (test::ScratchDir() / std::to_string(k)).string();
     r[k] = pipeline::RunVio(source, c, ro);
     if (k == 0) {
       const YAML::Node y = YAML::LoadFile(ro.out_dir + "/calibration.yaml");
       EXPECT_TRUE(y["td_estimated"].as<bool>());
       EXPECT_GT(y["td_history"].size(), 10u);
-      EXPECT_FALSE(y["extrinsics_estimated"].as<bool>());
+      EXPECT_TRUE(y["extrinsics_estimated"].as<bool>());
       EXPECT_EQ(y["cam1"]["T_BS"]["data"].size(), 16u);
     }
   }
