@@ -80,7 +80,7 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
   ProjectOutFeature(f);
   const int dof = static_cast<int>(f->r.size());
   if (dof < 1) return false;
-  // Feature rows are zero on the IMU block: gate with the clone block only.
+  // Feature rows are zero on the IMU block: gate with the rest (calibration, clones) only.
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
   const int nc = static_cast<int>(Pcc.rows());
   const double d2 = Pcc_llt.info() == Eigen::Success
@@ -118,7 +118,7 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   spdlog::debug("msckf: t={} {} features: {} used, {} low parallax", frame.t, candidates.size(), accepted.size(),
                 low_parallax);
   if (accepted.empty()) return;
-  // Stacked over the clone columns only (the IMU columns are zero), compressed, then applied.
+  // Stacked over the calibration and clone columns (the IMU columns are zero), compressed, applied.
   MatX Hc(rows, nc);
   VecX r(rows);
   int row = 0;
