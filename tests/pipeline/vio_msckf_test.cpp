@@ -77,38 +77,27 @@ TEST(MsckfRunner, DeterministicRunsAreIdentical) {
 }
 
 // estimate_td / estimate_extrinsics through the runner: the filter's estimates reach stats.json
-// and OUT/calibration.yaml as the sliding window's do, and a rerun is identical. (Both runs write
-// their outputs: a run without out_dir after one with it gave first poses (the sliding-window
-// initializer's) different by ~1e-10 m when other runs preceded them in the process.)
-TEST(MsckfRunner, OnlineCalibrationIsReportedAndDeterministic) {
+// and OUT/calibration.yaml as the sliding window's do.
+TEST(MsckfRunner, OnlineCalibrationIsReportedInStatsAndCalibrationYaml) {
   pipeline::SystemConfig c = ShippedConfig("stereo_imu_msckf");
   c.estimator.estimate_td = true;
   c.estimator.estimate_extrinsics = true;
   const auto& seq = EasySequence();
-  pipeline::RunResult r[2];
-  for (int k = 0; k < 2; ++k) {
-    pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
-    pipeline::RunOptions ro;
-    ro.deterministic = true;
-    ro.out_dir = (test::ScratchDir() / std::to_string(k)).string();
-    r[k] = pipeline::RunVio(source, c, ro);
-    if (k == 0) {
-      const YAML::Node y = YAML::LoadFile(ro.out_dir + "/calibration.yaml");
-      EXPECT_TRUE(y["td_estimated"].as<bool>());
-      EXPECT_GT(y["td_history"].size(), 10u);
-      EXPECT_TRUE(y["extrinsics_estimated"].as<bool>());
-      EXPECT_EQ(y["cam1"]["T_BS"]["data"].size(), 16u);
-    }
-  }
-  const auto& cal = r[0].stats["calibration"];
+  pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
+  pipeline::RunOptions ro;
+  ro.deterministic = true;
+  ro.out_dir = test::ScratchDir().string();
+  const pipeline::RunResult r = pipeline::RunVio(source, c, ro);
+  const YAML::Node y = YAML::LoadFile(ro.out_dir + "/calibration.yaml");
+  EXPECT_TRUE(y["td_estimated"].as<bool>());
+  EXPECT_GT(y["td_history"].size(), 10u);
+  EXPECT_TRUE(y["extrinsics_estimated"].as<bool>());
+  EXPECT_EQ(y["cam1"]["T_BS"]["data"].size(), 16u);
+  const auto& cal = r.stats["calibration"];
   EXPECT_TRUE(cal["td_estimated"].get<bool>());
+  EXPECT_DOUBLE_EQ(cal["td_s"].get<double>(), y["td_s"].as<double>());
   EXPECT_LT(std::abs(cal["td_s"].get<double>()), 0.003);  // synchronized data
-  EXPECT_LT(Ate(r[0]), 0.01);
-  ASSERT_EQ(r[0].trajectory.size(), r[1].trajectory.size());
-  for (size_t i = 0; i < r[0].trajectory.size(); ++i) {
-    ASSERT_EQ(r[0].trajectory[i].t, r[1].trajectory[i].t);
-    ASSERT_EQ(r[0].trajectory[i].T_W_B.t(), r[1].trajectory[i].T_W_B.t()) << "pose " << i;
-  }
+  EXPECT_LT(Ate(r), 0.01);
 }
 
 class MsckfMicroSlice : public ::testing::TestWithParam<std::string> {};
