@@ -11,7 +11,7 @@ namespace dkvins::filter {
 void Msckf::AddObservations(const FeatureFrame& frame) {
   for (const auto& f : frame.features) {
     TrackObservation o;
-    o.t = frame.t;
+    o.t = s_.clones.back().t;  // the frame's clone
     o.xy0 = f.xy0;
     o.has_right = stereo_ && f.has_right;
     o.xy1 = f.xy1;
@@ -65,7 +65,7 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
   std::vector<SE3> T_W_C;
   std::vector<Vec2> xy;
   for (const auto& o : c.obs) {
-    T_W_C.push_back(s_.clones[o.clone].T_W_B * T_B_C_[o.cam]);
+    T_W_C.push_back(s_.clones[o.clone].T_W_B * s_.T_B_C[static_cast<size_t>(o.cam)]);
     xy.push_back(o.xy);
   }
   const Triangulation tri = TriangulateFeature(T_W_C, xy, to);
@@ -74,11 +74,13 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
     spdlog::trace("msckf: feature {} ({} rays) not triangulated: {}", c.id, c.obs.size(), tri.why);
     return false;
   }
-  if (!LinearizeFeature(s_, T_B_C_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  if (!extrinsic_translations_free_)  // held: as if fixed in this update
+    for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3).setZero();
   ProjectOutFeature(f);
   const int dof = static_cast<int>(f->r.size());
   if (dof < 1) return false;
-  // Feature rows are zero on the IMU block: gate with the clone block only.
+  // Feature rows are zero on the IMU block: gate with the rest (calibration, clones) only.
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
   const int nc = static_cast<int>(Pcc.rows());
   const double d2 = Pcc_llt.info() == Eigen::Success
@@ -96,6 +98,7 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   std::map<Timestamp, int> clone_of;
   for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
   const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
+  extrinsic_translations_free_ = s_.extrinsics_in_state > 0 && ExtrinsicTranslationsExcited();
   const int nc = s_.dim() - kImuDim;
   const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
   const Eigen::LLT<MatX> Pcc_llt(Pcc);
@@ -115,7 +118,7 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   spdlog::debug("msckf: t={} {} features: {} used, {} low parallax", frame.t, candidates.size(), accepted.size(),
                 low_parallax);
   if (accepted.empty()) return;
-  // Stacked over the clone columns only (the IMU columns are zero), compressed, then applied.
+  // Stacked over the calibration and clone columns (the IMU columns are zero), compressed, applied.
   MatX Hc(rows, nc);
   VecX r(rows);
   int row = 0;
@@ -150,7 +153,7 @@ bool Msckf::ZeroVelocityUpdate() {
   var.head<3>().setConstant(msckf_.zero_velocity_sigma * msckf_.zero_velocity_sigma);
   if (has_clone) {
     const Clone& c = s_.clones.back();
-    const int ci = FilterState::CloneIndex(static_cast<int>(s_.clones.size()) - 1);
+    const int ci = s_.CloneIndex(static_cast<int>(s_.clones.size()) - 1);
     // Position: p_I - p_c = 0.
     H.block<3, 3>(3, kPos).setIdentity();
     H.block<3, 3>(3, ci + 3) = -Mat3::Identity();

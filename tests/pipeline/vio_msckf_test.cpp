@@ -2,6 +2,7 @@
 // simulated feature sequences against ground truth and against the sliding window, a
 // deterministic rerun, and the real data in ../shared/data (at-rest slice, EqVIO tracks).
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "eval/metrics.h"
 #include "io/trajectory_io.h"
@@ -73,6 +74,30 @@ TEST(MsckfRunner, DeterministicRunsAreIdentical) {
     ASSERT_EQ(a.trajectory[i].T_W_B.t(), b.trajectory[i].T_W_B.t()) << "pose " << i;
     ASSERT_EQ(a.trajectory[i].T_W_B.so3().coeffs(), b.trajectory[i].T_W_B.so3().coeffs()) << "pose " << i;
   }
+}
+
+// estimate_td / estimate_extrinsics through the runner: the filter's estimates reach stats.json
+// and OUT/calibration.yaml as the sliding window's do.
+TEST(MsckfRunner, OnlineCalibrationIsReportedInStatsAndCalibrationYaml) {
+  pipeline::SystemConfig c = ShippedConfig("stereo_imu_msckf");
+  c.estimator.estimate_td = true;
+  c.estimator.estimate_extrinsics = true;
+  const auto& seq = EasySequence();
+  pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
+  pipeline::RunOptions ro;
+  ro.deterministic = true;
+  ro.out_dir = test::ScratchDir().string();
+  const pipeline::RunResult r = pipeline::RunVio(source, c, ro);
+  const YAML::Node y = YAML::LoadFile(ro.out_dir + "/calibration.yaml");
+  EXPECT_TRUE(y["td_estimated"].as<bool>());
+  EXPECT_GT(y["td_history"].size(), 10u);
+  EXPECT_TRUE(y["extrinsics_estimated"].as<bool>());
+  EXPECT_EQ(y["cam1"]["T_BS"]["data"].size(), 16u);
+  const auto& cal = r.stats["calibration"];
+  EXPECT_TRUE(cal["td_estimated"].get<bool>());
+  EXPECT_DOUBLE_EQ(cal["td_s"].get<double>(), y["td_s"].as<double>());
+  EXPECT_LT(std::abs(cal["td_s"].get<double>()), 0.003);  // synchronized data
+  EXPECT_LT(Ate(r), 0.01);
 }
 
 class MsckfMicroSlice : public ::testing::TestWithParam<std::string> {};
