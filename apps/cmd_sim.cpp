@@ -1,6 +1,6 @@
-// dkvins sim: writes a simulated EuRoC ASL sequence (images, IMU, ground truth), or with
-// --features-only the feature-level simulation (no images).
-// The sequence is written into OUT/sim.partial/mav0 and renamed to OUT/mav0 only once complete,
+// dkvins sim: writes a simulated sequence (images, IMU, ground truth) in the EuRoC, TUM-VI or
+// UZH-FPV layout (sim/layout_writers.h), or with --features-only the feature-level simulation.
+// The sequence is written into OUT/sim.partial/ and its entries (mav0, ...) are renamed into OUT only once complete,
 // so an interrupted simulation never leaves a folder that looks complete: SIGINT / SIGTERM remove
 // the staging folder and exit 130 / 143; after SIGKILL only OUT/sim.partial is left.
 #include <filesystem>
@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/stop_token.h"
 #include "sim/euroc_writer.h"
+#include "sim/layout_writers.h"
 #include "sim/feature_sim.h"
 #include "sim/motion_model.h"
 #include "sim/sim_options.h"
@@ -22,6 +23,7 @@ struct SimArgs {
   std::string out;
   std::string trajectory = "easy";
   std::string camera = "radtan";
+  std::string layout = "euroc";
   sim::SimOptions o;
   bool no_noise = false, no_bias = false, no_gravity = false, features_only = false, quiet = false;
   unsigned seed = 1;
@@ -43,14 +45,17 @@ class StagedSequence {
     fs::remove_all(stage_, ec);  // nothing left behind when interrupted or failed
   }
   std::string dir() const { return stage_.string(); }
-  // Moves the complete sequence into place (replacing an older OUT/mav0).
-  void Commit() {
-    const fs::path target = out_ / "mav0";
-    std::error_code ec;
-    fs::remove_all(target, ec);
-    if (ec) throw DataError(target.string() + ": cannot replace: " + ec.message());
-    fs::rename(stage_ / "mav0", target, ec);
-    if (ec) throw DataError(target.string() + ": cannot move the simulated sequence into place: " + ec.message());
+  // Moves the complete sequence's entries (OUT/mav0, ...) into place, replacing older ones.
+  void Commit(const std::vector<std::string>& entries) {
+    for (const std::string& e : entries) {
+      const fs::path target = out_ / e;
+      std::error_code ec;
+      if (!fs::exists(stage_ / e, ec)) continue;
+      fs::remove_all(target, ec);
+      if (ec) throw DataError(target.string() + ": cannot replace: " + ec.message());
+      fs::rename(stage_ / e, target, ec);
+      if (ec) throw DataError(target.string() + ": cannot move the simulated sequence into place: " + ec.message());
+    }
   }
 
  private:
@@ -74,6 +79,12 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
                 "stereo lens model: radtan (EuRoC's 752x480 pinhole) | kb4 | ds | eucm (TUM-VI's 512x512 fisheye "
                 "in that model)")
       ->capture_default_str();
+  c->add_option("--layout", a->layout,
+                "folder layout: euroc (mav0/ with sensor.yaml) | tumvi (mav0/ with mocap0/, dso/ Kalibr calibration, "
+                "16-bit PNGs) | uzhfpv (left_images.txt, right_images.txt, imu.txt, groundtruth.txt, img/, Kalibr yaml)")
+      ->capture_default_str();
+  c->add_option("--camera-rate", a->o.camera_rate_hz, "Camera frame rate in Hz")->capture_default_str();
+  c->add_option("--imu-rate", a->o.imu_rate_hz, "IMU rate in Hz")->capture_default_str();
   c->add_option("--duration", a->o.duration_s, "Duration in seconds")->capture_default_str();
   c->add_option("--seed", a->seed, "Random seed (scene texture, phases, noise)")->capture_default_str();
   c->add_flag("--no-noise", a->no_noise, "No IMU noise, no image noise, no pixel noise");
@@ -113,19 +124,20 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
       if (stop.stop_requested()) return Interrupted(a->out);
       sim::WriteFeatureSequence(s, stage.dir());
       if (stop.stop_requested()) return Interrupted(a->out);
-      stage.Commit();
+      stage.Commit({"mav0"});
       size_t obs = 0;
       for (const auto& f : s.frames) obs += f.features.size();
       std::cout << "wrote " << s.frames.size() << " feature frames (" << obs << " observations), " << s.imu.size()
                 << " IMU samples to " << a->out << "\n";
       return stop.signal() ? ExitStatusForSignal(stop.signal()) : 0;  // signalled after it was complete
     }
-    const sim::WriteSummary w = sim::WriteEurocSequence(o, stage.dir(), &stop);
+    const sim::SimLayout layout = sim::ParseSimLayout(a->layout);
+    const sim::WriteSummary w = sim::WriteSimSequence(o, layout, stage.dir(), &stop);
     if (w.interrupted || stop.stop_requested()) return Interrupted(a->out);
-    stage.Commit();
+    stage.Commit(sim::LayoutEntries(layout));
     std::cout << "wrote " << w.num_frames << " stereo frames and " << w.num_imu << " IMU samples ("
               << sim::ToString(o.trajectory) << ", camera " << sim::ToString(o.camera) << ", mean speed " << motion.MeanSpeed() << " m/s, max rate "
-              << motion.MaxAngularRate() << " rad/s) to " << a->out << " in " << w.render_seconds << " s\n";
+              << motion.MaxAngularRate() << " rad/s, layout " << a->layout << ") to " << a->out << " in " << w.render_seconds << " s\n";
     return stop.signal() ? ExitStatusForSignal(stop.signal()) : 0;  // signalled after it was complete
   };
 });

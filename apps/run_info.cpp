@@ -7,19 +7,12 @@
 
 #include "build_info.h"
 #include "command_registry.h"
-#include "io/rosbag/bag_reader.h"
+#include "io/dataset_layout.h"
 
 namespace dkvins::app {
 namespace fs = std::filesystem;
 
-std::string DetectDatasetLayout(const std::string& path) {
-  std::error_code ec;
-  if (fs::is_regular_file(path, ec) && fs::path(path).extension() == ".csv") return "feature_track_csv";
-  if (io::IsRosbagPath(path)) return "rosbag";
-  if (fs::exists(fs::path(path) / "mav0/features0/data.csv", ec) && !fs::exists(fs::path(path) / "mav0/cam0/data.csv", ec))
-    return "feature_sim";
-  return "euroc_asl";
-}
+std::string DetectDatasetLayout(const std::string& path) { return io::ToString(io::DetectDatasetLayout(path)); }
 
 namespace {
 nlohmann::json YamlToJson(const YAML::Node& n) {

@@ -80,10 +80,7 @@ bool AcceptIncreasing(Timestamp t, Timestamp* last, bool* have_last, const std::
   return true;
 }
 
-struct ImageRow {
-  Timestamp t;
-  std::string path;
-};
+using ImageRow = TimedImage;
 
 std::vector<ImageRow> ReadImageList(const fs::path& cam_dir, bool required, Diagnostics* diag) {
   const std::string csv = (cam_dir / "data.csv").string();
@@ -130,7 +127,125 @@ CameraCalibration ReadCameraYaml(const fs::path& cam_dir) {
   }
 }
 
+// Ground truth: ASL state_groundtruth_estimate0/data.csv, else the open_vins file there (both 17
+// columns), else TUM-VI's mocap0/data.csv (8 columns: t, p, q(w,x,y,z)); empty path when none.
+fs::path GroundTruthFile(const fs::path& mav0) {
+  for (const char* f : {"state_groundtruth_estimate0/data.csv", "state_groundtruth_estimate0/groundtruth_openvins.csv",
+                        "mocap0/data.csv"})
+    if (fs::is_regular_file(mav0 / f)) return mav0 / f;
+  return {};
+}
+
+// Rows t, p(3), q(w,x,y,z)[, v(3), b_w(3), b_a(3)]: 17 columns, or 8 (pose only; velocity and
+// biases zero) in a file whose first row has 8.
+std::vector<GroundTruthState> ReadGroundTruthRows(const std::string& csv, Diagnostics* diag) {
+  std::vector<GroundTruthState> out;
+  Timestamp last = 0;
+  bool have_last = false;
+  size_t columns = 0;
+  std::vector<double> v;
+  ForEachCsvRow(csv, [&](const std::vector<std::string>& f, int line) {
+    if (columns == 0) columns = f.size() == 8 ? 8 : 17;
+    Timestamp t;
+    if (!ParseNumericRow(f, columns, csv, line, diag, &t, &v)) return;
+    v.resize(16, 0.0);
+    const Quat q(v[3], v[4], v[5], v[6]);
+    if (std::abs(q.norm() - 1.0) > 1e-2) {
+      diag->Warn(csv, line, fmt::format("quaternion norm {:.4f} is not 1; row dropped", q.norm()));
+      return;
+    }
+    if (!AcceptIncreasing(t, &last, &have_last, csv, line, diag)) return;
+    GroundTruthState g;
+    g.t = t;
+    g.T_W_B = SE3(q.normalized(), Vec3(v[0], v[1], v[2]));
+    g.v_W = Vec3(v[7], v[8], v[9]);
+    g.gyro_bias = Vec3(v[10], v[11], v[12]);
+    g.accel_bias = Vec3(v[13], v[14], v[15]);
+    out.push_back(g);
+  });
+  return out;
+}
+
 }  // namespace
+
+std::vector<StereoFrameRef> PairStereoImages(const std::vector<TimedImage>& left, const std::vector<TimedImage>& right,
+                                             const PairingNames& names, Timestamp tolerance_ns, Diagnostics* diag) {
+  std::vector<StereoFrameRef> frames;
+  std::vector<bool> used(right.size(), false);
+  for (const TimedImage& l : left) {
+    StereoFrameRef f;
+    f.t = l.t;
+    f.left_path = l.path;
+    if (!right.empty()) {
+      auto it = std::lower_bound(right.begin(), right.end(), l.t,
+                                 [](const TimedImage& r, Timestamp t) { return r.t < t; });
+      long best = -1;
+      Timestamp best_dt = tolerance_ns + 1;
+      for (auto c : {it, it == right.begin() ? right.end() : it - 1}) {
+        if (c == right.end()) continue;
+        const Timestamp dt = std::llabs(c->t - l.t);
+        const long idx = static_cast<long>(c - right.begin());
+        if (dt <= tolerance_ns && dt < best_dt && !used[static_cast<size_t>(idx)]) {
+          best = idx;
+          best_dt = dt;
+        }
+      }
+      if (best >= 0) {
+        used[static_cast<size_t>(best)] = true;
+        f.right_path = right[static_cast<size_t>(best)].path;
+        f.has_right = true;
+      } else {
+        diag->Warn(names.right_list, 0,
+                   fmt::format("no {} image within {} ns of {} frame {}; frame kept as mono", names.right, tolerance_ns,
+                               names.left, l.t));
+      }
+    }
+    frames.push_back(f);
+  }
+  for (size_t i = 0; i < right.size(); ++i)
+    if (!used[i])
+      diag->Warn(names.right_list, 0,
+                 fmt::format("{} image at {} has no {} partner; ignored", names.right, right[i].t, names.left));
+  return frames;
+}
+
+bool AcceptImuSample(const ImuSample& s, const EurocReadOptions& options, double rate_hz, const FileLine& where,
+                     ImuOrder* order, Diagnostics* diag) {
+  const std::string& file = where.file;
+  const int line = where.line;
+  if (s.gyro.cwiseAbs().maxCoeff() > options.max_abs_gyro) {
+    diag->Warn(file, line, fmt::format("|gyro| component {:.4g} rad/s exceeds {:.4g}; row dropped",
+                                       s.gyro.cwiseAbs().maxCoeff(), options.max_abs_gyro));
+    return false;
+  }
+  if (s.accel.cwiseAbs().maxCoeff() > options.max_abs_accel) {
+    diag->Warn(file, line, fmt::format("|accel| component {:.4g} m/s^2 exceeds {:.4g}; row dropped",
+                                       s.accel.cwiseAbs().maxCoeff(), options.max_abs_accel));
+    return false;
+  }
+  const Timestamp prev = order->last;
+  const bool had_prev = order->have_last;
+  if (!AcceptIncreasing(s.t, &order->last, &order->have_last, file, line, diag)) return false;
+  const double gap_ns = options.imu_gap_factor * 1e9 / rate_hz;
+  if (had_prev && static_cast<double>(s.t - prev) > gap_ns)
+    diag->Warn(file, line, fmt::format("IMU gap of {:.1f} ms before this sample (nominal {:.1f} ms)",
+                                       (s.t - prev) * 1e-6, 1e3 / rate_hz));
+  return true;
+}
+
+EurocDataset EurocDataset::FromParts(Parts parts) {
+  EurocDataset ds;
+  ds.mav0_ = std::move(parts.root);
+  ds.cameras_ = std::move(parts.cameras);
+  ds.has_imu_ = parts.has_imu;
+  ds.imu_noise_ = parts.imu_noise;
+  ds.frames_ = std::move(parts.frames);
+  ds.imu_ = std::move(parts.imu);
+  ds.ground_truth_ = std::move(parts.ground_truth);
+  ds.ground_truth_path_ = std::move(parts.ground_truth_path);
+  ds.diagnostics_ = std::move(parts.diagnostics);
+  return ds;
+}
 
 std::string EurocReadOptions::Check() const {
   if (stereo_tolerance_ns < 0) return "stereo_tolerance_ns must be >= 0";
@@ -166,42 +281,8 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
     for (ImageRow& r : *rows) r.t += options.cam_time_shift_ns;
   if (left.empty() && options.images_required) throw DataError((mav0 / "cam0" / "data.csv").string() + ": no usable image rows");
 
-  // Pair by timestamp: nearest cam1 stamp within the tolerance, each used once.
-  std::vector<bool> used(right.size(), false);
-  for (const ImageRow& l : left) {
-    StereoFrameRef f;
-    f.t = l.t;
-    f.left_path = l.path;
-    if (!right.empty()) {
-      auto it = std::lower_bound(right.begin(), right.end(), l.t,
-                                 [](const ImageRow& r, Timestamp t) { return r.t < t; });
-      long best = -1;
-      Timestamp best_dt = options.stereo_tolerance_ns + 1;
-      for (auto c : {it, it == right.begin() ? right.end() : it - 1}) {
-        if (c == right.end()) continue;
-        const Timestamp dt = std::llabs(c->t - l.t);
-        const long idx = static_cast<long>(c - right.begin());
-        if (dt <= options.stereo_tolerance_ns && dt < best_dt && !used[static_cast<size_t>(idx)]) {
-          best = idx;
-          best_dt = dt;
-        }
-      }
-      if (best >= 0) {
-        used[static_cast<size_t>(best)] = true;
-        f.right_path = right[static_cast<size_t>(best)].path;
-        f.has_right = true;
-      } else {
-        diag->Warn((mav0 / "cam1" / "data.csv").string(), 0,
-                   fmt::format("no cam1 image within {} ns of cam0 frame {}; frame kept as mono",
-                               options.stereo_tolerance_ns, l.t));
-      }
-    }
-    ds.frames_.push_back(f);
-  }
-  for (size_t i = 0; i < right.size(); ++i)
-    if (!used[i])
-      diag->Warn((mav0 / "cam1" / "data.csv").string(), 0,
-                 fmt::format("cam1 image at {} has no cam0 partner; ignored", right[i].t));
+  ds.frames_ = PairStereoImages(left, right, {"cam0", "cam1", (mav0 / "cam1" / "data.csv").string()},
+                                options.stereo_tolerance_ns, diag);
 
   // IMU.
   const fs::path imu_dir = mav0 / "imu0";
@@ -222,9 +303,7 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
     const std::string csv = (imu_dir / "data.csv").string();
     if (!fs::exists(csv)) throw DataError(csv + ": missing IMU data");
     ds.has_imu_ = true;
-    const double gap_ns = options.imu_gap_factor * 1e9 / ds.imu_noise_.rate_hz;
-    Timestamp last = 0;
-    bool have_last = false;
+    ImuOrder imu_order;
     std::vector<double> v;
     ForEachCsvRow(csv, [&](const std::vector<std::string>& f, int line) {
       Timestamp t;
@@ -233,56 +312,17 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
       s.t = t;
       s.gyro = Vec3(v[0], v[1], v[2]);
       s.accel = Vec3(v[3], v[4], v[5]);
-      if (s.gyro.cwiseAbs().maxCoeff() > options.max_abs_gyro) {
-        diag->Warn(csv, line, fmt::format("|gyro| component {:.4g} rad/s exceeds {:.4g}; row dropped",
-                                          s.gyro.cwiseAbs().maxCoeff(), options.max_abs_gyro));
-        return;
-      }
-      if (s.accel.cwiseAbs().maxCoeff() > options.max_abs_accel) {
-        diag->Warn(csv, line, fmt::format("|accel| component {:.4g} m/s^2 exceeds {:.4g}; row dropped",
-                                          s.accel.cwiseAbs().maxCoeff(), options.max_abs_accel));
-        return;
-      }
-      const Timestamp prev = last;
-      const bool had_prev = have_last;
-      if (!AcceptIncreasing(t, &last, &have_last, csv, line, diag)) return;
-      if (had_prev && static_cast<double>(t - prev) > gap_ns)
-        diag->Warn(csv, line, fmt::format("IMU gap of {:.1f} ms before this sample (nominal {:.1f} ms)",
-                                          (t - prev) * 1e-6, 1e3 / ds.imu_noise_.rate_hz));
+      if (!AcceptImuSample(s, options, ds.imu_noise_.rate_hz, {csv, line}, &imu_order, diag)) return;
       ds.imu_.push_back(s);
     });
     if (ds.imu_.empty()) throw DataError(csv + ": no usable IMU rows");
   }
 
-  // Ground truth: ASL data.csv, else the open_vins file; both 17 columns
-  // t, p(3), q(w,x,y,z), v(3), b_w(3), b_a(3).
-  const fs::path gt_dir = mav0 / "state_groundtruth_estimate0";
-  if (options.read_ground_truth && fs::is_directory(gt_dir)) {
-    fs::path gt = gt_dir / "data.csv";
-    if (!fs::exists(gt)) gt = gt_dir / "groundtruth_openvins.csv";
-    if (fs::exists(gt)) {
-      const std::string csv = gt.string();
-      ds.ground_truth_path_ = csv;
-      Timestamp last = 0;
-      bool have_last = false;
-      std::vector<double> v;
-      ForEachCsvRow(csv, [&](const std::vector<std::string>& f, int line) {
-        Timestamp t;
-        if (!ParseNumericRow(f, 17, csv, line, diag, &t, &v)) return;
-        const Quat q(v[3], v[4], v[5], v[6]);
-        if (std::abs(q.norm() - 1.0) > 1e-2) {
-          diag->Warn(csv, line, fmt::format("quaternion norm {:.4f} is not 1; row dropped", q.norm()));
-          return;
-        }
-        if (!AcceptIncreasing(t, &last, &have_last, csv, line, diag)) return;
-        GroundTruthState g;
-        g.t = t;
-        g.T_W_B = SE3(q.normalized(), Vec3(v[0], v[1], v[2]));
-        g.v_W = Vec3(v[7], v[8], v[9]);
-        g.gyro_bias = Vec3(v[10], v[11], v[12]);
-        g.accel_bias = Vec3(v[13], v[14], v[15]);
-        ds.ground_truth_.push_back(g);
-      });
+  if (options.read_ground_truth) {
+    const fs::path gt = GroundTruthFile(mav0);
+    if (!gt.empty()) {
+      ds.ground_truth_path_ = gt.string();
+      ds.ground_truth_ = ReadGroundTruthRows(gt.string(), diag);
     }
   }
   return ds;

@@ -1,4 +1,6 @@
-// Reader for EuRoC ASL folders (mav0/cam0, cam1, imu0, state_groundtruth_estimate0).
+// Reader for EuRoC ASL folders (mav0/cam0, cam1, imu0, state_groundtruth_estimate0), TUM-VI's
+// variant of it (ground truth in mav0/mocap0/data.csv: t, p, q; io/dataset_layout.h), and the
+// in-memory sequence other layouts' readers build (io/uzhfpv_dataset.h: FromParts).
 //
 // Robust to damaged data: malformed csv rows, NaN/Inf or absurd values, duplicate or
 // out-of-order timestamps and rows whose image file is missing are dropped with a warning
@@ -44,10 +46,57 @@ struct StereoFrameRef {
   bool has_right = false;
 };
 
+struct TimedImage {
+  Timestamp t = 0;
+  std::string path;
+};
+
+struct FileLine {
+  std::string file;
+  int line = 0;
+};
+
+// Stamps of the IMU rows accepted so far (AcceptImuSample).
+struct ImuOrder {
+  Timestamp last = 0;
+  bool have_last = false;
+};
+
+// The checks every reader applies to an IMU row: |gyro|, |accel| components within the options'
+// bounds and stamps increasing (false, with a warning at `where`: drop the row); a gap longer
+// than options.imu_gap_factor periods of rate_hz is warned about.
+bool AcceptImuSample(const ImuSample& s, const EurocReadOptions& options, double rate_hz, const FileLine& where,
+                     ImuOrder* order, Diagnostics* diag);
+
+// Names in the pairing warnings: the cameras ("cam0", "cam1") and the file listing the right images.
+struct PairingNames {
+  std::string left, right, right_list;
+};
+
+// One frame per left image (increasing t); each gets the nearest right image within
+// tolerance_ns, each right image used once. Left images without a partner stay mono and right
+// images without one are dropped, each with a warning on names.right_list.
+std::vector<StereoFrameRef> PairStereoImages(const std::vector<TimedImage>& left, const std::vector<TimedImage>& right,
+                                             const PairingNames& names, Timestamp tolerance_ns, Diagnostics* diag);
+
 class EurocDataset {
  public:
   // dir: a folder containing mav0/, or the mav0 folder itself. Throws DataError / ConfigError.
   static EurocDataset Open(const std::string& dir, const EurocReadOptions& options = {});
+
+  // A sequence another layout's reader has read (UZH-FPV): the same accessors as an opened folder.
+  struct Parts {
+    std::string root;  // what mav0_dir() returns: the folder read
+    std::vector<CameraCalibration> cameras;
+    bool has_imu = false;
+    ImuNoise imu_noise;
+    std::vector<StereoFrameRef> frames;
+    ImuSamples imu;
+    std::vector<GroundTruthState> ground_truth;
+    std::string ground_truth_path;
+    Diagnostics diagnostics;
+  };
+  static EurocDataset FromParts(Parts parts);
 
   const std::string& mav0_dir() const { return mav0_; }
   // cam0, then cam1 when present.

@@ -135,8 +135,10 @@ std::vector<KalibrCamera> ReadKalibrCamchain(const std::string& path) {
 
 KalibrImu ReadKalibrImu(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
-  if (!root.Has("imu0")) throw ConfigError(path + ": no imu0 (expected a Kalibr imu.yaml)");
-  const ConfigNode n = root.Child("imu0");
+  // Kalibr writes imu0: {...}; its input files (and TUM-VI's dso/imu_config.yaml) hold the keys at the top.
+  const bool top_level = !root.Has("imu0") && root.Has("accelerometer_noise_density");
+  if (!root.Has("imu0") && !top_level) throw ConfigError(path + ": no imu0 (expected a Kalibr imu.yaml)");
+  const ConfigNode n = top_level ? root : root.Child("imu0");
   KalibrImu imu;
   ImuNoise& z = imu.noise;
   n.Require("accelerometer_noise_density", &z.accel_noise_density);
@@ -147,7 +149,7 @@ KalibrImu ReadKalibrImu(const std::string& path) {
   n.Get("rostopic", &imu.rostopic);
   for (const char* k : {"model", "time_offset", "T_i_b"}) n.Ignore(k);  // body = IMU in dkvins
   n.CheckNoUnknownKeys();
-  if (const std::string err = z.Check(); !err.empty()) throw ConfigError(path + ": imu0: " + err);
+  if (const std::string err = z.Check(); !err.empty()) throw ConfigError(path + (top_level ? ": " : ": imu0: ") + err);
   return imu;
 }
 

@@ -197,7 +197,9 @@ std::string FormatNsAsSeconds(Timestamp ns) {
 Trajectory ReadTumTrajectory(const std::string& path, Diagnostics* diag) {
   Trajectory traj;
   ForEachDataLine(path, diag, [&](const std::string& line) -> std::string {
-    const auto tok = SplitWhitespace(line);
+    auto tok = SplitWhitespace(line);
+    Timestamp id = 0;  // UZH-FPV's groundtruth.txt: `id t tx ty tz qx qy qz qw`
+    if (tok.size() == 9 && ParseInt64(tok[0], &id)) tok.erase(tok.begin());
     if (tok.size() != 8) return fmt::format("expected 8 values (t tx ty tz qx qy qz qw), got {}", tok.size());
     StampedPose sp;
     if (!ParseSecondsToNs(tok[0], &sp.t)) return fmt::format("bad timestamp '{}'", tok[0]);

@@ -1,7 +1,8 @@
 // Trajectory files: TUM text, EuRoC csv trajectories and EuRoC/ASL ground-truth csv.
 //
 //  * TUM:       `t tx ty tz qx qy qz qw`, t in seconds, whitespace separated; lines starting
-//               with '#' and blank lines are skipped.
+//               with '#' and blank lines are skipped. A leading integer column (UZH-FPV's
+//               groundtruth.txt: `id t tx ty tz qx qy qz qw`) is skipped.
 //  * EuRoC csv: `t_ns, px, py, pz, qw, qx, qy, qz[, ...]`, t integer nanoseconds, a '#' header.
 //  * Ground truth csv: the ASL `state_groundtruth_estimate0/data.csv` layout (17 columns:
 //               timestamp, p_RS_R xyz, q_RS wxyz, v_RS_R xyz, b_w xyz, b_a xyz) and the open_vins

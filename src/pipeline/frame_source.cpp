@@ -5,10 +5,12 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "io/dataset_layout.h"
 #include "io/feature_track_reader.h"
 #include "io/kalibr_yaml.h"
 #include "pipeline/bag_frame_source.h"
 #include "io/sim_feature_reader.h"
+#include "io/uzhfpv_dataset.h"
 
 namespace dkvins::pipeline {
 
@@ -28,15 +30,12 @@ ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, siz
 EurocFrameSource::EurocFrameSource(const std::string& dir, const EurocReadOptions& options)
     : dataset_(EurocDataset::Open(dir, options)) {}
 
+EurocFrameSource::EurocFrameSource(EurocDataset dataset) : dataset_(std::move(dataset)) {}
+
 namespace {
-// `dkvins run --dataset DIR --calib ...`: the rig calibration of an EuRoC folder from Kalibr /
-// Basalt files instead of its sensor.yaml files.
-EurocReadOptions ExternalCalibration(const std::filesystem::path& mav0, const BagSourceOptions& bag) {
-  namespace fs = std::filesystem;
-  BagRigDescription rig;
-  rig.bag_path = mav0.string();
-  rig.num_cameras = fs::is_directory(mav0 / "cam1") ? 2 : 1;
-  rig.has_imu = fs::is_directory(mav0 / "imu0");
+// The rig calibration of an image folder from Kalibr / Basalt files (`dkvins run --dataset DIR
+// --calib ...`, or the files a TUM-VI / UZH-FPV folder ships) instead of sensor.yaml files.
+EurocReadOptions ExternalCalibration(BagRigDescription rig, const BagSourceOptions& bag) {
   if (rig.num_cameras > 1 && IsKalibrCamchain(bag.calib) && ReadKalibrCamchain(bag.calib).size() < 2) rig.num_cameras = 1;
   const RigCalibration cal = LoadBagRigCalibration(bag.calib, bag.imu_calib, rig);
   spdlog::info("calibration: {}", cal.source);
@@ -46,6 +45,40 @@ EurocReadOptions ExternalCalibration(const std::filesystem::path& mav0, const Ba
   ro.imu_noise = cal.imu_noise;
   ro.cam_time_shift_ns = cal.cam_time_shift_ns;
   return ro;
+}
+
+BagRigDescription AslRig(const std::filesystem::path& mav0) {
+  namespace fs = std::filesystem;
+  BagRigDescription rig;
+  rig.bag_path = mav0.string();
+  rig.num_cameras = fs::is_directory(mav0 / "cam1") ? 2 : 1;
+  rig.has_imu = fs::is_directory(mav0 / "imu0");
+  return rig;
+}
+
+// --calib (and --imu) when given, else the Kalibr files the folder ships (io/dataset_layout.h).
+BagSourceOptions LayoutCalibration(const std::string& path, io::DatasetLayout layout, const BagSourceOptions& bag) {
+  if (!bag.calib.empty()) return bag;
+  if (!bag.imu_calib.empty()) throw ConfigError("--imu " + bag.imu_calib + ": only with --calib camchain.yaml");
+  const io::LayoutCalibrationFiles files = io::FindLayoutCalibration(path, layout);
+  BagSourceOptions out = bag;
+  out.calib = files.camchain;
+  out.imu_calib = files.imu;
+  return out;
+}
+
+// UZH-FPV: calibration from --calib or the folder's camchain*.yaml + imu*.yaml, which it needs.
+std::unique_ptr<FrameSource> OpenUzhfpv(const std::string& path, const BagSourceOptions& bag) {
+  namespace fs = std::filesystem;
+  const BagSourceOptions calib = LayoutCalibration(path, io::DatasetLayout::kUzhfpv, bag);
+  if (calib.calib.empty())
+    throw ConfigError(path + ": a UZH-FPV sequence carries no calibration: pass --calib camchain.yaml --imu imu.yaml "
+                      "(Kalibr's files of its calibration download), or put them into the folder");
+  BagRigDescription rig;
+  rig.bag_path = path;
+  rig.num_cameras = fs::is_regular_file(fs::path(path) / "right_images.txt") ? 2 : 1;
+  rig.has_imu = true;
+  return std::make_unique<EurocFrameSource>(OpenUzhfpvDataset(path, ExternalCalibration(rig, calib)));
 }
 }  // namespace
 
@@ -104,9 +137,11 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
                                                 std::vector<CameraCalibration>{cam}, ImuNoise{});
   }
   if (!fs::exists(path)) throw DataError(path + ": dataset not found");
+  const io::DatasetLayout layout = io::DetectDatasetLayout(path);
+  if (layout == io::DatasetLayout::kUzhfpv) return OpenUzhfpv(path, bag);
   fs::path mav0 = fs::path(path) / "mav0";
   if (!fs::is_directory(mav0)) mav0 = fs::path(path);
-  if (fs::is_regular_file(mav0 / "features0" / "data.csv") && !fs::exists(mav0 / "cam0" / "data.csv")) {
+  if (layout == io::DatasetLayout::kFeatureSim) {
     // Feature-level simulation: calibration + IMU from the EuRoC layout, features instead of images.
     EurocReadOptions ro;
     ro.images_required = false;
@@ -118,7 +153,12 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
     if (frames.empty()) throw DataError(csv + ": no usable feature rows");
     return std::make_unique<FeatureFrameSource>(std::move(frames), ds.imu(), ds.cameras(), ds.imu_noise());
   }
-  if (!bag.calib.empty()) return std::make_unique<EurocFrameSource>(path, ExternalCalibration(mav0, bag));
+  if (layout == io::DatasetLayout::kTumvi) {
+    // TUM-VI: --calib, else its dso/camchain.yaml + dso/imu_config.yaml, else sensor.yaml files.
+    const BagSourceOptions calib = LayoutCalibration(path, layout, bag);
+    if (!calib.calib.empty()) return std::make_unique<EurocFrameSource>(path, ExternalCalibration(AslRig(mav0), calib));
+  }
+  if (!bag.calib.empty()) return std::make_unique<EurocFrameSource>(path, ExternalCalibration(AslRig(mav0), bag));
   if (!bag.imu_calib.empty()) throw ConfigError("--imu " + bag.imu_calib + ": only with --calib camchain.yaml");
   return std::make_unique<EurocFrameSource>(path);
 }

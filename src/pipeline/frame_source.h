@@ -41,10 +41,11 @@ class FrameSource {
   virtual bool has_imu() const = 0;
 };
 
-// Images and IMU of an EuRoC ASL folder.
+// Images and IMU of an EuRoC ASL, TUM-VI or UZH-FPV folder.
 class EurocFrameSource : public FrameSource {
  public:
   explicit EurocFrameSource(const std::string& dir, const EurocReadOptions& options = {});
+  explicit EurocFrameSource(EurocDataset dataset);  // read by another layout's reader (UZH-FPV)
   bool Next(FrameInput* out) override;
   int size() const override { return static_cast<int>(dataset_.frames().size()); }
   const std::vector<CameraCalibration>& cameras() const override { return dataset_.cameras(); }
@@ -79,6 +80,9 @@ class FeatureFrameSource : public FrameSource {
 
 struct BagSourceOptions;
 
+// Opens PATH by its layout (io/dataset_layout.h). A UZH-FPV folder takes its calibration from
+// `bag.calib` [+ `bag.imu_calib`] or the camchain*.yaml + imu*.yaml it holds; a TUM-VI folder from
+// `bag.calib`, else its dso/camchain.yaml + dso/imu_config.yaml, else its sensor.yaml files.
 // Opens PATH as a ROS bag when it is a .bag file (or starts with "#ROSBAG") (pipeline/bag_frame_source.h; `bag` gives its
 // topics and calibration, default EuRoC's); as an EuRoC folder (calibration: its sensor.yaml
 // files, or `bag.calib` [+ `bag.imu_calib`]: Kalibr camchain.yaml + imu.yaml, Basalt calib.json

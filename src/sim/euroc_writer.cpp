@@ -64,68 +64,53 @@ void RenderFrame(const Renderer& renderer, const MotionModel& motion, const SE3&
   }
 }
 
-WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop) {
-  if (const std::string e = o.Check(); !e.empty()) throw ConfigError("simulator options: " + e);
-  const auto t_start = std::chrono::steady_clock::now();
-  const fs::path mav = fs::path(out_dir) / "mav0";
-  for (const char* sub : {"cam0/data", "cam1/data", "imu0", "state_groundtruth_estimate0"}) MakeDir(mav / sub);
-
-  const MotionModel motion(o);
-  std::vector<GroundTruthState> gt;
+SimulatedSignals SimulateSignals(const SimOptions& o, const MotionModel& motion) {
+  SimulatedSignals s;
   SimOptions oi = o;
   oi.imu_noise_model.rate_hz = o.imu_rate_hz;
-  const ImuSamples imu = SynthesizeImu(motion, oi, &gt);
-  std::vector<CameraCalibration> cams = SimStereoRig(o.camera);
-  for (auto& c : cams) c.rate_hz = o.camera_rate_hz;
+  s.imu = SynthesizeImu(motion, oi, &s.gt);
+  s.imu_noise = oi.imu_noise_model;
+  s.cams = SimStereoRig(o.camera);
+  for (auto& c : s.cams) c.rate_hz = o.camera_rate_hz;
+  s.stamps = SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz);
+  s.written = CameraStamps(o, s.stamps);  // the camera's clock
+  return s;
+}
 
-  WriteBodyYaml((mav / "body.yaml").string());
-  for (int c = 0; c < 2; ++c) {
-    const std::string cam = "cam" + std::to_string(c);
-    const std::string comment = o.camera == SimCamera::kRadtan
-                                    ? "VI-Sensor " + cam + " (MT9M034), dkvins simulated"
-                                    : "TUM-VI " + ToString(o.camera) + " fisheye " + cam + ", dkvins simulated";
-    WriteCameraSensorYaml((mav / cam / "sensor.yaml").string(), cams[static_cast<size_t>(c)], comment);
-  }
-  WriteImuSensorYaml((mav / "imu0/sensor.yaml").string(), oi.imu_noise_model, "VI-Sensor IMU (ADIS16448), dkvins simulated");
-  WriteImuCsv((mav / "imu0/data.csv").string(), imu);
-  WriteGroundTruthSensorYaml((mav / "state_groundtruth_estimate0/sensor.yaml").string());
-  WriteGroundTruthCsv((mav / "state_groundtruth_estimate0/data.csv").string(), gt);
-
-  const std::vector<Timestamp> stamps = SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz);
-  const std::vector<Timestamp> written = CameraStamps(o, stamps);  // the camera's clock
-  WriteCameraCsv((mav / "cam0/data.csv").string(), written);
-  WriteCameraCsv((mav / "cam1/data.csv").string(), written);
-
+RenderResult RenderImages(const SimOptions& o, const MotionModel& motion, const SimulatedSignals& s,
+                          const ImagePathFn& image_path, bool sixteen_bit, const StopToken* stop) {
   const Scene scene = Scene::MakeRoom(o.seed, o.texel_size_m);
-  const Renderer r0(scene, cams[0].camera), r1(scene, cams[1].camera);
+  const Renderer r0(scene, s.cams[0].camera), r1(scene, s.cams[1].camera);
   const Renderer* renderers[2] = {&r0, &r1};
 
   std::atomic<int> next{0}, done{0};
   std::mutex mu;
   std::string error;
   int last_percent = -1;
-  const int n = static_cast<int>(stamps.size());
+  const int n = static_cast<int>(s.stamps.size());
   // RLE strategy: ~3x faster than the default filter search at about the same size.
   const std::vector<int> png_params = {cv::IMWRITE_PNG_COMPRESSION, o.png_compression, cv::IMWRITE_PNG_STRATEGY,
                                        cv::IMWRITE_PNG_STRATEGY_RLE};
   auto worker = [&] {
     std::vector<float> ideal;
+    cv::Mat wide;
     for (int k = next++; k < n; k = next++) {
       if (stop && stop->stop_requested()) {
         next = n;
         return;
       }
       try {
-        const double t = ToSeconds(stamps[k] - o.start_time);
+        const double t = ToSeconds(s.stamps[k] - o.start_time);
         for (int c = 0; c < 2; ++c) {
-          RenderFrame(*renderers[c], motion, cams[c].T_B_C, o, t, &ideal);
+          RenderFrame(*renderers[c], motion, s.cams[c].T_B_C, o, t, &ideal);
           const double read = o.image_noise_sigma > 0.0 ? (o.low_light ? std::max(3.0, o.image_noise_sigma) : o.image_noise_sigma) : 0.0;
           const double shot = (o.image_noise_sigma > 0.0 && o.low_light) ? 0.5 : 0.0;
           std::vector<std::uint8_t> px =
               ApplySensorModel(ideal, ImageGain(o, t), read, shot, Mix(Mix(o.seed, static_cast<std::uint64_t>(k)), c));
           const cv::Mat img(renderers[c]->height(), renderers[c]->width(), CV_8UC1, px.data());
-          const fs::path file = mav / (c == 0 ? "cam0/data" : "cam1/data") / (std::to_string(written[k]) + ".png");
-          if (!cv::imwrite(file.string(), img, png_params)) throw DataError(file.string() + ": cannot write PNG");
+          if (sixteen_bit) img.convertTo(wide, CV_16UC1, 257.0);  // 0..255 -> 0..65535
+          const std::string file = image_path(c, k);
+          if (!cv::imwrite(file, sixteen_bit ? wide : img, png_params)) throw DataError(file + ": cannot write PNG");
         }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mu);
@@ -150,13 +135,53 @@ WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir,
   worker();
   for (auto& th : pool) th.join();
   if (!error.empty()) throw DataError(error);
+  RenderResult r;
+  r.interrupted = stop && stop->stop_requested() && done < n;
+  r.frames = r.interrupted ? done.load() : n;
+  return r;
+}
 
-  WriteSummary s;
-  s.interrupted = stop && stop->stop_requested() && done < n;
-  s.num_frames = s.interrupted ? done.load() : n;
-  s.num_imu = static_cast<int>(imu.size());
-  s.render_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  return s;
+WriteSummary FinishSummary(const RenderResult& r, const SimulatedSignals& s, std::chrono::steady_clock::time_point start) {
+  WriteSummary w;
+  w.interrupted = r.interrupted;
+  w.num_frames = r.frames;
+  w.num_imu = static_cast<int>(s.imu.size());
+  w.render_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return w;
+}
+
+void MakeDirs(const std::filesystem::path& root, const std::vector<std::string>& subs) {
+  for (const auto& sub : subs) MakeDir(root / sub);
+}
+
+WriteSummary WriteEurocSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop) {
+  if (const std::string e = o.Check(); !e.empty()) throw ConfigError("simulator options: " + e);
+  const auto t_start = std::chrono::steady_clock::now();
+  const fs::path mav = fs::path(out_dir) / "mav0";
+  MakeDirs(mav, {"cam0/data", "cam1/data", "imu0", "state_groundtruth_estimate0"});
+
+  const MotionModel motion(o);
+  const SimulatedSignals s = SimulateSignals(o, motion);
+
+  WriteBodyYaml((mav / "body.yaml").string());
+  for (int c = 0; c < 2; ++c) {
+    const std::string cam = "cam" + std::to_string(c);
+    const std::string comment = o.camera == SimCamera::kRadtan
+                                    ? "VI-Sensor " + cam + " (MT9M034), dkvins simulated"
+                                    : "TUM-VI " + ToString(o.camera) + " fisheye " + cam + ", dkvins simulated";
+    WriteCameraSensorYaml((mav / cam / "sensor.yaml").string(), s.cams[static_cast<size_t>(c)], comment);
+  }
+  WriteImuSensorYaml((mav / "imu0/sensor.yaml").string(), s.imu_noise, "VI-Sensor IMU (ADIS16448), dkvins simulated");
+  WriteImuCsv((mav / "imu0/data.csv").string(), s.imu);
+  WriteGroundTruthSensorYaml((mav / "state_groundtruth_estimate0/sensor.yaml").string());
+  WriteGroundTruthCsv((mav / "state_groundtruth_estimate0/data.csv").string(), s.gt);
+  WriteCameraCsv((mav / "cam0/data.csv").string(), s.written);
+  WriteCameraCsv((mav / "cam1/data.csv").string(), s.written);
+
+  const RenderResult r = RenderImages(o, motion, s, [&](int c, int k) {
+    return (mav / (c == 0 ? "cam0/data" : "cam1/data") / (std::to_string(s.written[static_cast<size_t>(k)]) + ".png")).string();
+  }, false, stop);
+  return FinishSummary(r, s, t_start);
 }
 
 }  // namespace dkvins::sim

@@ -1,0 +1,31 @@
+// The simulated sequence in the folder layouts dkvins reads (`dkvins sim --layout`):
+//   euroc   OUT/mav0/...: EuRoC ASL with sensor.yaml files (sim/euroc_writer.h)
+//   tumvi   OUT/mav0/{cam0,cam1}/{data.csv, data/<t>.png (16-bit, as TUM-VI's 512_16 release)},
+//           mav0/imu0/data.csv, mav0/mocap0/data.csv (t, p, q: the IMU's pose), and the
+//           calibration in OUT/dso/camchain.yaml + dso/imu_config.yaml (Kalibr), no sensor.yaml
+//   uzhfpv  OUT/{left_images.txt, right_images.txt, imu.txt, groundtruth.txt} (id, seconds;
+//           io/uzhfpv_dataset.h), OUT/img/image_{0,1}_<k>.png, and Kalibr's
+//           OUT/camchain-imucam-sim.yaml + OUT/imu-sim.yaml (imu0: ...)
+// Every layout holds the same images, IMU samples and ground truth for the same options.
+#pragma once
+#include <string>
+
+#include "core/stop_token.h"
+#include "sim/euroc_writer.h"
+#include "sim/sim_options.h"
+
+namespace dkvins::sim {
+
+enum class SimLayout { kEuroc, kTumvi, kUzhfpv };
+SimLayout ParseSimLayout(const std::string& name);  // throws ConfigError
+std::string ToString(SimLayout layout);
+
+// The top-level entries `layout` writes into OUT (what a staging folder moves into place).
+std::vector<std::string> LayoutEntries(SimLayout layout);
+
+WriteSummary WriteTumviSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop = nullptr);
+WriteSummary WriteUzhfpvSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop = nullptr);
+WriteSummary WriteSimSequence(const SimOptions& o, SimLayout layout, const std::string& out_dir,
+                              const StopToken* stop = nullptr);
+
+}  // namespace dkvins::sim
