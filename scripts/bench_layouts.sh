@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# ATE of every simulated layout x camera model (issue 19): a 20 s `easy` sequence per seed, stereo+IMU,
+# --deterministic, written as `dkvins sim --layout L --camera C` and run from that folder; the radtan
+# (EuRoC 752x480 pinhole) run uses configs/euroc/stereo_imu.yaml, the fisheye ones (TUM-VI's 512x512
+# lens) configs/sim/stereo_imu_fisheye.yaml. Prints one line per run: layout camera seed ATE[m] ratio-to-euroc-radtan.
+# usage: scripts/bench_layouts.sh [OUT_DIR] [SEEDS...]   (default out/bench_layouts, seed 1)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+bin=${DKVINS:-$here/build/dkvins}
+out=${1:-out/bench_layouts}
+shift || true
+seeds=${*:-1}
+mkdir -p "$out"
+printf '%-7s %-7s %-4s %-10s %s\n' layout camera seed ate_m vs_euroc_radtan
+for seed in $seeds; do
+  ref=""
+  for cam in radtan kb4 ds eucm; do
+    config=$here/configs/sim/stereo_imu_fisheye.yaml
+    [ "$cam" = radtan ] && config=$here/configs/euroc/stereo_imu.yaml
+    for layout in euroc tumvi uzhfpv; do
+      seq=$out/seq_${layout}_${cam}_s$seed
+      run=$out/run_${layout}_${cam}_s$seed
+      [ -e "$seq/left_images.txt" ] || [ -e "$seq/mav0" ] ||
+        nice -n 5 "$bin" sim --out "$seq" --layout "$layout" --camera "$cam" --trajectory easy --duration 20 --seed "$seed" --quiet >/dev/null
+      ate=$(nice -n 5 "$bin" run --dataset "$seq" --config "$config" --out "$run" --overwrite --deterministic --quiet \
+              --gt "$out/seq_euroc_radtan_s$seed/mav0/state_groundtruth_estimate0/data.csv" |
+            sed -n 's/^  ATE (SE3-aligned, [0-9]* poses): rmse \([0-9.]*\) m.*/\1/p')
+      [ -z "$ref" ] && ref=$ate
+      printf '%-7s %-7s %-4s %-10s %.2f\n' "$layout" "$cam" "$seed" "$ate" "$(echo "$ate / $ref" | bc -l)"
+    done
+  done
+done
