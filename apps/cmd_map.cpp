@@ -23,6 +23,7 @@
 #include "map/ply.h"
 #include "map/rasterizer.h"
 #include "map/stereo_rectify.h"
+#include "pipeline/frame_source.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::app {
@@ -126,7 +127,7 @@ int RunBuild(const MapArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string out = a.out.empty() ? a.run : a.out;
   fs::create_directories(out);
-  const EurocDataset ds = EurocDataset::Open(a.dataset);
+  const EurocDataset ds = pipeline::OpenImageDataset(a.dataset);  // EuRoC, TUM-VI or UZH-FPV folder
   if (!ds.is_stereo()) throw DataError(a.dataset + ": the map needs a stereo pair (cam0 and cam1) for seeding");
   const map::StereoRectifier rect = map::MakeStereoRectifier(ds.cameras()[0], ds.cameras()[1], a.scale);
   const std::vector<map::MapFrame> frames = LoadFrames(a, ds, rect);

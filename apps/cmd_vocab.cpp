@@ -21,6 +21,7 @@
 #include "loop/keyframe_describer.h"
 #include "loop/vocabulary.h"
 #include "loop/vocabulary_io.h"
+#include "pipeline/frame_source.h"
 #include "pipeline/system_config.h"
 
 namespace dkvins::app {
@@ -131,7 +132,7 @@ std::vector<loop::DescriptorSet> DescribeDatasets(const DescribeArgs& a, std::st
   if (reuse) std::cout << "keypoints: the front-end's extraction (loop.reuse_frontend_features)\n";
   std::vector<loop::DescriptorSet> docs;
   for (const std::string& dir : a.datasets) {
-    const EurocDataset ds = EurocDataset::Open(dir);
+    const EurocDataset ds = pipeline::OpenImageDataset(dir);  // EuRoC, TUM-VI or UZH-FPV folder
     std::unique_ptr<Tracker> trackers[2];
     auto describe = [&](const cv::Mat& img, int cam, Timestamp t) {
       if (!reuse) return describer.Describe(img).descriptors;

@@ -12,7 +12,7 @@ build=${DKVINS_FUZZ_BUILD_DIR:-build-fuzz}
 shared=${DKVINS_SHARED_DIR:-../shared}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks rosbag)
+  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks rosbag uzhfpv)
   [ -f src/loop/vocabulary_io.cpp ] && targets+=(vocabulary)
   [ -f src/loop/map_io.cpp ] && targets+=(map)
 fi
@@ -41,6 +41,10 @@ if [ -d "$m" ]; then
   head -20 "$m/state_groundtruth_estimate0/groundtruth_openvins.csv" | seed euroc_csv gt.csv 02
   head -20 "$m/state_groundtruth_estimate0/groundtruth_openvins.csv" | seed trajectory gt.csv
 fi
+# UZH-FPV tables (what `dkvins sim --layout uzhfpv` writes): byte 0-3 picks left, right, imu, groundtruth.
+printf '# id timestamp image_name\n0 1.000000000 img/image_0_0.png\n1 1.050000000 img/image_0_1.png\n' | seed uzhfpv left.txt 00
+printf '# id timestamp ang_vel_x ang_vel_y ang_vel_z lin_acc_x lin_acc_y lin_acc_z\n0 0.995 0.01 -0.02 0.03 0.1 0.2 9.8\n1 1.000 0.01 -0.02 0.03 0.1 0.2 9.8\n' | seed uzhfpv imu.txt 02
+printf '# id timestamp tx ty tz qx qy qz qw\n0 1.0 1 2 3 0 0 0 1\n1 1.005 1 2 3 0 0 0.7071 0.7071\n' | seed uzhfpv gt.txt 03
 for f in "$shared"/data/eval_reference/*.txt "$shared"/data/eval_reference/*.csv "$shared"/data/euroc_groundtruth/V1_01_easy.*; do
   [ -f "$f" ] && head -30 "$f" | seed trajectory "$(basename "$f")"
 done

@@ -13,7 +13,7 @@ Trajectory ReadTrajectoryInput(const std::string& path, const std::string& what)
   const std::string name = what + " " + path;
   if (fs::is_directory(path, ec)) {
     std::string hint;
-    for (const char* f : {"trajectory.tum", "mav0/state_groundtruth_estimate0/data.csv"})
+    for (const char* f : {"trajectory.tum", "mav0/state_groundtruth_estimate0/data.csv", "mav0/mocap0/data.csv", "groundtruth.txt"})
       if (fs::is_regular_file(fs::path(path) / f, ec)) hint = ", e.g. " + (fs::path(path) / f).string();
     throw DataError(name + ": is a folder, expected a trajectory file (TUM or EuRoC csv)" + hint);
   }

@@ -68,7 +68,7 @@ BagSourceOptions LayoutCalibration(const std::string& path, io::DatasetLayout la
 }
 
 // UZH-FPV: calibration from --calib or the folder's camchain*.yaml + imu*.yaml, which it needs.
-std::unique_ptr<FrameSource> OpenUzhfpv(const std::string& path, const BagSourceOptions& bag) {
+EurocDataset OpenUzhfpv(const std::string& path, const BagSourceOptions& bag) {
   namespace fs = std::filesystem;
   const BagSourceOptions calib = LayoutCalibration(path, io::DatasetLayout::kUzhfpv, bag);
   if (calib.calib.empty())
@@ -78,9 +78,29 @@ std::unique_ptr<FrameSource> OpenUzhfpv(const std::string& path, const BagSource
   rig.bag_path = path;
   rig.num_cameras = fs::is_regular_file(fs::path(path) / "right_images.txt") ? 2 : 1;
   rig.has_imu = true;
-  return std::make_unique<EurocFrameSource>(OpenUzhfpvDataset(path, ExternalCalibration(rig, calib)));
+  return OpenUzhfpvDataset(path, ExternalCalibration(rig, calib));
 }
+
 }  // namespace
+
+EurocDataset OpenImageDataset(const std::string& path) { return OpenImageDataset(path, BagSourceOptions{}); }
+
+EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& bag) {
+  namespace fs = std::filesystem;
+  if (!fs::exists(path)) throw DataError(path + ": dataset not found");
+  const io::DatasetLayout layout = io::DetectDatasetLayout(path);
+  if (layout == io::DatasetLayout::kUzhfpv) return OpenUzhfpv(path, bag);
+  fs::path mav0 = fs::path(path) / "mav0";
+  if (!fs::is_directory(mav0)) mav0 = fs::path(path);
+  if (layout == io::DatasetLayout::kTumvi) {
+    // TUM-VI: --calib, else its dso/camchain.yaml + dso/imu_config.yaml, else sensor.yaml files.
+    const BagSourceOptions calib = LayoutCalibration(path, layout, bag);
+    if (!calib.calib.empty()) return EurocDataset::Open(path, ExternalCalibration(AslRig(mav0), calib));
+  }
+  if (!bag.calib.empty()) return EurocDataset::Open(path, ExternalCalibration(AslRig(mav0), bag));
+  if (!bag.imu_calib.empty()) throw ConfigError("--imu " + bag.imu_calib + ": only with --calib camchain.yaml");
+  return EurocDataset::Open(path);
+}
 
 bool EurocFrameSource::Next(FrameInput* out) {
   if (next_ >= dataset_.frames().size()) return false;
@@ -137,12 +157,10 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
                                                 std::vector<CameraCalibration>{cam}, ImuNoise{});
   }
   if (!fs::exists(path)) throw DataError(path + ": dataset not found");
-  const io::DatasetLayout layout = io::DetectDatasetLayout(path);
-  if (layout == io::DatasetLayout::kUzhfpv) return OpenUzhfpv(path, bag);
-  fs::path mav0 = fs::path(path) / "mav0";
-  if (!fs::is_directory(mav0)) mav0 = fs::path(path);
-  if (layout == io::DatasetLayout::kFeatureSim) {
+  if (io::DetectDatasetLayout(path) == io::DatasetLayout::kFeatureSim) {
     // Feature-level simulation: calibration + IMU from the EuRoC layout, features instead of images.
+    fs::path mav0 = fs::path(path) / "mav0";
+    if (!fs::is_directory(mav0)) mav0 = fs::path(path);
     EurocReadOptions ro;
     ro.images_required = false;
     ro.read_ground_truth = false;
@@ -153,14 +171,7 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
     if (frames.empty()) throw DataError(csv + ": no usable feature rows");
     return std::make_unique<FeatureFrameSource>(std::move(frames), ds.imu(), ds.cameras(), ds.imu_noise());
   }
-  if (layout == io::DatasetLayout::kTumvi) {
-    // TUM-VI: --calib, else its dso/camchain.yaml + dso/imu_config.yaml, else sensor.yaml files.
-    const BagSourceOptions calib = LayoutCalibration(path, layout, bag);
-    if (!calib.calib.empty()) return std::make_unique<EurocFrameSource>(path, ExternalCalibration(AslRig(mav0), calib));
-  }
-  if (!bag.calib.empty()) return std::make_unique<EurocFrameSource>(path, ExternalCalibration(AslRig(mav0), bag));
-  if (!bag.imu_calib.empty()) throw ConfigError("--imu " + bag.imu_calib + ": only with --calib camchain.yaml");
-  return std::make_unique<EurocFrameSource>(path);
+  return std::make_unique<EurocFrameSource>(OpenImageDataset(path, bag));
 }
 
 }  // namespace dkvins::pipeline

@@ -92,6 +92,11 @@ struct BagSourceOptions;
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path);
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagSourceOptions& bag);
 
+// The images, IMU and ground truth of an EuRoC ASL, TUM-VI or UZH-FPV folder, with the
+// calibration chosen as OpenFrameSource does (`bag.calib`, `bag.imu_calib`: --calib, --imu).
+EurocDataset OpenImageDataset(const std::string& path);  // no --calib
+EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& bag);
+
 // IMU samples of `imu` (sorted) in (t_prev, t]; for the first frame (t_prev < 0) those in [t - lead, t].
 ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, size_t* cursor);
 

@@ -366,7 +366,7 @@ const FrontendBenchCell* FrontendBenchReport::Find(const std::string& frontend, 
 
 FrontendBenchReport RunFrontendBench(const FrontendBenchOptions& options) {
   if (const std::string e = options.Check(); !e.empty()) throw ConfigError("bench-frontend: " + e);
-  const EurocDataset ds = EurocDataset::Open(options.dataset_dir);
+  const EurocDataset ds = OpenImageDataset(options.dataset_dir);  // EuRoC, TUM-VI or UZH-FPV folder
   std::vector<StereoFrameRef> frames = ds.frames();
   if (options.max_frames > 0 && static_cast<int>(frames.size()) > options.max_frames)
     frames.resize(static_cast<size_t>(options.max_frames));
