@@ -22,9 +22,10 @@ for seed in $seeds; do
       run=$out/run_${layout}_${cam}_s$seed
       [ -e "$seq/left_images.txt" ] || [ -e "$seq/mav0" ] ||
         nice -n 5 "$bin" sim --out "$seq" --layout "$layout" --camera "$cam" --trajectory easy --duration 20 --seed "$seed" --quiet >/dev/null
-      ate=$(nice -n 5 "$bin" run --dataset "$seq" --config "$config" --out "$run" --overwrite --deterministic --quiet \
-              --gt "$out/seq_euroc_radtan_s$seed/mav0/state_groundtruth_estimate0/data.csv" |
-            sed -n 's/^  ATE (SE3-aligned, [0-9]* poses): rmse \([0-9.]*\) m.*/\1/p')
+      nice -n 5 "$bin" run --dataset "$seq" --config "$config" --out "$run" --overwrite --deterministic --quiet >/dev/null
+      # SE3-aligned ATE rmse with 6 decimals, against the sequence's ground truth (the same for every layout)
+      ate=$("$bin" eval --est "$run/trajectory.tum" --gt "$out/seq_euroc_radtan_s$seed/mav0/state_groundtruth_estimate0/data.csv" |
+            awk '$1 == "ATE" {print $2}')
       [ -z "$ref" ] && ref=$ate
       printf '%-7s %-7s %-4s %-10s %.2f\n' "$layout" "$cam" "$seed" "$ate" "$(echo "$ate / $ref" | bc -l)"
     done
