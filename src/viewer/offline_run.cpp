@@ -8,7 +8,9 @@
 #include "core/log.h"
 #include "eval/metrics.h"
 #include "eval/trajectory_input.h"
+#include "io/dataset_layout.h"
 #include "io/trajectory_io.h"
+#include "pipeline/frame_source.h"
 #include "viewer/event_messages.h"
 
 namespace dkvins::viewer {
@@ -85,13 +87,17 @@ std::shared_ptr<OfflineRun> OfflineRun::Load(const OfflineRunOptions& o) {
   std::string dataset = o.dataset_dir;
   if (dataset.empty() && j["stats"].contains("run")) {
     const std::string d = j["stats"]["run"].value("dataset", "");
-    if (!d.empty() && fs::is_directory(fs::path(d) / "mav0", ec)) dataset = d;
+    if (!d.empty() && (fs::is_directory(fs::path(d) / "mav0", ec) || io::DetectDatasetLayout(d) == io::DatasetLayout::kUzhfpv))
+      dataset = d;
   }
   if (!dataset.empty()) {
-    run->dataset_.emplace(EurocDataset::Open(dataset));
+    run->dataset_.emplace(pipeline::OpenImageDataset(dataset));  // EuRoC, TUM-VI or UZH-FPV folder
     j["dataset"] = dataset;
   }
-  const std::string gt = !o.gt_path.empty() ? o.gt_path : GroundTruthOf(dataset);
+  // The dataset's own ground truth (EuRoC's state_groundtruth_estimate0, TUM-VI's mocap0, UZH-FPV's groundtruth.txt).
+  const std::string gt = !o.gt_path.empty() ? o.gt_path
+                         : run->dataset_        ? run->dataset_->ground_truth_path()
+                                                : GroundTruthOf(dataset);
   if (!gt.empty()) {
     try {
       AddGroundTruth(traj, gt, &j);
