@@ -14,6 +14,8 @@
 #include "eval/metrics.h"
 #include "eval/trajectory_input.h"
 #include "io/trajectory_io.h"
+#include "core/log.h"
+#include "pipeline/calibration_scales.h"
 #include "run_info.h"
 #include "viewer/live_state.h"
 
@@ -104,9 +106,12 @@ void WaitForStopOr(const std::function<bool()>& done, const StopToken* token, do
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
 }
 
-int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
+int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config_in) {
   CheckOutputFolder(req.out_dir, req.overwrite);
   auto source = pipeline::OpenFrameSource(req.dataset, req.bag);
+  pipeline::SystemConfig config = config_in;  // pixel scales the config leaves to the calibration
+  if (const std::string set = pipeline::ApplyCalibrationScales(&config, source->cameras()); !set.empty())
+    spdlog::info("{}", set);
   // Ground truth before the first frame: a wrong file or another sequence's must not waste the run.
   Trajectory gt;
   if (!req.gt_path.empty()) gt = ReadCheckedGroundTruth(req.gt_path, *source, req.max_frames);

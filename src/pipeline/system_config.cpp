@@ -16,6 +16,8 @@ std::string SystemConfig::Check() const {
 }
 
 void SystemConfig::Load(const ConfigNode& n) {
+  focal_px_from_calibration = !(n.Has("estimator") && n.Child("estimator").Has("focal_px"));
+  ransac_focal_px_from_calibration = !(n.Has("frontend") && n.Child("frontend").Has("ransac_focal_px"));
   if (n.Has("estimator")) estimator.Load(n.Child("estimator"));
   if (n.Has("msckf")) msckf.Load(n.Child("msckf"));
   if (n.Has("frontend")) frontend.Load(n.Child("frontend"));

@@ -19,6 +19,11 @@ struct SystemConfig {
   FrontendOptions frontend;
   loop::LoopOptions loop;   // `loop:` block; off unless enabled
   int queue_capacity = 4;   // frames between the front-end and back-end threads
+  // Set by Load: the file did not give estimator.focal_px / frontend.ransac_focal_px, so a run
+  // takes them from the rig's calibration (pipeline/calibration_scales.h) instead of the
+  // options' defaults (EuRoC's 460 px). Not written by Save: Save writes the values.
+  bool focal_px_from_calibration = false;
+  bool ransac_focal_px_from_calibration = false;
 
   std::string Check() const;
   void Load(const ConfigNode& n);
