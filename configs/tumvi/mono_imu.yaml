@@ -1,23 +1,21 @@
 # dkvins: monocular + IMU (cam0 only) on TUM-VI (the 512x512 release, e.g. dataset-room1_512_16/).
 # Calibration is the folder's own dso/camchain.yaml + dso/imu_config.yaml (Kalibr, equidistant
 # lenses), found by `dkvins run` (or --calib camchain.yaml --imu imu.yaml, or Basalt's
-# tumvi_512_ds_calib.json); this file holds only estimator and front-end settings, with the pixel
-# scales of TUM-VI's fisheye: focal length ~190 px at the image centre, features kept within
-# 60 deg of the optical axis (configs/sim/stereo_imu_fisheye.yaml has the same values for the
-# simulated TUM-VI rig).
+# tumvi_512_ds_calib.json); this file holds only estimator and front-end settings. The pixel
+# scales (estimator.focal_px, frontend.ransac_focal_px) are left to the calibration: cam0's focal
+# length at the image centre, ~190 px; features are kept within 60 deg of the optical axis
+# (configs/sim/stereo_imu_fisheye.yaml: the same for the simulated TUM-VI rig, scales set to 190).
 estimator:
   mode: mono_imu
   window_size: 10
   keyframe_parallax_px: 10.0
   pixel_sigma: 1.5
-  focal_px: 190.0
   max_iterations: 8
   max_solver_time_s: 0.05
 frontend:
   max_features: 150
   min_distance: 30
   stereo: false
-  ransac_focal_px: 190.0
   max_ray_angle_deg: 60.0
 loop:
   enabled: true

@@ -3,22 +3,20 @@
 # Calibration comes from Kalibr's camchain-imucam-*.yaml + imu*.yaml of the matching calibration
 # download (indoor_forward_calib_snapdragon/), put into the sequence folder or passed with
 # --calib camchain.yaml --imu imu.yaml; their timeshift_cam_imu (-16.7 ms indoors) moves the image
-# stamps onto the IMU clock. This file holds only estimator and front-end settings, with the
-# pixel scales of its lenses: focal length ~278 px at the image centre, features within 60 deg
-# of the optical axis.
+# stamps onto the IMU clock. This file holds only estimator and front-end settings; the pixel
+# scales (estimator.focal_px, frontend.ransac_focal_px) are left to the calibration (cam0's focal
+# length at the image centre, ~278 px); features are kept within 60 deg of the optical axis.
 estimator:
   mode: stereo_imu
   window_size: 10
   keyframe_parallax_px: 10.0
   pixel_sigma: 1.5
-  focal_px: 278.0
   max_iterations: 8
   max_solver_time_s: 0.05
 frontend:
   max_features: 150
   min_distance: 30
   stereo: true
-  ransac_focal_px: 278.0
   max_ray_angle_deg: 60.0
 loop:
   enabled: true

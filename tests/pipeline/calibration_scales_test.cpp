@@ -35,11 +35,17 @@ TEST(CalibrationScales, UnsetScalesComeFromCam0AndSetOnesStay) {
   EXPECT_EQ(euroc.frontend.ransac_focal_px, euroc.estimator.focal_px);
   EXPECT_NE(said.find("estimator.focal_px and frontend.ransac_focal_px 191.0 px"), std::string::npos) << said;
 
-  SystemConfig tumvi = SystemConfig::LoadFile((test::SourceDir() / "configs/tumvi/stereo_imu.yaml").string());
-  EXPECT_FALSE(tumvi.focal_px_from_calibration);
-  EXPECT_EQ(ApplyCalibrationScales(&tumvi, sim::SimStereoRig(sim::SimCamera::kRadtan)), "");
-  EXPECT_EQ(tumvi.estimator.focal_px, 190.0);
-  EXPECT_EQ(tumvi.frontend.ransac_focal_px, 190.0);
+  SystemConfig set = SystemConfig::LoadFile((test::SourceDir() / "configs/sim/stereo_imu_fisheye.yaml").string());
+  EXPECT_FALSE(set.focal_px_from_calibration);
+  EXPECT_EQ(ApplyCalibrationScales(&set, sim::SimStereoRig(sim::SimCamera::kRadtan)), "");
+  EXPECT_EQ(set.estimator.focal_px, 190.0);
+  EXPECT_EQ(set.frontend.ransac_focal_px, 190.0);
+
+  // The TUM-VI and UZH-FPV configs leave both to the calibration.
+  for (const char* f : {"configs/tumvi/stereo_imu.yaml", "configs/tumvi/mono_imu.yaml", "configs/uzhfpv/stereo_imu.yaml"}) {
+    const SystemConfig c = SystemConfig::LoadFile((test::SourceDir() / f).string());
+    EXPECT_TRUE(c.focal_px_from_calibration && c.ransac_focal_px_from_calibration) << f;
+  }
 
   SystemConfig in_code;  // not loaded from a file: the options as given
   EXPECT_EQ(ApplyCalibrationScales(&in_code, fisheye), "");
