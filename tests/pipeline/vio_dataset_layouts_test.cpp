@@ -2,12 +2,14 @@
 // (seed 1) written by `dkvins sim --layout tumvi|uzhfpv` with TUM-VI's 512x512 fisheye, read back
 // with the calibration the folder ships, stereo+IMU VIO (--deterministic), ATE against the
 // layout's own ground truth file; the target is the pinhole (EuRoC 752x480) run of the same
-// trajectory in the EuRoC layout times 1.5. Table of every layout x model: README ("Run a TUM-VI
+// trajectory in the EuRoC layout times 1.5 (configs as `dkvins run` applies them: pixel scales the
+// config leaves out from the calibration). Table of every layout x model: README ("Run a TUM-VI
 // or UZH-FPV folder"), scripts/bench_layouts.sh.
 #include <gtest/gtest.h>
 
 #include "eval/metrics.h"
 #include "io/trajectory_io.h"
+#include "pipeline/calibration_scales.h"
 #include "pipeline/frame_source.h"
 #include "pipeline/system_config.h"
 #include "pipeline/vio_runner.h"
@@ -34,7 +36,10 @@ fs::path SimulateAndRun(sim::SimLayout layout, sim::SimCamera camera, const std:
     pipeline::RunOptions ro;
     ro.deterministic = true;
     ro.out_dir = (dir / "out").string();
-    pipeline::RunVio(*source, pipeline::SystemConfig::LoadFile((test::SourceDir() / config).string()), ro);
+    // As `dkvins run`: scales the config leaves out come from the calibration.
+    pipeline::SystemConfig c = pipeline::SystemConfig::LoadFile((test::SourceDir() / config).string());
+    pipeline::ApplyCalibrationScales(&c, source->cameras());
+    pipeline::RunVio(*source, c, ro);
   });
 }
 
