@@ -7,20 +7,24 @@
 #include "core/error.h"
 
 namespace dkvins::sim {
-namespace {
 
-void WriteText(const std::string& path, const std::string& text) {
+void WriteTextFile(const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary);
   if (!f) throw DataError(path + ": cannot open for writing");
   f << text;
   if (!f) throw DataError(path + ": write failed");
 }
 
-std::string Num(double v, int digits = 17) {
+std::string FormatNumber(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.*g", digits, v + 0.0);  // + 0.0: no "-0"
   return buf;
 }
+
+namespace {
+
+void WriteText(const std::string& path, const std::string& text) { WriteTextFile(path, text); }
+std::string Num(double v, int digits = 17) { return FormatNumber(v, digits); }
 
 // Like "%.12g" but always with a decimal point ("1.0", "0.0"), as in the EuRoC files.
 std::string YamlNum(double v) {

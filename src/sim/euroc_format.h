@@ -10,6 +10,11 @@
 
 namespace dkvins::sim {
 
+// The text as the whole file; DataError naming it when it cannot be written.
+void WriteTextFile(const std::string& path, const std::string& text);
+// "%.<digits>g" without "-0" (17 digits: the double round-trips exactly).
+std::string FormatNumber(double v, int digits = 17);
+
 void WriteCameraSensorYaml(const std::string& path, const CameraCalibration& cam, const std::string& comment);
 void WriteImuSensorYaml(const std::string& path, const ImuNoise& noise, const std::string& comment);
 void WriteGroundTruthSensorYaml(const std::string& path);

@@ -1,26 +1,13 @@
 #include "sim/kalibr_format.h"
 
-#include <cstdio>
-#include <fstream>
 #include <sstream>
 
-#include "core/error.h"
+#include "sim/euroc_format.h"
 
 namespace dkvins::sim {
 namespace {
 
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.17g", v + 0.0);  // + 0.0: no "-0"
-  return buf;
-}
-
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary);
-  if (!f) throw DataError(path + ": cannot open for writing");
-  f << text;
-  if (!f) throw DataError(path + ": write failed");
-}
+std::string Num(double v) { return FormatNumber(v); }
 
 std::string List(const std::vector<double>& v) {
   std::string s = "[";
@@ -69,7 +56,7 @@ void WriteKalibrCamchain(const std::string& path, const std::vector<CameraCalibr
     s << "  resolution: [" << k.width << ", " << k.height << "]\n";
     s << "  rostopic: /cam" << i << "/image_raw\n  timeshift_cam_imu: 0.0\n";
   }
-  WriteText(path, s.str());
+  WriteTextFile(path, s.str());
 }
 
 void WriteKalibrImu(const std::string& path, const ImuNoise& n, bool under_imu0, const std::string& comment) {
@@ -81,7 +68,7 @@ void WriteKalibrImu(const std::string& path, const ImuNoise& n, bool under_imu0,
   s << in << "gyroscope_noise_density: " << Num(n.gyro_noise_density) << "  # rad/s/sqrt(Hz)\n";
   s << in << "gyroscope_random_walk: " << Num(n.gyro_random_walk) << "  # rad/s^2/sqrt(Hz)\n";
   s << in << "rostopic: /imu0\n" << in << "update_rate: " << Num(n.rate_hz) << "\n";
-  WriteText(path, s.str());
+  WriteTextFile(path, s.str());
 }
 
 }  // namespace dkvins::sim

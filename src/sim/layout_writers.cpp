@@ -1,7 +1,6 @@
 #include "sim/layout_writers.h"
 
 #include <cstdio>
-#include <fstream>
 
 #include "core/error.h"
 #include "sim/euroc_format.h"
@@ -11,18 +10,8 @@ namespace dkvins::sim {
 namespace fs = std::filesystem;
 namespace {
 
-void WriteText(const fs::path& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary);
-  if (!f) throw DataError(path.string() + ": cannot open for writing");
-  f << text;
-  if (!f) throw DataError(path.string() + ": write failed");
-}
-
-std::string Num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.17g", v + 0.0);
-  return buf;
-}
+void WriteText(const fs::path& path, const std::string& text) { WriteTextFile(path.string(), text); }
+std::string Num(double v) { return FormatNumber(v); }
 
 // Seconds with 9 decimals: the exact nanosecond stamp.
 std::string Seconds(Timestamp t) {
