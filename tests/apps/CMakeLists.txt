@@ -76,13 +76,13 @@ dkvins_cli_test(gt_missing EXIT 2 SHORT_ERROR REGEX "dkvins: error: --gt [^ ]*no
 
 # --- TUM-VI / UZH-FPV layouts (issue 19): recognized from the folder's contents, their own
 # calibration used, their ground truth read by run --gt and eval; a UZH-FPV folder without a
-# calibration says what to pass. 3 s at 10 Hz (31 frames); the runs are E2E (Release suite).
+# calibration says what to pass. 3 s at 10 Hz (31 frames) with the shipped configs/tumvi and
+# configs/uzhfpv; the runs are E2E (Release suite).
 set(layout_sim "${dk} sim --duration 3 --camera-rate 10 --camera kb4 --quiet")  # one string: it goes into sh -c
-set(fisheye_cfg ${PROJECT_SOURCE_DIR}/configs/sim/stereo_imu_fisheye.yaml)
 dkvins_cli_test(tumvi_layout_runs EXIT 0 NO_FIXTURE E2E TIMEOUT 300 REGEX "\"dataset_layout\": \"tumvi\".*ATE .*[0-9]"
-                COMMAND sh -c "${layout_sim} --layout tumvi --out ${cli_dir}/tumvi >/dev/null && ${dk} run --dataset ${cli_dir}/tumvi --config ${fisheye_cfg} --out ${cli_dir}/tumvi_run --overwrite --quiet --deterministic --gt ${cli_dir}/tumvi/mav0/mocap0/data.csv >/dev/null && grep dataset_layout ${cli_dir}/tumvi_run/stats.json && ${dk} eval --est ${cli_dir}/tumvi_run/trajectory.tum --gt ${cli_dir}/tumvi/mav0/mocap0/data.csv")
+                COMMAND sh -c "${layout_sim} --layout tumvi --out ${cli_dir}/tumvi >/dev/null && ${dk} run --dataset ${cli_dir}/tumvi --config ${PROJECT_SOURCE_DIR}/configs/tumvi/stereo_imu.yaml --out ${cli_dir}/tumvi_run --overwrite --quiet --deterministic --gt ${cli_dir}/tumvi/mav0/mocap0/data.csv >/dev/null && grep dataset_layout ${cli_dir}/tumvi_run/stats.json && ${dk} eval --est ${cli_dir}/tumvi_run/trajectory.tum --gt ${cli_dir}/tumvi/mav0/mocap0/data.csv")
 dkvins_cli_test(uzhfpv_layout_runs EXIT 0 NO_FIXTURE E2E TIMEOUT 300 REGEX "\"dataset_layout\": \"uzhfpv\".*ATE .*[0-9]"
-                COMMAND sh -c "${layout_sim} --layout uzhfpv --out ${cli_dir}/uzhfpv >/dev/null && ${dk} run --dataset ${cli_dir}/uzhfpv --config ${fisheye_cfg} --out ${cli_dir}/uzhfpv_run --overwrite --quiet --deterministic --gt ${cli_dir}/uzhfpv/groundtruth.txt >/dev/null && grep dataset_layout ${cli_dir}/uzhfpv_run/stats.json && ${dk} eval --est ${cli_dir}/uzhfpv_run/trajectory.tum --gt ${cli_dir}/uzhfpv/groundtruth.txt")
+                COMMAND sh -c "${layout_sim} --layout uzhfpv --out ${cli_dir}/uzhfpv >/dev/null && ${dk} run --dataset ${cli_dir}/uzhfpv --config ${PROJECT_SOURCE_DIR}/configs/uzhfpv/stereo_imu.yaml --out ${cli_dir}/uzhfpv_run --overwrite --quiet --deterministic --gt ${cli_dir}/uzhfpv/groundtruth.txt >/dev/null && grep dataset_layout ${cli_dir}/uzhfpv_run/stats.json && ${dk} eval --est ${cli_dir}/uzhfpv_run/trajectory.tum --gt ${cli_dir}/uzhfpv/groundtruth.txt")
 file(WRITE ${cli_dir}/uzh_nocalib/left_images.txt "# id timestamp image_name\n")
 file(WRITE ${cli_dir}/uzh_nocalib/imu.txt "# id timestamp ang_vel_x ang_vel_y ang_vel_z lin_acc_x lin_acc_y lin_acc_z\n")
 dkvins_cli_test(uzhfpv_without_calibration EXIT 2 SHORT_ERROR NO_FIXTURE
