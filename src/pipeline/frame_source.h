@@ -41,10 +41,11 @@ class FrameSource {
   virtual bool has_imu() const = 0;
 };
 
-// Images and IMU of an EuRoC ASL folder.
+// Images and IMU of an EuRoC ASL, TUM-VI or UZH-FPV folder.
 class EurocFrameSource : public FrameSource {
  public:
   explicit EurocFrameSource(const std::string& dir, const EurocReadOptions& options = {});
+  explicit EurocFrameSource(EurocDataset dataset);  // read by another layout's reader (UZH-FPV)
   bool Next(FrameInput* out) override;
   int size() const override { return static_cast<int>(dataset_.frames().size()); }
   const std::vector<CameraCalibration>& cameras() const override { return dataset_.cameras(); }
@@ -79,6 +80,9 @@ class FeatureFrameSource : public FrameSource {
 
 struct BagSourceOptions;
 
+// Opens PATH by its layout (io/dataset_layout.h). A UZH-FPV folder takes its calibration from
+// `bag.calib` [+ `bag.imu_calib`] or the camchain*.yaml + imu*.yaml it holds; a TUM-VI folder from
+// `bag.calib`, else its dso/camchain.yaml + dso/imu_config.yaml, else its sensor.yaml files.
 // Opens PATH as a ROS bag when it is a .bag file (or starts with "#ROSBAG") (pipeline/bag_frame_source.h; `bag` gives its
 // topics and calibration, default EuRoC's); as an EuRoC folder (calibration: its sensor.yaml
 // files, or `bag.calib` [+ `bag.imu_calib`]: Kalibr camchain.yaml + imu.yaml, Basalt calib.json
@@ -87,6 +91,11 @@ struct BagSourceOptions;
 // mav0/cam0/data.csv; or as a feature-track csv log (EqVIO format) when PATH is a .csv file.
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path);
 std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagSourceOptions& bag);
+
+// The images, IMU and ground truth of an EuRoC ASL, TUM-VI or UZH-FPV folder, with the
+// calibration chosen as OpenFrameSource does (`bag.calib`, `bag.imu_calib`: --calib, --imu).
+EurocDataset OpenImageDataset(const std::string& path);  // no --calib
+EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& bag);
 
 // IMU samples of `imu` (sorted) in (t_prev, t]; for the first frame (t_prev < 0) those in [t - lead, t].
 ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, size_t* cursor);
