@@ -106,12 +106,9 @@ void WaitForStopOr(const std::function<bool()>& done, const StopToken* token, do
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
 }
 
-int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config_in) {
+int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   CheckOutputFolder(req.out_dir, req.overwrite);
   auto source = pipeline::OpenFrameSource(req.dataset, req.bag);
-  pipeline::SystemConfig config = config_in;  // pixel scales the config leaves to the calibration
-  if (const std::string set = pipeline::ApplyCalibrationScales(&config, source->cameras()); !set.empty())
-    spdlog::info("{}", set);
   // Ground truth before the first frame: a wrong file or another sequence's must not waste the run.
   Trajectory gt;
   if (!req.gt_path.empty()) gt = ReadCheckedGroundTruth(req.gt_path, *source, req.max_frames);

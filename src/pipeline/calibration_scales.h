@@ -1,7 +1,7 @@
 // Pixel scales of the estimator and the front-end from the rig's calibration: a config that does
 // not set estimator.focal_px or frontend.ransac_focal_px (SystemConfig::*_from_calibration) gets
 // cam0's focal length at the image centre, so no constant of the EuRoC rig (460 px) is applied to
-// a TUM-VI (190 px), UZH-FPV (278 px) or any other camera.
+// a TUM-VI (190 px), UZH-FPV (278 px) or any other camera. RunVio applies it.
 #pragma once
 #include <string>
 #include <vector>

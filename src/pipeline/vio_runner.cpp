@@ -24,6 +24,7 @@
 #include "loop/loop_closer.h"
 #include "loop/map_io.h"
 #include "pipeline/calibration_report.h"
+#include "pipeline/calibration_scales.h"
 #include "pipeline/progress.h"
 #include "pipeline/realtime_pacer.h"
 #include "pipeline/run_control.h"
@@ -119,6 +120,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
       throw DataError(options.out_dir + ": cannot create output directory" + (ec ? ": " + ec.message() : ""));
   }
   const auto& cams = source.cameras();
+  // Pixel scales the config leaves to the calibration (calibration_scales.h).
+  if (const std::string set = ApplyCalibrationScales(&config, cams); !set.empty()) spdlog::info("{}", set);
   if (backend::UsesImu(config.estimator.mode) && !source.has_imu())
     throw ConfigError("mode " + backend::ToString(config.estimator.mode) + " needs IMU data, the dataset has none");
   if (backend::UsesStereo(config.estimator.mode) && cams.size() < 2)

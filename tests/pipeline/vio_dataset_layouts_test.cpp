@@ -36,10 +36,8 @@ fs::path SimulateAndRun(sim::SimLayout layout, sim::SimCamera camera, const std:
     pipeline::RunOptions ro;
     ro.deterministic = true;
     ro.out_dir = (dir / "out").string();
-    // As `dkvins run`: scales the config leaves out come from the calibration.
-    pipeline::SystemConfig c = pipeline::SystemConfig::LoadFile((test::SourceDir() / config).string());
-    pipeline::ApplyCalibrationScales(&c, source->cameras());
-    pipeline::RunVio(*source, c, ro);
+    // Scales the config leaves out come from the calibration (in RunVio, as for `dkvins run`).
+    pipeline::RunVio(*source, pipeline::SystemConfig::LoadFile((test::SourceDir() / config).string()), ro);
   });
 }
 
