@@ -430,6 +430,10 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   }
   j["calibration"] = CalibrationJson(st.calibration);  // both back-ends fill it
   if (!options.run_info.is_null()) j["run"] = options.run_info;
+  if (j.contains("run") && j["run"].contains("config")) {  // the echoed config: the scales this run used
+    j["run"]["config"]["estimator"]["focal_px"] = config.estimator.focal_px;
+    j["run"]["config"]["frontend"]["ransac_focal_px"] = config.frontend.ransac_focal_px;
+  }
   result.stats = j;
 
   if (!options.out_dir.empty()) {
