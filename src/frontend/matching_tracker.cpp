@@ -56,6 +56,16 @@ struct FrameState {
   std::vector<char> has_right;
 };
 
+// The output feature of keypoint j of s (left observation only).
+TrackedFeature OutputFeature(const FrameState& s, int j) {
+  TrackedFeature f;
+  f.id = s.id[j];
+  f.uv0 = ToVec(s.feats.keypoints[j].pt);
+  f.xy0 = s.xy[j];
+  f.track_length = s.length[j];
+  return f;
+}
+
 }  // namespace
 
 struct MatchingTracker::Impl {
@@ -401,12 +411,7 @@ struct MatchingTracker::Impl {
     for (int j = 0; j < cur.feats.size(); ++j) {
       cur.id[j] = prev.id[kept_rows[j]];
       cur.length[j] = prev.length[kept_rows[j]] + 1;
-      TrackedFeature f;
-      f.id = cur.id[j];
-      f.uv0 = ToVec(cur.feats.keypoints[j].pt);
-      f.xy0 = cur.xy[j];
-      f.track_length = cur.length[j];
-      out.features.push_back(f);
+      out.features.push_back(OutputFeature(cur, j));
     }
     if (use_right) out.num_rejected_epipolar = FollowStereo(pyr, right_img, kept_rows, &cur, &out);
     prev = std::move(cur);
@@ -514,14 +519,7 @@ struct MatchingTracker::Impl {
     const std::vector<int> chosen = Select(from_prev, &cur, &out.num_new);
     if (opt.refine_lk && have_prev && !prev_img.empty()) RefineTemporal(img, from_prev, chosen, &cur);
     out.features.reserve(chosen.size());
-    for (int j : chosen) {
-      TrackedFeature f;
-      f.id = cur.id[j];
-      f.uv0 = ToVec(cur.feats.keypoints[j].pt);
-      f.xy0 = cur.xy[j];
-      f.track_length = cur.length[j];
-      out.features.push_back(f);
-    }
+    for (int j : chosen) out.features.push_back(OutputFeature(cur, j));
     if (use_right) out.num_rejected_epipolar = MatchStereo(img, right_img, cur, chosen, &out);
     for (size_t s = 0; s < chosen.size(); ++s) {
       cur.has_right[chosen[s]] = out.features[s].has_right;

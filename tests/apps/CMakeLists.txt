@@ -133,13 +133,14 @@ endforeach()
 # naming the place searched ($DKVINS_TORCH_PLUGIN, when set, is the only one), a file that is not a
 # shared library with dlopen's reason; the KLT config never loads it.
 file(WRITE ${cli_dir}/not_a_plugin.so "not a shared library\n")
+set(needs_xfeat "(test -f ${PROJECT_BINARY_DIR}/models/xfeat.pt || (echo 'SKIPPED: xfeat.pt not exported' && false))")
 dkvins_cli_test(learned_config_without_torch_plugin_says_so EXIT 2 SHORT_ERROR REQUIRE ${micro}/mav0/cam0/data.csv
                 REGEX "dkvins: error: [^\n]*the learned front-ends need LibTorch, loaded at run time from libdkvins_torch.so: not found \\(searched ${cli_dir}/no_such_dir/libdkvins_torch.so\\)"
-                COMMAND sh -c "(test -f ${PROJECT_BINARY_DIR}/models/xfeat.pt || (echo 'SKIPPED: xfeat.pt not exported' && false)) && DKVINS_TORCH_PLUGIN=${cli_dir}/no_such_dir/libdkvins_torch.so ${dk} run --dataset ${micro} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_xfeat.yaml --out ${cli_dir}/no_plugin --overwrite --quiet --max-frames 2"
+                COMMAND sh -c "${needs_xfeat} && DKVINS_TORCH_PLUGIN=${cli_dir}/no_such_dir/libdkvins_torch.so ${dk} run --dataset ${micro} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_xfeat.yaml --out ${cli_dir}/no_plugin --overwrite --quiet --max-frames 2"
                 SKIP_REGEX "SKIPPED: xfeat.pt not exported")
 dkvins_cli_test(learned_config_with_a_broken_plugin_names_it EXIT 2 SHORT_ERROR REQUIRE ${micro}/mav0/cam0/data.csv
                 REGEX "dkvins: error: [^\n]*the LibTorch plugin '${cli_dir}/not_a_plugin.so' could not be loaded: "
-                COMMAND sh -c "(test -f ${PROJECT_BINARY_DIR}/models/xfeat.pt || (echo 'SKIPPED: xfeat.pt not exported' && false)) && DKVINS_TORCH_PLUGIN=${cli_dir}/not_a_plugin.so ${dk} run --dataset ${micro} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_xfeat.yaml --out ${cli_dir}/broken_plugin --overwrite --quiet --max-frames 2"
+                COMMAND sh -c "${needs_xfeat} && DKVINS_TORCH_PLUGIN=${cli_dir}/not_a_plugin.so ${dk} run --dataset ${micro} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu_xfeat.yaml --out ${cli_dir}/broken_plugin --overwrite --quiet --max-frames 2"
                 SKIP_REGEX "SKIPPED: xfeat.pt not exported")
 dkvins_cli_test(klt_config_runs_without_torch_plugin EXIT 0 REQUIRE ${micro}/mav0/cam0/data.csv REGEX "dkvins run: 2 frames"
                 COMMAND sh -c "DKVINS_TORCH_PLUGIN=${cli_dir}/no_such_dir/libdkvins_torch.so ${dk} run --dataset ${micro} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/klt_no_plugin --overwrite --quiet --max-frames 2")
