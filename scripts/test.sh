@@ -20,7 +20,7 @@ ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900 2>&1 | t
 rc=${PIPESTATUS[0]}
 set -e
 echo "test.sh ($flavor): the ten slowest tests"
-grep -aoE 'Test +#[0-9]+: [^ ]+ \.+[^0-9]*[0-9.]+ sec' "$log" |
-  sed -E 's/Test +#[0-9]+: ([^ ]+) \.+[^0-9]*([0-9.]+) sec/\2 \1/' | sort -rn |
+# (a parameterized test's name is followed by "# GetParam() = ..." before the dots)
+grep -aE 'Test +#[0-9]+: ' "$log" | sed -nE 's/.*Test +#[0-9]+: ([^ ]+) .* ([0-9.]+) sec.*/\2 \1/p' | sort -rn |
   awk 'NR <= 10 {printf "  %8.1f s  %s\n", $1, $2}'  # awk reads all input: no SIGPIPE under pipefail
 exit "$rc"

@@ -1,6 +1,6 @@
 // The MSCKF filter on the feature-level simulation (known ground truth): initialization through
 // the sliding window's initializers, accuracy in stereo_imu and mono_imu, the zero-velocity
-// update at rest, a Monte-Carlo consistency (NEES) test, and bad options.
+// update at rest, IMU gaps, and bad options (the Monte-Carlo consistency run: msckf_consistency_test.cpp).
 #include "filter/msckf.h"
 
 #include <algorithm>
@@ -11,43 +11,16 @@
 #include "core/error.h"
 #include "filter/ekf_update.h"
 #include "filter/make_estimator.h"
+#include "msckf_sim_feed.h"
 #include "sim/feature_sim.h"
 
 namespace dkvins::filter {
 namespace {
 
-sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double duration_s, double static_s, std::uint32_t seed,
-                              double pixel_noise = 0.5) {
-  sim::SimOptions o;
-  o.trajectory = kind;
-  o.duration_s = duration_s;
-  o.static_s = static_s;
-  o.num_landmarks = 800;
-  o.pixel_noise_sigma = pixel_noise;
-  o.seed = seed;
-  o.progress = false;
-  return sim::SimulateFeatures(o);
-}
-
-// IMU samples in (t0, t1].
-ImuSamples ImuBetween(const ImuSamples& imu, Timestamp t0, Timestamp t1) {
-  ImuSamples out;
-  for (const auto& m : imu)
-    if (m.t > t0 && m.t <= t1) out.push_back(m);
-  return out;
-}
-
-// Feeds frames [first, end) (end -1: all) with the IMU since the previous frame.
-void Feed(backend::VioEstimator& e, const sim::FeatureSequence& s, int first, int end, Trajectory* out = nullptr) {
-  if (end < 0) end = static_cast<int>(s.frames.size());
-  Timestamp prev = first == 0 ? s.imu.front().t - 1 : s.frames[first - 1].t;
-  for (int i = first; i < end; ++i) {
-    e.ProcessFrame(s.frames[i], ImuBetween(s.imu, prev, s.frames[i].t));
-    prev = s.frames[i].t;
-    if (out)
-      if (auto p = e.LatestPose()) out->push_back(*p);
-  }
-}
+using test::Feed;
+using test::ImuBetween;
+using test::MsckfType;
+using test::Simulate;
 
 // Position error after aligning the first estimated pose onto the ground truth (no fitting).
 double FinalDriftM(const Trajectory& est, const sim::FeatureSequence& s) {
@@ -63,13 +36,6 @@ double PathLengthM(const sim::FeatureSequence& s, Timestamp t0, Timestamp t1) {
   for (size_t i = 1; i < s.gt.size(); ++i)
     if (s.gt[i].t > t0 && s.gt[i].t <= t1) len += (s.gt[i].T_W_B.t() - s.gt[i - 1].T_W_B.t()).norm();
   return len;
-}
-
-backend::EstimatorOptions MsckfType(backend::SensorMode mode) {
-  backend::EstimatorOptions o;
-  o.type = backend::kMsckfType;
-  o.mode = mode;
-  return o;
 }
 
 TEST(Msckf, StereoImuInitializesThroughTheSlidingWindowAndDriftsUnderOnePercent) {
@@ -99,48 +65,6 @@ TEST(Msckf, MonoImuInitializesAndDriftsUnderThreePercent) {
   EXPECT_EQ(e->stats().resets, 0);
   const double len = PathLengthM(s, est.front().t, est.back().t);
   EXPECT_LT(FinalDriftM(est, s), 0.03 * len) << "path " << len << " m, " << e->stats().init_method;
-}
-
-// Pose NEES of the IMU at the end of a short run started from the true state.
-double FinalPoseNees(std::uint32_t seed, bool fej) {
-  const auto s = Simulate(sim::TrajectoryKind::kEasy, 6.0, 0.0, seed);
-  MsckfOptions mo;
-  mo.first_estimate_jacobians = fej;
-  mo.pixel_sigma = 0.5;  // the simulation's
-  mo.init_velocity_sigma = 1e-3;
-  mo.init_gyro_bias_sigma = 0.003;  // the simulation draws the biases with these
-  mo.init_accel_bias_sigma = 0.03;
-  mo.init_roll_pitch_sigma_rad = 1e-3;
-  Msckf f(MsckfType(backend::SensorMode::kStereoImu), mo, s.cameras, s.noise);
-  const int first = 20;  // 1 s in
-  const GroundTruthState* g = s.StateAt(s.frames[first].t);
-  imu::NavState x;
-  x.T_W_B = g->T_W_B;
-  x.v_W = g->v_W;
-  f.ProcessFrame(s.frames[first - 1], ImuBetween(s.imu, s.imu.front().t - 1, s.frames[first].t));
-  f.StartFromState(x, s.frames[first].t);
-  Feed(f, s, first + 1, -1);
-  if (!f.tracking()) return 1e9;
-  const ImuState& est = f.state().imu;
-  const GroundTruthState* gt = s.StateAt(est.t);
-  Eigen::Matrix<double, 6, 1> err;
-  err << so3::Log(Mat3(est.R_W_B.transpose() * gt->T_W_B.R())), gt->T_W_B.t() - est.p_W;
-  const Mat6 P = f.state().P.topLeftCorner<6, 6>();
-  return err.dot(P.ldlt().solve(err));
-}
-
-TEST(Msckf, MonteCarloPoseNeesIsWithinTheChiSquareBounds) {
-  const int runs = 20;
-  double sum = 0;
-  for (int k = 0; k < runs; ++k) sum += FinalPoseNees(100 + k, true);
-  const double nees = sum / runs;
-  // 95 % two-sided bounds of the mean of `runs` chi-square(6) variables.
-  const double lo = ChiSquareQuantile(6 * runs, 0.025) / runs;
-  const double hi = ChiSquareQuantile(6 * runs, 0.975) / runs;
-  EXPECT_GT(nees, lo);
-  EXPECT_LT(nees, hi);
-  std::printf("average pose NEES over %d runs: %.2f (bounds %.2f .. %.2f)\n", runs, nees, lo, hi);
-  RecordProperty("average_pose_nees", std::to_string(nees));
 }
 
 TEST(Msckf, AtRestTheZeroVelocityUpdateHoldsThePositionWithinOneCentimetre) {

@@ -1,4 +1,4 @@
-// End to end on the TUM-VI and UZH-FPV layouts (issue 19): a 20 s simulated `easy` sequence
+// End to end on the TUM-VI and UZH-FPV layouts (issue 19): a 10 s simulated `easy` sequence
 // (seed 1) written by `dkvins sim --layout tumvi|uzhfpv` with TUM-VI's 512x512 fisheye, read back
 // with the calibration the folder ships, stereo+IMU VIO (--deterministic), ATE against the
 // layout's own ground truth file; the target is the pinhole (EuRoC 752x480) run of the same
@@ -23,11 +23,11 @@ namespace fs = std::filesystem;
 
 // Simulates the sequence in `layout`, runs `config` on it into DIR/out; returns DIR.
 fs::path SimulateAndRun(sim::SimLayout layout, sim::SimCamera camera, const std::string& config) {
-  const std::string name = sim::ToString(layout) + "_" + sim::ToString(camera) + "_easy20s_seed1";
+  const std::string name = sim::ToString(layout) + "_" + sim::ToString(camera) + "_easy10s_seed1";
   return test::SharedProduct("vio_dataset_layouts", name, [&](const fs::path& dir) {
     sim::SimOptions o;
     o.trajectory = sim::TrajectoryKind::kEasy;
-    o.duration_s = 20.0;
+    o.duration_s = 10.0;
     o.seed = 1;
     o.camera = camera;
     o.progress = false;
@@ -44,7 +44,7 @@ fs::path SimulateAndRun(sim::SimLayout layout, sim::SimCamera camera, const std:
 double Ate(const fs::path& dir, const std::string& gt) {
   const Trajectory est = ReadTumTrajectory((dir / "out/trajectory.tum").string());
   const eval::AteResult a = eval::ComputeAte(est, ReadTrajectoryAuto((dir / "seq" / gt).string()), eval::EvalOptions{});
-  EXPECT_GE(a.stats.count, 395);  // 401 frames; the first few before initialization
+  EXPECT_GE(a.stats.count, 195);  // 201 frames; the first few before initialization
   return a.stats.rmse;
 }
 

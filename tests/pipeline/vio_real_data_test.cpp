@@ -1,6 +1,9 @@
 // VIO on the real EuRoC data in ../shared/data: the 95-frame stereo slice (MAV at rest) in all
 // three modes, and 30 s of real V1_01 feature tracks + IMU in mono+IMU.
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -17,16 +20,21 @@ pipeline::SystemConfig ConfigFor(const std::string& mode) {
   return pipeline::SystemConfig::LoadFile((test::SourceDir() / "configs/euroc" / (mode + ".yaml")).string());
 }
 
-double MaxDistanceFromStart(const Trajectory& t) {
-  double d = 0;
-  for (const auto& p : t) d = std::max(d, (p.T_W_B.t() - t.front().T_W_B.t()).norm());
-  return d;
-}
-
 class MicroSlice : public ::testing::TestWithParam<std::string> {};
 
-// The MAV moves < 3 mm in these 4.75 s (ground truth), so the estimate must stay put.
-TEST_P(MicroSlice, RunsInitializesAndStaysAtRest) {
+// Angle between the gravity directions in the body frame (roll and pitch; both worlds are
+// gravity-aligned, so yaw does not enter), degrees.
+double TiltErrorDeg(const StampedPose& est, const StampedPose& gt) {
+  const Vec3 up_est = est.T_W_B.R().transpose() * Vec3::UnitZ(), up_gt = gt.T_W_B.R().transpose() * Vec3::UnitZ();
+  return std::acos(std::clamp(up_est.dot(up_gt), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+// The MAV rests in these 4.75 s (ground-truth positions spread 0.8 mm rms), so "the estimate
+// stays put" is what a frozen estimator would do too. Checked instead: the estimator ran
+// (keyframes, solver iterations), the position error against the slice's ground truth is near
+// its measured value, and with the IMU the tilt (gravity in the body frame, which only the
+// accelerometer gives: the body is 70 deg from level) matches the ground truth at every frame.
+TEST_P(MicroSlice, RunsInitializesAndMatchesTheGroundTruthAtRest) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro/mav0");
   const std::string mode = GetParam();
   auto source = pipeline::OpenFrameSource((test::SharedDir() / "data/euroc_v101_micro").string());
@@ -36,14 +44,28 @@ TEST_P(MicroSlice, RunsInitializesAndStaysAtRest) {
   EXPECT_EQ(r.stats["frames"].get<int>(), 95);
   EXPECT_GE(r.trajectory.size(), 93u);
   EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_GE(r.stats["keyframes"].get<int>(), 5);
+  EXPECT_GT(r.stats["ceres_iterations"].get<int>(), 50);
   for (const auto& p : r.trajectory) ASSERT_TRUE(p.T_W_B.t().allFinite() && p.T_W_B.so3().coeffs().allFinite());
-  const double moved = MaxDistanceFromStart(r.trajectory);
-  std::cout << mode << ": init '" << r.stats["init_method"].get<std::string>() << "', max distance from start "
-            << moved << " m\n";
+
+  const Trajectory gt = ReadEurocTrajectory(
+      (test::SharedDir() / "data/euroc_v101_micro/mav0/state_groundtruth_estimate0/groundtruth_openvins.csv").string());
+  const auto ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{});
+  std::map<Timestamp, StampedPose> gt_at;
+  for (const StampedPose& p : gt) gt_at[p.t] = p;
+  double max_tilt_deg = 0;
+  for (const StampedPose& p : r.trajectory)
+    if (gt_at.count(p.t)) max_tilt_deg = std::max(max_tilt_deg, TiltErrorDeg(p, gt_at[p.t]));
+  std::cout << mode << ": init '" << r.stats["init_method"].get<std::string>() << "', ATE " << ate.stats.rmse
+            << " m over " << ate.stats.count << " poses, max tilt error " << max_tilt_deg << " deg\n";
+  EXPECT_GE(ate.stats.count, 90);
+  // Twice the measured value (stereo_imu, mono_imu, stereo) plus 1 mm.
+  const double measured_ate = mode == "stereo_imu" ? 1.02e-3 : mode == "mono_imu" ? 2.93e-3 : 1.04e-3;
+  EXPECT_LT(ate.stats.rmse, 2 * measured_ate + 0.001);
   if (mode != "stereo") {
     EXPECT_EQ(r.stats["init_method"].get<std::string>().rfind("static", 0), 0u) << "expected a static initialization";
+    EXPECT_LT(max_tilt_deg, 2.0);  // measured 0.83 (stereo_imu), 0.94 (mono_imu); identity would be 113
   }
-  EXPECT_LT(moved, 0.02);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllModes, MicroSlice, ::testing::Values("stereo_imu", "mono_imu", "stereo"));

@@ -36,8 +36,12 @@ class EurocFaults : public ::testing::Test {
     }
     return ReadFiniteTrajectory(dir_ / "out/trajectory.tum");
   }
+  // An ATE bound near the measured value (deterministic run): twice it plus 1 mm. The slice is
+  // nearly static (ground-truth positions spread 0.8 mm rms), so these bounds catch drift and
+  // jumps after the damage, not a frozen estimate (pipeline/vio_real_data_test.cpp checks motion).
+  static double Bound(double measured_m) { return 2.0 * measured_m + 0.001; }
   // Frames [a, b) (indices): coverage and ATE against the ground truth.
-  void ExpectGood(const Trajectory& est, size_t a, size_t b, double min_coverage = 0.95, double max_ate = 0.03) {
+  void ExpectGood(const Trajectory& est, size_t a, size_t b, double min_coverage, double max_ate) {
     const long long t0 = frames_[a], t1 = b < frames_.size() ? frames_[b] : frames_.back() + 1;
     const double cov = Coverage(est, frames_, t0, t1), ate = AteRmse(est, gt_, t0, t1);
     std::cout << "  frames [" << a << ", " << b << "): coverage " << cov << ", ATE " << ate << " m\n";
@@ -56,7 +60,7 @@ class EurocFaults : public ::testing::Test {
 
 TEST_F(EurocFaults, Clean) {
   const Trajectory est = RunOk();
-  ExpectGood(est, 1, frames_.size(), 0.98, 0.01);
+  ExpectGood(est, 1, frames_.size(), 0.98, Bound(1.02e-3));
 }
 
 // Case 1: a dropped frame, a 1 s burst of dropped frames in both cameras, and 5 right images
@@ -74,8 +78,8 @@ TEST_F(EurocFaults, DroppedFramesAndUnequalStereoCounts) {
       << result_.Describe();
   EXPECT_TRUE(LogHas("cam1 image at " + std::to_string(single) + " has no cam0 partner; ignored")) << result_.Describe();
   EXPECT_EQ(Coverage(est, frames_, frames_[40], frames_[60]), 0.0);
-  ExpectGood(est, 1, 40, 0.95);
-  ExpectGood(est, 60, frames_.size(), 0.95, 0.05);
+  ExpectGood(est, 1, 40, 0.95, Bound(0.82e-3));
+  ExpectGood(est, 60, frames_.size(), 0.95, Bound(0.90e-3));
 }
 
 // Cases 2 and 4: a 0.5 s IMU gap, swapped and duplicated rows, NaN / Inf / 1e6 m/s^2 rows.
@@ -108,8 +112,8 @@ TEST_F(EurocFaults, ImuDamage) {
   EXPECT_TRUE(LogHas(f + std::to_string(dup_row + 2) + ": warning: timestamp")) << result_.Describe();
   EXPECT_TRUE(LogHas("duplicates previous")) << result_.Describe();
   EXPECT_TRUE(LogHas(f + std::to_string(gap0 + 1) + ": warning: IMU gap of 50")) << result_.Describe();
-  ExpectGood(est, 1, 50, 0.95, 0.03);
-  ExpectGood(est, 60, frames_.size(), 0.9, 0.1);
+  ExpectGood(est, 1, 50, 0.95, Bound(0.84e-3));
+  ExpectGood(est, 60, frames_.size(), 0.9, Bound(3.13e-3));
 }
 
 // Case 5: truncated, garbage, empty and wrong-size PNGs are skipped with a warning naming the
@@ -140,8 +144,8 @@ TEST_F(EurocFaults, BrokenBlackAndSaturatedImages) {
   EXPECT_TRUE(LogHas("frame " + std::to_string(frames_[30]) + ": right image unreadable, frame used as mono"))
       << result_.Describe();
   EXPECT_EQ(Coverage(est, {frames_[30]}, frames_[30], frames_[30] + 1), 1.0);
-  ExpectGood(est, 1, 60, 0.9, 0.03);
-  ExpectGood(est, 64, frames_.size(), 0.8, 0.1);
+  ExpectGood(est, 1, 60, 0.9, Bound(0.82e-3));
+  ExpectGood(est, 64, frames_.size(), 0.8, Bound(0.98e-3));
 }
 
 // Case 8 on real images: 1 s of textureless (flat grey) frames, then the real images again.
@@ -149,7 +153,7 @@ TEST_F(EurocFaults, TexturelessSecondThenRecovery) {
   for (size_t k = 40; k < 60; ++k)
     for (int c : {0, 1}) cv::imwrite(Png(c, k).string(), cv::Mat(480, 752, CV_8UC1, cv::Scalar(128)));
   const Trajectory est = RunOk();
-  ExpectGood(est, 1, 40, 0.95, 0.03);
+  ExpectGood(est, 1, 40, 0.95, Bound(0.82e-3));
   // Estimates again for the last second (after the loss) and no NaN (checked by RunOk).
   const double cov = Coverage(est, frames_, frames_[75], frames_.back() + 1);
   std::cout << "  coverage of the last second after the loss: " << cov << "\n";
