@@ -337,18 +337,23 @@ void Estimator::Optimize() {
   popt.enable_fast_removal = false;
   ceres::Problem problem(popt);
   const bool imu = UsesImu(options_.mode);
+  std::vector<double*> states;  // the state blocks in the order added (see the ordering below)
+  auto add_state = [&](double* b, int size, ceres::Manifold* m) {
+    problem.AddParameterBlock(b, size, m);
+    states.push_back(b);
+  };
   for (int i = 0; i < count_; ++i) {
-    problem.AddParameterBlock(frames_[i].pose, 7, &pose_manifold_);
-    if (imu) problem.AddParameterBlock(frames_[i].sb, 9);
+    add_state(frames_[i].pose, 7, &pose_manifold_);
+    if (imu) add_state(frames_[i].sb, 9, nullptr);
   }
   extrinsics_free_ = ExtrinsicsExcited();
   for (int c = 0; c < 2; ++c) {
-    problem.AddParameterBlock(ext_[c], 7, &pose_manifold_);
+    add_state(ext_[c], 7, &pose_manifold_);
     if (!extrinsics_free_ || (c == 1 && !UsesStereo(options_.mode))) problem.SetParameterBlockConstant(ext_[c]);
   }
   td_free_ = TimeOffsetExcited();
   if (td_in_factors_) {
-    problem.AddParameterBlock(td_, 1);
+    add_state(td_, 1, nullptr);
     if (!td_free_) problem.SetParameterBlockConstant(td_);
   }
   if (!imu) problem.SetParameterBlockConstant(frames_[0].pose);  // gauge of pure vision
@@ -381,11 +386,16 @@ void Estimator::Optimize() {
   // independent set too), which mixes 15-row IMU rows into the eliminated part and forces its
   // generic SchurEliminator<-1,-1,-1>; with depths only, every eliminated row is a 2-row
   // reprojection and the <2,-1,-1> specialization runs (callgrind: see the closing note of issue 14).
-  // Ceres wants every block of the problem in the ordering, constant ones included.
-  problem.GetParameterBlocks(&blocks);
+  // Ceres wants every block of the problem in the ordering, constant ones included. Within a group
+  // it orders blocks by address, and the window's blocks (frames_, on the heap) and the calibration
+  // blocks (members) lie in an order that depends on the allocation history: with td or the
+  // extrinsics free, a second run in the same process summed in another order. So every state
+  // block gets its own group, in the order added; the depths are contiguous (above).
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (double* b : blocks) ordering->AddElementToGroup(b, problem.ParameterBlockSize(b) == 1 && b != td_ ? 0 : 1);
-  if (ordering->GroupSize(0) > 0 && ordering->GroupSize(1) > 0) so.linear_solver_ordering = ordering;
+  for (double& d : depths) ordering->AddElementToGroup(&d, 0);
+  int group = 1;
+  for (double* b : states) ordering->AddElementToGroup(b, group++);
+  if (!depths.empty() && ordering->NumElements() == problem.NumParameterBlocks()) so.linear_solver_ordering = ordering;
   so.trust_region_strategy_type = ceres::DOGLEG;
   so.max_num_iterations = options_.max_iterations;
   so.max_solver_time_in_seconds = options_.max_solver_time_s;

@@ -112,5 +112,34 @@ TEST(Deterministic, TwoRunsWriteIdenticalTrajectoryFiles) {
   EXPECT_EQ(read(dir / "a/keyframes.tum"), read(dir / "b/keyframes.tum"));
 }
 
+// The estimator's results may not depend on where the heap put its blocks: with the time offset
+// free, Ceres' address order of the window's blocks against the calibration blocks once changed
+// the summation order, and a run after another run in the same process differed at frame 104
+// (by 4e-13 m, growing from there). A run of another config first, then two identical runs.
+TEST(Deterministic, RunsWithTheTimeOffsetFreeAreIdenticalWhateverRanBeforeInTheProcess) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro/mav0");
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_eqvio_30s/eqvio_processed_30s.csv");
+  pipeline::RunOptions ro;
+  ro.deterministic = true;
+  {
+    auto source = pipeline::OpenFrameSource((test::SharedDir() / "data/euroc_v101_micro").string());
+    pipeline::RunVio(*source, ConfigFor("stereo_imu"), ro);
+  }
+  pipeline::SystemConfig config = ConfigFor("mono_imu");
+  config.estimator.estimate_td = true;
+  ro.max_frames = 300;
+  std::vector<Trajectory> runs;
+  for (int k = 0; k < 2; ++k) {
+    auto source = pipeline::OpenFrameSource((test::SharedDir() / "data/euroc_v101_eqvio_30s/eqvio_processed_30s.csv").string());
+    runs.push_back(pipeline::RunVio(*source, config, ro).trajectory);
+  }
+  ASSERT_GT(runs[0].size(), 250u);
+  ASSERT_EQ(runs[0].size(), runs[1].size());
+  for (size_t i = 0; i < runs[0].size(); ++i) {
+    ASSERT_EQ(runs[0][i].T_W_B.t(), runs[1][i].T_W_B.t()) << "pose " << i;
+    ASSERT_EQ(runs[0][i].T_W_B.so3().coeffs(), runs[1][i].T_W_B.so3().coeffs()) << "pose " << i;
+  }
+}
+
 }  // namespace
 }  // namespace dkvins
