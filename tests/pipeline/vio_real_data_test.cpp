@@ -115,8 +115,11 @@ TEST(Deterministic, TwoRunsWriteIdenticalTrajectoryFiles) {
 // The estimator's results may not depend on where the heap put its blocks: with the time offset
 // free, Ceres' address order of the window's blocks against the calibration blocks once changed
 // the summation order, and a run after another run in the same process differed at frame 104
-// (by 4e-13 m, growing from there). A run of another config first, then two identical runs.
-TEST(Deterministic, RunsWithTheTimeOffsetFreeAreIdenticalWhateverRanBeforeInTheProcess) {
+// (by 4e-13 m, growing from there). A run of another config first, then two identical runs, on
+// either back-end (the MSCKF starts through the sliding window's initializers).
+class DeterministicBackends : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(DeterministicBackends, RunsWithTheTimeOffsetFreeAreIdenticalWhateverRanBeforeInTheProcess) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro/mav0");
   DKVINS_REQUIRE_SHARED("data/euroc_v101_eqvio_30s/eqvio_processed_30s.csv");
   pipeline::RunOptions ro;
@@ -126,6 +129,7 @@ TEST(Deterministic, RunsWithTheTimeOffsetFreeAreIdenticalWhateverRanBeforeInTheP
     pipeline::RunVio(*source, ConfigFor("stereo_imu"), ro);
   }
   pipeline::SystemConfig config = ConfigFor("mono_imu");
+  config.estimator.type = GetParam();
   config.estimator.estimate_td = true;
   ro.max_frames = 300;
   std::vector<Trajectory> runs;
@@ -140,6 +144,8 @@ TEST(Deterministic, RunsWithTheTimeOffsetFreeAreIdenticalWhateverRanBeforeInTheP
     ASSERT_EQ(runs[0][i].T_W_B.so3().coeffs(), runs[1][i].T_W_B.so3().coeffs()) << "pose " << i;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, DeterministicBackends, ::testing::Values("sliding_window", "msckf"));
 
 }  // namespace
 }  // namespace dkvins
