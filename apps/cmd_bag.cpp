@@ -11,6 +11,7 @@
 
 #include "command_registry.h"
 #include "core/error.h"
+#include "core/sample_stats.h"
 #include "io/rosbag/bag_reader.h"
 #include "pipeline/bag_frame_source.h"
 #include "pipeline/stage_stats.h"
@@ -62,7 +63,7 @@ int RunCheck(const std::string& path, const pipeline::BagSourceOptions& options)
                            "{:.1f} MiB\n",
                            source.calibration_source(), secs,
                            static_cast<double>(source.reader().file_size()) / (1 << 20) / std::max(secs, 1e-9),
-                           source.reader().chunks_decompressed(), pipeline::PeakMemoryMiB());
+                           source.reader().chunks_decompressed(), PeakRssMiB());
   return frames > 0 ? kExitOk : kExitRunFailed;
 }
 

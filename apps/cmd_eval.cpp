@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "command_registry.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "eval/eval_json.h"
 #include "eval/metrics.h"
@@ -28,20 +29,6 @@ struct EvalArgs {
 void PrintRow(const std::string& metric, const eval::ErrorStats& s, const std::string& name) {
   std::cout << fmt::format("{:<8} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>10.6f} {:>7}  {}\n", metric,
                            s.rmse, s.mean, s.median, s.std, s.min, s.max, s.count, name);
-}
-
-void WriteTextAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw DataError(fmt::format("{}: cannot write", path));
-    out << text;
-    out.flush();
-    if (!out) throw DataError(fmt::format("{}: write failed", path));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw DataError(fmt::format("{}: cannot rename into place: {}", path, ec.message()));
 }
 
 // Legend/table names: file names, or the paths where two file names are the same.
@@ -123,7 +110,7 @@ int Run(const EvalArgs& a) {
       }
     }
     j["gt"] = a.gt;
-    WriteTextAtomically(a.json, j.dump(2) + "\n");
+    WriteFileAtomically(a.json, j.dump(2) + "\n");
     std::cout << "wrote " << a.json << "\n";
   }
   if (!a.plot.empty()) {

@@ -17,6 +17,7 @@
 #include "core/elapsed.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "core/sample_stats.h"
 #include "io/euroc_dataset.h"
 #include "io/trajectory_io.h"
 #include "map/map_builder.h"
@@ -177,13 +178,13 @@ int RunBuild(const MapArgs& a) {
   j["minutes"] = minutes;
   j["seed_seconds"] = r.seed_seconds;
   j["train_seconds"] = r.train_seconds;
-  j["peak_memory_mib"] = pipeline::PeakMemoryMiB();
+  j["peak_memory_mib"] = PeakRssMiB();
   j["command"] = Globals().argv;
   std::ofstream((fs::path(out) / "map_report.json").string()) << j.dump(2) << "\n";
   std::cout << fmt::format("map: {} Gaussians; held-out PSNR {:.2f} dB SSIM {:.3f} ({} frames); training PSNR {:.2f} dB "
                            "SSIM {:.3f}; {:.1f} min, peak {:.0f} MiB -> {}/map.ply\n",
                            r.set.size(), r.held_out.psnr, r.held_out.ssim, r.held_out.frames, r.training.psnr,
-                           r.training.ssim, minutes, pipeline::PeakMemoryMiB(), out);
+                           r.training.ssim, minutes, PeakRssMiB(), out);
   return kExitOk;
 }
 

@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/sample_stats.h"
 #include "frontend/learned_extractor.h"
 #include "frontend/lightglue_matcher.h"
 #include "frontend/nn_matcher.h"
@@ -37,14 +38,7 @@ double MedianMs(int repeat, int warmup, F&& f) {
     f();
     t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
-
-double PeakRssMib() {
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  return ru.ru_maxrss / 1024.0;
+  return Median(t);
 }
 
 ExtractedFeatures RandomUnit(int n, int d, std::mt19937& rng) {
@@ -71,12 +65,6 @@ std::vector<fs::path> SortedImages(const fs::path& dir) {
 cv::Mat FirstImage(const fs::path& dir) {
   const auto files = SortedImages(dir);
   return files.empty() ? cv::Mat() : cv::imread(files.front().string(), cv::IMREAD_GRAYSCALE);
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace
@@ -120,7 +108,7 @@ int main(int argc, char** argv) {
     ExtractedFeatures f;
     const double ms = MedianMs(repeat, 2, [&] { f = ex.Extract(left, 512); });
     std::cout << fmt::format("{:<14} {:8.1f} ms / image  ({} keypoints, {} dims)  peak RSS {:.0f} MiB\n", net, ms,
-                             f.size(), f.descriptors.cols, PeakRssMib());
+                             f.size(), f.descriptors.cols, PeakRssMiB());
   }
   std::mt19937 rng(1);
   for (int d : {64, 128}) {
@@ -182,6 +170,6 @@ int main(int argc, char** argv) {
                                adaptive ? "adaptive" : "full", ms, m.last_layers_used());
     }
   }
-  std::cout << fmt::format("peak RSS {:.0f} MiB (whole process, all of the above)\n", PeakRssMib()) << std::flush;
+  std::cout << fmt::format("peak RSS {:.0f} MiB (whole process, all of the above)\n", PeakRssMiB()) << std::flush;
   return 0;
 }

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/sample_stats.h"
 #include "eval/metrics.h"
 #include "io/trajectory_io.h"
 #include "pipeline/frame_source.h"
@@ -276,7 +277,7 @@ json RunCaseOnce(const Settings& s, const BenchCase& c) {
   r["resets"] = st["resets"];
   r["keyframes"] = st["keyframes"];
   r["init_method"] = st["init_method"];
-  r["peak_memory_mib_self"] = pipeline::PeakMemoryMiB();
+  r["peak_memory_mib_self"] = PeakRssMiB();
   json ates = json::array();
   for (const auto& g : c.gts) {
     json a;
@@ -355,13 +356,6 @@ json RunCaseInChild(const Settings& s, const BenchCase& c, int rep) {
   const double cpu_s = ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   if (r.value("ok", false) && r["frames"].get<int>() > 0) r["cpu_ms_per_frame"] = 1000.0 * cpu_s / r["frames"].get<int>();
   return r;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 // Median over the successful runs of a numeric field (or of ate[k].rmse_m when gt >= 0).
@@ -621,7 +615,7 @@ int Main(int argc, char** argv) {
         } catch (const std::exception& e) {
           r = ErrorResult(c.name, e.what());
         }
-        r["peak_memory_mib"] = pipeline::PeakMemoryMiB();
+        r["peak_memory_mib"] = PeakRssMiB();
       } else {
         r = RunCaseInChild(s, c, rep);
       }

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace dkvins::eval {
@@ -233,23 +234,7 @@ void PlotEvaluations(const std::string& path, const Trajectory& gt_full, const s
   // Encode in memory, then write atomically.
   std::vector<uchar> png;
   if (!cv::imencode(".png", img, png)) throw DataError(fmt::format("{}: PNG encoding failed", path));
-  const std::string tmp = path + ".tmp";
-  {
-    FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw DataError(fmt::format("{}: cannot write plot", path));
-    const bool ok = std::fwrite(png.data(), 1, png.size(), f) == png.size();
-    const bool closed = std::fclose(f) == 0;
-    if (!ok || !closed) {
-      std::remove(tmp.c_str());
-      throw DataError(fmt::format("{}: writing plot failed", path));
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw DataError(fmt::format("{}: cannot rename plot into place: {}", path, ec.message()));
-  }
+  WriteFileAtomically(path, std::string(png.begin(), png.end()));
 }
 
 }  // namespace dkvins::eval

@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "io/text_fields.h"
@@ -98,7 +99,6 @@ void RequireNonEmpty(const std::string& path, const std::vector<T>& v) {
   if (v.empty()) throw DataError(fmt::format("{}: no valid pose in file", path));
 }
 
-// Writes through path.tmp + rename so a partial file never carries the final name.
 // Every reader ends the same way: at least one row, and a warning if stamps go backwards.
 template <typename T>
 std::vector<T> Checked(const std::string& path, Diagnostics* diag, std::vector<T> rows) {
@@ -108,28 +108,6 @@ std::vector<T> Checked(const std::string& path, Diagnostics* diag, std::vector<T
   for (const auto& r : rows) stamps.push_back(r.t);
   CheckOrder(path, diag, stamps);
   return rows;
-}
-
-void WriteAtomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::out | std::ios::trunc);
-    if (!out) throw DataError(fmt::format("{}: cannot write: {}", path, std::strerror(errno)));
-    body(out);
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw DataError(fmt::format("{}: write failed", path));
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw DataError(fmt::format("{}: cannot rename {} into place: {}", path, tmp, ec.message()));
-  }
 }
 
 std::optional<std::string> FirstDataLine(const std::string& path) {
@@ -263,7 +241,7 @@ Trajectory ReadEurocTrajectory(const std::string& path, Diagnostics* diag) {
 }
 
 void WriteTumTrajectory(const std::string& path, const Trajectory& traj) {
-  WriteAtomically(path, [&](std::ostream& out) {
+  WriteFileAtomically(path, [&](std::ostream& out) {
     out << kTumHeaderLine;
     for (const auto& p : traj) out << FormatTumLine(p);
   });
@@ -282,7 +260,7 @@ std::string FormatTumLine(const StampedPose& p) {
 }
 
 void WriteEurocTrajectory(const std::string& path, const Trajectory& traj) {
-  WriteAtomically(path, [&](std::ostream& out) {
+  WriteFileAtomically(path, [&](std::ostream& out) {
     out << "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z []\n";
     for (const auto& p : traj) {
       const Vec3& t = p.T_W_B.t();

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "backend/parameter_blocks.h"
 #include "core/error.h"
 #include "loop/vocabulary_io.h"
@@ -161,19 +162,7 @@ MapData DeserializeMap(const std::string& bytes, const std::string& what) {
   return m;
 }
 
-void SaveMap(const MapData& map, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    if (!f) throw DataError(path + ": cannot write map");
-    const std::string s = SerializeMap(map);
-    f.write(s.data(), static_cast<std::streamsize>(s.size()));
-    if (!f) throw DataError(path + ": map write failed (disk full?)");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw DataError(path + ": cannot rename temporary map file: " + ec.message());
-}
+void SaveMap(const MapData& map, const std::string& path) { WriteFileAtomically(path, SerializeMap(map)); }
 
 MapData LoadMap(const std::string& path) {
   std::ifstream f(path, std::ios::binary);

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace dkvins::loop {
@@ -163,18 +164,7 @@ Vocabulary DeserializeVocabulary(const std::string& bytes, const std::string& wh
 }
 
 void SaveVocabulary(const Vocabulary& voc, const std::string& path) {
-  const std::string bytes = SerializeVocabulary(voc);
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw DataError(path + ": cannot write the vocabulary");
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw DataError(path + ": write failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw DataError(path + ": cannot rename into place: " + ec.message());
+  WriteFileAtomically(path, SerializeVocabulary(voc));
 }
 
 Vocabulary LoadVocabulary(const std::string& path) {

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace dkvins::map {
@@ -17,10 +18,7 @@ const char* const kProps[] = {"x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1
 }  // namespace
 
 void WritePly(const std::string& path, const GaussianSet& set) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw DataError(path + ": cannot write");
+  WriteFileAtomically(path, [&](std::ostream& out) {
     out << "ply\nformat binary_little_endian 1.0\nelement vertex " << set.size() << "\n";
     for (const char* p : kProps) out << "property float " << p << "\n";
     out << "end_header\n";
@@ -41,9 +39,7 @@ void WritePly(const std::string& path, const GaussianSet& set) {
       row[16] = float(q.z());
       out.write(reinterpret_cast<const char*>(row.data()), std::streamsize(row.size() * sizeof(float)));
     }
-    if (!out) throw DataError(path + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw DataError(path + ": cannot rename into place");
+  });
 }
 
 GaussianSet ReadPly(const std::string& path) {

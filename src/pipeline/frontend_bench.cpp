@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "eval/metrics.h"
@@ -227,20 +228,6 @@ void RunCellVio(const FrontendBenchOptions& opt, const EurocDataset& ds, const s
 }
 
 std::string Num(double v, int decimals) { return fmt::format("{:.{}f}", v, decimals); }
-
-void WriteFileAtomically(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw DataError(fmt::format("{}: cannot write", path));
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw DataError(fmt::format("{}: write failed", path));
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw DataError(fmt::format("{}: cannot rename into place: {}", path, ec.message()));
-}
 
 // ---- bar charts ----
 

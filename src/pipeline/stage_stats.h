@@ -1,4 +1,4 @@
-// Summaries of per-frame stage times and process memory for stats.json.
+// Summaries of per-frame stage times for stats.json (median, p99: core/sample_stats.h).
 #pragma once
 #include <vector>
 
@@ -12,7 +12,5 @@ struct TimingSummary {
 };
 TimingSummary Summarize(std::vector<double> ms);
 nlohmann::json ToJson(const TimingSummary& s);
-// Peak resident set size of this process in MiB (getrusage).
-double PeakMemoryMiB();
 
 }  // namespace dkvins::pipeline

@@ -1,3 +1,4 @@
+#include "core/sample_stats.h"
 #include "pipeline/vio_runner.h"
 
 #include <chrono>
@@ -11,6 +12,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "core/atomic_file.h"
 #include "backend/estimator.h"
 #include "filter/make_estimator.h"
 #include "core/elapsed.h"
@@ -77,21 +79,6 @@ nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& c
   return j;
 }
 
-void WriteTextAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) throw DataError(path + ": cannot write (is the output directory writable?)");
-    f << text;
-    f.flush();
-    if (!f) throw DataError(path + ": write failed (disk full?)");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw DataError(path + ": cannot rename temporary file: " + ec.message());
-}
-
-void WriteJsonAtomically(const std::string& path, const nlohmann::json& j) { WriteTextAtomically(path, j.dump(2) + "\n"); }
 
 // The files a run writes at its end: removed when a run starts, so that a run killed before its
 // end never leaves an older run's stats.json (the mark of a finished run) beside its poses.
@@ -395,7 +382,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   }
   j["wall_time_s"] = wall_s;
   j["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
-  j["peak_memory_mib"] = PeakMemoryMiB();
+  j["peak_memory_mib"] = PeakRssMiB();
   j["deterministic"] = options.deterministic;
   // How the run ended (pipeline/run_control.h).
   j["interrupted"] = interrupted;
@@ -426,7 +413,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   if (closer) {
     j["loop"] = LoopStatsJson(closer->stats(), *closer);
     j["loop"]["frames_with_loop_estimate"] = result.trajectory_loop.size();
-    j["peak_memory_mib"] = PeakMemoryMiB();
+    j["peak_memory_mib"] = PeakRssMiB();
   }
   j["calibration"] = CalibrationJson(st.calibration);  // both back-ends fill it
   if (!options.run_info.is_null()) j["run"] = options.run_info;
@@ -443,8 +430,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
     WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
     WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
     if (closer) WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);
-    WriteTextAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
-    WriteJsonAtomically(dir + "/stats.json", j);
+    WriteFileAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
+    WriteFileAtomically(dir + "/stats.json", j.dump(2) + "\n");
   }
   if (closer && !options.save_map.empty()) loop::SaveMap(closer->ExportMap(), options.save_map);
   return result;
