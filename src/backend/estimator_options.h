@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/config.h"
+#include "core/option_fields.h"
 #include "imu/preintegration_options.h"
 
 namespace dkvins::backend {
@@ -106,6 +107,73 @@ struct EstimatorOptions {
   double extrinsic_sigma_rad = 0.05;
   double extrinsic_min_rotation_deg = 1.5;   // rms about the second axis (SecondAxisRotationDeg)
   imu::ImuPreintegrationOptions preintegration;
+
+  // The one list of the YAML keys (core/option_fields.h); Save writes them in this order.
+  template <class Self, class V>
+  static void VisitFields(Self& o, V& v) {
+    v("type", &o.type);
+    v.Enum("mode", &o.mode, ParseSensorMode, ToString);
+    v("window_size", &o.window_size);
+    v("keyframe_parallax_px", &o.keyframe_parallax_px);
+    v("keyframe_min_tracked", &o.keyframe_min_tracked);
+    v("max_keyframe_interval_s", &o.max_keyframe_interval_s);
+    v("keyframe_parallax_rotation_compensated", &o.keyframe_parallax_rotation_compensated);
+    v("focal_px", &o.focal_px);
+    v("pixel_sigma", &o.pixel_sigma);
+    v("robust_loss_px", &o.robust_loss_px);
+    v("max_iterations", &o.max_iterations);
+    v("max_solver_time_s", &o.max_solver_time_s);
+    v("num_threads", &o.num_threads);
+    v("linear_solver", &o.linear_solver);
+    v("min_triangulation_angle_deg", &o.min_triangulation_angle_deg);
+    v("min_depth_m", &o.min_depth_m);
+    v("max_depth_m", &o.max_depth_m);
+    v("min_observations", &o.min_observations);
+    v("outlier_threshold_px", &o.outlier_threshold_px);
+    v("zero_velocity_update", &o.zero_velocity_update);
+    v("static_parallax_px", &o.static_parallax_px);
+    v("zero_velocity_sigma", &o.zero_velocity_sigma);
+    v("zero_motion_sigma_m", &o.zero_motion_sigma_m);
+    v("zero_motion_sigma_rad", &o.zero_motion_sigma_rad);
+    v("init_velocity_sigma_static", &o.init_velocity_sigma_static);
+    v("init_velocity_sigma_moving", &o.init_velocity_sigma_moving);
+    v("init_gyro_bias_sigma", &o.init_gyro_bias_sigma);
+    v("init_accel_bias_sigma", &o.init_accel_bias_sigma);
+    v("init_velocity_sigma_sfm", &o.init_velocity_sigma_sfm);
+    v("init_position_sigma_m", &o.init_position_sigma_m);
+    v("init_roll_pitch_sigma_rad", &o.init_roll_pitch_sigma_rad);
+    v("init_yaw_sigma_rad", &o.init_yaw_sigma_rad);
+    v("init_imu_window_s", &o.init_imu_window_s);
+    v("init_min_imu_samples", &o.init_min_imu_samples);
+    v("rest_max_accel_std", &o.rest_max_accel_std);
+    v("rest_quiet_accel_std", &o.rest_quiet_accel_std);
+    v("rest_gravity_tolerance", &o.rest_gravity_tolerance);
+    v("rest_max_gyro", &o.rest_max_gyro);
+    v("pnp_min_points", &o.pnp_min_points);
+    v("pnp_min_inliers", &o.pnp_min_inliers);
+    v("pnp_reprojection_px", &o.pnp_reprojection_px);
+    v("pnp_max_translation_m", &o.pnp_max_translation_m);
+    v("pnp_max_rotation_rad", &o.pnp_max_rotation_rad);
+    v("max_speed_mps", &o.max_speed_mps);
+    v("max_accel_bias", &o.max_accel_bias);
+    v("max_gyro_bias", &o.max_gyro_bias);
+    v("max_position_jump_m", &o.max_position_jump_m);
+    v("max_imu_gap_s", &o.max_imu_gap_s);
+    v("min_features_for_tracking", &o.min_features_for_tracking);
+    v("max_bad_frames", &o.max_bad_frames);
+    v("accel_noise_scale", &o.accel_noise_scale);
+    v("gyro_noise_scale", &o.gyro_noise_scale);
+    v("marginalization_prior", &o.marginalization_prior);
+    v("estimate_td", &o.estimate_td);
+    v("td_s", &o.td_s);
+    v("td_sigma_s", &o.td_sigma_s);
+    v("td_min_image_speed_px_s", &o.td_min_image_speed_px_s);
+    v("estimate_extrinsics", &o.estimate_extrinsics);
+    v("extrinsic_sigma_m", &o.extrinsic_sigma_m);
+    v("extrinsic_sigma_rad", &o.extrinsic_sigma_rad);
+    v("extrinsic_min_rotation_deg", &o.extrinsic_min_rotation_deg);
+    v.Block("preintegration", &o.preintegration);
+  }
 
   std::string Check() const;
   void Load(const ConfigNode& n);

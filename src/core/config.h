@@ -1,12 +1,7 @@
 // YAML configuration access with errors that name the file, the key and the expected type.
 //
-// Option structs follow one pattern (see ARCHITECTURE.md):
-//   struct FooOptions {
-//     double x = 1.0;                     // defaults in the struct
-//     std::string Check() const;          // "" when valid, else a readable reason
-//     void Load(const ConfigNode& n);     // n.Get("x", &x) ... ; unknown keys are an error
-//     void Save(YAML::Node& n) const;     // n["x"] = x; ...   (round-trips with Load)
-//   };
+// Option structs list their fields once (core/option_fields.h): Load, Save, operator== and the
+// known keys come from that list; Check() stays hand-written (see ARCHITECTURE.md).
 #pragma once
 #include <Eigen/Core>
 #include <memory>

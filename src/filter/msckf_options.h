@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/config.h"
+#include "core/option_fields.h"
 
 namespace dkvins::filter {
 
@@ -37,6 +38,32 @@ struct MsckfOptions {
   double init_velocity_sigma = 0.1;     // m/s
   double init_gyro_bias_sigma = 0.01;   // rad/s
   double init_accel_bias_sigma = 0.1;   // m/s^2
+
+  // The one list of the YAML keys (core/option_fields.h).
+  template <class Self, class V>
+  static void VisitFields(Self& o, V& v) {
+    v("max_clones", &o.max_clones);
+    v("first_estimate_jacobians", &o.first_estimate_jacobians);
+    v("pixel_sigma", &o.pixel_sigma);
+    v("min_observations", &o.min_observations);
+    v("max_features_per_update", &o.max_features_per_update);
+    v("max_triangulation_rms_px", &o.max_triangulation_rms_px);
+    v("min_triangulation_angle_deg", &o.min_triangulation_angle_deg);
+    v("chi2_probability", &o.chi2_probability);
+    v("zero_velocity_update", &o.zero_velocity_update);
+    v("static_parallax_px", &o.static_parallax_px);
+    v("static_max_gyro", &o.static_max_gyro);
+    v("zero_velocity_sigma", &o.zero_velocity_sigma);
+    v("zero_motion_sigma_m", &o.zero_motion_sigma_m);
+    v("zero_motion_sigma_rad", &o.zero_motion_sigma_rad);
+    v("init_settle_frames", &o.init_settle_frames);
+    v("init_position_sigma_m", &o.init_position_sigma_m);
+    v("init_yaw_sigma_rad", &o.init_yaw_sigma_rad);
+    v("init_roll_pitch_sigma_rad", &o.init_roll_pitch_sigma_rad);
+    v("init_velocity_sigma", &o.init_velocity_sigma);
+    v("init_gyro_bias_sigma", &o.init_gyro_bias_sigma);
+    v("init_accel_bias_sigma", &o.init_accel_bias_sigma);
+  }
 
   std::string Check() const;
   void Load(const ConfigNode& n);

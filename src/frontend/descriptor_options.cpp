@@ -37,60 +37,10 @@ std::string DescriptorOptions::Check() const {
   return "";
 }
 
-void DescriptorOptions::Load(const ConfigNode& n) {
-  n.Get("orb_features", &orb_features);
-  n.Get("orb_scale_factor", &orb_scale_factor);
-  n.Get("orb_levels", &orb_levels);
-  n.Get("orb_fast_threshold", &orb_fast_threshold);
-  n.Get("orb_patch_size", &orb_patch_size);
-  n.Get("orb_wta_k", &orb_wta_k);
-  n.Get("orb_detect_factor", &orb_detect_factor);
-  n.Get("sift_features", &sift_features);
-  n.Get("sift_octave_layers", &sift_octave_layers);
-  n.Get("sift_contrast_threshold", &sift_contrast_threshold);
-  n.Get("sift_edge_threshold", &sift_edge_threshold);
-  n.Get("sift_sigma", &sift_sigma);
-  n.Get("akaze_threshold", &akaze_threshold);
-  n.Get("akaze_octaves", &akaze_octaves);
-  n.Get("akaze_octave_layers", &akaze_octave_layers);
-  n.Get("bucket_px", &bucket_px);
-  n.Get("min_separation_px", &min_separation_px);
-  n.Get("ratio", &ratio);
-  n.Get("cross_check", &cross_check);
-  n.CheckNoUnknownKeys();
-}
+void DescriptorOptions::Load(const ConfigNode& n) { LoadFields(n, this); }
 
-void DescriptorOptions::Save(YAML::Node& n) const {
-  n["orb_features"] = orb_features;
-  n["orb_scale_factor"] = orb_scale_factor;
-  n["orb_levels"] = orb_levels;
-  n["orb_fast_threshold"] = orb_fast_threshold;
-  n["orb_patch_size"] = orb_patch_size;
-  n["orb_wta_k"] = orb_wta_k;
-  n["orb_detect_factor"] = orb_detect_factor;
-  n["sift_features"] = sift_features;
-  n["sift_octave_layers"] = sift_octave_layers;
-  n["sift_contrast_threshold"] = sift_contrast_threshold;
-  n["sift_edge_threshold"] = sift_edge_threshold;
-  n["sift_sigma"] = sift_sigma;
-  n["akaze_threshold"] = akaze_threshold;
-  n["akaze_octaves"] = akaze_octaves;
-  n["akaze_octave_layers"] = akaze_octave_layers;
-  n["bucket_px"] = bucket_px;
-  n["min_separation_px"] = min_separation_px;
-  n["ratio"] = ratio;
-  n["cross_check"] = cross_check;
-}
+void DescriptorOptions::Save(YAML::Node& n) const { SaveFields(*this, n); }
 
-bool DescriptorOptions::operator==(const DescriptorOptions& o) const {
-  return orb_features == o.orb_features && orb_scale_factor == o.orb_scale_factor && orb_levels == o.orb_levels &&
-         orb_fast_threshold == o.orb_fast_threshold && orb_patch_size == o.orb_patch_size &&
-         orb_wta_k == o.orb_wta_k && orb_detect_factor == o.orb_detect_factor && sift_features == o.sift_features &&
-         sift_octave_layers == o.sift_octave_layers && sift_contrast_threshold == o.sift_contrast_threshold &&
-         sift_edge_threshold == o.sift_edge_threshold && sift_sigma == o.sift_sigma &&
-         akaze_threshold == o.akaze_threshold && akaze_octaves == o.akaze_octaves &&
-         akaze_octave_layers == o.akaze_octave_layers && bucket_px == o.bucket_px &&
-         min_separation_px == o.min_separation_px && ratio == o.ratio && cross_check == o.cross_check;
-}
+bool DescriptorOptions::operator==(const DescriptorOptions& o) const { return FieldsEqual(*this, o); }
 
 }  // namespace dkvins

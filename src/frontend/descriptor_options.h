@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/config.h"
+#include "core/option_fields.h"
 
 namespace dkvins {
 
@@ -40,6 +41,30 @@ struct DescriptorOptions {
   // Matching.
   double ratio = 0.7;       // Lowe ratio test
   bool cross_check = false;
+
+  // The one list of the YAML keys (core/option_fields.h).
+  template <class Self, class V>
+  static void VisitFields(Self& o, V& v) {
+    v("orb_features", &o.orb_features);
+    v("orb_scale_factor", &o.orb_scale_factor);
+    v("orb_levels", &o.orb_levels);
+    v("orb_fast_threshold", &o.orb_fast_threshold);
+    v("orb_patch_size", &o.orb_patch_size);
+    v("orb_wta_k", &o.orb_wta_k);
+    v("orb_detect_factor", &o.orb_detect_factor);
+    v("sift_features", &o.sift_features);
+    v("sift_octave_layers", &o.sift_octave_layers);
+    v("sift_contrast_threshold", &o.sift_contrast_threshold);
+    v("sift_edge_threshold", &o.sift_edge_threshold);
+    v("sift_sigma", &o.sift_sigma);
+    v("akaze_threshold", &o.akaze_threshold);
+    v("akaze_octaves", &o.akaze_octaves);
+    v("akaze_octave_layers", &o.akaze_octave_layers);
+    v("bucket_px", &o.bucket_px);
+    v("min_separation_px", &o.min_separation_px);
+    v("ratio", &o.ratio);
+    v("cross_check", &o.cross_check);
+  }
 
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n);

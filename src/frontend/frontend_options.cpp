@@ -62,43 +62,7 @@ std::string FrontendOptions::Check() const {
 }
 
 void FrontendOptions::Load(const ConfigNode& n) {
-  n.Get("tracker", &tracker);
-  n.Get("max_features", &max_features);
-  n.Get("min_distance", &min_distance);
-  n.Get("quality_level", &quality_level);
-  n.Get("border_px", &border_px);
-  n.Get("klt_window", &klt_window);
-  n.Get("pyramid_levels", &pyramid_levels);
-  n.Get("klt_max_iterations", &klt_max_iterations);
-  n.Get("klt_epsilon", &klt_epsilon);
-  n.Get("fb_threshold_px", &fb_threshold_px);
-  n.Get("temporal_back_check", &temporal_back_check);
-  n.Get("stereo_back_check", &stereo_back_check);
-  n.Get("use_ransac", &use_ransac);
-  n.Get("ransac_threshold_px", &ransac_threshold_px);
-  n.Get("ransac_focal_px", &ransac_focal_px);
-  n.Get("max_ray_angle_deg", &max_ray_angle_deg);
-  n.Get("stereo", &stereo);
-  n.Get("epipolar_threshold_px", &epipolar_threshold_px);
-  n.Get("gyro_prediction", &gyro_prediction);
-  n.Get("equalize", &equalize);
-  n.Get("clahe_clip_limit", &clahe_clip_limit);
-  n.Get("clahe_tiles", &clahe_tiles);
-  n.Get("equalization", &equalization);
-  n.Get("blur_sigma", &blur_sigma);
-  n.Get("match_candidates", &match_candidates);
-  n.Get("match_radius_px", &match_radius_px);
-  n.Get("stereo_band_px", &stereo_band_px);
-  n.Get("skip_ransac_for_learned_matcher", &skip_ransac_for_learned_matcher);
-  n.Get("refine_lk", &refine_lk);
-  n.Get("refine_window", &refine_window);
-  n.Get("refine_max_px", &refine_max_px);
-  n.Get("describe_interval", &describe_interval);
-  n.Get("describe_below_tracked", &describe_below_tracked);
-  n.Get("follow_equalization", &follow_equalization);
-  if (n.Has("descriptor")) descriptor.Load(n.Child("descriptor"));
-  if (n.Has("learned")) learned.Load(n.Child("learned"));
-  n.CheckNoUnknownKeys();
+  LoadFields(n, this);
   const std::string err = Check();
   if (!err.empty()) {
     std::string where = n.KeyPath("x");  // "prefix.x" or "x"
@@ -108,67 +72,8 @@ void FrontendOptions::Load(const ConfigNode& n) {
   }
 }
 
-void FrontendOptions::Save(YAML::Node& n) const {
-  n["tracker"] = tracker;
-  n["max_features"] = max_features;
-  n["min_distance"] = min_distance;
-  n["quality_level"] = quality_level;
-  n["border_px"] = border_px;
-  n["klt_window"] = klt_window;
-  n["pyramid_levels"] = pyramid_levels;
-  n["klt_max_iterations"] = klt_max_iterations;
-  n["klt_epsilon"] = klt_epsilon;
-  n["fb_threshold_px"] = fb_threshold_px;
-  n["temporal_back_check"] = temporal_back_check;
-  n["stereo_back_check"] = stereo_back_check;
-  n["use_ransac"] = use_ransac;
-  n["ransac_threshold_px"] = ransac_threshold_px;
-  n["ransac_focal_px"] = ransac_focal_px;
-  n["max_ray_angle_deg"] = max_ray_angle_deg;
-  n["stereo"] = stereo;
-  n["epipolar_threshold_px"] = epipolar_threshold_px;
-  n["gyro_prediction"] = gyro_prediction;
-  n["equalize"] = equalize;
-  n["clahe_clip_limit"] = clahe_clip_limit;
-  n["clahe_tiles"] = clahe_tiles;
-  n["equalization"] = equalization;
-  n["blur_sigma"] = blur_sigma;
-  n["match_candidates"] = match_candidates;
-  n["match_radius_px"] = match_radius_px;
-  n["stereo_band_px"] = stereo_band_px;
-  n["skip_ransac_for_learned_matcher"] = skip_ransac_for_learned_matcher;
-  n["refine_lk"] = refine_lk;
-  n["refine_window"] = refine_window;
-  n["refine_max_px"] = refine_max_px;
-  n["describe_interval"] = describe_interval;
-  n["describe_below_tracked"] = describe_below_tracked;
-  n["follow_equalization"] = follow_equalization;
-  YAML::Node d, l;
-  descriptor.Save(d);
-  learned.Save(l);
-  n["descriptor"] = d;
-  n["learned"] = l;
-}
+void FrontendOptions::Save(YAML::Node& n) const { SaveFields(*this, n); }
 
-bool FrontendOptions::operator==(const FrontendOptions& o) const {
-  return tracker == o.tracker && max_features == o.max_features && min_distance == o.min_distance &&
-         quality_level == o.quality_level && border_px == o.border_px && klt_window == o.klt_window &&
-         pyramid_levels == o.pyramid_levels && klt_max_iterations == o.klt_max_iterations &&
-         klt_epsilon == o.klt_epsilon && fb_threshold_px == o.fb_threshold_px &&
-         temporal_back_check == o.temporal_back_check && stereo_back_check == o.stereo_back_check && use_ransac == o.use_ransac &&
-         ransac_threshold_px == o.ransac_threshold_px && ransac_focal_px == o.ransac_focal_px &&
-         max_ray_angle_deg == o.max_ray_angle_deg &&
-         stereo == o.stereo && epipolar_threshold_px == o.epipolar_threshold_px &&
-         gyro_prediction == o.gyro_prediction && equalize == o.equalize &&
-         clahe_clip_limit == o.clahe_clip_limit && clahe_tiles == o.clahe_tiles && equalization == o.equalization &&
-         blur_sigma == o.blur_sigma && match_candidates == o.match_candidates &&
-         match_radius_px == o.match_radius_px && stereo_band_px == o.stereo_band_px &&
-         skip_ransac_for_learned_matcher == o.skip_ransac_for_learned_matcher && refine_lk == o.refine_lk &&
-         refine_window == o.refine_window && refine_max_px == o.refine_max_px &&
-         describe_interval == o.describe_interval && describe_below_tracked == o.describe_below_tracked &&
-         follow_equalization == o.follow_equalization &&
-         descriptor == o.descriptor &&
-         learned == o.learned;
-}
+bool FrontendOptions::operator==(const FrontendOptions& o) const { return FieldsEqual(*this, o); }
 
 }  // namespace dkvins

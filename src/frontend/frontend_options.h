@@ -6,6 +6,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/config.h"
+#include "core/option_fields.h"
 #include "frontend/descriptor_options.h"
 #include "frontend/learned_options.h"
 
@@ -86,6 +87,47 @@ struct FrontendOptions {
   // Family-specific options (YAML children frontend.descriptor / frontend.learned).
   DescriptorOptions descriptor;
   LearnedOptions learned;
+
+  // The one list of the YAML keys (core/option_fields.h).
+  template <class Self, class V>
+  static void VisitFields(Self& o, V& v) {
+    v("tracker", &o.tracker);
+    v("max_features", &o.max_features);
+    v("min_distance", &o.min_distance);
+    v("quality_level", &o.quality_level);
+    v("border_px", &o.border_px);
+    v("klt_window", &o.klt_window);
+    v("pyramid_levels", &o.pyramid_levels);
+    v("klt_max_iterations", &o.klt_max_iterations);
+    v("klt_epsilon", &o.klt_epsilon);
+    v("fb_threshold_px", &o.fb_threshold_px);
+    v("temporal_back_check", &o.temporal_back_check);
+    v("stereo_back_check", &o.stereo_back_check);
+    v("use_ransac", &o.use_ransac);
+    v("ransac_threshold_px", &o.ransac_threshold_px);
+    v("ransac_focal_px", &o.ransac_focal_px);
+    v("max_ray_angle_deg", &o.max_ray_angle_deg);
+    v("stereo", &o.stereo);
+    v("epipolar_threshold_px", &o.epipolar_threshold_px);
+    v("gyro_prediction", &o.gyro_prediction);
+    v("equalize", &o.equalize);
+    v("clahe_clip_limit", &o.clahe_clip_limit);
+    v("clahe_tiles", &o.clahe_tiles);
+    v("equalization", &o.equalization);
+    v("blur_sigma", &o.blur_sigma);
+    v("match_candidates", &o.match_candidates);
+    v("match_radius_px", &o.match_radius_px);
+    v("stereo_band_px", &o.stereo_band_px);
+    v("skip_ransac_for_learned_matcher", &o.skip_ransac_for_learned_matcher);
+    v("refine_lk", &o.refine_lk);
+    v("refine_window", &o.refine_window);
+    v("refine_max_px", &o.refine_max_px);
+    v("describe_interval", &o.describe_interval);
+    v("describe_below_tracked", &o.describe_below_tracked);
+    v("follow_equalization", &o.follow_equalization);
+    v.Block("descriptor", &o.descriptor);
+    v.Block("learned", &o.learned);
+  }
 
   // "none", "clahe" or "global": what preprocessing applies (equalization, or none when !equalize).
   std::string EffectiveEqualization() const { return equalize ? equalization : "none"; }

@@ -34,53 +34,11 @@ std::string LearnedOptions::Check() const {
   return "";
 }
 
-void LearnedOptions::Load(const ConfigNode& n) {
-  n.Get("variant", &variant);
-  n.Get("model_dir", &model_dir);
-  n.Get("device", &device);
-  n.Get("threads", &threads);
-  n.Get("max_keypoints", &max_keypoints);
-  n.Get("score_threshold", &score_threshold);
-  n.Get("candidate_factor", &candidate_factor);
-  n.Get("grid_cell_px", &grid_cell_px);
-  n.Get("subpixel_radius", &subpixel_radius);
-  n.Get("min_score_ratio", &min_score_ratio);
-  n.Get("matcher", &matcher);
-  n.Get("nn_max_distance", &nn_max_distance);
-  n.Get("nn_ratio", &nn_ratio);
-  n.Get("depth_confidence", &depth_confidence);
-  n.Get("width_confidence", &width_confidence);
-  n.Get("filter_threshold", &filter_threshold);
-  n.CheckNoUnknownKeys();
-}
+void LearnedOptions::Load(const ConfigNode& n) { LoadFields(n, this); }
 
-void LearnedOptions::Save(YAML::Node& n) const {
-  n["variant"] = variant;
-  n["model_dir"] = model_dir;
-  n["device"] = device;
-  n["threads"] = threads;
-  n["max_keypoints"] = max_keypoints;
-  n["score_threshold"] = score_threshold;
-  n["candidate_factor"] = candidate_factor;
-  n["grid_cell_px"] = grid_cell_px;
-  n["subpixel_radius"] = subpixel_radius;
-  n["min_score_ratio"] = min_score_ratio;
-  n["matcher"] = matcher;
-  n["nn_max_distance"] = nn_max_distance;
-  n["nn_ratio"] = nn_ratio;
-  n["depth_confidence"] = depth_confidence;
-  n["width_confidence"] = width_confidence;
-  n["filter_threshold"] = filter_threshold;
-}
+void LearnedOptions::Save(YAML::Node& n) const { SaveFields(*this, n); }
 
-bool LearnedOptions::operator==(const LearnedOptions& o) const {
-  return variant == o.variant && model_dir == o.model_dir && device == o.device && threads == o.threads &&
-         max_keypoints == o.max_keypoints && score_threshold == o.score_threshold &&
-         candidate_factor == o.candidate_factor && grid_cell_px == o.grid_cell_px &&
-         subpixel_radius == o.subpixel_radius && min_score_ratio == o.min_score_ratio && matcher == o.matcher &&
-         nn_max_distance == o.nn_max_distance && nn_ratio == o.nn_ratio && depth_confidence == o.depth_confidence &&
-         width_confidence == o.width_confidence && filter_threshold == o.filter_threshold;
-}
+bool LearnedOptions::operator==(const LearnedOptions& o) const { return FieldsEqual(*this, o); }
 
 std::string ResolvedVariant(const std::string& tracker, const std::string& variant) {
   if (tracker == "aliked") {

@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/config.h"
+#include "core/option_fields.h"
 
 namespace dkvins {
 
@@ -38,6 +39,27 @@ struct LearnedOptions {
   double width_confidence = 0.99;  // point pruning threshold; -1 = never prune
   double filter_threshold = 0.1;   // minimum match score
   // Skipping temporal RANSAC with LightGlue: frontend.skip_ransac_for_learned_matcher.
+
+  // The one list of the YAML keys (core/option_fields.h).
+  template <class Self, class V>
+  static void VisitFields(Self& o, V& v) {
+    v("variant", &o.variant);
+    v("model_dir", &o.model_dir);
+    v("device", &o.device);
+    v("threads", &o.threads);
+    v("max_keypoints", &o.max_keypoints);
+    v("score_threshold", &o.score_threshold);
+    v("candidate_factor", &o.candidate_factor);
+    v("grid_cell_px", &o.grid_cell_px);
+    v("subpixel_radius", &o.subpixel_radius);
+    v("min_score_ratio", &o.min_score_ratio);
+    v("matcher", &o.matcher);
+    v("nn_max_distance", &o.nn_max_distance);
+    v("nn_ratio", &o.nn_ratio);
+    v("depth_confidence", &o.depth_confidence);
+    v("width_confidence", &o.width_confidence);
+    v("filter_threshold", &o.filter_threshold);
+  }
 
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n);

@@ -15,22 +15,13 @@ std::string ImuPreintegrationOptions::Check() const {
 }
 
 void ImuPreintegrationOptions::Load(const ConfigNode& n) {
-  n.Get("repropagate_gyro_bias_threshold", &repropagate_gyro_bias_threshold);
-  n.Get("repropagate_accel_bias_threshold", &repropagate_accel_bias_threshold);
-  n.Get("max_sample_gap_s", &max_sample_gap_s);
-  n.Get("max_gyro_norm", &max_gyro_norm);
-  n.Get("max_accel_norm", &max_accel_norm);
-  n.CheckNoUnknownKeys();
+  LoadFields(n, this);
   const std::string err = Check();
   if (!err.empty()) n.Fail("", err);
 }
 
-void ImuPreintegrationOptions::Save(YAML::Node& n) const {
-  n["repropagate_gyro_bias_threshold"] = repropagate_gyro_bias_threshold;
-  n["repropagate_accel_bias_threshold"] = repropagate_accel_bias_threshold;
-  n["max_sample_gap_s"] = max_sample_gap_s;
-  n["max_gyro_norm"] = max_gyro_norm;
-  n["max_accel_norm"] = max_accel_norm;
-}
+void ImuPreintegrationOptions::Save(YAML::Node& n) const { SaveFields(*this, n); }
+
+bool ImuPreintegrationOptions::operator==(const ImuPreintegrationOptions& o) const { return FieldsEqual(*this, o); }
 
 }  // namespace dkvins::imu

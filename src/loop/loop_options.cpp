@@ -21,7 +21,7 @@ FundamentalCheck ParseFundamentalCheck(const std::string& s) {
   if (s == "auto") return FundamentalCheck::kAuto;
   if (s == "always") return FundamentalCheck::kAlways;
   if (s == "never") return FundamentalCheck::kNever;
-  throw ConfigError("loop.fundamental must be auto, always or never, got '" + s + "'");
+  throw ConfigError("must be auto, always or never, got '" + s + "'");
 }
 
 
@@ -30,7 +30,7 @@ std::string ToString(PoseGraphMode m) { return m == PoseGraphMode::k4Dof ? "4dof
 PoseGraphMode ParsePoseGraphMode(const std::string& s) {
   if (s == "4dof") return PoseGraphMode::k4Dof;
   if (s == "6dof") return PoseGraphMode::k6Dof;
-  throw ConfigError("loop.mode must be 4dof or 6dof, got '" + s + "'");
+  throw ConfigError("must be 4dof or 6dof, got '" + s + "'");
 }
 
 std::string LoopOptions::Check() const {
@@ -46,6 +46,11 @@ std::string LoopOptions::Check() const {
   if (!(d.fundamental_px > 0)) return fmt::format("loop.fundamental_px must be > 0, got {}", d.fundamental_px);
   if (!(d.ratio > 0 && d.ratio <= 1)) return fmt::format("loop.ratio must be in (0, 1], got {}", d.ratio);
   if (d.max_hamming < 1) return fmt::format("loop.max_hamming must be >= 1, got {}", d.max_hamming);
+  if (d.island < 0) return fmt::format("loop.island must be >= 0, got {}", d.island);
+  if (d.max_verify < 1) return fmt::format("loop.max_verify must be >= 1, got {}", d.max_verify);
+  if (d.fv_levels_up < 0) return fmt::format("loop.fv_levels_up must be >= 0, got {}", d.fv_levels_up);
+  if (!(d.max_translation_m > 0))
+    return fmt::format("loop.max_translation_m must be > 0, got {}", d.max_translation_m);
   if (optimize_every < 1) return fmt::format("loop.optimize_every must be >= 1, got {}", optimize_every);
   const std::string e = describer.Check();
   if (!e.empty()) return "loop: " + e;
@@ -53,66 +58,15 @@ std::string LoopOptions::Check() const {
 }
 
 void LoopOptions::Load(const ConfigNode& n) {
-  n.Get("enabled", &enabled);
-  if (n.Has("vocabulary")) {
-    n.Get("vocabulary", &vocabulary);
-    config_dir = std::filesystem::path(n.file()).parent_path().string();
-  }
-  n.Get("descriptor", &descriptor);
+  LoadFields(n, this);
+  if (n.Has("vocabulary")) config_dir = std::filesystem::path(n.file()).parent_path().string();
   if (descriptor != "frontend" && descriptor != "orb")
     throw ConfigError(n.file() + ": loop.descriptor must be frontend or orb, got '" + descriptor + "'");
-  n.Get("exclude_recent_s", &exclude_recent_s);
-  n.Get("exclude_recent", &detector.exclude_recent);
-  n.Get("min_score", &detector.min_score);
-  n.Get("min_relative_score", &detector.min_relative_score);
-  n.Get("min_matches", &detector.min_matches);
-  n.Get("min_inliers", &detector.min_inliers);
-  n.Get("ransac_px", &detector.ransac_px);
-  n.Get("ratio", &detector.ratio);
-  std::string fundamental = ToString(detector.fundamental);
-  n.Get("fundamental", &fundamental);
-  try {
-    detector.fundamental = ParseFundamentalCheck(fundamental);
-  } catch (const ConfigError& e) {
-    throw ConfigError(n.file() + ": " + e.what());
-  }
-  n.Get("fundamental_px", &detector.fundamental_px);
-  n.Get("max_hamming", &detector.max_hamming);
-  n.Get("extra_fast_corners", &describer.extra_fast_corners);
-  n.Get("reuse_frontend_features", &describer.reuse_frontend_features);
-  std::string mode_name = ToString(mode);
-  n.Get("mode", &mode_name);
-  try {
-    mode = ParsePoseGraphMode(mode_name);
-  } catch (const ConfigError& e) {
-    throw ConfigError(n.file() + ": " + e.what());
-  }
-  n.Get("threaded", &threaded);
-  n.Get("optimize_every", &optimize_every);
-  n.CheckNoUnknownKeys();
 }
 
-void LoopOptions::Save(YAML::Node& n) const {
-  n["enabled"] = enabled;
-  n["vocabulary"] = vocabulary;
-  n["descriptor"] = descriptor;
-  n["exclude_recent_s"] = exclude_recent_s;
-  n["exclude_recent"] = detector.exclude_recent;
-  n["min_score"] = detector.min_score;
-  n["min_relative_score"] = detector.min_relative_score;
-  n["min_matches"] = detector.min_matches;
-  n["min_inliers"] = detector.min_inliers;
-  n["ransac_px"] = detector.ransac_px;
-  n["ratio"] = detector.ratio;
-  n["fundamental"] = ToString(detector.fundamental);
-  n["fundamental_px"] = detector.fundamental_px;
-  n["max_hamming"] = detector.max_hamming;
-  n["extra_fast_corners"] = describer.extra_fast_corners;
-  n["reuse_frontend_features"] = describer.reuse_frontend_features;
-  n["mode"] = ToString(mode);
-  n["threaded"] = threaded;
-  n["optimize_every"] = optimize_every;
-}
+void LoopOptions::Save(YAML::Node& n) const { SaveFields(*this, n); }
+
+bool LoopOptions::operator==(const LoopOptions& o) const { return FieldsEqual(*this, o); }
 
 namespace {
 namespace fs = std::filesystem;

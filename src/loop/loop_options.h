@@ -5,11 +5,15 @@
 #include <yaml-cpp/yaml.h>
 
 #include "core/config.h"
+#include "core/option_fields.h"
 #include "loop/keyframe_describer.h"
 #include "loop/loop_detector.h"
 #include "loop/pose_graph.h"
 
 namespace dkvins::loop {
+
+std::string ToString(PoseGraphMode m);
+PoseGraphMode ParsePoseGraphMode(const std::string& s);  // ConfigError
 
 struct LoopOptions {
   bool enabled = false;
@@ -30,13 +34,43 @@ struct LoopOptions {
   bool threaded = true;             // own thread (ignored in deterministic runs)
   int optimize_every = 1;           // pose-graph optimization after every N-th verified loop
 
+  // The one list of the YAML keys (core/option_fields.h). The detector's and the describer's
+  // options sit flat in the `loop:` block; config_dir is where the file was, not an option.
+  template <class Self, class V>
+  static void VisitFields(Self& o, V& v) {
+    v("enabled", &o.enabled);
+    v("vocabulary", &o.vocabulary);
+    v("descriptor", &o.descriptor);
+    v("exclude_recent_s", &o.exclude_recent_s);
+    v("exclude_recent", &o.detector.exclude_recent);
+    v("min_score", &o.detector.min_score);
+    v("min_relative_score", &o.detector.min_relative_score);
+    v("island", &o.detector.island);
+    v("max_verify", &o.detector.max_verify);
+    v("fv_levels_up", &o.detector.fv_levels_up);
+    v("min_matches", &o.detector.min_matches);
+    v("min_inliers", &o.detector.min_inliers);
+    v("ransac_px", &o.detector.ransac_px);
+    v("ratio", &o.detector.ratio);
+    v.Enum("fundamental", &o.detector.fundamental, ParseFundamentalCheck, ToString);
+    v("fundamental_px", &o.detector.fundamental_px);
+    v("max_hamming", &o.detector.max_hamming);
+    v("max_translation_m", &o.detector.max_translation_m);
+    v("extra_fast_corners", &o.describer.extra_fast_corners);
+    v("fast_threshold", &o.describer.fast_threshold);
+    v("max_extracted_features", &o.describer.max_extracted_features);
+    v("associate_radius_px", &o.describer.associate_radius_px);
+    v("reuse_frontend_features", &o.describer.reuse_frontend_features);
+    v.Enum("mode", &o.mode, ParsePoseGraphMode, ToString);
+    v("threaded", &o.threaded);
+    v("optimize_every", &o.optimize_every);
+  }
+
   std::string Check() const;
   void Load(const ConfigNode& n);
   void Save(YAML::Node& n) const;
+  bool operator==(const LoopOptions& o) const;  // the listed fields (not config_dir)
 };
-
-std::string ToString(PoseGraphMode m);
-PoseGraphMode ParsePoseGraphMode(const std::string& s);  // ConfigError
 
 // The vocabulary file to use: `configured` when set (absolute, or relative to config_dir, then to
 // the executable's folder), else the default search; "" if none found.

@@ -18,30 +18,16 @@ std::string SystemConfig::Check() const {
 void SystemConfig::Load(const ConfigNode& n) {
   focal_px_from_calibration = !(n.Has("estimator") && n.Child("estimator").Has("focal_px"));
   ransac_focal_px_from_calibration = !(n.Has("frontend") && n.Child("frontend").Has("ransac_focal_px"));
-  if (n.Has("estimator")) estimator.Load(n.Child("estimator"));
-  if (n.Has("msckf")) msckf.Load(n.Child("msckf"));
-  if (n.Has("frontend")) frontend.Load(n.Child("frontend"));
-  if (n.Has("loop")) loop.Load(n.Child("loop"));
-  n.Get("queue_capacity", &queue_capacity);
-  n.CheckNoUnknownKeys();
+  LoadFields(n, this);
   // Stereo matching only where the estimator uses it.
   frontend.stereo = frontend.stereo && backend::UsesStereo(estimator.mode);
   const std::string err = Check();
   if (!err.empty()) throw ConfigError(n.file() + ": " + err);
 }
 
-void SystemConfig::Save(YAML::Node& n) const {
-  YAML::Node e, m, f, l;
-  estimator.Save(e);
-  msckf.Save(m);
-  frontend.Save(f);
-  loop.Save(l);
-  n["estimator"] = e;
-  n["msckf"] = m;
-  n["frontend"] = f;
-  n["loop"] = l;
-  n["queue_capacity"] = queue_capacity;
-}
+void SystemConfig::Save(YAML::Node& n) const { SaveFields(*this, n); }
+
+bool SystemConfig::operator==(const SystemConfig& o) const { return FieldsEqual(*this, o); }
 
 SystemConfig SystemConfig::LoadFile(const std::string& path) {
   SystemConfig c;

@@ -7,6 +7,7 @@
 
 #include "backend/estimator_options.h"
 #include "core/config.h"
+#include "core/option_fields.h"
 #include "filter/msckf_options.h"
 #include "frontend/frontend_options.h"
 #include "loop/loop_options.h"
@@ -25,9 +26,21 @@ struct SystemConfig {
   bool focal_px_from_calibration = false;
   bool ransac_focal_px_from_calibration = false;
 
+  // The one list of the YAML keys (core/option_fields.h); the *_from_calibration flags say
+  // where a value came from and are not options.
+  template <class Self, class V>
+  static void VisitFields(Self& o, V& v) {
+    v.Block("estimator", &o.estimator);
+    v.Block("msckf", &o.msckf);
+    v.Block("frontend", &o.frontend);
+    v.Block("loop", &o.loop);
+    v("queue_capacity", &o.queue_capacity);
+  }
+
   std::string Check() const;
   void Load(const ConfigNode& n);
   void Save(YAML::Node& n) const;
+  bool operator==(const SystemConfig& o) const;  // every listed field, nested blocks included
   static SystemConfig LoadFile(const std::string& path);  // throws ConfigError
 };
 
