@@ -119,8 +119,11 @@ TEST(SystemConfigFields, RoundTripKeepsEveryFieldChangedFromItsDefault) {
   for (std::size_t i = 0; i < keys.size(); ++i) {
     SCOPED_TRACE(keys[i]);
     SystemConfig changed;
-    EXPECT_TRUE(ChangeThatRoundTrips(i, &changed)) << "no changed value of " << keys[i] << " survives Save -> Load";
-    EXPECT_FALSE(changed == defaults) << "the change did not change anything";
+    if (ChangeThatRoundTrips(i, &changed)) {
+      EXPECT_FALSE(changed == defaults) << "the change did not change anything";
+    } else {
+      ADD_FAILURE() << "no changed value of " << keys[i] << " survives Save -> Load";
+    }
   }
 }
 
@@ -147,8 +150,11 @@ TEST(SystemConfigFields, ChangingAnyFieldMakesTheConfigAndItsBlockUnequal) {
     ASSERT_TRUE(change.changed());
     EXPECT_FALSE(changed == defaults);
     EXPECT_TRUE(changed == SystemConfig(changed));
-    for (const auto& [prefix, equal] : blocks)
-      if (keys[i].rfind(prefix, 0) == 0) EXPECT_FALSE(equal(changed, defaults)) << prefix << " operator== ignores it";
+    for (const auto& [prefix, equal] : blocks) {
+      if (keys[i].rfind(prefix, 0) == 0) {
+        EXPECT_FALSE(equal(changed, defaults)) << prefix << " operator== ignores it";
+      }
+    }
   }
 }
 
