@@ -31,6 +31,7 @@
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
 #include "frontend/lk_flow.h"
+#include "frontend/spacing_grid.h"
 #include "frontend/temporal_ransac.h"
 
 namespace dkvins {
@@ -241,22 +242,13 @@ struct MatchingTracker::Impl {
       if (a.response != b.response) return a.response > b.response;
       return a.j < b.j;
     });
-    const double d2 = opt.min_distance * opt.min_distance;
+    SpacingGrid grid(opt.min_distance);
     std::vector<int> chosen;
-    std::vector<cv::Point2f> pts;
     for (const Cand& c : cands) {
       if (static_cast<int>(chosen.size()) >= opt.max_features) break;
       const cv::Point2f& p = cur->feats.keypoints[c.j].pt;
-      bool free = true;
-      for (const cv::Point2f& q : pts) {
-        const double dx = p.x - q.x, dy = p.y - q.y;
-        if (dx * dx + dy * dy < d2) {
-          free = false;
-          break;
-        }
-      }
-      if (!free) continue;
-      pts.push_back(p);
+      if (!grid.Free(p)) continue;
+      grid.Add(p);
       chosen.push_back(c.j);
       if (c.cls == 0) {
         cur->id[c.j] = prev.id[from_prev[c.j]];
