@@ -103,6 +103,10 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
   c->add_option("--cam-time-shift-ms", a->o.cam_time_shift_ms,
                  "Camera stamps written as true time + this (ms); IMU and ground truth keep the IMU clock")
       ->capture_default_str();
+  c->add_option("--line-delay-us", a->o.line_delay_us,
+                "Rolling shutter: rows exposed this many us apart, the centre row at the stamp (0 = global shutter; "
+                "written as line_delay_s into the sensor.yaml, euroc layout only)")
+      ->capture_default_str();
   c->add_flag("--quiet", a->quiet, "No progress output");
   return [c, a]() -> int {
     if (!c->parsed()) return 1;
@@ -132,6 +136,8 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
       return stop.signal() ? ExitStatusForSignal(stop.signal()) : 0;  // signalled after it was complete
     }
     const sim::SimLayout layout = sim::ParseSimLayout(a->layout);
+    if (o.line_delay_us > 0.0 && layout != sim::SimLayout::kEuroc)
+      throw ConfigError("dkvins sim: --line-delay-us needs --layout euroc (only its sensor.yaml carries line_delay_s)");
     const sim::WriteSummary w = sim::WriteSimSequence(o, layout, stage.dir(), &stop);
     if (w.interrupted || stop.stop_requested()) return Interrupted(a->out);
     stage.Commit(sim::LayoutEntries(layout));

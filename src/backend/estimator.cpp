@@ -55,6 +55,7 @@ Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCa
   frames_.resize(options_.window_size + 1);
   td_[0] = options_.td_s;
   td_in_factors_ = options_.estimate_td || options_.td_s != 0.0;
+  rolling_shutter_ = cameras_[0].rolling_shutter() || (UsesStereo(options_.mode) && cameras_[1].rolling_shutter());
   if (options_.estimate_td) td_prior_ = std::make_shared<TimeOffsetPriorFactor>(options_.td_s, options_.td_sigma_s);
   if (options_.estimate_extrinsics)
     for (int c = 0; c < 2; ++c)

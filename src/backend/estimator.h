@@ -156,6 +156,10 @@ class Estimator : public VioEstimator {
   // Online calibration (online_calibration.h). td_[0]: camera-IMU time offset in s.
   double td_[1] = {0.0};
   bool td_in_factors_ = false;  // observations follow td (estimated, or a non-zero fixed td_s)
+  bool rolling_shutter_ = false;  // a camera in use has a line delay: observations follow their row's time
+  bool ObservationsMove() const { return td_in_factors_ || rolling_shutter_; }
+  // Exposure of observation o's row after its image's stamp (s; 0 for a global shutter).
+  double RowTimeOffsetS(const FeatureObservation& o, bool right) const;
   bool extrinsics_free_ = false;  // released in the current solve
   bool td_free_ = false;          // td estimated in the current solve (estimate_td and the images move)
   std::shared_ptr<const ceres::CostFunction> td_prior_;

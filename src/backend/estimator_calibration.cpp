@@ -1,5 +1,6 @@
 // Estimator: the visual residuals and the online calibration (time offset td and extrinsics,
-// issue 18). The td model is in reprojection_factors.h, its pieces in online_calibration.h.
+// issue 18), with the rolling shutter's per-row exposure times. The td and row-time model is in
+// reprojection_factors.h (TimedObservation), its pieces in online_calibration.h.
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -48,7 +49,7 @@ void Estimator::RefreshAngularRates() {
   // Body angular rate at each window frame's state time: the gyro sample at the end of the IMU
   // interval ending there (the oldest frame: at the start of the next one), minus the gyro bias.
   angular_rate_.assign(count_, std::nullopt);
-  if (!td_in_factors_ || !UsesImu(options_.mode)) return;
+  if (!ObservationsMove() || !UsesImu(options_.mode)) return;
   for (int i = 0; i < count_; ++i) {
     const ImuSample* s = nullptr;
     if (frames_[i].pre && !frames_[i].pre->samples().empty()) s = &frames_[i].pre->samples().back();
@@ -78,10 +79,16 @@ Vec2 Estimator::ObservationVelocity(const FeatureObservation& o, bool right, con
   return (dp_C.head<2>() * p_C.z() - p_C.head<2>() * dp_C.z()) / (p_C.z() * p_C.z());
 }
 
+double Estimator::RowTimeOffsetS(const FeatureObservation& o, bool right) const {
+  if (!rolling_shutter_) return 0.0;
+  return cameras_[std::min<size_t>(right ? 1 : 0, cameras_.size() - 1)].RowTimeOffsetS(right ? o.row1 : o.row0);
+}
+
 Vec2 Estimator::CorrectedXy(const FeatureObservation& o, bool right, const Vec3& p_W) const {
   const Vec2& xy = right ? o.xy1 : o.xy0;
-  if (!td_in_factors_) return xy;
-  return TimedObservation{xy, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame}.At(td_[0]);
+  if (!ObservationsMove()) return xy;
+  return TimedObservation{xy, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame, RowTimeOffsetS(o, right)}
+      .At(td_[0]);
 }
 
 bool Estimator::ExtrinsicsExcited() const {
@@ -126,10 +133,11 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
   if (extrinsics_free_)
     for (int c = 0; c < (stereo ? 2 : 1); ++c) out->push_back({ext_prior_[c], nullptr, {ext_[c]}});
   RefreshAngularRates();
-  const CameraPoses cams = td_in_factors_ ? CurrentCameraPoses() : CameraPoses();
+  const CameraPoses cams = ObservationsMove() ? CurrentCameraPoses() : CameraPoses();
   Vec3 p_W = Vec3::Zero();
   auto timed = [&](const FeatureObservation& o, bool right) {
-    return TimedObservation{right ? o.xy1 : o.xy0, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame};
+    return TimedObservation{right ? o.xy1 : o.xy0, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame,
+                            RowTimeOffsetS(o, right)};
   };
   // td fixed in this solve (or not estimated): the observations at the current td, no td block.
   auto xy = [&](const FeatureObservation& o, bool right) { return CorrectedXy(o, right, p_W); };
@@ -138,7 +146,7 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
     int n_obs = 0;
     for (const auto& o : t.obs) n_obs += 1 + (stereo && o.has_right);
     if (n_obs < options_.min_observations) continue;
-    if (td_in_factors_) p_W = FeatureManager::PointInWorld(t, cams);
+    if (ObservationsMove()) p_W = FeatureManager::PointInWorld(t, cams);
     const FeatureObservation& a = t.obs.front();
     double* pa = frames_[a.frame].pose;
     if (stereo && a.has_right) {

@@ -10,7 +10,7 @@ int FeatureManager::AddFrame(int frame, const FeatureFrame& ff) {
   int tracked = 0;
   for (const auto& f : ff.features) {
     if (!f.xy0.allFinite() || (f.has_right && !f.xy1.allFinite())) continue;
-    FeatureObservation o{frame, f.xy0, f.has_right, f.xy1, f.vel0, f.vel1};
+    FeatureObservation o{frame, f.xy0, f.has_right, f.xy1, f.vel0, f.vel1, f.uv0.y(), f.uv1.y()};
     auto it = tracks_.find(f.id);
     if (it == tracks_.end()) {
       FeatureTrack t;

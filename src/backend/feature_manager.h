@@ -15,6 +15,7 @@ struct FeatureObservation {
   bool has_right = false;
   Vec2 xy1 = Vec2::Zero();
   Vec2 vel0 = Vec2::Zero(), vel1 = Vec2::Zero();  // image-plane velocities (per s), FeatureFrame's
+  double row0 = 0.0, row1 = 0.0;  // raw pixel rows (v of uv0, uv1): exposure time of a rolling shutter
 };
 
 struct FeatureTrack {

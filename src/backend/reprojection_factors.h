@@ -86,11 +86,16 @@ class ProjectionOneFrameTwoCamFactor : public ceres::SizedCostFunction<2, 7, 7, 
 // state sits at IMU time t_cam + td_frame (td_frame: the estimate when the frame was added) while
 // the image was taken at t_cam + td, so to first order the feature at the state's time is at
 //     xy(td) = xy + (td_frame - td) * vel     (vel: image-plane velocity, normalized units / s).
+// A rolling shutter exposes the feature's row dt_row later than the stamp (dt_row = (v - v_c) *
+// line_delay, CameraCalibration::RowTimeOffsetS), at t_cam + td + dt_row, so the same move reads
+//     xy(td) = xy + (td_frame - td - dt_row) * vel
+// per observation: td and the line delay compose, and d xy / d td is still -vel.
 struct TimedObservation {
   Vec2 xy = Vec2::Zero();
   Vec2 vel = Vec2::Zero();
   double td_frame = 0.0;  // s
-  Vec2 At(double td) const { return xy + (td_frame - td) * vel; }
+  double row_dt = 0.0;    // s, exposure of the observation's row after the stamp (0: global shutter)
+  Vec2 At(double td) const { return xy + (td_frame - td - row_dt) * vel; }
 };
 
 // The three factors above with td (1 double, seconds) as an extra last parameter block; both

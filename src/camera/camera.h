@@ -88,10 +88,24 @@ class Camera {
 };
 
 // A camera with its pose in the body (IMU) frame.
+//
+// Rolling shutter: the sensor exposes its rows one after another, line_delay_s apart (0: global
+// shutter). The image's stamp is the time of its centre row v_c = (height - 1) / 2, so a
+// feature at raw pixel row v was exposed at stamp + (v - v_c) * line_delay_s. Why the centre
+// and not the first row: the row offsets then average to zero over the image, so the stamp
+// stays the image's mean exposure time (a global-shutter estimate on rolling-shutter data is
+// not biased by half a readout), and the first-order image-velocity correction the estimator
+// applies (reprojection_factors.h) is at most half a readout long instead of a whole one. A
+// camera that stamps its first row instead differs by a constant, which td absorbs.
 struct CameraCalibration {
   Camera camera;
   SE3 T_B_C;          // camera -> body
   double rate_hz = 20.0;
+  double line_delay_s = 0.0;  // time between the exposures of consecutive rows (sensor.yaml line_delay_s)
+
+  bool rolling_shutter() const { return line_delay_s != 0.0; }
+  // Exposure time of raw pixel row v relative to the image's stamp, s (0 for a global shutter).
+  double RowTimeOffsetS(double v) const { return (v - 0.5 * (camera.height() - 1)) * line_delay_s; }
 };
 
 }  // namespace dkvins

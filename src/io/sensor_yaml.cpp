@@ -143,6 +143,11 @@ CameraCalibration ReadCameraSensorYaml(const std::string& path) {
   const std::string err = k.Check();
   if (!err.empty()) n.Fail("intrinsics", err);
   cal.camera = Camera(k);
+  n.Get("line_delay_s", &cal.line_delay_s);
+  // The whole readout (height rows) must fit in one frame period.
+  if (!std::isfinite(cal.line_delay_s) || cal.line_delay_s < 0.0 || cal.line_delay_s * k.height >= 1.0 / cal.rate_hz)
+    n.Fail("line_delay_s", fmt::format("must be >= 0 s with the readout ({} rows) shorter than a frame at {} Hz, got {}",
+                                       k.height, cal.rate_hz, cal.line_delay_s));
   return cal;
 }
 
@@ -178,6 +183,7 @@ std::string CameraSensorYamlString(const CameraCalibration& cal, const std::stri
   s += "intrinsics: " + List({k.fx, k.fy, k.cx, k.cy}) + " #fu, fv, cu, cv\n";
   s += "distortion_model: " + ToString(k.distortion) + "\n";
   s += "distortion_coefficients: " + List(k.coeffs) + "\n";
+  if (cal.rolling_shutter()) s += "line_delay_s: " + Num(cal.line_delay_s) + "  # rolling shutter, row to row\n";
   return s;
 }
 

@@ -4,7 +4,9 @@
 //          rate_hz, resolution [w, h], camera_model: pinhole | ds | eucm, intrinsics [fu, fv, cu, cv],
 //          distortion_model (radial-tangential | equidistant | none; double-sphere with camera_model ds,
 //          extended-unified with eucm), distortion_coefficients (radtan: k1 k2 p1 p2, equidistant:
-//          k1..k4, double-sphere: xi alpha, extended-unified: alpha beta).
+//          k1..k4, double-sphere: xi alpha, extended-unified: alpha beta), optional line_delay_s
+//          (rolling shutter: seconds between consecutive rows, default 0 = global shutter; the
+//          stamp is the centre row's time, see CameraCalibration in camera/camera.h).
 // IMU:     T_BS (T_B_I), rate_hz, gyroscope_noise_density, gyroscope_random_walk,
 //          accelerometer_noise_density, accelerometer_random_walk.
 // Files start with "%YAML:1.0" (OpenCV FileStorage header). Errors are ConfigError

@@ -17,6 +17,7 @@
 #include "sim/euroc_calibration.h"
 #include "sim/euroc_format.h"
 #include "sim/imu_synth.h"
+#include "sim/rolling_shutter.h"
 #include "sim/scene.h"
 
 namespace dkvins::sim {
@@ -48,19 +49,25 @@ double ImageGain(const SimOptions& o, double t) {
   return g;
 }
 
-void RenderFrame(const Renderer& renderer, const MotionModel& motion, const SE3& T_B_C, const SimOptions& o,
+void RenderFrame(const Renderer& renderer, const MotionModel& motion, const CameraCalibration& cal, const SimOptions& o,
                  double t, std::vector<float>* image) {
   const int n = o.blur_samples > 0 ? o.blur_samples
                                    : std::clamp(static_cast<int>(std::ceil(o.blur_exposure_ms / 2.0)), 3, 16);
-  if (o.blur_exposure_ms <= 0.0 || n <= 1) {
-    renderer.Render(motion.State(t).T_W_B * T_B_C, image);
+  const bool blur = o.blur_exposure_ms > 0.0 && n > 1;
+  if (!blur && !cal.rolling_shutter()) {
+    renderer.Render(motion.State(t).T_W_B * cal.T_B_C, image);
     return;
   }
   image->assign(static_cast<size_t>(renderer.width()) * renderer.height(), 0.0f);
   const double exposure = 1e-3 * o.blur_exposure_ms;
-  for (int j = 0; j < n; ++j) {
-    const double tj = std::max(0.0, t + ((j + 0.5) / n - 0.5) * exposure);
-    renderer.Accumulate(motion.State(tj).T_W_B * T_B_C, 1.0f / n, image);
+  for (int j = 0; j < (blur ? n : 1); ++j) {
+    const double tj = blur ? std::max(0.0, t + ((j + 0.5) / n - 0.5) * exposure) : t;
+    const float w = blur ? 1.0f / n : 1.0f;
+    if (cal.rolling_shutter()) {
+      renderer.AccumulateRows(RowPoses(motion, cal, tj), w, image);  // sim/rolling_shutter.h
+    } else {
+      renderer.Accumulate(motion.State(tj).T_W_B * cal.T_B_C, w, image);
+    }
   }
 }
 
@@ -72,6 +79,7 @@ SimulatedSignals SimulateSignals(const SimOptions& o, const MotionModel& motion)
   s.imu_noise = oi.imu_noise_model;
   s.cams = SimStereoRig(o.camera);
   for (auto& c : s.cams) c.rate_hz = o.camera_rate_hz;
+  ApplyLineDelay(o, &s.cams);
   s.stamps = SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz);
   s.written = CameraStamps(o, s.stamps);  // the camera's clock
   return s;
@@ -102,7 +110,7 @@ RenderResult RenderImages(const SimOptions& o, const MotionModel& motion, const 
       try {
         const double t = ToSeconds(s.stamps[k] - o.start_time);
         for (int c = 0; c < 2; ++c) {
-          RenderFrame(*renderers[c], motion, s.cams[c].T_B_C, o, t, &ideal);
+          RenderFrame(*renderers[c], motion, s.cams[c], o, t, &ideal);
           const double read = o.image_noise_sigma > 0.0 ? (o.low_light ? std::max(3.0, o.image_noise_sigma) : o.image_noise_sigma) : 0.0;
           const double shot = (o.image_noise_sigma > 0.0 && o.low_light) ? 0.5 : 0.0;
           std::vector<std::uint8_t> px =

@@ -29,8 +29,9 @@ struct WriteSummary {
 // Image gain at time t (s since the start): exposure changes and low light (see SimOptions).
 double ImageGain(const SimOptions& o, double t);
 
-// Ideal (float) image of camera T_B_C at time t, with motion blur when o.blur_exposure_ms > 0.
-void RenderFrame(const Renderer& renderer, const MotionModel& motion, const SE3& T_B_C, const SimOptions& o,
+// Ideal (float) image of camera cal (at cal.T_B_C) at time t, with motion blur when
+// o.blur_exposure_ms > 0 and, with cal.line_delay_s, every row at its own time (sim/rolling_shutter.h).
+void RenderFrame(const Renderer& renderer, const MotionModel& motion, const CameraCalibration& cal, const SimOptions& o,
                  double t, std::vector<float>* image);
 
 // What every layout writes (this file, sim/layout_writers.h): IMU, ground truth, rig, frame times.

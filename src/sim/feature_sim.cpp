@@ -12,6 +12,7 @@
 #include "sim/euroc_format.h"
 #include "sim/imu_synth.h"
 #include "sim/motion_model.h"
+#include "sim/rolling_shutter.h"
 #include "sim/scene.h"
 
 namespace dkvins::sim {
@@ -28,6 +29,7 @@ FeatureSequence SimulateFeatures(const SimOptions& o) {
   s.start_time = o.start_time;
   s.cameras = SimStereoRig(o.camera);
   for (auto& c : s.cameras) c.rate_hz = o.camera_rate_hz;
+  ApplyLineDelay(o, &s.cameras);
   SimOptions oi = o;
   oi.imu_noise_model.rate_hz = o.imu_rate_hz;
   s.noise = oi.imu_noise_model;
@@ -47,13 +49,19 @@ FeatureSequence SimulateFeatures(const SimOptions& o) {
   std::vector<int> track(s.landmarks.size(), 0);
   const std::vector<Timestamp> stamps = SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz);
 
-  auto observe = [&](const CameraCalibration& cal, const SE3& T_W_C, const Vec3& p_W, Vec2* uv) {
-    const Vec3 p_C = T_W_C.Inverse() * p_W;
-    if (p_C.z() < 0.05) return false;
-    if (!cal.camera.Project(p_C, uv) || !cal.camera.InImage(*uv, 1.0)) return false;
-    return scene.Visible(T_W_C.t(), p_W, 1e-3);
+  constexpr double kMinDepth = 0.05;
+  // T_W_C: the pose of the image (global shutter) or of the point's row (rolling shutter).
+  auto observe = [&](const CameraCalibration& cal, SE3 T_W_C, double t, const Vec3& p_W, Vec2* uv) {
+    if (cal.rolling_shutter()) {
+      if (!ProjectAtRowTime(motion, cal, t, p_W, kMinDepth, uv, &T_W_C)) return false;
+    } else {
+      const Vec3 p_C = T_W_C.Inverse() * p_W;
+      if (p_C.z() < kMinDepth || !cal.camera.Project(p_C, uv)) return false;
+    }
+    return cal.camera.InImage(*uv, 1.0) && scene.Visible(T_W_C.t(), p_W, 1e-3);
   };
   for (const Timestamp t : stamps) {
+    const double t_s = ToSeconds(t - o.start_time);
     const SE3 T_W_B = motion.State(t, o.start_time).T_W_B;
     const SE3 T_W_C0 = T_W_B * s.cameras[0].T_B_C, T_W_C1 = T_W_B * s.cameras[1].T_B_C;
     FeatureFrame f;
@@ -61,13 +69,13 @@ FeatureSequence SimulateFeatures(const SimOptions& o) {
     std::vector<bool> outl;
     for (size_t i = 0; i < s.landmarks.size(); ++i) {
       Vec2 uv0, uv1;
-      if (!observe(s.cameras[0], T_W_C0, s.landmarks[i].p_W, &uv0)) {
+      if (!observe(s.cameras[0], T_W_C0, t_s, s.landmarks[i].p_W, &uv0)) {
         track[i] = 0;
         continue;
       }
       TrackedFeature tf;
       tf.id = s.landmarks[i].id;
-      tf.has_right = observe(s.cameras[1], T_W_C1, s.landmarks[i].p_W, &uv1);
+      tf.has_right = observe(s.cameras[1], T_W_C1, t_s, s.landmarks[i].p_W, &uv1);
       const bool is_outlier = o.outlier_fraction > 0.0 && U(rng) < o.outlier_fraction;
       auto perturb = [&](const Camera& cam, Vec2* uv) {
         if (is_outlier) {

@@ -5,7 +5,9 @@
 // observation exists when the landmark is in front of cam0, projects inside the image and is
 // not occluded; has_right likewise for cam1. Pixel noise (SimOptions::pixel_noise_sigma) is
 // added to the raw pixel and the normalized coordinates are computed from the noisy pixel;
-// outliers (SimOptions::outlier_fraction) replace the pixel by a uniform random one.
+// outliers (SimOptions::outlier_fraction) replace the pixel by a uniform random one. With a line
+// delay (SimOptions::line_delay_us) each observation is projected from the pose at its row's time
+// (sim/rolling_shutter.h).
 #pragma once
 #include <string>
 #include <vector>

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 namespace dkvins::sim {
 
@@ -43,9 +44,19 @@ void Renderer::Render(const SE3& T_W_C, std::vector<float>* image) const {
 void Renderer::Accumulate(const SE3& T_W_C, float weight, std::vector<float>* accum) const {
   const Mat3 R = T_W_C.R();
   const Vec3 o = T_W_C.t();
+  for (int v = 0; v < h_; ++v) AccumulateRow(v, R, o, weight, accum);
+}
+
+void Renderer::AccumulateRows(const std::vector<SE3>& T_W_C_of_row, float weight, std::vector<float>* accum) const {
+  if (T_W_C_of_row.size() != static_cast<size_t>(h_))
+    throw std::invalid_argument("Renderer::AccumulateRows: one pose per image row needed");
+  for (int v = 0; v < h_; ++v) AccumulateRow(v, T_W_C_of_row[static_cast<size_t>(v)].R(), T_W_C_of_row[static_cast<size_t>(v)].t(), weight, accum);
+}
+
+void Renderer::AccumulateRow(int v, const Mat3& R, const Vec3& o, float weight, std::vector<float>* accum) const {
   const auto& faces = scene_.faces();
-  const size_t n = static_cast<size_t>(w_) * h_;
-  for (size_t i = 0; i < n; ++i) {
+  const size_t end = static_cast<size_t>(v + 1) * w_;
+  for (size_t i = static_cast<size_t>(v) * w_; i < end; ++i) {
     if (!valid_[i]) continue;
     const Vec3 d = R * bearing_[i];
     RayHit hit;

@@ -24,8 +24,11 @@ class Renderer {
   void Render(const SE3& T_W_C, std::vector<float>* image) const;
   // Adds the render at T_W_C to *accum (same size) with weight w (for motion blur).
   void Accumulate(const SE3& T_W_C, float w, std::vector<float>* accum) const;
+  // The same with row v seen from T_W_C_of_row[v] (height entries): a rolling shutter.
+  void AccumulateRows(const std::vector<SE3>& T_W_C_of_row, float w, std::vector<float>* accum) const;
 
  private:
+  void AccumulateRow(int v, const Mat3& R_W_C, const Vec3& p_W_C, float w, std::vector<float>* accum) const;
   const Scene& scene_;
   int w_, h_;
   std::vector<Vec3> bearing_;      // unit rays in the camera frame

@@ -56,6 +56,8 @@ std::string SimOptions::Check() const {
     return "outlier_fraction must be in [0, 1]";
   if (!std::isfinite(cam_time_shift_ms) || std::abs(cam_time_shift_ms) >= 1000.0)
     return "cam_time_shift_ms must be a finite shift below 1000 ms";
+  if (!finite_nonneg(line_delay_us) || line_delay_us >= 1000.0)
+    return "line_delay_us must be in [0, 1000) us (the readout must also fit a frame: sim/rolling_shutter.h)";
   return "";
 }
 

@@ -55,6 +55,8 @@ struct SimOptions {
   // Camera clock offset (sim/camera_time_shift.h): camera stamps are written as the true (IMU
   // clock) time + this; IMU and ground truth stay in the IMU clock, so td = -shift.
   double cam_time_shift_ms = 0.0;
+  // Rolling shutter (sim/rolling_shutter.h): time between consecutive rows' exposures, us (0 = global).
+  double line_delay_us = 0.0;
 
   bool progress = true;  // percent to stderr
 
