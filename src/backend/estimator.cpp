@@ -413,7 +413,7 @@ void Estimator::Optimize() {
 
 void Estimator::RemoveOutliers() {
   const CameraPoses cams = CurrentCameraPoses();
-  RefreshAngularRates();  // the window may have slid since the solve
+  RefreshFrameMotion();  // the window may have slid since the solve
   const bool stereo = UsesStereo(options_.mode);
   const double thr = options_.outlier_threshold_px / options_.focal_px;
   std::vector<FeatureId> bad;

@@ -160,6 +160,9 @@ class Estimator : public VioEstimator {
   bool ObservationsMove() const { return td_in_factors_ || rolling_shutter_; }
   // Exposure of observation o's row after its image's stamp (s; 0 for a global shutter).
   double RowTimeOffsetS(const FeatureObservation& o, bool right) const;
+  // Move of observation o of the point p_W from its row's exposure to its frame's state time
+  // (TimedObservation::row_shift, estimator_calibration.cpp); zero for a global shutter.
+  Vec2 RowShift(const FeatureObservation& o, bool right, const Vec3& p_W) const;
   bool extrinsics_free_ = false;  // released in the current solve
   bool td_free_ = false;          // td estimated in the current solve (estimate_td and the images move)
   std::shared_ptr<const ceres::CostFunction> td_prior_;
@@ -175,8 +178,15 @@ class Estimator : public VioEstimator {
   // the observation moved to its frame's state time at the current td.
   Vec2 ObservationVelocity(const FeatureObservation& o, bool right, const Vec3& p_W) const;
   Vec2 CorrectedXy(const FeatureObservation& o, bool right, const Vec3& p_W) const;
-  std::vector<std::optional<Vec3>> angular_rate_;  // per window frame, refreshed before each solve
-  void RefreshAngularRates();
+  // Body motion at a window frame's state time from its IMU samples, biases removed (rolling
+  // shutter: dw_B, f_B; zero otherwise). Per window frame, refreshed before each solve.
+  struct FrameMotion {
+    Vec3 w_B = Vec3::Zero();   // angular rate
+    Vec3 dw_B = Vec3::Zero();  // angular acceleration (the gyro's slope around the frame)
+    Vec3 f_B = Vec3::Zero();   // specific force (accelerometer)
+  };
+  std::vector<std::optional<FrameMotion>> frame_motion_;
+  void RefreshFrameMotion();
 
   std::vector<FrameState> frames_;  // fixed size window_size + 1: addresses stay stable
   int count_ = 0;                   // frames in the window

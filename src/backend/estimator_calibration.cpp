@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <vector>
 
 #include "backend/estimator.h"
 #include "backend/parameter_blocks.h"
@@ -45,17 +46,53 @@ Timestamp Estimator::ImuClockStamp(Timestamp t_cam) const {
   return StateTime(t_cam);
 }
 
-void Estimator::RefreshAngularRates() {
-  // Body angular rate at each window frame's state time: the gyro sample at the end of the IMU
-  // interval ending there (the oldest frame: at the start of the next one), minus the gyro bias.
-  angular_rate_.assign(count_, std::nullopt);
+namespace {
+
+// Slope of the gyro over the samples within +-12 ms of t (least squares; zero without two
+// distinct stamps): the angular acceleration, for the rolling shutter's second-order row shift.
+Vec3 GyroSlope(const std::vector<const ImuSample*>& samples, Timestamp t) {
+  constexpr double kHalfWidthS = 0.012;
+  double n = 0, st = 0, stt = 0;
+  Vec3 sw = Vec3::Zero(), stw = Vec3::Zero();
+  for (const ImuSample* m : samples) {
+    const double dt = ToSeconds(m->t - t);
+    if (std::abs(dt) > kHalfWidthS) continue;
+    n += 1;
+    st += dt;
+    stt += dt * dt;
+    sw += m->gyro;
+    stw += dt * m->gyro;
+  }
+  const double den = n * stt - st * st;
+  if (n < 2 || den < 1e-10) return Vec3::Zero();
+  return (n * stw - st * sw) / den;
+}
+
+}  // namespace
+
+void Estimator::RefreshFrameMotion() {
+  // Body motion at each window frame's state time: the gyro and accelerometer sample at the end of
+  // the IMU interval ending there (the oldest frame: at the start of the next one), minus the
+  // biases, and the gyro's slope over the neighbouring samples of both intervals.
+  frame_motion_.assign(count_, std::nullopt);
   if (!ObservationsMove() || !UsesImu(options_.mode)) return;
   for (int i = 0; i < count_; ++i) {
     const ImuSample* s = nullptr;
     if (frames_[i].pre && !frames_[i].pre->samples().empty()) s = &frames_[i].pre->samples().back();
     else if (i + 1 < count_ && frames_[i + 1].pre && !frames_[i + 1].pre->samples().empty())
       s = &frames_[i + 1].pre->samples().front();
-    if (s) angular_rate_[i] = s->gyro - Eigen::Map<const Vec3>(frames_[i].sb + 3);
+    if (!s) continue;
+    FrameMotion m;
+    m.w_B = s->gyro - Eigen::Map<const Vec3>(frames_[i].sb + 3);
+    if (rolling_shutter_) {
+      m.f_B = s->accel - Eigen::Map<const Vec3>(frames_[i].sb + 6);
+      std::vector<const ImuSample*> near;
+      for (int k : {i, i + 1})
+        if (k < count_ && frames_[k].pre)
+          for (const ImuSample& x : frames_[k].pre->samples()) near.push_back(&x);
+      m.dw_B = GyroSlope(near, s->t);
+    }
+    frame_motion_[i] = m;
   }
 }
 
@@ -68,12 +105,12 @@ void Estimator::RefreshAngularRates() {
 // The front-end's velocity is the fallback (no IMU, no rate, point behind the camera).
 Vec2 Estimator::ObservationVelocity(const FeatureObservation& o, bool right, const Vec3& p_W) const {
   const Vec2& measured = right ? o.vel1 : o.vel0;
-  if (o.frame >= static_cast<int>(angular_rate_.size()) || !angular_rate_[o.frame] || !p_W.allFinite()) return measured;
+  if (o.frame >= static_cast<int>(frame_motion_.size()) || !frame_motion_[o.frame] || !p_W.allFinite()) return measured;
   const SE3 T_W_B = PoseFromBlock(frames_[o.frame].pose);
   const SE3 T_B_C = PoseFromBlock(ext_[right ? 1 : 0]);
   const Vec3 v_B = T_W_B.R().transpose() * Eigen::Map<const Vec3>(frames_[o.frame].sb);
   const Vec3 p_B = T_W_B.Inverse() * p_W;
-  const Vec3 dp_C = T_B_C.R().transpose() * (-angular_rate_[o.frame]->cross(p_B) - v_B);
+  const Vec3 dp_C = T_B_C.R().transpose() * (-frame_motion_[o.frame]->w_B.cross(p_B) - v_B);
   const Vec3 p_C = T_B_C.Inverse() * p_B;
   if (!(p_C.z() > 1e-3)) return measured;
   return (dp_C.head<2>() * p_C.z() - p_C.head<2>() * dp_C.z()) / (p_C.z() * p_C.z());
@@ -84,10 +121,34 @@ double Estimator::RowTimeOffsetS(const FeatureObservation& o, bool right) const 
   return cameras_[std::min<size_t>(right ? 1 : 0, cameras_.size() - 1)].RowTimeOffsetS(right ? o.row1 : o.row0);
 }
 
+// Rolling shutter: where the point p_W appeared at the frame's state time t minus where it appears
+// at its row's time t + dt, the body moving over dt with the state's velocity and the IMU's rate,
+// angular acceleration and acceleration at t (FrameMotion), to second order in dt:
+//     R(t + dt) = R Exp(w dt + dw dt^2 / 2),   p(t + dt) = p + v dt + (R f + g) dt^2 / 2.
+// Second order because -dt * vel (first order) leaves ~0.1 px at 3 rad/s over half a 14 ms readout
+// (the image-plane velocity changes along the projection's curvature, ~2 x w^2 / s^2 at x
+// off-centre) and costs accuracy on aggressive motion. Fallback (no IMU sample, point behind a
+// camera): -dt * vel with ObservationVelocity.
+Vec2 Estimator::RowShift(const FeatureObservation& o, bool right, const Vec3& p_W) const {
+  const double dt = RowTimeOffsetS(o, right);
+  if (dt == 0.0) return Vec2::Zero();
+  const Vec2 linear = -dt * ObservationVelocity(o, right, p_W);
+  if (o.frame >= static_cast<int>(frame_motion_.size()) || !frame_motion_[o.frame] || !p_W.allFinite()) return linear;
+  const FrameMotion& m = *frame_motion_[o.frame];
+  const SE3 T_W_B = PoseFromBlock(frames_[o.frame].pose);
+  const SE3 T_B_C = PoseFromBlock(ext_[right ? 1 : 0]);
+  const Vec3 a_W = T_W_B.R() * m.f_B + GravityW();
+  const SE3 T_W_B_row(T_W_B.R() * so3::Exp(m.w_B * dt + 0.5 * dt * dt * m.dw_B),
+                      T_W_B.t() + dt * Eigen::Map<const Vec3>(frames_[o.frame].sb) + 0.5 * dt * dt * a_W);
+  const Vec3 p_C = (T_W_B * T_B_C).Inverse() * p_W, p_C_row = (T_W_B_row * T_B_C).Inverse() * p_W;
+  if (!(p_C.z() > 1e-3 && p_C_row.z() > 1e-3)) return linear;
+  return p_C.head<2>() / p_C.z() - p_C_row.head<2>() / p_C_row.z();
+}
+
 Vec2 Estimator::CorrectedXy(const FeatureObservation& o, bool right, const Vec3& p_W) const {
   const Vec2& xy = right ? o.xy1 : o.xy0;
   if (!ObservationsMove()) return xy;
-  return TimedObservation{xy, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame, RowTimeOffsetS(o, right)}
+  return TimedObservation{xy, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame, RowShift(o, right, p_W)}
       .At(td_[0]);
 }
 
@@ -132,12 +193,12 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
   if (td_prior_) out->push_back({td_prior_, nullptr, {td_}});
   if (extrinsics_free_)
     for (int c = 0; c < (stereo ? 2 : 1); ++c) out->push_back({ext_prior_[c], nullptr, {ext_[c]}});
-  RefreshAngularRates();
+  RefreshFrameMotion();
   const CameraPoses cams = ObservationsMove() ? CurrentCameraPoses() : CameraPoses();
   Vec3 p_W = Vec3::Zero();
   auto timed = [&](const FeatureObservation& o, bool right) {
     return TimedObservation{right ? o.xy1 : o.xy0, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame,
-                            RowTimeOffsetS(o, right)};
+                            RowShift(o, right, p_W)};
   };
   // td fixed in this solve (or not estimated): the observations at the current td, no td block.
   auto xy = [&](const FeatureObservation& o, bool right) { return CorrectedXy(o, right, p_W); };

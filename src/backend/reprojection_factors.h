@@ -87,15 +87,18 @@ class ProjectionOneFrameTwoCamFactor : public ceres::SizedCostFunction<2, 7, 7, 
 // the image was taken at t_cam + td, so to first order the feature at the state's time is at
 //     xy(td) = xy + (td_frame - td) * vel     (vel: image-plane velocity, normalized units / s).
 // A rolling shutter exposes the feature's row dt_row later than the stamp (dt_row = (v - v_c) *
-// line_delay, CameraCalibration::RowTimeOffsetS), at t_cam + td + dt_row, so the same move reads
-//     xy(td) = xy + (td_frame - td - dt_row) * vel
-// per observation: td and the line delay compose, and d xy / d td is still -vel.
+// line_delay, CameraCalibration::RowTimeOffsetS), at t_cam + td + dt_row. The observation is first
+// moved back over dt_row by row_shift, then by td as above:
+//     xy(td) = xy + row_shift + (td_frame - td) * vel,   row_shift ~ -dt_row * vel,
+// per observation, so td and the line delay compose and d xy / d td is still -vel. row_shift is a
+// constant of the solve: the estimator predicts it from the state (Estimator::RowShift), to second
+// order in dt_row where -dt_row * vel would leave ~0.1 px at 3 rad/s over half a 14 ms readout.
 struct TimedObservation {
   Vec2 xy = Vec2::Zero();
   Vec2 vel = Vec2::Zero();
-  double td_frame = 0.0;  // s
-  double row_dt = 0.0;    // s, exposure of the observation's row after the stamp (0: global shutter)
-  Vec2 At(double td) const { return xy + (td_frame - td - row_dt) * vel; }
+  double td_frame = 0.0;            // s
+  Vec2 row_shift = Vec2::Zero();    // normalized units: from the row's exposure to the stamp (0: global shutter)
+  Vec2 At(double td) const { return xy + row_shift + (td_frame - td) * vel; }
 };
 
 // The three factors above with td (1 double, seconds) as an extra last parameter block; both

@@ -64,7 +64,7 @@ void WriteCameraSensorYaml(const std::string& path, const CameraCalibration& cam
   s << "distortion_coefficients: [";
   for (size_t i = 0; i < k.coeffs.size(); ++i) s << (i ? ", " : "") << Num(k.coeffs[i], 12);
   s << "]\n";
-  if (cam.rolling_shutter()) s << "line_delay_s: " << Num(cam.line_delay_s) << "  # rolling shutter, row to row\n";
+  if (cam.rolling_shutter()) s << "line_delay_s: " << Num(cam.line_delay_s, 12) << "  # rolling shutter, row to row\n";
   s << "\n";
   WriteText(path, s.str());
 }

@@ -21,8 +21,9 @@ SE3 BodyPoseAt(const MotionModel& motion, double t);
 // Raw pixel of p_W in camera cal (mounted at cal.T_B_C) of an image whose centre row is exposed at
 // t (s since the start): the fixed point uv = Project(T_W_C(t + RowTimeOffsetS(uv.y)) p_W), reached
 // by iterating on the row (each step shrinks the row error by line_delay * image speed in px/s, ~0.03
-// at 30 us and 1000 px/s). T_W_C: the camera pose at the row found. False when the point is behind
-// the camera (z < min_depth_m) or the projection fails; a global shutter projects once at t.
+// at 30 us and 1000 px/s) until it moves by < 1e-9 px; rows outside the image are clamped to its
+// first or last. T_W_C: the camera pose at the row found. False when the point is behind the camera
+// (z < min_depth_m) or the projection fails; a global shutter projects once at t.
 bool ProjectAtRowTime(const MotionModel& motion, const CameraCalibration& cal, double t, const Vec3& p_W,
                       double min_depth_m, Vec2* uv, SE3* T_W_C);
 

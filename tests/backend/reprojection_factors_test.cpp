@@ -294,5 +294,57 @@ TEST(ProjectionTdFactors, TheTrueOffsetCancelsTheImageLag) {
   }
 }
 
+// Rolling shutter: every observation carries its move from its row's exposure time to the stamp
+// (row_shift = -row_dt * vel, row_dt up to half a 14 ms readout either way); the td factors'
+// Jacobians still match, td included.
+TEST(ProjectionTdFactors, JacobiansMatchNumericWithRollingShutterRowShifts) {
+  std::mt19937 rng(24);
+  std::uniform_real_distribution<double> utd(-0.03, 0.03), urow(-0.0072, 0.0072);
+  auto rolling = [&](const Vec2& xy) {
+    TimedObservation o = RandomTimed(rng, xy);
+    o.row_shift = -urow(rng) * o.vel;
+    return o;
+  };
+  for (int seed = 0; seed < 20; ++seed) {
+    const Scene s = RandomScene(rng);
+    const TimedObservation i = rolling(s.xy_i);
+    const Block td = {utd(rng)};
+    const TimedObservation j0 = rolling(Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)));
+    const TimedObservation j1 = rolling(Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C1)));
+    const TimedObservation i1 = rolling(Normalized(PointInCamera(s, s.T_W_Bi, s.T_B_C1)));
+    ProjectionTwoFrameOneCamTdFactor a(i, j0, kSqrtInfo);
+    CheckJacobians(a, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}, td}, 1e-6);
+    ProjectionTwoFrameTwoCamTdFactor b(i, j1, kSqrtInfo);
+    CheckJacobians(b, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}, td},
+                   1e-6);
+    ProjectionOneFrameTwoCamTdFactor c(i, i1, kSqrtInfo);
+    CheckJacobians(c, {ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}, td}, 1e-6);
+  }
+}
+
+TEST(ProjectionTdFactors, RowShiftsAndTheOffsetComposeToCancelTheImageLag) {
+  // Each feature was exposed td_true - td_frame + row_dt after its state's time: at td = td_true
+  // with the row shifts the residual vanishes; without them (a global-shutter model) it does not.
+  // Velocities 0.5 normalized units / s (~230 px/s) and rows 3 ms apart.
+  std::mt19937 rng(25);
+  const double td_true = -0.01;
+  for (int seed = 0; seed < 10; ++seed) {
+    const Scene s = RandomScene(rng);
+    TimedObservation i = RandomTimed(rng, s.xy_i), j = RandomTimed(rng, Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)));
+    i.vel = Vec2(0.5, -0.3);
+    j.vel = Vec2(-0.4, 0.5);
+    const double row_dt_i = -0.002, row_dt_j = 0.001;
+    i.row_shift = -row_dt_i * i.vel;
+    j.row_shift = -row_dt_j * j.vel;
+    i.xy += (td_true - i.td_frame + row_dt_i) * i.vel;
+    j.xy += (td_true - j.td_frame + row_dt_j) * j.vel;
+    std::vector<Block> blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}, {td_true}};
+    EXPECT_LT(EvaluateResidual(ProjectionTwoFrameOneCamTdFactor(i, j, kSqrtInfo), blocks).norm(), 1e-9);
+    TimedObservation i_global = i, j_global = j;
+    i_global.row_shift = j_global.row_shift = Vec2::Zero();
+    EXPECT_GT(EvaluateResidual(ProjectionTwoFrameOneCamTdFactor(i_global, j_global, kSqrtInfo), blocks).norm(), 0.1);
+  }
+}
+
 }  // namespace
 }  // namespace dkvins::backend

@@ -121,6 +121,20 @@ TEST(CameraIntrinsics, CheckRejectsBadIntrinsics) {
   EXPECT_THROW(Camera{k}, ConfigError);
 }
 
+// Rolling shutter: the stamp is the centre row's time; rows above it earlier, below it later.
+TEST(CameraCalibration, RowTimeOffsetIsZeroAtTheCentreRowAndLinearInTheRow) {
+  CameraCalibration c;  // EuRoC cam0: 480 rows
+  EXPECT_FALSE(c.rolling_shutter());
+  EXPECT_EQ(c.RowTimeOffsetS(0.0), 0.0);
+  EXPECT_EQ(c.RowTimeOffsetS(479.0), 0.0);
+  c.line_delay_s = 3e-5;
+  EXPECT_TRUE(c.rolling_shutter());
+  EXPECT_DOUBLE_EQ(c.RowTimeOffsetS(239.5), 0.0);
+  EXPECT_DOUBLE_EQ(c.RowTimeOffsetS(0.0), -239.5 * 3e-5);
+  EXPECT_DOUBLE_EQ(c.RowTimeOffsetS(479.0), 239.5 * 3e-5);
+  EXPECT_DOUBLE_EQ(c.RowTimeOffsetS(340.0) - c.RowTimeOffsetS(100.0), 240.0 * 3e-5);
+}
+
 TEST(Camera, KMatrixAndInImage) {
   const Camera cam;
   EXPECT_DOUBLE_EQ(cam.K()(0, 0), 458.654);

@@ -183,5 +183,33 @@ TEST(SensorYaml, ErrorsNameFileAndKey) {
   EXPECT_NE(e.find("nonexistent.yaml"), std::string::npos) << e;
 }
 
+// Rolling shutter: line_delay_s is optional (0, global shutter), written only when set, and read back.
+TEST(SensorYaml, LineDelayIsOptionalAndRoundTrips) {
+  const fs::path dir = test::ScratchDir();
+  const std::string I = "1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1";
+  EXPECT_EQ(ReadCameraSensorYaml(WriteFile(dir / "global.yaml", CamYaml(I))).line_delay_s, 0.0);
+  CameraCalibration c = SomeCamera(DistortionModel::kRadialTangential);
+  EXPECT_EQ(CameraSensorYamlString(c).find("line_delay_s"), std::string::npos);
+  c.line_delay_s = 3e-5;
+  const std::string path = (dir / "rolling.yaml").string();
+  WriteCameraSensorYaml(path, c);
+  EXPECT_EQ(ReadCameraSensorYaml(path).line_delay_s, 3e-5);
+}
+
+TEST(SensorYaml, LineDelayMustBeNonNegativeAndReadOutWithinAFrame) {
+  const fs::path dir = test::ScratchDir();
+  const std::string I = "1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1";
+  auto err = [&](const std::string& name, const std::string& value) {
+    return ErrorOf([&] { ReadCameraSensorYaml(WriteFile(dir / name, CamYaml(I) + "line_delay_s: " + value + "\n")); });
+  };
+  EXPECT_EQ(err("ok.yaml", "3.0e-5"), "");
+  for (const auto& [name, value] : std::vector<std::pair<std::string, std::string>>{
+           {"negative.yaml", "-1e-5"}, {"slow.yaml", "1.1e-4"}, {"text.yaml", "fast"}, {"nan.yaml", ".nan"}}) {
+    const std::string e = err(name, value);  // 480 rows at 20 Hz: at most 1.04e-4 s a row
+    EXPECT_NE(e.find(name), std::string::npos) << e;
+    EXPECT_NE(e.find("line_delay_s"), std::string::npos) << e;
+  }
+}
+
 }  // namespace
 }  // namespace dkvins
