@@ -69,11 +69,11 @@ def ate(o):
     j = json.load(open(o + "/eval.json")); j = j[0] if isinstance(j, list) else j
     return j["ate"]["rmse"]
 def td(o): return json.load(open(o + "/stats.json")).get("calibration", {}).get("td_s", 0.0)
-print("| trajectory | case | line delay (us) | td final (ms) | ATE (m) | ATE / global shutter |")
+print("| trajectory | case | line delay (us) | td final (ms) | ATE (mm) | ATE / global shutter |")
 print("|---|---|---|---|---|---|")
 for line in open(sys.argv[1]):
     traj, case, ld, o, base = line.split()
-    print(f"| {traj} | {case} | {ld} | {td(o) * 1e3:.2f} | {ate(o):.4f} | {ate(o) / ate(base):.2f} |")
+    print(f"| {traj} | {case} | {ld} | {td(o) * 1e3:.2f} | {ate(o) * 1e3:.2f} | {ate(o) / ate(base):.2f} |")
 PY
 echo
 echo "commands: $log"

@@ -120,72 +120,62 @@ bool AnyJacobian(double** jacobians, int n) {
 
 const Rigid kIdentity{Mat3::Identity(), Vec3::Zero()};
 
-}  // namespace
-
-ProjectionTwoFrameOneCamFactor::ProjectionTwoFrameOneCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
-    : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
-
-bool ProjectionTwoFrameOneCamFactor::Evaluate(double const* const* parameters, double* residuals,
-                                              double** jacobians) const {
-  const Rigid Ti = RigidFromBlock(parameters[0]);
-  const Rigid Tj = RigidFromBlock(parameters[1]);
-  const Rigid Tbc = RigidFromBlock(parameters[2]);
-  const double rho = parameters[3][0];
-  const bool want = AnyJacobian(jacobians, 4);
-  const Transfer tr = ComputeTransfer(Ti, Tj, Tbc, Tbc, rho, xy_i_, want);
-  Mat23 d_r_d_h = Mat23::Zero();
-  const bool valid = Project(tr.h, rho, xy_j_, sqrt_info_, residuals, &d_r_d_h);
-  if (!want) return true;
-  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
-  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
-  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0 + tr.d_exc);  // same extrinsic at both ends
-  FillRhoJacobian(jacobians[3], valid, d_r_d_h, tr.d_rho);
-  return true;
+constexpr int NumBlocks(ProjectionLayout L) {
+  return L == ProjectionLayout::kTwoFrameTwoCam ? 5 : L == ProjectionLayout::kTwoFrameOneCam ? 4 : 3;
 }
 
-ProjectionTwoFrameTwoCamFactor::ProjectionTwoFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
-    : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
-
-bool ProjectionTwoFrameTwoCamFactor::Evaluate(double const* const* parameters, double* residuals,
-                                              double** jacobians) const {
-  const Rigid Ti = RigidFromBlock(parameters[0]);
-  const Rigid Tj = RigidFromBlock(parameters[1]);
-  const Rigid T0 = RigidFromBlock(parameters[2]);
-  const Rigid T1 = RigidFromBlock(parameters[3]);
-  const double rho = parameters[4][0];
-  const bool want = AnyJacobian(jacobians, 5);
-  const Transfer tr = ComputeTransfer(Ti, Tj, T0, T1, rho, xy_i_, want);
+struct LayoutEvaluation {
+  Transfer tr;
   Mat23 d_r_d_h = Mat23::Zero();
-  const bool valid = Project(tr.h, rho, xy_j_, sqrt_info_, residuals, &d_r_d_h);
-  if (!want) return true;
-  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
-  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
-  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0);
-  FillPoseJacobian(jacobians[3], valid, d_r_d_h, tr.d_exc);
-  FillRhoJacobian(jacobians[4], valid, d_r_d_h, tr.d_rho);
-  return true;
+  bool valid = false;
+};
+
+// Layout L's factor at the observations xy_i (anchor), xy_j: the residual and, when `want`, the
+// Jacobians of the layout's own blocks (parameters[0 .. NumBlocks(L) - 1]).
+LayoutEvaluation EvaluateLayout(ProjectionLayout L, double const* const* p, const Vec2& xy_i, const Vec2& xy_j,
+                                double sqrt_info, bool want, double* residuals, double** jacobians) {
+  LayoutEvaluation e;
+  const double rho = p[NumBlocks(L) - 1][0];
+  switch (L) {
+    case ProjectionLayout::kTwoFrameOneCam: {
+      const Rigid Tbc = RigidFromBlock(p[2]);
+      e.tr = ComputeTransfer(RigidFromBlock(p[0]), RigidFromBlock(p[1]), Tbc, Tbc, rho, xy_i, want);
+      break;
+    }
+    case ProjectionLayout::kTwoFrameTwoCam:
+      e.tr = ComputeTransfer(RigidFromBlock(p[0]), RigidFromBlock(p[1]), RigidFromBlock(p[2]), RigidFromBlock(p[3]),
+                             rho, xy_i, want);
+      break;
+    case ProjectionLayout::kOneFrameTwoCam:
+      e.tr = ComputeTransfer(kIdentity, kIdentity, RigidFromBlock(p[0]), RigidFromBlock(p[1]), rho, xy_i, want);
+      break;
+  }
+  e.valid = Project(e.tr.h, rho, xy_j, sqrt_info, residuals, &e.d_r_d_h);
+  if (!want) return e;
+  const Transfer& tr = e.tr;
+  double** J = jacobians;
+  switch (L) {
+    case ProjectionLayout::kTwoFrameOneCam:
+      FillPoseJacobian(J[0], e.valid, e.d_r_d_h, tr.d_pose_i);
+      FillPoseJacobian(J[1], e.valid, e.d_r_d_h, tr.d_pose_j);
+      FillPoseJacobian(J[2], e.valid, e.d_r_d_h, tr.d_ex0 + tr.d_exc);  // same extrinsic at both ends
+      FillRhoJacobian(J[3], e.valid, e.d_r_d_h, tr.d_rho);
+      break;
+    case ProjectionLayout::kTwoFrameTwoCam:
+      FillPoseJacobian(J[0], e.valid, e.d_r_d_h, tr.d_pose_i);
+      FillPoseJacobian(J[1], e.valid, e.d_r_d_h, tr.d_pose_j);
+      FillPoseJacobian(J[2], e.valid, e.d_r_d_h, tr.d_ex0);
+      FillPoseJacobian(J[3], e.valid, e.d_r_d_h, tr.d_exc);
+      FillRhoJacobian(J[4], e.valid, e.d_r_d_h, tr.d_rho);
+      break;
+    case ProjectionLayout::kOneFrameTwoCam:
+      FillPoseJacobian(J[0], e.valid, e.d_r_d_h, tr.d_ex0);
+      FillPoseJacobian(J[1], e.valid, e.d_r_d_h, tr.d_exc);
+      FillRhoJacobian(J[2], e.valid, e.d_r_d_h, tr.d_rho);
+      break;
+  }
+  return e;
 }
-
-ProjectionOneFrameTwoCamFactor::ProjectionOneFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
-    : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
-
-bool ProjectionOneFrameTwoCamFactor::Evaluate(double const* const* parameters, double* residuals,
-                                              double** jacobians) const {
-  const Rigid T0 = RigidFromBlock(parameters[0]);
-  const Rigid T1 = RigidFromBlock(parameters[1]);
-  const double rho = parameters[2][0];
-  const bool want = AnyJacobian(jacobians, 3);
-  const Transfer tr = ComputeTransfer(kIdentity, kIdentity, T0, T1, rho, xy_i_, want);
-  Mat23 d_r_d_h = Mat23::Zero();
-  const bool valid = Project(tr.h, rho, xy_j_, sqrt_info_, residuals, &d_r_d_h);
-  if (!want) return true;
-  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_ex0);
-  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_exc);
-  FillRhoJacobian(jacobians[2], valid, d_r_d_h, tr.d_rho);
-  return true;
-}
-
-namespace {
 
 // d r / d td (see the header), zero for an invalid point.
 void FillTdJacobian(double* jac, bool valid, const Mat23& d_r_d_h, const Transfer& tr, const TimedObservation& i,
@@ -201,72 +191,28 @@ void FillTdJacobian(double* jac, bool valid, const Mat23& d_r_d_h, const Transfe
 
 }  // namespace
 
-ProjectionTwoFrameOneCamTdFactor::ProjectionTwoFrameOneCamTdFactor(const TimedObservation& i,
-                                                                   const TimedObservation& j, double sqrt_info)
-    : i_(i), j_(j), sqrt_info_(sqrt_info) {}
-
-bool ProjectionTwoFrameOneCamTdFactor::Evaluate(double const* const* parameters, double* residuals,
-                                                double** jacobians) const {
-  const double td = parameters[4][0];
-  const Rigid Tbc = RigidFromBlock(parameters[2]);
-  const double rho = parameters[3][0];
-  const bool want = AnyJacobian(jacobians, 5);
-  const Transfer tr = ComputeTransfer(RigidFromBlock(parameters[0]), RigidFromBlock(parameters[1]), Tbc, Tbc, rho,
-                                      i_.At(td), want);
-  Mat23 d_r_d_h = Mat23::Zero();
-  const bool valid = Project(tr.h, rho, j_.At(td), sqrt_info_, residuals, &d_r_d_h);
-  if (!want) return true;
-  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
-  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
-  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0 + tr.d_exc);
-  FillRhoJacobian(jacobians[3], valid, d_r_d_h, tr.d_rho);
-  FillTdJacobian(jacobians[4], valid, d_r_d_h, tr, i_, j_, sqrt_info_);
+template <ProjectionLayout L>
+bool ProjectionFactor<L>::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  EvaluateLayout(L, parameters, xy_i_, xy_j_, sqrt_info_, AnyJacobian(jacobians, NumBlocks(L)), residuals, jacobians);
   return true;
 }
 
-ProjectionTwoFrameTwoCamTdFactor::ProjectionTwoFrameTwoCamTdFactor(const TimedObservation& i,
-                                                                   const TimedObservation& j, double sqrt_info)
-    : i_(i), j_(j), sqrt_info_(sqrt_info) {}
-
-bool ProjectionTwoFrameTwoCamTdFactor::Evaluate(double const* const* parameters, double* residuals,
-                                                double** jacobians) const {
-  const double td = parameters[5][0];
-  const double rho = parameters[4][0];
-  const bool want = AnyJacobian(jacobians, 6);
-  const Transfer tr = ComputeTransfer(RigidFromBlock(parameters[0]), RigidFromBlock(parameters[1]),
-                                      RigidFromBlock(parameters[2]), RigidFromBlock(parameters[3]), rho, i_.At(td), want);
-  Mat23 d_r_d_h = Mat23::Zero();
-  const bool valid = Project(tr.h, rho, j_.At(td), sqrt_info_, residuals, &d_r_d_h);
-  if (!want) return true;
-  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_pose_i);
-  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_pose_j);
-  FillPoseJacobian(jacobians[2], valid, d_r_d_h, tr.d_ex0);
-  FillPoseJacobian(jacobians[3], valid, d_r_d_h, tr.d_exc);
-  FillRhoJacobian(jacobians[4], valid, d_r_d_h, tr.d_rho);
-  FillTdJacobian(jacobians[5], valid, d_r_d_h, tr, i_, j_, sqrt_info_);
+template <ProjectionLayout L>
+bool ProjectionTdFactor<L>::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  constexpr int n = NumBlocks(L);  // td is block n
+  const double td = parameters[n][0];
+  const bool want = AnyJacobian(jacobians, n + 1);
+  const LayoutEvaluation e = EvaluateLayout(L, parameters, i_.At(td), j_.At(td), sqrt_info_, want, residuals, jacobians);
+  if (want) FillTdJacobian(jacobians[n], e.valid, e.d_r_d_h, e.tr, i_, j_, sqrt_info_);
   return true;
 }
 
-ProjectionOneFrameTwoCamTdFactor::ProjectionOneFrameTwoCamTdFactor(const TimedObservation& i,
-                                                                   const TimedObservation& j, double sqrt_info)
-    : i_(i), j_(j), sqrt_info_(sqrt_info) {}
-
-bool ProjectionOneFrameTwoCamTdFactor::Evaluate(double const* const* parameters, double* residuals,
-                                                double** jacobians) const {
-  const double td = parameters[3][0];
-  const double rho = parameters[2][0];
-  const bool want = AnyJacobian(jacobians, 4);
-  const Transfer tr = ComputeTransfer(kIdentity, kIdentity, RigidFromBlock(parameters[0]),
-                                      RigidFromBlock(parameters[1]), rho, i_.At(td), want);
-  Mat23 d_r_d_h = Mat23::Zero();
-  const bool valid = Project(tr.h, rho, j_.At(td), sqrt_info_, residuals, &d_r_d_h);
-  if (!want) return true;
-  FillPoseJacobian(jacobians[0], valid, d_r_d_h, tr.d_ex0);
-  FillPoseJacobian(jacobians[1], valid, d_r_d_h, tr.d_exc);
-  FillRhoJacobian(jacobians[2], valid, d_r_d_h, tr.d_rho);
-  FillTdJacobian(jacobians[3], valid, d_r_d_h, tr, i_, j_, sqrt_info_);
-  return true;
-}
+template class ProjectionFactor<ProjectionLayout::kTwoFrameOneCam>;
+template class ProjectionFactor<ProjectionLayout::kTwoFrameTwoCam>;
+template class ProjectionFactor<ProjectionLayout::kOneFrameTwoCam>;
+template class ProjectionTdFactor<ProjectionLayout::kTwoFrameOneCam>;
+template class ProjectionTdFactor<ProjectionLayout::kTwoFrameTwoCam>;
+template class ProjectionTdFactor<ProjectionLayout::kOneFrameTwoCam>;
 
 double FeatureDepthInTarget(const double* pose_i, const double* pose_j, const double* T_B_C0, const double* T_B_Cc,
                             double inv_depth, const Vec2& xy_i) {

@@ -45,11 +45,38 @@ struct ReprojectionNoise {
 // Cosine bound of the "in front of the camera" test (about 89.94 deg off the optical axis).
 constexpr double kMinCosine = 1e-3;
 
-// Feature anchored in frame i's left camera, observed in frame j's left camera.
-// Parameters: pose_i (7), pose_j (7), T_B_C0 (7), inv_depth (1).
-class ProjectionTwoFrameOneCamFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1> {
+// Parameter layouts of the factors (the blocks they take, in order):
+//   kTwoFrameOneCam  feature anchored in frame i's left camera, observed in frame j's left camera:
+//                    pose_i (7), pose_j (7), T_B_C0 (7), inv_depth (1).
+//   kTwoFrameTwoCam  ... observed in frame j's right camera: pose_i, pose_j, T_B_C0, T_B_C1 (7), inv_depth.
+//   kOneFrameTwoCam  ... observed in the right camera of the same frame (the body pose cancels):
+//                    T_B_C0, T_B_C1, inv_depth.
+enum class ProjectionLayout { kTwoFrameOneCam, kTwoFrameTwoCam, kOneFrameTwoCam };
+
+namespace internal {
+// The Ceres base of a layout, with kExtra more blocks at the end (the td factors: td, 1 double).
+template <ProjectionLayout L, int... kExtra>
+struct ProjectionCost;
+template <int... kExtra>
+struct ProjectionCost<ProjectionLayout::kTwoFrameOneCam, kExtra...> {
+  using type = ceres::SizedCostFunction<2, 7, 7, 7, 1, kExtra...>;
+};
+template <int... kExtra>
+struct ProjectionCost<ProjectionLayout::kTwoFrameTwoCam, kExtra...> {
+  using type = ceres::SizedCostFunction<2, 7, 7, 7, 7, 1, kExtra...>;
+};
+template <int... kExtra>
+struct ProjectionCost<ProjectionLayout::kOneFrameTwoCam, kExtra...> {
+  using type = ceres::SizedCostFunction<2, 7, 7, 1, kExtra...>;
+};
+}  // namespace internal
+
+// The reprojection factor of layout L with fixed observations xy_i (anchor), xy_j.
+template <ProjectionLayout L>
+class ProjectionFactor : public internal::ProjectionCost<L>::type {
  public:
-  ProjectionTwoFrameOneCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info);
+  ProjectionFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
+      : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -57,29 +84,9 @@ class ProjectionTwoFrameOneCamFactor : public ceres::SizedCostFunction<2, 7, 7, 
   double sqrt_info_;
 };
 
-// Feature anchored in frame i's left camera, observed in frame j's right camera.
-// Parameters: pose_i (7), pose_j (7), T_B_C0 (7), T_B_C1 (7), inv_depth (1).
-class ProjectionTwoFrameTwoCamFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1> {
- public:
-  ProjectionTwoFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  Vec2 xy_i_, xy_j_;
-  double sqrt_info_;
-};
-
-// Feature anchored in frame i's left camera, observed in the right camera of the same frame
-// (the body pose cancels). Parameters: T_B_C0 (7), T_B_C1 (7), inv_depth (1).
-class ProjectionOneFrameTwoCamFactor : public ceres::SizedCostFunction<2, 7, 7, 1> {
- public:
-  ProjectionOneFrameTwoCamFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  Vec2 xy_i_, xy_j_;
-  double sqrt_info_;
-};
+using ProjectionTwoFrameOneCamFactor = ProjectionFactor<ProjectionLayout::kTwoFrameOneCam>;
+using ProjectionTwoFrameTwoCamFactor = ProjectionFactor<ProjectionLayout::kTwoFrameTwoCam>;
+using ProjectionOneFrameTwoCamFactor = ProjectionFactor<ProjectionLayout::kOneFrameTwoCam>;
 
 // The camera-IMU time offset td (t_imu = t_cam + td) enters through the observations (Qin & Shen
 // 2018, "Online temporal calibration for monocular visual-inertial systems", Sec. IV): a frame's
@@ -104,9 +111,11 @@ struct TimedObservation {
 // The three factors above with td (1 double, seconds) as an extra last parameter block; both
 // ends of the factor move with td. Jacobian wrt td:
 //     d r / d td = d r/d xy_i * (-vel_i) + sqrt_info * vel_j.
-class ProjectionTwoFrameOneCamTdFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 1> {
+template <ProjectionLayout L>
+class ProjectionTdFactor : public internal::ProjectionCost<L, 1>::type {
  public:
-  ProjectionTwoFrameOneCamTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info);
+  ProjectionTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info)
+      : i_(i), j_(j), sqrt_info_(sqrt_info) {}
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -114,25 +123,17 @@ class ProjectionTwoFrameOneCamTdFactor : public ceres::SizedCostFunction<2, 7, 7
   double sqrt_info_;
 };
 
-class ProjectionTwoFrameTwoCamTdFactor : public ceres::SizedCostFunction<2, 7, 7, 7, 7, 1, 1> {
- public:
-  ProjectionTwoFrameTwoCamTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+using ProjectionTwoFrameOneCamTdFactor = ProjectionTdFactor<ProjectionLayout::kTwoFrameOneCam>;
+using ProjectionTwoFrameTwoCamTdFactor = ProjectionTdFactor<ProjectionLayout::kTwoFrameTwoCam>;
+using ProjectionOneFrameTwoCamTdFactor = ProjectionTdFactor<ProjectionLayout::kOneFrameTwoCam>;
 
- private:
-  TimedObservation i_, j_;
-  double sqrt_info_;
-};
-
-class ProjectionOneFrameTwoCamTdFactor : public ceres::SizedCostFunction<2, 7, 7, 1, 1> {
- public:
-  ProjectionOneFrameTwoCamTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-
- private:
-  TimedObservation i_, j_;
-  double sqrt_info_;
-};
+// Instantiated once, in reprojection_factors.cpp.
+extern template class ProjectionFactor<ProjectionLayout::kTwoFrameOneCam>;
+extern template class ProjectionFactor<ProjectionLayout::kTwoFrameTwoCam>;
+extern template class ProjectionFactor<ProjectionLayout::kOneFrameTwoCam>;
+extern template class ProjectionTdFactor<ProjectionLayout::kTwoFrameOneCam>;
+extern template class ProjectionTdFactor<ProjectionLayout::kTwoFrameTwoCam>;
+extern template class ProjectionTdFactor<ProjectionLayout::kOneFrameTwoCam>;
 
 // Depth of the anchored feature in the observing camera (p_Cj.z); +-inf for rho == 0 (sign of
 // the viewing direction), <= 0 when behind the camera. Poses as 7-blocks; pass the
