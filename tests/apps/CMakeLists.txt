@@ -91,6 +91,16 @@ dkvins_cli_test(uzhfpv_without_calibration EXIT 2 SHORT_ERROR NO_FIXTURE
                         --out ${cli_dir}/uzh_nocalib_out)
 dkvins_cli_test(sim_unknown_layout EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: --layout 'kitti': expected euroc, tumvi or uzhfpv"
                 COMMAND ${dk} sim --out ${cli_dir}/kitti --layout kitti --duration 3 --quiet)
+# Rolling shutter: the line delay goes into the sensor.yaml; layouts without one and readouts longer
+# than a frame are refused.
+dkvins_cli_test(sim_line_delay_in_sensor_yaml EXIT 0 NO_FIXTURE REGEX "line_delay_s: 3e-05"
+                COMMAND sh -c "${dk} sim --out ${cli_dir}/rolling --features-only --duration 3 --line-delay-us 30 --quiet >/dev/null && grep line_delay_s ${cli_dir}/rolling/mav0/cam1/sensor.yaml")
+dkvins_cli_test(sim_line_delay_needs_euroc_layout EXIT 2 SHORT_ERROR NO_FIXTURE
+                REGEX "dkvins: error: dkvins sim: --line-delay-us needs --layout euroc"
+                COMMAND ${dk} sim --out ${cli_dir}/rolling_tumvi --layout tumvi --line-delay-us 30 --duration 3 --quiet)
+dkvins_cli_test(sim_line_delay_readout_longer_than_a_frame EXIT 2 SHORT_ERROR NO_FIXTURE
+                REGEX "dkvins: error: simulator options: line delay 200 us reads 480 rows out in 96 ms, longer than a frame at 20 Hz"
+                COMMAND ${dk} sim --out ${cli_dir}/rolling_slow --features-only --line-delay-us 200 --duration 3 --quiet)
 
 # --- loop closure: feature-track input says once that it is off and why
 dkvins_cli_test(feature_tracks_loop_off EXIT 0 REGEX "loop closure: off.*loop closure off: the input is feature tracks, it has no images"
