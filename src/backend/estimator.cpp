@@ -55,6 +55,7 @@ Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCa
   frames_.resize(options_.window_size + 1);
   td_[0] = options_.td_s;
   td_in_factors_ = options_.estimate_td || options_.td_s != 0.0;
+  rolling_shutter_ = cameras_[0].rolling_shutter() || (UsesStereo(options_.mode) && cameras_[1].rolling_shutter());
   if (options_.estimate_td) td_prior_ = std::make_shared<TimeOffsetPriorFactor>(options_.td_s, options_.td_sigma_s);
   if (options_.estimate_extrinsics)
     for (int c = 0; c < 2; ++c)
@@ -422,7 +423,7 @@ void Estimator::Optimize() {
 
 void Estimator::RemoveOutliers() {
   const CameraPoses cams = CurrentCameraPoses();
-  RefreshAngularRates();  // the window may have slid since the solve
+  RefreshFrameMotion();  // the window may have slid since the solve
   const bool stereo = UsesStereo(options_.mode);
   const double thr = options_.outlier_threshold_px / options_.focal_px;
   std::vector<FeatureId> bad;
