@@ -15,6 +15,7 @@ struct SimCase {
   double duration;
   backend::SensorMode mode;
   double static_s = 1.0;  // motionless start
+  bool deterministic = true;  // false: the threaded runner users get (two threads, solver time limits)
 };
 
 double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
@@ -35,7 +36,7 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
   pipeline::SystemConfig config;
   config.estimator.mode = c.mode;
   pipeline::RunOptions ro;
-  ro.deterministic = true;
+  ro.deterministic = c.deterministic;
   pipeline::RunResult r = pipeline::RunVio(source, config, ro);
   EXPECT_GT(r.trajectory.size(), seq.frames.size() * 9 / 10);
   eval::EvalOptions eo;
@@ -70,6 +71,17 @@ TEST(VioFeatureSim, MonoImuMovingStartInitializesDynamically) {
   const double ate = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu, 0.0}, &r);
   EXPECT_EQ(r.stats["init_method"].get<std::string>().rfind("dynamic", 0), 0u) << r.stats["init_method"];
   EXPECT_LT(ate, 0.06);
+}
+
+// The threaded runner (the default: front-end and estimator threads, solver time limits) is as
+// accurate as the deterministic run of the same sequence.
+TEST(VioFeatureSim, ThreadedRunIsAsAccurateAsTheDeterministicOne) {
+  const double deterministic = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereoImu});
+  pipeline::RunResult r;
+  const double threaded = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereoImu, 1.0, false}, &r);
+  EXPECT_FALSE(r.stats["deterministic"].get<bool>());
+  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_LT(threaded, 1.5 * deterministic + 0.001) << "deterministic " << deterministic << " m";
 }
 
 TEST(VioFeatureSim, DeterministicRunsAreIdentical) {

@@ -78,7 +78,7 @@ const YamlFault kFaults[] = {
     {"ConfigYamlSyntax", "CONFIG", "", "estimator: [1, 2\n", "line 2: malformed YAML"},
 };
 
-INSTANTIATE_TEST_SUITE_P(Issue7, ConfigFaults, ::testing::ValuesIn(kFaults),
+INSTANTIATE_TEST_SUITE_P(DamagedConfigs, ConfigFaults, ::testing::ValuesIn(kFaults),
                          [](const auto& info) { return std::string(info.param.name); });
 
 TEST(ConfigFaultsCli, MissingConfigFileAndMissingOption) {
