@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Rolling-shutter target of issue 18 (sliding window) on feature-level simulations (dkvins sim
+# Rolling-shutter target of issue 18 (sliding window, or the MSCKF with CONFIG) on feature-level simulations (dkvins sim
 # --features-only): a sequence with a 30 us line delay (LINE_DELAY_US) run with the line delay known
 # (the sensor.yaml the simulator wrote says line_delay_s) and ignored (a copy whose sensor.yaml files
 # lack it, so the estimator assumes a global shutter), against the same trajectory simulated with a
 # global shutter; and the line delay with camera stamps shifted by +20 ms and td estimated (td and the
 # row times compose). Prints one table with every command it ran.
 # Usage: [BUILD_DIR=build] [DURATION=20] [SEED=1] [LINE_DELAY_US=30] [TRAJECTORIES="easy aggressive"]
+#        [CONFIG=configs/euroc/stereo_imu.yaml (the MSCKF: configs/euroc/stereo_imu_msckf.yaml)]
 #        scripts/bench_rolling_shutter.sh [OUT_DIR]
 # (expects BUILD_DIR/dkvins built; nothing is asserted, the numbers are for the closing note.)
 set -euo pipefail
@@ -16,14 +17,15 @@ duration="${DURATION:-20}"
 seed="${SEED:-1}"
 line_delay="${LINE_DELAY_US:-30}"
 trajectories="${TRAJECTORIES:-easy aggressive}"
+base_config="${CONFIG:-configs/euroc/stereo_imu.yaml}"
 mkdir -p "$out"
 log="$out/commands.txt"
 : >"$log"
 run() { echo "$*" >>"$log"; "$@" >>"$out/output.txt" 2>&1; }
 
-config() {  # td on/off -> a variant of configs/euroc/stereo_imu.yaml
-  local f="$out/stereo_imu_td$1.yaml"
-  sed -e "/^  estimate_td:/d" -e "s/^estimator:/estimator:\n  estimate_td: $1/" configs/euroc/stereo_imu.yaml >"$f"
+config() {  # td on/off -> a variant of the base config
+  local f="$out/$(basename "$base_config" .yaml)_td$1.yaml"
+  sed -e "/^  estimate_td:/d" -e "s/^estimator:/estimator:\n  estimate_td: $1/" "$base_config" >"$f"
   echo "$f"
 }
 sim() {  # trajectory line_delay_us shift_ms -> dataset dir

@@ -34,11 +34,14 @@ bool LinearizeFeature(const FilterState& s, const std::vector<FeatureObservation
     const FeatureObservation& o = obs[k];
     const Clone& c = s.clones[o.clone];
     const SE3& T_B_C = s.T_B_C.at(static_cast<size_t>(o.cam));
+    const SE3 T_W_B = c.PoseAfter(c.T_W_B, o.dt_row);
     Vec2 z;
     Mat23 Jth, Jp, Jf, Jeth, Jep;
-    if (!ProjectFeature(c.T_W_B, T_B_C, p_W, &z, &Jth, &Jp, &Jf, &Jeth, &Jep)) return false;
-    if (first_estimates && !ProjectFeature(c.T_W_B_fej, T_B_C, p_W, &z, &Jth, &Jp, &Jf, &Jeth, &Jep)) return false;
-    if (first_estimates) ProjectFeature(c.T_W_B, T_B_C, p_W, &z);  // residual at the current estimate
+    if (!ProjectFeature(T_W_B, T_B_C, p_W, &z, &Jth, &Jp, &Jf, &Jeth, &Jep)) return false;
+    if (first_estimates && !ProjectFeature(c.PoseAfter(c.T_W_B_fej, o.dt_row), T_B_C, p_W, &z, &Jth, &Jp, &Jf, &Jeth, &Jep))
+      return false;
+    if (first_estimates) ProjectFeature(T_W_B, T_B_C, p_W, &z);  // residual at the current estimate
+    if (o.dt_row != 0.0) Jth = Jth * so3::Exp(Vec3(c.w_B * o.dt_row)).transpose();
     const int row = 2 * static_cast<int>(k), col = s.CloneIndex(o.clone);
     out->H_x.block<2, 3>(row, col) = Jth;
     out->H_x.block<2, 3>(row, col + 3) = Jp;

@@ -19,8 +19,12 @@ struct FeatureObservation {
   int clone = 0;  // index into FilterState::clones
   int cam = 0;    // 0 left, 1 right
   Vec2 xy = Vec2::Zero();
+  double dt_row = 0.0;  // rolling shutter: its row's exposure after the clone's time, s (0: global)
 };
 
+// With a rolling shutter each observation sees the clone's pose moved over its row time at the
+// clone's rates (Clone::PoseAfter); its error is the clone's, rotated: dtheta_row = E^T dtheta
+// with E = Exp(w_B dt_row), dp_row = dp (the rates are not states).
 // z and its Jacobians for one observation (J_theta, J_p: the clone's error; J_f: p_W; J_ext_theta,
 // J_ext_p: the extrinsics' error). False when the point is not in front of the camera.
 bool ProjectFeature(const SE3& T_W_B, const SE3& T_B_C, const Vec3& p_W, Vec2* z, Mat23* J_theta = nullptr,

@@ -54,6 +54,12 @@ struct Clone {
   Timestamp t_cam = 0;  // camera stamp of its image
   SE3 T_W_B;       // current estimate
   SE3 T_W_B_fej;   // first estimate (the value when the clone was taken)
+  // Body rates at t (gyro minus bias, velocity), held constant over a rolling-shutter readout:
+  // the pose when row time dt (s, CameraCalibration::RowTimeOffsetS) after t was exposed.
+  Vec3 w_B = Vec3::Zero(), v_W = Vec3::Zero();
+  SE3 PoseAfter(const SE3& T, double dt) const {
+    return dt == 0.0 ? T : SE3(T.so3() * so3::ExpQuat(Vec3(w_B * dt)), T.t() + v_W * dt);
+  }
 };
 
 struct FilterState {

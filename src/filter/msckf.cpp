@@ -30,13 +30,6 @@ Msckf::Msckf(const backend::EstimatorOptions& options, const MsckfOptions& msckf
   noise_.accel_noise_density *= options_.accel_noise_scale;
   noise_.gyro_noise_density *= options_.gyro_noise_scale;
   init_ = std::make_unique<backend::Estimator>(options_, cameras_, raw_noise_);
-  for (size_t c = 0; c < (stereo_ ? 2u : 1u); ++c)
-    if (cameras_[c].rolling_shutter()) {
-      spdlog::warn("msckf: cam{} has a rolling shutter (line_delay_s {} s) that the filter does not model (its "
-                   "initializer, the sliding window, does): use estimator.type sliding_window for such cameras",
-                   c, cameras_[c].line_delay_s);
-      break;
-    }
 }
 
 void Msckf::BufferImu(const ImuSamples& imu) {

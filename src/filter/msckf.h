@@ -67,6 +67,7 @@ class Msckf : public backend::VioEstimator {
     Vec2 xy0 = Vec2::Zero();
     bool has_right = false;
     Vec2 xy1 = Vec2::Zero();
+    double dt_row0 = 0.0, dt_row1 = 0.0;  // rolling shutter: row exposure after the stamp, s
   };
   using Track = std::vector<TrackObservation>;
   struct Candidate {  // a feature chosen for an update

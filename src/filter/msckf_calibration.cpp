@@ -50,6 +50,8 @@ Timestamp Msckf::StateTime(Timestamp t_cam) const {
 
 void Msckf::CloneNewestState(Timestamp t_cam, const Vec3& gyro) {
   s_.AugmentClone(t_cam, s_.td_in_state ? CloneTimeJacobian(s_.imu, gyro) : Vec6::Zero());
+  s_.clones.back().w_B = gyro - s_.imu.bg;  // the rates for rolling-shutter row times (Clone::PoseAfter)
+  s_.clones.back().v_W = s_.imu.v_W;
 }
 
 Timestamp Msckf::ImuClockStamp(Timestamp t_cam) const {

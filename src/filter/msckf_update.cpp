@@ -15,6 +15,8 @@ void Msckf::AddObservations(const FeatureFrame& frame) {
     o.xy0 = f.xy0;
     o.has_right = stereo_ && f.has_right;
     o.xy1 = f.xy1;
+    o.dt_row0 = cameras_[0].RowTimeOffsetS(f.uv0.y());
+    if (o.has_right) o.dt_row1 = cameras_[1].RowTimeOffsetS(f.uv1.y());
     tracks_[f.id].push_back(o);
   }
 }
@@ -24,8 +26,8 @@ std::vector<FeatureObservation> Msckf::ToObservations(const Track& track, const 
   for (const auto& o : track) {
     const auto it = clone_of.find(o.t);
     if (it == clone_of.end()) continue;
-    out.push_back({it->second, 0, o.xy0});
-    if (o.has_right) out.push_back({it->second, 1, o.xy1});
+    out.push_back({it->second, 0, o.xy0, o.dt_row0});
+    if (o.has_right) out.push_back({it->second, 1, o.xy1, o.dt_row1});
   }
   return out;
 }
@@ -65,7 +67,8 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
   std::vector<SE3> T_W_C;
   std::vector<Vec2> xy;
   for (const auto& o : c.obs) {
-    T_W_C.push_back(s_.clones[o.clone].T_W_B * s_.T_B_C[static_cast<size_t>(o.cam)]);
+    const Clone& clone = s_.clones[o.clone];
+    T_W_C.push_back(clone.PoseAfter(clone.T_W_B, o.dt_row) * s_.T_B_C[static_cast<size_t>(o.cam)]);
     xy.push_back(o.xy);
   }
   const Triangulation tri = TriangulateFeature(T_W_C, xy, to);

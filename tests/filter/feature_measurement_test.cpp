@@ -118,5 +118,48 @@ TEST(FeatureMeasurement, ProjectedFirstEstimateJacobianAnnihilatesYawAndTranslat
   }
 }
 
+// Rolling shutter: each observation sees its clone's pose moved over its row time at the clone's
+// rates (Clone::PoseAfter). Observations made from those poses leave no residual, and the clone
+// columns of H_x match central differences of the residual (r = z - h: dr/dx = -H_x).
+TEST(FeatureMeasurement, RollingShutterRowTimesMoveTheClonePoseAndItsJacobianMatchesNumeric) {
+  std::mt19937 rng(9);
+  FilterState s = WindowLookingAt(4, rng);
+  for (auto& c : s.clones) {
+    c.w_B = Vec3(0.8, -2.5, 1.2);  // rad/s
+    c.v_W = Vec3(0.4, 1.5, -0.3);  // m/s
+  }
+  s.T_B_C = {kT_B_C};
+  const Vec3 p_W(5.0, 0.6, 0.2);
+  std::vector<FeatureObservation> obs;
+  for (int i = 0; i < 4; ++i) {
+    const double dt_row = (i - 1.5) * 4e-3;  // s, +-6 ms: rows above and below the centre
+    Vec2 z;
+    ASSERT_TRUE(ProjectFeature(s.clones[i].PoseAfter(s.clones[i].T_W_B, dt_row), kT_B_C, p_W, &z));
+    obs.push_back({i, 0, z, dt_row});
+  }
+  FeatureLinearization f;
+  ASSERT_TRUE(LinearizeFeature(s, obs, p_W, false, &f));
+  EXPECT_LT(f.r.norm(), 1e-12);
+  // Without the row times the same observations do leave a residual.
+  std::vector<FeatureObservation> global = obs;
+  for (auto& o : global) o.dt_row = 0.0;
+  FeatureLinearization fg;
+  ASSERT_TRUE(LinearizeFeature(s, global, p_W, false, &fg));
+  EXPECT_GT(fg.r.norm(), 1e-3);
+  const double h = 1e-6;
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 6; ++k) {
+      const Vec3 e = Vec3::Unit(k % 3) * h;
+      FilterState sp = s, sm = s;
+      sp.clones[i].T_W_B = k < 3 ? PerturbRight(s.clones[i].T_W_B, e, Vec3::Zero()) : PerturbRight(s.clones[i].T_W_B, Vec3::Zero(), e);
+      sm.clones[i].T_W_B = k < 3 ? PerturbRight(s.clones[i].T_W_B, -e, Vec3::Zero()) : PerturbRight(s.clones[i].T_W_B, Vec3::Zero(), -e);
+      FeatureLinearization fp, fm;
+      ASSERT_TRUE(LinearizeFeature(sp, obs, p_W, false, &fp));
+      ASSERT_TRUE(LinearizeFeature(sm, obs, p_W, false, &fm));
+      const VecX numeric = -(fp.r - fm.r) / (2 * h);
+      EXPECT_LT((numeric - f.H_x.col(s.CloneIndex(i) + k)).norm(), 1e-7) << "clone " << i << " column " << k;
+    }
+}
+
 }  // namespace
 }  // namespace dkvins::filter
