@@ -21,13 +21,7 @@ struct RsRun {
 };
 
 RsRun RunRollingShutter(double line_delay_us, bool line_delay_known, double shift_ms = 0.0, bool estimate_td = false) {
-  sim::SimOptions o;
-  o.trajectory = sim::TrajectoryKind::kEasy;
-  o.duration_s = 12.0;
-  o.num_landmarks = 800;
-  o.pixel_noise_sigma = 0.5;
-  o.seed = 5;
-  o.progress = false;
+  sim::SimOptions o = test::CalibrationSimOptions();
   o.line_delay_us = line_delay_us;
   o.cam_time_shift_ms = shift_ms;
   const sim::FeatureSequence s = sim::SimulateFeatures(o);

@@ -20,13 +20,7 @@ struct TdRun {
 };
 
 TdRun RunShifted(double shift_ms, bool estimate_td) {
-  sim::SimOptions o;
-  o.trajectory = sim::TrajectoryKind::kEasy;
-  o.duration_s = 12.0;
-  o.num_landmarks = 800;
-  o.pixel_noise_sigma = 0.5;
-  o.seed = 5;
-  o.progress = false;
+  sim::SimOptions o = test::CalibrationSimOptions();
   o.cam_time_shift_ms = shift_ms;
   const sim::FeatureSequence s = sim::SimulateFeatures(o);
   EstimatorOptions eo;

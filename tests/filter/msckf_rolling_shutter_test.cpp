@@ -15,13 +15,7 @@ namespace dkvins::filter {
 namespace {
 
 double MsckfAte(double line_delay_us, bool line_delay_known, int* resets) {
-  sim::SimOptions o;
-  o.trajectory = sim::TrajectoryKind::kEasy;
-  o.duration_s = 12.0;
-  o.num_landmarks = 800;
-  o.pixel_noise_sigma = 0.5;
-  o.seed = 5;
-  o.progress = false;
+  sim::SimOptions o = test::CalibrationSimOptions();
   o.line_delay_us = line_delay_us;
   const sim::FeatureSequence s = sim::SimulateFeatures(o);
   std::vector<CameraCalibration> cameras = s.cameras;

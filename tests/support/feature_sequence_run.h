@@ -8,6 +8,19 @@
 
 namespace dkvins::test {
 
+// The online-calibration tests' sequence (time offset, rolling shutter; both back-ends): 12 s of
+// `easy`, 800 landmarks, 0.5 px noise, seed 5.
+inline sim::SimOptions CalibrationSimOptions() {
+  sim::SimOptions o;
+  o.trajectory = sim::TrajectoryKind::kEasy;
+  o.duration_s = 12.0;
+  o.num_landmarks = 800;
+  o.pixel_noise_sigma = 0.5;
+  o.seed = 5;
+  o.progress = false;
+  return o;
+}
+
 // Every frame's latest pose, in order.
 inline Trajectory RunOnFeatureSequence(const sim::FeatureSequence& s, backend::VioEstimator* e) {
   FeatureVelocity velocity;
