@@ -329,36 +329,64 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
   AddVisualResiduals(loss, out);
 }
 
+// The window's state blocks in a fixed order (frames, then the calibration blocks): the order of
+// the reduced system in both solvers.
+std::vector<SolverState> Estimator::WindowStates() {
+  const bool imu = UsesImu(options_.mode);
+  std::vector<SolverState> states;
+  for (int i = 0; i < count_; ++i) {
+    states.push_back({frames_[i].pose, kPoseSize, true, !imu && i == 0});  // gauge of pure vision
+    if (imu) states.push_back({frames_[i].sb, kSpeedBiasSize, false, false});
+  }
+  extrinsics_free_ = ExtrinsicsExcited();
+  for (int c = 0; c < 2; ++c)
+    states.push_back({ext_[c], kPoseSize, true, !extrinsics_free_ || (c == 1 && !UsesStereo(options_.mode))});
+  td_free_ = TimeOffsetExcited();
+  if (td_in_factors_) states.push_back({td_, 1, false, !td_free_});
+  return states;
+}
+
 void Estimator::Optimize() {
   const auto start = std::chrono::steady_clock::now();
+  const std::vector<SolverState> states = WindowStates();
+  BuildResiduals(&last_residuals_);
+  const bool imu = UsesImu(options_.mode);
+  if (imu || count_ > 1) {
+    if (options_.solver == "ceres") {
+      stats_.ceres_iterations += SolveWithCeres(states);
+    } else {
+      WindowSolverOptions wo;
+      wo.max_iterations = options_.max_iterations;
+      wo.max_time_s = options_.max_solver_time_s;
+      stats_.ceres_iterations += SolveWindow(states, last_residuals_, wo).iterations;
+    }
+  }
+  UpdateCalibrationStats();
+  // Repropagate preintegrations whose bias estimate moved far from its linearization point.
+  if (imu)
+    for (int k = 1; k < count_; ++k) {
+      auto& pre = frames_[k].pre;
+      const imu::NavState s = StateOf(k - 1);
+      if (pre && pre->NeedsRepropagation(s.bg, s.ba)) {
+        auto fresh = std::make_shared<imu::Preintegration>(*pre);
+        fresh->Repropagate(s.bg, s.ba);
+        pre = fresh;
+      }
+    }
+  stats_.optimization_ms.push_back(MsSince(start));
+}
+
+int Estimator::SolveWithCeres(const std::vector<SolverState>& states) {
   ceres::Problem::Options popt;
   popt.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   popt.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   popt.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   popt.enable_fast_removal = false;
   ceres::Problem problem(popt);
-  const bool imu = UsesImu(options_.mode);
-  std::vector<double*> states;  // the state blocks in the order added (see the ordering below)
-  auto add_state = [&](double* b, int size, ceres::Manifold* m) {
-    problem.AddParameterBlock(b, size, m);
-    states.push_back(b);
-  };
-  for (int i = 0; i < count_; ++i) {
-    add_state(frames_[i].pose, 7, &pose_manifold_);
-    if (imu) add_state(frames_[i].sb, 9, nullptr);
+  for (const SolverState& st : states) {
+    problem.AddParameterBlock(st.x, st.size, st.pose ? &pose_manifold_ : nullptr);
+    if (st.constant) problem.SetParameterBlockConstant(st.x);
   }
-  extrinsics_free_ = ExtrinsicsExcited();
-  for (int c = 0; c < 2; ++c) {
-    add_state(ext_[c], 7, &pose_manifold_);
-    if (!extrinsics_free_ || (c == 1 && !UsesStereo(options_.mode))) problem.SetParameterBlockConstant(ext_[c]);
-  }
-  td_free_ = TimeOffsetExcited();
-  if (td_in_factors_) {
-    add_state(td_, 1, nullptr);
-    if (!td_free_) problem.SetParameterBlockConstant(td_);
-  }
-  if (!imu) problem.SetParameterBlockConstant(frames_[0].pose);  // gauge of pure vision
-  BuildResiduals(&last_residuals_);
   // The solve works on a contiguous copy of the inverse depths, in the residuals' order: Ceres
   // orders the blocks of an elimination group by address, and the tracks' own addresses depend on
   // the allocation history (two runs in one process would sum in different orders).
@@ -379,7 +407,6 @@ void Estimator::Optimize() {
     problem.AddResidualBlock(const_cast<ceres::CostFunction*>(r.cost.get()),
                              const_cast<ceres::LossFunction*>(r.loss.get()), blocks);
   }
-  if (!imu && count_ == 1) return;
   ceres::Solver::Options so;
   so.linear_solver_type = LinearSolverType(options_.linear_solver);
   // Schur elimination of the inverse depths only (group 0), the states in the reduced system
@@ -395,7 +422,7 @@ void Estimator::Optimize() {
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (double& d : depths) ordering->AddElementToGroup(&d, 0);
   int group = 1;
-  for (double* b : states) ordering->AddElementToGroup(b, group++);
+  for (const SolverState& st : states) ordering->AddElementToGroup(st.x, group++);
   if (!depths.empty() && ordering->NumElements() == problem.NumParameterBlocks()) so.linear_solver_ordering = ordering;
   so.trust_region_strategy_type = ceres::DOGLEG;
   so.max_num_iterations = options_.max_iterations;
@@ -405,20 +432,7 @@ void Estimator::Optimize() {
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   for (size_t i = 0; i < depths.size(); ++i) *depth_owner[i] = depths[i];
-  stats_.ceres_iterations += static_cast<int>(summary.iterations.size());
-  UpdateCalibrationStats();
-  // Repropagate preintegrations whose bias estimate moved far from its linearization point.
-  if (imu)
-    for (int k = 1; k < count_; ++k) {
-      auto& pre = frames_[k].pre;
-      const imu::NavState s = StateOf(k - 1);
-      if (pre && pre->NeedsRepropagation(s.bg, s.ba)) {
-        auto fresh = std::make_shared<imu::Preintegration>(*pre);
-        fresh->Repropagate(s.bg, s.ba);
-        pre = fresh;
-      }
-    }
-  stats_.optimization_ms.push_back(MsSince(start));
+  return static_cast<int>(summary.iterations.size());
 }
 
 void Estimator::RemoveOutliers() {

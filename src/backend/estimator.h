@@ -20,6 +20,8 @@
 #include "backend/marginalization.h"
 #include "backend/online_calibration.h"
 #include "backend/pose_manifold.h"
+#include "backend/residual_term.h"
+#include "backend/window_solver.h"
 #include "backend/vio_estimator.h"
 #include "camera/camera.h"
 #include "core/feature_frame.h"
@@ -111,11 +113,7 @@ class Estimator : public VioEstimator {
     std::shared_ptr<imu::Preintegration> pre;  // previous frame -> this frame
     bool is_static = false;
   };
-  struct Residual {
-    std::shared_ptr<const ceres::CostFunction> cost;
-    std::shared_ptr<const ceres::LossFunction> loss;
-    std::vector<double*> blocks;
-  };
+  using Residual = ResidualTerm;
 
   // Steps of ProcessFrame, in order.
   bool ImuGapForcesReset(Timestamp t);
@@ -133,6 +131,8 @@ class Estimator : public VioEstimator {
   CameraPoses CurrentCameraPoses() const;
   void BuildResiduals(std::vector<Residual>* out);
   void Optimize();
+  std::vector<SolverState> WindowStates();            // also decides which calibration blocks are free
+  int SolveWithCeres(const std::vector<SolverState>& states);  // returns Ceres' iterations
   void RemoveOutliers();
   std::string DetectFailure();
   int FeaturesObservedIn(int frame) const;

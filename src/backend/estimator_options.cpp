@@ -34,6 +34,7 @@ std::string EstimatorOptions::Check() const {
   if (max_iterations < 1) return "max_iterations must be >= 1";
   if (!pos(max_solver_time_s)) return "max_solver_time_s must be positive";
   if (num_threads < 1) return "num_threads must be >= 1";
+  if (solver != "window" && solver != "ceres") return "solver must be window or ceres (got '" + solver + "')";
   if (linear_solver != "dense_schur" && linear_solver != "sparse_schur" && linear_solver != "sparse_normal_cholesky" &&
       linear_solver != "iterative_schur")
     return "linear_solver must be dense_schur, sparse_schur, sparse_normal_cholesky or iterative_schur (got '" +

@@ -39,7 +39,10 @@ struct EstimatorOptions {
   int max_iterations = 8;
   double max_solver_time_s = 0.05;
   int num_threads = 1;
-  // Ceres linear solver: dense_schur | sparse_schur | sparse_normal_cholesky | iterative_schur.
+  // The window's solver: "window" (window_solver.h: Levenberg-Marquardt, inverse depths
+  // eliminated in closed form) or "ceres" (Ceres' DOGLEG with linear_solver below; the reference).
+  std::string solver = "window";
+  // Ceres linear solver (solver: ceres): dense_schur | sparse_schur | sparse_normal_cholesky | iterative_schur.
   std::string linear_solver = "dense_schur";
   // Triangulation.
   double min_triangulation_angle_deg = 0.3;
@@ -124,6 +127,7 @@ struct EstimatorOptions {
     v("max_iterations", &o.max_iterations);
     v("max_solver_time_s", &o.max_solver_time_s);
     v("num_threads", &o.num_threads);
+    v("solver", &o.solver);
     v("linear_solver", &o.linear_solver);
     v("min_triangulation_angle_deg", &o.min_triangulation_angle_deg);
     v("min_depth_m", &o.min_depth_m);

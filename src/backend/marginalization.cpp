@@ -11,6 +11,7 @@
 
 #include "backend/parameter_blocks.h"
 #include "backend/pose_manifold.h"
+#include "backend/robust_correction.h"
 #include "core/error.h"
 #include "core/lie.h"
 
@@ -40,29 +41,11 @@ bool WellConditioned(const Eigen::LLT<Eigen::MatrixXd>& llt, double eps) {
   return d.allFinite() && (d.array() * d.array()).minCoeff() > eps;
 }
 
-// Folds a robust loss into residual and Jacobians the way Ceres' Corrector does, so that
-// J~^T r~ = rho' J^T r and J~^T J~ = J^T (rho' I + 2 rho'' r r^T) J (rho'' > 0 only); J[0..nb).
+// The loss folded in (robust_correction.h); J[0..nb) and r corrected in place.
 void ApplyLoss(const ceres::LossFunction& loss, Eigen::VectorXd& r, std::vector<RowMatrix>& J, size_t nb) {
-  const double s = r.squaredNorm();
-  double rho[3];
-  loss.Evaluate(s, rho);
-  if (!(rho[1] > 0.0)) {  // no information left (e.g. beyond a redescending loss' cutoff)
-    r.setZero();
-    for (size_t k = 0; k < nb; ++k) J[k].setZero();
-    return;
-  }
-  const double sqrt_rho1 = std::sqrt(rho[1]);
-  double alpha = 0.0;
-  if (s > 0.0 && rho[2] > 0.0) alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
-  for (size_t k = 0; k < nb; ++k) {
-    RowMatrix& j = J[k];
-    if (alpha != 0.0) {
-      j = sqrt_rho1 * (j - (alpha / s) * r * (r.transpose() * j));
-    } else {
-      j *= sqrt_rho1;
-    }
-  }
-  r *= sqrt_rho1 / (1.0 - alpha);
+  const LossCorrection c = CorrectionFor(loss, r.squaredNorm());
+  for (size_t k = 0; k < nb; ++k) CorrectJacobian(c, r, J[k]);
+  CorrectResidual(c, r);
 }
 
 }  // namespace
@@ -259,6 +242,7 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
       prior->J_ = L.transpose();
       prior->r_ = -L.triangularView<Eigen::Lower>().solve(bs);
       prior->rank_ = k;
+      prior->information_ = prior->J_.transpose() * prior->J_;
       return prior;
     }
   }
@@ -277,6 +261,7 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
   prior->J_ = sqrt_l.asDiagonal() * Vt;
   prior->r_ = -(inv_sqrt_l.asDiagonal() * (Vt * bs));
   prior->rank_ = rank;
+  prior->information_ = prior->J_.transpose() * prior->J_;
   return prior;
 }
 
@@ -311,6 +296,24 @@ bool MarginalizationFactor::Evaluate(double const* const* parameters, double* re
     }
   }
   return true;
+}
+
+double MarginalizationFactor::Linearize(double const* const* values, Eigen::MatrixXd* H, Eigen::VectorXd* g) const {
+  const MarginalizationPrior& p = *prior_;
+  const Eigen::VectorXd dx = p.TangentDelta(values);
+  const Eigen::VectorXd r = p.residual() + p.jacobian() * dx;
+  *g = p.jacobian().transpose() * r;
+  *H = p.Information();
+  for (size_t k = 0; k < p.parameter_blocks().size(); ++k) {
+    if (!IsPoseBlock(p.block_sizes()[k])) continue;
+    const int off = p.tangent_offsets()[k];
+    Mat6 D = Mat6::Identity();
+    D.bottomRightCorner<3, 3>() = so3::RightJacobianInverse(dx.segment<3>(off + 3));
+    H->middleRows<6>(off) = D.transpose() * H->middleRows<6>(off);
+    H->middleCols<6>(off) = H->middleCols<6>(off) * D;
+    g->segment<6>(off) = D.transpose() * g->segment<6>(off);
+  }
+  return 0.5 * r.squaredNorm();
 }
 
 }  // namespace dkvins::backend

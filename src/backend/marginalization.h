@@ -49,7 +49,7 @@ class MarginalizationPrior {
   const std::vector<Eigen::VectorXd>& linearization_point() const { return x0_; }
   const Eigen::MatrixXd& jacobian() const { return J_; }  // tangent_dim x tangent_dim
   const Eigen::VectorXd& residual() const { return r_; }  // at the linearization point
-  Eigen::MatrixXd Information() const { return J_.transpose() * J_; }  // H*
+  const Eigen::MatrixXd& Information() const { return information_; }  // H* = J^T J
   int rank() const { return rank_; }
 
   // Re-points the kept blocks after the window shift: old address -> new address. Every kept
@@ -69,6 +69,7 @@ class MarginalizationPrior {
   std::vector<Eigen::VectorXd> x0_;
   Eigen::MatrixXd J_;
   Eigen::VectorXd r_;
+  Eigen::MatrixXd information_;
 };
 
 // Collects the residual blocks to marginalize and produces the prior.
@@ -109,6 +110,10 @@ class MarginalizationFactor : public ceres::CostFunction {
   explicit MarginalizationFactor(std::shared_ptr<const MarginalizationPrior> prior);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   const MarginalizationPrior& prior() const { return *prior_; }
+  // The Gauss-Newton terms at `values` on the kept blocks' tangent space, in the prior's layout:
+  // H = D^T J^T J D, g = D^T J^T r, returns the cost 1/2 |r|^2 (D as in Evaluate). For a solver
+  // that accumulates J^T J itself: n^2 work from the stored J^T J instead of the n^3 product.
+  double Linearize(double const* const* values, Eigen::MatrixXd* H, Eigen::VectorXd* g) const;
 
  private:
   std::shared_ptr<const MarginalizationPrior> prior_;
