@@ -20,12 +20,15 @@
 #include "core/sample_stats.h"
 #include "io/euroc_dataset.h"
 #include "io/trajectory_io.h"
+#include "map/depth_render.h"
 #include "map/map_builder.h"
 #include "map/ply.h"
 #include "map/rasterizer.h"
 #include "map/stereo_rectify.h"
 #include "pipeline/frame_source.h"
 #include "pipeline/stage_stats.h"
+#include "sim/depth_truth.h"
+#include "sim/scene.h"
 
 namespace dkvins::app {
 namespace {
@@ -35,7 +38,12 @@ namespace fs = std::filesystem;
 struct MapArgs {
   std::string run, dataset, poses = "estimated", out;
   double scale = 0.5, lr_colour = map::TrainOptions{}.lr_colour, lr_log_scale = map::TrainOptions{}.lr_log_scale;
+  double dilation = map::RasterOptions{}.dilation, seed_size = map::SeedOptions{}.size_factor;
   int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1, compare_frame = -1;
+  int max_frames = 0;  // 0: all
+  int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
+  long sim_seed = -1;  // >= 0: the dataset is `dkvins sim --seed N`: depth error against its scene
+  size_t max_gaussians = map::DensifyOptions{}.max_gaussians;
 };
 
 struct RenderArgs {
@@ -79,7 +87,8 @@ std::vector<map::MapFrame> LoadFrames(const MapArgs& a, const EurocDataset& ds, 
   std::vector<map::MapFrame> frames;
   int trained = 0, keyframe_index = -1;
   const auto& refs = ds.frames();
-  for (size_t i = 0; i < refs.size(); ++i) {
+  const size_t count = a.max_frames > 0 ? std::min<size_t>(refs.size(), a.max_frames) : refs.size();
+  for (size_t i = 0; i < count; ++i) {
     const bool held_out = a.held_out_every > 0 && i % a.held_out_every == 0;
     // Keyframe stamps are written in seconds: match within 1 ms.
     const auto kf = keyframes.lower_bound(refs[i].t - 1'000'000);
@@ -108,16 +117,91 @@ nlohmann::json MetricsJson(const map::ImageMetrics& m) {
   return {{"frames", m.frames}, {"psnr_db", m.psnr}, {"ssim", m.ssim}};
 }
 
-// Real image | rendered image, side by side, for the docs.
+// Real image | rendered image | 4 x their absolute difference, side by side, for the docs.
 void WriteComparison(const std::string& path, const map::GaussianSet& set, const map::MapFrame& f,
                      const map::Pinhole& k, const map::RasterOptions& o) {
   map::View v;
   v.pinhole = k;
   v.T_C_W = f.T_W_C.Inverse();
   const cv::Mat rendered = map::MatFromImage(map::Render(set, v, o).image);
-  cv::Mat both;
-  cv::hconcat(f.left, rendered, both);
+  cv::Mat error, both;  // |real - render| x 4, so that a 16-level error is a visible 64
+  cv::absdiff(f.left, rendered, error);
+  error.convertTo(error, CV_8U, 4.0);
+  cv::hconcat(std::vector<cv::Mat>{f.left, rendered, error}, both);
   if (!cv::imwrite(path, both)) throw DataError(path + ": cannot write PNG");
+}
+
+// Depth error of the map on the held-out frames against the simulated scene's true depth
+// (`dkvins sim --seed a.sim_seed`): the map is rendered at each frame's pose in the map's frame
+// (estimated or true), the truth is ray-cast from the ground-truth pose; camera-frame depths of
+// the two are comparable whatever the map's world frame. Medians over frames of each frame's median.
+nlohmann::json HeldOutDepthError(const MapArgs& a, const EurocDataset& ds, const map::StereoRectifier& rect,
+                                 const std::vector<map::MapFrame>& frames, const map::GaussianSet& set,
+                                 const map::RasterOptions& raster) {
+  const Trajectory gt = ToTrajectory(ds.ground_truth());
+  if (gt.empty()) throw DataError(a.dataset + ": --sim-seed needs the dataset's ground truth");
+  const sim::Scene scene = sim::Scene::MakeRoom(static_cast<std::uint32_t>(a.sim_seed));
+  const map::Pinhole& k = rect.pinhole;
+  std::vector<double> abs_m, rel, coverage;
+  for (const map::MapFrame& f : frames) {
+    SE3 T_W_B;
+    if (!f.held_out || !PoseAt(gt, f.t, &T_W_B)) continue;
+    const std::vector<double> truth =
+        sim::TrueDepth(scene, {k.fx, k.fy, k.cx, k.cy, k.width, k.height}, T_W_B * rect.T_B_C);
+    map::View v;
+    v.pinhole = k;
+    v.T_C_W = f.T_W_C.Inverse();
+    const map::DepthError e = map::CompareDepth(map::RenderDepth(set, v, raster), truth);
+    if (e.pixels == 0) continue;
+    abs_m.push_back(e.median_abs_m);
+    rel.push_back(e.median_rel);
+    coverage.push_back(e.coverage);
+  }
+  return {{"frames", abs_m.size()}, {"sim_seed", a.sim_seed}, {"median_abs_m", Median(abs_m)},
+          {"median_rel", Median(rel)}, {"median_coverage", Median(coverage)},
+          {"what", "per held-out frame: median |rendered depth - true depth| over pixels with both (rendered: "
+                   "accumulated opacity >= 0.5); then the median over frames"}};
+}
+
+// Held-out frames (indices into frames) on the revisited part of the trajectory: the camera is
+// within 0.5 m of where it was at least 10 s earlier.
+std::vector<int> RevisitedHeldOut(const std::vector<map::MapFrame>& frames) {
+  std::vector<int> out;
+  for (int i = 0; i < static_cast<int>(frames.size()); ++i) {
+    if (!frames[i].held_out) continue;
+    for (const map::MapFrame& g : frames)
+      if (g.t + 10'000'000'000LL <= frames[i].t && (g.T_W_C.t() - frames[i].T_W_C.t()).norm() < 0.5) {
+        out.push_back(i);
+        break;
+      }
+  }
+  return out;
+}
+
+// A run with loop closure wrote trajectory_loop.tum: the map (built on the odometry poses, as a
+// live map would be) follows the corrected poses; PSNR on the revisited held-out frames before
+// the correction, after moving the splats and after a short refinement.
+nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier& rect, const map::MapBuildOptions& o,
+                                   std::vector<map::MapFrame>* frames, map::MapBuildResult* r) {
+  const Trajectory loop = ReadTumTrajectory((fs::path(a.run) / "trajectory_loop.tum").string());
+  std::vector<SE3> corrected;
+  double max_shift = 0;
+  for (const map::MapFrame& f : *frames) {
+    SE3 T_W_B;
+    corrected.push_back(PoseAt(loop, f.t, &T_W_B) ? T_W_B * rect.T_B_C : f.T_W_C);
+    max_shift = std::max(max_shift, (corrected.back().t() - f.T_W_C.t()).norm());
+  }
+  const std::vector<int> revisited = RevisitedHeldOut(*frames);
+  const map::LoopCorrectionResult lc = map::CorrectForLoop(corrected, revisited, a.loop_refine, rect.pinhole, o, frames, r);
+  spdlog::info("map: loop correction moved {} Gaussians (keyframes up to {:.3f} m); revisited held-out PSNR {:.2f} -> "
+               "{:.2f} (moved) -> {:.2f} dB (refined, {} iterations)",
+               lc.moved, max_shift, lc.before.psnr, lc.deformed.psnr, lc.refined.psnr, a.loop_refine);
+  return {{"moved_gaussians", lc.moved}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
+          {"revisited_held_out_frames", revisited.size()}, {"before", MetricsJson(lc.before)},
+          {"deformed", MetricsJson(lc.deformed)}, {"refined", MetricsJson(lc.refined)},
+          {"seconds", lc.seconds},
+          {"what", "revisited: held-out frames within 0.5 m of the camera 10 s or more earlier; before: odometry "
+                   "poses; deformed / refined: loop-corrected poses"}};
 }
 
 int RunBuild(const MapArgs& a) {
@@ -131,7 +215,7 @@ int RunBuild(const MapArgs& a) {
   const EurocDataset ds = pipeline::OpenImageDataset(a.dataset);  // EuRoC, TUM-VI or UZH-FPV folder
   if (!ds.is_stereo()) throw DataError(a.dataset + ": the map needs a stereo pair (cam0 and cam1) for seeding");
   const map::StereoRectifier rect = map::MakeStereoRectifier(ds.cameras()[0], ds.cameras()[1], a.scale);
-  const std::vector<map::MapFrame> frames = LoadFrames(a, ds, rect);
+  std::vector<map::MapFrame> frames = LoadFrames(a, ds, rect);
   map::MapBuildOptions o;
   o.train.iterations = a.iterations;
   o.train.densify_until = a.iterations * 2 / 3;
@@ -139,9 +223,15 @@ int RunBuild(const MapArgs& a) {
   o.train.lr_colour = a.lr_colour;
   o.train.lr_log_scale = a.lr_log_scale;
   o.seed.grid_step = a.grid_step;
-  const map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
+  o.seed.size_factor = a.seed_size;
+  o.train.raster.dilation = a.dilation;
+  o.train.densify.max_gaussians = a.max_gaussians;
+  map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
     spdlog::info("map: {}", s);
   });
+  nlohmann::json loop_json;
+  if (a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum"))
+    loop_json = ApplyLoopCorrection(a, rect, o, &frames, &r);
   map::WritePly((fs::path(out) / "map.ply").string(), r.set);
   std::vector<const map::MapFrame*> held_out;
   for (const map::MapFrame& f : frames)
@@ -174,6 +264,13 @@ int RunBuild(const MapArgs& a) {
   j["final_loss"] = r.final_loss;
   j["held_out"] = MetricsJson(r.held_out);
   j["training"] = MetricsJson(r.training);
+  j["held_out_frame_psnr_db"] = r.held_out.frame_psnr;
+  if (!loop_json.is_null()) j["loop_correction"] = loop_json;
+  j["dilation_px2"] = a.dilation;
+  j["seed_size"] = a.seed_size;
+  j["grid_step"] = a.grid_step;
+  j["keyframe_stride"] = a.keyframe_stride;
+  if (a.sim_seed >= 0) j["held_out_depth_error"] = HeldOutDepthError(a, ds, rect, frames, r.set, o.train.raster);
   j["lpips"] = "not available: LPIPS needs pretrained network weights, which are not available here";
   j["minutes"] = minutes;
   j["seed_seconds"] = r.seed_seconds;
@@ -260,6 +357,19 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--lr-colour", a->lr_colour, "Adam learning rate of the colours (3DGS: 0.0025 over 30k iterations)")
       ->capture_default_str();
   cmd->add_option("--lr-log-scale", a->lr_log_scale, "Adam learning rate of the log scales")->capture_default_str();
+  cmd->add_option("--dilation", a->dilation, "px^2 added to every splat's 2D covariance (3DGS: 0.3)")
+      ->capture_default_str();
+  cmd->add_option("--seed-size", a->seed_size, "seed sigma as a fraction of its neighbours' median distance")
+      ->capture_default_str();
+  cmd->add_option("--max-gaussians", a->max_gaussians, "densification stops growing the set here")
+      ->capture_default_str();
+  cmd->add_option("--loop-refine", a->loop_refine,
+                  "with the run's trajectory_loop.tum: refinement iterations after moving the map to the corrected "
+                  "poses (-1: ignore the loop-corrected poses)")
+      ->capture_default_str();
+  cmd->add_option("--max-frames", a->max_frames, "use only the dataset's first N frames (0: all)")->capture_default_str();
+  cmd->add_option("--sim-seed", a->sim_seed,
+                  "the dataset is `dkvins sim --seed N`: report the held-out depth error against its true depth");
   cmd->add_option("--compare-frame", a->compare_frame,
                   "held-out frame (index among them) drawn next to its render in map_heldout_compare.png (default: the middle one)");
   auto* render = cmd->add_subcommand("render", "Render map.ply at a body pose into a PNG");

@@ -48,3 +48,9 @@ add_executable(dkvins_bench_map map_bench.cpp)
 target_link_libraries(dkvins_bench_map PRIVATE dkvins_map CLI11::CLI11 fmt::fmt)
 target_compile_options(dkvins_bench_map PRIVATE ${DKVINS_WARNINGS})
 set_target_properties(dkvins_bench_map PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# dkvins_map_diagnose: what limits the splat map's PSNR on a simulated sequence (issue 21, docs/map.md).
+add_executable(dkvins_map_diagnose map_diagnose.cpp)
+target_link_libraries(dkvins_map_diagnose PRIVATE dkvins_map dkvins_sim dkvins_io CLI11::CLI11 fmt::fmt)
+target_compile_options(dkvins_map_diagnose PRIVATE ${DKVINS_WARNINGS})
+set_target_properties(dkvins_map_diagnose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

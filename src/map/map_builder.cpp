@@ -58,7 +58,8 @@ ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frame
     const Exposure e = exposure_times.empty() ? Exposure{} : exposures[NearestTime(exposure_times, f.t)];
     Image out = ApplyExposure(r.image, e);
     for (double& v : out.data) v = std::clamp(v, 0.0, 1.0);
-    m.psnr += Psnr(out, f.image);
+    m.frame_psnr.push_back(Psnr(out, f.image));
+    m.psnr += m.frame_psnr.back();
     m.ssim += Ssim(out, f.image, o.train.loss);
     ++m.frames;
   }
@@ -123,11 +124,48 @@ MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinh
   res.train_seconds = SecondsSince(t1);
   for (double l : recent) res.final_loss += l / double(recent.size());
   res.densify = trainer.densify_totals();
+  res.exposure_times = exposure_times;
+  res.exposures = trainer.exposures();
 
   res.held_out = Evaluate(res.set, frames, test, pinhole, exposure_times, trainer.exposures(), o);
   std::vector<int> train_sample;  // every 4th training keyframe, for the training figures
   for (size_t k = 0; k < train.size(); k += 4) train_sample.push_back(train[k]);
   res.training = Evaluate(res.set, frames, train_sample, pinhole, exposure_times, trainer.exposures(), o);
+  return res;
+}
+
+LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std::vector<int>& evaluate,
+                                    int refine_iterations, const Pinhole& pinhole, const MapBuildOptions& o,
+                                    std::vector<MapFrame>* frames, MapBuildResult* map) {
+  if (corrected.size() != frames->size())
+    throw Error(fmt::format("map loop correction: {} corrected poses for {} frames", corrected.size(), frames->size()));
+  const auto t0 = std::chrono::steady_clock::now();
+  LoopCorrectionResult res;
+  res.before = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
+  std::vector<SE3> old_train, new_train;  // seed_keyframe indexes the training keyframes in order
+  for (size_t i = 0; i < frames->size(); ++i) {
+    if (!(*frames)[i].held_out) {
+      old_train.push_back((*frames)[i].T_W_C);
+      new_train.push_back(corrected[i]);
+    }
+    (*frames)[i].T_W_C = corrected[i];
+  }
+  res.moved = DeformWithKeyframes(old_train, new_train, &map->set);
+  res.deformed = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
+
+  std::vector<TrainingView> views;
+  for (const MapFrame& f : *frames)
+    if (!f.held_out) views.push_back({MakeView(pinhole, f.T_W_C), f.image, static_cast<int>(views.size())});
+  TrainOptions refine = o.train;
+  refine.iterations = refine_iterations;
+  refine.densify_from = refine_iterations + 1;  // no densification: only settle what moved
+  refine.lr_mean_init = 10 * refine.lr_mean_final;
+  Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, refine);
+  trainer.SetExposures(map->exposures);
+  if (!views.empty() && refine_iterations > 0) trainer.Train();
+  map->exposures = trainer.exposures();
+  res.refined = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
+  res.seconds = SecondsSince(t0);
   return res;
 }
 

@@ -12,6 +12,7 @@
 
 #include "core/time.h"
 #include "map/gaussian_set.h"
+#include "map/loop_deformation.h"
 #include "map/seeding.h"
 #include "map/trainer.h"
 
@@ -34,7 +35,8 @@ struct MapBuildOptions {
 
 struct ImageMetrics {
   int frames = 0;
-  double psnr = 0, ssim = 0;  // means over the frames
+  double psnr = 0, ssim = 0;      // means over the frames
+  std::vector<double> frame_psnr;  // per frame, in the order evaluated
 };
 
 struct MapBuildResult {
@@ -45,6 +47,8 @@ struct MapBuildResult {
   double final_loss = 0;  // mean photometric loss of the last 100 iterations
   ImageMetrics held_out, training;
   double seed_seconds = 0, train_seconds = 0;
+  std::vector<Timestamp> exposure_times;  // per training keyframe (its exposure slot), time order
+  std::vector<Exposure> exposures;
 };
 
 // Pinhole of the frames (all the same). `log` gets progress lines.
@@ -55,5 +59,18 @@ MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinh
 ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frames, const std::vector<int>& which,
                       const Pinhole& pinhole, const std::vector<Timestamp>& exposure_times,
                       const std::vector<Exposure>& exposures, const MapBuildOptions& options);
+
+// Loop closure after the map was built (VIGS-SLAM's deformation): every Gaussian moves rigidly
+// with the training keyframe that seeded it from its pose in `frames` to `corrected` (same order
+// as frames, T_W_C), the frames take the corrected poses, then `refine_iterations` steps of
+// training on the training keyframes at their new poses (no densification) settle the seams.
+struct LoopCorrectionResult {
+  size_t moved = 0;
+  ImageMetrics before, deformed, refined;  // on `evaluate`, at the old poses / new poses / new poses
+  double seconds = 0;
+};
+LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std::vector<int>& evaluate,
+                                    int refine_iterations, const Pinhole& pinhole, const MapBuildOptions& options,
+                                    std::vector<MapFrame>* frames, MapBuildResult* map);
 
 }  // namespace dkvins::map

@@ -16,6 +16,7 @@ std::string SeedOptions::Check() const {
   if (block_size < 1 || block_size % 2 == 0) return "seed block_size must be odd";
   if (!(min_depth > 0 && max_depth > min_depth)) return "seed depths must satisfy 0 < min_depth < max_depth";
   if (!(initial_opacity > 0 && initial_opacity < 1)) return "seed initial_opacity must be in (0, 1)";
+  if (!(size_factor > 0)) return "seed size_factor must be > 0";
   return "";
 }
 
@@ -90,7 +91,7 @@ std::vector<Gaussian> SeedFromStereo(const SeedInput& in, const SeedOptions& o) 
       std::sort(dist.begin(), dist.end());
       const double median = 0.5 * (dist[(dist.size() - 1) / 2] + dist[dist.size() / 2]);
       const double scale = std::clamp(median, 0.5 * footprint, o.max_neighbour_ratio * footprint);
-      Gaussian g = MakeGaussian(in.T_W_C * p_C[i], 0.5 * scale, o.initial_opacity, 0.0);  // sigma: half the spacing
+      Gaussian g = MakeGaussian(in.T_W_C * p_C[i], o.size_factor * scale, o.initial_opacity, 0.0);
       for (int c = 0; c < in.image->channels; ++c) g.p[kColour + c] = in.image->at(c, y, x);
       g.seed_keyframe = in.keyframe;
       seeds.push_back(g);

@@ -29,6 +29,7 @@ struct SeedOptions {
                                     // with no depth and 30k iterations to raise it)
   double max_neighbour_ratio = 1.5; // neighbour distance clamped to [0.5, this] x the grid footprint
   double max_relative_depth_step = 0.1;  // neighbours deeper/shallower than this fraction: other surface
+  double size_factor = 0.5;         // seed sigma = this x the median neighbour distance
   std::string Check() const;
 };
 

@@ -63,6 +63,13 @@ Trainer::Trainer(GaussianSet* set, const std::vector<TrainingView>* views, int n
   SyncWithSet();
 }
 
+void Trainer::SetExposures(const std::vector<Exposure>& exposures) {
+  if (exposures.size() != exposures_.size())
+    throw Error("map training: " + std::to_string(exposures.size()) + " exposures for " +
+                std::to_string(exposures_.size()) + " slots");
+  exposures_ = exposures;
+}
+
 void Trainer::SyncWithSet() {
   adam_.Resize(set_->size());
   if (stats_.grad_sum.size() != set_->size()) {

@@ -75,6 +75,8 @@ class Trainer {
   void SyncWithSet();
 
   const std::vector<Exposure>& exposures() const { return exposures_; }
+  // Starts from earlier exposures (one per slot; throws Error on a count mismatch).
+  void SetExposures(const std::vector<Exposure>& exposures);
   int iteration() const { return iteration_; }
   DensifyResult densify_totals() const { return densify_totals_; }
 

@@ -6,20 +6,23 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
 #include "map/stereo_rectify.h"
 
 namespace dkvins::map {
 namespace {
 
-TEST(MapBuilder, HeldOutViewsOfAStereoPlaneAreReconstructed) {
-  const double fx = 100, baseline = 0.1, z = 0.5;  // disparity 20 px; 1 px shift = 5 mm of motion
+constexpr double kFx = 100, kBaseline = 0.1;
+const Pinhole kPinhole{kFx, kFx, 47.5, 31.5, 96, 64};
+
+std::vector<MapFrame> StereoPlaneFrames() {
+  const double fx = kFx, z = 0.5;  // disparity 20 px; 1 px shift = 5 mm of motion
   const int w = 96, h = 64, margin = 80;
   cv::Mat tex(h, w + 2 * margin, CV_8UC1);
   cv::RNG rng(5);
   rng.fill(tex, cv::RNG::UNIFORM, 0, 255);
   cv::GaussianBlur(tex, tex, cv::Size(0, 0), 2.0);
   cv::normalize(tex, tex, 20, 235, cv::NORM_MINMAX);
-  const Pinhole k{fx, fx, 47.5, 31.5, w, h};
   std::vector<MapFrame> frames;
   for (int i = 0; i < 13; ++i) {
     const int shift = -6 * i;  // camera moves by shift * z / fx along x
@@ -32,20 +35,54 @@ TEST(MapBuilder, HeldOutViewsOfAStereoPlaneAreReconstructed) {
     f.held_out = i == 2 || i == 5;
     frames.push_back(f);
   }
+  return frames;
+}
+
+MapBuildOptions SmallOptions(int iterations) {
   MapBuildOptions o;
   o.seed.num_disparities = 32;
   o.seed.grid_step = 2;
-  o.train.iterations = 100;
-  o.train.densify_from = 50;
-  o.train.densify_until = 100;
-  o.train.densify_every = 50;
-  const MapBuildResult r = BuildMap(frames, k, baseline, o);
+  o.train.iterations = iterations;
+  o.train.densify_from = iterations / 2;
+  o.train.densify_until = iterations;
+  o.train.densify_every = std::max(1, iterations / 2);
+  return o;
+}
+
+TEST(MapBuilder, HeldOutViewsOfAStereoPlaneAreReconstructed) {
+  const MapBuildResult r = BuildMap(StereoPlaneFrames(), kPinhole, kBaseline, SmallOptions(100));
   EXPECT_GT(r.seeded, 500u);
   EXPECT_EQ(r.held_out.frames, 2);
   // Measured: 25.6 dB from the seeds alone, 31.3 dB after 100 iterations.
   EXPECT_GT(r.held_out.psnr, 28.0);
   EXPECT_GT(r.held_out.ssim, 0.8);
   EXPECT_GT(r.training.psnr, 25.0);
+}
+
+// A loop correction that moves every keyframe by one rigid motion: the map moved with its
+// keyframes renders the held-out frames at their corrected poses as well as before at the old
+// ones; the unmoved map at the corrected poses does not.
+TEST(MapBuilder, LoopCorrectionMovesTheSplatsWithTheirKeyframes) {
+  std::vector<MapFrame> frames = StereoPlaneFrames();
+  const MapBuildOptions o = SmallOptions(30);
+  MapBuildResult r = BuildMap(frames, kPinhole, kBaseline, o);
+  const SE3 D(Quat(Eigen::AngleAxisd(0.2, Vec3(0.3, 1, 0).normalized())), Vec3(0.3, -0.1, 0.2));
+  std::vector<SE3> corrected;
+  std::vector<int> held_out;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    corrected.push_back(D * frames[i].T_W_C);
+    if (frames[i].held_out) held_out.push_back(static_cast<int>(i));
+  }
+  const GaussianSet unmoved = r.set;
+  const LoopCorrectionResult lc = CorrectForLoop(corrected, held_out, 10, kPinhole, o, &frames, &r);
+  EXPECT_EQ(lc.moved, unmoved.size());
+  EXPECT_EQ(lc.before.frames, 2);
+  EXPECT_NEAR(lc.deformed.psnr, lc.before.psnr, 1e-6);
+  EXPECT_GT(lc.refined.psnr, lc.deformed.psnr - 0.5);
+  EXPECT_EQ(frames[2].T_W_C.t(), corrected[2].t());
+  const ImageMetrics stale = Evaluate(unmoved, frames, held_out, kPinhole, r.exposure_times, r.exposures, o);
+  EXPECT_LT(stale.psnr, lc.before.psnr - 5.0);
+  EXPECT_THROW(CorrectForLoop({}, held_out, 0, kPinhole, o, &frames, &r), Error);
 }
 
 }  // namespace
