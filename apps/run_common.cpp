@@ -16,6 +16,7 @@
 #include "io/trajectory_io.h"
 #include "core/log.h"
 #include "pipeline/calibration_scales.h"
+#include "pipeline/live_map_observer.h"
 #include "run_info.h"
 #include "viewer/live_state.h"
 
@@ -127,8 +128,12 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   // --viewer: the server runs on its own threads; the runner only copies small values into `live`.
   auto live = req.viewer ? std::make_shared<viewer::LiveState>() : nullptr;
   std::unique_ptr<viewer::ViewerServer> server = live ? StartViewer(req, live) : nullptr;
-  if (live) ro.observer = live.get();
+  // map.enabled: the Gaussian-splat map trains on its own thread from the window's keyframes.
+  auto mapper = config.map.enabled ? std::make_unique<pipeline::LiveMapObserver>(config.map, req.dataset) : nullptr;
+  pipeline::FanoutObserver observers({live.get(), mapper.get()});
+  if (!observers.empty()) ro.observer = &observers;
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
+  if (mapper) mapper->Finish(req.out_dir);
   if (server && req.viewer_hold) {
     std::cout << "viewer: the run is done; still serving " << server->url() << " until Ctrl-C\n" << std::flush;
     WaitForStopOr([] { return false; }, req.stop.token, 0);

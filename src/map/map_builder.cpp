@@ -19,6 +19,13 @@ std::string MapBuildOptions::Check() const {
   return "";
 }
 
+View MakeView(const Pinhole& k, const SE3& T_W_C) {
+  View v;
+  v.pinhole = k;
+  v.T_C_W = T_W_C.Inverse();
+  return v;
+}
+
 namespace {
 
 // 3DGS: 1.1 x the largest distance of a camera centre from their mean.
@@ -29,13 +36,6 @@ double SceneExtent(const std::vector<MapFrame>& frames, double min_extent) {
   double r = 0;
   for (const MapFrame& f : frames) r = std::max(r, (f.T_W_C.t() - mean).norm());
   return std::max(min_extent, 1.1 * r);
-}
-
-View MakeView(const Pinhole& k, const SE3& T_W_C) {
-  View v;
-  v.pinhole = k;
-  v.T_C_W = T_W_C.Inverse();
-  return v;
 }
 
 int NearestTime(const std::vector<Timestamp>& times, Timestamp t) {
@@ -70,6 +70,30 @@ ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frame
   return m;
 }
 
+size_t SeedKeyframe(const MapFrame& f, const Pinhole& pinhole, double baseline, int keyframe,
+                    const MapBuildOptions& o, GaussianSet* set) {
+  const View view = MakeView(pinhole, f.T_W_C);
+  SeedInput in;
+  const cv::Mat disparity = StereoDisparity(f.left, f.right, o.seed);
+  RenderResult r;
+  Image coverage;
+  if (set->size() > 0) {
+    r = Render(*set, view, o.train.raster);
+    coverage = Coverage(r);
+    in.rendered = &r.image;
+    in.coverage = &coverage;
+  }
+  in.disparity = &disparity;
+  in.image = &f.image;
+  in.pinhole = pinhole;
+  in.baseline = baseline;
+  in.T_W_C = f.T_W_C;
+  in.keyframe = keyframe;
+  const std::vector<Gaussian> seeds = SeedFromStereo(in, o.seed);
+  set->gaussians.insert(set->gaussians.end(), seeds.begin(), seeds.end());
+  return seeds.size();
+}
+
 MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinhole, double baseline,
                         const MapBuildOptions& o, const std::function<void(const std::string&)>& log) {
   if (const std::string err = o.Check(); !err.empty()) throw ConfigError("map options: " + err);
@@ -84,27 +108,8 @@ MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinh
   std::vector<Timestamp> exposure_times;
   for (int i : train) {
     const MapFrame& f = frames[i];
-    const View view = MakeView(pinhole, f.T_W_C);
-    SeedInput in;
-    const cv::Mat disparity = StereoDisparity(f.left, f.right, o.seed);
-    RenderResult r;
-    Image coverage;
-    if (res.set.size() > 0) {
-      r = Render(res.set, view, o.train.raster);
-      coverage = Coverage(r);
-      in.rendered = &r.image;
-      in.coverage = &coverage;
-    }
-    in.disparity = &disparity;
-    in.image = &f.image;
-    in.pinhole = pinhole;
-    in.baseline = baseline;
-    in.T_W_C = f.T_W_C;
-    in.keyframe = static_cast<int>(views.size());
-    const std::vector<Gaussian> seeds = SeedFromStereo(in, o.seed);
-    res.set.gaussians.insert(res.set.gaussians.end(), seeds.begin(), seeds.end());
-    res.seeded += seeds.size();
-    views.push_back({view, f.image, static_cast<int>(views.size())});
+    res.seeded += SeedKeyframe(f, pinhole, baseline, static_cast<int>(views.size()), o, &res.set);
+    views.push_back({MakeView(pinhole, f.T_W_C), f.image, static_cast<int>(views.size())});
     exposure_times.push_back(f.t);
   }
   res.seed_seconds = SecondsSince(t0);

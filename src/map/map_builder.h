@@ -51,6 +51,13 @@ struct MapBuildResult {
   std::vector<Exposure> exposures;
 };
 
+View MakeView(const Pinhole& pinhole, const SE3& T_W_C);
+
+// Seeds f (stereo pair needed) where the set does not yet explain it; returns how many were added.
+// The new Gaussians carry seed_keyframe = keyframe.
+size_t SeedKeyframe(const MapFrame& f, const Pinhole& pinhole, double baseline, int keyframe,
+                    const MapBuildOptions& options, GaussianSet* set);
+
 // Pinhole of the frames (all the same). `log` gets progress lines.
 MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinhole, double baseline,
                         const MapBuildOptions& options, const std::function<void(const std::string&)>& log = {});

@@ -61,6 +61,11 @@ StereoRectifier MakeStereoRectifier(const CameraCalibration& left, const CameraC
 
 void RectifyPair(const StereoRectifier& r, const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out,
                  cv::Mat* right_out) {
+  if (r.left_map1.empty()) {  // no maps: the pair is already rectified at the output size
+    *left_out = left.clone();
+    if (right_out && !right.empty()) *right_out = right.clone();
+    return;
+  }
   cv::Mat full;
   cv::remap(left, full, r.left_map1, r.left_map2, cv::INTER_LINEAR);
   cv::resize(full, *left_out, r.out_size, 0, 0, cv::INTER_AREA);

@@ -20,7 +20,8 @@ struct StereoRectifier {
 
 // Throws ConfigError for camera models it cannot rectify (equidistant) or a bad scale.
 StereoRectifier MakeStereoRectifier(const CameraCalibration& left, const CameraCalibration& right, double scale);
-// Remaps 8-bit grey images into the rectified cameras.
+// Remaps 8-bit grey images into the rectified cameras (a rectifier without maps copies them:
+// the pair is already rectified, e.g. in tests).
 void RectifyPair(const StereoRectifier& r, const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out,
                  cv::Mat* right_out);
 

@@ -12,6 +12,8 @@ std::string SystemConfig::Check() const {
   if (!e.empty()) return "frontend: " + e;
   e = loop.Check();
   if (!e.empty()) return e;
+  e = map.Check();
+  if (!e.empty()) return "map: " + e;
   return "";
 }
 

@@ -1,0 +1,182 @@
+#include "map/live_mapper.h"
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <chrono>
+
+#include "core/elapsed.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "map/loop_deformation.h"
+
+namespace dkvins::map {
+
+std::string LiveMapOptions::Check() const {
+  if (!(scale > 0 && scale <= 1)) return "scale must be in (0, 1]";
+  if (keyframe_stride < 1 || recent_keyframes < 1 || queue_capacity < 1 || max_keyframes < 1 || threads < 1)
+    return "keyframe_stride, recent_keyframes, queue_capacity, max_keyframes and threads must be >= 1";
+  if (final_iterations < 0) return "final_iterations must be >= 0";
+  if (nice < 0 || nice > 19) return "nice must be in [0, 19]";
+  if (grid_step < 1) return "grid_step must be >= 1";
+  if (!(seed_size > 0) || !(dilation >= 0) || !(scene_extent_m > 0))
+    return "seed_size and scene_extent_m must be > 0, dilation >= 0";
+  return "";
+}
+
+namespace {
+
+MapBuildOptions BuildOptions(const LiveMapOptions& o) {
+  MapBuildOptions b;
+  b.seed.grid_step = o.grid_step;
+  b.seed.size_factor = o.seed_size;
+  b.train.raster.dilation = o.dilation;
+  b.train.raster.threads = o.threads;
+  b.train.iterations = 1'000'000'000;  // open-ended: the mean's learning rate stays at its start
+  b.train.densify_until = b.train.iterations;
+  return b;
+}
+
+}  // namespace
+
+LiveMapper::LiveMapper(const LiveMapOptions& options, StereoRectifier rectifier, StereoLoader load)
+    : o_(options), build_(BuildOptions(options)), rect_(std::move(rectifier)), load_(std::move(load)) {
+  if (const std::string e = o_.Check(); !e.empty()) throw ConfigError("map: " + e);
+  if (!load_) throw ConfigError("map: the live mapper needs a stereo image loader");
+  frames_.reserve(o_.max_keyframes);
+  views_.reserve(o_.max_keyframes);
+  trainer_ = std::make_unique<Trainer>(&set_, &views_, o_.max_keyframes, o_.scene_extent_m, build_.train);
+  thread_ = std::thread([this] { Run(); });
+}
+
+LiveMapper::~LiveMapper() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void LiveMapper::AddKeyframe(Timestamp t, const SE3& T_W_B) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stop_) return;
+    if (stats_.offered++ % o_.keyframe_stride != 0) return;
+    if (static_cast<int>(queue_.size()) >= o_.queue_capacity ||
+        stats_.queued >= o_.max_keyframes) {
+      ++stats_.dropped;
+      return;
+    }
+    queue_.push_back({t, T_W_B});
+    ++stats_.queued;
+  }
+  wake_.notify_one();
+}
+
+bool LiveMapper::MapKeyframe(const Pending& p) {
+  cv::Mat left, right;
+  if (!load_(p.t, &left, &right) || left.empty() || right.empty()) return false;
+  MapFrame f;
+  f.t = p.t;
+  f.T_W_C = p.T_W_B * rect_.T_B_C;
+  RectifyPair(rect_, left, right, &f.left, &f.right);
+  f.image = ImageFromMat(f.left);
+  const int index = static_cast<int>(views_.size());
+  const size_t seeded = SeedKeyframe(f, rect_.pinhole, rect_.baseline, index, build_, &set_);
+  f.right.release();  // only seeding needs it
+  set_.channels = f.image.channels;
+  views_.push_back({MakeView(rect_.pinhole, f.T_W_C), f.image, index});
+  frames_.push_back(std::move(f));
+  trainer_->SyncWithSet();
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.mapped;
+  stats_.seeded += seeded;
+  return true;
+}
+
+int LiveMapper::PickView() {
+  const int n = static_cast<int>(views_.size());
+  const bool recent = std::uniform_int_distribution<int>(0, 1)(rng_) == 0;
+  const int lo = recent ? std::max(0, n - o_.recent_keyframes) : 0;
+  return std::uniform_int_distribution<int>(lo, n - 1)(rng_);
+}
+
+void LiveMapper::Run() {
+  if (o_.nice > 0) setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), o_.nice);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    Pending next{};
+    bool have = false;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      if (views_.empty()) wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+      if (stop_) break;
+      if (!queue_.empty()) {
+        next = queue_.front();
+        queue_.pop_front();
+        have = true;
+      }
+    }
+    try {
+      if (have) {
+        if (!MapKeyframe(next)) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          ++stats_.not_loaded;
+        }
+        continue;
+      }
+      trainer_->Step(PickView());
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++stats_.iterations;
+    } catch (const std::exception& e) {  // never take the run down: say it once and stop mapping
+      spdlog::warn("map: the live mapper stopped: {}", e.what());
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+      break;
+    }
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_.seconds = SecondsSince(t0);
+}
+
+const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
+  std::deque<Pending> rest;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    rest.swap(queue_);
+  }
+  for (const Pending& p : rest)
+    if (!MapKeyframe(p)) ++stats_.not_loaded;
+  if (views_.empty()) return set_;
+  if (!trajectory_loop.empty()) {
+    std::vector<SE3> old_poses, new_poses;
+    for (MapFrame& f : frames_) {
+      old_poses.push_back(f.T_W_C);
+      const auto it = std::lower_bound(trajectory_loop.begin(), trajectory_loop.end(), f.t,
+                                       [](const StampedPose& p, Timestamp t) { return p.t < t; });
+      if (it != trajectory_loop.end() && std::llabs(it->t - f.t) <= 1'000'000) f.T_W_C = it->T_W_B * rect_.T_B_C;
+      new_poses.push_back(f.T_W_C);
+    }
+    stats_.moved_by_loop = DeformWithKeyframes(old_poses, new_poses, &set_);
+    for (size_t i = 0; i < views_.size(); ++i) views_[i].view = MakeView(rect_.pinhole, frames_[i].T_W_C);
+  }
+  std::uniform_int_distribution<int> any(0, static_cast<int>(views_.size()) - 1);
+  for (int i = 0; i < o_.final_iterations; ++i) trainer_->Step(any(rng_));
+  stats_.final_iterations = o_.final_iterations;
+  return set_;
+}
+
+LiveMapStats LiveMapper::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+}  // namespace dkvins::map

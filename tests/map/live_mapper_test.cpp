@@ -1,0 +1,125 @@
+// The live mapper (map.enabled in dkvins run): keyframes handed on from another thread are
+// seeded and trained in the background; a full queue drops keyframes instead of blocking the
+// caller; Finish follows the loop-corrected poses. Scene: a textured plane seen by a rectified
+// stereo pair moving sideways (as in map_builder_test.cpp).
+#include "map/live_mapper.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <atomic>
+#include <map>
+
+#include "map/photometric_loss.h"
+#include "map/rasterizer.h"
+
+namespace dkvins::map {
+namespace {
+
+constexpr double kFx = 100, kBaseline = 0.1, kZ = 0.5;
+constexpr int kW = 96, kH = 64, kMargin = 80;
+
+struct PlaneScene {
+  cv::Mat texture;
+  PlaneScene() {
+    texture.create(kH, kW + 2 * kMargin, CV_8UC1);
+    cv::RNG rng(5);
+    rng.fill(texture, cv::RNG::UNIFORM, 0, 255);
+    cv::GaussianBlur(texture, texture, cv::Size(0, 0), 2.0);
+    cv::normalize(texture, texture, 20, 235, cv::NORM_MINMAX);
+  }
+  static Timestamp Time(int i) { return i * 50'000'000LL; }
+  static int Shift(int i) { return -6 * i; }
+  static SE3 Pose(int i) { return SE3(Quat::Identity(), Vec3(Shift(i) * kZ / kFx, 0, 0)); }
+  cv::Mat Left(int i) const { return texture(cv::Rect(kMargin + Shift(i), 0, kW, kH)).clone(); }
+  cv::Mat Right(int i) const { return texture(cv::Rect(kMargin + Shift(i) + 20, 0, kW, kH)).clone(); }
+  bool Load(Timestamp t, cv::Mat* l, cv::Mat* r) const {
+    const int i = static_cast<int>(t / 50'000'000LL);
+    *l = Left(i);
+    *r = Right(i);
+    return true;
+  }
+};
+
+StereoRectifier Rectified() {  // no maps: the pair is already rectified
+  StereoRectifier r;
+  r.pinhole = {kFx, kFx, 47.5, 31.5, kW, kH};
+  r.baseline = kBaseline;
+  r.T_B_C = SE3::Identity();
+  r.out_size = cv::Size(kW, kH);
+  return r;
+}
+
+LiveMapOptions SmallOptions() {
+  LiveMapOptions o;
+  o.enabled = true;
+  o.keyframe_stride = 1;
+  o.final_iterations = 60;
+  o.nice = 0;
+  o.grid_step = 2;
+  o.seed_size = 0.5;
+  o.queue_capacity = 16;
+  o.scene_extent_m = 1.0;
+  return o;
+}
+
+double PsnrAt(const GaussianSet& set, const SE3& T_W_C, const cv::Mat& image) {
+  View v;
+  v.pinhole = Rectified().pinhole;
+  v.T_C_W = T_W_C.Inverse();
+  Image out = Render(set, v, RasterOptions{}).image;
+  for (double& x : out.data) x = std::clamp(x, 0.0, 1.0);
+  return Psnr(out, ImageFromMat(image));
+}
+
+TEST(MapLiveMapper, KeyframesFromAnotherThreadBuildAMapThatRendersAnUnseenView) {
+  const PlaneScene scene;
+  LiveMapper mapper(SmallOptions(), Rectified(), [&](Timestamp t, cv::Mat* l, cv::Mat* r) { return scene.Load(t, l, r); });
+  for (int i = 0; i < 12; ++i)
+    if (i != 5) mapper.AddKeyframe(PlaneScene::Time(i), PlaneScene::Pose(i));
+  const GaussianSet& set = mapper.Finish({});
+  const LiveMapStats s = mapper.stats();
+  EXPECT_EQ(s.mapped, 11);
+  EXPECT_EQ(s.dropped, 0);
+  EXPECT_GT(s.seeded, 500u);
+  EXPECT_EQ(s.final_iterations, 60);
+  EXPECT_GT(PsnrAt(set, PlaneScene::Pose(5), scene.Left(5)), 25.0);  // frame 5 was never given
+}
+
+TEST(MapLiveMapper, FullQueueDropsKeyframesInsteadOfWaiting) {
+  const PlaneScene scene;
+  std::atomic<bool> entered{false}, release{false};
+  LiveMapOptions o = SmallOptions();
+  o.queue_capacity = 2;
+  o.final_iterations = 0;
+  LiveMapper mapper(o, Rectified(), [&](Timestamp t, cv::Mat* l, cv::Mat* r) {
+    entered = true;
+    while (!release) std::this_thread::yield();  // the mapper thread is busy with this keyframe
+    return scene.Load(t, l, r);
+  });
+  mapper.AddKeyframe(PlaneScene::Time(0), PlaneScene::Pose(0));
+  while (!entered) std::this_thread::yield();
+  for (int i = 1; i <= 5; ++i) mapper.AddKeyframe(PlaneScene::Time(i), PlaneScene::Pose(i));  // 2 fit
+  EXPECT_EQ(mapper.stats().dropped, 3);
+  release = true;
+  mapper.Finish({});
+  EXPECT_EQ(mapper.stats().mapped, 3);
+}
+
+TEST(MapLiveMapper, FinishMovesTheMapToTheLoopCorrectedPoses) {
+  const PlaneScene scene;
+  LiveMapper mapper(SmallOptions(), Rectified(), [&](Timestamp t, cv::Mat* l, cv::Mat* r) { return scene.Load(t, l, r); });
+  const SE3 D(Quat(Eigen::AngleAxisd(0.2, Vec3(0.3, 1, 0).normalized())), Vec3(0.3, -0.1, 0.2));
+  Trajectory corrected;
+  for (int i = 0; i < 12; ++i) {
+    mapper.AddKeyframe(PlaneScene::Time(i), PlaneScene::Pose(i));
+    corrected.push_back({PlaneScene::Time(i), D * PlaneScene::Pose(i)});
+  }
+  const GaussianSet& set = mapper.Finish(corrected);
+  EXPECT_GT(mapper.stats().moved_by_loop, 500u);
+  EXPECT_GT(PsnrAt(set, D * PlaneScene::Pose(4), scene.Left(4)), 25.0);
+  EXPECT_LT(PsnrAt(set, PlaneScene::Pose(4), scene.Left(4)), 15.0);  // the old pose no longer fits
+}
+
+}  // namespace
+}  // namespace dkvins::map
