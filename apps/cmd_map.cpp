@@ -38,7 +38,8 @@ namespace fs = std::filesystem;
 struct MapArgs {
   std::string run, dataset, poses = "estimated", out;
   double scale = 0.5, lr_colour = map::TrainOptions{}.lr_colour, lr_log_scale = map::TrainOptions{}.lr_log_scale;
-  double dilation = map::RasterOptions{}.dilation, seed_size = map::SeedOptions{}.size_factor;
+  // 0.1 px^2, not 3DGS's 0.3: the simulator's texture has detail at the pixel scale (docs/map.md).
+  double dilation = 0.1, seed_size = map::SeedOptions{}.size_factor;
   int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1, compare_frame = -1;
   int max_frames = 0;  // 0: all
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
@@ -330,10 +331,12 @@ int RunRender(const RenderArgs& a) {
     throw ConfigError("dkvins map render: give --pose or --time");
   }
   const map::GaussianSet set = map::ReadPly((fs::path(a.run) / "map.ply").string());
+  map::RasterOptions raster;  // the dilation the map was trained with (reports before it: 3DGS's 0.3)
+  if (j.contains("dilation_px2") && j["dilation_px2"].is_number()) raster.dilation = j["dilation_px2"].get<double>();
   map::View v;
   v.pinhole = k;
   v.T_C_W = (T_W_B * T_B_C).Inverse();
-  const cv::Mat img = map::MatFromImage(map::Render(set, v, map::RasterOptions{}).image);
+  const cv::Mat img = map::MatFromImage(map::Render(set, v, raster).image);
   if (!cv::imwrite(a.png, img)) throw DataError(a.png + ": cannot write PNG");
   std::cout << "map render: " << set.size() << " Gaussians -> " << a.png << "\n";
   return kExitOk;

@@ -29,7 +29,8 @@ struct SeedOptions {
                                     // with no depth and 30k iterations to raise it)
   double max_neighbour_ratio = 1.5; // neighbour distance clamped to [0.5, this] x the grid footprint
   double max_relative_depth_step = 0.1;  // neighbours deeper/shallower than this fraction: other surface
-  double size_factor = 0.5;         // seed sigma = this x the median neighbour distance
+  double size_factor = 0.25;        // seed sigma = this x the median neighbour distance (0.5 gave
+                                    // 2.6 dB less held out on the simulated room: docs/map.md)
   std::string Check() const;
 };
 
