@@ -192,12 +192,16 @@ nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier&
     corrected.push_back(PoseAt(loop, f.t, &T_W_B) ? T_W_B * rect.T_B_C : f.T_W_C);
     max_shift = std::max(max_shift, (corrected.back().t() - f.T_W_C.t()).norm());
   }
+  if (max_shift < 1e-3) {  // no loop closed: the corrected poses are the odometry's
+    spdlog::info("map: trajectory_loop.tum moves no keyframe by 1 mm or more: no loop correction");
+    return {{"applied", false}, {"max_pose_shift_m", max_shift}};
+  }
   const std::vector<int> revisited = RevisitedHeldOut(*frames);
   const map::LoopCorrectionResult lc = map::CorrectForLoop(corrected, revisited, a.loop_refine, rect.pinhole, o, frames, r);
   spdlog::info("map: loop correction moved {} Gaussians (keyframes up to {:.3f} m); revisited held-out PSNR {:.2f} -> "
                "{:.2f} (moved) -> {:.2f} dB (refined, {} iterations)",
                lc.moved, max_shift, lc.before.psnr, lc.deformed.psnr, lc.refined.psnr, a.loop_refine);
-  return {{"moved_gaussians", lc.moved}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
+  return {{"applied", true}, {"moved_gaussians", lc.moved}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
           {"revisited_held_out_frames", revisited.size()}, {"before", MetricsJson(lc.before)},
           {"deformed", MetricsJson(lc.deformed)}, {"refined", MetricsJson(lc.refined)},
           {"seconds", lc.seconds},
