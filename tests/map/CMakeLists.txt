@@ -18,3 +18,13 @@ dkvins_cli_test(map_render_without_map EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
 dkvins_cli_test(map_render_bad_pose EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
                 REGEX "dkvins: error: --pose must be 7 numbers"
                 COMMAND ${dk} map render --run ${PROJECT_SOURCE_DIR}/tests/map/data --pose "1 2 3" --png ${map_cli_dir}/x.png)
+# The `map:` block of a run config (the live map): a bad value or an unknown key is exit 2 naming it.
+file(WRITE ${map_cli_dir}/unknown_key.yaml "map:\n  enabled: true\n  sclae: 0.5\n")
+dkvins_cli_test(map_config_bad_scale EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
+                REGEX "dkvins: error: .*bad_map.yaml: map: scale must be in .0, 1"
+                COMMAND ${dk} run --dataset ${map_cli_dir}/nowhere --config ${PROJECT_SOURCE_DIR}/tests/map/data/bad_map.yaml
+                        --out ${map_cli_dir}/out)
+dkvins_cli_test(map_config_unknown_key EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
+                REGEX "dkvins: error: .*unknown_key.yaml: unknown key 'map.sclae'"
+                COMMAND ${dk} run --dataset ${map_cli_dir}/nowhere --config ${map_cli_dir}/unknown_key.yaml
+                        --out ${map_cli_dir}/out)

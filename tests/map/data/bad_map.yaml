@@ -1,0 +1,3 @@
+map:
+  enabled: true
+  scale: 2
