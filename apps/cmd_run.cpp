@@ -16,6 +16,8 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   auto no_stream = std::make_shared<bool>(false);
   auto realtime = std::make_shared<bool>(false);
   auto rate = std::make_shared<double>(1.0);
+  auto state_csv = std::make_shared<bool>(false);
+  auto landmarks_ply = std::make_shared<bool>(false);
   cmd->add_option("--dataset", req->dataset, "EuRoC ASL folder (with mav0/), ROS bag (.bag) or feature-track .csv")
       ->required();
   auto topics = std::make_shared<std::vector<std::string>>();
@@ -45,6 +47,12 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
                 "reports drops and latency (camera time to pose out)");
   cmd->add_option("--rate", *rate, "--realtime: playback speed (2 = twice the dataset clock)")->capture_default_str();
   cmd->add_flag("--no-stream", *no_stream, "write trajectory.tum only at the end, not pose by pose (benchmarks)");
+  cmd->add_flag("--state-csv", *state_csv,
+                "also write OUT/state.csv: every frame's position, orientation, velocity, biases and their "
+                "standard deviations (config output.state_csv; costs the sliding window a covariance per frame)");
+  cmd->add_flag("--landmarks-ply", *landmarks_ply,
+                "also write OUT/landmarks.ply: the final map's landmarks coloured from the images "
+                "(config output.landmarks_ply)");
   cmd->add_option("--save-map", req->save_map, "write the loop-closure map (keyframes, descriptors, pose graph) to FILE");
   cmd->add_option("--load-map", req->load_map, "localize against a saved map: outputs in that map's frame")
       ->check(CLI::ExistingFile);
@@ -58,7 +66,7 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
   cmd->add_flag("--viewer-hold", req->viewer_hold, "--viewer: keep serving after the run ends, until Ctrl-C");
   cmd->add_option("--viewer-wait", req->viewer_wait_s,
                   "--viewer: start the run once a page is connected, waiting at most S seconds");
-  return [cmd, req, no_progress, no_stream, realtime, rate, topics] {
+  return [cmd, req, no_progress, no_stream, realtime, rate, topics, state_csv, landmarks_ply] {
     req->progress = !*no_progress;
     const bool is_bag = io::IsRosbagPath(req->dataset);
     if (cmd->count("--topics") && !is_bag)
@@ -81,7 +89,10 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
       if (cmd->count(o) && !req->viewer) throw ConfigError(std::string(o) + ": needs --viewer");
     InstallStopSignalHandlers();
     req->stop.token = &ProcessStopToken();
-    const int status = RunAndReport(*req, pipeline::SystemConfig::LoadFile(req->config_path));
+    pipeline::SystemConfig config = pipeline::SystemConfig::LoadFile(req->config_path);
+    config.output.state_csv = config.output.state_csv || *state_csv;
+    config.output.landmarks_ply = config.output.landmarks_ply || *landmarks_ply;
+    const int status = RunAndReport(*req, config);
     if (const int sig = ProcessStopToken().signal()) return ExitStatusForSignal(sig);
     return status;
   };

@@ -38,6 +38,7 @@ struct EstimatorStats {
   std::string init_method;            // how the last initialization was done
   std::vector<std::string> reset_reasons;
   std::vector<double> preintegration_ms, optimization_ms, marginalization_ms;
+  std::vector<double> state_covariance_ms;  // state.csv only (sliding window: inside optimization_ms)
   int ceres_iterations = 0;
   int static_frames = 0;
   int dynamic_init_attempts = 0;
@@ -99,6 +100,9 @@ class Estimator : public VioEstimator {
   std::vector<KeyframeData> TakeFinishedKeyframeData() override;
   // Frames still in the window (the same frames as WindowKeyframes), for flushing at the end.
   std::vector<KeyframeData> WindowKeyframeData() const override;
+  // Covariance of the newest frame (state_covariance.h), computed after each solve while on.
+  void EnableStateCovariance(bool on) override { state_covariance_ = on; }
+  std::optional<Mat15> LatestStateCovariance() const override;
 
  private:
   struct FrameState {
@@ -214,6 +218,12 @@ class Estimator : public VioEstimator {
   bool keyframe_data_ = false;
   std::map<Timestamp, std::vector<TrackedFeature>> frame_features_;  // window frames' observations
   std::vector<KeyframeData> finished_data_;
+
+  // state_covariance.cpp: the newest frame's covariance in the solved problem (hook in Optimize).
+  void UpdateNewestCovariance(ceres::Problem* problem);
+  bool state_covariance_ = false;
+  std::optional<Mat15> newest_covariance_;
+  Timestamp newest_covariance_t_ = -1;  // camera time of the frame it belongs to
 };
 
 }  // namespace dkvins::backend

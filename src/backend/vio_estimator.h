@@ -7,6 +7,7 @@
 #include "core/feature_frame.h"
 #include "core/measurements.h"
 #include "core/trajectory.h"
+#include "backend/state_covariance.h"
 #include "imu/nav_state.h"
 
 namespace dkvins::backend {
@@ -34,6 +35,11 @@ class VioEstimator {
   virtual void EnableKeyframeData(bool on) = 0;
   virtual std::vector<KeyframeData> TakeFinishedKeyframeData() = 0;
   virtual std::vector<KeyframeData> WindowKeyframeData() const = 0;
+  // Covariance of the newest state (state_covariance.h) for OUT/state.csv: off by default (the
+  // sliding window computes it after each solve only when on); nullopt when off, before
+  // initialization, or when it could not be computed for the newest frame.
+  virtual void EnableStateCovariance(bool /*on*/) {}
+  virtual std::optional<Mat15> LatestStateCovariance() const { return std::nullopt; }
 };
 
 }  // namespace dkvins::backend

@@ -234,6 +234,7 @@ void Msckf::Restart(const std::string& reason) {
   ++segment_;
   init_ = std::make_unique<backend::Estimator>(options_, cameras_, raw_noise_);
   init_->EnableKeyframeData(keyframe_data_);
+  init_->EnableStateCovariance(state_covariance_);
   // The initializer needs the recent IMU history (gravity at rest, preintegration).
   init_tracked_frames_ = 0;
   s_ = FilterState();
@@ -321,6 +322,21 @@ std::vector<StampedPose> Msckf::WindowKeyframes() const {
   std::vector<StampedPose> out;
   for (const auto& c : s_.clones) out.push_back({c.t, c.T_W_B});
   return out;
+}
+
+void Msckf::EnableStateCovariance(bool on) {
+  state_covariance_ = on;
+  if (init_) init_->EnableStateCovariance(on);
+}
+
+std::optional<backend::Mat15> Msckf::LatestStateCovariance() const {
+  if (!state_covariance_) return std::nullopt;
+  if (init_) return init_->LatestStateCovariance();
+  // filter_state.h orders the IMU error (dtheta, dp, dv, dbg, dba); state.csv wants (dp, dtheta, ...).
+  Eigen::PermutationMatrix<15> to_csv;
+  to_csv.indices() << 3, 4, 5, 0, 1, 2, 6, 7, 8, 9, 10, 11, 12, 13, 14;  // old row i -> new row
+  const Mat15 P = s_.P.topLeftCorner<kImuDim, kImuDim>();
+  return to_csv * P * to_csv.transpose();
 }
 
 void Msckf::EnableKeyframeData(bool on) {

@@ -53,6 +53,10 @@ class Msckf : public backend::VioEstimator {
   void EnableKeyframeData(bool on) override;
   std::vector<backend::KeyframeData> TakeFinishedKeyframeData() override;
   std::vector<backend::KeyframeData> WindowKeyframeData() const override;
+  // The IMU block of P in state.csv's order (the initializer's while it runs); P is always kept,
+  // so turning it on costs only the copy.
+  void EnableStateCovariance(bool on) override;
+  std::optional<backend::Mat15> LatestStateCovariance() const override;
 
   // Starts the filter at a known state with the initial covariance of MsckfOptions, skipping the
   // initializer (tests with ground truth; a warm start).
@@ -137,6 +141,7 @@ class Msckf : public backend::VioEstimator {
   int bad_frames_ = 0;
   int segment_ = 0;
   bool keyframe_data_ = false;
+  bool state_covariance_ = false;
   std::vector<StampedPose> finished_;
   std::vector<backend::KeyframeData> finished_data_;
   backend::EstimatorStats stats_;

@@ -193,6 +193,24 @@ Trajectory ReadTumTrajectory(const std::string& path, Diagnostics* diag) {
   return Checked(path, diag, std::move(traj));
 }
 
+namespace {
+
+// The ground-truth columns (the first 17, or 8) of tok into *s; returns an error text.
+std::string ParseStateColumns(const std::vector<std::string>& tok, size_t columns, GroundTruthState* s) {
+  if (!ParseInt64(tok[0], &s->t)) return fmt::format("bad timestamp '{}' (integer ns expected)", tok[0]);
+  double v[16] = {0};
+  for (size_t k = 1; k < columns; ++k)
+    if (!ParseDouble(tok[k], &v[k - 1])) return fmt::format("bad number '{}' in column {}", tok[k], k + 1);
+  const std::string err = MakePose(v, v[3], v[4], v[5], v[6], &s->T_W_B);
+  if (!err.empty()) return err;
+  s->v_W = Vec3(v[7], v[8], v[9]);
+  s->gyro_bias = Vec3(v[10], v[11], v[12]);
+  s->accel_bias = Vec3(v[13], v[14], v[15]);
+  return "";
+}
+
+}  // namespace
+
 std::vector<GroundTruthState> ReadGroundTruthCsv(const std::string& path, Diagnostics* diag) {
   std::vector<GroundTruthState> states;
   ForEachDataLine(path, diag, [&](const std::string& line) -> std::string {
@@ -200,19 +218,59 @@ std::vector<GroundTruthState> ReadGroundTruthCsv(const std::string& path, Diagno
     if (tok.size() != 17 && tok.size() != 8)
       return fmt::format("expected 17 (or 8) comma-separated columns, got {}", tok.size());
     GroundTruthState s;
-    if (!ParseInt64(tok[0], &s.t)) return fmt::format("bad timestamp '{}' (integer ns expected)", tok[0]);
-    double v[16] = {0};
-    for (size_t k = 1; k < tok.size(); ++k)
-      if (!ParseDouble(tok[k], &v[k - 1])) return fmt::format("bad number '{}' in column {}", tok[k], k + 1);
-    const std::string err = MakePose(v, v[3], v[4], v[5], v[6], &s.T_W_B);
+    const std::string err = ParseStateColumns(tok, tok.size(), &s);
     if (!err.empty()) return err;
-    s.v_W = Vec3(v[7], v[8], v[9]);
-    s.gyro_bias = Vec3(v[10], v[11], v[12]);
-    s.accel_bias = Vec3(v[13], v[14], v[15]);
     states.push_back(s);
     return "";
   });
   return Checked(path, diag, std::move(states));
+}
+
+std::vector<StateCsvRow> ReadStateCsv(const std::string& path, Diagnostics* diag) {
+  std::vector<StateCsvRow> rows;
+  ForEachDataLine(path, diag, [&](const std::string& line) -> std::string {
+    const auto tok = SplitComma(line);
+    if (tok.size() != 32) return fmt::format("expected 32 comma-separated columns (state csv), got {}", tok.size());
+    StateCsvRow r;
+    const std::string err = ParseStateColumns(tok, 17, &r.state);
+    if (!err.empty()) return err;
+    for (int k = 0; k < 15; ++k) {
+      const std::string& text = tok[static_cast<size_t>(17 + k)];
+      double v = 0;
+      if (!ParseDouble(text, &v, false) || std::isinf(v) || v < 0)
+        return fmt::format("bad standard deviation '{}' in column {}", text, 18 + k);
+      r.sigma(k) = v;
+    }
+    rows.push_back(r);
+    return "";
+  });
+  RequireNonEmpty(path, rows);
+  std::vector<Timestamp> stamps;
+  for (const auto& r : rows) stamps.push_back(r.state.t);
+  CheckOrder(path, diag, stamps);
+  return rows;
+}
+
+void WriteStateCsv(const std::string& path, const std::vector<StateCsvRow>& rows) {
+  WriteFileAtomically(path, [&](std::ostream& out) {
+    out << "#timestamp [ns],p_RS_R_x [m],p_RS_R_y [m],p_RS_R_z [m],q_RS_w [],q_RS_x [],q_RS_y [],q_RS_z [],"
+           "v_RS_R_x [m s^-1],v_RS_R_y [m s^-1],v_RS_R_z [m s^-1],b_w_RS_S_x [rad s^-1],b_w_RS_S_y [rad s^-1],"
+           "b_w_RS_S_z [rad s^-1],b_a_RS_S_x [m s^-2],b_a_RS_S_y [m s^-2],b_a_RS_S_z [m s^-2],"
+           "sigma_p_x [m],sigma_p_y [m],sigma_p_z [m],sigma_theta_x [rad],sigma_theta_y [rad],sigma_theta_z [rad],"
+           "sigma_v_x [m s^-1],sigma_v_y [m s^-1],sigma_v_z [m s^-1],sigma_bg_x [rad s^-1],sigma_bg_y [rad s^-1],"
+           "sigma_bg_z [rad s^-1],sigma_ba_x [m s^-2],sigma_ba_y [m s^-2],sigma_ba_z [m s^-2]\n";
+    for (const auto& r : rows) {
+      const GroundTruthState& s = r.state;
+      const Vec3& t = s.T_W_B.t();
+      const Quat q = s.T_W_B.so3().normalized();
+      out << s.t;
+      for (const double v : {t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z()}) out << ',' << ShortestDouble(v);
+      for (const Vec3* v : {&s.v_W, &s.gyro_bias, &s.accel_bias})
+        for (int k = 0; k < 3; ++k) out << ',' << ShortestDouble((*v)(k));
+      for (int k = 0; k < 15; ++k) out << ',' << (std::isnan(r.sigma(k)) ? std::string("nan") : ShortestDouble(r.sigma(k)));
+      out << '\n';
+    }
+  });
 }
 
 Trajectory ToTrajectory(const std::vector<GroundTruthState>& states) {

@@ -8,6 +8,11 @@
 //               timestamp, p_RS_R xyz, q_RS wxyz, v_RS_R xyz, b_w xyz, b_a xyz) and the open_vins
 //               variant with header `#time(ns),px,py,pz,qw,...` (same columns). Rows with only
 //               the first 8 columns are accepted (velocity and biases are then zero).
+//  * State csv: OUT/state.csv of `dkvins run`: the 17 ground-truth columns (the estimate, in the
+//               same units) then 15 standard deviations: sigma_p xyz [m], sigma_theta xyz [rad,
+//               body frame: R_W_B = R_hat Exp(theta)], sigma_v xyz [m/s], sigma_bg xyz [rad/s],
+//               sigma_ba xyz [m/s^2]; "nan" where the back-end has none (no IMU, or no covariance
+//               for that frame). Its first 8 columns make it an EuRoC csv trajectory as well.
 //
 // Readers skip malformed lines (wrong column count, unparsable numbers, NaN/inf, zero
 // quaternion) with a warning naming file:line in `diag` (or the log when diag is null), and
@@ -16,6 +21,7 @@
 // Writers write `path.tmp` and rename it over `path`, so a file that exists is complete;
 // any failure throws DataError naming the path.
 #pragma once
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -44,6 +50,15 @@ Trajectory ToTrajectory(const std::vector<GroundTruthState>& states);
 // By content: the first non-comment line holding a ',' means EuRoC csv, otherwise TUM;
 // an empty/comment-only file falls back to the extension (".csv" -> EuRoC csv).
 // Throws DataError when the file cannot be opened.
+struct StateCsvRow {
+  GroundTruthState state;  // t (IMU clock, ns), pose, velocity, biases
+  Eigen::Matrix<double, 15, 1> sigma = Eigen::Matrix<double, 15, 1>::Constant(std::nan(""));
+};
+void WriteStateCsv(const std::string& path, const std::vector<StateCsvRow>& rows);
+// Rows with other than 32 columns, bad numbers or a negative/infinite sigma are skipped with a
+// warning (file:line); DataError when the file cannot be read or holds no valid row.
+std::vector<StateCsvRow> ReadStateCsv(const std::string& path, Diagnostics* diag = nullptr);
+
 TrajectoryFormat DetectTrajectoryFormat(const std::string& path);
 Trajectory ReadTrajectoryAuto(const std::string& path, Diagnostics* diag = nullptr);
 

@@ -91,6 +91,7 @@ void FrameConsumer::Consume(TrackedInput& in) {
     pending_imu_.clear();
     if (auto p = estimator_.LatestPose()) {
       result_->trajectory.push_back(*p);
+      if (states_) RecordState(*p);
       if (stream_) {
         const auto s0 = std::chrono::steady_clock::now();
         stream_->Add(*p);
@@ -99,8 +100,8 @@ void FrameConsumer::Consume(TrackedInput& in) {
       if (pacer_) latency_ms_.push_back(MsSince(pacer_->Due(in.features.t)));
     }
     for (const auto& k : estimator_.TakeFinishedKeyframes()) result_->keyframes.push_back(k);
-    if (!closer_ && observer_) estimator_.TakeFinishedKeyframeData();  // only the window's are shown
-    if (closer_) HandOnKeyframes(in);
+    if (!closer_ && !landmarks_ && observer_) estimator_.TakeFinishedKeyframeData();  // only the window's are shown
+    if (closer_ || landmarks_) HandOnKeyframes(in);
   }
   // Recorded in the consumer, both times of the same frame together (skipped frames included).
   result_->frame_timing.push_back({in.features.t, in.tracked, in.tracking_ms, MsSince(t0), in.features.timing});
@@ -113,7 +114,10 @@ void FrameConsumer::Consume(TrackedInput& in) {
 
 void FrameConsumer::HandOnKeyframes(const TrackedInput& in) {
   if (!in.left.empty()) keyframe_images_[in.features.t] = KeyframeImage{in.left, in.left_features};
-  for (const auto& kd : estimator_.TakeFinishedKeyframeData()) AddKeyframe(kd, in.features.t);
+  for (const auto& kd : estimator_.TakeFinishedKeyframeData()) {
+    if (landmarks_) landmarks_->Add(kd, ImageOf(kd));
+    if (closer_) AddKeyframe(kd, in.features.t);
+  }
   // Only frames still in the window can become keyframes later: keep exactly those (a count cap
   // dropped the images of window keyframes while a static start filled the map with frames that
   // never became keyframes). Before initialization the window is not known: keep the newest
@@ -137,8 +141,30 @@ void FrameConsumer::AddKeyframe(const backend::KeyframeData& kd, Timestamp now) 
   else closer_->AddKeyframe(kd, it->second.image, now, it->second.features);
 }
 
+cv::Mat FrameConsumer::ImageOf(const backend::KeyframeData& kd) const {
+  const auto it = keyframe_images_.find(kd.CameraStamp());
+  return it == keyframe_images_.end() ? cv::Mat() : it->second.image;
+}
+
+// The state of the frame whose pose was just output, with its standard deviations when the
+// estimator has them (NaN otherwise).
+void FrameConsumer::RecordState(const StampedPose& pose) {
+  const auto x = estimator_.LatestState();
+  if (!x) return;
+  StateCsvRow row;
+  row.state.t = pose.t;
+  row.state.T_W_B = x->T_W_B;
+  row.state.v_W = x->v_W;
+  row.state.gyro_bias = x->bg;
+  row.state.accel_bias = x->ba;
+  if (const auto P = estimator_.LatestStateCovariance()) row.sigma = backend::StdDevOf(*P);
+  result_->states.push_back(row);
+}
+
 void FrameConsumer::Finish(bool interrupted) {
   for (const auto& k : estimator_.WindowKeyframes()) result_->keyframes.push_back(k);
+  if (landmarks_)
+    for (const auto& kd : estimator_.WindowKeyframeData()) landmarks_->Add(kd, ImageOf(kd));
   if (closer_) {
     const auto f0 = std::chrono::steady_clock::now();
     if (interrupted) {

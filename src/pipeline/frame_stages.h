@@ -20,6 +20,7 @@
 #include "loop/loop_closer.h"
 #include "pipeline/frame_source.h"
 #include "pipeline/gyro_prediction.h"
+#include "pipeline/landmark_map.h"
 #include "pipeline/observer_feed.h"
 #include "pipeline/progress.h"
 #include "pipeline/realtime_pacer.h"
@@ -72,6 +73,12 @@ class FrameConsumer {
   // frame_timing.
   FrameConsumer(backend::VioEstimator& estimator, loop::LoopCloser* closer, int window_size, RunObserver* observer,
                 TumStreamWriter* stream, const RealtimePacer* pacer, ProgressReporter* progress, RunResult* result);
+  // Optional outputs: every frame's state (result's states: OUT/state.csv) and the keyframes'
+  // landmarks (OUT/landmarks.ply; the estimator's keyframe data must be on, images kept).
+  void CollectOutputs(bool states, LandmarkMap* landmarks) {
+    states_ = states;
+    landmarks_ = landmarks;
+  }
   void Consume(TrackedInput& in);
   // At the end: the window's keyframes to the keyframe list and (not interrupted) to loop
   // closure, which finishes; interrupted, loop closure's backlog is dropped. Fills the
@@ -93,6 +100,8 @@ class FrameConsumer {
   };
   void HandOnKeyframes(const TrackedInput& in);
   void AddKeyframe(const backend::KeyframeData& kd, Timestamp now);
+  cv::Mat ImageOf(const backend::KeyframeData& kd) const;  // empty when not kept
+  void RecordState(const StampedPose& pose);
 
   backend::VioEstimator& estimator_;
   loop::LoopCloser* closer_;
@@ -103,6 +112,8 @@ class FrameConsumer {
   ProgressReporter* progress_;
   RunResult* result_;
   ObserverFeed feed_;
+  bool states_ = false;
+  LandmarkMap* landmarks_ = nullptr;
   ImuSamples pending_imu_;  // IMU of skipped frames is carried to the next valid one
   std::map<Timestamp, KeyframeImage> keyframe_images_;  // frames that may still become keyframes
   std::vector<double> stream_ms_, latency_ms_;

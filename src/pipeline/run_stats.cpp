@@ -55,6 +55,7 @@ nlohmann::json FrameTimingJson(const std::vector<FrameTiming>& frames, const bac
                       {"marginalization", ToJson(Summarize(st.marginalization_ms))},
                       {"estimator_per_frame", ToJson(Summarize(frame_ms))},
                       {"total_per_frame", ToJson(Summarize(total_ms))}};
+  if (!st.state_covariance_ms.empty()) t["state_covariance"] = ToJson(Summarize(st.state_covariance_ms));
   if (split) {
     t["frontend_extract"] = ToJson(Summarize(extract_ms));
     t["frontend_match"] = ToJson(Summarize(match_ms));

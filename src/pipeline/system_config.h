@@ -11,6 +11,7 @@
 #include "filter/msckf_options.h"
 #include "frontend/frontend_options.h"
 #include "loop/loop_options.h"
+#include "pipeline/output_options.h"
 
 namespace dkvins::pipeline {
 
@@ -19,6 +20,7 @@ struct SystemConfig {
   filter::MsckfOptions msckf;  // `msckf:` block, used when estimator.type is msckf
   FrontendOptions frontend;
   loop::LoopOptions loop;   // `loop:` block; off unless enabled
+  OutputOptions output;     // `output:` block: optional files (state.csv, landmarks.ply)
   int queue_capacity = 4;   // frames between the front-end and back-end threads
   // Set by Load: the file did not give estimator.focal_px / frontend.ransac_focal_px, so a run
   // takes them from the rig's calibration (pipeline/calibration_scales.h) instead of the
@@ -34,6 +36,7 @@ struct SystemConfig {
     v.Block("msckf", &o.msckf);
     v.Block("frontend", &o.frontend);
     v.Block("loop", &o.loop);
+    v.Block("output", &o.output);
     v("queue_capacity", &o.queue_capacity);
   }
 

@@ -79,7 +79,8 @@ std::unique_ptr<loop::LoopCloser> MakeLoopCloser(const FrameSource& source, Syst
 // The files a run writes at its end: removed when a run starts, so that a run killed before its
 // end never leaves an older run's stats.json (the mark of a finished run) beside its poses.
 void RemoveFinalOutputs(const std::string& dir) {
-  for (const char* name : {"stats.json", "keyframes.tum", "trajectory_loop.tum", "calibration.yaml"}) {
+  for (const char* name :
+       {"stats.json", "keyframes.tum", "trajectory_loop.tum", "calibration.yaml", "state.csv", "landmarks.ply"}) {
     std::error_code ec;
     std::filesystem::remove(std::filesystem::path(dir) / name, ec);
   }
@@ -121,11 +122,14 @@ int DriveFrames(FrameProducer& producer, FrameConsumer& consumer, bool threaded,
   return queued_at_stop;
 }
 
-void WriteFinalOutputs(const std::string& dir, const RunResult& result, const backend::EstimatorStats& st, bool loop) {
+void WriteFinalOutputs(const std::string& dir, const RunResult& result, const backend::EstimatorStats& st, bool loop,
+                       const OutputOptions& output) {
   // Rewritten atomically over the streamed file: the same content, and complete by construction.
   WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
   WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
   if (loop) WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);
+  if (output.state_csv) WriteStateCsv(dir + "/state.csv", result.states);
+  if (output.landmarks_ply) WriteLandmarkPly(dir + "/landmarks.ply", result.landmarks);
   WriteFileAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
   WriteFileAtomically(dir + "/stats.json", result.stats.dump(2) + "\n");
 }
@@ -141,6 +145,8 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   const std::unique_ptr<loop::LoopCloser> closer = MakeLoopCloser(source, &config, options, estimator);
   // The observer (viewer) shows the window's landmarks, which only the keyframe data carries.
   if (options.observer) estimator.EnableKeyframeData(true);
+  if (config.output.landmarks_ply) estimator.EnableKeyframeData(true);
+  if (config.output.state_csv) estimator.EnableStateCovariance(true);
 
   RunControl control(options.stop, options.max_frames);
   std::unique_ptr<RealtimePacer> pacer;  // --realtime: frames at the dataset clock, drops when behind
@@ -161,10 +167,13 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
         options.max_frames > 0 ? std::min(options.max_frames, source.size()) : source.size(), "frames");
 
   RunResult result;
-  FrameProducer producer(source, config, control, pacer.get(), options.stop.token, closer || options.observer,
+  FrameProducer producer(source, config, control, pacer.get(), options.stop.token,
+                         closer || options.observer || config.output.landmarks_ply,
                          closer && config.loop.describer.reuse_frontend_features);
   FrameConsumer consumer(estimator, closer.get(), config.estimator.window_size, options.observer, stream.get(),
                          pacer.get(), progress.get(), &result);
+  LandmarkMap landmarks;
+  consumer.CollectOutputs(config.output.state_csv, config.output.landmarks_ply ? &landmarks : nullptr);
   const auto wall0 = std::chrono::steady_clock::now();
   control.Start();
   RunCounters counters;
@@ -178,6 +187,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
                  consumer.last_frame_t() ? ", last frame t=" + FormatNsAsSeconds(*consumer.last_frame_t()) + " s"
                                          : std::string());
   consumer.Finish(interrupted);
+  result.landmarks = landmarks.Points();
 
   counters.frames = consumer.frames_done();
   counters.frames_skipped = producer.skipped();
@@ -192,7 +202,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   result.stats = RunStatsJson(result, counters, estimator.stats(), control, closer.get(), config, options);
   if (!options.out_dir.empty()) {
     if (stream) stream->Close();
-    WriteFinalOutputs(options.out_dir, result, estimator.stats(), closer != nullptr);
+    WriteFinalOutputs(options.out_dir, result, estimator.stats(), closer != nullptr, config.output);
   }
   if (closer && !options.save_map.empty()) loop::SaveMap(closer->ExportMap(), options.save_map);
   return result;

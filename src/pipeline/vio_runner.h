@@ -8,7 +8,10 @@
 // Streamed: trajectory.tum is written pose by pose while the run goes (one write per pose,
 // fdatasync'ed once a second by a background thread: io/tum_stream_writer.h), so a killed run
 // (SIGKILL: every pose; power cut: every pose older than ~1 s) leaves its poses; at the end it is
-// rewritten atomically with the same content. There is no state csv yet; one would stream the same way.
+// rewritten atomically with the same content.
+// Optional (config `output:`, pipeline/output_options.h), final: OUT/state.csv (every frame's
+// state and standard deviations, io/trajectory_io.h) and OUT/landmarks.ply (the final map's
+// landmarks, pipeline/landmark_map.h).
 // Final: keyframes.tum, trajectory_loop.tum and stats.json are written once at the end through
 // NAME.tmp + rename, so they exist complete or not at all.
 // A run that starts removes the FINAL files of an earlier run in OUT: a trajectory.tum without
@@ -27,6 +30,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/trajectory.h"
+#include "io/landmark_ply.h"
+#include "io/trajectory_io.h"
 #include "pipeline/frame_source.h"
 #include "pipeline/run_observer.h"
 #include "pipeline/run_control.h"
@@ -62,6 +67,8 @@ struct RunResult {
   Trajectory trajectory;        // every frame with an estimate
   Trajectory keyframes;
   Trajectory trajectory_loop;   // loop-corrected (empty without loop closure)
+  std::vector<StateCsvRow> states;   // every trajectory frame's state (output.state_csv only)
+  std::vector<ColoredPoint> landmarks;  // the final map's landmarks (output.landmarks_ply only)
   nlohmann::json stats;
 };
 
