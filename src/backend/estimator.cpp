@@ -404,7 +404,7 @@ void Estimator::Optimize() {
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
-  if (state_covariance_) UpdateNewestCovariance(&problem);  // state_covariance.cpp (state.csv)
+  if (state_covariance_) UpdateNewestCovariance(&problem, depths);  // state_covariance.cpp (state.csv)
   for (size_t i = 0; i < depths.size(); ++i) *depth_owner[i] = depths[i];
   stats_.ceres_iterations += static_cast<int>(summary.iterations.size());
   UpdateCalibrationStats();

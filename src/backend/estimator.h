@@ -220,7 +220,8 @@ class Estimator : public VioEstimator {
   std::vector<KeyframeData> finished_data_;
 
   // state_covariance.cpp: the newest frame's covariance in the solved problem (hook in Optimize).
-  void UpdateNewestCovariance(ceres::Problem* problem);
+  // depths: the solve's inverse-depth blocks (eliminated first).
+  void UpdateNewestCovariance(ceres::Problem* problem, std::vector<double>& depths);
   bool state_covariance_ = false;
   std::optional<Mat15> newest_covariance_;
   Timestamp newest_covariance_t_ = -1;  // camera time of the frame it belongs to

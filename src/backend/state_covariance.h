@@ -7,10 +7,13 @@
 // Rows of states a mode does not estimate (velocity and biases without an IMU) are NaN.
 //
 // The sliding window's covariance is the marginal covariance of the newest frame's pose and
-// speed-bias blocks in the last solve's problem (window factors + marginalization prior), by
-// ceres::Covariance (sparse QR of the Jacobian at the solution, robust losses applied).
+// speed-bias blocks in the last solve's problem (window factors + marginalization prior): the
+// Gauss-Newton information J^T J at the solution (robust losses applied as Ceres applies them),
+// the point blocks (inverse depths, one per residual at most) eliminated by Schur complement, the
+// reduced state system (about 180 x 180) factored (LDLT) and solved for the frame's 15 columns.
 #pragma once
 #include <optional>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -30,8 +33,10 @@ constexpr int kCovPos = 0, kCovTheta = 3, kCovVel = 6, kCovBg = 9, kCovBa = 12;
 Vec15 StdDevOf(const Mat15& P);
 
 // Marginal covariance of one frame's pose (7-double block, tangent (dp, dtheta)) and speed-bias
-// block (9 doubles; null without an IMU) in a solved problem; nullopt when the problem's
-// Jacobian is rank deficient (Ceres cannot compute it). Both blocks must be in the problem.
-std::optional<Mat15> FrameCovariance(ceres::Problem* problem, const double* pose, const double* speed_bias);
+// block (9 doubles; null without an IMU) in a solved problem. point_blocks: blocks of tangent
+// size 1 that no residual shares (the inverse depths), eliminated first. nullopt when the
+// information of the variable blocks is singular (or a residual holds two point blocks).
+std::optional<Mat15> FrameCovariance(ceres::Problem* problem, const double* pose, const double* speed_bias,
+                                     const std::vector<double*>& point_blocks);
 
 }  // namespace dkvins::backend
