@@ -165,7 +165,10 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   if (!s.contains("loop")) std::cout << "  loop closure: off\n";
   if (!req.out_dir.empty())
     std::cout << "  wrote " << req.out_dir << "/{trajectory.tum,keyframes.tum," << (s.contains("loop") ? "trajectory_loop.tum," : "")
-              << (std::filesystem::exists(req.out_dir + "/calibration.yaml") ? "calibration.yaml," : "") << "stats.json}\n";
+              << (std::filesystem::exists(req.out_dir + "/calibration.yaml") ? "calibration.yaml," : "")
+              << (config.output.state_csv ? "state.csv," : "")
+              << (config.output.landmarks_ply ? fmt::format("landmarks.ply ({} points),", r.landmarks.size()) : "")
+              << "stats.json}\n";
   if (!req.gt_path.empty()) {
     eval::EvalOptions eo;
     eo.alignment = eval::Alignment::kSE3;

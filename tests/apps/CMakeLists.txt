@@ -52,6 +52,11 @@ dkvins_cli_test(run_stats_records_the_run EXIT 0
                 REGEX "\"run\": {.*\"build_type\".*\"command_line\": .*\"--overwrite\".*\"config\": {.*\"loop\": {.*\"config_file\": \"[^\"]*stereo_imu.yaml\".*\"cpu_cores\": [1-9].*\"dataset\": \"[^\"]*sim_scene\".*\"dataset_layout\": \"euroc_asl\".*\"frontend\": \"klt\".*\"git_commit\": \"[0-9a-z-]+\".*\"version\": \"[0-9.]+\""
                 COMMAND sh -c "${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/stats --overwrite --quiet && cat ${cli_dir}/stats/stats.json")
 
+# --- optional outputs: state.csv (read by eval as a trajectory) and landmarks.ply (grey images: r = g = b)
+dkvins_cli_test(run_writes_state_csv_and_landmarks_ply EXIT 0
+                REGEX "wrote [^\n]*state.csv,landmarks.ply \\([1-9][0-9]* points\\).*ATE +0\\.00[0-9]+ .*state.csv.*element vertex [1-9][0-9]*"
+                COMMAND sh -c "${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/outputs --overwrite --quiet --state-csv --landmarks-ply && ${dk} eval --est ${cli_dir}/outputs/state.csv --gt ${scene}/mav0/state_groundtruth_estimate0/data.csv && head -c 120 ${cli_dir}/outputs/landmarks.ply")
+
 # --- --out refuses an earlier run; --overwrite replaces it and removes its stale files
 dkvins_cli_test(out_refuses_earlier_run EXIT 2 SHORT_ERROR
                 REGEX "dkvins: error: --out [^ ]*/earlier holds an earlier run \\(trajectory.tum, keyframes.tum, .*stats.json\\): pass --overwrite"
