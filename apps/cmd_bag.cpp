@@ -1,4 +1,4 @@
-// dkvins bag: look into a ROS bag without ROS.
+// dkvins bag: look into a ROS bag (ROS 1, or rosbag2 with sqlite3 storage) without ROS.
 //   bag info FILE    topics, types, message counts, rates, duration, chunks (from the index only)
 //   bag check FILE   reads every frame as `dkvins run` would (same --topics / --calib): frames,
 //                    stereo pairs, IMU samples, damaged messages, time and peak memory
@@ -13,13 +13,32 @@
 #include "core/error.h"
 #include "core/sample_stats.h"
 #include "io/rosbag/bag_reader.h"
+#include "io/rosbag2/sqlite_bag.h"
 #include "pipeline/bag_frame_source.h"
 #include "pipeline/stage_stats.h"
 
 namespace dkvins::app {
 namespace {
 
+// rosbag2 (sqlite3): what its database says (no chunks).
+int RunInfo2(const std::string& path) {
+  const auto bag = io::Rosbag2Reader::Open(path);
+  const auto& index = bag->index();
+  std::cout << fmt::format("path:      {}\nformat:    rosbag2 (sqlite3: {})\nsize:      {:.1f} MiB\n", path,
+                           bag->database(), static_cast<double>(bag->file_size()) / (1 << 20));
+  if (!index.empty()) {
+    const Timestamp t0 = index.front().time, t1 = index.back().time;
+    std::cout << fmt::format("duration:  {:.3f} s\nstart:     {:.6f} s\nend:       {:.6f} s\n", ToSeconds(t1 - t0),
+                             ToSeconds(t0), ToSeconds(t1));
+  }
+  std::cout << fmt::format("messages:  {}\ntopics:\n", index.size());
+  for (const auto& t : bag->Topics())
+    std::cout << fmt::format("  {:<28} {:>8} msgs  {:>8.2f} Hz  {}\n", t.topic, t.count, t.RateHz(), t.type);
+  return kExitOk;
+}
+
 int RunInfo(const std::string& path) {
+  if (io::IsRosbag2Path(path)) return RunInfo2(path);
   if (!std::filesystem::is_regular_file(path)) throw DataError(path + ": bag file not found");
   const auto bag = io::BagReader::Open(path);
   const auto& index = bag->index();

@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "core/stop_token.h"
 #include "io/rosbag/bag_reader.h"
+#include "io/rosbag/message_bag.h"
 #include "run_common.h"
 
 namespace dkvins::app {
@@ -68,7 +69,7 @@ CommandRegistrar reg("run", [](CLI::App& app) -> std::function<int()> {
                   "--viewer: start the run once a page is connected, waiting at most S seconds");
   return [cmd, req, no_progress, no_stream, realtime, rate, topics, state_csv, landmarks_ply] {
     req->progress = !*no_progress;
-    const bool is_bag = io::IsRosbagPath(req->dataset);
+    const bool is_bag = io::IsMessageBagPath(req->dataset);
     if (cmd->count("--topics") && !is_bag)
       throw ConfigError("--topics: only for a ROS bag dataset (--dataset X.bag)");
     const bool is_csv = req->dataset.size() > 4 && req->dataset.substr(req->dataset.size() - 4) == ".csv";

@@ -12,7 +12,7 @@ build=${DKVINS_FUZZ_BUILD_DIR:-build-fuzz}
 shared=${DKVINS_SHARED_DIR:-../shared}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks rosbag uzhfpv)
+  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks rosbag cdr uzhfpv)
   [ -f src/loop/vocabulary_io.cpp ] && targets+=(vocabulary)
   [ -f src/loop/map_io.cpp ] && targets+=(map)
 fi

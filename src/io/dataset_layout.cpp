@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "io/rosbag/bag_reader.h"
+#include "io/rosbag2/sqlite_bag.h"
 
 namespace dkvins::io {
 namespace fs = std::filesystem;
@@ -63,6 +64,7 @@ DatasetLayout DetectDatasetLayout(const std::string& path) {
   std::error_code ec;
   const fs::path p = Normal(path);
   if (IsRosbagPath(path)) return DatasetLayout::kRosbag;
+  if (IsRosbag2Path(path)) return DatasetLayout::kRosbag2;
   if (fs::is_regular_file(p, ec) && p.extension() == ".csv") return DatasetLayout::kFeatureTrackCsv;
   if (IsFile(p / "left_images.txt") && IsFile(p / "imu.txt")) return DatasetLayout::kUzhfpv;
   const fs::path mav0 = Mav0(p);
@@ -79,6 +81,7 @@ std::string ToString(DatasetLayout layout) {
     case DatasetLayout::kFeatureSim: return "feature_sim";
     case DatasetLayout::kFeatureTrackCsv: return "feature_track_csv";
     case DatasetLayout::kRosbag: return "rosbag";
+    case DatasetLayout::kRosbag2: return "rosbag2";
   }
   return "unknown";
 }

@@ -2,6 +2,7 @@
 // and where the calibration files of the layouts that ship them lie.
 //
 //   rosbag             a *.bag file (or one starting with "#ROSBAG")
+//   rosbag2            a *.db3 file, or a folder with metadata.yaml or a *.db3 (rosbag2, sqlite3)
 //   feature_track_csv  a .csv file (EqVIO feature-track log)
 //   uzhfpv             a folder with left_images.txt and imu.txt (UZH-FPV drone racing)
 //   feature_sim        mav0/features0/data.csv and no mav0/cam0/data.csv (`dkvins sim --features-only`)
@@ -12,10 +13,10 @@
 
 namespace dkvins::io {
 
-enum class DatasetLayout { kEurocAsl, kTumvi, kUzhfpv, kFeatureSim, kFeatureTrackCsv, kRosbag };
+enum class DatasetLayout { kEurocAsl, kTumvi, kUzhfpv, kFeatureSim, kFeatureTrackCsv, kRosbag, kRosbag2 };
 
 DatasetLayout DetectDatasetLayout(const std::string& path);
-// "euroc_asl", "tumvi", "uzhfpv", "feature_sim", "feature_track_csv", "rosbag" (stats.json run.dataset_layout).
+// "euroc_asl", "tumvi", "uzhfpv", "feature_sim", "feature_track_csv", "rosbag", "rosbag2" (stats.json run.dataset_layout).
 std::string ToString(DatasetLayout layout);
 
 // The Kalibr files a dataset folder carries; "" where absent.

@@ -16,9 +16,9 @@ constexpr int kWarningsPerKind = 5;  // then one line says the rest are not show
 // Samples beyond these are damage, as in the EuRoC reader (EurocReadOptions).
 constexpr double kMaxAbsGyro = 1e2, kMaxAbsAccel = 1e3;
 
-bool IsImageType(const std::string& type) { return type == io::kRosImageType || type == io::kRosCompressedImageType; }
+bool IsImageType(const std::string& type) { return io::IsImageMessageType(type); }
 
-std::string TopicList(const io::BagReader& reader) {
+std::string TopicList(const io::MessageBag& reader) {
   std::string s;
   for (const auto& t : reader.Topics()) s += fmt::format("{}{} ({})", s.empty() ? "" : ", ", t.topic, t.type);
   return s.empty() ? "none" : s;
@@ -37,14 +37,14 @@ std::string BagSourceOptions::Check() const {
 }
 
 BagFrameSource::BagFrameSource(const std::string& path, const BagSourceOptions& options)
-    : options_(options), reader_(io::BagReader::Open(path)) {
+    : options_(options), reader_(io::OpenMessageBag(path)) {
   const std::string err = options.Check();
   if (!err.empty()) throw ConfigError("bag source options: " + err);
   std::vector<std::string> topics = options.topics;
   if (topics.empty() && IsKalibrCamchain(options.calib)) {
     topics = CalibrationTopics(options.calib, options.imu_calib);
     for (const auto& c : reader_->connections())
-      if (c.type == io::kRosImuType && options.imu_calib.empty() && !topics.empty())
+      if (io::IsImuMessageType(c.type) && options.imu_calib.empty() && !topics.empty())
         throw ConfigError(fmt::format("{}: the bag has IMU topic {}: pass Kalibr's --imu imu.yaml with --calib {} "
                                       "(or --topics without it to run without the IMU)",
                                       path, c.topic, options.calib));
@@ -92,7 +92,7 @@ void BagFrameSource::ResolveTopics(const std::vector<std::string>& topics) {
                                     reader_->path(), name, c.type, c.md5sum, io::RosMd5ForType(c.type)));
     if (IsImageType(type)) {
       images.push_back(name);
-    } else if (type == io::kRosImuType) {
+    } else if (io::IsImuMessageType(type)) {
       if (!imu_topic_.empty())
         throw ConfigError(fmt::format("--topics: two IMU topics ({}, {}); give one", imu_topic_, name));
       imu_topic_ = name;
@@ -128,7 +128,7 @@ void BagFrameSource::ReadMessage() {
   Timestamp stamp = 0;
   try {
     if (topic == imu_topic_) {
-      const ImuSample s = io::DecodeRosImu(msg.data, where);
+      const ImuSample s = io::DecodeImuMessage(msg.connection->type, msg.data, where);
       if (!s.gyro.allFinite() || !s.accel.allFinite() || s.gyro.cwiseAbs().maxCoeff() > kMaxAbsGyro ||
           s.accel.cwiseAbs().maxCoeff() > kMaxAbsAccel) {
         Warn("imu value", where + ": non-finite or absurd IMU values; sample dropped");

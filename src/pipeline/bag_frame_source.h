@@ -1,4 +1,4 @@
-// Frames from a ROS bag (io/rosbag): stereo pairs by header stamp from two image topics (or one
+// Frames from a ROS bag (io/rosbag) or a rosbag2 sqlite3 bag (io/rosbag2): stereo pairs by header stamp from two image topics (or one
 // for mono), the IMU samples of a third topic between frames, streamed message by message in
 // time order (memory: the bag's index plus a few chunks and the images not yet paired).
 // It reproduces EurocFrameSource on the same data: a bag written from an EuRoC folder gives the
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "io/rosbag/bag_reader.h"
+#include "io/rosbag/message_bag.h"
 #include "io/rosbag/ros_messages.h"
 #include "pipeline/bag_calibration.h"
 #include "pipeline/frame_source.h"
@@ -45,7 +45,7 @@ class BagFrameSource : public FrameSource {
   const ImuNoise& imu_noise() const override { return calibration_.imu_noise; }
   bool has_imu() const override { return !imu_topic_.empty(); }
   const std::string& calibration_source() const { return calibration_.source; }
-  const io::BagReader& reader() const { return *reader_; }
+  const io::MessageBag& reader() const { return *reader_; }
   // Record times of the first and of the n-th cam0 message (n <= 0: the last), on the IMU clock:
   // the time span of the frames, known before reading them.
   std::pair<Timestamp, Timestamp> FrameTimeSpan(int n) const;
@@ -62,7 +62,7 @@ class BagFrameSource : public FrameSource {
   void Warn(const std::string& kind, const std::string& message);
 
   BagSourceOptions options_;
-  std::unique_ptr<io::BagReader> reader_;
+  std::unique_ptr<io::MessageBag> reader_;
   std::string left_topic_, right_topic_, imu_topic_;
   RigCalibration calibration_;
   std::vector<io::BagMessageRef> refs_;

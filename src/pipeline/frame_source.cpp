@@ -8,6 +8,8 @@
 #include "io/dataset_layout.h"
 #include "io/feature_track_reader.h"
 #include "io/kalibr_yaml.h"
+#include "io/rosbag/bag_reader.h"
+#include "io/rosbag2/sqlite_bag.h"
 #include "pipeline/bag_frame_source.h"
 #include "io/sim_feature_reader.h"
 #include "io/uzhfpv_dataset.h"
@@ -147,6 +149,7 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
     if (!fs::is_regular_file(path)) throw DataError(path + ": bag file not found");
     return std::make_unique<BagFrameSource>(path, bag);
   }
+  if (io::IsRosbag2Path(path)) return std::make_unique<BagFrameSource>(path, bag);
   if (fs::is_regular_file(path) && fs::path(path).extension() == ".csv") {
     FeatureTrackLog log = ReadFeatureTrackCsv(path);
     CameraCalibration cam;

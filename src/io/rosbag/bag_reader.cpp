@@ -36,11 +36,6 @@ bool IsRosbagPath(const std::string& path) {
   return std::memcmp(head, "#ROSBAG ", sizeof(head)) == 0;
 }
 
-double BagTopicInfo::RateHz() const {
-  if (count < 2 || last <= first) return 0;
-  return static_cast<double>(count - 1) / ToSeconds(last - first);
-}
-
 std::unique_ptr<BagReader> BagReader::Open(const std::string& path) {
   std::unique_ptr<BagReader> b(new BagReader(path));
   uint64_t index_pos = 0;
@@ -180,41 +175,6 @@ void BagReader::ReadChunkIndex(size_t chunk, uint32_t connections_in_chunk, uint
   if (found != messages_in_chunk)
     throw DataError(fmt::format("{}: the chunk info counts {} messages, its index data records {}", where,
                                 messages_in_chunk, found));
-}
-
-const BagConnection* BagReader::Connection(uint32_t id) const {
-  for (const auto& c : connections_)
-    if (c.id == id) return &c;
-  return nullptr;
-}
-
-std::vector<BagTopicInfo> BagReader::Topics() const {
-  std::map<std::string, BagTopicInfo> by_topic;
-  for (const auto& c : connections_) {
-    BagTopicInfo& t = by_topic[c.topic];
-    t.topic = c.topic;
-    if (t.type.empty()) t.type = c.type;
-    else if (t.type != c.type && t.type.find(c.type) == std::string::npos) t.type += ", " + c.type;
-  }
-  for (const auto& m : index_) {
-    BagTopicInfo& t = by_topic[Connection(m.connection)->topic];
-    if (t.count == 0 || m.time < t.first) t.first = m.time;
-    if (t.count == 0 || m.time > t.last) t.last = m.time;
-    ++t.count;
-  }
-  std::vector<BagTopicInfo> out;
-  for (auto& kv : by_topic) out.push_back(std::move(kv.second));
-  return out;
-}
-
-std::vector<BagMessageRef> BagReader::Select(const std::set<std::string>& topics) const {
-  std::set<uint32_t> ids;
-  for (const auto& c : connections_)
-    if (topics.count(c.topic)) ids.insert(c.id);
-  std::vector<BagMessageRef> out;
-  for (const auto& m : index_)
-    if (ids.count(m.connection)) out.push_back(m);
-  return out;
 }
 
 const std::vector<uint8_t>& BagReader::ChunkData(uint32_t chunk) {

@@ -16,16 +16,12 @@
 
 #include "core/time.h"
 #include "io/rosbag/bag_records.h"
+#include "io/rosbag/message_bag.h"
 
 namespace dkvins::io {
 
 // True for a regular file named *.bag or starting with "#ROSBAG" (whatever its name).
 bool IsRosbagPath(const std::string& path);
-
-struct BagConnection {
-  uint32_t id = 0;
-  std::string topic, type, md5sum, message_definition;
-};
 
 struct BagChunkInfo {
   uint64_t position = 0;  // of the chunk record in the file
@@ -36,47 +32,21 @@ struct BagChunkInfo {
   uint32_t data_size = 0;
 };
 
-// One message in the index: record time, connection, chunk (index into chunks()), offset of its
-// message data record inside the decompressed chunk.
-struct BagMessageRef {
-  Timestamp time = 0;
-  uint32_t connection = 0;
-  uint32_t chunk = 0;
-  uint32_t offset = 0;
-};
-
-struct BagMessage {
-  Timestamp time = 0;  // record (receive) time; the sensor stamp is in the message header
-  const BagConnection* connection = nullptr;
-  std::vector<uint8_t> data;  // the ROS-serialized message
-};
-
-struct BagTopicInfo {
-  std::string topic, type;
-  uint64_t count = 0;
-  Timestamp first = 0, last = 0;  // record times
-  double RateHz() const;          // (count - 1) / (last - first); 0 for fewer than two messages
-};
-
-class BagReader {
+class BagReader : public MessageBag {
  public:
   static std::unique_ptr<BagReader> Open(const std::string& path);  // DataError on structural damage
 
-  const std::string& path() const { return file_.path(); }
-  uint64_t file_size() const { return file_.size(); }
-  const std::vector<BagConnection>& connections() const { return connections_; }
+  const std::string& path() const override { return file_.path(); }
+  uint64_t file_size() const override { return file_.size(); }
+  const std::vector<BagConnection>& connections() const override { return connections_; }
   const std::vector<BagChunkInfo>& chunks() const { return chunks_; }
-  const std::vector<BagMessageRef>& index() const { return index_; }  // sorted by time
-  std::vector<BagTopicInfo> Topics() const;                          // sorted by topic name
-  const BagConnection* Connection(uint32_t id) const;                // null when unknown
+  const std::vector<BagMessageRef>& index() const override { return index_; }  // sorted by time
 
-  // The index entries of the messages on `topics`, in time order (ties: file order).
-  std::vector<BagMessageRef> Select(const std::set<std::string>& topics) const;
   // Reads one message. False with *error set when its chunk is damaged (unknown/corrupt
   // compression, wrong sizes, a record that is not the indexed message).
-  bool Read(const BagMessageRef& ref, BagMessage* out, std::string* error);
+  bool Read(const BagMessageRef& ref, BagMessage* out, std::string* error) override;
   // How many chunks were decompressed so far (a chunk read twice counts twice).
-  int chunks_decompressed() const { return chunks_decompressed_; }
+  int chunks_decompressed() const override { return chunks_decompressed_; }
 
  private:
   explicit BagReader(const std::string& path) : file_(path) {}

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "io/rosbag/bag_records.h"
 #include "io/rosbag/byte_reader.h"
+#include "io/rosbag2/cdr_messages.h"
 
 namespace dkvins::io {
 
@@ -41,18 +42,31 @@ cv::Mat DecodeRawImage(ByteReader* r) {
   const uint32_t step = r->U32();
   uint32_t size = 0;
   const uint8_t* pixels = r->Block("image data", &size);
+  return RawImageToGrey(height, width, encoding, step, pixels, size, r->where());
+}
+
+cv::Mat DecodeCompressedImage(ByteReader* r) {
+  const std::string format = r->String("format");
+  uint32_t size = 0;
+  const uint8_t* bytes = r->Block("compressed image data", &size);
+  return CompressedImageToGrey(format, bytes, size, r->where());
+}
+}  // namespace
+
+cv::Mat RawImageToGrey(uint32_t height, uint32_t width, const std::string& encoding, uint32_t step,
+                       const uint8_t* pixels, size_t size, const std::string& where) {
   int channels = 0;
   const int conversion = GreyConversion(encoding, &channels);
   if (conversion == -2)
-    throw DataError(r->where() + ": image encoding '" + encoding +
+    throw DataError(where + ": image encoding '" + encoding +
                     "' is not supported (mono8, bgr8, rgb8, bgra8, rgba8; 16-bit and Bayer images are not)");
   if (width == 0 || height == 0 || width > kMaxImageSide || height > kMaxImageSide)
-    throw DataError(fmt::format("{}: implausible image size {}x{}", r->where(), width, height));
+    throw DataError(fmt::format("{}: implausible image size {}x{}", where, width, height));
   if (step < static_cast<uint64_t>(width) * channels)
-    throw DataError(fmt::format("{}: row step {} is shorter than {} pixels of {} ({} bytes)", r->where(), step, width,
+    throw DataError(fmt::format("{}: row step {} is shorter than {} pixels of {} ({} bytes)", where, step, width,
                                 encoding, static_cast<uint64_t>(width) * channels));
   if (static_cast<uint64_t>(step) * height > size)
-    throw DataError(fmt::format("{}: {}x{} {} image with step {} needs {} bytes, the message holds {}", r->where(),
+    throw DataError(fmt::format("{}: {}x{} {} image with step {} needs {} bytes, the message holds {}", where,
                                 width, height, encoding, step, static_cast<uint64_t>(step) * height, size));
   const cv::Mat view(static_cast<int>(height), static_cast<int>(width), CV_8UC(channels), const_cast<uint8_t*>(pixels),
                      step);
@@ -64,20 +78,29 @@ cv::Mat DecodeRawImage(ByteReader* r) {
   return grey;
 }
 
-cv::Mat DecodeCompressedImage(ByteReader* r) {
-  const std::string format = r->String("format");
-  uint32_t size = 0;
-  const uint8_t* bytes = r->Block("compressed image data", &size);
+cv::Mat CompressedImageToGrey(const std::string& format, const uint8_t* bytes, size_t size, const std::string& where) {
   cv::Mat grey;
   try {
     grey = cv::imdecode(cv::Mat(1, static_cast<int>(size), CV_8U, const_cast<uint8_t*>(bytes)), cv::IMREAD_GRAYSCALE);
   } catch (const cv::Exception& e) {
-    throw DataError(r->where() + ": cannot decode the '" + format + "' image: " + e.what());
+    throw DataError(where + ": cannot decode the '" + format + "' image: " + e.what());
   }
-  if (grey.empty()) throw DataError(r->where() + ": cannot decode the '" + format + "' image (corrupt or unknown format)");
+  if (grey.empty()) throw DataError(where + ": cannot decode the '" + format + "' image (corrupt or unknown format)");
   return grey;
 }
-}  // namespace
+
+bool IsImageMessageType(const std::string& type) {
+  return type == kRosImageType || type == kRosCompressedImageType || type == kRos2ImageType ||
+         type == kRos2CompressedImageType;
+}
+
+bool IsImuMessageType(const std::string& type) { return type == kRosImuType || type == kRos2ImuType; }
+
+ImuSample DecodeImuMessage(const std::string& type, const std::vector<uint8_t>& data, const std::string& where) {
+  if (type == kRos2ImuType) return DecodeCdrImu(data, where);
+  if (type != kRosImuType) throw DataError(where + ": type " + type + " is not an IMU message (sensor_msgs/Imu)");
+  return DecodeRosImu(data, where);
+}
 
 std::string RosMd5ForType(const std::string& type) {
   if (type == kRosImageType) return "060021388200f6f0f447d0fcd9c64743";
@@ -87,6 +110,7 @@ std::string RosMd5ForType(const std::string& type) {
 }
 
 RosImage DecodeRosImage(const std::string& type, const std::vector<uint8_t>& data, const std::string& where) {
+  if (type == kRos2ImageType || type == kRos2CompressedImageType) return DecodeCdrImage(type, data, where);
   ByteReader r(data.data(), data.size(), where);
   RosImage img;
   img.stamp = ReadHeaderStamp(&r);

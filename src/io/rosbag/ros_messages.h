@@ -6,6 +6,8 @@
 //   sensor_msgs/CompressedImage  Header, string format, uint8[] data (PNG/JPEG: cv::imdecode)
 //   sensor_msgs/Imu          Header, Quaternion orientation, float64[9] covariance,
 //                            Vector3 angular_velocity, float64[9], Vector3 linear_acceleration, float64[9]
+// The ROS 2 types of the same names (sensor_msgs/msg/..., CDR-serialized, rosbag2) are decoded by
+// io/rosbag2/cdr_messages.h; DecodeRosImage and DecodeImuMessage pick the decoder by type.
 // Damage (short data, sizes that disagree, unknown encodings) throws DataError "<where>: ...".
 #pragma once
 #include <cstdint>
@@ -22,6 +24,11 @@ namespace dkvins::io {
 constexpr char kRosImageType[] = "sensor_msgs/Image";
 constexpr char kRosCompressedImageType[] = "sensor_msgs/CompressedImage";
 constexpr char kRosImuType[] = "sensor_msgs/Imu";
+constexpr char kRos2ImageType[] = "sensor_msgs/msg/Image";
+constexpr char kRos2CompressedImageType[] = "sensor_msgs/msg/CompressedImage";
+constexpr char kRos2ImuType[] = "sensor_msgs/msg/Imu";
+bool IsImageMessageType(const std::string& type);  // Image or CompressedImage, ROS 1 or ROS 2
+bool IsImuMessageType(const std::string& type);
 
 // The MD5 sums ROS computes for these definitions; a connection with another sum carries a
 // different definition under the same name and is refused.
@@ -32,9 +39,17 @@ struct RosImage {
   cv::Mat grey;         // 8-bit, one channel
 };
 
-// Either image type, chosen by `type` (a connection's type); colour is converted to grey.
+// Either image type, ROS 1 or ROS 2, chosen by `type` (a connection's type); colour is converted to grey.
 RosImage DecodeRosImage(const std::string& type, const std::vector<uint8_t>& data, const std::string& where);
-// The sample's header stamp, angular velocity [rad/s] and linear acceleration [m/s^2].
+// The sample's header stamp, angular velocity [rad/s] and linear acceleration [m/s^2] (ROS 1).
 ImuSample DecodeRosImu(const std::vector<uint8_t>& data, const std::string& where);
+// sensor_msgs/Imu or sensor_msgs/msg/Imu by type.
+ImuSample DecodeImuMessage(const std::string& type, const std::vector<uint8_t>& data, const std::string& where);
+
+// The image payloads, whatever the serialization: sensor_msgs/Image's fields (encodings above)
+// and sensor_msgs/CompressedImage's (PNG/JPEG), to an 8-bit grey image.
+cv::Mat RawImageToGrey(uint32_t height, uint32_t width, const std::string& encoding, uint32_t step,
+                       const uint8_t* pixels, size_t size, const std::string& where);
+cv::Mat CompressedImageToGrey(const std::string& format, const uint8_t* bytes, size_t size, const std::string& where);
 
 }  // namespace dkvins::io
