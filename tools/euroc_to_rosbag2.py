@@ -18,11 +18,16 @@ import sqlite3
 import struct
 import sys
 
-try:
-    from PIL import Image as PilImage
-except ImportError as e:  # the tests skip on this exit status
-    print("euroc_to_rosbag2: python3-pil missing: %s" % e, file=sys.stderr)
-    sys.exit(77)
+
+
+def pil_image():
+    """PIL's Image module, needed for raw images only (png is copied as it is)."""
+    try:
+        from PIL import Image
+        return Image
+    except ImportError as e:  # the tests skip on this exit status
+        print("euroc_to_rosbag2: python3-pil missing: %s" % e, file=sys.stderr)
+        sys.exit(77)
 
 
 class Cdr:
@@ -73,7 +78,7 @@ def image_msg(ns, path, cam, encoding, be):
         with open(path, 'rb') as f:
             m.octets(f.read())
         return m.bytes()
-    img = PilImage.open(path).convert('L' if encoding == 'mono8' else 'RGB')
+    img = pil_image().open(path).convert('L' if encoding == 'mono8' else 'RGB')
     w, h = img.size
     ch = 1 if encoding == 'mono8' else 3
     m.prim('I', h)

@@ -38,6 +38,12 @@ dkvins_cli_test(bag_info_missing EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: er
 dkvins_cli_test(topics_need_a_bag EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: --topics: only for a ROS bag dataset"
                 COMMAND ${dk} run --dataset ${cli_dir}/some_folder --topics /a,/b --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml
                         --out ${cli_dir}/topics_out)
+# rosbag2 (sqlite3 + CDR, written by tools/euroc_to_rosbag2.py with Python's sqlite3): bag info, and run
+dkvins_cli_test(bag2_info_lists_topics EXIT 0
+                REGEX "format: +rosbag2 \\(sqlite3: .*/cam0/image_raw +61 msgs +20.00 Hz +sensor_msgs/msg/CompressedImage.*/imu0 +601 msgs +200.00 Hz +sensor_msgs/msg/Imu"
+                COMMAND sh -c "rm -rf ${cli_dir}/scene_rosbag2 && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/euroc_to_rosbag2.py ${scene} ${cli_dir}/scene_rosbag2 --encoding png && ${dk} bag info ${cli_dir}/scene_rosbag2 && ${dk} run --dataset ${cli_dir}/scene_rosbag2 --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/scene_rosbag2_run --overwrite --quiet")
+dkvins_cli_test(bag2_damaged_is_refused EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: .*bad.db3: cannot open the sqlite3 database|dkvins: error: .*bad.db3: not a rosbag2 database"
+                COMMAND sh -c "echo nonsense > ${cli_dir}/bad.db3 && ${dk} bag info ${cli_dir}/bad.db3")
 # vocab info and vocab bench take the file the same way (--vocab FILE; FILE also works)
 dkvins_cli_test(vocab_info_flag EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info --vocab ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)
 dkvins_cli_test(vocab_info_positional EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)

@@ -1,5 +1,5 @@
-// A deterministic run on a bag written from a simulated EuRoC folder gives the folder's
-// trajectory bit for bit (the frames themselves are compared in bag_frame_source_test.cpp).
+// A deterministic run on a bag (ROS 1, rosbag2) written from a simulated EuRoC folder gives the
+// folder's trajectory bit for bit (the frames themselves are compared in bag_frame_source_test.cpp).
 #include <gtest/gtest.h>
 
 #include "bag_sequence_fixture.h"
@@ -21,6 +21,26 @@ TEST_F(BagRun, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
   EurocFrameSource folder(Seq().string());
   const RunResult a = RunVio(folder, config, ro);
   BagFrameSource bag(Bag("lz4").string(), WithCalib());
+  const RunResult b = RunVio(bag, config, ro);
+  ASSERT_GE(a.trajectory.size(), 55u);
+  ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
+  for (size_t i = 0; i < a.trajectory.size(); ++i) {
+    EXPECT_EQ(b.trajectory[i].t, a.trajectory[i].t);
+    EXPECT_EQ(b.trajectory[i].T_W_B.t(), a.trajectory[i].T_W_B.t()) << "pose " << i;
+    EXPECT_EQ(b.trajectory[i].T_W_B.so3().coeffs(), a.trajectory[i].T_W_B.so3().coeffs());
+  }
+}
+
+// The same for a rosbag2 bag (sqlite3, CDR, raw mono8 images) of the same folder.
+TEST_F(BagRun, DeterministicRunOnTheRosbag2WritesTheFoldersTrajectory) {
+  const auto dir = Bag("mono8").replace_extension(".rosbag2");
+  DKVINS_WRITE_ROSBAG2_OR_SKIP(Seq(), dir, "mono8");
+  const auto config = SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
+  RunOptions ro;
+  ro.deterministic = true;
+  EurocFrameSource folder(Seq().string());
+  const RunResult a = RunVio(folder, config, ro);
+  BagFrameSource bag(dir.string(), WithCalib());
   const RunResult b = RunVio(bag, config, ro);
   ASSERT_GE(a.trajectory.size(), 55u);
   ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
