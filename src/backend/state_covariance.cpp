@@ -1,6 +1,7 @@
 #include "backend/state_covariance.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -9,7 +10,6 @@
 #include <vector>
 
 #include <Eigen/Cholesky>
-#include <ceres/crs_matrix.h>
 #include <ceres/problem.h>
 
 #include "backend/estimator.h"
@@ -34,59 +34,81 @@ struct ReducedInformation {
 };
 
 std::optional<ReducedInformation> Reduce(ceres::Problem* problem, const std::vector<double*>& point_blocks) {
+  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   std::vector<double*> all;
   problem->GetParameterBlocks(&all);
-  const std::unordered_set<const double*> is_point(point_blocks.begin(), point_blocks.end());
+  std::unordered_map<const double*, int> point_of;
+  for (size_t p = 0; p < point_blocks.size(); ++p) {
+    if (problem->ParameterBlockTangentSize(point_blocks[p]) != 1) return std::nullopt;
+    point_of[point_blocks[p]] = static_cast<int>(p);
+  }
   ReducedInformation out;
-  ceres::Problem::EvaluateOptions eo;
   int ns = 0;
   for (double* b : all)
-    if (!is_point.count(b) && !problem->IsParameterBlockConstant(b)) {
+    if (!point_of.count(b) && !problem->IsParameterBlockConstant(b)) {
       out.offset[b] = ns;
       ns += problem->ParameterBlockTangentSize(b);
-      eo.parameter_blocks.push_back(b);
     }
   const int np = static_cast<int>(point_blocks.size());
-  for (double* b : point_blocks) {
-    if (problem->ParameterBlockTangentSize(b) != 1) return std::nullopt;
-    eo.parameter_blocks.push_back(b);
-  }
-  ceres::CRSMatrix J;
-  if (!problem->Evaluate(eo, nullptr, nullptr, nullptr, &J)) return std::nullopt;
   Eigen::MatrixXd Hss = Eigen::MatrixXd::Zero(ns, ns), Hsp = Eigen::MatrixXd::Zero(ns, np);
   Eigen::VectorXd hpp = Eigen::VectorXd::Zero(np);
-  std::vector<std::pair<int, double>> row;
-  for (int r = 0; r < J.num_rows; ++r) {
-    row.clear();
-    int point = -1;
-    double jp = 0;
-    for (int k = J.rows[static_cast<size_t>(r)]; k < J.rows[static_cast<size_t>(r) + 1]; ++k) {
-      const int c = J.cols[static_cast<size_t>(k)];
-      const double v = J.values[static_cast<size_t>(k)];
-      if (c < ns) {
-        row.emplace_back(c, v);
-      } else {
-        if (point >= 0) return std::nullopt;  // two points in one row: not block diagonal
-        point = c - ns;
-        jp = v;
-      }
+  // Residual block by residual block (Problem::EvaluateResidualBlock applies the loss as the
+  // solver does and gives tangent-space Jacobians), without building a whole Jacobian matrix.
+  std::vector<ceres::ResidualBlockId> residuals;
+  problem->GetResidualBlocks(&residuals);
+  std::vector<double*> blocks;
+  std::vector<RowMatrix> J;
+  std::vector<double*> jptr;
+  std::vector<int> off;  // state offset, or -1 - point index, or INT_MIN for constant blocks
+  std::vector<double> r;
+  for (const ceres::ResidualBlockId id : residuals) {
+    blocks.clear();
+    problem->GetParameterBlocksForResidualBlock(id, &blocks);
+    const int nr = problem->GetCostFunctionForResidualBlock(id)->num_residuals();
+    const size_t nb = blocks.size();
+    J.resize(std::max(J.size(), nb));
+    jptr.assign(nb, nullptr);
+    off.assign(nb, std::numeric_limits<int>::min());
+    int points_here = 0;
+    for (size_t k = 0; k < nb; ++k) {
+      if (const auto s = out.offset.find(blocks[k]); s != out.offset.end()) off[k] = s->second;
+      else if (const auto p = point_of.find(blocks[k]); p != point_of.end()) off[k] = -1 - p->second, ++points_here;
+      else continue;  // constant: no Jacobian asked (Ceres refuses one)
+      J[k].resize(nr, problem->ParameterBlockTangentSize(blocks[k]));
+      jptr[k] = J[k].data();
     }
-    for (const auto& [ci, vi] : row)
-      for (const auto& [cj, vj] : row) Hss(ci, cj) += vi * vj;
-    if (point < 0) continue;
-    for (const auto& [ci, vi] : row) Hsp(ci, point) += vi * jp;
-    hpp(point) += jp * jp;
+    if (points_here > 1) return std::nullopt;  // two points in one residual: not block diagonal
+    r.resize(static_cast<size_t>(nr));
+    double cost = 0;
+    if (!problem->EvaluateResidualBlock(id, true, &cost, r.data(), jptr.data())) return std::nullopt;
+    for (size_t a = 0; a < nb; ++a) {
+      if (!jptr[a]) continue;
+      for (size_t c = 0; c < nb; ++c) {
+        if (!jptr[c] || (off[a] < 0 && off[c] < 0)) continue;
+        if (off[a] >= 0 && off[c] >= 0)
+          Hss.block(off[a], off[c], J[a].cols(), J[c].cols()).noalias() += J[a].transpose() * J[c];
+        else if (off[a] >= 0)
+          Hsp.block(off[a], -1 - off[c], J[a].cols(), 1).noalias() += J[a].transpose() * J[c];
+      }
+      if (off[a] < 0) hpp(-1 - off[a]) += J[a].squaredNorm();
+    }
   }
   // Each point couples only the states of the frames that see it: the update runs over those.
   std::vector<int> nz;
+  std::vector<double> v;
   for (int p = 0; p < np; ++p) {
     if (!(hpp(p) > 1e-12)) continue;  // no information on the point: no coupling either
     nz.clear();
+    v.clear();
+    const double* col = Hsp.col(p).data();
     for (int i = 0; i < ns; ++i)
-      if (Hsp(i, p) != 0.0) nz.push_back(i);
+      if (col[i] != 0.0) nz.push_back(i), v.push_back(col[i]);
     const double w = 1.0 / hpp(p);
-    for (const int i : nz)
-      for (const int j : nz) Hss(i, j) -= w * Hsp(i, p) * Hsp(j, p);
+    for (size_t b = 0; b < nz.size(); ++b) {  // column by column (Hss is column major)
+      double* dst = Hss.col(nz[b]).data();
+      const double wb = w * v[b];
+      for (size_t a = 0; a < nz.size(); ++a) dst[nz[a]] -= wb * v[a];
+    }
   }
   out.S = std::move(Hss);
   return out;

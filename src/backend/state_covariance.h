@@ -8,7 +8,8 @@
 //
 // The sliding window's covariance is the marginal covariance of the newest frame's pose and
 // speed-bias blocks in the last solve's problem (window factors + marginalization prior): the
-// Gauss-Newton information J^T J at the solution (robust losses applied as Ceres applies them),
+// Gauss-Newton information J^T J at the solution (robust losses applied as Ceres applies them,
+// residual block by residual block),
 // the point blocks (inverse depths, one per residual at most) eliminated by Schur complement, the
 // reduced state system (about 180 x 180) factored (LDLT) and solved for the frame's 15 columns.
 #pragma once
