@@ -360,6 +360,7 @@ void Estimator::Optimize() {
       wo.max_time_s = options_.max_solver_time_s;
       stats_.ceres_iterations += SolveWindow(states, last_residuals_, wo).iterations;
     }
+    if (state_covariance_) UpdateNewestCovariance(states);
   }
   UpdateCalibrationStats();
   // Repropagate preintegrations whose bias estimate moved far from its linearization point.

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -338,17 +339,22 @@ bool Linearize(const Layout& L, const std::vector<ResidualTerm>& residuals, Syst
 
 double Damping(double h) { return std::clamp(h, 1e-6, 1e32); }
 
-// Solves (H + mu D) d = -g with the eliminated blocks Schur-complemented: dx (states) and dl
-// (eliminated). Returns the model's cost decrease, or a negative value when the damped reduced
-// system is not positive definite.
-double SolveStep(const Layout& L, const System& sys, double mu, Eigen::VectorXd* dx, std::vector<double>* dl) {
-  Eigen::MatrixXd S = sys.H;
-  Eigen::VectorXd rhs = -sys.g;
+// The reduced system of the states, S dx = rhs, for (H + mu D) d = -g with the eliminated blocks
+// Schur-complemented (full symmetric S); inv: the eliminated blocks' damped inverse h_ll (0 for a
+// block without information, which then couples nothing).
+void ReduceSystem(const Layout& L, const System& sys, double mu, Eigen::MatrixXd* S_out, Eigen::VectorXd* rhs_out,
+                  std::vector<double>* inv_out) {
+  Eigen::MatrixXd& S = *S_out;
+  Eigen::VectorXd& rhs = *rhs_out;
+  std::vector<double>& inv = *inv_out;
+  S = sys.H;
+  rhs = -sys.g;
   for (int i = 0; i < L.n; ++i) S(i, i) += mu * Damping(sys.H(i, i));
   const size_t nl = L.landmarks.size();
-  std::vector<double> inv(nl, 0.0);
+  inv.assign(nl, 0.0);
   for (size_t l = 0; l < nl; ++l) {
     const double h = sys.hll[l] + mu * Damping(sys.hll[l]);
+    if (!(h > 1e-12)) continue;
     inv[l] = 1.0 / h;
     const auto& cs = sys.couplings[l];
     for (const System::Coupling& a : cs) {
@@ -366,6 +372,16 @@ double SolveStep(const Layout& L, const System& sys, double mu, Eigen::VectorXd*
     }
   }
   S.triangularView<Eigen::StrictlyLower>() = S.transpose();
+}
+
+// Solves (H + mu D) d = -g: dx (states) and dl (eliminated). Returns the model's cost decrease,
+// or a negative value when the damped reduced system is not positive definite.
+double SolveStep(const Layout& L, const System& sys, double mu, Eigen::VectorXd* dx, std::vector<double>* dl) {
+  Eigen::MatrixXd S;
+  Eigen::VectorXd rhs;
+  std::vector<double> inv;
+  ReduceSystem(L, sys, mu, &S, &rhs, &inv);
+  const size_t nl = L.landmarks.size();
   Eigen::LLT<Eigen::MatrixXd> llt(S);
   if (llt.info() != Eigen::Success) return -1.0;
   *dx = llt.solve(rhs);
@@ -435,6 +451,35 @@ double MaxAbsGradient(const System& sys) {
 }
 
 }  // namespace
+
+std::optional<Eigen::MatrixXd> MarginalCovariance(const std::vector<SolverState>& states,
+                                                  const std::vector<ResidualTerm>& residuals,
+                                                  const std::vector<int>& which) {
+  const Layout L = MakeLayout(states, residuals);
+  System sys;
+  if (!Linearize(L, residuals, &sys)) return std::nullopt;
+  Eigen::MatrixXd S;
+  Eigen::VectorXd rhs;
+  std::vector<double> inv;
+  ReduceSystem(L, sys, 0.0, &S, &rhs, &inv);
+  std::vector<int> rows;
+  for (int i : which) {
+    if (i < 0 || i >= static_cast<int>(states.size()) || L.offset[i] < 0)
+      throw Error(fmt::format("window solver: covariance asked of state {}, which is not a free state", i));
+    for (int k = 0; k < L.tangent[i]; ++k) rows.push_back(L.offset[i] + k);
+  }
+  const int m = static_cast<int>(rows.size());
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(L.n, m);
+  for (int k = 0; k < m; ++k) E(rows[k], k) = 1.0;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0).all()) return std::nullopt;
+  const Eigen::MatrixXd X = ldlt.solve(E);
+  Eigen::MatrixXd P(m, m);
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) P(i, j) = 0.5 * (X(rows[i], j) + X(rows[j], i));
+  if (!P.allFinite()) return std::nullopt;
+  return P;
+}
 
 WindowSolverSummary SolveWindow(const std::vector<SolverState>& states, const std::vector<ResidualTerm>& residuals,
                                 const WindowSolverOptions& options) {

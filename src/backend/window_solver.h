@@ -14,7 +14,10 @@
 // (Nielsen, "Damping parameter in Marquardt's method", 1999); termination as Ceres' defaults
 // (relative cost change, gradient, step size). Deterministic: sums in the residuals' order.
 #pragma once
+#include <optional>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "backend/residual_term.h"
 
@@ -54,5 +57,13 @@ struct WindowSolverSummary {
 // eliminated blocks.
 WindowSolverSummary SolveWindow(const std::vector<SolverState>& states, const std::vector<ResidualTerm>& residuals,
                                 const WindowSolverOptions& options);
+
+// Covariance of the states `which` (indices into states, each free) at the current values: the
+// inverse of the Gauss-Newton information J^T J (losses folded in as in the solve) with the
+// eliminated blocks Schur-complemented, rows and columns in the tangent order of `which`.
+// nullopt when the information is singular or a residual fails to evaluate.
+std::optional<Eigen::MatrixXd> MarginalCovariance(const std::vector<SolverState>& states,
+                                                  const std::vector<ResidualTerm>& residuals,
+                                                  const std::vector<int>& which);
 
 }  // namespace dkvins::backend

@@ -12,6 +12,7 @@
 #include "frontend/frontend_options.h"
 #include "loop/loop_options.h"
 #include "map/live_map_options.h"
+#include "pipeline/output_options.h"
 
 namespace dkvins::pipeline {
 
@@ -21,6 +22,7 @@ struct SystemConfig {
   FrontendOptions frontend;
   loop::LoopOptions loop;   // `loop:` block; off unless enabled
   map::LiveMapOptions map;  // `map:` block: Gaussian-splat map on a background thread; off unless enabled
+  OutputOptions output;     // `output:` block: optional files (state.csv, landmarks.ply)
   int queue_capacity = 4;   // frames between the front-end and back-end threads
   // Set by Load: the file did not give estimator.focal_px / frontend.ransac_focal_px, so a run
   // takes them from the rig's calibration (pipeline/calibration_scales.h) instead of the
@@ -37,6 +39,7 @@ struct SystemConfig {
     v.Block("frontend", &o.frontend);
     v.Block("loop", &o.loop);
     v.Block("map", &o.map);
+    v.Block("output", &o.output);
     v("queue_capacity", &o.queue_capacity);
   }
 

@@ -38,6 +38,12 @@ dkvins_cli_test(bag_info_missing EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: er
 dkvins_cli_test(topics_need_a_bag EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: --topics: only for a ROS bag dataset"
                 COMMAND ${dk} run --dataset ${cli_dir}/some_folder --topics /a,/b --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml
                         --out ${cli_dir}/topics_out)
+# rosbag2 (sqlite3 + CDR, written by tools/euroc_to_rosbag2.py with Python's sqlite3): bag info, and run
+dkvins_cli_test(bag2_info_lists_topics EXIT 0
+                REGEX "format: +rosbag2 \\(sqlite3: .*/cam0/image_raw +61 msgs +20.00 Hz +sensor_msgs/msg/CompressedImage.*/imu0 +601 msgs +200.00 Hz +sensor_msgs/msg/Imu"
+                COMMAND sh -c "rm -rf ${cli_dir}/scene_rosbag2 && /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/euroc_to_rosbag2.py ${scene} ${cli_dir}/scene_rosbag2 --encoding png && ${dk} bag info ${cli_dir}/scene_rosbag2 && ${dk} run --dataset ${cli_dir}/scene_rosbag2 --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/scene_rosbag2_run --overwrite --quiet")
+dkvins_cli_test(bag2_damaged_is_refused EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: .*bad.db3: cannot open the sqlite3 database|dkvins: error: .*bad.db3: not a rosbag2 database"
+                COMMAND sh -c "echo nonsense > ${cli_dir}/bad.db3 && ${dk} bag info ${cli_dir}/bad.db3")
 # vocab info and vocab bench take the file the same way (--vocab FILE; FILE also works)
 dkvins_cli_test(vocab_info_flag EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info --vocab ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)
 dkvins_cli_test(vocab_info_positional EXIT 0 REGEX "descriptor" COMMAND ${dk} vocab info ${PROJECT_BINARY_DIR}/vocab/orb_default.bin)
@@ -51,6 +57,11 @@ dkvins_cli_test(run_progress_plain_lines EXIT 0 REGEX "progress: 61/61 frames, [
 dkvins_cli_test(run_stats_records_the_run EXIT 0
                 REGEX "\"run\": {.*\"build_type\".*\"command_line\": .*\"--overwrite\".*\"config\": {.*\"loop\": {.*\"config_file\": \"[^\"]*stereo_imu.yaml\".*\"cpu_cores\": [1-9].*\"dataset\": \"[^\"]*sim_scene\".*\"dataset_layout\": \"euroc_asl\".*\"frontend\": \"klt\".*\"git_commit\": \"[0-9a-z-]+\".*\"version\": \"[0-9.]+\""
                 COMMAND sh -c "${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/stats --overwrite --quiet && cat ${cli_dir}/stats/stats.json")
+
+# --- optional outputs: state.csv (read by eval as a trajectory) and landmarks.ply (grey images: r = g = b)
+dkvins_cli_test(run_writes_state_csv_and_landmarks_ply EXIT 0
+                REGEX "wrote [^\n]*state.csv,landmarks.ply \\([1-9][0-9]* points\\).*ATE +0\\.00[0-9]+ .*state.csv.*element vertex [1-9][0-9]*"
+                COMMAND sh -c "${dk} run --dataset ${scene} --config ${PROJECT_SOURCE_DIR}/configs/euroc/stereo_imu.yaml --out ${cli_dir}/outputs --overwrite --quiet --state-csv --landmarks-ply && ${dk} eval --est ${cli_dir}/outputs/state.csv --gt ${scene}/mav0/state_groundtruth_estimate0/data.csv && head -c 120 ${cli_dir}/outputs/landmarks.ply")
 
 # --- --out refuses an earlier run; --overwrite replaces it and removes its stale files
 dkvins_cli_test(out_refuses_earlier_run EXIT 2 SHORT_ERROR
