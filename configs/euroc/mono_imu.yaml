@@ -18,6 +18,11 @@ estimator:
   extrinsic_sigma_m: 0.05
   extrinsic_sigma_rad: 0.05
 frontend:
+  # LK window 15 px (default 21) and no backward LK for stereo (the epipolar check rejects the
+  # outliers): the front-end's LK cost about halves; 40 s sim seed 1, deterministic, ATE
+  # easy 0.66 -> 0.67 cm, aggressive 0.78 -> 0.67 cm (issue 14; bench/README.md).
+  klt_window: 15
+  stereo_back_check: false
   max_features: 150
   min_distance: 30
   stereo: false
