@@ -13,14 +13,13 @@ namespace {
 
 using BagRun = test::BagSequenceFixture;
 
-TEST_F(BagRun, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
-  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+// Runs the shipped stereo_imu config deterministically on the folder and on `bag`: the same poses.
+void ExpectTheFoldersTrajectory(const std::string& folder_path, BagFrameSource& bag) {
   const auto config = SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
   RunOptions ro;
   ro.deterministic = true;
-  EurocFrameSource folder(Seq().string());
+  EurocFrameSource folder(folder_path);
   const RunResult a = RunVio(folder, config, ro);
-  BagFrameSource bag(Bag("lz4").string(), WithCalib());
   const RunResult b = RunVio(bag, config, ro);
   ASSERT_GE(a.trajectory.size(), 55u);
   ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
@@ -31,24 +30,18 @@ TEST_F(BagRun, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
   }
 }
 
+TEST_F(BagRun, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
+  DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
+  BagFrameSource bag(Bag("lz4").string(), WithCalib());
+  ExpectTheFoldersTrajectory(Seq().string(), bag);
+}
+
 // The same for a rosbag2 bag (sqlite3, CDR, raw mono8 images) of the same folder.
 TEST_F(BagRun, DeterministicRunOnTheRosbag2WritesTheFoldersTrajectory) {
   const auto dir = Bag("mono8").replace_extension(".rosbag2");
   DKVINS_WRITE_ROSBAG2_OR_SKIP(Seq(), dir, "mono8");
-  const auto config = SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
-  RunOptions ro;
-  ro.deterministic = true;
-  EurocFrameSource folder(Seq().string());
-  const RunResult a = RunVio(folder, config, ro);
   BagFrameSource bag(dir.string(), WithCalib());
-  const RunResult b = RunVio(bag, config, ro);
-  ASSERT_GE(a.trajectory.size(), 55u);
-  ASSERT_EQ(b.trajectory.size(), a.trajectory.size());
-  for (size_t i = 0; i < a.trajectory.size(); ++i) {
-    EXPECT_EQ(b.trajectory[i].t, a.trajectory[i].t);
-    EXPECT_EQ(b.trajectory[i].T_W_B.t(), a.trajectory[i].T_W_B.t()) << "pose " << i;
-    EXPECT_EQ(b.trajectory[i].T_W_B.so3().coeffs(), a.trajectory[i].T_W_B.so3().coeffs());
-  }
+  ExpectTheFoldersTrajectory(Seq().string(), bag);
 }
 
 }  // namespace
