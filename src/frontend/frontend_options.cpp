@@ -11,6 +11,7 @@ std::string FrontendOptions::Check() const {
       tracker != "aliked" && tracker != "disk")
     return fmt::format("tracker: unknown tracker '{}' (known: klt, orb, sift, akaze, xfeat, aliked, disk)", tracker);
   if (max_features < 1) return fmt::format("max_features must be >= 1, got {}", max_features);
+  if (detect_min_missing < 1) return fmt::format("detect_min_missing must be >= 1, got {}", detect_min_missing);
   if (!(std::isfinite(min_distance) && min_distance >= 0.0))
     return fmt::format("min_distance must be a finite number >= 0, got {}", min_distance);
   if (!(quality_level > 0.0 && quality_level < 1.0))

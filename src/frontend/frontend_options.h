@@ -18,6 +18,10 @@ struct FrontendOptions {
   std::string tracker = "klt";
   // Detection.
   int max_features = 150;        // per (left) image; refilled every frame
+  // KLT: new corners are detected only when at least this many of max_features are missing (1:
+  // every frame with a gap). The detector scores the whole image whatever the gap (cornerMinEigenVal
+  // was a sixth of the front-end's instructions), so refilling a few at a time is the costly way.
+  int detect_min_missing = 1;
   double min_distance = 30.0;    // px between features (tracked and new)
   double quality_level = 0.01;   // Shi-Tomasi quality relative to the best corner
   int border_px = 2;             // features closer to the image border are dropped
@@ -93,6 +97,7 @@ struct FrontendOptions {
   static void VisitFields(Self& o, V& v) {
     v("tracker", &o.tracker);
     v("max_features", &o.max_features);
+    v("detect_min_missing", &o.detect_min_missing);
     v("min_distance", &o.min_distance);
     v("quality_level", &o.quality_level);
     v("border_px", &o.border_px);

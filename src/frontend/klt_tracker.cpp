@@ -125,7 +125,7 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
   *features = std::move(kept);
 
   const int need = opt_.max_features - static_cast<int>(features->size());
-  if (need <= 0) return 0;
+  if (need <= 0 || need < opt_.detect_min_missing) return 0;
   std::vector<cv::Point2f> corners;
   cv::goodFeaturesToTrack(img, corners, need, opt_.quality_level, opt_.min_distance, mask);
   int added = 0;

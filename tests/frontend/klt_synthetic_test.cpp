@@ -303,6 +303,33 @@ TEST(KltTracker, FeaturesRespectMinDistanceAndMaxCount) {
   EXPECT_EQ(tracker.Track(0, View(big, Mat3::Identity()), cv::Mat()).features.size(), 20u);
 }
 
+// detect_min_missing: a frame with fewer missing features than that gets no new ones; one with
+// more is refilled. Shifts that push some tracks out of the image give both kinds of frames.
+TEST(KltTracker, DetectsOnlyWhenEnoughFeaturesAreMissing) {
+  const BlobTexture big(6);
+  int few_missing = 0, many_missing = 0;
+  for (int shift = 4; shift <= 120; shift += 4) {
+    FrontendOptions o = MonoOptions();
+    o.max_features = 60;
+    o.detect_min_missing = 10;
+    KltTracker tracker(o, PinholeCalibration(), nullptr);
+    ASSERT_EQ(tracker.Track(0, View(big, Mat3::Identity()), cv::Mat()).features.size(), 60u);
+    Mat3 H = Mat3::Identity();
+    H(0, 2) = -shift;
+    const FeatureFrame f = tracker.Track(1, View(big, H), cv::Mat());
+    const int missing = 60 - (static_cast<int>(f.features.size()) - f.num_new);
+    if (missing > 0 && missing < 10) {
+      ++few_missing;
+      EXPECT_EQ(f.num_new, 0) << "shift " << shift << ": " << missing << " missing";
+    } else if (missing >= 10) {
+      ++many_missing;
+      EXPECT_GT(f.num_new, 0) << "shift " << shift << ": " << missing << " missing";
+    }
+  }
+  EXPECT_GT(few_missing, 0) << "no shift lost between 1 and 9 tracks: the test saw no frame to skip";
+  EXPECT_GT(many_missing, 0);
+}
+
 TEST(KltTracker, StereoOnRectifiedPairMatchesKnownDisparity) {
   // cam1 0.1 m to the right of cam0, same orientation: a fronto-parallel plane at depth Z
   // shows a disparity of f b / Z = 460 * 0.1 / 2 = 23 px.
