@@ -1,6 +1,6 @@
 // backend/state_covariance.h: the newest frame's covariance by Schur complement of the points
 // (window_solver.h: MarginalCovariance),
-// cross-checked against ceres::Covariance (sparse QR) on a small problem with the window's block
+// cross-checked against the inverse of Ceres' full J^T J on a small problem with the window's block
 // layout: two poses (PoseManifold), two speed-bias blocks, inverse-depth-like scalars coupled to
 // the poses under a Cauchy loss, priors, and a constant block.
 #include <cmath>
@@ -124,15 +124,22 @@ struct ToyWindow {
   }
 };
 
+// The reference: Ceres' Jacobian of the whole problem (its loss correction and manifolds; every
+// free block, the points included), J^T J inverted densely, the frame's block read off. (Not
+// ceres::Covariance: its dense SVD path mixes Eigen allocators across the static Ceres library
+// and this binary, which AddressSanitizer reports as a bad free.)
 Mat15 CeresCovariance(ToyWindow& w, int frame) {
-  ceres::Covariance::Options o;
-  o.algorithm_type = ceres::DENSE_SVD;
-  ceres::Covariance cov(o);
-  const std::vector<const double*> blocks{w.pose[frame], w.sb[frame]};
-  EXPECT_TRUE(cov.Compute(blocks, &w.problem));
-  Eigen::Matrix<double, 15, 15, Eigen::RowMajor> P;
-  EXPECT_TRUE(cov.GetCovarianceMatrixInTangentSpace(blocks, P.data()));
-  return P;
+  ceres::Problem::EvaluateOptions o;
+  o.parameter_blocks = {w.pose[0], w.sb[0], w.pose[1], w.sb[1]};
+  for (double& d : w.depths) o.parameter_blocks.push_back(&d);
+  ceres::CRSMatrix crs;
+  EXPECT_TRUE(w.problem.Evaluate(o, nullptr, nullptr, nullptr, &crs));
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) J(r, crs.cols[k]) = crs.values[k];
+  const Eigen::MatrixXd C = (J.transpose() * J).inverse();
+  const int off = frame * 15;  // pose (6) then speed-bias (9) of each frame, in that order
+  return C.block<15, 15>(off, off);
 }
 
 TEST(StateCovariance, SchurComplementAgreesWithCeresCovariance) {
