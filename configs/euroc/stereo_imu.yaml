@@ -18,11 +18,14 @@ estimator:
   extrinsic_sigma_m: 0.05
   extrinsic_sigma_rad: 0.05
 frontend:
-  # LK window 15 px (default 21) and no backward LK for stereo (the epipolar check rejects the
-  # outliers): the front-end's LK cost about halves; 40 s sim seed 1, deterministic, ATE
-  # easy 0.66 -> 0.67 cm, aggressive 0.78 -> 0.67 cm (issue 14; bench/README.md).
+  # For speed (issue 14): LK window 15 px (default 21), no backward LK for stereo (the epipolar
+  # check rejects the outliers), new corners only once 10 features are missing (the detector
+  # scores the whole image each time). 40 s sim seed 1, deterministic, ATE stereo_imu easy
+  # 0.66 -> 0.57 cm, aggressive 0.78 -> 0.76 cm, mono_imu easy 1.03 -> 0.98 cm; KLT instructions
+  # per frame 170 -> 111 M (callgrind, bench/README.md).
   klt_window: 15
   stereo_back_check: false
+  detect_min_missing: 10
   max_features: 150
   min_distance: 30
   stereo: true
