@@ -33,7 +33,8 @@ set(option_sources
   ${PROJECT_SOURCE_DIR}/src/frontend/descriptor_options.cpp
   ${PROJECT_SOURCE_DIR}/src/frontend/learned_options.cpp
   ${PROJECT_SOURCE_DIR}/src/loop/loop_options.cpp
-  ${PROJECT_SOURCE_DIR}/src/loop/keyframe_describer_options.cpp)
+  ${PROJECT_SOURCE_DIR}/src/loop/keyframe_describer_options.cpp
+  ${PROJECT_SOURCE_DIR}/src/map/live_map_options.cpp)
 dkvins_fuzzer(system_config SOURCES fuzz_system_config.cpp ${option_sources} DEPS dkvins_core yaml-cpp fmt::fmt opencv_core)
 dkvins_fuzzer(sensor_yaml SOURCES fuzz_sensor_yaml.cpp DEPS dkvins_io)
 dkvins_fuzzer(euroc_csv SOURCES fuzz_euroc_csv.cpp DEPS dkvins_io)
