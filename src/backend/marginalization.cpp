@@ -155,7 +155,7 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
   std::vector<double*> jptr;
   std::vector<int> off;
   for (size_t ri = 0; ri < residuals_.size(); ++ri) {
-    const Residual& res = residuals_[ri];
+    const ResidualTerm& res = residuals_[ri];
     const int nr = res.cost->num_residuals();
     const size_t nb = res.blocks.size();
     r.resize(nr);

@@ -34,6 +34,8 @@
 #include <ceres/loss_function.h>
 #include <Eigen/Core>
 
+#include "backend/residual_term.h"
+
 namespace dkvins::backend {
 
 // The linear prior left by a marginalization: residual r + J (x [-] x0) over the kept blocks.
@@ -91,12 +93,7 @@ class MarginalizationInfo {
   int num_residual_blocks() const { return static_cast<int>(residuals_.size()); }
 
  private:
-  struct Residual {
-    std::shared_ptr<const ceres::CostFunction> cost;
-    std::shared_ptr<const ceres::LossFunction> loss;
-    std::vector<double*> blocks;
-  };
-  std::vector<Residual> residuals_;
+  std::vector<ResidualTerm> residuals_;
   std::vector<double*> order_;  // all blocks by first appearance
   std::unordered_map<const double*, int> size_of_;
   std::unordered_set<const double*> dropped_;
