@@ -10,8 +10,9 @@ PACKAGES=(
   # ROS bags: chunk decompression (libbz2, liblz4); the bag tests write bags with Debian's
   # python3-rosbag (no ROS installation), python3-roslz4 for lz4 chunks
   libbz2-dev liblz4-dev python3-rosbag python3-roslz4 python3-sensor-msgs
-  # rosbag2 bags (sqlite3 storage)
-  libsqlite3-dev
+  # rosbag2 bags (sqlite3 storage); the tests' rosbag2 writer (tools/euroc_to_rosbag2.py) needs
+  # PIL for raw images
+  libsqlite3-dev python3-pil
   libtorch-dev python3-torch python3-onnx clang libclang-rt-14-dev
   # Debian's LibTorch calls whatever libblas.so.3 is installed: with only the reference/ATLAS
   # BLAS, LightGlue's attention runs 5-6x slower. OpenBLAS (OpenMP build, so it follows
