@@ -53,8 +53,16 @@ set(DKVINS_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 if(DKVINS_WERROR)
   list(APPEND DKVINS_WARNINGS -Werror)
 endif()
+# Sanitizer builds instrument the modules that handle memory by hand: parsers and binary formats,
+# image buffers, the threaded pipeline, the server (DKVINS_SANITIZE_MODULES; "apps" is the CLI,
+# "tests" the test support and the fault suite). The others -- Eigen/Ceres numerics and the
+# LibTorch wrapper -- are compiled exactly as in Release, so ccache hands the sanitizer build the
+# Release build's objects and whole runs (CLI and fault tests) run at Release speed; their unit
+# tests run in the Release suite only (dkvins_test, cmake/DkvinsModule.cmake).
+set(DKVINS_SANITIZE_MODULES "core;camera;io;sim;eval;frontend;loop;map;pipeline;viewer;apps;tests" CACHE STRING
+    "Modules instrumented when DKVINS_SANITIZE is ON")
+set(DKVINS_SANITIZE_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O2 -g)
 if(DKVINS_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -11,6 +11,7 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/build_info.h.in ${CMAKE_CURRENT_BINAR
 add_executable(dkvins main.cpp ${DKVINS_COMMAND_SOURCES})
 target_include_directories(dkvins PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_compile_options(dkvins PRIVATE ${DKVINS_WARNINGS})
+dkvins_sanitize(dkvins apps)
 # Link every module that exists; commands use what they need.
 foreach(m IN LISTS DKVINS_MODULES)
   if(TARGET dkvins_${m})

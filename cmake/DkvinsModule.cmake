@@ -10,6 +10,24 @@ function(dkvins_module name)
   target_include_directories(dkvins_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(dkvins_${name} PUBLIC ${M_DEPS})
   target_compile_options(dkvins_${name} PRIVATE ${DKVINS_WARNINGS})
+  dkvins_sanitize(dkvins_${name} ${name})
+endfunction()
+
+# dkvins_sanitized(OUT NAME): OUT is TRUE when NAME (a module, "apps" or "tests") is instrumented
+# in this build (DKVINS_SANITIZE with NAME in DKVINS_SANITIZE_MODULES, top-level CMakeLists.txt).
+function(dkvins_sanitized out name)
+  set(${out} FALSE PARENT_SCOPE)
+  if(DKVINS_SANITIZE AND name IN_LIST DKVINS_SANITIZE_MODULES)
+    set(${out} TRUE PARENT_SCOPE)
+  endif()
+endfunction()
+
+# dkvins_sanitize(TARGET NAME): adds the sanitizer flags to TARGET when NAME is instrumented.
+function(dkvins_sanitize target name)
+  dkvins_sanitized(instrumented ${name})
+  if(instrumented)
+    target_compile_options(${target} PRIVATE ${DKVINS_SANITIZE_FLAGS})
+  endif()
 endfunction()
 
 # dkvins_test(NAME SOURCES t.cpp DEPS dkvins_x ... [E2E_SOURCES e.cpp ...])
@@ -17,8 +35,19 @@ endfunction()
 # E2E_SOURCES: whole-pipeline runs on simulated or real sequences, built into test_NAME_e2e
 # (ctest label e2e). Sanitizer builds leave them out: they exercise the same code as the unit
 # tests, on 10-100x more data, and the Release suite runs them (scripts/test.sh release).
+# In a sanitizer build only the tests of instrumented modules are built (NAME a module or, for
+# the fault suite, "robustness": instrumented with "tests").
 function(dkvins_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS;E2E_SOURCES" ${ARGN})
+  set(scope ${name})
+  if(NOT name IN_LIST DKVINS_MODULES)
+    set(scope tests)
+  endif()
+  dkvins_sanitized(instrumented ${scope})
+  if(DKVINS_SANITIZE AND NOT instrumented)
+    message(STATUS "dkvins: sanitizer build: ${name} is not instrumented, its tests run in the Release suite only")
+    return()
+  endif()
   if(T_SOURCES)
     dkvins_gtest_executable(test_${name} unit "${T_SOURCES}" "${T_DEPS}")
   endif()
@@ -36,6 +65,7 @@ function(dkvins_gtest_executable target label sources deps)
   add_executable(${target} ${sources})
   target_link_libraries(${target} PRIVATE ${deps} dkvins_test_support GTest::gtest GTest::gtest_main)
   target_compile_options(${target} PRIVATE ${DKVINS_WARNINGS})
+  dkvins_sanitize(${target} tests)
   gtest_discover_tests(${target}
     DISCOVERY_TIMEOUT 120
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Builds and runs the test suite. Usage: scripts/test.sh [release|asan]
 #   release: every test (unit and end-to-end, label e2e).
-#   asan:    AddressSanitizer + UBSan on the unit tests and the CLI/fault tests; the end-to-end
-#            runs are not built there (cmake/DkvinsModule.cmake), the release suite covers them.
+#   asan:    AddressSanitizer + UBSan on the unit tests of the instrumented modules and the
+#            CLI/fault tests (DKVINS_SANITIZE_MODULES, CMakeLists.txt); the end-to-end runs and the
+#            tests of the numerics modules are not built there (cmake/DkvinsModule.cmake), the
+#            release suite covers them.
 # Prints the ten slowest tests at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -11,6 +11,7 @@ if(DKVINS_WITH_TORCH)
   target_include_directories(dkvins_torch PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(dkvins_torch PRIVATE torch fmt::fmt)
   target_compile_options(dkvins_torch PRIVATE ${DKVINS_WARNINGS})
+  dkvins_sanitize(dkvins_torch learned)
   set_target_properties(dkvins_torch PROPERTIES PREFIX lib LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
   # Last place searched for the plugin: the build tree. Whatever links the learned runtime gets it built.
   target_compile_definitions(dkvins_learned PRIVATE DKVINS_TORCH_PLUGIN_PATH="$<TARGET_FILE:dkvins_torch>")

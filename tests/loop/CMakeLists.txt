@@ -91,6 +91,7 @@ if(loop_tests AND TARGET dkvins_loop)
   target_link_libraries(test_loop PRIVATE dkvins_loop dkvins_io dkvins_test_support opencv_imgcodecs
                         GTest::gtest GTest::gtest_main)
   target_compile_options(test_loop PRIVATE ${DKVINS_WARNINGS})
+  dkvins_sanitize(test_loop tests)
   gtest_discover_tests(test_loop
     DISCOVERY_TIMEOUT 120
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
