@@ -144,6 +144,8 @@ class Estimator : public VioEstimator {
   void Reset(const std::string& reason, int newest_good);
   void SlideWindow(bool marginalize_old);
   void MarginalizeOldest();
+  // r, or r with the old prior's td information faded (td_prior_fade), for the next prior.
+  std::shared_ptr<const ceres::CostFunction> FadedTimeOffset(const Residual& r) const;
   void MarginalizeSecondNewest();
   // Makes `prior` the window's prior after a shift; blocks of frame `from` now live at `to`.
   void AdoptPrior(std::shared_ptr<MarginalizationPrior> prior, const std::vector<std::pair<int, int>>& old_to_new_frame);

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <unordered_map>
 #include <unordered_set>
 
 #include "backend/parameter_blocks.h"
 #include "backend/reprojection_factors.h"
+#include "backend/scaled_block_cost.h"
 #include "core/elapsed.h"
 #include "core/log.h"
 
@@ -23,6 +25,19 @@ void Estimator::SlideWindow(bool marginalize_old) {
   stats_.marginalization_ms.push_back(MsSince(start));
 }
 
+// The old prior's information on td, as it enters the new prior, scaled by td_prior_fade: the
+// states the prior holds were estimated while td was further from the truth (it starts at td_s),
+// and on slow motion td is observable only weakly, so a full memory holds td near its early
+// values for tens of seconds (easy, +20 ms: -18.1 ms at 10 s; issue 18). The new visual terms
+// enter in full; the fade bounds the memory of td alone (~1 / (1 - fade) keyframes).
+std::shared_ptr<const ceres::CostFunction> Estimator::FadedTimeOffset(const Residual& r) const {
+  if (options_.td_prior_fade >= 1.0 || dynamic_cast<const MarginalizationFactor*>(r.cost.get()) == nullptr) return r.cost;
+  const auto td_at = std::find(r.blocks.begin(), r.blocks.end(), td_);
+  if (td_at == r.blocks.end()) return r.cost;
+  return std::make_shared<ScaledBlockCost>(r.cost, static_cast<int>(td_at - r.blocks.begin()),
+                                           std::sqrt(options_.td_prior_fade));
+}
+
 void Estimator::MarginalizeOldest() {
   // 1. Linearize every residual touching frame 0 (and features anchored there) into a prior.
   std::unordered_set<const double*> drop = {frames_[0].pose, frames_[0].sb};
@@ -33,7 +48,8 @@ void Estimator::MarginalizeOldest() {
     std::vector<int> idx;
     for (size_t b = 0; b < r.blocks.size(); ++b)
       if (drop.count(r.blocks[b])) idx.push_back(static_cast<int>(b));
-    if (!idx.empty()) info.AddResidualBlock(r.cost, r.loss, r.blocks, idx);
+    if (idx.empty()) continue;
+    info.AddResidualBlock(FadedTimeOffset(r), r.loss, r.blocks, idx);
   }
   std::shared_ptr<MarginalizationPrior> prior;
   if (options_.marginalization_prior && info.num_residual_blocks() > 0) {

@@ -65,6 +65,7 @@ std::string EstimatorOptions::Check() const {
   if (!pos(td_sigma_s)) return "td_sigma_s must be positive (seconds)";
   if (!(std::isfinite(td_min_image_speed_px_s) && td_min_image_speed_px_s >= 0))
     return "td_min_image_speed_px_s must be >= 0";
+  if (!(td_prior_fade > 0.0 && td_prior_fade <= 1.0)) return "td_prior_fade must be in (0, 1]";
   if (!pos(extrinsic_sigma_m) || !pos(extrinsic_sigma_rad) || !pos(extrinsic_min_rotation_deg))
     return "extrinsic_sigma_m, extrinsic_sigma_rad, extrinsic_min_rotation_deg must be positive";
   return preintegration.Check();

@@ -102,6 +102,10 @@ struct EstimatorOptions {
   // per second at focal_px): at rest the velocities are pixel noise, which fits the noise rather
   // than the clock and would stay in the marginalization prior.
   double td_min_image_speed_px_s = 20.0;
+  // Share of td's information in the marginalization prior that survives each keyframe's
+  // marginalization (1: all; the memory of td spans ~1 / (1 - fade) keyframes): the prior's
+  // older states were fitted while td was still far off (estimator_marginalize.cpp).
+  double td_prior_fade = 0.97;
   // Extrinsics T_B_C of every camera as window parameters with a prior (the sensor.yaml value,
   // sigmas per axis), released only while the window rotates by extrinsic_min_rotation_deg
   // about each of two axes (otherwise they are unobservable and stay fixed).
@@ -172,6 +176,7 @@ struct EstimatorOptions {
     v("td_s", &o.td_s);
     v("td_sigma_s", &o.td_sigma_s);
     v("td_min_image_speed_px_s", &o.td_min_image_speed_px_s);
+    v("td_prior_fade", &o.td_prior_fade);
     v("estimate_extrinsics", &o.estimate_extrinsics);
     v("extrinsic_sigma_m", &o.extrinsic_sigma_m);
     v("extrinsic_sigma_rad", &o.extrinsic_sigma_rad);
