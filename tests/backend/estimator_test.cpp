@@ -3,6 +3,8 @@
 // options.
 #include "backend/estimator.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "sim/feature_sim.h"
@@ -133,6 +135,20 @@ TEST(EstimatorOptions, NewThresholdsLoadSaveAndCheck) {
   bad = o;
   bad.rest_gravity_tolerance = -1;
   EXPECT_NE(bad.Check().find("rest_gravity_tolerance"), std::string::npos);
+}
+
+TEST(EstimatorOptions, TimeOffsetPriorFadeSavesAndMustLieInZeroToOne) {
+  EstimatorOptions o;
+  YAML::Node n;
+  o.Save(n);
+  EXPECT_DOUBLE_EQ(n["td_prior_fade"].as<double>(), 0.97);
+  for (double bad : {0.0, -0.5, 1.01, std::nan("")}) {
+    EstimatorOptions b = o;
+    b.td_prior_fade = bad;
+    EXPECT_NE(b.Check().find("td_prior_fade"), std::string::npos) << bad;
+  }
+  o.td_prior_fade = 1.0;  // no fade: the prior's full memory
+  EXPECT_EQ(o.Check(), "");
 }
 
 }  // namespace

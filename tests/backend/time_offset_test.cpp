@@ -19,8 +19,7 @@ struct TdRun {
   int resets = 0;
 };
 
-TdRun RunShifted(double shift_ms, bool estimate_td) {
-  sim::SimOptions o = test::CalibrationSimOptions();
+TdRun RunShifted(double shift_ms, bool estimate_td, sim::SimOptions o = test::CalibrationSimOptions()) {
   o.cam_time_shift_ms = shift_ms;
   const sim::FeatureSequence s = sim::SimulateFeatures(o);
   EstimatorOptions eo;
@@ -63,6 +62,23 @@ TEST(OnlineTimeOffset, CameraStampsLateBy20msRecoveredWithinOneMillisecond) { Ex
 // each frame is first integrated with the newest sample held and re-cut when the next frame brings
 // the rest (Estimator::CompleteNewestImu).
 TEST(OnlineTimeOffset, CameraStampsEarlyBy15msRecoveredWithinOneMillisecond) { ExpectRecovered(-15.0); }
+
+// The benchmark's sequence (dkvins sim --trajectory easy --seed 1 --features-only, here 20 s),
+// which starts slowly: with the prior's full memory of td (td_prior_fade 1, the estimator before
+// the fade) td read -18.4 ms at 10 s, held near the values it had while the prior's older states
+// were fitted; with the fade it is within 1 ms.
+TEST(OnlineTimeOffset, SlowStartLateBy20msWithinOneMillisecondAt10s) {
+  sim::SimOptions o;
+  o.trajectory = sim::TrajectoryKind::kEasy;
+  o.duration_s = 20.0;
+  o.seed = 1;
+  o.progress = false;
+  const TdRun r = RunShifted(20.0, true, o);
+  std::cout << "easy seed 1, +20 ms: td at 10 s " << r.td_at_10s * 1e3 << " ms, final " << r.td_s * 1e3 << " ms\n";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_NEAR(r.td_at_10s, -0.020, 1e-3);
+  EXPECT_NEAR(r.td_s, -0.020, 1e-3);
+}
 
 TEST(OnlineTimeOffset, SynchronizedDataKeepsTheOffsetNearZero) {
   const TdRun r = RunShifted(0.0, true);
