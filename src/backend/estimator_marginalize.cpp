@@ -31,7 +31,8 @@ void Estimator::SlideWindow(bool marginalize_old) {
 // values for tens of seconds (easy, +20 ms: -18.1 ms at 10 s; issue 18). The new visual terms
 // enter in full; the fade bounds the memory of td alone (~1 / (1 - fade) keyframes).
 std::shared_ptr<const ceres::CostFunction> Estimator::FadedTimeOffset(const Residual& r) const {
-  if (options_.td_prior_fade >= 1.0 || dynamic_cast<const MarginalizationFactor*>(r.cost.get()) == nullptr) return r.cost;
+  if (!td_in_factors_ || options_.td_prior_fade >= 1.0 || dynamic_cast<const MarginalizationFactor*>(r.cost.get()) == nullptr)
+    return r.cost;
   const auto td_at = std::find(r.blocks.begin(), r.blocks.end(), td_);
   if (td_at == r.blocks.end()) return r.cost;
   return std::make_shared<ScaledBlockCost>(r.cost, static_cast<int>(td_at - r.blocks.begin()),
