@@ -12,6 +12,7 @@
 #include "backend/parameter_blocks.h"
 #include "backend/pose_manifold.h"
 #include "backend/robust_correction.h"
+#include "backend/window_linearization.h"
 #include "core/error.h"
 #include "core/lie.h"
 
@@ -111,43 +112,53 @@ void MarginalizationInfo::AddResidualBlock(std::shared_ptr<const ceres::CostFunc
   residuals_.push_back({std::move(cost), std::move(loss), std::move(blocks)});
 }
 
-std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double eps) const {
-  // Tangent layout: dropped blocks first (m: the 1-dimensional ones, e.g. inverse depths, then
-  // the others), then kept ones (k).
-  std::unordered_map<const double*, int> offset;
-  auto prior = std::make_shared<MarginalizationPrior>();
-  int m = 0;
-  for (const bool scalar : {true, false})
-    for (double* b : order_)
-      if (dropped_.count(b) && (TangentSizeOf(size_of_.at(b)) == 1) == scalar) {
-        offset[b] = m;
-        m += TangentSizeOf(size_of_.at(b));
-      }
-  int dropped_scalars = 0;
-  for (double* b : order_) dropped_scalars += dropped_.count(b) && TangentSizeOf(size_of_.at(b)) == 1;
-  bool scalars_independent = true;  // no residual couples two dropped scalars: their H block is diagonal
-  int n = m;
-  for (double* b : order_)
-    if (!dropped_.count(b)) {
-      const int size = size_of_.at(b);
-      offset[b] = n;
-      prior->blocks_.push_back(b);
-      prior->sizes_.push_back(size);
-      prior->tangent_sizes_.push_back(TangentSizeOf(size));
-      prior->tangent_offsets_.push_back(n - m);
-      prior->x0_.push_back(Eigen::Map<const Eigen::VectorXd>(b, size));
-      n += TangentSizeOf(size);
-    }
-  const int k = n - m;
-  if (k == 0) throw Error("marginalization: every parameter block is dropped, nothing left for the prior");
-  prior->tangent_dim_ = k;
+struct MarginalizationInfo::Reduced {
+  Eigen::MatrixXd H;  // full symmetric
+  Eigen::VectorXd b;
+  int m = 0;          // leading dropped dimensions
+};
 
+bool MarginalizationInfo::FitsWindowSolver() const {
+  auto dropped_scalar = [&](const double* b) { return dropped_.count(b) && size_of_.at(b) == 1; };
+  for (const double* b : order_)
+    if (!dropped_scalar(b) && TangentSizeOf(size_of_.at(b)) > linearization::kMaxTangent) return false;
+  for (const ResidualTerm& res : residuals_) {
+    const int scalars = static_cast<int>(std::count_if(res.blocks.begin(), res.blocks.end(), dropped_scalar));
+    const bool prior = !res.loss && dynamic_cast<const MarginalizationFactor*>(res.cost.get());
+    if (scalars > 1 || (scalars > 0 && prior)) return false;
+  }
+  return true;
+}
+
+MarginalizationInfo::Reduced MarginalizationInfo::LinearizeWithWindowSolver(double eps) const {
+  // States: the dropped blocks that are not scalars, then the kept ones (both by first appearance,
+  // the prior's order); the dropped scalars are the solver's eliminated blocks.
+  std::vector<SolverState> states;
+  Reduced out;
+  for (const bool dropped : {true, false})
+    for (double* b : order_) {
+      const int size = size_of_.at(b);
+      if (dropped_.count(b) != static_cast<size_t>(dropped) || (dropped && size == 1)) continue;
+      states.push_back({b, size, IsPoseBlock(size), false});
+      if (dropped) out.m += TangentSizeOf(size);
+    }
+  const linearization::Layout layout = linearization::MakeLayout(states, residuals_);
+  linearization::System sys;
+  const int failed = linearization::Linearize(layout, residuals_, &sys);
+  if (failed >= 0)
+    throw Error(fmt::format("marginalization: residual block {} failed to evaluate or is not finite", failed));
+  std::vector<double> inv;
+  linearization::ReduceSystem(layout, sys, 0.0, eps, &out.H, &out.b, &inv);  // b = -g reduced
+  return out;
+}
+
+MarginalizationInfo::Reduced MarginalizationInfo::LinearizeDense(const std::unordered_map<const double*, int>& offset,
+                                                                 int dropped_scalars, int n, double eps) const {
   // Accumulate H = J^T J and b = -J^T r over all residual blocks (tangent space). Only the upper
-  // triangle's blocks are formed (mirrored below afterwards), into H without temporaries, with
-  // the Jacobian buffers reused across residuals: this loop was most of the marginalization's
-  // instructions (callgrind), not the Schur complement.
+  // triangle's blocks are formed (mirrored below afterwards), with the Jacobian buffers reused.
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+  bool scalars_independent = true;  // no residual couples two dropped scalars: their H block is diagonal
   const PoseManifold pose_manifold;
   Eigen::VectorXd r;
   std::vector<RowMatrix> J;
@@ -193,7 +204,10 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
     }
   }
   H.triangularView<Eigen::StrictlyLower>() = H.transpose();
-
+  Reduced out;
+  out.m = 0;
+  for (double* blk : order_)
+    if (dropped_.count(blk)) out.m += TangentSizeOf(size_of_.at(blk));
   // Independent dropped scalars (the inverse depths anchored in the dropped frame) have a diagonal
   // H block: eliminate them one by one (a rank update) before the dense Schur complement of the
   // rest, instead of factorizing them with it. Exact; eigenvalues <= eps count as zero as below.
@@ -202,14 +216,51 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
     Eigen::VectorXd inv(s);
     for (int i = 0; i < s; ++i) inv(i) = H(i, i) > eps ? 1.0 / H(i, i) : 0.0;
     const Eigen::MatrixXd W = H.bottomLeftCorner(rest, s) * inv.asDiagonal();  // H_rs H_ss^-1
-    Eigen::MatrixXd Hr = H.bottomRightCorner(rest, rest);
-    Hr.noalias() -= W * H.topRightCorner(s, rest);
-    const Eigen::VectorXd br = b.tail(rest) - W * b.head(s);
-    H = std::move(Hr);
-    b = br;
-    m -= s;
-    n = rest;
+    out.H = H.bottomRightCorner(rest, rest);
+    out.H.noalias() -= W * H.topRightCorner(s, rest);
+    out.b = b.tail(rest) - W * b.head(s);
+    out.m -= s;
+  } else {
+    out.H = std::move(H);
+    out.b = std::move(b);
   }
+  return out;
+}
+
+std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double eps) const {
+  // Tangent layout: dropped blocks first (the 1-dimensional ones, e.g. inverse depths, then the
+  // others), then kept ones (k).
+  std::unordered_map<const double*, int> offset;
+  auto prior = std::make_shared<MarginalizationPrior>();
+  int dropped_dim = 0, dropped_scalars = 0;
+  for (const bool scalar : {true, false})
+    for (double* b : order_)
+      if (dropped_.count(b) && (TangentSizeOf(size_of_.at(b)) == 1) == scalar) {
+        offset[b] = dropped_dim;
+        dropped_dim += TangentSizeOf(size_of_.at(b));
+        dropped_scalars += scalar;
+      }
+  int n = dropped_dim;
+  for (double* b : order_)
+    if (!dropped_.count(b)) {
+      const int size = size_of_.at(b);
+      offset[b] = n;
+      prior->blocks_.push_back(b);
+      prior->sizes_.push_back(size);
+      prior->tangent_sizes_.push_back(TangentSizeOf(size));
+      prior->tangent_offsets_.push_back(n - dropped_dim);
+      prior->x0_.push_back(Eigen::Map<const Eigen::VectorXd>(b, size));
+      n += TangentSizeOf(size);
+    }
+  const int k = n - dropped_dim;
+  if (k == 0) throw Error("marginalization: every parameter block is dropped, nothing left for the prior");
+  prior->tangent_dim_ = k;
+  const Reduced reduced = linearization_ == Linearization::kWindowSolver && FitsWindowSolver()
+                              ? LinearizeWithWindowSolver(eps)
+                              : LinearizeDense(offset, dropped_scalars, n, eps);
+  const Eigen::MatrixXd& H = reduced.H;
+  const Eigen::VectorXd& b = reduced.b;
+  const int m = reduced.m;
 
   // Schur complement of the dropped part.
   Eigen::MatrixXd Hs;
@@ -242,7 +293,7 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
       prior->J_ = L.transpose();
       prior->r_ = -L.triangularView<Eigen::Lower>().solve(bs);
       prior->rank_ = k;
-      prior->information_ = prior->J_.transpose() * prior->J_;
+      prior->information_ = Hsym;  // = J_p^T J_p up to rounding, without the k^3 product
       return prior;
     }
   }

@@ -90,6 +90,15 @@ class MarginalizationInfo {
   // eps: eigenvalue clamp for H_mm^+ and H*.
   std::shared_ptr<MarginalizationPrior> Marginalize(double eps = 1e-8) const;
 
+  // How Marginalize() linearizes. kWindowSolver (the default): the window solver's linearization
+  // (window_linearization.h: fixed-size products, the dropped scalars such as inverse depths
+  // eliminated in closed form, a previous prior from its stored J^T J). kDense: every block's
+  // Jacobian times its manifold's into one dense H, the reference. Same prior up to rounding;
+  // kWindowSolver falls back to kDense where its layout does not fit (a kept or dropped block over
+  // 9 tangent dimensions, two dropped scalars in one residual, a dropped scalar in a prior).
+  enum class Linearization { kWindowSolver, kDense };
+  void set_linearization(Linearization how) { linearization_ = how; }
+
   int num_residual_blocks() const { return static_cast<int>(residuals_.size()); }
 
  private:
@@ -97,6 +106,14 @@ class MarginalizationInfo {
   std::vector<double*> order_;  // all blocks by first appearance
   std::unordered_map<const double*, int> size_of_;
   std::unordered_set<const double*> dropped_;
+  Linearization linearization_ = Linearization::kWindowSolver;
+
+  // H (full symmetric) and b = -J^T r over the dropped blocks left for the dense Schur complement
+  // (first, m of them) and the kept ones, the independent dropped scalars already eliminated.
+  struct Reduced;
+  bool FitsWindowSolver() const;
+  Reduced LinearizeDense(const std::unordered_map<const double*, int>& offset, int scalars, int n, double eps) const;
+  Reduced LinearizeWithWindowSolver(double eps) const;
 };
 
 // Ceres cost of a prior: residual r + J (x [-] x0). Jacobian of a pose block: d r / d tangent

@@ -35,13 +35,23 @@ inline LossCorrection CorrectionFor(const ceres::LossFunction& loss, double s) {
   return c;
 }
 
-// J (rows of r) corrected in place; r is the residual before its own correction.
+// J <- sqrt(rho') (I - alpha r r^T / s) J, column by column (no temporary r^T J).
 template <typename Jacobian, typename Residual>
-void CorrectJacobian(const LossCorrection& c, const Residual& r, Jacobian&& J) {
+void CorrectJacobianAlongResidual(const LossCorrection& c, const Residual& r, Jacobian& J) {
+  for (Eigen::Index k = 0; k < J.cols(); ++k) {
+    const double along_r = c.alpha_over_s * r.dot(J.col(k));
+    J.col(k) = c.sqrt_rho1 * (J.col(k) - along_r * r);
+  }
+}
+
+// J (rows of r) corrected in place; r is the residual before its own correction. Small, so that
+// the common case (a plain scaling: Cauchy, Huber) inlines into the linearization loops.
+template <typename Jacobian, typename Residual>
+inline void CorrectJacobian(const LossCorrection& c, const Residual& r, Jacobian&& J) {
   if (c.no_information) {
     J.setZero();
   } else if (c.alpha_over_s != 0.0) {
-    J = c.sqrt_rho1 * (J - c.alpha_over_s * r * (r.transpose() * J));
+    CorrectJacobianAlongResidual(c, r, J);
   } else {
     J *= c.sqrt_rho1;
   }

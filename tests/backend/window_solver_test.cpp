@@ -282,5 +282,57 @@ TEST(WindowSolver, MarginalizationPriorLinearizationMatchesItsJacobians) {
   EXPECT_LT((g - Jt.transpose() * r).norm(), 1e-9 * (1.0 + g.norm()));
 }
 
+// The prior from the window solver's linearization (the default) and from the dense reference
+// linearization are the same: frame 0 with the points anchored in it (Cauchy loss active on the
+// outliers), then frame 1 with its points and that first prior, away from its linearization point.
+TEST(WindowSolver, MarginalizationFromItsLinearizationEqualsTheDensePrior) {
+  WindowProblem p(11);
+  SolveWindow(p.States(), p.residuals, WindowSolverOptions{});
+  auto collect = [&](int frame, const std::shared_ptr<MarginalizationPrior>& previous) {
+    MarginalizationInfo info;
+    auto dropped = [&](const double* b) {
+      const auto k = b - p.inv_depth.data();
+      return b == p.pose[frame].data() ||
+             (k >= 0 && k < static_cast<long>(p.inv_depth.size()) && k % 2 == frame);
+    };
+    for (const ResidualTerm& r : p.residuals) {
+      std::vector<int> drop;
+      for (size_t j = 0; j < r.blocks.size(); ++j)
+        if (dropped(r.blocks[j])) drop.push_back(static_cast<int>(j));
+      const bool touches_sb = r.blocks.size() == 1 && r.blocks[0] == p.sb.data();  // a 9-row term on a kept state
+      if (!drop.empty() || (frame == 0 && touches_sb)) info.AddResidualBlock(r.cost, r.loss, r.blocks, drop);
+    }
+    if (previous) {
+      std::vector<int> drop;
+      for (size_t j = 0; j < previous->parameter_blocks().size(); ++j)
+        if (previous->parameter_blocks()[j] == p.pose[frame].data()) drop.push_back(static_cast<int>(j));
+      info.AddResidualBlock(std::make_shared<MarginalizationFactor>(previous), nullptr, previous->parameter_blocks(),
+                            drop);
+    }
+    return info;
+  };
+  auto expect_same = [](const MarginalizationPrior& fast, const MarginalizationPrior& dense, const char* what) {
+    ASSERT_EQ(fast.parameter_blocks(), dense.parameter_blocks()) << what;
+    EXPECT_EQ(fast.rank(), dense.rank()) << what;
+    EXPECT_LT((fast.Information() - dense.Information()).norm(), 1e-9 * dense.Information().norm()) << what;
+    const Eigen::VectorXd b_fast = fast.jacobian().transpose() * fast.residual();  // -b*
+    const Eigen::VectorXd b_dense = dense.jacobian().transpose() * dense.residual();
+    EXPECT_GT(b_dense.norm(), 0.0) << what << ": outliers leave a gradient";
+    EXPECT_LT((b_fast - b_dense).norm(), 1e-9 * b_dense.norm()) << what;
+  };
+  MarginalizationInfo first = collect(0, nullptr);
+  const auto fast0 = first.Marginalize();
+  first.set_linearization(MarginalizationInfo::Linearization::kDense);
+  const auto dense0 = first.Marginalize();
+  expect_same(*fast0, *dense0, "frame 0");
+  for (size_t i = 1; i < p.pose.size(); ++i)  // the next marginalization sees the prior away from x0
+    PoseToBlock(PoseFromBlock(p.pose[i].data()).Plus((Vec6() << 0.01, -0.02, 0.01, 0.05, -0.04, 0.03).finished()),
+                p.pose[i].data());
+  MarginalizationInfo second = collect(1, dense0);
+  const auto fast1 = second.Marginalize();
+  second.set_linearization(MarginalizationInfo::Linearization::kDense);
+  expect_same(*fast1, *second.Marginalize(), "frame 1 with the first prior");
+}
+
 }  // namespace
 }  // namespace dkvins::backend
