@@ -12,7 +12,7 @@
 // (robust_correction.h), so solutions match a Ceres solve of the same residuals. Steps:
 // (H + mu D) dx = -g with D = diag(H) clamped to [1e-6, 1e32], mu adapted by the gain ratio
 // (Nielsen, "Damping parameter in Marquardt's method", 1999); termination as Ceres' defaults
-// (relative cost change, gradient, step size). Deterministic: sums in the residuals' order.
+// (relative cost change, gradient, step size), the cost tolerance looser. Deterministic: sums in the residuals' order.
 #pragma once
 #include <optional>
 #include <vector>
@@ -35,7 +35,11 @@ struct SolverState {
 struct WindowSolverOptions {
   int max_iterations = 8;           // steps tried (accepted or not), as Ceres' max_num_iterations
   double max_time_s = 1e6;          // checked between iterations
-  double function_tolerance = 1e-6; // |cost change| / cost below this: converged
+  // |cost change| / cost below this: converged. Looser than Ceres' 1e-6: after the first two steps
+  // a window's cost drops by a median 2e-6 per step (easy_seed1, stereo_imu), which moves nothing
+  // that the ATE sees; 1e-3 takes 2.2 instead of 4.3 linearizations per frame, ATE easy 0.5711 ->
+  // 0.5711 cm, aggressive 0.7619 -> 0.7635 cm, mono easy 0.9774 -> 0.9774 cm (deterministic, seed 1).
+  double function_tolerance = 1e-3;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
   double initial_mu = 1e-8;         // nearly Gauss-Newton first: the window has weak directions that a
