@@ -11,8 +11,9 @@
 // Cost: 1/2 sum_i rho_i(|r_i(x)|^2), robust losses folded in as Ceres' Corrector does
 // (robust_correction.h), so solutions match a Ceres solve of the same residuals. Steps:
 // (H + mu D) dx = -g with D = diag(H) clamped to [1e-6, 1e32], mu adapted by the gain ratio
-// (Nielsen, "Damping parameter in Marquardt's method", 1999); termination as Ceres' defaults
-// (relative cost change, gradient, step size), the cost tolerance looser. Deterministic: sums in the residuals' order.
+// (Nielsen, "Damping parameter in Marquardt's method", 1999); termination as Ceres' (relative cost
+// change, gradient, step size), the cost tolerance looser than its default (see below).
+// Deterministic: sums in the residuals' order. The linearization: window_linearization.h.
 #pragma once
 #include <optional>
 #include <vector>
