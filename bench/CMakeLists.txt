@@ -54,3 +54,19 @@ add_executable(dkvins_map_diagnose map_diagnose.cpp)
 target_link_libraries(dkvins_map_diagnose PRIVATE dkvins_map dkvins_sim dkvins_io CLI11::CLI11 fmt::fmt)
 target_compile_options(dkvins_map_diagnose PRIVATE ${DKVINS_WARNINGS})
 set_target_properties(dkvins_map_diagnose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+# dkvins_bench_frontend: front-ends (trackers) clean and under image degradations: matches,
+# inliers, track lengths, repeatability, time, optionally VIO ATE (docs/bench_frontend.md).
+add_library(dkvins_frontend_bench STATIC frontend_bench.cpp)
+target_include_directories(dkvins_frontend_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(dkvins_frontend_bench PUBLIC dkvins_pipeline dkvins_sim dkvins_eval nlohmann_json::nlohmann_json)
+target_compile_options(dkvins_frontend_bench PRIVATE ${DKVINS_WARNINGS})
+add_executable(dkvins_bench_frontend frontend_bench_main.cpp)
+target_link_libraries(dkvins_bench_frontend PRIVATE dkvins_frontend_bench CLI11::CLI11 fmt::fmt)
+target_compile_options(dkvins_bench_frontend PRIVATE ${DKVINS_WARNINGS})
+set_target_properties(dkvins_bench_frontend PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+if(DKVINS_BUILD_TESTS)
+  # Whole-pipeline runs of the benchmark (the real slice, a rendered sequence): Release suite only.
+  dkvins_test(bench E2E_SOURCES ${PROJECT_SOURCE_DIR}/tests/bench/frontend_bench_test.cpp
+              DEPS dkvins_frontend_bench dkvins_io)
+endif()

@@ -7,7 +7,7 @@
 # Writes OUT/<part>/{report.md,report.json,*.png} and OUT/summary.md (all tables, with timings).
 #
 # usage: scripts/bench_frontend.sh [BUILD_DIR] [OUT_DIR] [FRONTENDS]
-#   BUILD_DIR  holds the dkvins binary (default build)
+#   BUILD_DIR  holds the dkvins and dkvins_bench_frontend binaries (default build)
 #   OUT_DIR    default bench_frontend_out
 #   FRONTENDS  comma-separated tracker names (default klt); unbuilt ones become error rows
 # env: DURATION (s of each simulated sequence, default 15), SHARED (default ../shared),
@@ -25,7 +25,10 @@ CONFIG=${CONFIG:-configs/euroc/stereo_imu.yaml}
 MAX_FRAMES=${MAX_FRAMES:--1}
 VIO_DEGRADED=${VIO_DEGRADED:-1}
 BIN="$BUILD/dkvins"
-[[ -x "$BIN" ]] || { echo "error: $BIN not found (build the dkvins target)" >&2; exit 1; }
+BENCH="$BUILD/dkvins_bench_frontend"
+for b in "$BIN" "$BENCH"; do
+  [[ -x "$b" ]] || { echo "error: $b not found (build the dkvins and dkvins_bench_frontend targets)" >&2; exit 1; }
+done
 [[ -f "$CONFIG" ]] || { echo "error: config $CONFIG not found" >&2; exit 1; }
 mkdir -p "$OUT"
 
@@ -51,7 +54,7 @@ simulate() {  # simulate NAME args...: renders once, reuses the folder afterward
 
 bench() {  # bench NAME DATASET args...
   local name=$1 dataset=$2; shift 2
-  timed "bench $name" "$BIN" bench-frontend --dataset "$dataset" --frontends "$FRONTENDS" --config "$CONFIG" \
+  timed "bench $name" "$BENCH" --dataset "$dataset" --frontends "$FRONTENDS" --config "$CONFIG" \
     --max-frames "$MAX_FRAMES" --out "$OUT/$name" "$@" 2>"$OUT/$name.log"
 }
 

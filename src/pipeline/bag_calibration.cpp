@@ -8,7 +8,7 @@
 #include "io/basalt_calib.h"
 #include "io/kalibr_yaml.h"
 #include "io/sensor_yaml.h"
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 
 namespace dkvins::pipeline {
 
@@ -106,9 +106,9 @@ RigCalibration LoadBagRigCalibration(const std::string& calib, const std::string
   const bool euroc_images = rig.image_width == 752 && rig.image_height == 480;
   if (rig.euroc_topics && euroc_images) {
     RigCalibration cal;
-    cal.cameras = {sim::EurocCam0()};
-    if (rig.num_cameras > 1) cal.cameras.push_back(sim::EurocCam1());
-    cal.imu_noise = sim::EurocImuNoise();
+    cal.cameras = {EurocCam0()};
+    if (rig.num_cameras > 1) cal.cameras.push_back(EurocCam1());
+    cal.imu_noise = EurocImuNoise();
     cal.source = "EuRoC's VI-Sensor calibration (EuRoC topics and 752x480 images, no --calib)";
     return cal;
   }

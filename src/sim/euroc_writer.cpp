@@ -14,7 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 #include "sim/euroc_format.h"
 #include "sim/imu_synth.h"
 #include "sim/rolling_shutter.h"

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "core/error.h"
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 #include "sim/euroc_format.h"
 #include "sim/imu_synth.h"
 #include "sim/motion_model.h"

@@ -1,7 +1,7 @@
 #include "sim/sim_cameras.h"
 
 #include "core/error.h"
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 
 namespace dkvins::sim {
 namespace {

@@ -16,7 +16,7 @@
 
 #include "frontend/tracker.h"
 #include "learned/test_models.h"
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 #include "sim/motion_model.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"
@@ -44,7 +44,7 @@ DisparityStats Measure(const FrontendOptions& o, int frames) {
   so.seed = 3;
   const sim::MotionModel motion(so);
   const sim::Scene scene = sim::Scene::MakeRoom(so.seed, so.texel_size_m);
-  const auto cams = sim::EurocStereoRig();
+  const auto cams = EurocStereoRig();
   const sim::Renderer r0(scene, cams[0].camera), r1(scene, cams[1].camera);
   auto tracker = MakeTracker(o, cams[0], &cams[1]);
   std::vector<double> along, across;

@@ -7,7 +7,7 @@
 
 #include "core/error.h"
 #include "io/kalibr_yaml.h"
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 #include "sim/layout_writers.h"
 #include "sim/sim_cameras.h"
 #include "support/error_text.h"

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 #include "sim/scene.h"
 
 namespace dkvins::sim {

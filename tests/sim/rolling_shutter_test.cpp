@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 #include "io/sensor_yaml.h"
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 #include "sim/feature_sim.h"
 #include "sim/renderer.h"
 #include "sim/scene.h"

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 #include "sim/motion_model.h"
 #include "sim/scene.h"
 

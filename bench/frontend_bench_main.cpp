@@ -1,18 +1,16 @@
-// dkvins bench-frontend: features, matches, inliers, track lengths, repeatability and time per
+// dkvins_bench_frontend: features, matches, inliers, track lengths, repeatability and time per
 // front-end, clean and under synthetic degradations (optionally VIO ATE), as report.md,
-// report.json and PNG bar charts.
+// report.json and PNG bar charts (docs/bench_frontend.md).
 #include <filesystem>
 #include <iostream>
-#include <memory>
 
+#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include "command_registry.h"
-#include "core/error.h"
-#include "pipeline/frontend_bench.h"
+#include "frontend_bench.h"
 #include "sim/image_degradation.h"
 
-namespace dkvins::app {
+namespace dkvins::bench {
 namespace {
 
 struct BenchArgs {
@@ -38,20 +36,18 @@ std::vector<std::string> SplitCommas(const std::string& s) {
 }
 
 int Run(const BenchArgs& a) {
-  pipeline::FrontendBenchOptions o;
+  FrontendBenchOptions o;
   o.dataset_dir = a.dataset;
   o.frontends = SplitCommas(a.frontends);
-  // Parsed here (sim) rather than in the pipeline library: each --degrade holds one or more
-  // ';'-separated specs.
-  for (const std::string& d : a.degrade)
+  for (const std::string& d : a.degrade)  // each --degrade holds one or more ';'-separated specs
     for (auto& spec : sim::ParseDegradationList(d)) o.degradations.push_back(std::move(spec));
   if (!a.config.empty()) o.config = pipeline::SystemConfig::LoadFile(a.config);
   o.max_frames = a.max_frames;
   o.run_vio = a.vio;
   o.inlier_threshold_px = a.threshold;
   if (a.vio) o.vio_out_dir = (std::filesystem::path(a.out) / "vio").string();
-  const pipeline::FrontendBenchReport r = pipeline::RunFrontendBench(o);
-  pipeline::WriteFrontendBenchReport(a.out, r);
+  const FrontendBenchReport r = RunFrontendBench(o);
+  WriteFrontendBenchReport(a.out, r);
   int failed = 0;
   for (const auto& c : r.cells) {
     if (!c.error.empty()) {
@@ -73,22 +69,32 @@ int Run(const BenchArgs& a) {
   return 0;  // failed front-ends are reported, not fatal
 }
 
-CommandRegistrar reg("bench-frontend", [](CLI::App& app) -> std::function<int()> {
-  auto a = std::make_shared<BenchArgs>();
-  auto* sub = app.add_subcommand("bench-frontend", "Benchmark front-ends (trackers) clean and under image degradations");
-  sub->add_option("--dataset", a->dataset, "EuRoC ASL folder (real or from `dkvins sim`)")->required();
-  sub->add_option("--frontends", a->frontends, "comma-separated tracker names (klt,orb,sift,akaze,xfeat,aliked,disk)")
+int Main(int argc, char** argv) {
+  BenchArgs a;
+  CLI::App app{"Benchmark front-ends (trackers) clean and under image degradations", "dkvins_bench_frontend"};
+  app.add_option("--dataset", a.dataset, "EuRoC ASL folder (real or from `dkvins sim`)")->required();
+  app.add_option("--frontends", a.frontends, "comma-separated tracker names (klt,orb,sift,akaze,xfeat,aliked,disk)")
       ->capture_default_str();
-  sub->add_option("--degrade", a->degrade,
-                  "degradation spec(s), ';'-separated, repeatable: blur=L,angle=A,gamma=G,gain=g,shot=k,read=r,noise=S,"
-                  "seed=N (clean is always run)");
-  sub->add_option("--config", a->config, "base YAML config (frontend options; tracker is overridden)");
-  sub->add_flag("--vio", a->vio, "also run VIO per front-end and degradation and report the ATE (needs ground truth)");
-  sub->add_option("--max-frames", a->max_frames, "use the first N stereo frames (-1: all)")->capture_default_str();
-  sub->add_option("--threshold", a->threshold, "inlier threshold in px (epipolar distance)")->capture_default_str();
-  sub->add_option("--out", a->out, "output folder (report.md, report.json, *.png)")->required();
-  return [a] { return Run(*a); };
-});
+  app.add_option("--degrade", a.degrade,
+                 "degradation spec(s), ';'-separated, repeatable: blur=L,angle=A,gamma=G,gain=g,shot=k,read=r,noise=S,"
+                 "seed=N (clean is always run)");
+  app.add_option("--config", a.config, "base YAML config (frontend options; tracker is overridden)");
+  app.add_flag("--vio", a.vio, "also run VIO per front-end and degradation and report the ATE (needs ground truth)");
+  app.add_option("--max-frames", a.max_frames, "use the first N stereo frames (-1: all)")->capture_default_str();
+  app.add_option("--threshold", a.threshold, "inlier threshold in px (epipolar distance)")->capture_default_str();
+  app.add_option("--out", a.out, "output folder (report.md, report.json, *.png)")->required();
+  CLI11_PARSE(app, argc, argv);
+  return Run(a);
+}
 
 }  // namespace
-}  // namespace dkvins::app
+}  // namespace dkvins::bench
+
+int main(int argc, char** argv) {
+  try {
+    return dkvins::bench::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "dkvins_bench_frontend: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,6 +1,6 @@
-#include "sim/euroc_calibration.h"
+#include "io/euroc_calibration.h"
 
-namespace dkvins::sim {
+namespace dkvins {
 namespace {
 
 SE3 FromRowMajor(const double (&d)[16]) {
@@ -67,4 +67,4 @@ ImuNoise EurocImuNoise() {
   return n;
 }
 
-}  // namespace dkvins::sim
+}  // namespace dkvins

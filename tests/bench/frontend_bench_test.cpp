@@ -1,6 +1,6 @@
 // Front-end benchmark on the real micro EuRoC slice and on a short rendered sequence with
 // ground truth.
-#include "pipeline/frontend_bench.h"
+#include "frontend_bench.h"
 
 #include <filesystem>
 #include <fstream>
@@ -15,7 +15,7 @@
 #include "sim/euroc_writer.h"
 #include "support/test_paths.h"
 
-namespace dkvins::pipeline {
+namespace dkvins::bench {
 namespace {
 
 namespace fs = std::filesystem;
@@ -168,4 +168,4 @@ TEST(FrontendBench, BadOptionsAndDatasetGiveClearErrors) {
 }
 
 }  // namespace
-}  // namespace dkvins::pipeline
+}  // namespace dkvins::bench

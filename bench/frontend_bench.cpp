@@ -1,4 +1,4 @@
-#include "pipeline/frontend_bench.h"
+#include "frontend_bench.h"
 
 #include <algorithm>
 #include <chrono>
@@ -23,7 +23,14 @@
 #include "io/trajectory_io.h"
 #include "pipeline/vio_runner.h"
 
-namespace dkvins::pipeline {
+namespace dkvins::bench {
+using pipeline::FrameInput;
+using pipeline::OpenImageDataset;
+using pipeline::RunOptions;
+using pipeline::RunResult;
+using pipeline::RunVio;
+using pipeline::SystemConfig;
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -352,7 +359,7 @@ const FrontendBenchCell* FrontendBenchReport::Find(const std::string& frontend, 
 }
 
 FrontendBenchReport RunFrontendBench(const FrontendBenchOptions& options) {
-  if (const std::string e = options.Check(); !e.empty()) throw ConfigError("bench-frontend: " + e);
+  if (const std::string e = options.Check(); !e.empty()) throw ConfigError("dkvins_bench_frontend: " + e);
   const EurocDataset ds = OpenImageDataset(options.dataset_dir);  // EuRoC, TUM-VI or UZH-FPV folder
   std::vector<StereoFrameRef> frames = ds.frames();
   if (options.max_frames > 0 && static_cast<int>(frames.size()) > options.max_frames)
@@ -376,10 +383,10 @@ FrontendBenchReport RunFrontendBench(const FrontendBenchOptions& options) {
   const CellRun run{ds, frames, options, rep.stereo};
   for (const std::string& fe : options.frontends)
     for (size_t d = 0; d < specs.size(); ++d) {
-      spdlog::info("bench-frontend: {} / {}", fe, specs[d].label);
+      spdlog::info("dkvins_bench_frontend: {} / {}", fe, specs[d].label);
       FrontendBenchCell cell = RunCell(run, fe, specs[d]);
       if (cell.error.empty() && options.run_vio && rep.has_ground_truth) RunCellVio(options, ds, specs[d], d, &cell);
-      if (!cell.error.empty()) spdlog::warn("bench-frontend: {}", cell.error);
+      if (!cell.error.empty()) spdlog::warn("dkvins_bench_frontend: {}", cell.error);
       rep.cells.push_back(std::move(cell));
     }
   return rep;
@@ -562,4 +569,4 @@ bool DegradedFrameSource::Next(FrameInput* out) {
   return true;
 }
 
-}  // namespace dkvins::pipeline
+}  // namespace dkvins::bench

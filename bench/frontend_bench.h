@@ -30,13 +30,13 @@
 #include "pipeline/system_config.h"
 #include "sim/image_degradation.h"
 
-namespace dkvins::pipeline {
+namespace dkvins::bench {
 
 struct FrontendBenchOptions {
   std::string dataset_dir;
   std::vector<std::string> frontends = {"klt"};
   std::vector<sim::DegradationSpec> degradations;  // "clean" is always run first (added if absent)
-  SystemConfig config;                             // frontend.tracker is overridden per front-end
+  pipeline::SystemConfig config;                           // frontend.tracker is overridden per front-end
   int max_frames = -1;                             // -1: all stereo frames
   double inlier_threshold_px = 1.0;
   bool run_vio = false;
@@ -97,19 +97,19 @@ void WriteFrontendBenchReport(const std::string& out_dir, const FrontendBenchRep
 
 // An EuRoC frame source whose images are degraded on the fly (frame index = position in the
 // sequence, camera 0 / 1), for VIO under degradation.
-class DegradedFrameSource : public FrameSource {
+class DegradedFrameSource : public pipeline::FrameSource {
  public:
   DegradedFrameSource(const std::string& dir, sim::DegradationSpec spec);
-  bool Next(FrameInput* out) override;
+  bool Next(pipeline::FrameInput* out) override;
   int size() const override { return inner_.size(); }
   const std::vector<CameraCalibration>& cameras() const override { return inner_.cameras(); }
   const ImuNoise& imu_noise() const override { return inner_.imu_noise(); }
   bool has_imu() const override { return inner_.has_imu(); }
 
  private:
-  EurocFrameSource inner_;
+  pipeline::EurocFrameSource inner_;
   sim::DegradationSpec spec_;
   std::uint64_t index_ = 0;
 };
 
-}  // namespace dkvins::pipeline
+}  // namespace dkvins::bench
