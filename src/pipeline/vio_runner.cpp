@@ -18,10 +18,15 @@
 #include "pipeline/calibration_report.h"
 #include "pipeline/calibration_scales.h"
 #include "pipeline/frame_stages.h"
+#include "pipeline/prefetching_frame_source.h"
 #include "pipeline/run_stats.h"
 
 namespace dkvins::pipeline {
 namespace {
+
+// Frames read ahead of the tracker in threaded runs: one is enough to overlap decoding with
+// tracking, a second absorbs a slow read (2 x 1.4 MB of decoded EuRoC stereo images).
+constexpr int kPrefetchFrames = 2;
 
 // The config the run uses: deterministic overrides, the pixel scales the config leaves to the
 // calibration (calibration_scales.h), and the checks against what the data has.
@@ -167,7 +172,10 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
         options.max_frames > 0 ? std::min(options.max_frames, source.size()) : source.size(), "frames");
 
   RunResult result;
-  FrameProducer producer(source, config, control, pacer.get(), options.stop.token,
+  // Threaded runs read (decode) the frames ahead in a thread of their own.
+  std::unique_ptr<PrefetchingFrameSource> prefetch;
+  if (!options.deterministic) prefetch = std::make_unique<PrefetchingFrameSource>(source, kPrefetchFrames);
+  FrameProducer producer(prefetch ? *prefetch : source, config, control, pacer.get(), options.stop.token,
                          closer || options.observer || config.output.landmarks_ply,
                          closer && config.loop.describer.reuse_frontend_features);
   FrameConsumer consumer(estimator, closer.get(), config.estimator.window_size, options.observer, stream.get(),
