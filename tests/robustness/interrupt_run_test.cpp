@@ -177,8 +177,10 @@ std::vector<std::string> KillAfter(const fs::path& out, std::vector<std::string>
 
 TEST_F(InterruptRun, SigkillLeavesTheStreamedPoses) {
   const fs::path out = dir_ / "out";
-  // Deterministic: the poses left are exactly the first poses of the full run.
-  ExpectPrefixOfFullRun(KillAfter(out, Args(out), 0.2));
+  // Deterministic: the poses left are exactly the first poses of the full run. Killed 20 ms after
+  // the 10th pose: the whole 6 s sequence takes ~0.4 s here, so a longer wait (0.2 s) reached the
+  // end of the run on a fast build and the kill found a finished one.
+  ExpectPrefixOfFullRun(KillAfter(out, Args(out), 0.02));
 }
 
 TEST_F(InterruptRun, SigkillLeavesThePosesOlderThanASecond) {
