@@ -1,8 +1,15 @@
 #include "pipeline/prefetching_frame_source.h"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <utility>
 
 namespace dkvins::pipeline {
+namespace {
+constexpr int kReaderNice = 10;
+}  // namespace
 
 PrefetchingFrameSource::PrefetchingFrameSource(FrameSource& source, int depth)
     : source_(source), queue_(static_cast<std::size_t>(depth < 1 ? 1 : depth)) {}
@@ -13,6 +20,10 @@ PrefetchingFrameSource::~PrefetchingFrameSource() {
 }
 
 void PrefetchingFrameSource::ReadAhead() {
+  // Below the tracking and estimator threads (Linux nice values are per thread): on 2 cores the
+  // three threads share the CPU, and reading ahead should use what they leave, not lengthen each
+  // frame's tracking. Best effort: without permission the thread keeps its priority.
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), kReaderNice);
   for (;;) {
     Item item;
     try {
