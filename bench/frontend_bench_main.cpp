@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "frontend_bench.h"
+#include "io/text_fields.h"
 #include "sim/image_degradation.h"
 
 namespace dkvins::bench {
@@ -21,17 +22,11 @@ struct BenchArgs {
   double threshold = 1.0;
 };
 
+// "klt, orb,,sift" -> {klt, orb, sift}: the io readers' comma split, fields trimmed, empty ones dropped.
 std::vector<std::string> SplitCommas(const std::string& s) {
   std::vector<std::string> out;
-  size_t pos = 0;
-  while (pos <= s.size()) {
-    const size_t c = std::min(s.find(',', pos), s.size());
-    std::string item = s.substr(pos, c - pos);
-    item.erase(0, item.find_first_not_of(" \t"));
-    item.erase(item.find_last_not_of(" \t") + 1);
-    if (!item.empty()) out.push_back(item);
-    pos = c + 1;
-  }
+  for (std::string& f : io_text::SplitComma(s))
+    if (!f.empty()) out.push_back(std::move(f));
   return out;
 }
 
