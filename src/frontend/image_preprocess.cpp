@@ -33,7 +33,7 @@ ImagePreprocessor::ImagePreprocessor(const FrontendOptions& options)
 ImagePreprocessor::ImagePreprocessor(const FrontendOptions& options, const std::string& mode)
     : blur_sigma_(options.blur_sigma), mode_(mode) {
   if (mode_ == "clahe")
-    clahe_ = cv::createCLAHE(options.clahe_clip_limit, cv::Size(options.clahe_tiles, options.clahe_tiles));
+    clahe_.emplace(options.clahe_clip_limit, options.clahe_tiles, options.clahe_tiles);
 }
 
 cv::Mat ImagePreprocessor::Apply(const cv::Mat& gray) const {
@@ -45,7 +45,7 @@ cv::Mat ImagePreprocessor::Apply(const cv::Mat& gray) const {
   }
   cv::Mat out;
   if (mode_ == "clahe") {
-    clahe_->apply(img, out);
+    out = clahe_->Apply(img);
   } else if (mode_ == "global") {
     cv::equalizeHist(img, out);
   } else {

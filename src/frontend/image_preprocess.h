@@ -2,6 +2,7 @@
 // channels), convert to gray, then optional Gaussian blur and histogram equalisation
 // (FrontendOptions: blur_sigma, equalize / equalization, clahe_*).
 #pragma once
+#include <optional>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -9,6 +10,7 @@
 
 #include "camera/camera.h"
 #include "core/time.h"
+#include "frontend/clahe.h"
 #include "frontend/frontend_options.h"
 
 namespace dkvins {
@@ -28,7 +30,7 @@ class ImagePreprocessor {
  private:
   double blur_sigma_ = 0.0;
   std::string mode_;  // none | clahe | global
-  cv::Ptr<cv::CLAHE> clahe_;
+  std::optional<Clahe> clahe_;
 };
 
 // Border mask: 0 within border_px of the image edge, 255 inside.
