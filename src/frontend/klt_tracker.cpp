@@ -145,7 +145,9 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
 
 int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, FeatureFrame* out) const {
   if (out->features.empty()) return 0;
-  const std::vector<cv::Mat> right_pyr = BuildPyramid(right);
+  // LK tracks from the right image only for the backward check.
+  const std::vector<cv::Mat> right_pyr =
+      BuildLkPyramid(right, opt_, opt_.stereo_back_check ? LkPyramid::kWithDerivatives : LkPyramid::kImagesOnly);
   std::vector<cv::Point2f> pl(out->features.size());
   for (size_t i = 0; i < pl.size(); ++i)
     pl[i] = cv::Point2f(static_cast<float>(out->features[i].uv0.x()), static_cast<float>(out->features[i].uv0.y()));

@@ -4,9 +4,10 @@
 
 namespace dkvins {
 
-std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& opt) {
+std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& opt, LkPyramid kind) {
   std::vector<cv::Mat> pyr;
-  cv::buildOpticalFlowPyramid(img, pyr, cv::Size(opt.klt_window, opt.klt_window), opt.pyramid_levels, true);
+  cv::buildOpticalFlowPyramid(img, pyr, cv::Size(opt.klt_window, opt.klt_window), opt.pyramid_levels,
+                              kind == LkPyramid::kWithDerivatives);
   return pyr;
 }
 
@@ -19,12 +20,12 @@ std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vect
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.klt_max_iterations,
                               opt.klt_epsilon);
   std::vector<uchar> st_fwd, st_bwd;
-  std::vector<float> err;
-  cv::calcOpticalFlowPyrLK(from_pyr, to_pyr, from, *to, st_fwd, err, win, opt.pyramid_levels, crit,
+  // No error output: OpenCV would spend one more pass over each window computing it.
+  cv::calcOpticalFlowPyrLK(from_pyr, to_pyr, from, *to, st_fwd, cv::noArray(), win, opt.pyramid_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   std::vector<cv::Point2f> back = from;
   if (back_check)
-    cv::calcOpticalFlowPyrLK(to_pyr, from_pyr, *to, back, st_bwd, err, win, opt.pyramid_levels, crit,
+    cv::calcOpticalFlowPyrLK(to_pyr, from_pyr, *to, back, st_bwd, cv::noArray(), win, opt.pyramid_levels, crit,
                              cv::OPTFLOW_USE_INITIAL_FLOW);
   else
     st_bwd.assign(from.size(), 1);  // back == from: the distance check below passes

@@ -10,8 +10,12 @@
 
 namespace dkvins {
 
-// Image pyramid with the window and levels of `opt` (klt_window, pyramid_levels).
-std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& opt);
+// Image pyramid with the window and levels of `opt` (klt_window, pyramid_levels). A pyramid that
+// LK only tracks into (never from) needs no stored derivatives: kImagesOnly skips their Scharr
+// filtering (a right stereo image).
+enum class LkPyramid { kWithDerivatives, kImagesOnly };
+std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& opt,
+                                    LkPyramid kind = LkPyramid::kWithDerivatives);
 
 // Follows points `from` of from_pyr into to_pyr. `to` holds the initial guesses on entry and the
 // results on exit. ok[k] is set when the forward LK converged and, with back_check, the backward

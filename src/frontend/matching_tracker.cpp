@@ -419,7 +419,8 @@ struct MatchingTracker::Impl {
   int FollowStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right_img, const std::vector<int>& prev_rows,
                    FrameState* cur, FeatureFrame* out) const {
     if (out->features.empty()) return 0;
-    const std::vector<cv::Mat> right_pyr = BuildLkPyramid(right_img, opt);
+    const std::vector<cv::Mat> right_pyr = BuildLkPyramid(
+        right_img, opt, opt.stereo_back_check ? LkPyramid::kWithDerivatives : LkPyramid::kImagesOnly);
     std::vector<cv::Point2f> pl, pr;
     for (size_t j = 0; j < out->features.size(); ++j) {
       const TrackedFeature& f = out->features[j];
