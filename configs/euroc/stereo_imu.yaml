@@ -22,8 +22,12 @@ frontend:
   # check rejects the outliers), new corners only once 10 features are missing (the detector
   # scores the whole image each time). 40 s sim seed 1, deterministic, ATE stereo_imu easy
   # 0.66 -> 0.57 cm, aggressive 0.78 -> 0.76 cm, mono_imu easy 1.03 -> 0.98 cm; KLT instructions
-  # per frame 170 -> 111 M (callgrind, bench/README.md).
+  # per frame 170 -> 111 M (callgrind, bench/README.md). LK stops at 0.03 px or 10 iterations
+  # (default 0.01 px, 30): ATE stereo_imu easy 0.49 -> 0.49 cm, aggressive 0.71 -> 0.66 cm,
+  # mono_imu easy 0.93 -> 0.99 cm; KLT 80 -> 72 M instructions per frame (60 frames of easy).
   klt_window: 15
+  klt_epsilon: 0.03
+  klt_max_iterations: 10
   stereo_back_check: false
   detect_min_missing: 10
   max_features: 150
