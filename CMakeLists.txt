@@ -31,6 +31,7 @@ find_package(Threads REQUIRED)
 # The browser viewer's HTTP server (src/viewer): Debian's libcpp-httplib-dev, a compiled library.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)  # src/io/png_grey.cpp
 # LibTorch (Debian libtorch-dev, CPU) runs the exported TorchScript models of the learned
 # front-end, in the plugin libdkvins_torch.so (src/learned/CMakeLists.txt). OFF builds the
 # classical system without it; the learned configs then stop with one line saying so (the test

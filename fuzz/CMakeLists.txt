@@ -42,6 +42,7 @@ dkvins_fuzzer(trajectory SOURCES fuzz_trajectory.cpp DEPS dkvins_io)
 dkvins_fuzzer(feature_tracks SOURCES fuzz_feature_tracks.cpp DEPS dkvins_io)
 dkvins_fuzzer(rosbag SOURCES fuzz_rosbag.cpp DEPS dkvins_io)
 dkvins_fuzzer(cdr SOURCES fuzz_cdr.cpp DEPS dkvins_io)
+dkvins_fuzzer(png SOURCES fuzz_png.cpp DEPS dkvins_io)
 dkvins_fuzzer(uzhfpv SOURCES fuzz_uzhfpv.cpp DEPS dkvins_io)
 
 # Vocabulary file loader (src/loop, merged from wip/vocab): only its own sources are compiled in.

@@ -12,7 +12,7 @@ build=${DKVINS_FUZZ_BUILD_DIR:-build-fuzz}
 shared=${DKVINS_SHARED_DIR:-../shared}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks rosbag cdr uzhfpv)
+  targets=(system_config sensor_yaml euroc_csv trajectory feature_tracks rosbag cdr uzhfpv png)
   [ -f src/loop/vocabulary_io.cpp ] && targets+=(vocabulary)
   [ -f src/loop/map_io.cpp ] && targets+=(map)
 fi
@@ -77,6 +77,13 @@ PY
     /usr/bin/python3 tools/euroc_to_rosbag.py "$tiny" "$build/seeds/rosbag/tiny_$c.bag" --compression $c --chunk-kib 1 > /dev/null
   done
   /usr/bin/python3 tools/euroc_to_rosbag.py "$tiny" "$build/seeds/rosbag/tiny_png.bag" --encoding png > /dev/null
+  mkdir -p "$build/seeds/png"
+  cp "$tiny"/mav0/cam0/data/*.png "$build/seeds/png/"  # 8-bit grey PNGs (io/png_grey.h's fast path)
+  /usr/bin/python3 -c "
+import sys
+from PIL import Image
+Image.frombytes('L', (17, 9), bytes((3 * k * k) % 256 for k in range(153))).save(sys.argv[1] + '/grey17x9.png')
+Image.frombytes('RGB', (4, 3), bytes(range(36))).save(sys.argv[1] + '/rgb4x3.png')" "$build/seeds/png"
 fi
 
 if [ -x "$build/fuzz/fuzz_map_seed" ]; then

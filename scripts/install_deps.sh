@@ -10,6 +10,8 @@ PACKAGES=(
   # ROS bags: chunk decompression (libbz2, liblz4); the bag tests write bags with Debian's
   # python3-rosbag (no ROS installation), python3-roslz4 for lz4 chunks
   libbz2-dev liblz4-dev python3-rosbag python3-roslz4 python3-sensor-msgs
+  # 8-bit grey PNGs (src/io/png_grey.cpp) inflated by libdeflate
+  libdeflate-dev
   # rosbag2 bags (sqlite3 storage); the tests' rosbag2 writer (tools/euroc_to_rosbag2.py) needs
   # PIL for raw images
   libsqlite3-dev python3-pil

@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/log.h"
+#include "io/png_grey.h"
 #include "io/sensor_yaml.h"
 #include "io/text_fields.h"
 
@@ -340,15 +341,10 @@ cv::Mat LoadGreyImage(const std::string& path, int expected_width, int expected_
     else
       spdlog::warn("{}: warning: {}", path, msg);
   };
-  cv::Mat img;
-  try {
-    img = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception& e) {
-    warn(std::string("cannot decode image: ") + e.what());
-    return {};
-  }
+  std::string error;
+  const cv::Mat img = io::ReadGreyImageFile(path, &error);
   if (img.empty()) {
-    warn("cannot read image (missing, truncated or not an image)");
+    warn("cannot read image: " + error);
     return {};
   }
   if (img.cols != expected_width || img.rows != expected_height) {

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "io/png_grey.h"
 #include "io/rosbag/bag_records.h"
 #include "io/rosbag/byte_reader.h"
 #include "io/rosbag2/cdr_messages.h"
@@ -80,6 +81,8 @@ cv::Mat RawImageToGrey(uint32_t height, uint32_t width, const std::string& encod
 
 cv::Mat CompressedImageToGrey(const std::string& format, const uint8_t* bytes, size_t size, const std::string& where) {
   cv::Mat grey;
+  std::string png_error;  // OpenCV decides on anything the fast path does not decode
+  if (DecodePngGrey(bytes, size, &grey, &png_error) == PngGreyStatus::kDecoded) return grey;
   try {
     grey = cv::imdecode(cv::Mat(1, static_cast<int>(size), CV_8U, const_cast<uint8_t*>(bytes)), cv::IMREAD_GRAYSCALE);
   } catch (const cv::Exception& e) {
