@@ -120,7 +120,8 @@ TEST_F(BagFaults, GroundTruthIsCheckedAgainstTheBagBeforeTheRun) {
   const fs::path gt = *dir_ / "seq/mav0/state_groundtruth_estimate0/data.csv";
   CliResult r = RunDkvins({"run", "--dataset", Clean().string(), "--config",
                            (test::SourceDir() / "configs/euroc/stereo_imu.yaml").string(), "--out",
-                           (*dir_ / "out_gt").string(), "--gt", gt.string(), "--deterministic", "--no-progress"},
+                           (*dir_ / "out_gt").string(), "--gt", gt.string(), "--deterministic", "--no-progress",
+                           "--overwrite"},  // the suite's folder outlives a run of the same binary
                           *dir_ / "out_gt_logs");
   EXPECT_EQ(r.exit_code, 0) << r.Describe();
   EXPECT_NE(r.out.find("ATE (SE3-aligned"), std::string::npos) << r.Describe();
