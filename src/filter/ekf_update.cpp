@@ -1,6 +1,7 @@
 #include "filter/ekf_update.h"
 
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -61,6 +62,14 @@ double MahalanobisDistance(const MatX& H, const VecX& r, const Eigen::Triangular
   return r.dot(S.selfadjointView<Eigen::Lower>().ldlt().solve(r));
 }
 
+double MahalanobisDistanceSparse(const MatX& H, const VecX& r, const MatX& P, double sigma2) {
+  std::vector<int> used;
+  for (int c = 0; c < H.cols(); ++c)
+    if (!H.col(c).isZero(0.0)) used.push_back(c);
+  const MatX Hu = H(Eigen::all, used);
+  return MahalanobisDistance(Hu, r, MatX(P(used, used)), sigma2);
+}
+
 void CompressMeasurement(MatX* H, VecX* r) {
   const int rows = static_cast<int>(H->rows()), cols = static_cast<int>(H->cols());
   if (rows <= cols) return;
@@ -91,7 +100,7 @@ void CompressMeasurement(MatX* H, VecX* r) {
   *r = rc.head(n);
 }
 
-void JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
+VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
   const MatX& P = s->P;
   const MatX PHt = P * H.transpose();
   MatX S = H * PHt;
@@ -101,7 +110,9 @@ void JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& nois
   IKH.diagonal().array() += 1.0;
   MatX Pn = IKH * P * IKH.transpose() + K * noise_var.asDiagonal() * K.transpose();
   s->P = 0.5 * (Pn + Pn.transpose());
-  s->ApplyCorrection(K * r);
+  VecX dx = K * r;
+  s->ApplyCorrection(dx);
+  return dx;
 }
 
 }  // namespace dkvins::filter

@@ -17,12 +17,16 @@ double MahalanobisDistance(const MatX& H, const VecX& r, const MatX& P, double s
 double MahalanobisDistance(const MatX& H, const VecX& r, const Eigen::TriangularView<const MatX, Eigen::Lower>& L,
                            double sigma2);
 
+// The same for an H with few non-zero columns (a SLAM feature's observation): only those
+// rows/columns of P are read.
+double MahalanobisDistanceSparse(const MatX& H, const VecX& r, const MatX& P, double sigma2);
+
 // When H has more rows than columns, replaces H, r by at most cols rows with the same normal
 // equations (H'^T H' = H^T H, H'^T r' = H^T r): for isotropic noise the same update as the QR
 // compression Q^T [H r] of Mourikis & Roumeliotis (eq. 26), from a pivoted LDLT of H^T H.
 void CompressMeasurement(MatX* H, VecX* r);
 
-// x += K r, P = (I - K H) P (I - K H)^T + K R K^T with R = diag(noise_var).
-void JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var);
+// x += K r, P = (I - K H) P (I - K H)^T + K R K^T with R = diag(noise_var). Returns K r.
+VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var);
 
 }  // namespace dkvins::filter

@@ -56,16 +56,22 @@ bool LinearizeFeature(const FilterState& s, const std::vector<FeatureObservation
   return true;
 }
 
-void ProjectOutFeature(FeatureLinearization* f) {
+void ProjectOutFeature(FeatureLinearization* f, FeatureLinearization* seen) {
   const int rows = static_cast<int>(f->r.size());
   Eigen::HouseholderQR<MatX> qr(f->H_f);
   // Q^T [H_x r]: the first 3 rows see the point, the others (the left null space) do not.
   MatX Hr(rows, f->H_x.cols() + 1);
   Hr << f->H_x, f->r;
   Hr.applyOnTheLeft(qr.householderQ().adjoint());
+  const MatX QtHf = qr.householderQ().adjoint() * f->H_f;
+  if (seen) {
+    seen->H_x = Hr.topLeftCorner(3, f->H_x.cols());
+    seen->r = Hr.topRightCorner(3, 1);
+    seen->H_f = QtHf.topRows(3);
+  }
   f->H_x = Hr.bottomLeftCorner(rows - 3, f->H_x.cols());
   f->r = Hr.bottomRightCorner(rows - 3, 1);
-  f->H_f = (qr.householderQ().adjoint() * f->H_f).bottomRows(rows - 3);
+  f->H_f = QtHf.bottomRows(rows - 3);
 }
 
 }  // namespace dkvins::filter

@@ -42,7 +42,9 @@ struct FeatureLinearization {
 bool LinearizeFeature(const FilterState& s, const std::vector<FeatureObservation>& obs, const Vec3& p_W,
                       bool first_estimates, FeatureLinearization* out);
 
-// Replaces H_x, r by their projection onto the left null space of H_f (rows - 3 rows).
-void ProjectOutFeature(FeatureLinearization* f);
+// Replaces H_x, r by their projection onto the left null space of H_f (rows - 3 rows). With
+// `seen`: the other 3 rows of Q^T [H_x H_f r] (H_f upper triangular there), the part that
+// determines the point (the delayed initialization of a SLAM feature uses it).
+void ProjectOutFeature(FeatureLinearization* f, FeatureLinearization* seen = nullptr);
 
 }  // namespace dkvins::filter

@@ -1,6 +1,22 @@
 #include "filter/filter_state.h"
 
+#include <stdexcept>
+
 namespace dkvins::filter {
+namespace {
+
+// Removes rows and columns [start, start + size) of the symmetric P.
+void RemoveBlock(MatX* P, int start, int size) {
+  const int n = static_cast<int>(P->rows()), tail = n - start - size;
+  MatX Pn(n - size, n - size);
+  Pn.topLeftCorner(start, start) = P->topLeftCorner(start, start);
+  Pn.topRightCorner(start, tail) = P->topRightCorner(start, tail);
+  Pn.bottomLeftCorner(tail, start) = P->bottomLeftCorner(tail, start);
+  Pn.bottomRightCorner(tail, tail) = P->bottomRightCorner(tail, tail);
+  *P = std::move(Pn);
+}
+
+}  // namespace
 
 imu::NavState ImuState::ToNavState() const {
   imu::NavState s;
@@ -50,14 +66,34 @@ void FilterState::AugmentClone(Timestamp t_cam, const Vec6& dclone_dtd) {
 }
 
 void FilterState::MarginalizeClone(int i) {
-  const int n = dim(), c = CloneIndex(i), tail = n - c - kCloneDim;
-  MatX Pn(n - kCloneDim, n - kCloneDim);
-  Pn.topLeftCorner(c, c) = P.topLeftCorner(c, c);
-  Pn.topRightCorner(c, tail) = P.topRightCorner(c, tail);
-  Pn.bottomLeftCorner(tail, c) = P.bottomLeftCorner(tail, c);
-  Pn.bottomRightCorner(tail, tail) = P.bottomRightCorner(tail, tail);
-  P = std::move(Pn);
+  for (SlamFeature& f : slam) {
+    if (f.anchor == i) throw std::logic_error("MarginalizeClone: a SLAM feature is still anchored in the clone");
+    if (f.anchor > i) --f.anchor;
+  }
+  RemoveBlock(&P, CloneIndex(i), kCloneDim);
   clones.erase(clones.begin() + i);
+}
+
+void FilterState::AddSlamFeatures(const std::vector<SlamFeature>& f, const MatX& P_fx, const MatX& P_ff) {
+  const int n = dim(), at = SlamIndex(static_cast<int>(slam.size())), k = kSlamDim * static_cast<int>(f.size());
+  const int tail = n - at;  // the clones
+  MatX Pn(n + k, n + k);
+  Pn.topLeftCorner(at, at) = P.topLeftCorner(at, at);
+  Pn.topRightCorner(at, tail) = P.topRightCorner(at, tail);
+  Pn.bottomLeftCorner(tail, at) = P.bottomLeftCorner(tail, at);
+  Pn.bottomRightCorner(tail, tail) = P.bottomRightCorner(tail, tail);
+  Pn.block(at, 0, k, at) = P_fx.leftCols(at);
+  Pn.block(at, at + k, k, tail) = P_fx.rightCols(tail);
+  Pn.block(0, at, at, k) = P_fx.leftCols(at).transpose();
+  Pn.block(at + k, at, tail, k) = P_fx.rightCols(tail).transpose();
+  Pn.block(at, at, k, k) = 0.5 * (P_ff + P_ff.transpose());
+  P = std::move(Pn);
+  slam.insert(slam.end(), f.begin(), f.end());
+}
+
+void FilterState::RemoveSlamFeature(int j) {
+  RemoveBlock(&P, SlamIndex(j), kSlamDim);
+  slam.erase(slam.begin() + j);
 }
 
 void FilterState::ApplyCorrection(const VecX& dx) {
@@ -68,6 +104,7 @@ void FilterState::ApplyCorrection(const VecX& dx) {
     SE3& T = T_B_C[static_cast<size_t>(c)];
     T = SE3(so3::Orthonormalize(T.R() * so3::Exp(d.head<3>())), T.t() + d.tail<3>());
   }
+  for (size_t j = 0; j < slam.size(); ++j) slam[j].abr += dx.segment<kSlamDim>(SlamIndex(static_cast<int>(j)));
   for (size_t i = 0; i < clones.size(); ++i) {
     const auto d = dx.segment<kCloneDim>(CloneIndex(static_cast<int>(i)));
     SE3& T = clones[i].T_W_B;

@@ -257,6 +257,7 @@ void Msckf::MarginalizeOldestClones() {
     for (auto& [id, track] : tracks_)
       track.erase(std::remove_if(track.begin(), track.end(), [&](const TrackObservation& o) { return o.t == c.t; }),
                   track.end());
+    ReanchorSlamFeatures();
     s_.MarginalizeClone(0);
   }
 }

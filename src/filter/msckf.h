@@ -33,8 +33,10 @@
 #include "backend/vio_estimator.h"
 #include "camera/camera.h"
 #include "filter/feature_measurement.h"
+#include "filter/feature_triangulation.h"
 #include "filter/filter_state.h"
 #include "filter/msckf_options.h"
+#include "filter/slam_feature.h"
 
 namespace dkvins::filter {
 
@@ -64,6 +66,8 @@ class Msckf : public backend::VioEstimator {
   bool tracking() const { return !init_; }
   // Filter state (valid while tracking()): for tests (NEES) and diagnostics.
   const FilterState& state() const { return s_; }
+  // SLAM features initialized into the state and removed from it since the start (diagnostics).
+  int slam_features_initialized() const { return slam_initialized_; }
 
  private:
   struct TrackObservation {
@@ -78,6 +82,17 @@ class Msckf : public backend::VioEstimator {
     FeatureId id = 0;
     std::vector<FeatureObservation> obs;
     bool lost = false;  // its track ended (else: it reached the oldest clone)
+  };
+  struct SlamInit {  // a track that joins the state after this frame's update
+    SlamFeature f;
+    FeatureLinearization seen;  // the 3 rows that fix the point (ProjectOutFeature's `seen`)
+  };
+  // Rows of one frame's update, gated, before they are stacked.
+  struct UpdateRows {
+    std::vector<FeatureLinearization> accepted;
+    std::vector<SlamInit> inits;
+    std::vector<FeatureId> slam_rejected;  // SLAM features whose observation failed the gate
+    int rows = 0;
   };
 
   // msckf.cpp: life cycle, propagation, outputs.
@@ -114,6 +129,27 @@ class Msckf : public backend::VioEstimator {
   std::vector<Candidate> SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of);
   bool LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureLinearization* f,
                           bool* low_parallax);
+  Triangulation TriangulateCandidate(const Candidate& c) const;
+  void HoldExtrinsicTranslations(FeatureLinearization* f) const;  // while not excited: as if fixed
+  // The chi-square gate of a null-space-projected feature (zero on the IMU columns).
+  bool PassesGate(const FeatureLinearization& f, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureId id);
+  void ApplyUpdate(UpdateRows* u);
+
+  // msckf_slam.cpp: SLAM features (slam_feature.h).
+  bool IsSlamFeature(FeatureId id) const;
+  void RemoveLostSlamFeatures(const FeatureFrame& frame);  // not seen in this frame
+  // This frame's observations of the SLAM features: one EKF measurement each, gated.
+  void LinearizeSlamObservations(const FeatureFrame& frame, UpdateRows* u);
+  // Delayed initialization of a track that spans the window: triangulated over the clones, its
+  // null-space part gated as an MSCKF feature (into u->accepted), the rest kept for AddSlamFeatures.
+  bool LinearizeSlamInit(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, UpdateRows* u);
+  // The initialized features join the state after the update dx (Li & Mourikis: the 3 rows
+  // r1 = H_x1 dx + H_f1 df + n1 give df and its covariance from the updated P).
+  void AddSlamFeatures(const std::vector<SlamInit>& inits, const VecX& dx);
+  void RemoveSlamFeatures(const std::vector<FeatureId>& ids);
+  // Before the oldest clone is marginalized: its SLAM features move to the newest clone.
+  void ReanchorSlamFeatures();
+  void RecordSlamPoints();  // points_ (keyframe data) of the SLAM features
   // Observations of one track as FeatureObservations (clone indices), stereo rays included.
   std::vector<FeatureObservation> ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const;
   bool ZeroVelocityUpdate();
@@ -146,6 +182,7 @@ class Msckf : public backend::VioEstimator {
   std::vector<backend::KeyframeData> finished_data_;
   backend::EstimatorStats stats_;
   std::vector<double> chi2_;  // by degrees of freedom
+  int slam_initialized_ = 0;
 };
 
 }  // namespace dkvins::filter

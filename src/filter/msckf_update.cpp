@@ -3,13 +3,13 @@
 
 #include "core/log.h"
 #include "filter/ekf_update.h"
-#include "filter/feature_triangulation.h"
 #include "filter/msckf.h"
 
 namespace dkvins::filter {
 
 void Msckf::AddObservations(const FeatureFrame& frame) {
   for (const auto& f : frame.features) {
+    if (IsSlamFeature(f.id)) continue;  // in the state: updated by LinearizeSlamObservations
     TrackObservation o;
     o.t = s_.clones.back().t;  // the frame's clone
     o.xy0 = f.xy0;
@@ -55,10 +55,7 @@ std::vector<Msckf::Candidate> Msckf::SelectFeatures(const FeatureFrame& frame, c
   return out;
 }
 
-// Triangulates, linearizes, projects out the point and gates one feature. False: not usable
-// (*low_parallax: only because the rays are still too parallel).
-bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt,
-                               FeatureLinearization* f, bool* low_parallax) {
+Triangulation Msckf::TriangulateCandidate(const Candidate& c) const {
   TriangulationOptions to;
   to.min_depth_m = options_.min_depth_m;
   to.max_depth_m = options_.max_depth_m;
@@ -72,32 +69,46 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
     xy.push_back(o.xy);
   }
   const Triangulation tri = TriangulateFeature(T_W_C, xy, to);
-  *low_parallax = tri.low_parallax;
-  if (!tri.ok) {
-    spdlog::trace("msckf: feature {} ({} rays) not triangulated: {}", c.id, c.obs.size(), tri.why);
-    return false;
-  }
-  if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
-  if (!extrinsic_translations_free_)  // held: as if fixed in this update
-    for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3).setZero();
-  ProjectOutFeature(f);
-  const int dof = static_cast<int>(f->r.size());
+  if (!tri.ok) spdlog::trace("msckf: feature {} ({} rays) not triangulated: {}", c.id, c.obs.size(), tri.why);
+  return tri;
+}
+
+void Msckf::HoldExtrinsicTranslations(FeatureLinearization* f) const {
+  if (extrinsic_translations_free_) return;
+  for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3).setZero();
+}
+
+bool Msckf::PassesGate(const FeatureLinearization& f, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureId id) {
+  const int dof = static_cast<int>(f.r.size());
   if (dof < 1) return false;
-  // Feature rows are zero on the IMU block: gate with the rest (calibration, clones) only.
+  // Feature rows are zero on the IMU block: gate with the rest (calibration, SLAM, clones) only.
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
   const int nc = static_cast<int>(Pcc.rows());
   const double d2 = Pcc_llt.info() == Eigen::Success
-                        ? MahalanobisDistance(f->H_x.rightCols(nc), f->r, Pcc_llt.matrixL(), sigma * sigma)
-                        : MahalanobisDistance(f->H_x.rightCols(nc), f->r, Pcc, sigma * sigma);
-  if (d2 > Chi2Threshold(dof)) {
-    spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", c.id, d2, Chi2Threshold(dof), dof);
-    return false;
-  }
+                        ? MahalanobisDistance(f.H_x.rightCols(nc), f.r, Pcc_llt.matrixL(), sigma * sigma)
+                        : MahalanobisDistance(f.H_x.rightCols(nc), f.r, Pcc, sigma * sigma);
+  if (d2 <= Chi2Threshold(dof)) return true;
+  spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", id, d2, Chi2Threshold(dof), dof);
+  return false;
+}
+
+// Triangulates, linearizes, projects out the point and gates one feature. False: not usable
+// (*low_parallax: only because the rays are still too parallel).
+bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt,
+                               FeatureLinearization* f, bool* low_parallax) {
+  const Triangulation tri = TriangulateCandidate(c);
+  *low_parallax = tri.low_parallax;
+  if (!tri.ok) return false;
+  if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  HoldExtrinsicTranslations(f);
+  ProjectOutFeature(f);
+  if (!PassesGate(*f, Pcc, Pcc_llt, c.id)) return false;
   points_[c.id] = tri.p_W;
   return true;
 }
 
 void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
+  RemoveLostSlamFeatures(frame);
   std::map<Timestamp, int> clone_of;
   for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
   const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
@@ -105,9 +116,16 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   const int nc = s_.dim() - kImuDim;
   const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
   const Eigen::LLT<MatX> Pcc_llt(Pcc);
-  std::vector<FeatureLinearization> accepted;
-  int rows = 0, low_parallax = 0;
+  UpdateRows u;
+  LinearizeSlamObservations(frame, &u);
+  int low_parallax = 0, room = msckf_.max_slam_features - static_cast<int>(s_.slam.size());
   for (const Candidate& c : candidates) {
+    // A track that spans the window (still seen, in the oldest clone) joins the state if there is room.
+    if (!c.lost && room > 0 && LinearizeSlamInit(c, Pcc, Pcc_llt, &u)) {
+      --room;
+      tracks_.erase(c.id);
+      continue;
+    }
     FeatureLinearization f;
     bool parallel = false;
     const bool ok = LinearizeCandidate(c, Pcc, Pcc_llt, &f, &parallel);
@@ -115,17 +133,26 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
     // A track still seen keeps waiting for parallax; otherwise its measurements are spent.
     if (!c.lost && (ok || !parallel)) tracks_.erase(c.id);
     if (!ok) continue;
-    rows += static_cast<int>(f.r.size());
-    accepted.push_back(std::move(f));
+    u.rows += static_cast<int>(f.r.size());
+    u.accepted.push_back(std::move(f));
   }
-  spdlog::debug("msckf: t={} {} features: {} used, {} low parallax", frame.t, candidates.size(), accepted.size(),
-                low_parallax);
-  if (accepted.empty()) return;
-  // Stacked over the calibration and clone columns (the IMU columns are zero), compressed, applied.
-  MatX Hc(rows, nc);
-  VecX r(rows);
+  spdlog::debug("msckf: t={} {} features: {} rows used, {} low parallax, {} SLAM (+{} -{})", frame.t, candidates.size(),
+                u.rows, low_parallax, s_.slam.size(), u.inits.size(), u.slam_rejected.size());
+  ApplyUpdate(&u);
+}
+
+// Stacks the gated rows over the non-IMU columns (the IMU columns are zero), compresses and
+// applies them; then the new SLAM features join and the rejected ones leave.
+void Msckf::ApplyUpdate(UpdateRows* u) {
+  if (u->accepted.empty()) {
+    RemoveSlamFeatures(u->slam_rejected);
+    return;
+  }
+  const int nc = s_.dim() - kImuDim;
+  MatX Hc(u->rows, nc);
+  VecX r(u->rows);
   int row = 0;
-  for (const auto& f : accepted) {
+  for (const auto& f : u->accepted) {
     Hc.middleRows(row, f.r.size()) = f.H_x.rightCols(nc);
     r.segment(row, f.r.size()) = f.r;
     row += static_cast<int>(f.r.size());
@@ -134,7 +161,10 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   MatX H = MatX::Zero(Hc.rows(), s_.dim());
   H.rightCols(nc) = Hc;
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
-  JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma * sigma));
+  const VecX dx = JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma * sigma));
+  AddSlamFeatures(u->inits, dx);
+  RemoveSlamFeatures(u->slam_rejected);
+  RecordSlamPoints();
   if (points_.size() > 20000) points_.clear();  // bounded memory over long runs
 }
 
