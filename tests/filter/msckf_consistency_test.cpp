@@ -1,5 +1,5 @@
 // The MSCKF's consistency (Monte Carlo, 20 runs of 6 s from the true state): the average pose
-// NEES lies in the chi-square bounds. Release suite only (e2e label): 20 whole runs.
+// NEES lies in the chi-square bounds, without and with SLAM features in the state. Release suite only (e2e label): 20 whole runs.
 #include <cstdio>
 #include <string>
 
@@ -18,10 +18,11 @@ using test::MsckfType;
 using test::Simulate;
 
 // Pose NEES of the IMU at the end of a short run started from the true state.
-double FinalPoseNees(std::uint32_t seed, bool fej) {
+double FinalPoseNees(std::uint32_t seed, bool fej, int max_slam_features) {
   const auto s = Simulate(sim::TrajectoryKind::kEasy, 6.0, 0.0, seed);
   MsckfOptions mo;
   mo.first_estimate_jacobians = fej;
+  mo.max_slam_features = max_slam_features;
   mo.pixel_sigma = 0.5;  // the simulation's
   mo.init_velocity_sigma = 1e-3;
   mo.init_gyro_bias_sigma = 0.003;  // the simulation draws the biases with these
@@ -45,19 +46,25 @@ double FinalPoseNees(std::uint32_t seed, bool fej) {
   return err.dot(P.ldlt().solve(err));
 }
 
-TEST(Msckf, MonteCarloPoseNeesIsWithinTheChiSquareBounds) {
+// The average over `runs` seeds, checked against the 95 % two-sided bounds of the mean of `runs`
+// chi-square(6) variables.
+void ExpectAveragePoseNeesWithinBounds(int max_slam_features) {
   const int runs = 20;
   double sum = 0;
-  for (int k = 0; k < runs; ++k) sum += FinalPoseNees(100 + k, true);
+  for (int k = 0; k < runs; ++k) sum += FinalPoseNees(100 + k, true, max_slam_features);
   const double nees = sum / runs;
-  // 95 % two-sided bounds of the mean of `runs` chi-square(6) variables.
   const double lo = ChiSquareQuantile(6 * runs, 0.025) / runs;
   const double hi = ChiSquareQuantile(6 * runs, 0.975) / runs;
   EXPECT_GT(nees, lo);
   EXPECT_LT(nees, hi);
-  std::printf("average pose NEES over %d runs: %.2f (bounds %.2f .. %.2f)\n", runs, nees, lo, hi);
-  RecordProperty("average_pose_nees", std::to_string(nees));
+  std::printf("max_slam_features %d: average pose NEES over %d runs: %.2f (bounds %.2f .. %.2f)\n", max_slam_features,
+              runs, nees, lo, hi);
+  ::testing::Test::RecordProperty("average_pose_nees", std::to_string(nees));
 }
+
+TEST(Msckf, MonteCarloPoseNeesIsWithinTheChiSquareBounds) { ExpectAveragePoseNeesWithinBounds(0); }
+
+TEST(Msckf, MonteCarloPoseNeesWithSlamFeaturesIsWithinTheChiSquareBounds) { ExpectAveragePoseNeesWithinBounds(25); }
 
 }  // namespace
 }  // namespace dkvins::filter

@@ -67,6 +67,44 @@ TEST(Msckf, MonoImuInitializesAndDriftsUnderThreePercent) {
   EXPECT_LT(FinalDriftM(est, s), 0.03 * len) << "path " << len << " m, " << e->stats().init_method;
 }
 
+// SLAM features on: long tracks join the state, the state holds no more than the limit, and the
+// drift bounds of the pure MSCKF still hold (stereo and mono).
+void ExpectSlamFeaturesTracked(backend::SensorMode mode, double max_drift_fraction) {
+  const auto s = Simulate(sim::TrajectoryKind::kEasy, 12.0, 1.0, 3);
+  MsckfOptions mo;
+  mo.max_slam_features = 25;
+  const auto e = MakeVioEstimator(MsckfType(mode), mo, s.cameras, s.noise);
+  auto* f = dynamic_cast<Msckf*>(e.get());
+  Trajectory est;
+  size_t most = 0;
+  Timestamp prev = s.imu.front().t - 1;
+  for (const auto& fr : s.frames) {
+    e->ProcessFrame(fr, ImuBetween(s.imu, prev, fr.t));
+    prev = fr.t;
+    if (auto p = e->LatestPose()) est.push_back(*p);
+    if (f->tracking()) most = std::max(most, f->state().slam.size());
+  }
+  ASSERT_TRUE(f->tracking());
+  EXPECT_EQ(e->stats().resets, 0);
+  EXPECT_GT(f->slam_features_initialized(), 25);
+  EXPECT_GT(most, 10u);
+  EXPECT_LE(most, 25u);
+  for (const SlamFeature& sf : f->state().slam) EXPECT_GT(sf.abr.z(), 0.0);
+  const double len = PathLengthM(s, est.front().t, est.back().t);
+  EXPECT_LT(FinalDriftM(est, s), max_drift_fraction * len) << "path " << len << " m";
+  ::testing::Test::RecordProperty("drift_m", std::to_string(FinalDriftM(est, s)));
+  std::printf("drift %.4f m over %.1f m, %d SLAM features initialized, at most %zu in the state\n",
+              FinalDriftM(est, s), len, f->slam_features_initialized(), most);
+}
+
+TEST(Msckf, StereoImuWithSlamFeaturesKeepsThemInTheStateAndDriftsUnderOnePercent) {
+  ExpectSlamFeaturesTracked(backend::SensorMode::kStereoImu, 0.01);
+}
+
+TEST(Msckf, MonoImuWithSlamFeaturesKeepsThemInTheStateAndDriftsUnderThreePercent) {
+  ExpectSlamFeaturesTracked(backend::SensorMode::kMonoImu, 0.03);
+}
+
 TEST(Msckf, AtRestTheZeroVelocityUpdateHoldsThePositionWithinOneCentimetre) {
   const auto s = Simulate(sim::TrajectoryKind::kEasy, 7.0, 5.0, 5, 0.2);  // 5 s at rest
   // 0.2 px: KLT's jitter on a still image; at 0.5 px i.i.d. per frame the median image motion
@@ -124,6 +162,9 @@ TEST(Msckf, RefusesVisionOnlyModeAndBadOptions) {
   bad.max_clones = 1;
   EXPECT_NE(bad.Check().find("max_clones"), std::string::npos);
   EXPECT_THROW(Msckf(MsckfType(backend::SensorMode::kStereoImu), bad, s.cameras, s.noise), ConfigError);
+  MsckfOptions negative_slam;
+  negative_slam.max_slam_features = -1;
+  EXPECT_NE(negative_slam.Check().find("max_slam_features"), std::string::npos);
   backend::EstimatorOptions t;
   t.type = "kalman";
   EXPECT_NE(t.Check().find("sliding_window or msckf"), std::string::npos);
@@ -134,6 +175,7 @@ TEST(Msckf, OptionsRoundTripThroughYaml) {
   a.max_clones = 7;
   a.first_estimate_jacobians = false;
   a.pixel_sigma = 1.7;
+  a.max_slam_features = 30;
   YAML::Node n;
   a.Save(n);
   MsckfOptions b;
