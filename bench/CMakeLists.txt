@@ -9,6 +9,13 @@ target_compile_options(dkvins_bench_vio PRIVATE ${DKVINS_WARNINGS})
 target_compile_definitions(dkvins_bench_vio PRIVATE DKVINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(dkvins_bench_vio PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
+# The MSCKF's SLAM features (msckf.max_slam_features) against the sliding window (issue 20).
+add_executable(dkvins_bench_msckf_slam msckf_slam_bench.cpp)
+target_link_libraries(dkvins_bench_msckf_slam PRIVATE dkvins_pipeline dkvins_sim dkvins_eval CLI11::CLI11 fmt::fmt)
+target_compile_options(dkvins_bench_msckf_slam PRIVATE ${DKVINS_WARNINGS})
+target_compile_definitions(dkvins_bench_msckf_slam PRIVATE DKVINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(dkvins_bench_msckf_slam PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(dkvins_bench_preintegration preintegration_bench.cpp)

@@ -1,0 +1,109 @@
+// dkvins_bench_msckf_slam: the MSCKF with and without SLAM features (msckf.max_slam_features)
+// against the sliding window, with the shipped configs (configs/euroc/<mode>[_msckf].yaml):
+//   the feature-level simulation of tests/pipeline/vio_msckf_test.cpp (easy, 15 s, 600
+//   landmarks, 0.5 px), one sequence per seed, and the real EqVIO V1_01 tracks (mono_imu,
+//   ../shared/data/euroc_v101_eqvio_30s, ASL ground truth) when present.
+// Per run: ATE RMSE (SE3), the MSCKF / sliding-window ratio, estimator ms/frame (median),
+// resets, deterministic mode. Timings are informative only.
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "eval/metrics.h"
+#include "io/text_fields.h"
+#include "io/trajectory_io.h"
+#include "pipeline/frame_source.h"
+#include "pipeline/system_config.h"
+#include "pipeline/vio_runner.h"
+#include "sim/feature_sim.h"
+
+namespace dkvins::bench {
+namespace {
+
+pipeline::SystemConfig Shipped(const std::string& name, int max_slam) {
+  auto c = pipeline::SystemConfig::LoadFile(std::string(DKVINS_SOURCE_DIR) + "/configs/euroc/" + name + ".yaml");
+  if (max_slam >= 0) c.msckf.max_slam_features = max_slam;
+  return c;
+}
+
+struct Run {
+  double ate = 0, median_ms = 0;
+  int resets = 0;
+};
+
+Run Evaluate(pipeline::FrameSource& source, const pipeline::SystemConfig& config, const Trajectory& gt) {
+  pipeline::RunOptions ro;
+  ro.deterministic = true;
+  const pipeline::RunResult r = pipeline::RunVio(source, config, ro);
+  Run out;
+  out.ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{}).stats.rmse;
+  out.median_ms = r.stats["timing"]["estimator_per_frame"]["median_ms"].get<double>();
+  out.resets = r.stats["resets"].get<int>();
+  return out;
+}
+
+std::vector<int> ParseInts(const std::string& s) {
+  std::vector<int> out;
+  for (const auto& p : io_text::SplitComma(s)) out.push_back(std::stoi(p));
+  return out;
+}
+
+int Main(int argc, char** argv) {
+  CLI::App app{"MSCKF SLAM features vs the sliding window"};
+  std::string seeds = "1,2,3,4,5,6", slam = "0,25,50", modes = "stereo_imu,mono_imu";
+  bool eqvio = true;
+  app.add_option("--seeds", seeds, "simulation seeds (comma separated)");
+  app.add_option("--slam", slam, "msckf.max_slam_features values (comma separated)");
+  app.add_option("--modes", modes, "stereo_imu,mono_imu");
+  app.add_flag("--eqvio,!--no-eqvio", eqvio, "also the real EqVIO V1_01 tracks (mono_imu)");
+  CLI11_PARSE(app, argc, argv);
+  const std::vector<int> slams = ParseInts(slam);
+  fmt::print("| case | max_slam | ATE msckf (m) | ATE sliding window (m) | ratio | msckf ms/frame | sw ms/frame | resets |\n");
+  fmt::print("|---|---|---|---|---|---|---|---|\n");
+  for (const auto& mode : io_text::SplitComma(modes))
+    for (int seed : ParseInts(seeds)) {
+      sim::SimOptions so;
+      so.trajectory = sim::TrajectoryKind::kEasy;
+      so.duration_s = 15;
+      so.seed = static_cast<std::uint32_t>(seed);
+      so.pixel_noise_sigma = 0.5;
+      so.num_landmarks = 600;
+      so.progress = false;
+      const sim::FeatureSequence seq = sim::SimulateFeatures(so);
+      const Trajectory gt = ToTrajectory(seq.gt);
+      pipeline::FeatureFrameSource sw_source(seq.frames, seq.imu, seq.cameras, seq.noise);
+      const Run w = Evaluate(sw_source, Shipped(mode, -1), gt);
+      for (int m : slams) {
+        pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);
+        const Run f = Evaluate(source, Shipped(mode + "_msckf", m), gt);
+        fmt::print("| sim easy 15 s {} seed {} | {} | {:.4f} | {:.4f} | {:.2f} | {:.2f} | {:.2f} | {} |\n", mode, seed, m,
+                   f.ate, w.ate, f.ate / w.ate, f.median_ms, w.median_ms, f.resets);
+        std::fflush(stdout);
+      }
+    }
+  const char* env = std::getenv("DKVINS_SHARED_DIR");
+  const std::string shared = env && *env ? env : std::string(DKVINS_SOURCE_DIR) + "/../shared";
+  const std::string csv = shared + "/data/euroc_v101_eqvio_30s/eqvio_processed_30s.csv";
+  const std::string gt_path = shared + "/data/euroc_groundtruth/V1_01_easy_original.txt";
+  if (eqvio && std::filesystem::exists(csv) && std::filesystem::exists(gt_path)) {
+    const Trajectory gt = ReadTumTrajectory(gt_path);
+    for (int m : slams) {
+      auto source = pipeline::OpenFrameSource(csv);
+      const Run f = Evaluate(*source, Shipped("mono_imu_msckf", m), gt);
+      fmt::print("| eqvio V1_01 30 s mono_imu | {} | {:.4f} | - | - | {:.2f} | - | {} |\n", m, f.ate, f.median_ms, f.resets);
+      std::fflush(stdout);
+    }
+  } else if (eqvio) {
+    fmt::print("(EqVIO tracks or ground truth not found under {}: skipped)\n", shared);
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace dkvins::bench
+
+int main(int argc, char** argv) { return dkvins::bench::Main(argc, argv); }
