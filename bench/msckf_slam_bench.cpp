@@ -13,9 +13,12 @@
 #include <string>
 #include <vector>
 
+#include "eval/alignment.h"
 #include "eval/metrics.h"
+#include "filter/msckf.h"
 #include "io/text_fields.h"
 #include "io/trajectory_io.h"
+#include "pipeline/calibration_scales.h"
 #include "pipeline/frame_source.h"
 #include "pipeline/system_config.h"
 #include "pipeline/vio_runner.h"
@@ -24,9 +27,12 @@
 namespace dkvins::bench {
 namespace {
 
+int g_settle_frames = -1;  // --settle: msckf.init_settle_frames override
+
 pipeline::SystemConfig Shipped(const std::string& name, int max_slam) {
   auto c = pipeline::SystemConfig::LoadFile(std::string(DKVINS_SOURCE_DIR) + "/configs/euroc/" + name + ".yaml");
   if (max_slam >= 0) c.msckf.max_slam_features = max_slam;
+  if (g_settle_frames > 0) c.msckf.init_settle_frames = g_settle_frames;
   return c;
 }
 
@@ -46,26 +52,87 @@ Run Evaluate(pipeline::FrameSource& source, const pipeline::SystemConfig& config
   return out;
 }
 
+// Where a mono run loses accuracy: the filter fed directly (as the runner feeds it, the same
+// config), its state against the truth at the hand-over from the initializer (velocity, roll /
+// pitch, biases), its scale (Sim3 alignment), and the same filter started from the true state at
+// the hand-over time (no initializer error).
+void Diagnose(const std::string& mode, int seed, int max_slam, const sim::FeatureSequence& seq, const Trajectory& gt) {
+  pipeline::SystemConfig cfg = Shipped(mode + "_msckf", max_slam);
+  pipeline::ApplyCalibrationScales(&cfg, seq.cameras);
+  auto run = [&](bool from_truth, Timestamp* handover, std::string* at_handover) {
+    filter::Msckf f(cfg.estimator, cfg.msckf, seq.cameras, seq.noise);
+    Trajectory est;
+    pipeline::FeatureFrameSource source(seq.frames, seq.imu, seq.cameras, seq.noise);  // as the runner reads it
+    pipeline::FrameInput in;
+    while (source.Next(&in)) {
+      const FeatureFrame& fr = in.features;
+      if (from_truth && fr.t == *handover) {
+        f.ProcessFrame(fr, in.imu);  // IMU up to the hand-over
+        const GroundTruthState* g = seq.StateAt(fr.t);
+        imu::NavState x;
+        x.T_W_B = g->T_W_B;
+        x.v_W = g->v_W;
+        x.bg = g->gyro_bias;
+        x.ba = g->accel_bias;
+        f.StartFromState(x, fr.t);
+      } else {
+        const bool was = f.tracking();
+        f.ProcessFrame(fr, in.imu);
+        if (!from_truth && !was && f.tracking() && at_handover->empty()) {
+          const filter::ImuState& x = f.state().imu;
+          const GroundTruthState* g = seq.StateAt(x.t);
+          *handover = fr.t;
+          const Vec3 dth = so3::Log(Mat3(g->T_W_B.R().transpose() * x.R_W_B));
+          const Vec3 dth_W = g->T_W_B.R() * dth;  // roll/pitch: about the world x, y axes
+          *at_handover = fmt::format("v err {:.3f} m/s (|v| {:.2f}), roll/pitch err {:.3f} deg, bg err {:.4f}, ba err {:.3f}",
+                                     (x.v_W - g->v_W).norm(), g->v_W.norm(), dth_W.head<2>().norm() * 180 / M_PI,
+                                     (x.bg - g->gyro_bias).norm(), (x.ba - g->accel_bias).norm());
+        }
+      }
+      // From the truth: only the filter's poses (the initializer's before it are in its own frame).
+      if (from_truth && (fr.t < *handover || !f.tracking())) continue;
+      if (auto p = f.LatestPose()) est.push_back(*p);
+    }
+    return est;
+  };
+  Timestamp handover = 0;
+  std::string at;
+  const Trajectory est = run(false, &handover, &at);
+  eval::EvalOptions sim3;
+  sim3.alignment = eval::Alignment::kSim3;
+  const auto a_se3 = eval::ComputeAte(est, gt, eval::EvalOptions{});
+  const auto a_sim3 = eval::ComputeAte(est, gt, sim3);
+  const auto scale = eval::Align(a_se3.matched.est, a_se3.matched.gt, eval::Alignment::kSim3).scale;
+  const Trajectory truth_start = run(true, &handover, &at);
+  const double ate_truth = eval::ComputeAte(truth_start, gt, eval::EvalOptions{}).stats.rmse;
+  fmt::print("diagnose {} seed {} slam {}: ATE se3 {:.4f} sim3 {:.4f} scale {:.4f}; at hand-over: {}; from the true state "
+             "at the hand-over: ATE {:.4f}\n",
+             mode, seed, max_slam, a_se3.stats.rmse, a_sim3.stats.rmse, scale, at, ate_truth);
+}
+
 std::vector<int> ParseInts(const std::string& s) {
   std::vector<int> out;
-  for (const auto& p : io_text::SplitComma(s)) out.push_back(std::stoi(p));
+  for (const auto& p : io_text::SplitComma(s))
+    if (!p.empty()) out.push_back(std::stoi(p));
   return out;
 }
 
 int Main(int argc, char** argv) {
   CLI::App app{"MSCKF SLAM features vs the sliding window"};
   std::string seeds = "1,2,3,4,5,6", slam = "0,25,50", modes = "stereo_imu,mono_imu";
-  bool eqvio = true;
+  bool eqvio = true, diagnose = false;
   app.add_option("--seeds", seeds, "simulation seeds (comma separated)");
   app.add_option("--slam", slam, "msckf.max_slam_features values (comma separated)");
   app.add_option("--modes", modes, "stereo_imu,mono_imu");
   app.add_flag("--eqvio,!--no-eqvio", eqvio, "also the real EqVIO V1_01 tracks (mono_imu)");
+  app.add_flag("--diagnose", diagnose, "per MSCKF run: hand-over errors, scale, a run from the true state");
+  app.add_option("--settle", g_settle_frames, "msckf.init_settle_frames override (frames the initializer tracks first)");
   CLI11_PARSE(app, argc, argv);
   const std::vector<int> slams = ParseInts(slam);
   fmt::print("| case | max_slam | ATE msckf (m) | ATE sliding window (m) | ratio | msckf ms/frame | sw ms/frame | resets |\n");
   fmt::print("|---|---|---|---|---|---|---|---|\n");
   for (const auto& mode : io_text::SplitComma(modes))
-    for (int seed : ParseInts(seeds)) {
+    for (int seed : mode.empty() ? std::vector<int>{} : ParseInts(seeds)) {
       sim::SimOptions so;
       so.trajectory = sim::TrajectoryKind::kEasy;
       so.duration_s = 15;
@@ -82,6 +149,7 @@ int Main(int argc, char** argv) {
         const Run f = Evaluate(source, Shipped(mode + "_msckf", m), gt);
         fmt::print("| sim easy 15 s {} seed {} | {} | {:.4f} | {:.4f} | {:.2f} | {:.2f} | {:.2f} | {} |\n", mode, seed, m,
                    f.ate, w.ate, f.ate / w.ate, f.median_ms, w.median_ms, f.resets);
+        if (diagnose) Diagnose(mode, seed, m, seq, gt);
         std::fflush(stdout);
       }
     }

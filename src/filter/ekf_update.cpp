@@ -106,9 +106,14 @@ VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& nois
   MatX S = H * PHt;
   S.diagonal() += noise_var;
   const MatX K = S.ldlt().solve(PHt.transpose()).transpose();
-  MatX IKH = -K * H;
-  IKH.diagonal().array() += 1.0;
-  MatX Pn = IKH * P * IKH.transpose() + K * noise_var.asDiagonal() * K.transpose();
+  // (I - K H) P (I - K H)^T + K R K^T expanded: P - K (P H^T)^T - (P H^T) K^T + K S K^T, the
+  // same for any gain K, in O(n^2 m) instead of the products' O(n^3) (a state with SLAM features
+  // is 2-3x larger than the clones alone).
+  const MatX KS = K * S;
+  MatX Pn = P;
+  Pn.noalias() -= K * PHt.transpose();
+  Pn.noalias() -= PHt * K.transpose();
+  Pn.noalias() += KS * K.transpose();
   s->P = 0.5 * (Pn + Pn.transpose());
   VecX dx = K * r;
   s->ApplyCorrection(dx);

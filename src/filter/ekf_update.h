@@ -26,7 +26,8 @@ double MahalanobisDistanceSparse(const MatX& H, const VecX& r, const MatX& P, do
 // compression Q^T [H r] of Mourikis & Roumeliotis (eq. 26), from a pivoted LDLT of H^T H.
 void CompressMeasurement(MatX* H, VecX* r);
 
-// x += K r, P = (I - K H) P (I - K H)^T + K R K^T with R = diag(noise_var). Returns K r.
+// x += K r, P = (I - K H) P (I - K H)^T + K R K^T with R = diag(noise_var) (expanded, O(n^2 m)).
+// Returns K r.
 VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var);
 
 }  // namespace dkvins::filter

@@ -89,11 +89,21 @@ class Msckf : public backend::VioEstimator {
   };
   // Rows of one frame's update, gated, before they are stacked.
   struct UpdateRows {
-    std::vector<FeatureLinearization> accepted;
+    std::vector<FeatureLinearization> accepted;  // MSCKF features (null-space rows)
+    int rows = 0;
+    std::vector<FeatureLinearization> slam_obs;  // observations of SLAM features
+    int slam_rows = 0;
     std::vector<SlamInit> inits;
     std::vector<FeatureId> slam_rejected;  // SLAM features whose observation failed the gate
-    int rows = 0;
   };
+  // What an MSCKF feature is gated with: P over the calibration and clone columns (its rows are
+  // zero on the IMU and the SLAM features) and its Cholesky factor.
+  struct GateCovariance {
+    std::vector<int> cols;
+    MatX P;
+    Eigen::LLT<MatX> llt;
+  };
+  std::vector<int> CalibrationAndCloneColumns() const;
 
   // msckf.cpp: life cycle, propagation, outputs.
   void StepInitializer(const FeatureFrame& frame, const ImuSamples& imu);
@@ -127,12 +137,12 @@ class Msckf : public backend::VioEstimator {
   void AddObservations(const FeatureFrame& frame);
   void UpdateWithFeatures(const FeatureFrame& frame);
   std::vector<Candidate> SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of);
-  bool LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureLinearization* f,
+  bool LinearizeCandidate(const Candidate& c, const GateCovariance& gate, FeatureLinearization* f,
                           bool* low_parallax);
   Triangulation TriangulateCandidate(const Candidate& c) const;
   void HoldExtrinsicTranslations(FeatureLinearization* f) const;  // while not excited: as if fixed
   // The chi-square gate of a null-space-projected feature (zero on the IMU columns).
-  bool PassesGate(const FeatureLinearization& f, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureId id);
+  bool PassesGate(const FeatureLinearization& f, const GateCovariance& gate, FeatureId id);
   void ApplyUpdate(UpdateRows* u);
 
   // msckf_slam.cpp: SLAM features (slam_feature.h).
@@ -142,7 +152,7 @@ class Msckf : public backend::VioEstimator {
   void LinearizeSlamObservations(const FeatureFrame& frame, UpdateRows* u);
   // Delayed initialization of a track that spans the window: triangulated over the clones, its
   // null-space part gated as an MSCKF feature (into u->accepted), the rest kept for AddSlamFeatures.
-  bool LinearizeSlamInit(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, UpdateRows* u);
+  bool LinearizeSlamInit(const Candidate& c, const GateCovariance& gate, UpdateRows* u);
   // The initialized features join the state after the update dx (Li & Mourikis: the 3 rows
   // r1 = H_x1 dx + H_f1 df + n1 give df and its covariance from the updated P).
   void AddSlamFeatures(const std::vector<SlamInit>& inits, const VecX& dx);

@@ -57,12 +57,12 @@ void Msckf::LinearizeSlamObservations(const FeatureFrame& frame, UpdateRows* u) 
       u->slam_rejected.push_back(sf.id);
       continue;
     }
-    u->rows += dof;
-    u->accepted.push_back(std::move(lin));
+    u->slam_rows += dof;
+    u->slam_obs.push_back(std::move(lin));
   }
 }
 
-bool Msckf::LinearizeSlamInit(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, UpdateRows* u) {
+bool Msckf::LinearizeSlamInit(const Candidate& c, const GateCovariance& gate, UpdateRows* u) {
   const Triangulation tri = TriangulateCandidate(c);
   if (!tri.ok) return false;
   // Anchored in camera 0 of the newest clone: the one that stays longest in the window.
@@ -85,7 +85,7 @@ bool Msckf::LinearizeSlamInit(const Candidate& c, const MatX& Pcc, const Eigen::
   const Eigen::JacobiSVD<Mat3> svd{Mat3(init.seen.H_f)};
   const Vec3 sv = svd.singularValues();
   if (!(sv(2) > 1e-6 * sv(0))) return false;
-  if (!PassesGate(lin, Pcc, Pcc_llt, c.id)) return false;
+  if (!PassesGate(lin, gate, c.id)) return false;
   u->rows += static_cast<int>(lin.r.size());
   u->accepted.push_back(std::move(lin));
   u->inits.push_back(std::move(init));

@@ -78,15 +78,14 @@ void Msckf::HoldExtrinsicTranslations(FeatureLinearization* f) const {
   for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3).setZero();
 }
 
-bool Msckf::PassesGate(const FeatureLinearization& f, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureId id) {
+bool Msckf::PassesGate(const FeatureLinearization& f, const GateCovariance& gate, FeatureId id) {
   const int dof = static_cast<int>(f.r.size());
   if (dof < 1) return false;
-  // Feature rows are zero on the IMU block: gate with the rest (calibration, SLAM, clones) only.
+  // Feature rows are zero on the IMU block and the SLAM features: gated with the rest only.
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
-  const int nc = static_cast<int>(Pcc.rows());
-  const double d2 = Pcc_llt.info() == Eigen::Success
-                        ? MahalanobisDistance(f.H_x.rightCols(nc), f.r, Pcc_llt.matrixL(), sigma * sigma)
-                        : MahalanobisDistance(f.H_x.rightCols(nc), f.r, Pcc, sigma * sigma);
+  const MatX H = f.H_x(Eigen::all, gate.cols);
+  const double d2 = gate.llt.info() == Eigen::Success ? MahalanobisDistance(H, f.r, gate.llt.matrixL(), sigma * sigma)
+                                                      : MahalanobisDistance(H, f.r, gate.P, sigma * sigma);
   if (d2 <= Chi2Threshold(dof)) return true;
   spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", id, d2, Chi2Threshold(dof), dof);
   return false;
@@ -94,7 +93,7 @@ bool Msckf::PassesGate(const FeatureLinearization& f, const MatX& Pcc, const Eig
 
 // Triangulates, linearizes, projects out the point and gates one feature. False: not usable
 // (*low_parallax: only because the rays are still too parallel).
-bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt,
+bool Msckf::LinearizeCandidate(const Candidate& c, const GateCovariance& gate,
                                FeatureLinearization* f, bool* low_parallax) {
   const Triangulation tri = TriangulateCandidate(c);
   *low_parallax = tri.low_parallax;
@@ -102,7 +101,7 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen:
   if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
   HoldExtrinsicTranslations(f);
   ProjectOutFeature(f);
-  if (!PassesGate(*f, Pcc, Pcc_llt, c.id)) return false;
+  if (!PassesGate(*f, gate, c.id)) return false;
   points_[c.id] = tri.p_W;
   return true;
 }
@@ -113,22 +112,23 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
   const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
   extrinsic_translations_free_ = s_.extrinsics_in_state > 0 && ExtrinsicTranslationsExcited();
-  const int nc = s_.dim() - kImuDim;
-  const MatX Pcc = s_.P.bottomRightCorner(nc, nc);
-  const Eigen::LLT<MatX> Pcc_llt(Pcc);
+  GateCovariance gate;
+  gate.cols = CalibrationAndCloneColumns();
+  gate.P = s_.P(gate.cols, gate.cols);
+  gate.llt.compute(gate.P);
   UpdateRows u;
   LinearizeSlamObservations(frame, &u);
   int low_parallax = 0, room = msckf_.max_slam_features - static_cast<int>(s_.slam.size());
   for (const Candidate& c : candidates) {
     // A track that spans the window (still seen, in the oldest clone) joins the state if there is room.
-    if (!c.lost && room > 0 && LinearizeSlamInit(c, Pcc, Pcc_llt, &u)) {
+    if (!c.lost && room > 0 && LinearizeSlamInit(c, gate, &u)) {
       --room;
       tracks_.erase(c.id);
       continue;
     }
     FeatureLinearization f;
     bool parallel = false;
-    const bool ok = LinearizeCandidate(c, Pcc, Pcc_llt, &f, &parallel);
+    const bool ok = LinearizeCandidate(c, gate, &f, &parallel);
     low_parallax += parallel;
     // A track still seen keeps waiting for parallax; otherwise its measurements are spent.
     if (!c.lost && (ok || !parallel)) tracks_.erase(c.id);
@@ -136,30 +136,47 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
     u.rows += static_cast<int>(f.r.size());
     u.accepted.push_back(std::move(f));
   }
-  spdlog::debug("msckf: t={} {} features: {} rows used, {} low parallax, {} SLAM (+{} -{})", frame.t, candidates.size(),
-                u.rows, low_parallax, s_.slam.size(), u.inits.size(), u.slam_rejected.size());
+  spdlog::debug("msckf: t={} {} features: {} rows, {} low parallax; {} SLAM features ({} rows, +{} -{})", frame.t,
+                candidates.size(), u.rows, low_parallax, s_.slam.size(), u.slam_rows, u.inits.size(), u.slam_rejected.size());
   ApplyUpdate(&u);
 }
 
-// Stacks the gated rows over the non-IMU columns (the IMU columns are zero), compresses and
-// applies them; then the new SLAM features join and the rejected ones leave.
+std::vector<int> Msckf::CalibrationAndCloneColumns() const {
+  std::vector<int> cols;
+  for (int c = kImuDim; c < s_.SlamIndex(0); ++c) cols.push_back(c);
+  for (int c = s_.CloneIndex(0); c < s_.dim(); ++c) cols.push_back(c);
+  return cols;
+}
+
+// Stacks the MSCKF rows over the calibration and clone columns (the others are zero there) and
+// compresses them, appends the SLAM features' rows and applies all; then the new SLAM features
+// join and the rejected ones leave.
 void Msckf::ApplyUpdate(UpdateRows* u) {
-  if (u->accepted.empty()) {
+  if (u->accepted.empty() && u->slam_obs.empty()) {
     RemoveSlamFeatures(u->slam_rejected);
     return;
   }
-  const int nc = s_.dim() - kImuDim;
-  MatX Hc(u->rows, nc);
-  VecX r(u->rows);
+  const std::vector<int> cols = CalibrationAndCloneColumns();
+  MatX Hc(u->rows, cols.size());
+  VecX rc(u->rows);
   int row = 0;
   for (const auto& f : u->accepted) {
-    Hc.middleRows(row, f.r.size()) = f.H_x.rightCols(nc);
+    Hc.middleRows(row, f.r.size()) = f.H_x(Eigen::all, cols);
+    rc.segment(row, f.r.size()) = f.r;
+    row += static_cast<int>(f.r.size());
+  }
+  CompressMeasurement(&Hc, &rc);
+  const int m = static_cast<int>(Hc.rows());
+  MatX H = MatX::Zero(m + u->slam_rows, s_.dim());
+  VecX r(m + u->slam_rows);
+  for (size_t k = 0; k < cols.size(); ++k) H.col(cols[k]).head(m) = Hc.col(static_cast<Eigen::Index>(k));
+  r.head(m) = rc;
+  row = m;
+  for (const auto& f : u->slam_obs) {
+    H.middleRows(row, f.r.size()) = f.H_x;
     r.segment(row, f.r.size()) = f.r;
     row += static_cast<int>(f.r.size());
   }
-  CompressMeasurement(&Hc, &r);
-  MatX H = MatX::Zero(Hc.rows(), s_.dim());
-  H.rightCols(nc) = Hc;
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
   const VecX dx = JosephUpdate(&s_, H, r, VecX::Constant(r.size(), sigma * sigma));
   AddSlamFeatures(u->inits, dx);

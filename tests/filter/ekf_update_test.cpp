@@ -82,6 +82,17 @@ TEST(EkfUpdate, JosephUpdateMatchesTheStandardKalmanUpdate) {
   EXPECT_LT((s.clones[0].T_W_B_fej.t() - before.clones[0].T_W_B_fej.t()).norm(), 1e-15);
 }
 
+TEST(EkfUpdate, SparseMahalanobisDistanceEqualsTheDenseOne) {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0, 1);
+  const MatX P = RandomSpd(12, rng);
+  MatX H = MatX::Zero(3, 12);
+  for (int c : {1, 4, 5, 10})
+    for (int i = 0; i < 3; ++i) H(i, c) = g(rng);
+  const VecX r = VecX::Constant(3, 0.4);
+  EXPECT_NEAR(MahalanobisDistanceSparse(H, r, P, 0.3), MahalanobisDistance(H, r, P, 0.3), 1e-10);
+}
+
 TEST(EkfUpdate, MahalanobisDistanceOfAConsistentResidualAveragesItsDimension) {
   std::mt19937 rng(3);
   std::normal_distribution<double> g(0, 1);
