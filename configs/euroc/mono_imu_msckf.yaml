@@ -22,8 +22,14 @@ msckf:
   pixel_sigma: 1.0
   min_observations: 3
   max_features_per_update: 60
+  # SLAM features (see stereo_imu_msckf.yaml); with the later hand-over below, feature sim 15 s
+  # seeds 1-6: mean ATE 21.5 mm (0, 10 frames) -> 11.8 mm; EqVIO V1_01 30 s 4.5 -> 3.7 cm.
+  max_slam_features: 10
   zero_velocity_update: true
-  init_settle_frames: 10
+  # Hand over to the filter after 2 s of the initializer: a hand-over during the static start
+  # (0.5 s) passes roll/pitch errors of up to 0.6 deg and an unestimated accel bias, which mono
+  # turns into a 1-5 % scale error (dkvins_bench_msckf_slam --diagnose).
+  init_settle_frames: 40
 frontend:
   max_features: 150
   min_distance: 30

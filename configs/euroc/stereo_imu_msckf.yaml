@@ -22,6 +22,10 @@ msckf:
   pixel_sigma: 1.0
   min_observations: 3
   max_features_per_update: 60
+  # SLAM features (tracks spanning the window kept in the state, anchored inverse depth). Feature
+  # sim 15 s seeds 1-6 (dkvins_bench_msckf_slam): mean ATE 4.8 / 3.8 / 3.4 mm at 0 / 10 / 25,
+  # worst ratio to the sliding window 2.04 / 1.51 / 1.18x, estimator 1.0-2.0 / 1.7-3.3 / 3.8-8.3 ms.
+  max_slam_features: 10
   zero_velocity_update: true
   init_settle_frames: 10
 frontend:

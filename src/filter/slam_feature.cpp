@@ -50,7 +50,7 @@ AnchorChange ChangeAnchorJacobians(const SE3& T_W_Ba, const SE3& T_W_Bb, const S
   return out;
 }
 
-bool ChangeAnchor(FilterState* s, int j, int b, bool first_estimates) {
+bool ChangeAnchor(FilterState* s, int j, int b, bool first_estimates, bool hold_extrinsic_translations) {
   SlamFeature& f = s->slam[static_cast<size_t>(j)];
   const Clone& ca = s->clones[static_cast<size_t>(f.anchor)];
   const Clone& cb = s->clones[static_cast<size_t>(b)];
@@ -65,7 +65,12 @@ bool ChangeAnchor(FilterState* s, int j, int b, bool first_estimates) {
   A.middleCols<3>(fi) = J.J_abr;
   A.middleCols<6>(s->CloneIndex(f.anchor)) += J.J_a;
   A.middleCols<6>(s->CloneIndex(b)) += J.J_b;
-  if (s->extrinsics_in_state > 0) A.middleCols<6>(s->ExtrinsicIndex(0)) += J.J_ext;
+  if (s->extrinsics_in_state > 0) {
+    const int e = s->ExtrinsicIndex(0);
+    A.middleCols<3>(e) += J.J_ext.leftCols<3>();
+    // A held translation must stay uncorrelated, else the updates move it through P.
+    if (!hold_extrinsic_translations) A.middleCols<3>(e + 3) += J.J_ext.rightCols<3>();
+  }
   const MatX AP = A * s->P;  // 3 x n
   const Mat3 Pff = AP * A.transpose();
   s->P.middleRows(fi, kSlamDim) = AP;

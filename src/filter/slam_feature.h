@@ -41,8 +41,10 @@ AnchorChange ChangeAnchorJacobians(const SE3& T_W_Ba, const SE3& T_W_Bb, const S
 
 // Moves feature j's anchor to clone b: the estimate, its first estimate and the rows/columns of P
 // (P_f' = A P with A the anchor-change Jacobian, evaluated at the first estimates when
-// first_estimates). False (state untouched) when the point is not in front of the new anchor.
-bool ChangeAnchor(FilterState* s, int j, int b, bool first_estimates);
+// first_estimates). hold_extrinsic_translations: camera 0's translation is treated as fixed (no
+// columns), as the measurements treat it while it is not excited. False (state untouched) when
+// the point is not in front of the new anchor.
+bool ChangeAnchor(FilterState* s, int j, int b, bool first_estimates, bool hold_extrinsic_translations = false);
 
 // Observations of feature f (anchored as f says; it need not be in s yet): H_x (rows x s.dim())
 // over the observing clones, the anchor clone and the extrinsics in the state; H_f (rows x 3)

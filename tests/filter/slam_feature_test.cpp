@@ -187,6 +187,20 @@ TEST(SlamFeature, ChangeAnchorKeepsTheWorldPointAndItsCovariance) {
   EXPECT_THROW(s.MarginalizeClone(1), std::logic_error);
 }
 
+TEST(SlamFeature, ChangeAnchorLeavesAHeldExtrinsicTranslationUncorrelated) {
+  std::mt19937 rng(7);
+  FilterState s = StateWithFeature(rng);
+  const int e = s.ExtrinsicIndex(0) + 3, fi = s.SlamIndex(0);
+  s.P.middleRows(e, 3).setZero();  // held: uncorrelated with everything
+  s.P.middleCols(e, 3).setZero();
+  s.P.block<3, 3>(e, e) = 1e-4 * Mat3::Identity();
+  FilterState free_translation = s;
+  ASSERT_TRUE(ChangeAnchor(&s, 0, 2, false, true));
+  EXPECT_TRUE(s.P.block(fi, e, 3, 3).isZero(0.0));
+  ASSERT_TRUE(ChangeAnchor(&free_translation, 0, 2, false, false));
+  EXPECT_GT(free_translation.P.block(fi, e, 3, 3).norm(), 1e-8);  // the point depends on it
+}
+
 TEST(FilterState, SlamFeaturesSitBeforeTheClonesAndLeaveWithoutTouchingTheRest) {
   std::mt19937 rng(6);
   FilterState s;
