@@ -46,12 +46,12 @@ double Ate(const pipeline::RunResult& r) {
 class MsckfFeatureSim : public ::testing::TestWithParam<std::string> {};
 
 // ATE against the sliding window's on the same sequence, and under the sliding window's own
-// targets. Issue 20 asks for 1.5x; stereo_imu meets it here (1.39x). mono_imu does not, in
-// general: over seeds 1-6 of this sequence the ratio was 0.83, 1.72, 1.84, 2.02, 7.21, 3.93
-// (issue 14's solver change moved seed 3 from 1.53x to 1.84x; a 3 % change of the initializer's
-// pixel sigma moves it between 1.6x and 2.3x: the mono filter after its hand-over is that
-// sensitive). So for mono_imu only the absolute bound is asserted and the ratio is printed; the gap
-// is in issue 20's notes.
+// targets. Issue 20 asks for 1.5x; stereo_imu meets it here (1.32x; seeds 1-6: 0.53-1.51x with
+// max_slam_features 10). mono_imu does not, in general: over seeds 1-6 of this sequence the ratio
+// is 0.60, 1.82, 1.11, 1.84, 1.16, 2.13 (max_slam_features 10, hand-over after 40 frames; it was
+// 0.84, 1.83, 1.83, 1.67, 7.21, 4.63 with neither): the mono filter after its hand-over is that
+// sensitive (docs/msckf.md, "SLAM features"). So for mono_imu only the absolute bound is asserted
+// and the ratio is printed.
 TEST_P(MsckfFeatureSim, AteIsCloseToTheSlidingWindows) {
   const std::string mode = GetParam();
   const pipeline::RunResult f = RunConfig(mode + "_msckf");
