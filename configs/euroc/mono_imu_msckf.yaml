@@ -22,14 +22,11 @@ msckf:
   pixel_sigma: 1.0
   min_observations: 3
   max_features_per_update: 60
-  # SLAM features (see stereo_imu_msckf.yaml); with the later hand-over below, feature sim 15 s
-  # seeds 1-6: mean ATE 21.5 mm (0, 10 frames) -> 11.8 mm; EqVIO V1_01 30 s 4.5 -> 3.7 cm.
+  # SLAM features (see stereo_imu_msckf.yaml): EqVIO V1_01 30 s 4.5 -> 3.6 cm; feature sim 15 s
+  # seeds 1-6 mean ATE 21.5 -> 21.7 mm (the mono gap there is the hand-over: docs/msckf.md).
   max_slam_features: 10
   zero_velocity_update: true
-  # Hand over to the filter after 2 s of the initializer: a hand-over during the static start
-  # (0.5 s) passes roll/pitch errors of up to 0.6 deg and an unestimated accel bias, which mono
-  # turns into a 1-5 % scale error (dkvins_bench_msckf_slam --diagnose).
-  init_settle_frames: 40
+  init_settle_frames: 10
 frontend:
   max_features: 150
   min_distance: 30
