@@ -6,6 +6,8 @@
 // gated features are stacked, QR-compressed and applied in one Joseph-form update.
 // First-estimate Jacobians (Li & Mourikis 2013) keep yaw and global position unobservable.
 // Stereo: the right camera is a second observation of the same feature.
+// SLAM features (msckf.max_slam_features > 0, msckf_slam.cpp): tracks that span the window are
+// kept in the state as anchored inverse depth and updated by each later observation.
 //
 // Online calibration (estimator.estimate_td / estimate_extrinsics, the sliding window's options):
 // the camera-IMU time offset td (t_imu = t_cam + td) and the extrinsics T_B_C of the cameras in
@@ -66,7 +68,7 @@ class Msckf : public backend::VioEstimator {
   bool tracking() const { return !init_; }
   // Filter state (valid while tracking()): for tests (NEES) and diagnostics.
   const FilterState& state() const { return s_; }
-  // SLAM features initialized into the state and removed from it since the start (diagnostics).
+  // SLAM features initialized into the state since the start (diagnostics).
   int slam_features_initialized() const { return slam_initialized_; }
 
  private:
