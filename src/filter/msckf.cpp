@@ -9,6 +9,7 @@
 #include "core/elapsed.h"
 #include "core/error.h"
 #include "core/log.h"
+#include "filter/handover_covariance.h"
 #include "filter/imu_propagation.h"
 #include "imu/imu_interval.h"
 
@@ -100,6 +101,10 @@ void Msckf::ProcessFrame(const FeatureFrame& frame, const ImuSamples& imu) {
 
 // The sliding window initializes (and tracks a few frames); its newest state seeds the filter.
 void Msckf::StepInitializer(const FeatureFrame& frame, const ImuSamples& imu) {
+  // The hand-over frame's covariance (handover_covariance.h) is computed with its solve.
+  if (msckf_.init_covariance_from_window && init_->initialized() &&
+      init_tracked_frames_ + 1 >= msckf_.init_settle_frames)
+    init_->EnableStateCovariance(true);
   init_->ProcessFrame(frame, imu);
   for (const auto& k : init_->TakeFinishedKeyframes()) finished_.push_back(k);
   for (auto& kd : init_->TakeFinishedKeyframeData()) {
@@ -127,22 +132,19 @@ void Msckf::StepInitializer(const FeatureFrame& frame, const ImuSamples& imu) {
   stats_.init_method = st.init_method + fmt::format(" (sliding window, {} frames), then msckf", init_tracked_frames_);
   stats_.dynamic_init_attempts += st.dynamic_init_attempts;
   stats_.last_init_failure = st.last_init_failure;
-  StartFromState(*x, pose->t);
+  std::optional<backend::Mat15> window_covariance;
+  if (msckf_.init_covariance_from_window) window_covariance = init_->LatestStateCovariance();
+  if (msckf_.init_covariance_from_window && !window_covariance)
+    spdlog::warn("msckf: no initializer covariance at the hand-over; starting from msckf.init_*_sigma");
+  StartFromState(*x, pose->t, window_covariance);
 }
 
-void Msckf::StartFromState(const imu::NavState& x, Timestamp t) {
+void Msckf::StartFromState(const imu::NavState& x, Timestamp t, const std::optional<backend::Mat15>& window_covariance) {
   s_ = FilterState();
   s_.imu = ImuState::FromNavState(t, x);
   s_.imu_fej = s_.imu;
-  Eigen::Matrix<double, 15, 1> sig;
-  const double rp = msckf_.init_roll_pitch_sigma_rad;
-  sig << rp, rp, msckf_.init_yaw_sigma_rad, Vec3::Constant(msckf_.init_position_sigma_m),
-      Vec3::Constant(msckf_.init_velocity_sigma), Vec3::Constant(msckf_.init_gyro_bias_sigma),
-      Vec3::Constant(msckf_.init_accel_bias_sigma);
-  s_.P = sig.cwiseAbs2().asDiagonal();
-  // Roll/pitch/yaw sigmas are about world axes; the error is in the body frame: R^T Sigma R.
-  const Mat3 R = s_.imu.R_W_B;
-  s_.P.topLeftCorner<3, 3>() = R.transpose() * s_.P.topLeftCorner<3, 3>() * R;
+  s_.P = window_covariance ? HandoverCovariance(s_.imu.R_W_B, window_covariance, msckf_)
+                           : FixedHandoverCovariance(s_.imu.R_W_B, msckf_);
   StartCalibration();  // reads the initializer's estimates
   last_cam_t_ = td_active_ ? t - FromSeconds(s_.td) : t;
   tracks_.clear();
@@ -154,7 +156,9 @@ void Msckf::StartFromState(const imu::NavState& x, Timestamp t) {
   init_.reset();
   init_tracked_frames_ = 0;
   ++stats_.initializations;
-  spdlog::info("msckf: filter started at t={} ({})", t, stats_.init_method);
+  const auto sd = s_.P.diagonal().cwiseSqrt();
+  spdlog::info("msckf: filter started at t={} ({}); sigma tilt {:.4f} {:.4f} rad, v {:.4f} m/s, ba {:.4f} {:.4f} {:.4f} m/s^2",
+               t, stats_.init_method, sd(0), sd(1), sd.segment<3>(6).norm(), sd(12), sd(13), sd(14));
 }
 
 double Msckf::LongestImuGapS(Timestamp t) const {

@@ -62,9 +62,11 @@ class Msckf : public backend::VioEstimator {
   void EnableStateCovariance(bool on) override;
   std::optional<backend::Mat15> LatestStateCovariance() const override;
 
-  // Starts the filter at a known state with the initial covariance of MsckfOptions, skipping the
-  // initializer (tests with ground truth; a warm start).
-  void StartFromState(const imu::NavState& x, Timestamp t);
+  // Starts the filter at a known state, skipping the initializer (tests with ground truth; a warm
+  // start), with the fixed msckf.init_*_sigma covariance, or with handover_covariance.h's from
+  // `window_covariance` (state_covariance.h order) when given (the hand-over from the initializer).
+  void StartFromState(const imu::NavState& x, Timestamp t,
+                      const std::optional<backend::Mat15>& window_covariance = std::nullopt);
   bool tracking() const { return !init_; }
   // Filter state (valid while tracking()): for tests (NEES) and diagnostics.
   const FilterState& state() const { return s_; }

@@ -21,6 +21,10 @@ std::string MsckfOptions::Check() const {
   if (!pos(init_position_sigma_m) || !pos(init_yaw_sigma_rad) || !pos(init_roll_pitch_sigma_rad) ||
       !pos(init_velocity_sigma) || !pos(init_gyro_bias_sigma) || !pos(init_accel_bias_sigma))
     return "init_*_sigma must be positive";
+  if (!pos(init_window_covariance_scale)) return "init_window_covariance_scale must be positive";
+  if (!pos(init_min_roll_pitch_sigma_rad) || !pos(init_min_velocity_sigma) || !pos(init_min_gyro_bias_sigma) ||
+      !pos(init_min_accel_bias_sigma))
+    return "init_min_*_sigma must be positive";
   return "";
 }
 

@@ -41,6 +41,14 @@ struct MsckfOptions {
   double init_velocity_sigma = 0.1;     // m/s
   double init_gyro_bias_sigma = 0.01;   // rad/s
   double init_accel_bias_sigma = 0.1;   // m/s^2
+  // Or (handover_covariance.h) the initializer's covariance of the hand-over frame, its variances
+  // times init_window_covariance_scale, each sigma at least init_min_*; yaw and position as above.
+  bool init_covariance_from_window = true;
+  double init_window_covariance_scale = 1.0;
+  double init_min_roll_pitch_sigma_rad = 0.002;
+  double init_min_velocity_sigma = 0.005;     // m/s
+  double init_min_gyro_bias_sigma = 0.0005;   // rad/s
+  double init_min_accel_bias_sigma = 0.005;   // m/s^2
 
   // The one list of the YAML keys (core/option_fields.h).
   template <class Self, class V>
@@ -67,6 +75,12 @@ struct MsckfOptions {
     v("init_velocity_sigma", &o.init_velocity_sigma);
     v("init_gyro_bias_sigma", &o.init_gyro_bias_sigma);
     v("init_accel_bias_sigma", &o.init_accel_bias_sigma);
+    v("init_covariance_from_window", &o.init_covariance_from_window);
+    v("init_window_covariance_scale", &o.init_window_covariance_scale);
+    v("init_min_roll_pitch_sigma_rad", &o.init_min_roll_pitch_sigma_rad);
+    v("init_min_velocity_sigma", &o.init_min_velocity_sigma);
+    v("init_min_gyro_bias_sigma", &o.init_min_gyro_bias_sigma);
+    v("init_min_accel_bias_sigma", &o.init_min_accel_bias_sigma);
   }
 
   std::string Check() const;
