@@ -43,12 +43,14 @@ struct MsckfOptions {
   double init_accel_bias_sigma = 0.1;   // m/s^2
   // Or (handover_covariance.h) the initializer's covariance of the hand-over frame, its variances
   // times init_window_covariance_scale, each sigma at least init_min_*; yaw and position as above.
+  // Chosen on the feature sim (docs/msckf.md): scale 1 with these floors; a larger scale costs
+  // mono ATE (4: mean 2x), smaller floors leave the filter overconfident in velocity and gyro bias.
   bool init_covariance_from_window = true;
   double init_window_covariance_scale = 1.0;
   double init_min_roll_pitch_sigma_rad = 0.002;
-  double init_min_velocity_sigma = 0.005;     // m/s
-  double init_min_gyro_bias_sigma = 0.0005;   // rad/s
-  double init_min_accel_bias_sigma = 0.005;   // m/s^2
+  double init_min_velocity_sigma = 0.05;      // m/s
+  double init_min_gyro_bias_sigma = 0.005;    // rad/s
+  double init_min_accel_bias_sigma = 0.05;    // m/s^2
 
   // The one list of the YAML keys (core/option_fields.h).
   template <class Self, class V>
