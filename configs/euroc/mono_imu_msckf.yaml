@@ -22,11 +22,14 @@ msckf:
   pixel_sigma: 1.0
   min_observations: 3
   max_features_per_update: 60
-  # SLAM features (see stereo_imu_msckf.yaml): EqVIO V1_01 30 s 4.5 -> 3.6 cm; feature sim 15 s
-  # seeds 1-6 mean ATE 21.5 -> 21.7 mm (the mono gap there is the hand-over: docs/msckf.md).
+  # SLAM features (see stereo_imu_msckf.yaml): EqVIO V1_01 30 s 4.5 -> 3.7 cm; feature sim 15 s
+  # seeds 1-6 mean ATE 15.6 -> 11.9 mm with the hand-over covariance below (docs/msckf.md).
   max_slam_features: 10
   zero_velocity_update: true
   init_settle_frames: 10
+  # The filter starts from the initializer's covariance of the hand-over frame (handover_covariance.h,
+  # the default): feature sim seeds 1-6 mean ATE 21.7 -> 11.9 mm, worst ratio 8.1 -> 6.3x.
+  init_covariance_from_window: true
 frontend:
   max_features: 150
   min_distance: 30

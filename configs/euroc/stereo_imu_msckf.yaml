@@ -28,6 +28,10 @@ msckf:
   max_slam_features: 10
   zero_velocity_update: true
   init_settle_frames: 10
+  # The fixed init_*_sigma start, not the initializer's covariance (docs/msckf.md, "The hand-over
+  # covariance"): stereo does not need it (feature sim seeds 1-6 unchanged, worst 1.51x) and the
+  # 20 s calibration sim loses with it (ATE 4.3 -> 6.3 mm).
+  init_covariance_from_window: false
 frontend:
   max_features: 150
   min_distance: 30

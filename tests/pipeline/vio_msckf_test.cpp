@@ -48,9 +48,10 @@ class MsckfFeatureSim : public ::testing::TestWithParam<std::string> {};
 // ATE against the sliding window's on the same sequence, and under the sliding window's own
 // targets. Issue 20 asks for 1.5x; stereo_imu meets it here (1.32x; seeds 1-6: 0.53-1.51x with
 // max_slam_features 10). mono_imu does not, in general: over seeds 1-6 of this sequence the ratio
-// is 0.56, 2.26, 1.60, 0.69, 8.13, 5.83 with max_slam_features 10 (0.84, 1.83, 1.83, 1.67, 7.21,
-// 4.63 without): the mono filter after its hand-over is that sensitive (docs/msckf.md, "SLAM
-// features"). So for mono_imu only the absolute bound is asserted and the ratio is printed.
+// is 0.48, 1.42, 0.95, 0.65, 6.34, 0.89 with max_slam_features 10 and the hand-over covariance
+// (0.56, 2.26, 1.60, 0.69, 8.13, 5.83 with the fixed one): seed 5 keeps the initializer's tilt
+// error (docs/msckf.md, "The hand-over covariance"). So for mono_imu only the absolute bound is
+// asserted and the ratio is printed.
 TEST_P(MsckfFeatureSim, AteIsCloseToTheSlidingWindows) {
   const std::string mode = GetParam();
   const pipeline::RunResult f = RunConfig(mode + "_msckf");
