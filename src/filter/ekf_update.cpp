@@ -1,6 +1,7 @@
 #include "filter/ekf_update.h"
 
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Dense>
 
@@ -61,6 +62,14 @@ double MahalanobisDistance(const MatX& H, const VecX& r, const Eigen::Triangular
   return r.dot(S.selfadjointView<Eigen::Lower>().ldlt().solve(r));
 }
 
+double MahalanobisDistanceSparse(const MatX& H, const VecX& r, const MatX& P, double sigma2) {
+  std::vector<int> used;
+  for (int c = 0; c < H.cols(); ++c)
+    if (!H.col(c).isZero(0.0)) used.push_back(c);
+  const MatX Hu = H(Eigen::all, used);
+  return MahalanobisDistance(Hu, r, MatX(P(used, used)), sigma2);
+}
+
 void CompressMeasurement(MatX* H, VecX* r) {
   const int rows = static_cast<int>(H->rows()), cols = static_cast<int>(H->cols());
   if (rows <= cols) return;
@@ -91,17 +100,24 @@ void CompressMeasurement(MatX* H, VecX* r) {
   *r = rc.head(n);
 }
 
-void JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
+VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
   const MatX& P = s->P;
   const MatX PHt = P * H.transpose();
   MatX S = H * PHt;
   S.diagonal() += noise_var;
   const MatX K = S.ldlt().solve(PHt.transpose()).transpose();
-  MatX IKH = -K * H;
-  IKH.diagonal().array() += 1.0;
-  MatX Pn = IKH * P * IKH.transpose() + K * noise_var.asDiagonal() * K.transpose();
+  // (I - K H) P (I - K H)^T + K R K^T expanded: P - K (P H^T)^T - (P H^T) K^T + K S K^T, the
+  // same for any gain K, in O(n^2 m) instead of the products' O(n^3) (a state with SLAM features
+  // is 2-3x larger than the clones alone).
+  const MatX KS = K * S;
+  MatX Pn = P;
+  Pn.noalias() -= K * PHt.transpose();
+  Pn.noalias() -= PHt * K.transpose();
+  Pn.noalias() += KS * K.transpose();
   s->P = 0.5 * (Pn + Pn.transpose());
-  s->ApplyCorrection(K * r);
+  VecX dx = K * r;
+  s->ApplyCorrection(dx);
+  return dx;
 }
 
 }  // namespace dkvins::filter

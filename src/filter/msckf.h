@@ -6,6 +6,8 @@
 // gated features are stacked, QR-compressed and applied in one Joseph-form update.
 // First-estimate Jacobians (Li & Mourikis 2013) keep yaw and global position unobservable.
 // Stereo: the right camera is a second observation of the same feature.
+// SLAM features (msckf.max_slam_features > 0, msckf_slam.cpp): tracks that span the window are
+// kept in the state as anchored inverse depth and updated by each later observation.
 //
 // Online calibration (estimator.estimate_td / estimate_extrinsics, the sliding window's options):
 // the camera-IMU time offset td (t_imu = t_cam + td) and the extrinsics T_B_C of the cameras in
@@ -33,8 +35,10 @@
 #include "backend/vio_estimator.h"
 #include "camera/camera.h"
 #include "filter/feature_measurement.h"
+#include "filter/feature_triangulation.h"
 #include "filter/filter_state.h"
 #include "filter/msckf_options.h"
+#include "filter/slam_feature.h"
 
 namespace dkvins::filter {
 
@@ -58,12 +62,16 @@ class Msckf : public backend::VioEstimator {
   void EnableStateCovariance(bool on) override;
   std::optional<backend::Mat15> LatestStateCovariance() const override;
 
-  // Starts the filter at a known state with the initial covariance of MsckfOptions, skipping the
-  // initializer (tests with ground truth; a warm start).
-  void StartFromState(const imu::NavState& x, Timestamp t);
+  // Starts the filter at a known state, skipping the initializer (tests with ground truth; a warm
+  // start), with the fixed msckf.init_*_sigma covariance, or with handover_covariance.h's from
+  // `window_covariance` (state_covariance.h order) when given (the hand-over from the initializer).
+  void StartFromState(const imu::NavState& x, Timestamp t,
+                      const std::optional<backend::Mat15>& window_covariance = std::nullopt);
   bool tracking() const { return !init_; }
   // Filter state (valid while tracking()): for tests (NEES) and diagnostics.
   const FilterState& state() const { return s_; }
+  // SLAM features initialized into the state since the start (diagnostics).
+  int slam_features_initialized() const { return slam_initialized_; }
 
  private:
   struct TrackObservation {
@@ -79,6 +87,27 @@ class Msckf : public backend::VioEstimator {
     std::vector<FeatureObservation> obs;
     bool lost = false;  // its track ended (else: it reached the oldest clone)
   };
+  struct SlamInit {  // a track that joins the state after this frame's update
+    SlamFeature f;
+    FeatureLinearization seen;  // the 3 rows that fix the point (ProjectOutFeature's `seen`)
+  };
+  // Rows of one frame's update, gated, before they are stacked.
+  struct UpdateRows {
+    std::vector<FeatureLinearization> accepted;  // MSCKF features (null-space rows)
+    int rows = 0;
+    std::vector<FeatureLinearization> slam_obs;  // observations of SLAM features
+    int slam_rows = 0;
+    std::vector<SlamInit> inits;
+    std::vector<FeatureId> slam_rejected;  // SLAM features whose observation failed the gate
+  };
+  // What an MSCKF feature is gated with: P over the calibration and clone columns (its rows are
+  // zero on the IMU and the SLAM features) and its Cholesky factor.
+  struct GateCovariance {
+    std::vector<int> cols;
+    MatX P;
+    Eigen::LLT<MatX> llt;
+  };
+  std::vector<int> CalibrationAndCloneColumns() const;
 
   // msckf.cpp: life cycle, propagation, outputs.
   void StepInitializer(const FeatureFrame& frame, const ImuSamples& imu);
@@ -112,8 +141,29 @@ class Msckf : public backend::VioEstimator {
   void AddObservations(const FeatureFrame& frame);
   void UpdateWithFeatures(const FeatureFrame& frame);
   std::vector<Candidate> SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of);
-  bool LinearizeCandidate(const Candidate& c, const MatX& Pcc, const Eigen::LLT<MatX>& Pcc_llt, FeatureLinearization* f,
+  bool LinearizeCandidate(const Candidate& c, const GateCovariance& gate, FeatureLinearization* f,
                           bool* low_parallax);
+  Triangulation TriangulateCandidate(const Candidate& c) const;
+  void HoldExtrinsicTranslations(FeatureLinearization* f) const;  // while not excited: as if fixed
+  // The chi-square gate of a null-space-projected feature (zero on the IMU columns).
+  bool PassesGate(const FeatureLinearization& f, const GateCovariance& gate, FeatureId id);
+  void ApplyUpdate(UpdateRows* u);
+
+  // msckf_slam.cpp: SLAM features (slam_feature.h).
+  bool IsSlamFeature(FeatureId id) const;
+  void RemoveLostSlamFeatures(const FeatureFrame& frame);  // not seen in this frame
+  // This frame's observations of the SLAM features: one EKF measurement each, gated.
+  void LinearizeSlamObservations(const FeatureFrame& frame, UpdateRows* u);
+  // Delayed initialization of a track that spans the window: triangulated over the clones, its
+  // null-space part gated as an MSCKF feature (into u->accepted), the rest kept for AddSlamFeatures.
+  bool LinearizeSlamInit(const Candidate& c, const GateCovariance& gate, UpdateRows* u);
+  // The initialized features join the state after the update dx (Li & Mourikis: the 3 rows
+  // r1 = H_x1 dx + H_f1 df + n1 give df and its covariance from the updated P).
+  void AddSlamFeatures(const std::vector<SlamInit>& inits, const VecX& dx);
+  void RemoveSlamFeatures(const std::vector<FeatureId>& ids);
+  // Before the oldest clone is marginalized: its SLAM features move to the newest clone.
+  void ReanchorSlamFeatures();
+  void RecordSlamPoints();  // points_ (keyframe data) of the SLAM features
   // Observations of one track as FeatureObservations (clone indices), stereo rays included.
   std::vector<FeatureObservation> ToObservations(const Track& track, const std::map<Timestamp, int>& clone_of) const;
   bool ZeroVelocityUpdate();
@@ -146,6 +196,7 @@ class Msckf : public backend::VioEstimator {
   std::vector<backend::KeyframeData> finished_data_;
   backend::EstimatorStats stats_;
   std::vector<double> chi2_;  // by degrees of freedom
+  int slam_initialized_ = 0;
 };
 
 }  // namespace dkvins::filter

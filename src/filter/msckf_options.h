@@ -20,6 +20,9 @@ struct MsckfOptions {
   double max_triangulation_rms_px = 3.0;  // triangulated features with a larger reprojection RMS are dropped
   double min_triangulation_angle_deg = 0.5;  // parallax between the rays (stereo included)
   double chi2_probability = 0.95;       // per-feature gate of the Mahalanobis test
+  // SLAM features (slam_feature.h): tracks that span the whole window are kept in the state, up to
+  // this many (0: pure MSCKF), and updated by each later observation until lost or gated out.
+  int max_slam_features = 0;
   // Zero-velocity update: frames whose features move less than static_parallax_px (median)
   // while the IMU is quiet get v = 0 and no-motion measurements and no clone.
   bool zero_velocity_update = true;
@@ -38,6 +41,16 @@ struct MsckfOptions {
   double init_velocity_sigma = 0.1;     // m/s
   double init_gyro_bias_sigma = 0.01;   // rad/s
   double init_accel_bias_sigma = 0.1;   // m/s^2
+  // Or (handover_covariance.h) the initializer's covariance of the hand-over frame, its variances
+  // times init_window_covariance_scale, each sigma at least init_min_*; yaw and position as above.
+  // Chosen on the feature sim (docs/msckf.md): scale 1 with these floors; a larger scale costs
+  // mono ATE (4: mean 2x), smaller floors leave the filter overconfident in velocity and gyro bias.
+  bool init_covariance_from_window = true;
+  double init_window_covariance_scale = 1.0;
+  double init_min_roll_pitch_sigma_rad = 0.002;
+  double init_min_velocity_sigma = 0.05;      // m/s
+  double init_min_gyro_bias_sigma = 0.005;    // rad/s
+  double init_min_accel_bias_sigma = 0.05;    // m/s^2
 
   // The one list of the YAML keys (core/option_fields.h).
   template <class Self, class V>
@@ -50,6 +63,7 @@ struct MsckfOptions {
     v("max_triangulation_rms_px", &o.max_triangulation_rms_px);
     v("min_triangulation_angle_deg", &o.min_triangulation_angle_deg);
     v("chi2_probability", &o.chi2_probability);
+    v("max_slam_features", &o.max_slam_features);
     v("zero_velocity_update", &o.zero_velocity_update);
     v("static_parallax_px", &o.static_parallax_px);
     v("static_max_gyro", &o.static_max_gyro);
@@ -63,6 +77,12 @@ struct MsckfOptions {
     v("init_velocity_sigma", &o.init_velocity_sigma);
     v("init_gyro_bias_sigma", &o.init_gyro_bias_sigma);
     v("init_accel_bias_sigma", &o.init_accel_bias_sigma);
+    v("init_covariance_from_window", &o.init_covariance_from_window);
+    v("init_window_covariance_scale", &o.init_window_covariance_scale);
+    v("init_min_roll_pitch_sigma_rad", &o.init_min_roll_pitch_sigma_rad);
+    v("init_min_velocity_sigma", &o.init_min_velocity_sigma);
+    v("init_min_gyro_bias_sigma", &o.init_min_gyro_bias_sigma);
+    v("init_min_accel_bias_sigma", &o.init_min_accel_bias_sigma);
   }
 
   std::string Check() const;
