@@ -23,8 +23,9 @@ msckf:
   min_observations: 3
   max_features_per_update: 60
   # SLAM features (see stereo_imu_msckf.yaml): EqVIO V1_01 30 s 4.5 -> 3.7 cm; feature sim 15 s
-  # seeds 1-6 mean ATE 15.6 -> 11.9 mm with the hand-over covariance below (docs/msckf.md).
-  max_slam_features: 10
+  # seeds 1-6 mean ATE 15.6 -> 11.9 mm with the hand-over covariance below (docs/msckf.md). Off by
+  # default: on the rendered 40 s easy sequence with KLT 10 of them cost ATE, 1.50 -> 2.13 cm.
+  max_slam_features: 0
   zero_velocity_update: true
   init_settle_frames: 10
   # The filter starts from the initializer's covariance of the hand-over frame (handover_covariance.h,

@@ -25,7 +25,10 @@ msckf:
   # SLAM features (tracks spanning the window kept in the state, anchored inverse depth). Feature
   # sim 15 s seeds 1-6 (dkvins_bench_msckf_slam): mean ATE 4.8 / 3.8 / 3.4 mm at 0 / 10 / 25,
   # worst ratio to the sliding window 2.04 / 1.51 / 1.18x, estimator 1.0-2.0 / 1.7-3.3 / 3.8-8.3 ms.
-  max_slam_features: 10
+  # Off by default: on the rendered 40 s sequences with KLT (dkvins_bench_vio --backend msckf
+  # --deterministic) 10 of them cost ATE, easy 0.83 -> 0.92 cm, aggressive 0.83 -> 1.36 cm, and
+  # back-end time, 2.4 -> 3.6 ms per frame.
+  max_slam_features: 0
   zero_velocity_update: true
   init_settle_frames: 10
   # The fixed init_*_sigma start, not the initializer's covariance (docs/msckf.md, "The hand-over

@@ -46,8 +46,8 @@ double Ate(const pipeline::RunResult& r) {
 class MsckfFeatureSim : public ::testing::TestWithParam<std::string> {};
 
 // ATE against the sliding window's on the same sequence, and under the sliding window's own
-// targets. Issue 20 asks for 1.5x; stereo_imu meets it here (1.32x; seeds 1-6: 0.53-1.51x with
-// max_slam_features 10). mono_imu does not, in general: over seeds 1-6 of this sequence the ratio
+// targets. Issue 20 asks for 1.5x; stereo_imu meets it here (seeds 1-6: 0.71-2.04x with the
+// shipped max_slam_features 0, 0.53-1.51x with 10). mono_imu does not, in general: over seeds 1-6 of this sequence the ratio
 // is 0.48, 1.42, 0.95, 0.65, 6.34, 0.89 with max_slam_features 10 and the hand-over covariance
 // (0.56, 2.26, 1.60, 0.69, 8.13, 5.83 with the fixed one): seed 5 keeps the initializer's tilt
 // error (docs/msckf.md, "The hand-over covariance"). So for mono_imu only the absolute bound is
