@@ -169,7 +169,7 @@ Image Coverage(const RenderResult& r) {
 }
 
 RenderGradients RenderBackward(const GaussianSet& set, const View& view, const RasterOptions& o,
-                               const RenderResult& r, const Image& dL_dimage) {
+                               const RenderResult& r, const Image& dL_dimage, bool want_pose) {
   if (!dL_dimage.SameShape(r.image)) throw Error("RenderBackward: gradient image shape differs from the render");
   const int W = view.width(), H = view.height(), C = set.channels;
   const TileGrid grid = Grid(view, o);
@@ -248,14 +248,16 @@ RenderGradients RenderBackward(const GaussianSet& set, const View& view, const R
   out.params.assign(n, GaussianGrad{});
   out.uv_norm.assign(n, 0.0);
   out.visible.assign(n, false);
+  std::vector<Vec6> pose_share(want_pose ? n : 0, Vec6::Zero());
   ParallelRange(n, o.threads, [&](size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) {
       if (!r.splats[i].visible) continue;
       out.visible[i] = true;
-      ProjectGaussianBackward(set.gaussians[i], view, o, g2[i], &out.params[i]);
+      ProjectGaussianBackward(set.gaussians[i], view, o, g2[i], &out.params[i], want_pose ? &pose_share[i] : nullptr);
       out.uv_norm[i] = std::hypot(g2[i].uv.x() * 0.5 * W, g2[i].uv.y() * 0.5 * H);
     }
   });
+  for (const Vec6& s : pose_share) out.pose += s;
   return out;
 }
 

@@ -36,10 +36,13 @@ struct RenderGradients {
   std::vector<GaussianGrad> params;   // dL/d parameters, per Gaussian
   std::vector<double> uv_norm;        // |dL/d uv| per Gaussian in NDC units (densification)
   std::vector<bool> visible;
+  // With want_pose: dL / d xi for T_C_W <- Exp(xi) T_C_W, xi = (rho, phi) (splat_projection.h).
+  Vec6 pose = Vec6::Zero();
 };
 
-// Backward pass for dL/d image (same shape as r.image).
+// Backward pass for dL/d image (same shape as r.image); want_pose adds the camera pose gradient
+// (summed over the Gaussians in index order, so it does not depend on the thread count).
 RenderGradients RenderBackward(const GaussianSet& set, const View& view, const RasterOptions& options,
-                               const RenderResult& r, const Image& dL_dimage);
+                               const RenderResult& r, const Image& dL_dimage, bool want_pose = false);
 
 }  // namespace dkvins::map

@@ -60,7 +60,7 @@ Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions
 }
 
 void ProjectGaussianBackward(const Gaussian& g, const View& view, const RasterOptions& o, const Splat2DGrad& d2,
-                             GaussianGrad* grad) {
+                             GaussianGrad* grad, Vec6* g_pose) {
   GaussianGrad& out = *grad;
   const Vec3 p_C = view.T_C_W * g.mean();
   Vec2 uv;
@@ -102,6 +102,14 @@ void ProjectGaussianBackward(const Gaussian& g, const View& view, const RasterOp
   for (int k = 0; k < 3; ++k) g_p[k] += (g_J.array() * dJ[k].array()).sum();
   const Vec3 g_mean = W.transpose() * g_p;
   for (int k = 0; k < 3; ++k) out[kMean + k] += g_mean[k];
+  if (g_pose) {
+    // d p_C = rho + phi x p_C: g_rho = g_p, g_phi = p_C x g_p. d C = Hat(phi) C + C Hat(phi)^T:
+    // dL = tr(G^T dC) = tr(A Hat(phi)) with A = C (G + G^T), whose vee part gives g_phi.
+    const Mat3 A = cov_C * (g_covC + g_covC.transpose());
+    const Vec3 g_phi_cov(A(1, 2) - A(2, 1), A(2, 0) - A(0, 2), A(0, 1) - A(1, 0));
+    g_pose->head<3>() += g_p;
+    g_pose->tail<3>() += p_C.cross(g_p) + g_phi_cov;
+  }
 
   // cov_C = W Sigma W^T, Sigma = M M^T, M = R S.
   const Mat3 g_Sigma = W.transpose() * g_covC * W;

@@ -28,8 +28,14 @@ struct Splat2DGrad {
 
 Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions& options);
 
-// Chain rule from the 2D gradient to the Gaussian's parameters; adds into *grad.
+// Chain rule from the 2D gradient to the Gaussian's parameters; adds into *grad. With g_pose,
+// also adds this Gaussian's share of dL / d xi for the camera pose perturbed on the left,
+// T_C_W <- Exp(xi) T_C_W, xi = (rho, phi) (core/lie.h order): to first order p_C moves by
+// rho + phi x p_C and the camera-frame covariance by Hat(phi) C + C Hat(phi)^T, so the pose
+// gradient flows through the projected mean and through the 2D covariance (the view-dependent
+// Jacobian J and the rotation W), as in the camera-pose gradients of 3DGS SLAM (MonoGS,
+// Matsuki et al. 2024, Sec. 3.3).
 void ProjectGaussianBackward(const Gaussian& g, const View& view, const RasterOptions& options,
-                             const Splat2DGrad& d2, GaussianGrad* grad);
+                             const Splat2DGrad& d2, GaussianGrad* grad, Vec6* g_pose = nullptr);
 
 }  // namespace dkvins::map

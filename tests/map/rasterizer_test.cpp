@@ -70,6 +70,25 @@ void ExpectGradientsMatch(GaussianSet set, const View& view, RasterOptions o, do
   EXPECT_GT(checked, 0);
 }
 
+// Analytic vs central-difference gradient of sum(w * render) for the camera pose perturbed on the
+// left, T_C_W <- Exp(xi) T_C_W, each of the six components of xi = (rho, phi).
+void ExpectPoseGradientMatches(const GaussianSet& set, const View& view, const RasterOptions& o, double tol) {
+  const Image w = RandomWeights(view.width(), view.height(), set.channels, 9);
+  const RenderGradients grads = RenderBackward(set, view, o, Render(set, view, o), w, true);
+  const double h = 1e-6;
+  for (int k = 0; k < 6; ++k) {
+    Vec6 d = Vec6::Zero();
+    d[k] = h;
+    View plus = view, minus = view;
+    plus.T_C_W = SE3::Exp(d) * view.T_C_W;
+    minus.T_C_W = SE3::Exp(-d) * view.T_C_W;
+    const double numeric =
+        (WeightedSum(Render(set, plus, o).image, w) - WeightedSum(Render(set, minus, o).image, w)) / (2 * h);
+    EXPECT_NEAR(grads.pose[k], numeric, tol * std::max(1.0, std::abs(numeric))) << "pose component " << k;
+    EXPECT_GT(std::abs(numeric), 1e-3) << "pose component " << k << " does not change the test render";
+  }
+}
+
 TEST(MapRasterizer, SingleGaussianCentrePixelIsOpacityTimesColour) {
   View v;
   v.pinhole = {50, 50, 10, 10, 21, 21};
@@ -118,8 +137,9 @@ TEST(MapRasterizer, ResultDoesNotDependOnThreadCount) {
   const RenderResult a = Render(set, v, one), b = Render(set, v, four);
   EXPECT_EQ(a.image.data, b.image.data);
   const Image w = RandomWeights(v.width(), v.height(), 3, 1);
-  const RenderGradients ga = RenderBackward(set, v, one, a, w), gb = RenderBackward(set, v, four, b, w);
+  const RenderGradients ga = RenderBackward(set, v, one, a, w, true), gb = RenderBackward(set, v, four, b, w, true);
   EXPECT_EQ(ga.params, gb.params);
+  EXPECT_EQ(ga.pose, gb.pose);
 }
 
 TEST(MapRasterizer, PinholeGradientsMatchFiniteDifferencesGrey) {
@@ -146,6 +166,31 @@ TEST(MapRasterizer, DistortedCameraGradientsMatchFiniteDifferences) {
   v.camera = &cam;
   // dJ/dp is a central difference of the analytic J: a looser tolerance.
   ExpectGradientsMatch(RandomSet(6, 1, 13), v, RasterOptions{}, 1e-4);
+}
+
+TEST(MapRasterizer, CameraPoseGradientMatchesFiniteDifferencesPinhole) {
+  ExpectPoseGradientMatches(RandomSet(8, 1, 21), SmallPinholeView(), RasterOptions{}, 1e-5);
+}
+
+TEST(MapRasterizer, CameraPoseGradientMatchesFiniteDifferencesRgbWithBackground) {
+  RasterOptions o;
+  o.background = {0.2, 0.5, 0.9};
+  ExpectPoseGradientMatches(RandomSet(8, 3, 22), SmallPinholeView(), o, 1e-5);
+}
+
+TEST(MapRasterizer, CameraPoseGradientMatchesFiniteDifferencesDistorted) {
+  CameraIntrinsics k;
+  k.width = 40;
+  k.height = 30;
+  k.fx = 40;
+  k.fy = 42;
+  k.cx = 19.5;
+  k.cy = 15;
+  k.coeffs = {-0.28, 0.07, 0.0002, 0.00002};
+  const Camera cam(k);
+  View v = SmallPinholeView();
+  v.camera = &cam;
+  ExpectPoseGradientMatches(RandomSet(8, 1, 23), v, RasterOptions{}, 1e-4);
 }
 
 }  // namespace
