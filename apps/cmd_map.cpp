@@ -45,6 +45,12 @@ struct MapArgs {
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
   long sim_seed = -1;  // >= 0: the dataset is `dkvins sim --seed N`: depth error against its scene
   size_t max_gaussians = map::DensifyOptions{}.max_gaussians;
+  // Keyframe pose refinement: auto = on with --poses estimated, off with ground truth.
+  std::string refine_poses = "auto";
+  double lr_pose_translation = map::PoseRefineOptions{}.lr_translation;
+  double lr_pose_rotation = map::PoseRefineOptions{}.lr_rotation;
+  double pose_prior_weight = map::PoseRefineOptions{}.prior_weight;
+  int held_out_pose_iterations = 0;  // test-time pose fit of the held-out frames (map frozen)
 };
 
 struct RenderArgs {
@@ -182,14 +188,18 @@ std::vector<int> RevisitedHeldOut(const std::vector<map::MapFrame>& frames) {
 // A run with loop closure wrote trajectory_loop.tum: the map (built on the odometry poses, as a
 // live map would be) follows the corrected poses; PSNR on the revisited held-out frames before
 // the correction, after moving the splats and after a short refinement.
+// frames hold the map's (refined) poses, vio the odometry's: the loop correction of frame i is
+// applied in the world frame, loop_i vio_i^-1 T_W_C_i.
 nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier& rect, const map::MapBuildOptions& o,
-                                   std::vector<map::MapFrame>* frames, map::MapBuildResult* r) {
+                                   const std::vector<SE3>& vio, std::vector<map::MapFrame>* frames,
+                                   map::MapBuildResult* r) {
   const Trajectory loop = ReadTumTrajectory((fs::path(a.run) / "trajectory_loop.tum").string());
   std::vector<SE3> corrected;
   double max_shift = 0;
-  for (const map::MapFrame& f : *frames) {
+  for (size_t i = 0; i < frames->size(); ++i) {
+    const map::MapFrame& f = (*frames)[i];
     SE3 T_W_B;
-    corrected.push_back(PoseAt(loop, f.t, &T_W_B) ? T_W_B * rect.T_B_C : f.T_W_C);
+    corrected.push_back(PoseAt(loop, f.t, &T_W_B) ? T_W_B * rect.T_B_C * vio[i].Inverse() * f.T_W_C : f.T_W_C);
     max_shift = std::max(max_shift, (corrected.back().t() - f.T_W_C.t()).norm());
   }
   if (max_shift < 1e-3) {  // no loop closed: the corrected poses are the odometry's
@@ -209,11 +219,47 @@ nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier&
                    "poses; deformed / refined: loop-corrected poses"}};
 }
 
+// Body poses T_W_B of the frames at the map's poses (refined keyframes, scored held-out frames;
+// after a loop correction the corrected ones), for `map render --pose`.
+void WriteMapPoses(const std::string& path, const std::vector<map::MapFrame>& frames, const SE3& T_B_C) {
+  Trajectory traj;
+  for (const map::MapFrame& f : frames) traj.push_back({f.t, f.T_W_C * T_B_C.Inverse()});
+  WriteTumTrajectory(path, traj);
+}
+
+nlohmann::json PoseRefinementJson(const map::MapBuildOptions& o, const map::MapBuildResult& r) {
+  const map::PoseRefineOptions& p = o.train.pose;
+  nlohmann::json j = {{"enabled", p.enabled}};
+  if (!p.enabled) return j;
+  auto max_of = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+  j["lr_translation_m"] = p.lr_translation;
+  j["lr_rotation_rad"] = p.lr_rotation;
+  j["final_lr_fraction"] = p.final_lr_fraction;
+  j["prior_weight"] = p.prior_weight;
+  j["prior_sigma_m_rad"] = {p.prior_translation_m, p.prior_rotation_rad};
+  j["start_iteration"] = p.start_iteration;
+  j["keyframe_correction_m"] = {{"median", Median(r.correction_m)}, {"max", max_of(r.correction_m)}};
+  j["keyframe_correction_deg"] = {{"median", Median(r.correction_deg)}, {"max", max_of(r.correction_deg)}};
+  j["held_out_at_vio_poses"] = MetricsJson(r.held_out_vio);
+  j["held_out_interpolated"] = MetricsJson(r.held_out_interpolated);
+  j["held_out_vio_frame_psnr_db"] = r.held_out_vio.frame_psnr;
+  j["held_out_pose_iterations"] = o.held_out_pose_iterations;
+  if (o.held_out_pose_iterations > 0) j["held_out_fitted"] = MetricsJson(r.held_out_fitted);
+  j["what"] = "keyframe poses refined in training (left se(3) correction, Adam, prior towards the VIO pose); held-out "
+              "frames: the refined keyframes' world-frame correction interpolated in time (interpolated), then a "
+              "pose-only fit of each held-out frame to its image with the map frozen (fitted, if iterations > 0)";
+  return j;
+}
+
 int RunBuild(const MapArgs& a) {
-  if (a.keyframe_stride < 1 || a.held_out_every < 0 || !(a.scale > 0 && a.scale <= 1) || a.iterations < 0)
-    throw ConfigError("dkvins map: need --keyframe-stride >= 1, --held-out-every >= 0, 0 < --scale <= 1, --iterations >= 0");
+  if (a.keyframe_stride < 1 || a.held_out_every < 0 || !(a.scale > 0 && a.scale <= 1) || a.iterations < 0 ||
+      a.held_out_pose_iterations < 0)
+    throw ConfigError("dkvins map: need --keyframe-stride >= 1, --held-out-every >= 0, 0 < --scale <= 1, "
+                      "--iterations >= 0, --held-out-pose-iterations >= 0");
   if (a.poses != "estimated" && a.poses != "ground-truth")
     throw ConfigError("--poses must be 'estimated' or 'ground-truth', not '" + a.poses + "'");
+  if (a.refine_poses != "auto" && a.refine_poses != "on" && a.refine_poses != "off")
+    throw ConfigError("--refine-poses must be 'auto', 'on' or 'off', not '" + a.refine_poses + "'");
   const auto t0 = std::chrono::steady_clock::now();
   const std::string out = a.out.empty() ? a.run : a.out;
   fs::create_directories(out);
@@ -231,12 +277,23 @@ int RunBuild(const MapArgs& a) {
   o.seed.size_factor = a.seed_size;
   o.train.raster.dilation = a.dilation;
   o.train.densify.max_gaussians = a.max_gaussians;
+  o.train.pose.enabled = a.refine_poses == "on" || (a.refine_poses == "auto" && a.poses == "estimated");
+  o.train.pose.lr_translation = a.lr_pose_translation;
+  o.train.pose.lr_rotation = a.lr_pose_rotation;
+  o.train.pose.prior_weight = a.pose_prior_weight;
+  o.held_out_pose_iterations = o.train.pose.enabled ? a.held_out_pose_iterations : 0;
   map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
     spdlog::info("map: {}", s);
   });
+  std::vector<SE3> vio;  // the poses the frames were loaded with; the frames take the map's
+  for (size_t i = 0; i < frames.size(); ++i) {
+    vio.push_back(frames[i].T_W_C);
+    frames[i].T_W_C = r.frame_T_W_C[i];
+  }
   nlohmann::json loop_json;
   if (a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum"))
-    loop_json = ApplyLoopCorrection(a, rect, o, &frames, &r);
+    loop_json = ApplyLoopCorrection(a, rect, o, vio, &frames, &r);
+  WriteMapPoses((fs::path(out) / "map_poses.tum").string(), frames, rect.T_B_C);
   map::WritePly((fs::path(out) / "map.ply").string(), r.set);
   std::vector<const map::MapFrame*> held_out;
   for (const map::MapFrame& f : frames)
@@ -268,6 +325,8 @@ int RunBuild(const MapArgs& a) {
   j["scene_extent_m"] = r.scene_extent;
   j["final_loss"] = r.final_loss;
   j["held_out"] = MetricsJson(r.held_out);
+  j["held_out_poses"] = r.held_out_poses;
+  j["pose_refinement"] = PoseRefinementJson(o, r);
   j["training"] = MetricsJson(r.training);
   j["held_out_frame_psnr_db"] = r.held_out.frame_psnr;
   if (!loop_json.is_null()) j["loop_correction"] = loop_json;
@@ -373,6 +432,18 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--loop-refine", a->loop_refine,
                   "with the run's trajectory_loop.tum: refinement iterations after moving the map to the corrected "
                   "poses (-1: ignore the loop-corrected poses)")
+      ->capture_default_str();
+  cmd->add_option("--refine-poses", a->refine_poses,
+                  "refine the keyframe poses in training: auto (with --poses estimated), on, off")
+      ->capture_default_str();
+  cmd->add_option("--lr-pose-translation", a->lr_pose_translation, "Adam step of the pose corrections' translation (m)")
+      ->capture_default_str();
+  cmd->add_option("--lr-pose-rotation", a->lr_pose_rotation, "Adam step of the pose corrections' rotation (rad)")
+      ->capture_default_str();
+  cmd->add_option("--pose-prior-weight", a->pose_prior_weight, "weight of the prior towards the VIO poses")
+      ->capture_default_str();
+  cmd->add_option("--held-out-pose-iterations", a->held_out_pose_iterations,
+                  "with pose refinement: pose-only fit steps per held-out frame, map frozen (0: interpolated poses)")
       ->capture_default_str();
   cmd->add_option("--max-frames", a->max_frames, "use only the dataset's first N frames (0: all)")->capture_default_str();
   cmd->add_option("--sim-seed", a->sim_seed,

@@ -58,4 +58,10 @@ void VectorAdam::Step(const std::vector<size_t>& active, const std::vector<doubl
   }
 }
 
+void VectorAdam::Resize(size_t n) {
+  m_.resize(n, 0.0);
+  v_.resize(n, 0.0);
+  steps_.resize(n, 0);
+}
+
 }  // namespace dkvins::map

@@ -37,6 +37,7 @@ class VectorAdam {
   explicit VectorAdam(size_t n, AdamOptions o = {}) : o_(o), m_(n, 0.0), v_(n, 0.0), steps_(n, 0) {}
   // Steps only the entries listed in `active` (the others keep their moments).
   void Step(const std::vector<size_t>& active, const std::vector<double>& grad, double lr, std::vector<double>* x);
+  void Resize(size_t n);  // new entries start with zero moments
 
  private:
   AdamOptions o_;

@@ -30,6 +30,9 @@ struct MapBuildOptions {
   SeedOptions seed;
   TrainOptions train;
   double min_scene_extent = 1.0;  // m: lower bound of the extent for near-static sequences
+  // With train.pose.enabled: test-time pose fit steps per held-out frame (view_pose_fit.h), from
+  // the pose interpolated between the refined keyframes; 0: the interpolated pose is scored.
+  int held_out_pose_iterations = 0;
   std::string Check() const;
 };
 
@@ -45,7 +48,14 @@ struct MapBuildResult {
   DensifyResult densify;
   double scene_extent = 0;
   double final_loss = 0;  // mean photometric loss of the last 100 iterations
+  // held_out: at the poses named by held_out_poses ("vio", "interpolated" or "fitted"); with pose
+  // refinement, the held-out figures at each of those that was computed.
   ImageMetrics held_out, training;
+  std::string held_out_poses = "vio";
+  ImageMetrics held_out_vio, held_out_interpolated, held_out_fitted;
+  // Per frame: the pose the map was trained (refined keyframes) or scored (held-out) at, T_W_C.
+  std::vector<SE3> frame_T_W_C;
+  std::vector<double> correction_m, correction_deg;  // |translation|, angle of T_W_C_vio^-1 frame_T_W_C, training keyframes
   double seed_seconds = 0, train_seconds = 0;
   std::vector<Timestamp> exposure_times;  // per training keyframe (its exposure slot), time order
   std::vector<Exposure> exposures;
@@ -62,10 +72,12 @@ size_t SeedKeyframe(const MapFrame& f, const Pinhole& pinhole, double baseline, 
 MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinhole, double baseline,
                         const MapBuildOptions& options, const std::function<void(const std::string&)>& log = {});
 
-// Metrics of the set rendered at the given frames (exposure: nearest training frame's).
+// Metrics of the set rendered at the given frames (exposure: nearest training frame's), at the
+// frames' own poses or at T_W_C[i] for frame i.
 ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frames, const std::vector<int>& which,
                       const Pinhole& pinhole, const std::vector<Timestamp>& exposure_times,
-                      const std::vector<Exposure>& exposures, const MapBuildOptions& options);
+                      const std::vector<Exposure>& exposures, const MapBuildOptions& options,
+                      const std::vector<SE3>* T_W_C = nullptr);
 
 // Loop closure after the map was built (VIGS-SLAM's deformation): every Gaussian moves rigidly
 // with the training keyframe that seeded it from its pose in `frames` to `corrected` (same order

@@ -17,6 +17,7 @@ std::string TrainOptions::Check() const {
   if (densify_every < 1) return "densify_every must be >= 1";
   if (std::string e = densify.Check(); !e.empty()) return e;
   if (std::string e = loss.Check(); !e.empty()) return e;
+  if (std::string e = pose.Check(); !e.empty()) return e;
   return raster.Check();
 }
 
@@ -57,6 +58,7 @@ Trainer::Trainer(GaussianSet* set, const std::vector<TrainingView>* views, int n
       o_(options),
       exposures_(std::max(1, num_exposures)),
       exposure_adam_(2 * exposures_.size()),
+      poses_(views->size(), options.pose),
       rng_(options.seed) {
   if (const std::string err = o_.Check(); !err.empty()) throw ConfigError("map training options: " + err);
   if (!(scene_extent > 0)) throw ConfigError("map training: scene extent must be > 0");
@@ -93,27 +95,46 @@ std::array<double, kNumParams> Trainer::LearningRates() const {
   return lr;
 }
 
+double ExposedLoss(const Image& render, const Exposure& e, const Image& target, const LossOptions& options,
+                   Image* dL_drender, double* g_log_gain, double* g_bias) {
+  const Image out = ApplyExposure(render, e);
+  Image dL_dout;
+  const double loss = PhotometricLoss(out, target, options, &dL_dout);
+  const double gain = std::exp(e.log_gain);
+  *g_log_gain = 0;
+  *g_bias = 0;
+  *dL_drender = dL_dout;
+  for (size_t i = 0; i < dL_dout.data.size(); ++i) {
+    *g_log_gain += dL_dout.data[i] * gain * render.data[i];
+    *g_bias += dL_dout.data[i];
+    dL_drender->data[i] *= gain;
+  }
+  return loss;
+}
+
+SE3 Trainer::TrainedPose(int view) const {
+  const SE3& vio = views_->at(view).view.T_C_W;
+  return o_.pose.enabled && static_cast<size_t>(view) < poses_.size() ? poses_.Corrected(view, vio) : vio;
+}
+
 double Trainer::Step(int view_index) {
   const TrainingView& tv = views_->at(view_index);
   if (tv.exposure < 0 || tv.exposure >= static_cast<int>(exposures_.size()))
     throw Error("map training: view " + std::to_string(view_index) + " has exposure slot out of range");
   const Exposure& e = exposures_[tv.exposure];
-  const RenderResult r = Render(*set_, tv.view, o_.raster);
-  const Image out = ApplyExposure(r.image, e);
-  Image dL_dout;
-  const double loss = PhotometricLoss(out, tv.target, o_.loss, &dL_dout);
-
-  const double gain = std::exp(e.log_gain);
+  if (poses_.size() < views_->size()) poses_.Resize(views_->size());  // views added since (live map)
+  View view = tv.view;
+  view.T_C_W = TrainedPose(view_index);
+  const RenderResult r = Render(*set_, view, o_.raster);
+  Image dL_dimage;
   double g_log_gain = 0, g_bias = 0;
-  Image dL_dimage = dL_dout;
-  for (size_t i = 0; i < dL_dout.data.size(); ++i) {
-    g_log_gain += dL_dout.data[i] * gain * r.image.data[i];
-    g_bias += dL_dout.data[i];
-    dL_dimage.data[i] *= gain;
-  }
-  RenderGradients g = RenderBackward(*set_, tv.view, o_.raster, r, dL_dimage);
+  const double loss = ExposedLoss(r.image, e, tv.target, o_.loss, &dL_dimage, &g_log_gain, &g_bias);
+  const bool refine_pose = o_.pose.enabled && iteration_ >= o_.pose.start_iteration;
+  RenderGradients g = RenderBackward(*set_, view, o_.raster, r, dL_dimage, refine_pose);
   IsotropyLoss(*set_, o_.isotropy_weight, &g.params, g.visible);
   adam_.Step(g.params, g.visible, LearningRates(), set_);
+  if (refine_pose)
+    poses_.Step(view_index, g.pose, o_.iterations > 0 ? double(iteration_) / o_.iterations : 1.0);
   if (o_.optimize_exposure) {
     std::vector<double> x(2 * exposures_.size()), grad(x.size(), 0.0);
     for (size_t k = 0; k < exposures_.size(); ++k) {

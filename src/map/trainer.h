@@ -16,6 +16,7 @@
 #include "map/gaussian_set.h"
 #include "map/image.h"
 #include "map/photometric_loss.h"
+#include "map/pose_refinement.h"
 #include "map/raster_options.h"
 #include "map/view.h"
 
@@ -45,6 +46,7 @@ struct TrainOptions {
   DensifyOptions densify;
   LossOptions loss;
   RasterOptions raster;
+  PoseRefineOptions pose;  // per-view pose corrections (off by default)
   std::uint64_t seed = 1;
   std::string Check() const;  // "" when valid
 };
@@ -53,6 +55,11 @@ struct TrainOptions {
 // and its gradient (added into grads' log-scale entries).
 double IsotropyLoss(const GaussianSet& set, double weight, std::vector<GaussianGrad>* grads,
                     const std::vector<bool>& active = {});
+
+// Photometric loss of exp(a) render + b against target and its gradients: dL/d render (image),
+// dL/d a and dL/d b.
+double ExposedLoss(const Image& render, const Exposure& e, const Image& target, const LossOptions& options,
+                   Image* dL_drender, double* g_log_gain, double* g_bias);
 
 struct TrainProgress {
   int iteration = 0;
@@ -78,6 +85,8 @@ class Trainer {
   // Starts from earlier exposures (one per slot; throws Error on a count mismatch).
   void SetExposures(const std::vector<Exposure>& exposures);
   int iteration() const { return iteration_; }
+  // views[view]'s pose as trained: its VIO pose, corrected when options.pose.enabled.
+  SE3 TrainedPose(int view) const;
   DensifyResult densify_totals() const { return densify_totals_; }
 
  private:
@@ -90,6 +99,7 @@ class Trainer {
   std::vector<Exposure> exposures_;
   GaussianAdam adam_;
   VectorAdam exposure_adam_;
+  PoseCorrections poses_;
   DensifyStats stats_;
   DensifyResult densify_totals_;
   std::mt19937_64 rng_;
