@@ -18,8 +18,11 @@ namespace dkvins::map {
 
 struct PoseRefineOptions {
   bool enabled = false;
-  double lr_translation = 1e-3;  // m per Adam step (the step is ~lr once the gradient is steady)
-  double lr_rotation = 1e-3;     // rad per Adam step
+  // m and rad per Adam step (the step is ~lr while the gradient is steady); 3e-3 because a keyframe
+  // gets only ~15 steps in a ~1500-iteration CPU build (measured on the first 12 s of the simulated
+  // `easy` sequence, 400 iterations: held-out 22.28 dB interpolated with 3e-3, 21.94 with 1e-3).
+  double lr_translation = 3e-3;
+  double lr_rotation = 3e-3;
   double final_lr_fraction = 0.1;  // both decay exponentially to this fraction at the last iteration
   double prior_weight = 1e-3;    // w
   double prior_translation_m = 0.02, prior_rotation_rad = 0.01;  // s_t, s_r
