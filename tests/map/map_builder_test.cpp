@@ -85,5 +85,30 @@ TEST(MapBuilder, LoopCorrectionMovesTheSplatsWithTheirKeyframes) {
   EXPECT_THROW(CorrectForLoop({}, held_out, 0, kPinhole, o, &frames, &r), Error);
 }
 
+// Poses that drift away from the images (as VIO poses do): the keyframes seed and train at
+// their drifted poses, pose refinement pulls them back towards one consistent map, and the
+// held-out frames score better at the interpolated and fitted poses than at the drifted ones.
+TEST(MapBuilder, PoseRefinementRecoversHeldOutFramesUnderDriftingPoses) {
+  std::vector<MapFrame> frames = StereoPlaneFrames();
+  for (size_t i = 0; i < frames.size(); ++i) {  // 1 px of image motion per 5 mm: 0.3 px more a frame
+    const double drift = 0.0015 * (double(i) - 6);
+    frames[i].T_W_C = SE3(Quat(Eigen::AngleAxisd(0.5 * drift, Vec3::UnitZ())), Vec3(0, drift, 0)) * frames[i].T_W_C;
+  }
+  MapBuildOptions o = SmallOptions(100);
+  o.train.pose.enabled = true;
+  o.train.pose.start_iteration = 20;
+  o.train.pose.lr_translation = 1e-3;  // the plane is 0.5 m away: 1 px is 5 mm
+  o.train.pose.lr_rotation = 1e-3;
+  o.held_out_pose_iterations = 30;
+  const MapBuildResult r = BuildMap(frames, kPinhole, kBaseline, o);
+  EXPECT_EQ(r.held_out_poses, "fitted");
+  EXPECT_EQ(r.held_out.psnr, r.held_out_fitted.psnr);
+  // Measured: 28.37 dB at the drifted poses, 28.99 interpolated, 29.58 fitted.
+  EXPECT_GT(r.held_out_interpolated.psnr, r.held_out_vio.psnr + 0.3) << "VIO " << r.held_out_vio.psnr << " dB";
+  EXPECT_GT(r.held_out_fitted.psnr, r.held_out_vio.psnr + 0.8) << "VIO " << r.held_out_vio.psnr << " dB";
+  ASSERT_EQ(r.frame_T_W_C.size(), frames.size());
+  EXPECT_EQ(r.correction_m.size(), frames.size() - 2);
+}
+
 }  // namespace
 }  // namespace dkvins::map
