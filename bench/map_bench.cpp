@@ -57,8 +57,8 @@ int main(int argc, char** argv) {
   View view;
   view.pinhole = {229.0, 229.0, 187.5, 119.5, 376, 240};
   const Image target(376, 240, 1, 0.5);
-  fmt::print("{:>9} {:>7} {:>12} {:>12} {:>10} {:>14}\n", "gaussians", "threads", "forward_ms", "backward_ms", "loss_ms",
-             "list_entries");
+  fmt::print("{:>9} {:>7} {:>12} {:>12} {:>17} {:>10} {:>14}\n", "gaussians", "threads", "forward_ms", "backward_ms",
+             "backward_pose_ms", "loss_ms", "list_entries");
   for (int t : threads) {
     RasterOptions o;
     o.threads = t;
@@ -67,7 +67,10 @@ int main(int argc, char** argv) {
     Image grad;
     const double loss = MedianMs(repeat, [&] { PhotometricLoss(r.image, target, LossOptions{}, &grad); });
     const double bwd = MedianMs(repeat, [&] { RenderBackward(set, view, o, r, grad); });
-    fmt::print("{:>9} {:>7} {:>12.1f} {:>12.1f} {:>10.1f} {:>14}\n", gaussians, t, fwd, bwd, loss, r.list.size());
+    // With the camera pose gradient (pose refinement in training, the held-out pose fit).
+    const double bwd_pose = MedianMs(repeat, [&] { RenderBackward(set, view, o, r, grad, true); });
+    fmt::print("{:>9} {:>7} {:>12.1f} {:>12.1f} {:>17.1f} {:>10.1f} {:>14}\n", gaussians, t, fwd, bwd, bwd_pose, loss,
+               r.list.size());
   }
   return 0;
 }

@@ -53,7 +53,48 @@ int NearestTime(const std::vector<Timestamp>& times, Timestamp t) {
 // metrics at the VIO, interpolated and fitted poses.
 void ScoreHeldOut(const std::vector<MapFrame>& frames, const std::vector<int>& train, const std::vector<int>& test,
                   const Pinhole& pinhole, const MapBuildOptions& o, const Trainer& trainer, MapBuildResult* res,
-                  const std::function<void(const std::string&)>& log);
+                  const std::function<void(const std::string&)>& log) {
+  auto score = [&](const std::vector<SE3>& poses) {
+    return Evaluate(res->set, frames, test, pinhole, res->exposure_times, res->exposures, o, &poses);
+  };
+  res->frame_T_W_C.clear();
+  for (const MapFrame& f : frames) res->frame_T_W_C.push_back(f.T_W_C);
+  res->held_out_vio = score(res->frame_T_W_C);
+  res->held_out = res->held_out_vio;
+  if (!o.train.pose.enabled) return;
+  std::vector<SE3> world_corrections;  // D_k = T_W_C_refined T_W_C_vio^-1, training keyframes in time order
+  for (size_t k = 0; k < train.size(); ++k) {
+    const SE3& vio = frames[train[k]].T_W_C;
+    const SE3 refined = trainer.TrainedPose(static_cast<int>(k)).Inverse();
+    res->frame_T_W_C[train[k]] = refined;
+    world_corrections.push_back(refined * vio.Inverse());
+    const SE3 local = vio.Inverse() * refined;
+    res->correction_m.push_back(local.t().norm());
+    res->correction_deg.push_back(Eigen::AngleAxisd(local.so3()).angle() * 180.0 / M_PI);
+  }
+  for (int i : test)
+    res->frame_T_W_C[i] =
+        InterpolateWorldCorrection(res->exposure_times, world_corrections, frames[i].t) * frames[i].T_W_C;
+  res->held_out_interpolated = score(res->frame_T_W_C);
+  res->held_out = res->held_out_interpolated;
+  res->held_out_poses = "interpolated";
+  if (o.held_out_pose_iterations == 0) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i : test) {
+    const Exposure e = res->exposures[NearestTime(res->exposure_times, frames[i].t)];
+    const View start = MakeView(pinhole, res->frame_T_W_C[i]);
+    res->frame_T_W_C[i] =
+        FitViewPose(res->set, start, frames[i].image, e, o.train, o.held_out_pose_iterations).Inverse();
+  }
+  res->held_out_fitted = score(res->frame_T_W_C);
+  res->held_out = res->held_out_fitted;
+  res->held_out_poses = "fitted";
+  if (log)
+    log(fmt::format("held-out PSNR {:.2f} dB at the VIO poses, {:.2f} interpolated, {:.2f} fitted "
+                    "({} steps per frame, {:.0f} s)",
+                    res->held_out_vio.psnr, res->held_out_interpolated.psnr, res->held_out_fitted.psnr,
+                    o.held_out_pose_iterations, SecondsSince(t0)));
+}
 
 }  // namespace
 
@@ -146,7 +187,8 @@ MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinh
   ScoreHeldOut(frames, train, test, pinhole, o, trainer, &res, log);
   std::vector<int> train_sample;  // every 4th training keyframe, for the training figures
   for (size_t k = 0; k < train.size(); k += 4) train_sample.push_back(train[k]);
-  res.training = Evaluate(res.set, frames, train_sample, pinhole, exposure_times, trainer.exposures(), o, &res.frame_T_W_C);
+  res.training =
+      Evaluate(res.set, frames, train_sample, pinhole, exposure_times, trainer.exposures(), o, &res.frame_T_W_C);
   return res;
 }
 
@@ -176,6 +218,7 @@ LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std
   refine.iterations = refine_iterations;
   refine.densify_from = refine_iterations + 1;  // no densification: only settle what moved
   refine.lr_mean_init = 10 * refine.lr_mean_final;
+  refine.pose.enabled = false;  // the frames now hold the corrected poses: only the map settles
   Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, refine);
   trainer.SetExposures(map->exposures);
   if (!views.empty() && refine_iterations > 0) trainer.Train();
@@ -184,51 +227,5 @@ LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std
   res.seconds = SecondsSince(t0);
   return res;
 }
-
-namespace {
-
-void ScoreHeldOut(const std::vector<MapFrame>& frames, const std::vector<int>& train, const std::vector<int>& test,
-                  const Pinhole& pinhole, const MapBuildOptions& o, const Trainer& trainer, MapBuildResult* res,
-                  const std::function<void(const std::string&)>& log) {
-  auto score = [&](const std::vector<SE3>& poses) {
-    return Evaluate(res->set, frames, test, pinhole, res->exposure_times, res->exposures, o, &poses);
-  };
-  res->frame_T_W_C.clear();
-  for (const MapFrame& f : frames) res->frame_T_W_C.push_back(f.T_W_C);
-  res->held_out_vio = score(res->frame_T_W_C);
-  res->held_out = res->held_out_vio;
-  if (!o.train.pose.enabled) return;
-  std::vector<SE3> world_corrections;  // D_k = T_W_C_refined T_W_C_vio^-1, training keyframes in time order
-  for (size_t k = 0; k < train.size(); ++k) {
-    const SE3& vio = frames[train[k]].T_W_C;
-    const SE3 refined = trainer.TrainedPose(static_cast<int>(k)).Inverse();
-    res->frame_T_W_C[train[k]] = refined;
-    world_corrections.push_back(refined * vio.Inverse());
-    const SE3 local = vio.Inverse() * refined;
-    res->correction_m.push_back(local.t().norm());
-    res->correction_deg.push_back(Eigen::AngleAxisd(local.so3()).angle() * 180.0 / M_PI);
-  }
-  for (int i : test)
-    res->frame_T_W_C[i] = InterpolateWorldCorrection(res->exposure_times, world_corrections, frames[i].t) * frames[i].T_W_C;
-  res->held_out_interpolated = score(res->frame_T_W_C);
-  res->held_out = res->held_out_interpolated;
-  res->held_out_poses = "interpolated";
-  if (o.held_out_pose_iterations == 0) return;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int i : test) {
-    const Exposure e = res->exposures[NearestTime(res->exposure_times, frames[i].t)];
-    const View start = MakeView(pinhole, res->frame_T_W_C[i]);
-    res->frame_T_W_C[i] = FitViewPose(res->set, start, frames[i].image, e, o.train, o.held_out_pose_iterations).Inverse();
-  }
-  res->held_out_fitted = score(res->frame_T_W_C);
-  res->held_out = res->held_out_fitted;
-  res->held_out_poses = "fitted";
-  if (log)
-    log(fmt::format("held-out PSNR {:.2f} dB at the VIO poses, {:.2f} interpolated, {:.2f} fitted ({} steps per frame, {:.0f} s)",
-                    res->held_out_vio.psnr, res->held_out_interpolated.psnr, res->held_out_fitted.psnr,
-                    o.held_out_pose_iterations, SecondsSince(t0)));
-}
-
-}  // namespace
 
 }  // namespace dkvins::map

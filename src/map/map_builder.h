@@ -55,7 +55,8 @@ struct MapBuildResult {
   ImageMetrics held_out_vio, held_out_interpolated, held_out_fitted;
   // Per frame: the pose the map was trained (refined keyframes) or scored (held-out) at, T_W_C.
   std::vector<SE3> frame_T_W_C;
-  std::vector<double> correction_m, correction_deg;  // |translation|, angle of T_W_C_vio^-1 frame_T_W_C, training keyframes
+  // Per training keyframe: |translation| and angle of its refinement T_W_C_vio^-1 frame_T_W_C.
+  std::vector<double> correction_m, correction_deg;
   double seed_seconds = 0, train_seconds = 0;
   std::vector<Timestamp> exposure_times;  // per training keyframe (its exposure slot), time order
   std::vector<Exposure> exposures;
