@@ -291,8 +291,17 @@ int RunBuild(const MapArgs& a) {
     frames[i].T_W_C = r.frame_T_W_C[i];
   }
   nlohmann::json loop_json;
-  if (a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum"))
+  const bool has_loop =
+      a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum");
+  if (has_loop && o.train.pose.enabled) {
+    // The photometric refinement already made the revisits consistent; moving the splats by the
+    // loop correction on top counts the drift twice (measured: docs/map.md).
+    spdlog::info("map: pose refinement is on: the loop correction (trajectory_loop.tum) is not applied on top "
+                 "(--refine-poses off applies it)");
+    loop_json = {{"applied", false}, {"why", "pose refinement on: the loop correction would count the drift twice"}};
+  } else if (has_loop) {
     loop_json = ApplyLoopCorrection(a, rect, o, vio, &frames, &r);
+  }
   WriteMapPoses((fs::path(out) / "map_poses.tum").string(), frames, rect.T_B_C);
   map::WritePly((fs::path(out) / "map.ply").string(), r.set);
   std::vector<const map::MapFrame*> held_out;
