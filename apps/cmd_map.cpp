@@ -43,6 +43,7 @@ struct MapArgs {
   int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1, compare_frame = -1;
   int max_frames = 0;  // 0: all
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
+  bool loop_control = false;  // also the same iterations without the loop correction (a copy)
   long sim_seed = -1;  // >= 0: the dataset is `dkvins sim --seed N`: depth error against its scene
   size_t max_gaussians = map::DensifyOptions{}.max_gaussians;
   // Keyframe pose refinement: auto = on with --poses estimated, off with ground truth.
@@ -185,38 +186,54 @@ std::vector<int> RevisitedHeldOut(const std::vector<map::MapFrame>& frames) {
   return out;
 }
 
-// A run with loop closure wrote trajectory_loop.tum: the map (built on the odometry poses, as a
-// live map would be) follows the corrected poses; PSNR on the revisited held-out frames before
-// the correction, after moving the splats and after a short refinement.
-// frames hold the map's (refined) poses, vio the odometry's: the loop correction of frame i is
-// applied in the world frame, loop_i vio_i^-1 T_W_C_i.
+// A run with loop closure wrote trajectory_loop.tum: the loop-corrected keyframe poses are the
+// better estimate, so the map (trained on the odometry poses, refined or not) moves to them: each
+// splat with the keyframe that seeded it, by D_k = T_W_C_loop_k T_W_C_map_k^-1 from the keyframe's
+// pose in the map (its refined pose with refinement on: the refinement's correction is replaced by
+// the loop's, not added to it), then a short refinement from the corrected poses. PSNR on the
+// revisited held-out frames before the correction, after moving and after the refinement; with
+// --loop-control also after the same refinement without the correction (on a copy).
 nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier& rect, const map::MapBuildOptions& o,
-                                   const std::vector<SE3>& vio, std::vector<map::MapFrame>* frames,
-                                   map::MapBuildResult* r) {
+                                   std::vector<map::MapFrame>* frames, map::MapBuildResult* r) {
   const Trajectory loop = ReadTumTrajectory((fs::path(a.run) / "trajectory_loop.tum").string());
-  std::vector<SE3> corrected;
+  std::vector<SE3> corrected, unchanged;
   double max_shift = 0;
-  for (size_t i = 0; i < frames->size(); ++i) {
-    const map::MapFrame& f = (*frames)[i];
+  for (const map::MapFrame& f : *frames) {
     SE3 T_W_B;
-    corrected.push_back(PoseAt(loop, f.t, &T_W_B) ? T_W_B * rect.T_B_C * vio[i].Inverse() * f.T_W_C : f.T_W_C);
-    max_shift = std::max(max_shift, (corrected.back().t() - f.T_W_C.t()).norm());
+    unchanged.push_back(f.T_W_C);
+    corrected.push_back(PoseAt(loop, f.t, &T_W_B) ? T_W_B * rect.T_B_C : f.T_W_C);
+    if (!f.held_out) max_shift = std::max(max_shift, (corrected.back().t() - f.T_W_C.t()).norm());
   }
-  if (max_shift < 1e-3) {  // no loop closed: the corrected poses are the odometry's
+  if (max_shift < 1e-3) {  // no loop closed: the corrected poses are the map's
     spdlog::info("map: trajectory_loop.tum moves no keyframe by 1 mm or more: no loop correction");
     return {{"applied", false}, {"max_pose_shift_m", max_shift}};
   }
   const std::vector<int> revisited = RevisitedHeldOut(*frames);
+  nlohmann::json j = {{"applied", true}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
+                      {"revisited_held_out_frames", revisited.size()}};
+  if (a.loop_control) {  // the same refinement without the correction: what the extra iterations alone give
+    std::vector<map::MapFrame> frames_copy = *frames;
+    map::MapBuildResult r_copy = *r;
+    const map::LoopCorrectionResult c =
+        map::CorrectForLoop(unchanged, revisited, a.loop_refine, rect.pinhole, o, &frames_copy, &r_copy);
+    j["control_refined_without_correction"] = MetricsJson(c.refined);
+    spdlog::info("map: control: {} refinement iterations without the loop correction: revisited held-out {:.2f} -> "
+                 "{:.2f} dB", a.loop_refine, c.before.psnr, c.refined.psnr);
+  }
   const map::LoopCorrectionResult lc = map::CorrectForLoop(corrected, revisited, a.loop_refine, rect.pinhole, o, frames, r);
   spdlog::info("map: loop correction moved {} Gaussians (keyframes up to {:.3f} m); revisited held-out PSNR {:.2f} -> "
                "{:.2f} (moved) -> {:.2f} dB (refined, {} iterations)",
                lc.moved, max_shift, lc.before.psnr, lc.deformed.psnr, lc.refined.psnr, a.loop_refine);
-  return {{"applied", true}, {"moved_gaussians", lc.moved}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
-          {"revisited_held_out_frames", revisited.size()}, {"before", MetricsJson(lc.before)},
-          {"deformed", MetricsJson(lc.deformed)}, {"refined", MetricsJson(lc.refined)},
-          {"seconds", lc.seconds},
-          {"what", "revisited: held-out frames within 0.5 m of the camera 10 s or more earlier; before: odometry "
-                   "poses; deformed / refined: loop-corrected poses"}};
+  j["moved_gaussians"] = lc.moved;
+  j["before"] = MetricsJson(lc.before);
+  j["deformed"] = MetricsJson(lc.deformed);
+  j["refined"] = MetricsJson(lc.refined);
+  j["seconds"] = lc.seconds;
+  j["what"] = "revisited: held-out frames within 0.5 m of the camera 10 s or more earlier; before: the map's poses "
+              "(odometry, refined with pose refinement on); deformed: splats and keyframes moved to the "
+              "loop-corrected poses, held-out frames with the interpolated correction; refined: after the short "
+              "refinement (poses refined again from the loop-corrected ones when pose refinement is on)";
+  return j;
 }
 
 // Body poses T_W_B of the frames at the map's poses (refined keyframes, scored held-out frames;
@@ -285,23 +302,10 @@ int RunBuild(const MapArgs& a) {
   map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
     spdlog::info("map: {}", s);
   });
-  std::vector<SE3> vio;  // the poses the frames were loaded with; the frames take the map's
-  for (size_t i = 0; i < frames.size(); ++i) {
-    vio.push_back(frames[i].T_W_C);
-    frames[i].T_W_C = r.frame_T_W_C[i];
-  }
+  for (size_t i = 0; i < frames.size(); ++i) frames[i].T_W_C = r.frame_T_W_C[i];  // the map's poses
   nlohmann::json loop_json;
-  const bool has_loop =
-      a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum");
-  if (has_loop && o.train.pose.enabled) {
-    // The photometric refinement already made the revisits consistent; moving the splats by the
-    // loop correction on top counts the drift twice (measured: docs/map.md).
-    spdlog::info("map: pose refinement is on: the loop correction (trajectory_loop.tum) is not applied on top "
-                 "(--refine-poses off applies it)");
-    loop_json = {{"applied", false}, {"why", "pose refinement on: the loop correction would count the drift twice"}};
-  } else if (has_loop) {
-    loop_json = ApplyLoopCorrection(a, rect, o, vio, &frames, &r);
-  }
+  if (a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum"))
+    loop_json = ApplyLoopCorrection(a, rect, o, &frames, &r);
   WriteMapPoses((fs::path(out) / "map_poses.tum").string(), frames, rect.T_B_C);
   map::WritePly((fs::path(out) / "map.ply").string(), r.set);
   std::vector<const map::MapFrame*> held_out;
@@ -442,6 +446,8 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
                   "with the run's trajectory_loop.tum: refinement iterations after moving the map to the corrected "
                   "poses (-1: ignore the loop-corrected poses)")
       ->capture_default_str();
+  cmd->add_flag("--loop-control", a->loop_control,
+                "with a loop correction: also report the same refinement iterations without it (on a copy)");
   cmd->add_option("--refine-poses", a->refine_poses,
                   "refine the keyframe poses in training: auto (with --poses estimated), on, off")
       ->capture_default_str();

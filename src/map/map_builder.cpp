@@ -192,6 +192,52 @@ MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinh
   return res;
 }
 
+namespace {
+
+// Frames' new poses when the training keyframes move from their poses in `frames` to
+// keyframe_poses (time order): a held-out frame moves with the keyframes' world-frame correction
+// D_k = T_W_C_new_k T_W_C_old_k^-1 interpolated in time (pose_refinement.h), so it keeps its
+// place in the map the keyframes carry with them.
+void MoveFramesWithKeyframes(const std::vector<SE3>& keyframe_poses, std::vector<MapFrame>* frames) {
+  std::vector<Timestamp> times;
+  std::vector<SE3> corrections;
+  for (const MapFrame& f : *frames)
+    if (!f.held_out) {
+      corrections.push_back(keyframe_poses[times.size()] * f.T_W_C.Inverse());
+      times.push_back(f.t);
+    }
+  if (times.empty()) return;
+  size_t k = 0;
+  for (MapFrame& f : *frames)
+    f.T_W_C = f.held_out ? InterpolateWorldCorrection(times, corrections, f.t) * f.T_W_C : keyframe_poses[k++];
+}
+
+// The short refinement after a loop correction: no densification; with options.train.pose
+// enabled the keyframe poses are refined too, from the corrected poses and with the prior
+// towards them (the corrected poses are the better estimate), and the frames take the result.
+void RefineAfterLoop(int iterations, const Pinhole& pinhole, const MapBuildOptions& o, std::vector<MapFrame>* frames,
+                     MapBuildResult* map) {
+  std::vector<TrainingView> views;
+  for (const MapFrame& f : *frames)
+    if (!f.held_out) views.push_back({MakeView(pinhole, f.T_W_C), f.image, static_cast<int>(views.size())});
+  if (views.empty() || iterations <= 0) return;
+  TrainOptions refine = o.train;
+  refine.iterations = iterations;
+  refine.densify_from = iterations + 1;  // only settle what moved
+  refine.lr_mean_init = 10 * refine.lr_mean_final;
+  refine.pose.start_iteration = 0;  // the map is already trained
+  Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, refine);
+  trainer.SetExposures(map->exposures);
+  trainer.Train();
+  map->exposures = trainer.exposures();
+  if (!refine.pose.enabled) return;
+  std::vector<SE3> refined;
+  for (size_t k = 0; k < views.size(); ++k) refined.push_back(trainer.TrainedPose(static_cast<int>(k)).Inverse());
+  MoveFramesWithKeyframes(refined, frames);
+}
+
+}  // namespace
+
 LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std::vector<int>& evaluate,
                                     int refine_iterations, const Pinhole& pinhole, const MapBuildOptions& o,
                                     std::vector<MapFrame>* frames, MapBuildResult* map) {
@@ -199,31 +245,21 @@ LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std
     throw Error(fmt::format("map loop correction: {} corrected poses for {} frames", corrected.size(), frames->size()));
   const auto t0 = std::chrono::steady_clock::now();
   LoopCorrectionResult res;
-  res.before = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
+  auto score = [&] { return Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o); };
+  res.before = score();
   std::vector<SE3> old_train, new_train;  // seed_keyframe indexes the training keyframes in order
-  for (size_t i = 0; i < frames->size(); ++i) {
+  for (size_t i = 0; i < frames->size(); ++i)
     if (!(*frames)[i].held_out) {
       old_train.push_back((*frames)[i].T_W_C);
       new_train.push_back(corrected[i]);
     }
-    (*frames)[i].T_W_C = corrected[i];
-  }
   res.moved = DeformWithKeyframes(old_train, new_train, &map->set);
-  res.deformed = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
-
-  std::vector<TrainingView> views;
-  for (const MapFrame& f : *frames)
-    if (!f.held_out) views.push_back({MakeView(pinhole, f.T_W_C), f.image, static_cast<int>(views.size())});
-  TrainOptions refine = o.train;
-  refine.iterations = refine_iterations;
-  refine.densify_from = refine_iterations + 1;  // no densification: only settle what moved
-  refine.lr_mean_init = 10 * refine.lr_mean_final;
-  refine.pose.enabled = false;  // the frames now hold the corrected poses: only the map settles
-  Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, refine);
-  trainer.SetExposures(map->exposures);
-  if (!views.empty() && refine_iterations > 0) trainer.Train();
-  map->exposures = trainer.exposures();
-  res.refined = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
+  MoveFramesWithKeyframes(new_train, frames);
+  res.deformed = score();
+  RefineAfterLoop(refine_iterations, pinhole, o, frames, map);
+  res.refined = score();
+  map->frame_T_W_C.clear();
+  for (const MapFrame& f : *frames) map->frame_T_W_C.push_back(f.T_W_C);
   res.seconds = SecondsSince(t0);
   return res;
 }

@@ -81,9 +81,13 @@ ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frame
                       const std::vector<SE3>* T_W_C = nullptr);
 
 // Loop closure after the map was built (VIGS-SLAM's deformation): every Gaussian moves rigidly
-// with the training keyframe that seeded it from its pose in `frames` to `corrected` (same order
-// as frames, T_W_C), the frames take the corrected poses, then `refine_iterations` steps of
-// training on the training keyframes at their new poses (no densification) settle the seams.
+// with the training keyframe that seeded it from its pose in `frames` (the map's poses: VIO, or
+// refined) to `corrected[i]` (T_W_C; only the training keyframes' entries are used), the
+// keyframes take the corrected poses and each held-out frame moves with their world-frame
+// correction interpolated in time; then `refine_iterations` steps of training at the new poses
+// (no densification; with options.train.pose enabled the keyframe poses are refined again from
+// the corrected ones, and the held-out frames follow). `frames` and map->frame_T_W_C end at the
+// final poses.
 struct LoopCorrectionResult {
   size_t moved = 0;
   ImageMetrics before, deformed, refined;  // on `evaluate`, at the old poses / new poses / new poses

@@ -110,5 +110,64 @@ TEST(MapBuilder, PoseRefinementRecoversHeldOutFramesUnderDriftingPoses) {
   EXPECT_EQ(r.correction_m.size(), frames.size() - 2);
 }
 
+
+// After pose refinement the map's keyframe poses are the refined ones; a loop correction that
+// puts the keyframes at better (here the true) poses replaces the refinement's correction rather
+// than adding to it: the keyframes end at the corrected poses (refine_iterations 0), the held-out
+// frames move with them, the map moved with its keyframes renders the held-out frames as well as
+// before, and a short refinement from the corrected poses (pose refinement on) keeps them there.
+TEST(MapBuilder, LoopCorrectionAfterPoseRefinementMovesTheRefinedMapToTheCorrectedPoses) {
+  const std::vector<MapFrame> truth = StereoPlaneFrames();
+  std::vector<MapFrame> frames = truth;
+  for (size_t i = 0; i < frames.size(); ++i) {  // drifting poses, as in the test above
+    const double drift = 0.0015 * (double(i) - 6);
+    frames[i].T_W_C = SE3(Quat(Eigen::AngleAxisd(0.5 * drift, Vec3::UnitZ())), Vec3(0, drift, 0)) * frames[i].T_W_C;
+  }
+  MapBuildOptions o = SmallOptions(100);
+  o.train.pose.enabled = true;
+  o.train.pose.start_iteration = 20;
+  o.train.pose.lr_translation = 1e-3;
+  o.train.pose.lr_rotation = 1e-3;
+  MapBuildResult r = BuildMap(frames, kPinhole, kBaseline, o);
+  std::vector<SE3> drifted;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    drifted.push_back(frames[i].T_W_C);
+    frames[i].T_W_C = r.frame_T_W_C[i];  // the map's poses
+  }
+  std::vector<SE3> corrected;
+  std::vector<int> held_out;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    corrected.push_back(truth[i].T_W_C);
+    if (frames[i].held_out) held_out.push_back(static_cast<int>(i));
+  }
+  std::vector<MapFrame> moved_frames = frames;
+  MapBuildResult moved = r;
+  const LoopCorrectionResult at_once = CorrectForLoop(corrected, held_out, 0, kPinhole, o, &moved_frames, &moved);
+  for (size_t i = 0; i < frames.size(); ++i)
+    if (!frames[i].held_out) {
+      EXPECT_EQ((moved_frames[i].T_W_C.t() - corrected[i].t()).norm(), 0.0) << "keyframe " << i;
+    }
+  for (int i : held_out)  // between keyframes that moved to the truth: within 1 mm of it
+    EXPECT_LT((moved_frames[i].T_W_C.t() - truth[i].T_W_C.t()).norm(), 1e-3) << "held-out frame " << i;
+  EXPECT_GT(at_once.deformed.psnr, at_once.before.psnr - 0.5);
+  // Adding the loop correction (truth_i drifted_i^-1) to the refined poses counts the drift twice.
+  // Measured: before 28.99 dB, moved 28.57, counted twice 27.43; 34.68 after 30 more iterations.
+  std::vector<MapFrame> twice_frames = frames;
+  MapBuildResult twice = r;
+  std::vector<SE3> twice_poses;
+  for (size_t i = 0; i < frames.size(); ++i)
+    twice_poses.push_back(truth[i].T_W_C * drifted[i].Inverse() * frames[i].T_W_C);
+  const LoopCorrectionResult counted_twice = CorrectForLoop(twice_poses, held_out, 0, kPinhole, o, &twice_frames, &twice);
+  EXPECT_LT(counted_twice.deformed.psnr, at_once.deformed.psnr - 0.5)
+      << "twice " << counted_twice.deformed.psnr << ", once " << at_once.deformed.psnr << ", before " << at_once.before.psnr;
+
+  const LoopCorrectionResult lc = CorrectForLoop(corrected, held_out, 30, kPinhole, o, &frames, &r);
+  EXPECT_NEAR(lc.deformed.psnr, at_once.deformed.psnr, 1e-9);
+  EXPECT_GT(lc.refined.psnr, lc.before.psnr - 0.3) << "before " << lc.before.psnr << ", moved " << lc.deformed.psnr;
+  for (size_t i = 0; i < frames.size(); ++i)  // the prior holds the refined poses near the corrected ones
+    EXPECT_LT((frames[i].T_W_C.t() - truth[i].T_W_C.t()).norm(), 5e-3) << "frame " << i;
+  EXPECT_EQ(r.frame_T_W_C[held_out[0]].t(), frames[held_out[0]].T_W_C.t());
+}
+
 }  // namespace
 }  // namespace dkvins::map
