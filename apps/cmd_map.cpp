@@ -91,7 +91,7 @@ std::vector<map::MapFrame> LoadFrames(const MapArgs& a, const EurocDataset& ds, 
   if (!fs::exists(kf_path)) throw DataError(kf_path + ": missing (is --run the --out folder of a finished `dkvins run`?)");
   std::set<Timestamp> keyframes;
   for (const StampedPose& p : ReadTumTrajectory(kf_path)) keyframes.insert(p.t);
-  const Trajectory poses = ReadPoses(a, ds, "trajectory.tum");
+  const Trajectory poses = ReadPoses(a, ds, a.poses == "loop-corrected" ? "trajectory_loop.tum" : "trajectory.tum");
   std::vector<map::MapFrame> frames;
   int trained = 0, keyframe_index = -1;
   const auto& refs = ds.frames();
@@ -273,8 +273,8 @@ int RunBuild(const MapArgs& a) {
       a.held_out_pose_iterations < 0)
     throw ConfigError("dkvins map: need --keyframe-stride >= 1, --held-out-every >= 0, 0 < --scale <= 1, "
                       "--iterations >= 0, --held-out-pose-iterations >= 0");
-  if (a.poses != "estimated" && a.poses != "ground-truth")
-    throw ConfigError("--poses must be 'estimated' or 'ground-truth', not '" + a.poses + "'");
+  if (a.poses != "estimated" && a.poses != "loop-corrected" && a.poses != "ground-truth")
+    throw ConfigError("--poses must be 'estimated', 'loop-corrected' or 'ground-truth', not '" + a.poses + "'");
   if (a.refine_poses != "auto" && a.refine_poses != "on" && a.refine_poses != "off")
     throw ConfigError("--refine-poses must be 'auto', 'on' or 'off', not '" + a.refine_poses + "'");
   const auto t0 = std::chrono::steady_clock::now();
@@ -294,7 +294,7 @@ int RunBuild(const MapArgs& a) {
   o.seed.size_factor = a.seed_size;
   o.train.raster.dilation = a.dilation;
   o.train.densify.max_gaussians = a.max_gaussians;
-  o.train.pose.enabled = a.refine_poses == "on" || (a.refine_poses == "auto" && a.poses == "estimated");
+  o.train.pose.enabled = a.refine_poses == "on" || (a.refine_poses == "auto" && a.poses != "ground-truth");
   o.train.pose.lr_translation = a.lr_pose_translation;
   o.train.pose.lr_rotation = a.lr_pose_rotation;
   o.train.pose.prior_weight = a.pose_prior_weight;
@@ -303,9 +303,12 @@ int RunBuild(const MapArgs& a) {
     spdlog::info("map: {}", s);
   });
   for (size_t i = 0; i < frames.size(); ++i) frames[i].T_W_C = r.frame_T_W_C[i];  // the map's poses
+  const std::vector<int> revisited = RevisitedHeldOut(frames);
   nlohmann::json loop_json;
   if (a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum"))
     loop_json = ApplyLoopCorrection(a, rect, o, &frames, &r);
+  const map::ImageMetrics revisited_metrics =
+      map::Evaluate(r.set, frames, revisited, rect.pinhole, r.exposure_times, r.exposures, o);
   WriteMapPoses((fs::path(out) / "map_poses.tum").string(), frames, rect.T_B_C);
   map::WritePly((fs::path(out) / "map.ply").string(), r.set);
   std::vector<const map::MapFrame*> held_out;
@@ -342,6 +345,8 @@ int RunBuild(const MapArgs& a) {
   j["pose_refinement"] = PoseRefinementJson(o, r);
   j["training"] = MetricsJson(r.training);
   j["held_out_frame_psnr_db"] = r.held_out.frame_psnr;
+  j["held_out_revisited"] = MetricsJson(revisited_metrics);  // at the final poses (after any loop correction)
+  j["held_out_revisited"]["what"] = "held-out frames within 0.5 m of the camera 10 s or more earlier";
   if (!loop_json.is_null()) j["loop_correction"] = loop_json;
   j["dilation_px2"] = a.dilation;
   j["seed_size"] = a.seed_size;
@@ -424,7 +429,8 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   auto a = std::make_shared<MapArgs>();
   cmd->add_option("--run", a->run, "the --out folder of a finished `dkvins run` (keyframes.tum, trajectory.tum)");
   cmd->add_option("--dataset", a->dataset, "the run's EuRoC folder (stereo images)");
-  cmd->add_option("--poses", a->poses, "estimated (the run's) or ground-truth (the dataset's)")->capture_default_str();
+  cmd->add_option("--poses", a->poses, "estimated (the run's trajectory.tum), loop-corrected (its trajectory_loop.tum) or ground-truth (the "
+                  "dataset's)")->capture_default_str();
   cmd->add_option("--out", a->out, "output folder (default: --run)");
   cmd->add_option("--scale", a->scale, "image scale (0.5: half resolution)")->capture_default_str();
   cmd->add_option("--iterations", a->iterations, "optimization iterations")->capture_default_str();

@@ -224,7 +224,16 @@ void RefineAfterLoop(int iterations, const Pinhole& pinhole, const MapBuildOptio
   TrainOptions refine = o.train;
   refine.iterations = iterations;
   refine.densify_from = iterations + 1;  // only settle what moved
+  // Fresh Adam moments take ~lr-sized steps at first: at the training's initial rates they kick
+  // a trained map (measured on `loop`: 100 such iterations without any correction took the
+  // revisited held-out frames from 25.88 to 23.44 dB). So the rates go on where training ended:
+  // mean and poses at their final values, the rest at a tenth.
   refine.lr_mean_init = 10 * refine.lr_mean_final;
+  for (double* lr : {&refine.lr_log_scale, &refine.lr_rotation, &refine.lr_opacity, &refine.lr_colour, &refine.lr_exposure})
+    *lr *= 0.1;
+  refine.pose.lr_translation *= refine.pose.final_lr_fraction;
+  refine.pose.lr_rotation *= refine.pose.final_lr_fraction;
+  refine.pose.final_lr_fraction = 1;
   refine.pose.start_iteration = 0;  // the map is already trained
   Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, refine);
   trainer.SetExposures(map->exposures);
