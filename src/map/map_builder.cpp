@@ -229,7 +229,8 @@ void RefineAfterLoop(int iterations, const Pinhole& pinhole, const MapBuildOptio
   // revisited held-out frames from 25.88 to 23.44 dB). So the rates go on where training ended:
   // mean and poses at their final values, the rest at a tenth.
   refine.lr_mean_init = 10 * refine.lr_mean_final;
-  for (double* lr : {&refine.lr_log_scale, &refine.lr_rotation, &refine.lr_opacity, &refine.lr_colour, &refine.lr_exposure})
+  for (double* lr :
+       {&refine.lr_log_scale, &refine.lr_rotation, &refine.lr_opacity, &refine.lr_colour, &refine.lr_exposure})
     *lr *= 0.1;
   refine.pose.lr_translation *= refine.pose.final_lr_fraction;
   refine.pose.lr_rotation *= refine.pose.final_lr_fraction;

@@ -157,9 +157,11 @@ TEST(MapBuilder, LoopCorrectionAfterPoseRefinementMovesTheRefinedMapToTheCorrect
   std::vector<SE3> twice_poses;
   for (size_t i = 0; i < frames.size(); ++i)
     twice_poses.push_back(truth[i].T_W_C * drifted[i].Inverse() * frames[i].T_W_C);
-  const LoopCorrectionResult counted_twice = CorrectForLoop(twice_poses, held_out, 0, kPinhole, o, &twice_frames, &twice);
+  const LoopCorrectionResult counted_twice =
+      CorrectForLoop(twice_poses, held_out, 0, kPinhole, o, &twice_frames, &twice);
   EXPECT_LT(counted_twice.deformed.psnr, at_once.deformed.psnr - 0.5)
-      << "twice " << counted_twice.deformed.psnr << ", once " << at_once.deformed.psnr << ", before " << at_once.before.psnr;
+      << "twice " << counted_twice.deformed.psnr << ", once " << at_once.deformed.psnr << ", before "
+      << at_once.before.psnr;
 
   const LoopCorrectionResult lc = CorrectForLoop(corrected, held_out, 30, kPinhole, o, &frames, &r);
   EXPECT_NEAR(lc.deformed.psnr, at_once.deformed.psnr, 1e-9);
