@@ -43,8 +43,15 @@ struct MapArgs {
   int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1, compare_frame = -1;
   int max_frames = 0;  // 0: all
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
+  bool loop_control = false;  // also the same iterations without the loop correction (a copy)
   long sim_seed = -1;  // >= 0: the dataset is `dkvins sim --seed N`: depth error against its scene
   size_t max_gaussians = map::DensifyOptions{}.max_gaussians;
+  // Keyframe pose refinement: auto = on with --poses estimated, off with ground truth.
+  std::string refine_poses = "auto";
+  double lr_pose_translation = map::PoseRefineOptions{}.lr_translation;
+  double lr_pose_rotation = map::PoseRefineOptions{}.lr_rotation;
+  double pose_prior_weight = map::PoseRefineOptions{}.prior_weight;
+  int held_out_pose_iterations = 0;  // test-time pose fit of the held-out frames (map frozen)
 };
 
 struct RenderArgs {
@@ -84,7 +91,7 @@ std::vector<map::MapFrame> LoadFrames(const MapArgs& a, const EurocDataset& ds, 
   if (!fs::exists(kf_path)) throw DataError(kf_path + ": missing (is --run the --out folder of a finished `dkvins run`?)");
   std::set<Timestamp> keyframes;
   for (const StampedPose& p : ReadTumTrajectory(kf_path)) keyframes.insert(p.t);
-  const Trajectory poses = ReadPoses(a, ds, "trajectory.tum");
+  const Trajectory poses = ReadPoses(a, ds, a.poses == "loop-corrected" ? "trajectory_loop.tum" : "trajectory.tum");
   std::vector<map::MapFrame> frames;
   int trained = 0, keyframe_index = -1;
   const auto& refs = ds.frames();
@@ -179,41 +186,97 @@ std::vector<int> RevisitedHeldOut(const std::vector<map::MapFrame>& frames) {
   return out;
 }
 
-// A run with loop closure wrote trajectory_loop.tum: the map (built on the odometry poses, as a
-// live map would be) follows the corrected poses; PSNR on the revisited held-out frames before
-// the correction, after moving the splats and after a short refinement.
+// A run with loop closure wrote trajectory_loop.tum: the loop-corrected keyframe poses are the
+// better estimate, so the map (trained on the odometry poses, refined or not) moves to them: each
+// splat with the keyframe that seeded it, by D_k = T_W_C_loop_k T_W_C_map_k^-1 from the keyframe's
+// pose in the map (its refined pose with refinement on: the refinement's correction is replaced by
+// the loop's, not added to it), then a short refinement from the corrected poses. PSNR on the
+// revisited held-out frames before the correction, after moving and after the refinement; with
+// --loop-control also after the same refinement without the correction (on a copy).
 nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier& rect, const map::MapBuildOptions& o,
                                    std::vector<map::MapFrame>* frames, map::MapBuildResult* r) {
   const Trajectory loop = ReadTumTrajectory((fs::path(a.run) / "trajectory_loop.tum").string());
-  std::vector<SE3> corrected;
+  std::vector<SE3> corrected, unchanged;
   double max_shift = 0;
   for (const map::MapFrame& f : *frames) {
     SE3 T_W_B;
+    unchanged.push_back(f.T_W_C);
     corrected.push_back(PoseAt(loop, f.t, &T_W_B) ? T_W_B * rect.T_B_C : f.T_W_C);
-    max_shift = std::max(max_shift, (corrected.back().t() - f.T_W_C.t()).norm());
+    if (!f.held_out) max_shift = std::max(max_shift, (corrected.back().t() - f.T_W_C.t()).norm());
   }
-  if (max_shift < 1e-3) {  // no loop closed: the corrected poses are the odometry's
+  if (max_shift < 1e-3) {  // no loop closed: the corrected poses are the map's
     spdlog::info("map: trajectory_loop.tum moves no keyframe by 1 mm or more: no loop correction");
     return {{"applied", false}, {"max_pose_shift_m", max_shift}};
   }
   const std::vector<int> revisited = RevisitedHeldOut(*frames);
+  nlohmann::json j = {{"applied", true}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
+                      {"revisited_held_out_frames", revisited.size()}};
+  if (a.loop_control) {  // the same refinement without the correction: what the extra iterations alone give
+    std::vector<map::MapFrame> frames_copy = *frames;
+    map::MapBuildResult r_copy = *r;
+    const map::LoopCorrectionResult c =
+        map::CorrectForLoop(unchanged, revisited, a.loop_refine, rect.pinhole, o, &frames_copy, &r_copy);
+    j["control_refined_without_correction"] = MetricsJson(c.refined);
+    spdlog::info("map: control: {} refinement iterations without the loop correction: revisited held-out {:.2f} -> "
+                 "{:.2f} dB", a.loop_refine, c.before.psnr, c.refined.psnr);
+  }
   const map::LoopCorrectionResult lc = map::CorrectForLoop(corrected, revisited, a.loop_refine, rect.pinhole, o, frames, r);
   spdlog::info("map: loop correction moved {} Gaussians (keyframes up to {:.3f} m); revisited held-out PSNR {:.2f} -> "
                "{:.2f} (moved) -> {:.2f} dB (refined, {} iterations)",
                lc.moved, max_shift, lc.before.psnr, lc.deformed.psnr, lc.refined.psnr, a.loop_refine);
-  return {{"applied", true}, {"moved_gaussians", lc.moved}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
-          {"revisited_held_out_frames", revisited.size()}, {"before", MetricsJson(lc.before)},
-          {"deformed", MetricsJson(lc.deformed)}, {"refined", MetricsJson(lc.refined)},
-          {"seconds", lc.seconds},
-          {"what", "revisited: held-out frames within 0.5 m of the camera 10 s or more earlier; before: odometry "
-                   "poses; deformed / refined: loop-corrected poses"}};
+  j["moved_gaussians"] = lc.moved;
+  j["before"] = MetricsJson(lc.before);
+  j["deformed"] = MetricsJson(lc.deformed);
+  j["refined"] = MetricsJson(lc.refined);
+  j["seconds"] = lc.seconds;
+  j["what"] = "revisited: held-out frames within 0.5 m of the camera 10 s or more earlier; before: the map's poses "
+              "(odometry, refined with pose refinement on); deformed: splats and keyframes moved to the "
+              "loop-corrected poses, held-out frames with the interpolated correction; refined: after the short "
+              "refinement (poses refined again from the loop-corrected ones when pose refinement is on)";
+  return j;
+}
+
+// Body poses T_W_B of the frames at the map's poses (refined keyframes, scored held-out frames;
+// after a loop correction the corrected ones), for `map render --pose`.
+void WriteMapPoses(const std::string& path, const std::vector<map::MapFrame>& frames, const SE3& T_B_C) {
+  Trajectory traj;
+  for (const map::MapFrame& f : frames) traj.push_back({f.t, f.T_W_C * T_B_C.Inverse()});
+  WriteTumTrajectory(path, traj);
+}
+
+nlohmann::json PoseRefinementJson(const map::MapBuildOptions& o, const map::MapBuildResult& r) {
+  const map::PoseRefineOptions& p = o.train.pose;
+  nlohmann::json j = {{"enabled", p.enabled}};
+  if (!p.enabled) return j;
+  auto max_of = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+  j["lr_translation_m"] = p.lr_translation;
+  j["lr_rotation_rad"] = p.lr_rotation;
+  j["final_lr_fraction"] = p.final_lr_fraction;
+  j["prior_weight"] = p.prior_weight;
+  j["prior_sigma_m_rad"] = {p.prior_translation_m, p.prior_rotation_rad};
+  j["start_iteration"] = p.start_iteration;
+  j["keyframe_correction_m"] = {{"median", Median(r.correction_m)}, {"max", max_of(r.correction_m)}};
+  j["keyframe_correction_deg"] = {{"median", Median(r.correction_deg)}, {"max", max_of(r.correction_deg)}};
+  j["held_out_at_vio_poses"] = MetricsJson(r.held_out_vio);
+  j["held_out_interpolated"] = MetricsJson(r.held_out_interpolated);
+  j["held_out_vio_frame_psnr_db"] = r.held_out_vio.frame_psnr;
+  j["held_out_pose_iterations"] = o.held_out_pose_iterations;
+  if (o.held_out_pose_iterations > 0) j["held_out_fitted"] = MetricsJson(r.held_out_fitted);
+  j["what"] = "keyframe poses refined in training (left se(3) correction, Adam, prior towards the VIO pose); held-out "
+              "frames: the refined keyframes' world-frame correction interpolated in time (interpolated), then a "
+              "pose-only fit of each held-out frame to its image with the map frozen (fitted, if iterations > 0)";
+  return j;
 }
 
 int RunBuild(const MapArgs& a) {
-  if (a.keyframe_stride < 1 || a.held_out_every < 0 || !(a.scale > 0 && a.scale <= 1) || a.iterations < 0)
-    throw ConfigError("dkvins map: need --keyframe-stride >= 1, --held-out-every >= 0, 0 < --scale <= 1, --iterations >= 0");
-  if (a.poses != "estimated" && a.poses != "ground-truth")
-    throw ConfigError("--poses must be 'estimated' or 'ground-truth', not '" + a.poses + "'");
+  if (a.keyframe_stride < 1 || a.held_out_every < 0 || !(a.scale > 0 && a.scale <= 1) || a.iterations < 0 ||
+      a.held_out_pose_iterations < 0)
+    throw ConfigError("dkvins map: need --keyframe-stride >= 1, --held-out-every >= 0, 0 < --scale <= 1, "
+                      "--iterations >= 0, --held-out-pose-iterations >= 0");
+  if (a.poses != "estimated" && a.poses != "loop-corrected" && a.poses != "ground-truth")
+    throw ConfigError("--poses must be 'estimated', 'loop-corrected' or 'ground-truth', not '" + a.poses + "'");
+  if (a.refine_poses != "auto" && a.refine_poses != "on" && a.refine_poses != "off")
+    throw ConfigError("--refine-poses must be 'auto', 'on' or 'off', not '" + a.refine_poses + "'");
   const auto t0 = std::chrono::steady_clock::now();
   const std::string out = a.out.empty() ? a.run : a.out;
   fs::create_directories(out);
@@ -231,12 +294,22 @@ int RunBuild(const MapArgs& a) {
   o.seed.size_factor = a.seed_size;
   o.train.raster.dilation = a.dilation;
   o.train.densify.max_gaussians = a.max_gaussians;
+  o.train.pose.enabled = a.refine_poses == "on" || (a.refine_poses == "auto" && a.poses != "ground-truth");
+  o.train.pose.lr_translation = a.lr_pose_translation;
+  o.train.pose.lr_rotation = a.lr_pose_rotation;
+  o.train.pose.prior_weight = a.pose_prior_weight;
+  o.held_out_pose_iterations = o.train.pose.enabled ? a.held_out_pose_iterations : 0;
   map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
     spdlog::info("map: {}", s);
   });
+  for (size_t i = 0; i < frames.size(); ++i) frames[i].T_W_C = r.frame_T_W_C[i];  // the map's poses
+  const std::vector<int> revisited = RevisitedHeldOut(frames);
   nlohmann::json loop_json;
   if (a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum"))
     loop_json = ApplyLoopCorrection(a, rect, o, &frames, &r);
+  const map::ImageMetrics revisited_metrics =
+      map::Evaluate(r.set, frames, revisited, rect.pinhole, r.exposure_times, r.exposures, o);
+  WriteMapPoses((fs::path(out) / "map_poses.tum").string(), frames, rect.T_B_C);
   map::WritePly((fs::path(out) / "map.ply").string(), r.set);
   std::vector<const map::MapFrame*> held_out;
   for (const map::MapFrame& f : frames)
@@ -268,8 +341,12 @@ int RunBuild(const MapArgs& a) {
   j["scene_extent_m"] = r.scene_extent;
   j["final_loss"] = r.final_loss;
   j["held_out"] = MetricsJson(r.held_out);
+  j["held_out_poses"] = r.held_out_poses;
+  j["pose_refinement"] = PoseRefinementJson(o, r);
   j["training"] = MetricsJson(r.training);
   j["held_out_frame_psnr_db"] = r.held_out.frame_psnr;
+  j["held_out_revisited"] = MetricsJson(revisited_metrics);  // at the final poses (after any loop correction)
+  j["held_out_revisited"]["what"] = "held-out frames within 0.5 m of the camera 10 s or more earlier";
   if (!loop_json.is_null()) j["loop_correction"] = loop_json;
   j["dilation_px2"] = a.dilation;
   j["seed_size"] = a.seed_size;
@@ -352,7 +429,8 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   auto a = std::make_shared<MapArgs>();
   cmd->add_option("--run", a->run, "the --out folder of a finished `dkvins run` (keyframes.tum, trajectory.tum)");
   cmd->add_option("--dataset", a->dataset, "the run's EuRoC folder (stereo images)");
-  cmd->add_option("--poses", a->poses, "estimated (the run's) or ground-truth (the dataset's)")->capture_default_str();
+  cmd->add_option("--poses", a->poses, "estimated (the run's trajectory.tum), loop-corrected (its trajectory_loop.tum) or ground-truth (the "
+                  "dataset's)")->capture_default_str();
   cmd->add_option("--out", a->out, "output folder (default: --run)");
   cmd->add_option("--scale", a->scale, "image scale (0.5: half resolution)")->capture_default_str();
   cmd->add_option("--iterations", a->iterations, "optimization iterations")->capture_default_str();
@@ -373,6 +451,20 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--loop-refine", a->loop_refine,
                   "with the run's trajectory_loop.tum: refinement iterations after moving the map to the corrected "
                   "poses (-1: ignore the loop-corrected poses)")
+      ->capture_default_str();
+  cmd->add_flag("--loop-control", a->loop_control,
+                "with a loop correction: also report the same refinement iterations without it (on a copy)");
+  cmd->add_option("--refine-poses", a->refine_poses,
+                  "refine the keyframe poses in training: auto (with --poses estimated), on, off")
+      ->capture_default_str();
+  cmd->add_option("--lr-pose-translation", a->lr_pose_translation, "Adam step of the pose corrections' translation (m)")
+      ->capture_default_str();
+  cmd->add_option("--lr-pose-rotation", a->lr_pose_rotation, "Adam step of the pose corrections' rotation (rad)")
+      ->capture_default_str();
+  cmd->add_option("--pose-prior-weight", a->pose_prior_weight, "weight of the prior towards the VIO poses")
+      ->capture_default_str();
+  cmd->add_option("--held-out-pose-iterations", a->held_out_pose_iterations,
+                  "with pose refinement: pose-only fit steps per held-out frame, map frozen (0: interpolated poses)")
       ->capture_default_str();
   cmd->add_option("--max-frames", a->max_frames, "use only the dataset's first N frames (0: all)")->capture_default_str();
   cmd->add_option("--sim-seed", a->sim_seed,

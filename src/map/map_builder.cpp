@@ -9,6 +9,7 @@
 #include "core/elapsed.h"
 #include "core/error.h"
 #include "map/rasterizer.h"
+#include "map/view_pose_fit.h"
 
 namespace dkvins::map {
 
@@ -16,6 +17,7 @@ std::string MapBuildOptions::Check() const {
   if (std::string e = seed.Check(); !e.empty()) return e;
   if (std::string e = train.Check(); !e.empty()) return e;
   if (!(min_scene_extent > 0)) return "min_scene_extent must be > 0";
+  if (held_out_pose_iterations < 0) return "held_out_pose_iterations must be >= 0";
   return "";
 }
 
@@ -46,15 +48,65 @@ int NearestTime(const std::vector<Timestamp>& times, Timestamp t) {
   return (t - times[i - 1] <= times[i] - t) ? i - 1 : i;
 }
 
+// The trained keyframe poses into res->frame_T_W_C, the held-out frames' poses from them
+// (interpolated world-frame correction, then the optional test-time fit), and the held-out
+// metrics at the VIO, interpolated and fitted poses.
+void ScoreHeldOut(const std::vector<MapFrame>& frames, const std::vector<int>& train, const std::vector<int>& test,
+                  const Pinhole& pinhole, const MapBuildOptions& o, const Trainer& trainer, MapBuildResult* res,
+                  const std::function<void(const std::string&)>& log) {
+  auto score = [&](const std::vector<SE3>& poses) {
+    return Evaluate(res->set, frames, test, pinhole, res->exposure_times, res->exposures, o, &poses);
+  };
+  res->frame_T_W_C.clear();
+  for (const MapFrame& f : frames) res->frame_T_W_C.push_back(f.T_W_C);
+  res->held_out_vio = score(res->frame_T_W_C);
+  res->held_out = res->held_out_vio;
+  if (!o.train.pose.enabled) return;
+  std::vector<SE3> world_corrections;  // D_k = T_W_C_refined T_W_C_vio^-1, training keyframes in time order
+  for (size_t k = 0; k < train.size(); ++k) {
+    const SE3& vio = frames[train[k]].T_W_C;
+    const SE3 refined = trainer.TrainedPose(static_cast<int>(k)).Inverse();
+    res->frame_T_W_C[train[k]] = refined;
+    world_corrections.push_back(refined * vio.Inverse());
+    const SE3 local = vio.Inverse() * refined;
+    res->correction_m.push_back(local.t().norm());
+    res->correction_deg.push_back(Eigen::AngleAxisd(local.so3()).angle() * 180.0 / M_PI);
+  }
+  for (int i : test)
+    res->frame_T_W_C[i] =
+        InterpolateWorldCorrection(res->exposure_times, world_corrections, frames[i].t) * frames[i].T_W_C;
+  res->held_out_interpolated = score(res->frame_T_W_C);
+  res->held_out = res->held_out_interpolated;
+  res->held_out_poses = "interpolated";
+  if (o.held_out_pose_iterations == 0) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i : test) {
+    const Exposure e = res->exposures[NearestTime(res->exposure_times, frames[i].t)];
+    const View start = MakeView(pinhole, res->frame_T_W_C[i]);
+    res->frame_T_W_C[i] =
+        FitViewPose(res->set, start, frames[i].image, e, o.train, o.held_out_pose_iterations).Inverse();
+  }
+  res->held_out_fitted = score(res->frame_T_W_C);
+  res->held_out = res->held_out_fitted;
+  res->held_out_poses = "fitted";
+  if (log)
+    log(fmt::format("held-out PSNR {:.2f} dB at the VIO poses, {:.2f} interpolated, {:.2f} fitted "
+                    "({} steps per frame, {:.0f} s)",
+                    res->held_out_vio.psnr, res->held_out_interpolated.psnr, res->held_out_fitted.psnr,
+                    o.held_out_pose_iterations, SecondsSince(t0)));
+}
+
 }  // namespace
 
 ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frames, const std::vector<int>& which,
                       const Pinhole& pinhole, const std::vector<Timestamp>& exposure_times,
-                      const std::vector<Exposure>& exposures, const MapBuildOptions& o) {
+                      const std::vector<Exposure>& exposures, const MapBuildOptions& o, const std::vector<SE3>* T_W_C) {
+  if (T_W_C && T_W_C->size() != frames.size())
+    throw Error(fmt::format("map evaluation: {} poses for {} frames", T_W_C->size(), frames.size()));
   ImageMetrics m;
   for (int i : which) {
     const MapFrame& f = frames[i];
-    const RenderResult r = Render(set, MakeView(pinhole, f.T_W_C), o.train.raster);
+    const RenderResult r = Render(set, MakeView(pinhole, T_W_C ? (*T_W_C)[i] : f.T_W_C), o.train.raster);
     const Exposure e = exposure_times.empty() ? Exposure{} : exposures[NearestTime(exposure_times, f.t)];
     Image out = ApplyExposure(r.image, e);
     for (double& v : out.data) v = std::clamp(v, 0.0, 1.0);
@@ -132,12 +184,69 @@ MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinh
   res.exposure_times = exposure_times;
   res.exposures = trainer.exposures();
 
-  res.held_out = Evaluate(res.set, frames, test, pinhole, exposure_times, trainer.exposures(), o);
+  ScoreHeldOut(frames, train, test, pinhole, o, trainer, &res, log);
   std::vector<int> train_sample;  // every 4th training keyframe, for the training figures
   for (size_t k = 0; k < train.size(); k += 4) train_sample.push_back(train[k]);
-  res.training = Evaluate(res.set, frames, train_sample, pinhole, exposure_times, trainer.exposures(), o);
+  res.training =
+      Evaluate(res.set, frames, train_sample, pinhole, exposure_times, trainer.exposures(), o, &res.frame_T_W_C);
   return res;
 }
+
+namespace {
+
+// Frames' new poses when the training keyframes move from their poses in `frames` to
+// keyframe_poses (time order): a held-out frame moves with the keyframes' world-frame correction
+// D_k = T_W_C_new_k T_W_C_old_k^-1 interpolated in time (pose_refinement.h), so it keeps its
+// place in the map the keyframes carry with them.
+void MoveFramesWithKeyframes(const std::vector<SE3>& keyframe_poses, std::vector<MapFrame>* frames) {
+  std::vector<Timestamp> times;
+  std::vector<SE3> corrections;
+  for (const MapFrame& f : *frames)
+    if (!f.held_out) {
+      corrections.push_back(keyframe_poses[times.size()] * f.T_W_C.Inverse());
+      times.push_back(f.t);
+    }
+  if (times.empty()) return;
+  size_t k = 0;
+  for (MapFrame& f : *frames)
+    f.T_W_C = f.held_out ? InterpolateWorldCorrection(times, corrections, f.t) * f.T_W_C : keyframe_poses[k++];
+}
+
+// The short refinement after a loop correction: no densification; with options.train.pose
+// enabled the keyframe poses are refined too, from the corrected poses and with the prior
+// towards them (the corrected poses are the better estimate), and the frames take the result.
+void RefineAfterLoop(int iterations, const Pinhole& pinhole, const MapBuildOptions& o, std::vector<MapFrame>* frames,
+                     MapBuildResult* map) {
+  std::vector<TrainingView> views;
+  for (const MapFrame& f : *frames)
+    if (!f.held_out) views.push_back({MakeView(pinhole, f.T_W_C), f.image, static_cast<int>(views.size())});
+  if (views.empty() || iterations <= 0) return;
+  TrainOptions refine = o.train;
+  refine.iterations = iterations;
+  refine.densify_from = iterations + 1;  // only settle what moved
+  // Fresh Adam moments take ~lr-sized steps at first: at the training's initial rates they kick
+  // a trained map (measured on `loop`: 100 such iterations without any correction took the
+  // revisited held-out frames from 25.88 to 23.44 dB). So the rates go on where training ended:
+  // mean and poses at their final values, the rest at a tenth.
+  refine.lr_mean_init = 10 * refine.lr_mean_final;
+  for (double* lr :
+       {&refine.lr_log_scale, &refine.lr_rotation, &refine.lr_opacity, &refine.lr_colour, &refine.lr_exposure})
+    *lr *= 0.1;
+  refine.pose.lr_translation *= refine.pose.final_lr_fraction;
+  refine.pose.lr_rotation *= refine.pose.final_lr_fraction;
+  refine.pose.final_lr_fraction = 1;
+  refine.pose.start_iteration = 0;  // the map is already trained
+  Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, refine);
+  trainer.SetExposures(map->exposures);
+  trainer.Train();
+  map->exposures = trainer.exposures();
+  if (!refine.pose.enabled) return;
+  std::vector<SE3> refined;
+  for (size_t k = 0; k < views.size(); ++k) refined.push_back(trainer.TrainedPose(static_cast<int>(k)).Inverse());
+  MoveFramesWithKeyframes(refined, frames);
+}
+
+}  // namespace
 
 LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std::vector<int>& evaluate,
                                     int refine_iterations, const Pinhole& pinhole, const MapBuildOptions& o,
@@ -146,30 +255,21 @@ LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std
     throw Error(fmt::format("map loop correction: {} corrected poses for {} frames", corrected.size(), frames->size()));
   const auto t0 = std::chrono::steady_clock::now();
   LoopCorrectionResult res;
-  res.before = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
+  auto score = [&] { return Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o); };
+  res.before = score();
   std::vector<SE3> old_train, new_train;  // seed_keyframe indexes the training keyframes in order
-  for (size_t i = 0; i < frames->size(); ++i) {
+  for (size_t i = 0; i < frames->size(); ++i)
     if (!(*frames)[i].held_out) {
       old_train.push_back((*frames)[i].T_W_C);
       new_train.push_back(corrected[i]);
     }
-    (*frames)[i].T_W_C = corrected[i];
-  }
   res.moved = DeformWithKeyframes(old_train, new_train, &map->set);
-  res.deformed = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
-
-  std::vector<TrainingView> views;
-  for (const MapFrame& f : *frames)
-    if (!f.held_out) views.push_back({MakeView(pinhole, f.T_W_C), f.image, static_cast<int>(views.size())});
-  TrainOptions refine = o.train;
-  refine.iterations = refine_iterations;
-  refine.densify_from = refine_iterations + 1;  // no densification: only settle what moved
-  refine.lr_mean_init = 10 * refine.lr_mean_final;
-  Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, refine);
-  trainer.SetExposures(map->exposures);
-  if (!views.empty() && refine_iterations > 0) trainer.Train();
-  map->exposures = trainer.exposures();
-  res.refined = Evaluate(map->set, *frames, evaluate, pinhole, map->exposure_times, map->exposures, o);
+  MoveFramesWithKeyframes(new_train, frames);
+  res.deformed = score();
+  RefineAfterLoop(refine_iterations, pinhole, o, frames, map);
+  res.refined = score();
+  map->frame_T_W_C.clear();
+  for (const MapFrame& f : *frames) map->frame_T_W_C.push_back(f.T_W_C);
   res.seconds = SecondsSince(t0);
   return res;
 }
