@@ -36,7 +36,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct MapArgs {
-  std::string run, dataset, poses = "estimated", out;
+  std::string run, dataset, poses = "auto", out;
   double scale = 0.5, lr_colour = map::TrainOptions{}.lr_colour, lr_log_scale = map::TrainOptions{}.lr_log_scale;
   // 0.1 px^2, not 3DGS's 0.3: the simulator's texture has detail at the pixel scale (docs/map.md).
   double dilation = 0.1, seed_size = map::SeedOptions{}.size_factor;
@@ -268,13 +268,22 @@ nlohmann::json PoseRefinementJson(const map::MapBuildOptions& o, const map::MapB
   return j;
 }
 
+// --poses auto: the loop-corrected poses where the run has them (the better estimate; training on
+// them scores higher on the revisited frames of `loop` than moving a map trained on the odometry,
+// docs/map.md), else the odometry.
+MapArgs ResolvePoses(MapArgs a) {
+  if (a.poses == "auto")
+    a.poses = fs::exists(fs::path(a.run) / "trajectory_loop.tum") ? "loop-corrected" : "estimated";
+  return a;
+}
+
 int RunBuild(const MapArgs& a) {
   if (a.keyframe_stride < 1 || a.held_out_every < 0 || !(a.scale > 0 && a.scale <= 1) || a.iterations < 0 ||
       a.held_out_pose_iterations < 0)
     throw ConfigError("dkvins map: need --keyframe-stride >= 1, --held-out-every >= 0, 0 < --scale <= 1, "
                       "--iterations >= 0, --held-out-pose-iterations >= 0");
   if (a.poses != "estimated" && a.poses != "loop-corrected" && a.poses != "ground-truth")
-    throw ConfigError("--poses must be 'estimated', 'loop-corrected' or 'ground-truth', not '" + a.poses + "'");
+    throw ConfigError("--poses must be 'auto', 'estimated', 'loop-corrected' or 'ground-truth', not '" + a.poses + "'");
   if (a.refine_poses != "auto" && a.refine_poses != "on" && a.refine_poses != "off")
     throw ConfigError("--refine-poses must be 'auto', 'on' or 'off', not '" + a.refine_poses + "'");
   const auto t0 = std::chrono::steady_clock::now();
@@ -429,8 +438,9 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   auto a = std::make_shared<MapArgs>();
   cmd->add_option("--run", a->run, "the --out folder of a finished `dkvins run` (keyframes.tum, trajectory.tum)");
   cmd->add_option("--dataset", a->dataset, "the run's EuRoC folder (stereo images)");
-  cmd->add_option("--poses", a->poses, "estimated (the run's trajectory.tum), loop-corrected (its trajectory_loop.tum) or ground-truth (the "
-                  "dataset's)")->capture_default_str();
+  cmd->add_option("--poses", a->poses, "auto (loop-corrected where the run has them, else estimated), estimated (the run's "
+                  "trajectory.tum, then moved by its trajectory_loop.tum), loop-corrected (its trajectory_loop.tum) or "
+                  "ground-truth (the dataset's)")->capture_default_str();
   cmd->add_option("--out", a->out, "output folder (default: --run)");
   cmd->add_option("--scale", a->scale, "image scale (0.5: half resolution)")->capture_default_str();
   cmd->add_option("--iterations", a->iterations, "optimization iterations")->capture_default_str();
@@ -480,7 +490,7 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   return [cmd, render, a, r] {
     if (render->parsed()) return RunRender(*r);
     if (a->run.empty() || a->dataset.empty()) throw ConfigError("dkvins map: --run and --dataset are required");
-    return RunBuild(*a);
+    return RunBuild(ResolvePoses(*a));
   };
 });
 

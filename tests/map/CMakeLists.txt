@@ -8,7 +8,7 @@ set(dk $<TARGET_FILE:dkvins>)
 dkvins_cli_test(map_needs_run_and_dataset EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
                 REGEX "dkvins: error: dkvins map: --run and --dataset are required" COMMAND ${dk} map)
 dkvins_cli_test(map_bad_poses EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
-                REGEX "dkvins: error: --poses must be 'estimated', 'loop-corrected' or 'ground-truth', not 'odometry'"
+                REGEX "dkvins: error: --poses must be 'auto', 'estimated', 'loop-corrected' or 'ground-truth', not 'odometry'"
                 COMMAND ${dk} map --run ${map_cli_dir}/empty_run --dataset ${map_cli_dir} --poses odometry)
 dkvins_cli_test(map_bad_refine_poses EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
                 REGEX "dkvins: error: --refine-poses must be 'auto', 'on' or 'off', not 'yes'"
