@@ -8,24 +8,17 @@
 
 #include "filter/feature_measurement.h"
 #include "filter/imu_propagation.h"
+#include "filter_test_math.h"
 #include "imu/imu_interval.h"
 
 namespace dkvins::filter {
 namespace {
 
-const SE3 kT_B_C0(Mat3(so3::Exp(Vec3(0.05, M_PI / 2, -0.03))), Vec3(0.02, -0.01, 0.03));  // camera z ~ body x
-const SE3 kT_B_C1 = kT_B_C0 * SE3(Quat::Identity(), Vec3(0.11, 0.002, -0.001));
+using test_math::kT_B_C0;
+using test_math::kT_B_C1;
+using test_math::PerturbRight;
+using test_math::RandomSpd;
 
-SE3 PerturbRight(const SE3& T, const Vec3& dth, const Vec3& dp) {
-  return SE3(Mat3(T.R() * so3::Exp(dth)), Vec3(T.t() + dp));
-}
-
-MatX RandomSpd(int n, std::mt19937& rng) {
-  std::normal_distribution<double> g(0, 1);
-  MatX A(n, n);
-  for (int i = 0; i < A.size(); ++i) A.data()[i] = g(rng);
-  return A * A.transpose() + MatX::Identity(n, n);
-}
 
 // 200 Hz samples of a smooth motion (rates and forces of a hand-held rig).
 ImuSamples SmoothSamples(int n) {

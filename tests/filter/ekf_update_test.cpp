@@ -6,8 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include "filter_test_math.h"
+
 namespace dkvins::filter {
 namespace {
+
+using test_math::RandomSpd;
 
 TEST(EkfUpdate, ChiSquareQuantilesMatchTables) {
   EXPECT_NEAR(ChiSquareQuantile(1, 0.95), 3.8415, 1e-3);
@@ -16,13 +20,6 @@ TEST(EkfUpdate, ChiSquareQuantilesMatchTables) {
   EXPECT_NEAR(ChiSquareQuantile(30, 0.95), 43.773, 1e-3);
   EXPECT_NEAR(ChiSquareQuantile(120, 0.975), 152.21, 1e-2);
   EXPECT_NEAR(ChiSquareQuantile(120, 0.025), 91.573, 1e-2);
-}
-
-MatX RandomSpd(int n, std::mt19937& rng) {
-  std::normal_distribution<double> g(0, 1);
-  MatX A(n, n);
-  for (int i = 0; i < n * n; ++i) A.data()[i] = g(rng);
-  return A * A.transpose() + MatX::Identity(n, n);
 }
 
 TEST(EkfUpdate, CompressionKeepsTheNormalEquationsAlsoWhenRankDeficient) {

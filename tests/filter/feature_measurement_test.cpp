@@ -7,12 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include "filter_test_math.h"
+
 namespace dkvins::filter {
 namespace {
 
-SE3 PerturbRight(const SE3& T, const Vec3& dth, const Vec3& dp) {
-  return SE3(Mat3(T.R() * so3::Exp(dth)), Vec3(T.t() + dp));
-}
+using test_math::PerturbRight;
 
 // Clones on a line looking along +x at a point ahead (the cameras look along their +z).
 FilterState WindowLookingAt(int n, std::mt19937& rng) {

@@ -8,25 +8,19 @@
 
 #include <gtest/gtest.h>
 
+#include "filter_test_math.h"
+
 namespace dkvins::filter {
 namespace {
 
-const SE3 kT_B_C0(Mat3(so3::Exp(Vec3(0.05, M_PI / 2, -0.03))), Vec3(0.02, -0.01, 0.03));  // camera z ~ body x
-const SE3 kT_B_C1 = kT_B_C0 * SE3(Quat::Identity(), Vec3(0.11, 0.002, -0.001));
+using test_math::kT_B_C0;
+using test_math::kT_B_C1;
+using test_math::PerturbRight;
+using test_math::RandomSpd;
+
 const SE3 kT_W_Ba(Mat3(so3::Exp(Vec3(0.1, -0.2, 0.3))), Vec3(0.5, -0.2, 1.0));
 const SE3 kT_W_Bb(Mat3(so3::Exp(Vec3(0.05, -0.1, 0.45))), Vec3(0.7, 0.1, 1.1));
 const Vec3 kAbr(0.1, -0.05, 0.25);  // 4 m ahead of camera 0
-
-SE3 PerturbRight(const SE3& T, const Vec3& dth, const Vec3& dp) {
-  return SE3(Mat3(T.R() * so3::Exp(dth)), Vec3(T.t() + dp));
-}
-
-MatX RandomSpd(int n, std::mt19937& rng) {
-  std::normal_distribution<double> g(0, 1);
-  MatX A(n, n);
-  for (int i = 0; i < A.size(); ++i) A.data()[i] = g(rng);
-  return A * A.transpose() + MatX::Identity(n, n);
-}
 
 TEST(SlamFeature, WorldPointJacobiansMatchNumericDerivatives) {
   SlamPointJacobians J;

@@ -152,7 +152,8 @@ TEST(MapRasterizer, PinholeGradientsMatchFiniteDifferencesRgbWithBackground) {
   ExpectGradientsMatch(RandomSet(6, 3, 12), SmallPinholeView(), o, 1e-5);
 }
 
-TEST(MapRasterizer, DistortedCameraGradientsMatchFiniteDifferences) {
+// 40x30 with EuRoC-like radial-tangential distortion.
+Camera SmallDistortedCamera() {
   CameraIntrinsics k;
   k.width = 40;
   k.height = 30;
@@ -160,8 +161,12 @@ TEST(MapRasterizer, DistortedCameraGradientsMatchFiniteDifferences) {
   k.fy = 42;
   k.cx = 19.5;
   k.cy = 15;
-  k.coeffs = {-0.28, 0.07, 0.0002, 0.00002};  // EuRoC-like radial-tangential
-  const Camera cam(k);
+  k.coeffs = {-0.28, 0.07, 0.0002, 0.00002};
+  return Camera(k);
+}
+
+TEST(MapRasterizer, DistortedCameraGradientsMatchFiniteDifferences) {
+  const Camera cam = SmallDistortedCamera();
   View v = SmallPinholeView();
   v.camera = &cam;
   // dJ/dp is a central difference of the analytic J: a looser tolerance.
@@ -179,15 +184,7 @@ TEST(MapRasterizer, CameraPoseGradientMatchesFiniteDifferencesRgbWithBackground)
 }
 
 TEST(MapRasterizer, CameraPoseGradientMatchesFiniteDifferencesDistorted) {
-  CameraIntrinsics k;
-  k.width = 40;
-  k.height = 30;
-  k.fx = 40;
-  k.fy = 42;
-  k.cx = 19.5;
-  k.cy = 15;
-  k.coeffs = {-0.28, 0.07, 0.0002, 0.00002};
-  const Camera cam(k);
+  const Camera cam = SmallDistortedCamera();
   View v = SmallPinholeView();
   v.camera = &cam;
   ExpectPoseGradientMatches(RandomSet(8, 1, 23), v, RasterOptions{}, 1e-4);
