@@ -86,13 +86,15 @@ let page;
 const consoleAll = [];
 try {
   fs.mkdirSync(work, { recursive: true });
-  // The run starts once the page is connected (--viewer-wait) and plays at half the dataset clock.
+  // The run starts once the page is connected (--viewer-wait) and plays at a quarter of the dataset
+  // clock: under ASan on a loaded machine half the clock dropped 59 of 61 frames (--realtime drops
+  // what it cannot keep up with) and the page saw too few images.
   browser = await chromium.launch({ executablePath: chromiumPath,
     args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist', '--no-sandbox'] });
   let url;
   if (mode === 'live') {
     [dk, url] = await startDkvins(['run', '--dataset', dataset, '--config', config, '--out', out, '--overwrite',
-      '--quiet', '--realtime', '--rate', '0.5', '--viewer', '--viewer-port', '0', '--viewer-hold',
+      '--quiet', '--realtime', '--rate', '0.25', '--viewer', '--viewer-port', '0', '--viewer-hold',
       '--viewer-wait', '60']);
   } else {
     if (!fs.existsSync(path.join(out, 'trajectory.tum'))) skip(`${out} has no run (the live test makes it)`);
