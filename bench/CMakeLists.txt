@@ -1,5 +1,6 @@
 # Benchmarks: dkvins_bench_vio (end-to-end VIO accuracy / speed / memory against the targets of
-# the VIO issue) and dkvins_bench_preintegration (Google Benchmark micro-benchmarks of hot paths).
+# the VIO issue), dkvins_bench_preintegration and dkvins_bench_image_decode (Google Benchmark
+# micro-benchmarks of hot paths).
 # Both sit at the top of the build tree, next to the dkvins CLI.
 
 add_executable(dkvins_bench_vio vio_bench.cpp)
@@ -22,8 +23,13 @@ if(benchmark_FOUND)
   target_link_libraries(dkvins_bench_preintegration PRIVATE dkvins_imu dkvins_backend benchmark::benchmark)
   target_compile_options(dkvins_bench_preintegration PRIVATE ${DKVINS_WARNINGS})
   set_target_properties(dkvins_bench_preintegration PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  add_executable(dkvins_bench_image_decode image_decode_bench.cpp)
+  target_link_libraries(dkvins_bench_image_decode PRIVATE dkvins_io benchmark::benchmark opencv_imgcodecs)
+  target_compile_options(dkvins_bench_image_decode PRIVATE ${DKVINS_WARNINGS})
+  target_compile_definitions(dkvins_bench_image_decode PRIVATE DKVINS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(dkvins_bench_image_decode PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 else()
-  message(STATUS "dkvins: Google Benchmark not found, dkvins_bench_preintegration skipped")
+  message(STATUS "dkvins: Google Benchmark not found, dkvins_bench_preintegration and dkvins_bench_image_decode skipped")
 endif()
 
 # Smoke tests of the benchmark's plumbing (argument errors, one short real-data case end to end).

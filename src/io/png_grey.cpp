@@ -29,6 +29,22 @@ libdeflate_decompressor* ThreadDecompressor() {
   return d.get();
 }
 
+// One Paeth pixel: of left a, up b, upper left c, the prediction is the one closest to
+// p = a + b - c (ties: a, b, c); |p - a| = |b - c|, |p - b| = |a - c|, |p - c| = |(b - c) + (a - c)|.
+// The choice is made with masks, not branches (it depends on the image). Updates a and c for the
+// next pixel of the row.
+inline uint8_t PaethStep(int raw, int b, int* a, int* c) {
+  const int da = b - *c, db = *a - *c;
+  const int pa = std::abs(da), pb = std::abs(db), pc = std::abs(da + db);
+  const int take_b = -static_cast<int>(pb <= pc);                // all ones or zero
+  const int take_a = -static_cast<int>((pa <= pb) & (pa <= pc));  // all ones or zero
+  const int bc = (b & take_b) | (*c & ~take_b);
+  const int prediction = (*a & take_a) | (bc & ~take_a);
+  *a = (raw + prediction) & 0xff;
+  *c = b;
+  return static_cast<uint8_t>(*a);
+}
+
 // Reverses one row's filter (one byte per pixel): out = raw + prediction; prior is the
 // previous reconstructed row (zeros above the first). The running left pixel stays in a register:
 // Sub, Average and Paeth each depend on the pixel just decoded.
@@ -51,21 +67,30 @@ bool Unfilter(uint8_t type, const uint8_t* raw, const uint8_t* prior, uint8_t* o
       return true;
     }
     case 4: {
-      // Paeth: of left a, up b, upper left c, the one closest to p = a + b - c (ties: a, b, c).
-      // |p - a| = |b - c|, |p - b| = |a - c|, |p - c| = |(b - c) + (a - c)|.
       int a = 0, c = 0;
-      for (int x = 0; x < w; ++x) {
-        const int b = prior[x], da = b - c, db = a - c;
-        const int pa = std::abs(da), pb = std::abs(db), pc = std::abs(da + db);
-        int prediction = pb <= pc ? b : c;
-        if (pa <= pb && pa <= pc) prediction = a;
-        out[x] = static_cast<uint8_t>(a = (raw[x] + prediction) & 0xff);
-        c = b;
-      }
+      for (int x = 0; x < w; ++x) out[x] = PaethStep(raw[x], prior[x], &a, &c);
       return true;
     }
     default:
       return false;
+  }
+}
+
+
+// kPaethRows consecutive Paeth rows at once. Within a row each pixel waits for the one to its
+// left, a chain of ~10 cycles per pixel; rows y+1.. lag one pixel behind the row above (which
+// they need up to x), so the rows' chains are independent and run side by side (perf: the
+// single-row loop was 56 % of decoding a rendered image).
+constexpr int kPaethRows = 4;
+void UnfilterPaethRows(const uint8_t* const* raw, const uint8_t* prior, uint8_t* const* out, int w) {
+  int a[kPaethRows] = {}, c[kPaethRows] = {};
+  for (int s = 0; s < w + kPaethRows - 1; ++s) {
+    for (int r = 0; r < kPaethRows; ++r) {
+      const int x = s - r;
+      if (x < 0 || x >= w) continue;
+      const uint8_t* up = r == 0 ? prior : out[r - 1];
+      out[r][x] = PaethStep(raw[r][x], up[x], &a[r], &c[r]);
+    }
   }
 }
 
@@ -129,11 +154,26 @@ PngGreyStatus DecodePngGrey(const uint8_t* data, size_t size, cv::Mat* image, st
 
   cv::Mat out(static_cast<int>(height), static_cast<int>(width), CV_8UC1);
   const std::vector<uint8_t> zeros(width, 0);
-  for (uint32_t y = 0; y < height; ++y) {
+  const int w = static_cast<int>(width);
+  for (uint32_t y = 0; y < height;) {
     const uint8_t* row = raw.data() + y * stride;
     const uint8_t* prior = y == 0 ? zeros.data() : out.ptr<uint8_t>(static_cast<int>(y) - 1);
-    if (!Unfilter(row[0], row + 1, prior, out.ptr<uint8_t>(static_cast<int>(y)), static_cast<int>(width)))
+    uint32_t paeth_run = 0;
+    while (paeth_run < kPaethRows && y + paeth_run < height && row[paeth_run * stride] == 4) ++paeth_run;
+    if (paeth_run == kPaethRows) {
+      const uint8_t* rows_raw[kPaethRows];
+      uint8_t* rows_out[kPaethRows];
+      for (int r = 0; r < kPaethRows; ++r) {
+        rows_raw[r] = row + r * stride + 1;
+        rows_out[r] = out.ptr<uint8_t>(static_cast<int>(y) + r);
+      }
+      UnfilterPaethRows(rows_raw, prior, rows_out, w);
+      y += kPaethRows;
+      continue;
+    }
+    if (!Unfilter(row[0], row + 1, prior, out.ptr<uint8_t>(static_cast<int>(y)), w))
       return corrupt(fmt::format("PNG row {} has filter type {} (0-4 exist)", y, row[0]));
+    ++y;
   }
   *image = out;
   return PngGreyStatus::kDecoded;
