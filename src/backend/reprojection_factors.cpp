@@ -1,6 +1,8 @@
 #include "backend/reprojection_factors.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include <fmt/format.h>
@@ -35,9 +37,31 @@ struct Rigid {
   Vec3 t;
 };
 
-Rigid RigidFromBlock(const double* p) {
+Rigid RigidFromBlockUncached(const double* p) {
   const SE3 T = PoseFromBlock(p);
   return {T.R(), T.t()};
+}
+
+// A window linearization evaluates ~1200 reprojections over ~14 pose blocks, and each needs the
+// rotation matrices of 3-4 of them (a quaternion normalization and conversion each). A small
+// per-thread table keyed by the block's address remembers the last conversion; an entry is used
+// only when all 7 numbers are bit for bit the ones it was made from, so the result is exactly the
+// uncached one, whatever the solver did to the block in between.
+Rigid RigidFromBlock(const double* p) {  // a copy: two blocks may share a slot
+  struct Entry {
+    const double* at = nullptr;
+    double x[7] = {};
+    Rigid rigid;
+  };
+  constexpr size_t kSlots = 64;
+  thread_local Entry table[kSlots];
+  Entry& e = table[(reinterpret_cast<uintptr_t>(p) / sizeof(double)) % kSlots];
+  if (e.at != p || std::memcmp(e.x, p, sizeof(e.x)) != 0) {
+    e.at = p;
+    std::memcpy(e.x, p, sizeof(e.x));
+    e.rigid = RigidFromBlockUncached(p);
+  }
+  return e.rigid;
 }
 
 // Homogeneous transfer h = rho * p_Cc (see header) and its derivatives with respect to the
@@ -49,28 +73,50 @@ struct Transfer {
   Mat3 d_u;  // d h / d (x_i, y_i, 1): moves of the anchor observation
 };
 
+// Which of Transfer's derivatives a caller reads (the others are left unset): a window with fixed
+// extrinsics needs neither d_ex0 nor d_exc, and only the time-offset factors need d_u.
+struct WantedDerivatives {
+  bool poses = false;  // d_pose_i, d_pose_j, d_rho
+  bool ex0 = false, exc = false, u = false;
+  bool any() const { return poses || ex0 || exc || u; }
+};
+
+// M [v]x without forming [v]x: row k of the product is m_k^T [v]x = (m_k x v)^T.
+Mat3 TimesHat(const Mat3& M, const Vec3& v) {
+  Mat3 out;
+  for (int k = 0; k < 3; ++k) out.row(k) = M.row(k).transpose().cross(v).transpose();
+  return out;
+}
+
 Transfer ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, const Rigid& Tc, double rho,
-                         const Vec2& xy_i, bool want_jacobians) {
+                         const Vec2& xy_i, const WantedDerivatives& want) {
   const Vec3 u(xy_i.x(), xy_i.y(), 1.0);
   const Vec3 hBi = T0.R * u + rho * T0.t;
   const Vec3 hW = Ti.R * hBi + rho * Ti.t;
   const Vec3 hBj = Tj.R.transpose() * (hW - rho * Tj.t);
   Transfer out;
   out.h = Tc.R.transpose() * (hBj - rho * Tc.t);
-  if (!want_jacobians) return out;
+  if (!want.any()) return out;
   const Mat3 Rc_t = Tc.R.transpose();
   const Mat3 Rcj = Rc_t * Tj.R.transpose();  // world -> camera c of frame j (rotation)
+  const Mat3 Rcji = Rcj * Ti.R;              // body i -> camera c of frame j
   // Right perturbation R Exp(d_phi): d(R v)/d_phi = -R [v]x; d(R^T v)/d_phi = [R^T v]x.
-  out.d_pose_i.leftCols<3>() = rho * Rcj;
-  out.d_pose_i.rightCols<3>() = -Rcj * Ti.R * Hat(hBi);
-  out.d_pose_j.leftCols<3>() = -rho * Rcj;
-  out.d_pose_j.rightCols<3>() = Rc_t * Hat(hBj);
-  out.d_ex0.leftCols<3>() = rho * Rcj * Ti.R;
-  out.d_u = Rcj * Ti.R * T0.R;
-  out.d_ex0.rightCols<3>() = -out.d_u * Hat(u);
-  out.d_exc.leftCols<3>() = -rho * Rc_t;
-  out.d_exc.rightCols<3>() = Hat(out.h);
-  out.d_rho = Rc_t * (Tj.R.transpose() * (Ti.R * T0.t + Ti.t - Tj.t) - Tc.t);
+  if (want.poses) {
+    out.d_pose_i.leftCols<3>() = rho * Rcj;
+    out.d_pose_i.rightCols<3>() = -TimesHat(Rcji, hBi);
+    out.d_pose_j.leftCols<3>() = -rho * Rcj;
+    out.d_pose_j.rightCols<3>() = TimesHat(Rc_t, hBj);
+    out.d_rho = Rc_t * (Tj.R.transpose() * (Ti.R * T0.t + Ti.t - Tj.t) - Tc.t);
+  }
+  if (want.ex0 || want.u) out.d_u = Rcji * T0.R;
+  if (want.ex0) {
+    out.d_ex0.leftCols<3>() = rho * Rcji;
+    out.d_ex0.rightCols<3>() = -TimesHat(out.d_u, u);
+  }
+  if (want.exc) {
+    out.d_exc.leftCols<3>() = -rho * Rc_t;
+    out.d_exc.rightCols<3>() = Hat(out.h);
+  }
   return out;
 }
 
@@ -120,6 +166,7 @@ bool AnyJacobian(double** jacobians, int n) {
 
 const Rigid kIdentity{Mat3::Identity(), Vec3::Zero()};
 
+
 constexpr int NumBlocks(ProjectionLayout L) {
   return L == ProjectionLayout::kTwoFrameTwoCam ? 5 : L == ProjectionLayout::kTwoFrameOneCam ? 4 : 3;
 }
@@ -133,7 +180,8 @@ struct LayoutEvaluation {
 // Layout L's factor at the observations xy_i (anchor), xy_j: the residual and, when `want`, the
 // Jacobians of the layout's own blocks (parameters[0 .. NumBlocks(L) - 1]).
 LayoutEvaluation EvaluateLayout(ProjectionLayout L, double const* const* p, const Vec2& xy_i, const Vec2& xy_j,
-                                double sqrt_info, bool want, double* residuals, double** jacobians) {
+                                double sqrt_info, const WantedDerivatives& want, double* residuals,
+                                double** jacobians) {
   LayoutEvaluation e;
   const double rho = p[NumBlocks(L) - 1][0];
   switch (L) {
@@ -151,7 +199,7 @@ LayoutEvaluation EvaluateLayout(ProjectionLayout L, double const* const* p, cons
       break;
   }
   e.valid = Project(e.tr.h, rho, xy_j, sqrt_info, residuals, &e.d_r_d_h);
-  if (!want) return e;
+  if (!jacobians) return e;
   const Transfer& tr = e.tr;
   double** J = jacobians;
   switch (L) {
@@ -189,11 +237,35 @@ void FillTdJacobian(double* jac, bool valid, const Mat23& d_r_d_h, const Transfe
   }
 }
 
+// The derivatives layout L's requested Jacobians read (jacobians[k] null: block k is held).
+WantedDerivatives WantedFor(ProjectionLayout L, double** J) {
+  WantedDerivatives w;
+  if (!J) return w;
+  switch (L) {
+    case ProjectionLayout::kTwoFrameOneCam:
+      w.poses = J[0] || J[1] || J[3];
+      w.ex0 = w.exc = J[2] != nullptr;
+      break;
+    case ProjectionLayout::kTwoFrameTwoCam:
+      w.poses = J[0] || J[1] || J[4];
+      w.ex0 = J[2] != nullptr;
+      w.exc = J[3] != nullptr;
+      break;
+    case ProjectionLayout::kOneFrameTwoCam:
+      w.poses = J[2] != nullptr;  // d_rho
+      w.ex0 = J[0] != nullptr;
+      w.exc = J[1] != nullptr;
+      break;
+  }
+  return w;
+}
+
 }  // namespace
 
 template <ProjectionLayout L>
 bool ProjectionFactor<L>::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  EvaluateLayout(L, parameters, xy_i_, xy_j_, sqrt_info_, AnyJacobian(jacobians, NumBlocks(L)), residuals, jacobians);
+  double** J = AnyJacobian(jacobians, NumBlocks(L)) ? jacobians : nullptr;
+  EvaluateLayout(L, parameters, xy_i_, xy_j_, sqrt_info_, WantedFor(L, J), residuals, J);
   return true;
 }
 
@@ -201,9 +273,11 @@ template <ProjectionLayout L>
 bool ProjectionTdFactor<L>::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   constexpr int n = NumBlocks(L);  // td is block n
   const double td = parameters[n][0];
-  const bool want = AnyJacobian(jacobians, n + 1);
-  const LayoutEvaluation e = EvaluateLayout(L, parameters, i_.At(td), j_.At(td), sqrt_info_, want, residuals, jacobians);
-  if (want) FillTdJacobian(jacobians[n], e.valid, e.d_r_d_h, e.tr, i_, j_, sqrt_info_);
+  double** J = AnyJacobian(jacobians, n + 1) ? jacobians : nullptr;
+  WantedDerivatives want = WantedFor(L, J);
+  want.u = J && J[n];
+  const LayoutEvaluation e = EvaluateLayout(L, parameters, i_.At(td), j_.At(td), sqrt_info_, want, residuals, J);
+  if (J) FillTdJacobian(J[n], e.valid, e.d_r_d_h, e.tr, i_, j_, sqrt_info_);
   return true;
 }
 
@@ -216,8 +290,9 @@ template class ProjectionTdFactor<ProjectionLayout::kOneFrameTwoCam>;
 
 double FeatureDepthInTarget(const double* pose_i, const double* pose_j, const double* T_B_C0, const double* T_B_Cc,
                             double inv_depth, const Vec2& xy_i) {
-  const Transfer tr = ComputeTransfer(RigidFromBlock(pose_i), RigidFromBlock(pose_j), RigidFromBlock(T_B_C0),
-                                      RigidFromBlock(T_B_Cc), inv_depth, xy_i, false);
+  const Transfer tr = ComputeTransfer(RigidFromBlockUncached(pose_i), RigidFromBlockUncached(pose_j),
+                                      RigidFromBlockUncached(T_B_C0), RigidFromBlockUncached(T_B_Cc), inv_depth, xy_i,
+                                      WantedDerivatives{});
   if (inv_depth == 0.0)
     return tr.h.z() >= 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
   return tr.h.z() / inv_depth;

@@ -259,6 +259,66 @@ TEST(ProjectionTdFactors, JacobiansMatchNumericIncludingTheTimeOffset) {
   }
 }
 
+// The factors compute only the derivatives of the blocks whose Jacobians are asked for (a window
+// with fixed extrinsics asks for none of theirs): each block alone, and every block but one, must
+// give exactly the columns that asking for all of them gives.
+void CheckSubsetsOfJacobiansEqualTheFullRequest(const ceres::CostFunction& f, const std::vector<Block>& blocks) {
+  const int m = f.num_residuals();
+  const size_t n = blocks.size();
+  std::vector<const double*> ptrs;
+  for (const Block& b : blocks) ptrs.push_back(b.data());
+  auto evaluate = [&](const std::vector<bool>& asked, std::vector<Eigen::MatrixXd>* J, Eigen::VectorXd* r) {
+    J->assign(n, Eigen::MatrixXd());
+    std::vector<double*> jptrs(n, nullptr);
+    for (size_t k = 0; k < n; ++k) {
+      (*J)[k] = Eigen::MatrixXd::Constant(m, static_cast<int>(blocks[k].size()), -7.0);
+      if (asked[k]) jptrs[k] = (*J)[k].data();
+    }
+    r->resize(m);
+    ASSERT_TRUE(f.Evaluate(ptrs.data(), r->data(), jptrs.data()));
+  };
+  std::vector<Eigen::MatrixXd> all;
+  Eigen::VectorXd r_all;
+  evaluate(std::vector<bool>(n, true), &all, &r_all);
+  for (size_t k = 0; k < n; ++k) {
+    for (const bool only : {true, false}) {
+      std::vector<bool> asked(n, !only);
+      asked[k] = only;
+      std::vector<Eigen::MatrixXd> some;
+      Eigen::VectorXd r;
+      evaluate(asked, &some, &r);
+      EXPECT_EQ(r, r_all);
+      for (size_t b = 0; b < n; ++b) {
+        if (!asked[b]) continue;
+        EXPECT_EQ(some[b], all[b]) << "block " << b << (only ? " asked alone" : " asked without block ") << k;
+      }
+    }
+  }
+}
+
+TEST(ProjectionFactors, AskingForSomeJacobiansGivesTheSameValuesAsAskingForAll) {
+  std::mt19937 rng(31);
+  for (int seed = 0; seed < 5; ++seed) {
+    const Scene s = RandomScene(rng);
+    const Vec2 xy_j0 = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)) + Vec2(0.003, -0.002);
+    const Vec2 xy_j1 = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C1)) + Vec2(-0.001, 0.002);
+    const Vec2 xy_i1 = Normalized(PointInCamera(s, s.T_W_Bi, s.T_B_C1)) + Vec2(0.002, 0.001);
+    const Block pi = ToBlock(s.T_W_Bi), pj = ToBlock(s.T_W_Bj), c0 = ToBlock(s.T_B_C0), c1 = ToBlock(s.T_B_C1);
+    CheckSubsetsOfJacobiansEqualTheFullRequest(ProjectionTwoFrameOneCamFactor(s.xy_i, xy_j0, kSqrtInfo),
+                                              {pi, pj, c0, {s.rho}});
+    CheckSubsetsOfJacobiansEqualTheFullRequest(ProjectionTwoFrameTwoCamFactor(s.xy_i, xy_j1, kSqrtInfo),
+                                              {pi, pj, c0, c1, {s.rho}});
+    CheckSubsetsOfJacobiansEqualTheFullRequest(ProjectionOneFrameTwoCamFactor(s.xy_i, xy_i1, kSqrtInfo),
+                                              {c0, c1, {s.rho}});
+    const TimedObservation i = RandomTimed(rng, s.xy_i);
+    const Block td = {0.004};
+    CheckSubsetsOfJacobiansEqualTheFullRequest(ProjectionTwoFrameTwoCamTdFactor(i, RandomTimed(rng, xy_j1), kSqrtInfo),
+                                              {pi, pj, c0, c1, {s.rho}, td});
+    CheckSubsetsOfJacobiansEqualTheFullRequest(ProjectionTwoFrameOneCamTdFactor(i, RandomTimed(rng, xy_j0), kSqrtInfo),
+                                              {pi, pj, c0, {s.rho}, td});
+  }
+}
+
 TEST(ProjectionTdFactors, AtTheFramesOwnOffsetTheyEqualThePlainFactors) {
   std::mt19937 rng(22);
   for (int seed = 0; seed < 10; ++seed) {
