@@ -157,15 +157,18 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   }
   if (s.contains("loop")) {
     const auto& l = s["loop"];
-    std::cout << fmt::format("  loop closure: {} keyframes, {} candidates, {} verified, {} rejected, {} relocalizations\n",
-                             l["keyframes"].get<int>(), l["candidates"].get<int>(), l["verified"].get<int>(),
-                             l["rejected"].get<int>(), l["relocalizations"].get<int>());
-    const int from_frontend = l.value("described_from_frontend", 0), keyframes = l["keyframes"].get<int>();
+    std::cout << fmt::format(
+        "  loop closure: {} keyframes, {} candidates, {} verified, {} rejected, {} relocalizations; {} keyframes "
+        "described\n",
+        l["keyframes"].get<int>(), l["candidates"].get<int>(), l["verified"].get<int>(), l["rejected"].get<int>(),
+        l["relocalizations"].get<int>(), l["keyframes"].get<int>() - l.value("undescribed_keyframes", 0));
+    const int from_frontend = l.value("described_from_frontend", 0);
+    const int described = l["keyframes"].get<int>() - l.value("undescribed_keyframes", 0);
     if (from_frontend > 0)
-      std::cout << (from_frontend == keyframes
-                        ? fmt::format("  loop closure: all {} keyframes described with the front-end's features\n", keyframes)
-                        : fmt::format("  loop closure: {} of {} keyframes described with the front-end's features\n",
-                                      from_frontend, keyframes));
+      std::cout << (from_frontend == described
+                        ? fmt::format("  loop closure: all {} described keyframes used the front-end's features\n", described)
+                        : fmt::format("  loop closure: {} of {} described keyframes used the front-end's features\n",
+                                      from_frontend, described));
   }
   if (!s.contains("loop")) std::cout << "  loop closure: off\n";
   if (!req.out_dir.empty())

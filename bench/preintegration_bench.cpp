@@ -57,8 +57,8 @@ void BM_ImuFactorEvaluateWithJacobians(benchmark::State& state) {
   sj.T_W_B = sj.T_W_B.Plus((Vec6() << 0.01, -0.02, 0.005, 0.002, -0.001, 0.003).finished());
 
   std::array<double, 7> pi{}, pj{};
-  backend::PoseToBlock(si.T_W_B, pi.data());
-  backend::PoseToBlock(sj.T_W_B, pj.data());
+  PoseToBlock(si.T_W_B, pi.data());
+  PoseToBlock(sj.T_W_B, pj.data());
   std::array<double, 9> sbi{}, sbj{};
   for (int k = 0; k < 3; ++k) {
     sbi[k] = si.v_W[k];

@@ -19,7 +19,7 @@
 #include "backend/feature_manager.h"
 #include "backend/marginalization.h"
 #include "backend/online_calibration.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 #include "backend/residual_term.h"
 #include "backend/window_solver.h"
 #include "backend/vio_estimator.h"
@@ -46,24 +46,6 @@ struct EstimatorStats {
   int dynamic_init_attempts = 0;
   std::string last_init_failure;              // frames detected as stationary (zero-velocity factor)
   CalibrationStats calibration;               // online time offset and extrinsics
-};
-
-// A keyframe as the loop closer needs it: final pose and its features, with the world
-// point where the feature's depth is estimated.
-struct KeyframeFeature {
-  FeatureId id = 0;
-  Vec2 uv0 = Vec2::Zero();  // raw left pixel
-  Vec2 xy0 = Vec2::Zero();  // left normalized coordinates
-  bool has_point = false;
-  Vec3 p_W = Vec3::Zero();  // when has_point
-};
-struct KeyframeData {
-  Timestamp t = 0;       // IMU clock (the pose's stamp)
-  Timestamp t_cam = -1;  // camera stamp of its image (-1: the same as t)
-  Timestamp CameraStamp() const { return t_cam >= 0 ? t_cam : t; }
-  SE3 T_W_B;
-  int segment = 0;  // number of estimator resets before this keyframe (a new segment after each)
-  std::vector<KeyframeFeature> features;
 };
 
 // Where the estimator is in its life cycle (see ProcessFrame).

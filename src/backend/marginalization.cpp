@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 
 #include "backend/parameter_blocks.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 #include "backend/robust_correction.h"
 #include "backend/window_linearization.h"
 #include "core/error.h"

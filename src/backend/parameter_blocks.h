@@ -1,4 +1,4 @@
-// Parameter-block layouts shared by all Ceres factors of the back end.
+// Parameter-block layouts shared by all factors of the back end.
 //
 //  * Pose block (7 doubles):  [tx ty tz qx qy qz qw]  = T_W_B (Eigen quaternion coeff order).
 //    Tangent (6): (d_t, d_phi); plus: t + d_t, q * Exp(d_phi)   (same as SE3::Plus).
@@ -12,30 +12,10 @@
 // 7th column zero; PoseManifold::PlusJacobian is [I6; 0], so Ceres' chain rule
 // J_ambient * PlusJacobian yields exactly d r / d(tangent).
 #pragma once
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-
-#include "core/lie.h"
+#include "core/pose_block.h"  // the pose and extrinsic blocks' layout and their helpers
 
 namespace dkvins::backend {
 
-constexpr int kPoseSize = 7;
-constexpr int kPoseTangentSize = 6;
 constexpr int kSpeedBiasSize = 9;
-
-inline SE3 PoseFromBlock(const double* p) {
-  return SE3(Eigen::Quaterniond(p[6], p[3], p[4], p[5]), Eigen::Vector3d(p[0], p[1], p[2]));
-}
-
-inline void PoseToBlock(const SE3& T, double* p) {
-  p[0] = T.t().x();
-  p[1] = T.t().y();
-  p[2] = T.t().z();
-  const Eigen::Quaterniond& q = T.so3();
-  p[3] = q.x();
-  p[4] = q.y();
-  p[5] = q.z();
-  p[6] = q.w();
-}
 
 }  // namespace dkvins::backend

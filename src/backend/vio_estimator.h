@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/feature_frame.h"
+#include "core/keyframe.h"
 #include "core/measurements.h"
 #include "core/trajectory.h"
 #include "backend/state_covariance.h"
@@ -13,7 +14,6 @@
 namespace dkvins::backend {
 
 struct EstimatorStats;
-struct KeyframeData;
 
 class VioEstimator {
  public:

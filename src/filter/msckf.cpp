@@ -283,8 +283,8 @@ bool Msckf::IsKeyframe(const Clone& c) const {
   return d[d.size() / 2] * options_.focal_px >= options_.keyframe_parallax_px;
 }
 
-backend::KeyframeData Msckf::MakeKeyframeData(const Clone& c) const {
-  backend::KeyframeData kd;
+KeyframeData Msckf::MakeKeyframeData(const Clone& c) const {
+  KeyframeData kd;
   kd.t = c.t;
   kd.t_cam = c.t_cam;
   kd.T_W_B = c.T_W_B;
@@ -292,7 +292,7 @@ backend::KeyframeData Msckf::MakeKeyframeData(const Clone& c) const {
   const auto it = clone_features_.find(c.t);
   if (it == clone_features_.end()) return kd;
   for (const TrackedFeature& f : it->second) {
-    backend::KeyframeFeature kf;
+    KeyframeFeature kf;
     kf.id = f.id;
     kf.uv0 = f.uv0;
     kf.xy0 = f.xy0;
@@ -349,14 +349,14 @@ void Msckf::EnableKeyframeData(bool on) {
   if (init_) init_->EnableKeyframeData(on);
 }
 
-std::vector<backend::KeyframeData> Msckf::TakeFinishedKeyframeData() {
-  std::vector<backend::KeyframeData> out;
+std::vector<KeyframeData> Msckf::TakeFinishedKeyframeData() {
+  std::vector<KeyframeData> out;
   out.swap(finished_data_);
   return out;
 }
 
-std::vector<backend::KeyframeData> Msckf::WindowKeyframeData() const {
-  std::vector<backend::KeyframeData> out;
+std::vector<KeyframeData> Msckf::WindowKeyframeData() const {
+  std::vector<KeyframeData> out;
   if (!keyframe_data_) return out;
   if (init_) {
     out = init_->WindowKeyframeData();

@@ -55,8 +55,8 @@ class Msckf : public backend::VioEstimator {
   const backend::EstimatorStats& stats() const override { return stats_; }
   Timestamp ImuClockStamp(Timestamp t_cam) const override;
   void EnableKeyframeData(bool on) override;
-  std::vector<backend::KeyframeData> TakeFinishedKeyframeData() override;
-  std::vector<backend::KeyframeData> WindowKeyframeData() const override;
+  std::vector<KeyframeData> TakeFinishedKeyframeData() override;
+  std::vector<KeyframeData> WindowKeyframeData() const override;
   // The IMU block of P in state.csv's order (the initializer's while it runs); P is always kept,
   // so turning it on costs only the copy.
   void EnableStateCovariance(bool on) override;
@@ -120,7 +120,7 @@ class Msckf : public backend::VioEstimator {
   void Restart(const std::string& reason);
   void MarginalizeOldestClones();
   bool IsKeyframe(const Clone& c) const;
-  backend::KeyframeData MakeKeyframeData(const Clone& c) const;
+  KeyframeData MakeKeyframeData(const Clone& c) const;
 
   // msckf_calibration.cpp: the time offset and extrinsics states.
   // Sets s_'s calibration (the initializer's estimates, else the options') and grows s_.P by
@@ -193,7 +193,7 @@ class Msckf : public backend::VioEstimator {
   bool keyframe_data_ = false;
   bool state_covariance_ = false;
   std::vector<StampedPose> finished_;
-  std::vector<backend::KeyframeData> finished_data_;
+  std::vector<KeyframeData> finished_data_;
   backend::EstimatorStats stats_;
   std::vector<double> chi2_;  // by degrees of freedom
   int slam_initialized_ = 0;

@@ -31,6 +31,13 @@ class BowDatabase {
 
   std::size_t Size() const { return entries_.size(); }
   bool Contains(EntryId entry) const { return index_of_.count(entry) > 0; }
+  // Position of `entry` in insertion order (-1: absent), and the entry at a position (< Size()):
+  // neighbours in the database, whatever the ids between them.
+  std::int64_t InsertionIndex(EntryId entry) const {
+    const auto it = index_of_.find(entry);
+    return it == index_of_.end() ? -1 : static_cast<std::int64_t>(it->second);
+  }
+  EntryId EntryAt(std::size_t index) const { return entries_.at(index).id; }
   // DataError for an unknown entry.
   const BowVector& Bow(EntryId entry) const;
   const FeatureVector& Features(EntryId entry) const;

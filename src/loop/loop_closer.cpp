@@ -93,7 +93,7 @@ int LoopCloser::AbandonQueued() {
   return dropped;
 }
 
-void LoopCloser::AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now,
+void LoopCloser::AddKeyframe(const KeyframeData& kd, const cv::Mat& image, Timestamp now,
                              std::shared_ptr<const ExtractedFeatures> features) {
   if (!options_.describer.reuse_frontend_features) features.reset();
   if (deterministic_) {
@@ -117,7 +117,9 @@ void LoopCloser::LoadMap(const MapData& map) {
     if (kf.bow.empty()) voc_->Transform(kf.descriptors, &kf.bow, &kf.fv, options_.detector.fv_levels_up);
     const int node = graph_.AddNode(kf.t, kf.T_W_B_odom, map.poses[i], false);
     graph_.SetFixed(node);
-    db_.Add(kf.id, kf.bow, kf.fv);
+    // Keyframes saved undescribed (loop.describe_interval_s) are pose-graph nodes only, as in the
+    // run that made the map: in the database they would break its neighbourhoods (the island).
+    if (!kf.bow.empty()) db_.Add(kf.id, kf.bow, kf.fv);
     keyframes_.push_back(std::move(kf));
   }
   for (const auto& e : map.edges) {
@@ -129,9 +131,12 @@ void LoopCloser::LoadMap(const MapData& map) {
   stats_.map_keyframes = static_cast<int>(map.keyframes.size());
 }
 
-void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now,
-                         const ExtractedFeatures* features) {
-  const auto t0 = std::chrono::steady_clock::now();
+LoopKeyframe LoopCloser::DescribeKeyframe(const KeyframeData& kd, const cv::Mat& image,
+                                          const ExtractedFeatures* features, bool* from_frontend) const {
+  LoopKeyframe kf;
+  kf.t = kd.t;
+  kf.segment = kd.segment;
+  kf.T_W_B_odom = kd.T_W_B;
   std::vector<TrackedFeature> tracked;
   for (const auto& f : kd.features) {
     TrackedFeature tf;
@@ -140,16 +145,11 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, 
     tf.xy0 = f.xy0;
     tracked.push_back(tf);
   }
-  LoopKeyframe kf;
-  kf.t = kd.t;
-  kf.segment = kd.segment;
-  kf.T_W_B_odom = kd.T_W_B;
   KeyframeDescriptors desc;
-  bool from_frontend = false;
   if (!image.empty()) {
     try {
       desc = describer_.Describe(image, tracked, features);
-      from_frontend = features != nullptr && describer_.uses_extractor();
+      *from_frontend = features != nullptr && describer_.uses_extractor();
     } catch (const DataError& e) {
       spdlog::warn("loop closure: keyframe {} not described: {}", kd.t, e.what());
     }
@@ -180,13 +180,40 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, 
     kf.descriptors.Append(desc.descriptors[k]);
   }
   voc_->Transform(kf.descriptors, &kf.bow, &kf.fv, options_.detector.fv_levels_up);
+  return kf;
+}
+
+bool LoopCloser::ShouldDescribe(const KeyframeData& kd) {
+  const bool due = kd.segment != last_segment_ || !segment_described_ ||
+                   kd.t - last_described_t_ >= static_cast<Timestamp>(options_.describe_interval_s * 1e9);
+  if (!due) return false;
+  last_described_t_ = kd.t;
+  segment_described_ = true;
+  return true;
+}
+
+void LoopCloser::Process(const KeyframeData& kd, const cv::Mat& image, Timestamp now,
+                         const ExtractedFeatures* features) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool describe = ShouldDescribe(kd);
+  bool from_frontend = false;
+  LoopKeyframe kf;
+  if (describe) {
+    kf = DescribeKeyframe(kd, image, features, &from_frontend);
+  } else {
+    kf.t = kd.t;
+    kf.segment = kd.segment;
+    kf.T_W_B_odom = kd.T_W_B;
+    kf.descriptors = DescriptorSet(voc_->descriptor_bits());
+  }
   const double describe_ms = MsSince(t0);
 
   int node = 0;
   EntryId max_candidate = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    stats_.describe_ms.push_back(describe_ms);
+    if (describe) stats_.describe_ms.push_back(describe_ms);
+    stats_.undescribed += !describe;
     ++stats_.keyframes;
     stats_.described_from_frontend += from_frontend;
     const size_t si = SegmentIndex(kf.segment);
@@ -219,6 +246,7 @@ void LoopCloser::Process(const backend::KeyframeData& kd, const cv::Mat& image, 
     std::lock_guard<std::mutex> lock(mutex_);  // readers look up segments of keyframes_
     keyframes_.push_back(kf);
   }
+  if (!describe) return;  // a pose-graph node only: neither queried nor in the database
   const auto match = detector_.Process(keyframes_.back(), keyframes_, &db_, max_candidate);
 
   std::lock_guard<std::mutex> lock(mutex_);

@@ -19,7 +19,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "backend/estimator.h"
+#include "core/keyframe.h"
 #include "camera/camera.h"
 #include "core/bounded_queue.h"
 #include "core/trajectory.h"
@@ -37,6 +37,7 @@ struct LoopStats {
   int keyframes = 0, queries = 0, candidates = 0, verified = 0, rejected = 0;
   int loops_applied = 0, relocalizations = 0, map_keyframes = 0;
   int described_from_frontend = 0;  // keyframes described with the front-end's extraction
+  int undescribed = 0;              // keyframes left out of place recognition (describe_interval_s)
   std::vector<LoopMatch> loops;  // accepted, in order
   std::map<std::string, int> rejection_reasons;
   std::vector<double> describe_ms, query_ms, verify_ms, pose_graph_ms;
@@ -66,7 +67,7 @@ class LoopCloser {
   // the newest frame of the run (keyframes arrive after leaving the window), for first_map_link.
   // features: the front-end's extraction of that image (Tracker::LastLeftFeatures), reused
   // when loop.reuse_frontend_features is on; may be null.
-  void AddKeyframe(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now = 0,
+  void AddKeyframe(const KeyframeData& kd, const cv::Mat& image, Timestamp now = 0,
                    std::shared_ptr<const ExtractedFeatures> features = nullptr);
   // Processes everything queued and stops the thread. Idempotent.
   void Finish();
@@ -94,7 +95,12 @@ class LoopCloser {
     bool linked = false;
     int first_node = -1;
   };
-  void Process(const backend::KeyframeData& kd, const cv::Mat& image, Timestamp now, const ExtractedFeatures* features);
+  void Process(const KeyframeData& kd, const cv::Mat& image, Timestamp now, const ExtractedFeatures* features);
+  // The keyframe with its descriptors, bag of words and 3D points (from kd's tracked features).
+  LoopKeyframe DescribeKeyframe(const KeyframeData& kd, const cv::Mat& image,
+                                const ExtractedFeatures* features, bool* from_frontend) const;
+  // loop.describe_interval_s: whether kd is described (and then remembers it as the last one).
+  bool ShouldDescribe(const KeyframeData& kd);
   void LinkSegment(int segment, int query_node, const SE3& desired_pose);
   Trajectory CorrectedKeyframesLocked() const;  // mutex_ held
   int SegmentIndex(int segment) const { return segment + 1; }  // -1 (map) -> 0
@@ -110,6 +116,8 @@ class LoopCloser {
   std::vector<Segment> segments_;
   std::vector<int> run_nodes_;  // nodes of this run, by time
   int last_segment_ = -2;
+  Timestamp last_described_t_ = 0;  // of the current segment (valid once it has described one)
+  bool segment_described_ = false;
   int loops_since_opt_ = 0;
   std::optional<Timestamp> first_map_link_;
   LoopStats stats_;
@@ -117,7 +125,7 @@ class LoopCloser {
 
   bool deterministic_;
   struct Job {
-    backend::KeyframeData kd;
+    KeyframeData kd;
     cv::Mat image;
     Timestamp now = 0;
     std::shared_ptr<const ExtractedFeatures> features;

@@ -180,12 +180,16 @@ std::optional<LoopMatch> LoopDetector::Process(const LoopKeyframe& query, const 
     for (const auto& h : hits) {
       if (h.score < options_.min_relative_score * best || verified_tries >= options_.max_verify) break;
       const int c = static_cast<int>(h.entry);
+      // Neighbours are counted in the database's order, so that keyframes left undescribed
+      // (loop.describe_interval_s) do not widen the island.
+      const std::int64_t ci = db->InsertionIndex(h.entry);
+      const std::int64_t n = static_cast<std::int64_t>(db->Size());
       bool island = false;
       for (int d = -options_.island; d <= options_.island && !island; ++d)
-        if (d != 0 && scored(c + d)) island = true;
+        if (d != 0 && ci + d >= 0 && ci + d < n && scored(db->EntryAt(static_cast<std::size_t>(ci + d)))) island = true;
       bool temporal = false;
       for (int r : recent_candidates_)
-        if (std::abs(r - c) <= options_.island) temporal = true;
+        if (std::abs(db->InsertionIndex(r) - ci) <= options_.island) temporal = true;
       if (consistent_best < 0) consistent_best = c;
       if (!island && !temporal) continue;
       ++stats_.candidates;

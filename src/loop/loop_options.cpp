@@ -36,6 +36,8 @@ PoseGraphMode ParsePoseGraphMode(const std::string& s) {
 std::string LoopOptions::Check() const {
   const auto& d = detector;
   if (exclude_recent_s < 0) return fmt::format("loop.exclude_recent_s must be >= 0, got {}", exclude_recent_s);
+  if (!(describe_interval_s >= 0))
+    return fmt::format("loop.describe_interval_s must be >= 0, got {}", describe_interval_s);
   if (d.exclude_recent < 1) return fmt::format("loop.exclude_recent must be >= 1, got {}", d.exclude_recent);
   if (!(d.min_score >= 0 && d.min_score <= 1)) return fmt::format("loop.min_score must be in [0, 1], got {}", d.min_score);
   if (!(d.min_relative_score >= 0 && d.min_relative_score <= 1))

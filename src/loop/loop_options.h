@@ -28,6 +28,12 @@ struct LoopOptions {
   // tracked corners as for KLT, whatever the front-end (fits the default ORB vocabulary).
   std::string descriptor = "frontend";
   double exclude_recent_s = 5.0;    // keyframes newer than this (and the last exclude_recent) are never candidates
+  // A keyframe is described, queried and added to the database only when it is at least this
+  // long after the last described keyframe of its segment (the first of a segment always is);
+  // the others are pose-graph nodes only. 0: every keyframe. 0.2 s: the 40 s rendered `loop`
+  // sequence (stereo_imu, deterministic) keeps its loop-corrected ATE (2.3 mm) describing 192 of
+  // 669 keyframes instead of all (0.3 s: 2.7 mm); describing is most of the loop thread's time.
+  double describe_interval_s = 0.2;
   LoopDetectorOptions detector;
   PoseGraphMode mode = PoseGraphMode::k4Dof;  // "4dof" | "6dof"
   KeyframeDescriberOptions describer;
@@ -42,6 +48,7 @@ struct LoopOptions {
     v("vocabulary", &o.vocabulary);
     v("descriptor", &o.descriptor);
     v("exclude_recent_s", &o.exclude_recent_s);
+    v("describe_interval_s", &o.describe_interval_s);
     v("exclude_recent", &o.detector.exclude_recent);
     v("min_score", &o.detector.min_score);
     v("min_relative_score", &o.detector.min_relative_score);

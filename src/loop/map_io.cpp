@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
-#include "backend/parameter_blocks.h"
+#include "core/pose_block.h"
 #include "core/error.h"
 #include "loop/vocabulary_io.h"
 
@@ -24,7 +24,7 @@ class Writer {
   }
   void PutPose(const SE3& T) {
     double b[7];
-    backend::PoseToBlock(T, b);
+    PoseToBlock(T, b);
     for (double x : b) Put(x);
   }
   std::string& str() { return s_; }
@@ -49,7 +49,7 @@ class Reader {
     for (double& x : b) x = Get<double>();
     const double n = std::sqrt(b[3] * b[3] + b[4] * b[4] + b[5] * b[5] + b[6] * b[6]);
     if (!(std::abs(n - 1.0) < 1e-6)) Fail("pose quaternion is not unit (norm " + std::to_string(n) + ")");
-    return backend::PoseFromBlock(b);
+    return PoseFromBlock(b);
   }
   // Checks a count against the bytes left (each item takes at least min_bytes).
   std::uint64_t Count(std::uint64_t n, size_t min_bytes, const char* name) {

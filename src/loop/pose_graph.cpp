@@ -2,8 +2,8 @@
 
 #include <ceres/ceres.h>
 
-#include "backend/parameter_blocks.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_block.h"
+#include "core/pose_manifold.h"
 #include "core/log.h"
 #include "loop/pose_graph_factors.h"
 
@@ -16,7 +16,7 @@ Mat3 RotZ(double yaw) { return Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationM
 double WrapAngle(double a) { return WrapAngleT(a); }
 
 bool SixDofEdgeCost::Evaluate(double const* const* params, double* residuals, double** jacobians) const {
-  const SE3 Ti = backend::PoseFromBlock(params[0]), Tj = backend::PoseFromBlock(params[1]);
+  const SE3 Ti = PoseFromBlock(params[0]), Tj = PoseFromBlock(params[1]);
   const Mat3 Ri = Ti.R(), Rj = Tj.R();
   const Vec3 d = Ri.transpose() * (Tj.t() - Ti.t());
   const Vec3 et = d - T_ij_.t();
@@ -139,11 +139,11 @@ bool PoseGraph::Optimize4Dof() {
 bool PoseGraph::Optimize6Dof() {
   const int n = size();
   std::vector<double> x(7 * n);
-  for (int i = 0; i < n; ++i) backend::PoseToBlock(nodes_[i].estimate, &x[7 * i]);
+  for (int i = 0; i < n; ++i) PoseToBlock(nodes_[i].estimate, &x[7 * i]);
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  backend::PoseManifold manifold;
+  PoseManifold manifold;
   for (const auto& e : edges_) {
     const double st = e.loop ? options_.loop_sigma_t_m : options_.sigma_t_m;
     const double sr = e.loop ? options_.loop_sigma_rot_rad : options_.sigma_rot_rad;
@@ -162,7 +162,7 @@ bool PoseGraph::Optimize6Dof() {
     return false;
   }
   for (int i = 0; i < n; ++i)
-    if (!nodes_[i].fixed) nodes_[i].estimate = backend::PoseFromBlock(&x[7 * i]);
+    if (!nodes_[i].fixed) nodes_[i].estimate = PoseFromBlock(&x[7 * i]);
   return true;
 }
 

@@ -135,13 +135,13 @@ void FrameConsumer::HandOnKeyframes(const TrackedInput& in) {
 
 // A keyframe that left the window (or is flushed at the end), with its image and front-end
 // features when they were kept.
-void FrameConsumer::AddKeyframe(const backend::KeyframeData& kd, Timestamp now) {
+void FrameConsumer::AddKeyframe(const KeyframeData& kd, Timestamp now) {
   const auto it = keyframe_images_.find(kd.CameraStamp());
   if (it == keyframe_images_.end()) closer_->AddKeyframe(kd, cv::Mat(), now);
   else closer_->AddKeyframe(kd, it->second.image, now, it->second.features);
 }
 
-cv::Mat FrameConsumer::ImageOf(const backend::KeyframeData& kd) const {
+cv::Mat FrameConsumer::ImageOf(const KeyframeData& kd) const {
   const auto it = keyframe_images_.find(kd.CameraStamp());
   return it == keyframe_images_.end() ? cv::Mat() : it->second.image;
 }

@@ -99,8 +99,8 @@ class FrameConsumer {
     std::shared_ptr<const ExtractedFeatures> features;
   };
   void HandOnKeyframes(const TrackedInput& in);
-  void AddKeyframe(const backend::KeyframeData& kd, Timestamp now);
-  cv::Mat ImageOf(const backend::KeyframeData& kd) const;  // empty when not kept
+  void AddKeyframe(const KeyframeData& kd, Timestamp now);
+  cv::Mat ImageOf(const KeyframeData& kd) const;  // empty when not kept
   void RecordState(const StampedPose& pose);
 
   backend::VioEstimator& estimator_;

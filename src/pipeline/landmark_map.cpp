@@ -27,8 +27,8 @@ bool ColourAt(const cv::Mat& image, const Vec2& uv, ColoredPoint* c) {
   return true;
 }
 
-void LandmarkMap::Add(const backend::KeyframeData& kd, const cv::Mat& image) {
-  for (const backend::KeyframeFeature& f : kd.features) {
+void LandmarkMap::Add(const KeyframeData& kd, const cv::Mat& image) {
+  for (const KeyframeFeature& f : kd.features) {
     if (!f.has_point || !f.p_W.allFinite()) continue;
     auto [it, fresh] = points_.try_emplace(f.id);
     Entry& e = it->second;

@@ -1,5 +1,5 @@
 // The landmarks of a run's final map, for OUT/landmarks.ply: every feature that had an estimated
-// world point in a keyframe (backend::KeyframeData), at the newest estimate handed on (keyframes
+// world point in a keyframe (KeyframeData), at the newest estimate handed on (keyframes
 // leave the window oldest first; the window's keyframes are added at the end), coloured by the
 // intensity of the keyframe image at its first observation that has an image (a grey image gives
 // r = g = b; a BGR image its colour; no image at all, as for feature-track input: 255).
@@ -18,7 +18,7 @@ namespace dkvins::pipeline {
 class LandmarkMap {
  public:
   // image: the keyframe's left image (empty when not kept).
-  void Add(const backend::KeyframeData& kd, const cv::Mat& image);
+  void Add(const KeyframeData& kd, const cv::Mat& image);
   std::vector<ColoredPoint> Points() const;  // by feature id
   size_t size() const { return points_.size(); }
 

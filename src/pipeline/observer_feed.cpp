@@ -1,5 +1,6 @@
 #include "pipeline/observer_feed.h"
 
+#include "backend/estimator.h"  // EstimatorStats
 #include "core/elapsed.h"
 
 namespace dkvins::pipeline {

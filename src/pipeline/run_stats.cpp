@@ -18,6 +18,7 @@ nlohmann::json LoopStatsJson(const loop::LoopStats& s, const loop::LoopCloser& c
   j["loops_applied"] = s.loops_applied;
   j["relocalizations"] = s.relocalizations;
   j["described_from_frontend"] = s.described_from_frontend;
+  j["undescribed_keyframes"] = s.undescribed;
   if (auto t = closer.first_map_link()) j["first_map_link_t"] = *t;
   nlohmann::json loops = nlohmann::json::array();
   for (const auto& l : s.loops)

@@ -7,7 +7,7 @@
 #include <ceres/cost_function.h>
 #include <gtest/gtest.h>
 
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 
 namespace dkvins::backend::test {
 

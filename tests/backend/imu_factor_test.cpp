@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "backend/parameter_blocks.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 #include "imu/analytic_imu_trajectory.h"
 #include "support/numeric_diff.h"
 

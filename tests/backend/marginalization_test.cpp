@@ -13,7 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "backend/parameter_blocks.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 #include "backend/reprojection_factors.h"
 #include "core/error.h"
 #include "core/lie.h"

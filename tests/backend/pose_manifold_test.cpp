@@ -1,4 +1,4 @@
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 
 #include <random>
 

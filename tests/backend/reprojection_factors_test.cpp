@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "backend/parameter_blocks.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 #include "core/error.h"
 #include "core/lie.h"
 #include "support/numeric_diff.h"

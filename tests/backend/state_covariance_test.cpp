@@ -10,7 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "backend/parameter_blocks.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 #include "backend/pose_prior_factor.h"
 #include "backend/speed_bias_prior_factor.h"
 #include "backend/state_covariance.h"

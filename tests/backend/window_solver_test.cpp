@@ -10,7 +10,7 @@
 
 #include "backend/marginalization.h"
 #include "backend/parameter_blocks.h"
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 #include "backend/pose_prior_factor.h"
 #include "backend/reprojection_factors.h"
 #include "core/error.h"

@@ -80,7 +80,7 @@ if(NOT DKVINS_SANITIZE)
             --k 4 --levels 2 --seed 1 --out ${vocab_cli}/xfeat.bin)
   dkvins_cli_test(run_xfeat_describes_with_frontend_features PREFIX loop.cli EXIT 0 E2E SKIP_REGEX "${no_model}"
     FIXTURES_REQUIRED loop_xfeat_vocab TIMEOUT 600
-    REGEX "loop closure: all [1-9][0-9]* keyframes described with the front-end's features"
+    REGEX "loop closure: all [1-9][0-9]* described keyframes used the front-end's features"
     COMMAND ${dk} run --dataset ${DKVINS_VOCAB_DIR}/sim_scene --config ${vocab_cli}/xfeat_loop.yaml
             --out ${vocab_cli}/xfeat_run --deterministic --no-progress --overwrite)
 endif()

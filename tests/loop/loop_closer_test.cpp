@@ -44,7 +44,7 @@ Vec3 WallPoint(double u, double v, const cv::Mat& tex) {
 
 struct Keyframe {
   SE3 T_true, T_odom;
-  backend::KeyframeData data;
+  KeyframeData data;
   cv::Mat image;
 };
 
@@ -79,7 +79,7 @@ class LoopCloserTest : public ::testing::Test {
       std::vector<cv::Point2f> corners;
       cv::goodFeaturesToTrack(kf.image, corners, 150, 0.01, 25);
       for (const auto& c : corners) {
-        backend::KeyframeFeature f;
+        KeyframeFeature f;
         f.id = next_id++;
         f.uv0 = Vec2(c.x, c.y);
         if (!cam_.camera.UndistortToNormalized(f.uv0, &f.xy0)) continue;

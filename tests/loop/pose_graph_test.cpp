@@ -4,7 +4,7 @@
 #include <random>
 
 #include "../backend/factor_jacobian_check.h"
-#include "backend/parameter_blocks.h"
+#include "core/pose_block.h"
 #include "loop/pose_graph.h"
 #include "loop/pose_graph_factors.h"
 
@@ -135,8 +135,8 @@ TEST(PoseGraph, SixDofJacobiansMatchNumeric) {
     const SE3 Ti = rnd(), Tj = rnd(), meas = (Ti.Inverse() * Tj) * SE3::Exp((Vec6() << 0.1, -0.1, 0.05, 0.1, 0.2, -0.1).finished());
     SixDofEdgeCost cost(meas, 0.1, 0.02);
     std::vector<double> a(7), b(7);
-    backend::PoseToBlock(Ti, a.data());
-    backend::PoseToBlock(Tj, b.data());
+    PoseToBlock(Ti, a.data());
+    PoseToBlock(Tj, b.data());
     backend::test::ExpectJacobiansMatchNumeric(cost, {a, b}, 1e-5);
   }
 }

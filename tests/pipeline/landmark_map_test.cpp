@@ -7,9 +7,9 @@
 namespace dkvins::pipeline {
 namespace {
 
-backend::KeyframeData Keyframe(FeatureId id, const Vec2& uv, const Vec3& p, bool has_point = true) {
-  backend::KeyframeData kd;
-  backend::KeyframeFeature f;
+KeyframeData Keyframe(FeatureId id, const Vec2& uv, const Vec3& p, bool has_point = true) {
+  KeyframeData kd;
+  KeyframeFeature f;
   f.id = id;
   f.uv0 = uv;
   f.has_point = has_point;

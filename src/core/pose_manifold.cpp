@@ -1,10 +1,10 @@
-#include "backend/pose_manifold.h"
+#include "core/pose_manifold.h"
 
 #include <Eigen/Core>
 
-#include "backend/parameter_blocks.h"
+#include "core/pose_block.h"
 
-namespace dkvins::backend {
+namespace dkvins {
 
 bool PoseManifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
   Eigen::Map<const Vec6> d(delta);
@@ -32,4 +32,4 @@ bool PoseManifold::MinusJacobian(const double* /*x*/, double* jacobian) const {
   return true;
 }
 
-}  // namespace dkvins::backend
+}  // namespace dkvins

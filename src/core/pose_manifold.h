@@ -1,8 +1,8 @@
-// Ceres manifold for the 7-double pose block (see parameter_blocks.h).
+// Ceres manifold for the 7-double pose block (see core/pose_block.h).
 #pragma once
 #include <ceres/manifold.h>
 
-namespace dkvins::backend {
+namespace dkvins {
 
 class PoseManifold : public ceres::Manifold {
  public:
@@ -15,4 +15,4 @@ class PoseManifold : public ceres::Manifold {
   bool MinusJacobian(const double* x, double* jacobian) const override;
 };
 
-}  // namespace dkvins::backend
+}  // namespace dkvins
