@@ -45,10 +45,7 @@ Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCa
   if (cameras_.empty()) throw ConfigError("estimator needs at least one camera");
   if (UsesStereo(options_.mode) && cameras_.size() < 2)
     throw ConfigError("sensor mode " + ToString(options_.mode) + " needs two cameras");
-  ReprojectionNoise noise;
-  noise.focal_px = options_.focal_px;
-  noise.sigma_px = options_.pixel_sigma;
-  sqrt_info_ = noise.SqrtInformation();
+  whitening_ = ObservationWhitening(cameras_, options_.focal_px, options_.pixel_sigma, options_.whiten_by_lens);
   imu_noise_.accel_noise_density *= options_.accel_noise_scale;
   imu_noise_.gyro_noise_density *= options_.gyro_noise_scale;
   for (int c = 0; c < 2; ++c) PoseToBlock(cameras_[std::min<size_t>(c, cameras_.size() - 1)].T_B_C, ext_[c]);
@@ -451,14 +448,14 @@ void Estimator::RemoveOutliers() {
     const Vec3 p_W = FeatureManager::PointInWorld(t, cams);
     double err = 0;
     int n = 0;
-    auto add = [&](const SE3& T_W_C, const Vec2& xy) {
+    auto add = [&](int c, const SE3& T_W_C, const Vec2& xy) {
       const Vec3 p = T_W_C.Inverse() * p_W;
-      err += p.z() > 1e-3 ? (p.head<2>() / p.z() - xy).norm() : 1e3;
+      err += p.z() > 1e-3 ? whitening_.NormalizedError(c, p.head<2>() / p.z(), xy) : 1e3;
       ++n;
     };
     for (const auto& o : t.obs) {
-      if (o.frame != t.anchor()) add(cams.T_W_C0[o.frame], CorrectedXy(o, false, p_W));
-      if (stereo && o.has_right) add(cams.T_W_C1[o.frame], CorrectedXy(o, true, p_W));
+      if (o.frame != t.anchor()) add(0, cams.T_W_C0[o.frame], CorrectedXy(o, false, p_W));
+      if (stereo && o.has_right) add(1, cams.T_W_C1[o.frame], CorrectedXy(o, true, p_W));
     }
     if (n > 0 && err / n > thr) bad.push_back(id);
   }

@@ -18,6 +18,7 @@
 #include "backend/estimator_options.h"
 #include "backend/feature_manager.h"
 #include "backend/marginalization.h"
+#include "backend/observation_whitening.h"
 #include "backend/online_calibration.h"
 #include "backend/pose_manifold.h"
 #include "backend/residual_term.h"
@@ -156,7 +157,7 @@ class Estimator : public VioEstimator {
   EstimatorOptions options_;
   std::vector<CameraCalibration> cameras_;
   ImuNoise imu_noise_;
-  double sqrt_info_;
+  ObservationWhitening whitening_;  // W of every observation's residual
   PoseManifold pose_manifold_;
   double ext_[2][7];
   // Online calibration (online_calibration.h). td_[0]: camera-IMU time offset in s.

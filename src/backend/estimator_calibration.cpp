@@ -202,6 +202,8 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
   };
   // td fixed in this solve (or not estimated): the observations at the current td, no td block.
   auto xy = [&](const FeatureObservation& o, bool right) { return CorrectedXy(o, right, p_W); };
+  // W of the observed end of a factor (observation_whitening.h), at the tracked (uncorrected) xy.
+  auto W = [&](const FeatureObservation& o, bool right) { return whitening_.At(right ? 1 : 0, right ? o.xy1 : o.xy0); };
   for (auto& [id, t] : features_.tracks()) {
     if (!t.HasDepth()) continue;
     int n_obs = 0;
@@ -212,27 +214,27 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
     double* pa = frames_[a.frame].pose;
     if (stereo && a.has_right) {
       if (td_free_)
-        out->push_back({std::make_shared<ProjectionOneFrameTwoCamTdFactor>(timed(a, false), timed(a, true), sqrt_info_),
+        out->push_back({std::make_shared<ProjectionOneFrameTwoCamTdFactor>(timed(a, false), timed(a, true), W(a, true)),
                         loss, {ext_[0], ext_[1], &t.inv_depth, td_}});
       else
-        out->push_back({std::make_shared<ProjectionOneFrameTwoCamFactor>(xy(a, false), xy(a, true), sqrt_info_), loss,
+        out->push_back({std::make_shared<ProjectionOneFrameTwoCamFactor>(xy(a, false), xy(a, true), W(a, true)), loss,
                         {ext_[0], ext_[1], &t.inv_depth}});
     }
     for (size_t j = 1; j < t.obs.size(); ++j) {
       const FeatureObservation& o = t.obs[j];
       double* po = frames_[o.frame].pose;
       if (td_free_)
-        out->push_back({std::make_shared<ProjectionTwoFrameOneCamTdFactor>(timed(a, false), timed(o, false), sqrt_info_),
+        out->push_back({std::make_shared<ProjectionTwoFrameOneCamTdFactor>(timed(a, false), timed(o, false), W(o, false)),
                         loss, {pa, po, ext_[0], &t.inv_depth, td_}});
       else
-        out->push_back({std::make_shared<ProjectionTwoFrameOneCamFactor>(xy(a, false), xy(o, false), sqrt_info_), loss,
+        out->push_back({std::make_shared<ProjectionTwoFrameOneCamFactor>(xy(a, false), xy(o, false), W(o, false)), loss,
                         {pa, po, ext_[0], &t.inv_depth}});
       if (!(stereo && o.has_right)) continue;
       if (td_free_)
-        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamTdFactor>(timed(a, false), timed(o, true), sqrt_info_),
+        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamTdFactor>(timed(a, false), timed(o, true), W(o, true)),
                         loss, {pa, po, ext_[0], ext_[1], &t.inv_depth, td_}});
       else
-        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamFactor>(xy(a, false), xy(o, true), sqrt_info_), loss,
+        out->push_back({std::make_shared<ProjectionTwoFrameTwoCamFactor>(xy(a, false), xy(o, true), W(o, true)), loss,
                         {pa, po, ext_[0], ext_[1], &t.inv_depth}});
     }
   }

@@ -35,6 +35,10 @@ struct EstimatorOptions {
   double focal_px = 460.0;              // scales normalized residuals and thresholds to pixels
   double pixel_sigma = 1.5;
   double robust_loss_px = 1.0;          // Cauchy scale, in sigma units of the whitened residual
+  // Fisheye lenses (kb4, ds, eucm): each observation's residual is whitened by the lens's own
+  // pixels per normalized unit there (backend/observation_whitening.h); false: by focal_px
+  // everywhere, as for pinhole lenses (which always are).
+  bool whiten_by_lens = true;
   // Solver budget per frame.
   int max_iterations = 8;
   double max_solver_time_s = 0.05;
@@ -128,6 +132,7 @@ struct EstimatorOptions {
     v("focal_px", &o.focal_px);
     v("pixel_sigma", &o.pixel_sigma);
     v("robust_loss_px", &o.robust_loss_px);
+    v("whiten_by_lens", &o.whiten_by_lens);
     v("max_iterations", &o.max_iterations);
     v("max_solver_time_s", &o.max_solver_time_s);
     v("num_threads", &o.num_threads);

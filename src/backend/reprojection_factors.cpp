@@ -76,7 +76,7 @@ Transfer ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, cons
 
 // Residual from h; returns false (and a finite, clamped residual) for an invalid point.
 // d_r_d_h is filled only for a valid point.
-bool Project(const Vec3& h, double rho, const Vec2& xy_j, double sqrt_info, double* residual, Mat23* d_r_d_h) {
+bool Project(const Vec3& h, double rho, const Vec2& xy_j, const Mat2& sqrt_info, double* residual, Mat23* d_r_d_h) {
   const double bound = kMinCosine * std::max(h.norm(), 1e-12);
   const bool valid = rho >= 0.0 && h.z() > bound && std::isfinite(h.z());
   const double z = std::isfinite(h.z()) ? std::max(h.z(), bound) : bound;
@@ -84,12 +84,13 @@ bool Project(const Vec3& h, double rho, const Vec2& xy_j, double sqrt_info, doub
   if (std::isfinite(h.x()) && std::isfinite(h.y())) {
     r = sqrt_info * (Vec2(h.x() / z, h.y() / z) - xy_j);
   } else {
-    r.setConstant(sqrt_info / kMinCosine);
+    r.setConstant(sqrt_info.cwiseAbs().maxCoeff() / kMinCosine);
   }
   if (valid && d_r_d_h) {
     const double iz = 1.0 / z;
-    *d_r_d_h << iz, 0, -h.x() * iz * iz, 0, iz, -h.y() * iz * iz;
-    *d_r_d_h *= sqrt_info;
+    Mat23 d_xy_d_h;
+    d_xy_d_h << iz, 0, -h.x() * iz * iz, 0, iz, -h.y() * iz * iz;
+    *d_r_d_h = sqrt_info * d_xy_d_h;
   }
   return valid;
 }
@@ -133,7 +134,7 @@ struct LayoutEvaluation {
 // Layout L's factor at the observations xy_i (anchor), xy_j: the residual and, when `want`, the
 // Jacobians of the layout's own blocks (parameters[0 .. NumBlocks(L) - 1]).
 LayoutEvaluation EvaluateLayout(ProjectionLayout L, double const* const* p, const Vec2& xy_i, const Vec2& xy_j,
-                                double sqrt_info, bool want, double* residuals, double** jacobians) {
+                                const Mat2& sqrt_info, bool want, double* residuals, double** jacobians) {
   LayoutEvaluation e;
   const double rho = p[NumBlocks(L) - 1][0];
   switch (L) {
@@ -179,7 +180,7 @@ LayoutEvaluation EvaluateLayout(ProjectionLayout L, double const* const* p, cons
 
 // d r / d td (see the header), zero for an invalid point.
 void FillTdJacobian(double* jac, bool valid, const Mat23& d_r_d_h, const Transfer& tr, const TimedObservation& i,
-                    const TimedObservation& j, double sqrt_info) {
+                    const TimedObservation& j, const Mat2& sqrt_info) {
   if (!jac) return;
   Eigen::Map<Vec2> J(jac);
   if (valid) {

@@ -5,13 +5,16 @@
 // camera c of frame j,
 //     p_Cj = T_B_Cc^-1 * T_W_Bj^-1 * T_W_Bi * T_B_C0 * p_Ci,
 // and the residual lives in the normalized image plane of that camera:
-//     r = sqrt_info * (p_Cj.xy / p_Cj.z - xy_j),   sqrt_info = focal_px / sigma_px.
+//     r = W * (p_Cj.xy / p_Cj.z - xy_j),
+// W the 2x2 square-root information of the observation xy_j (backend/observation_whitening.h):
+// (focal_px / sigma_px) I for pinhole lenses, J_uv_xy(xy_j) / sigma_px for fisheye lenses, whose
+// pixels per normalized unit fall off as cos^2 of the ray angle. Either way W whitens the residual
+// to "pixels over sigma" (to first order).
 //
 // Why the normalized plane (not the unit-sphere tangent plane): the front end hands over
-// undistorted normalized coordinates of pinhole-like cameras (EuRoC: < 90 deg FOV), where
-// one normalized unit is ~focal pixels everywhere in the image, so sqrt_info = f / sigma
-// whitens the residual to "pixels over sigma". The sphere residual only pays off for
-// fisheye lenses with > 120 deg FOV.
+// undistorted normalized coordinates (rays within frontend.max_ray_angle_deg < 90 deg), and with
+// W from the lens the normalized residual weighs every observation by its pixel noise; a bearing
+// residual would be needed only for rays at >= 90 deg.
 //
 // The transfer is computed in homogeneous inverse-depth form (Civera et al., "Inverse
 // Depth Parametrization for Monocular SLAM", T-RO 2008): h = rho * p_Cj
@@ -75,13 +78,16 @@ struct ProjectionCost<ProjectionLayout::kOneFrameTwoCam, kExtra...> {
 template <ProjectionLayout L>
 class ProjectionFactor : public internal::ProjectionCost<L>::type {
  public:
-  ProjectionFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
+  // sqrt_info: W of the observation xy_j (see the top of this file); a scalar s means s * I.
+  ProjectionFactor(const Vec2& xy_i, const Vec2& xy_j, const Mat2& sqrt_info)
       : xy_i_(xy_i), xy_j_(xy_j), sqrt_info_(sqrt_info) {}
+  ProjectionFactor(const Vec2& xy_i, const Vec2& xy_j, double sqrt_info)
+      : ProjectionFactor(xy_i, xy_j, Mat2(sqrt_info * Mat2::Identity())) {}
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   Vec2 xy_i_, xy_j_;
-  double sqrt_info_;
+  Mat2 sqrt_info_;
 };
 
 using ProjectionTwoFrameOneCamFactor = ProjectionFactor<ProjectionLayout::kTwoFrameOneCam>;
@@ -110,17 +116,19 @@ struct TimedObservation {
 
 // The three factors above with td (1 double, seconds) as an extra last parameter block; both
 // ends of the factor move with td. Jacobian wrt td:
-//     d r / d td = d r/d xy_i * (-vel_i) + sqrt_info * vel_j.
+//     d r / d td = d r/d xy_i * (-vel_i) + W * vel_j.
 template <ProjectionLayout L>
 class ProjectionTdFactor : public internal::ProjectionCost<L, 1>::type {
  public:
-  ProjectionTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info)
+  ProjectionTdFactor(const TimedObservation& i, const TimedObservation& j, const Mat2& sqrt_info)
       : i_(i), j_(j), sqrt_info_(sqrt_info) {}
+  ProjectionTdFactor(const TimedObservation& i, const TimedObservation& j, double sqrt_info)
+      : ProjectionTdFactor(i, j, Mat2(sqrt_info * Mat2::Identity())) {}
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   TimedObservation i_, j_;
-  double sqrt_info_;
+  Mat2 sqrt_info_;
 };
 
 using ProjectionTwoFrameOneCamTdFactor = ProjectionTdFactor<ProjectionLayout::kTwoFrameOneCam>;

@@ -188,6 +188,44 @@ TEST(ProjectionTwoFrameOneCam, ResidualIsWhitenedPixelError) {
   EXPECT_NEAR(r(1), 0.0, 1e-9);
 }
 
+// A fisheye observation's W (observation_whitening.h) is a full 2x2 matrix: the residual is
+// W (xy_pred - xy_j) and every Jacobian, the time offset's included, carries W.
+Mat2 RandomSqrtInformation(std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-60.0, 60.0);
+  Mat2 W;
+  W << 120.0 + u(rng), u(rng), u(rng), 90.0 + u(rng);
+  return W;
+}
+
+TEST(ProjectionFactors, FullSqrtInformationResidualAndJacobiansMatchNumeric) {
+  std::mt19937 rng(31);
+  for (int seed = 0; seed < 20; ++seed) {
+    const Scene s = RandomScene(rng);
+    const Mat2 W = RandomSqrtInformation(rng);
+    const Vec2 d(0.004, -0.003);  // away from the exact observation
+    const Vec2 xy_j = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)) + d;
+    ProjectionTwoFrameOneCamFactor a(s.xy_i, xy_j, W);
+    const std::vector<Block> ab = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}};
+    EXPECT_LT((EvaluateResidual(a, ab) - W * (-d)).norm(), 1e-9);
+    CheckJacobians(a, ab, 1e-6);
+    ProjectionTwoFrameTwoCamFactor b(s.xy_i, Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C1)) + d, W);
+    CheckJacobians(b, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}}, 1e-6);
+    ProjectionOneFrameTwoCamFactor c(s.xy_i, Normalized(PointInCamera(s, s.T_W_Bi, s.T_B_C1)) + d, W);
+    CheckJacobians(c, {ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}}, 1e-6);
+  }
+}
+
+TEST(ProjectionFactors, ScalarSqrtInformationIsTheIsotropicMatrix) {
+  std::mt19937 rng(32);
+  const Scene s = RandomScene(rng);
+  const Vec2 xy_j = Normalized(PointInCamera(s, s.T_W_Bj, s.T_B_C0)) + Vec2(0.01, 0.02);
+  const std::vector<Block> blocks = {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}};
+  const Eigen::VectorXd r_scalar = EvaluateResidual(ProjectionTwoFrameOneCamFactor(s.xy_i, xy_j, kSqrtInfo), blocks);
+  const Eigen::VectorXd r_matrix =
+      EvaluateResidual(ProjectionTwoFrameOneCamFactor(s.xy_i, xy_j, Mat2(kSqrtInfo * Mat2::Identity())), blocks);
+  EXPECT_EQ(r_scalar, r_matrix);  // bit for bit: pinhole runs are unchanged by the matrix form
+}
+
 TEST(ProjectionTwoFrameOneCam, FiniteAtInfinityAndBehindCamera) {
   std::mt19937 rng(5);
   const Scene s = RandomScene(rng);
@@ -256,6 +294,15 @@ TEST(ProjectionTdFactors, JacobiansMatchNumericIncludingTheTimeOffset) {
                    1e-6);
     ProjectionOneFrameTwoCamTdFactor c(i, i1, kSqrtInfo);
     CheckJacobians(c, {ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}, td}, 1e-6);
+    // A full W (fisheye observation): d r / d td carries it at both ends.
+    const Mat2 W = RandomSqrtInformation(rng);
+    ProjectionTwoFrameOneCamTdFactor aw(i, j0, W);
+    CheckJacobians(aw, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), {s.rho}, td}, 1e-6);
+    ProjectionTwoFrameTwoCamTdFactor bw(i, j1, W);
+    CheckJacobians(bw, {ToBlock(s.T_W_Bi), ToBlock(s.T_W_Bj), ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}, td},
+                   1e-6);
+    ProjectionOneFrameTwoCamTdFactor cw(i, i1, W);
+    CheckJacobians(cw, {ToBlock(s.T_B_C0), ToBlock(s.T_B_C1), {s.rho}, td}, 1e-6);
   }
 }
 
