@@ -1,0 +1,58 @@
+// The sliding window on a fisheye rig (issue 19) with ground-truth feature tracks: the
+// feature-level simulation through TUM-VI's 512x512 equidistant lenses (sim/sim_cameras.h), every
+// landmark in front of the camera and inside the image (rays out to ~85 deg, where one normalized
+// unit is a tenth of the centre's pixels), 1 px noise on the raw pixel. Weighed by a single
+// focal / sigma the outer observations count as if 16x (60 deg) to 100x (80 deg) more precise than
+// they are; whitened by the lens (observation_whitening.h) every one counts by its pixel noise.
+#include <iostream>
+
+#include <gtest/gtest.h>
+
+#include "backend/estimator.h"
+#include "eval/metrics.h"
+#include "sim/feature_sim.h"
+#include "support/feature_sequence_run.h"
+
+namespace dkvins::backend {
+namespace {
+
+struct FisheyeRun {
+  double ate_m = 0;
+  int resets = 0;
+};
+
+FisheyeRun RunKb4(bool whiten_by_lens) {
+  sim::SimOptions o;
+  o.trajectory = sim::TrajectoryKind::kEasy;
+  o.duration_s = 8.0;
+  o.num_landmarks = 1000;
+  o.camera = sim::SimCamera::kKannalaBrandt;
+  o.pixel_noise_sigma = 1.0;
+  o.seed = 1;
+  o.progress = false;
+  static const sim::FeatureSequence s = sim::SimulateFeatures(o);
+  EstimatorOptions eo;  // configs/sim/stereo_imu_fisheye.yaml's scales
+  eo.focal_px = 190.0;
+  eo.whiten_by_lens = whiten_by_lens;
+  Estimator e(eo, s.cameras, s.noise);
+  const Trajectory est = test::RunOnFeatureSequence(s, &e);
+  FisheyeRun r;
+  r.ate_m = eval::ComputeAte(est, test::GroundTruthOf(s), eval::EvalOptions{}).stats.rmse;
+  r.resets = e.stats().resets;
+  return r;
+}
+
+// Measured (Release, 8 s, 1000 landmarks): whitened by the lens 0.0147 m, by one focal length (the
+// estimator before observation_whitening.h) 0.0415 m.
+TEST(FisheyeWhitening, WideAngleGroundTruthTracksWhitenedByTheLensStayAccurate) {
+  const FisheyeRun lens = RunKb4(true), single = RunKb4(false);
+  std::cout << "kb4 ground-truth tracks, 8 s easy seed 1: ATE whitened by the lens " << lens.ate_m
+            << " m (resets " << lens.resets << "), by one focal length " << single.ate_m << " m (resets "
+            << single.resets << ")\n";
+  EXPECT_EQ(lens.resets, 0);
+  EXPECT_LT(lens.ate_m, 0.02);
+  EXPECT_LT(lens.ate_m, 0.5 * single.ate_m);
+}
+
+}  // namespace
+}  // namespace dkvins::backend
