@@ -2,8 +2,12 @@
 # Calibration is read from the dataset's sensor.yaml files (or --calib); this file holds the
 # estimator and front-end settings of configs/euroc/stereo_imu.yaml with the pixel scales of a
 # fisheye: the lens's focal length at the image centre (~190 px for TUM-VI's, EuRoC's 460 in the
-# EuRoC configs), and features kept within 60 deg of the optical axis, where the estimator's
-# normalized coordinates stretch at most 4x (they grow without bound towards 90 deg).
+# EuRoC configs), and features kept within 80 deg of the optical axis: the estimator weighs each
+# observation by the lens's pixels per normalized unit there (estimator.whiten_by_lens,
+# backend/observation_whitening.h), so the outer ring counts by its pixel noise, and corners are
+# detected only inside that cone (frontend/ray_angle_mask.h). Measured with
+# scripts/bench_layouts.sh (20 s easy, seeds 1-3): 60 deg without the lens weighting (the former
+# setting) kb4 / ds / eucm 6.9 / 8.1 / 8.2 mm, 80 deg with it 5.1 / 5.1 / 4.7 mm (pinhole 4.3).
 estimator:
   mode: stereo_imu
   window_size: 10
@@ -17,7 +21,7 @@ frontend:
   min_distance: 30
   stereo: true
   ransac_focal_px: 190.0
-  max_ray_angle_deg: 60.0
+  max_ray_angle_deg: 80.0
 loop:
   enabled: true
   exclude_recent_s: 5.0

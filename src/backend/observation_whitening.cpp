@@ -6,11 +6,6 @@
 
 namespace dkvins::backend {
 
-bool IsFisheyeModel(DistortionModel m) {
-  return m == DistortionModel::kEquidistant || m == DistortionModel::kDoubleSphere ||
-         m == DistortionModel::kExtendedUnified;
-}
-
 ObservationWhitening::ObservationWhitening(const std::vector<CameraCalibration>& cameras, double focal_px,
                                            double sigma_px, bool by_lens) {
   ReprojectionNoise noise;

@@ -45,7 +45,4 @@ class ObservationWhitening {
   double sigma_px_ = 1.5;
 };
 
-// Whether a distortion model is a fisheye one (pixels per normalized unit vary strongly).
-bool IsFisheyeModel(DistortionModel m);
-
 }  // namespace dkvins::backend

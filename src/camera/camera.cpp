@@ -228,6 +228,11 @@ size_t DistortionCoefficientCount(DistortionModel m) {
   return 4;
 }
 
+bool IsFisheyeModel(DistortionModel m) {
+  return m == DistortionModel::kEquidistant || m == DistortionModel::kDoubleSphere ||
+         m == DistortionModel::kExtendedUnified;
+}
+
 std::string CameraModelName(DistortionModel m) {
   if (m == DistortionModel::kDoubleSphere) return "ds";
   if (m == DistortionModel::kExtendedUnified) return "eucm";

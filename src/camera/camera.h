@@ -40,6 +40,9 @@ std::string ToString(DistortionModel m);
 size_t DistortionCoefficientCount(DistortionModel m);
 // The camera_model that sensor.yaml and Kalibr write for a model: "ds", "eucm", else "pinhole".
 std::string CameraModelName(DistortionModel m);
+// Equidistant, double sphere, extended unified: fisheye lenses that take rays at and beyond
+// 90 deg, whose pixels per normalized unit fall as cos^2 of the ray angle.
+bool IsFisheyeModel(DistortionModel m);
 
 struct CameraIntrinsics {
   int width = 752;

@@ -37,8 +37,7 @@ double EpipolarAngleDistancePx(const Vec3& b0, const Vec3& b1, const Mat3& E_10,
 
 bool IsWideAngle(const Camera& camera) {
   const DistortionModel m = camera.intrinsics().distortion;
-  return m == DistortionModel::kEquidistant || m == DistortionModel::kDoubleSphere ||
-         m == DistortionModel::kExtendedUnified;
+  return IsFisheyeModel(m);
 }
 
 RayToNormalized::RayToNormalized(double max_ray_angle_deg)

@@ -12,6 +12,7 @@
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
 #include "frontend/lk_flow.h"
+#include "frontend/ray_angle_mask.h"
 #include "frontend/spacing_grid.h"
 #include "frontend/temporal_ransac.h"
 
@@ -26,6 +27,8 @@ KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& 
     : opt_(options), cam0_(cam0.camera), preprocessor_(options), to_normalized_(options.max_ray_angle_deg) {
   const std::string err = opt_.Check();
   if (!err.empty()) throw ConfigError("KltTracker: frontend options: " + err);
+  if (NeedsRayAngleMask(cam0_, opt_.max_ray_angle_deg))
+    detect_mask_ = RayAngleMask(cam0_, to_normalized_, opt_.border_px);
   if (cam1 != nullptr && opt_.stereo) {
     cam1_ = cam1->camera;
     stereo_ = true;
@@ -110,7 +113,9 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
   SpacingGrid grid(opt_.min_distance);
   cv::Mat mask(img.size(), CV_8UC1, cv::Scalar(0));
   const int b = opt_.border_px;
-  if (img.cols > 2 * b && img.rows > 2 * b)
+  if (detect_mask_.size() == img.size())
+    detect_mask_.copyTo(mask);
+  else if (img.cols > 2 * b && img.rows > 2 * b)
     mask(cv::Rect(b, b, img.cols - 2 * b, img.rows - 2 * b)).setTo(cv::Scalar(255));
   const int radius = static_cast<int>(std::ceil(opt_.min_distance));
   std::vector<Feature> kept;

@@ -64,6 +64,7 @@ class KltTracker : public Tracker {
   bool wide_angle_ = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   ImagePreprocessor preprocessor_;  // blur + equalisation, built once
   RayToNormalized to_normalized_;   // pixel -> normalized, within opt_.max_ray_angle_deg
+  cv::Mat detect_mask_;             // fisheye: where corners may be detected (ray_angle_mask.h); else empty
 
   std::vector<cv::Mat> prev_pyr_;
   std::vector<Feature> prev_;  // features of the previous frame

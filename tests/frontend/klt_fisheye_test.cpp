@@ -4,22 +4,25 @@
 // angular check, frontend/epipolar.h).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "frontend/klt_tracker.h"
+#include "frontend/ray_angle_mask.h"
 #include "io/euroc_dataset.h"
 #include "sim/euroc_writer.h"
 #include "sim/motion_model.h"
 #include "sim/scene.h"
+#include "sim/sim_cameras.h"
 #include "support/test_paths.h"
 
 namespace dkvins {
 namespace {
 
-TEST(KltFisheye, DoubleSphereStereoMatchesAgreeWithTheSceneOutTo80Degrees) {
+sim::SimOptions FirstPairOptions() {
   sim::SimOptions so;
   so.duration_s = 0.2;
   so.static_s = 0.1;
@@ -28,19 +31,44 @@ TEST(KltFisheye, DoubleSphereStereoMatchesAgreeWithTheSceneOutTo80Degrees) {
   so.progress = false;
   so.camera = sim::SimCamera::kDoubleSphere;
   so.DisableNoise();
-  const auto dir = test::ScratchDir();
-  sim::WriteEurocSequence(so, dir.string());
-  const EurocDataset ds = EurocDataset::Open(dir.string());
-  const auto& cams = ds.cameras();
+  return so;
+}
+
+// The first stereo pair of the rendered double-sphere sequence, rendered once per process.
+struct FirstPair {
+  std::vector<CameraCalibration> cams;
+  Timestamp t = 0;
+  cv::Mat left, right;
+};
+
+const FirstPair& RenderedFirstPair() {
+  static const FirstPair pair = [] {
+    const auto dir = test::ScratchDir();
+    sim::WriteEurocSequence(FirstPairOptions(), dir.string());
+    const EurocDataset ds = EurocDataset::Open(dir.string());
+    FirstPair p;
+    p.cams = ds.cameras();
+    p.t = ds.frames()[0].t;
+    p.left = cv::imread(ds.frames()[0].left_path, cv::IMREAD_GRAYSCALE);
+    p.right = cv::imread(ds.frames()[0].right_path, cv::IMREAD_GRAYSCALE);
+    return p;
+  }();
+  return pair;
+}
+
+TEST(KltFisheye, DoubleSphereStereoMatchesAgreeWithTheSceneOutTo80Degrees) {
+  const sim::SimOptions so = FirstPairOptions();
+  const FirstPair& pair = RenderedFirstPair();
+  const auto& cams = pair.cams;
   ASSERT_EQ(cams.size(), 2u);
-  const cv::Mat left = cv::imread(ds.frames()[0].left_path, cv::IMREAD_GRAYSCALE);
-  const cv::Mat right = cv::imread(ds.frames()[0].right_path, cv::IMREAD_GRAYSCALE);
+  const cv::Mat& left = pair.left;
+  const cv::Mat& right = pair.right;
 
   FrontendOptions o;
   o.max_features = 300;
   o.min_distance = 15;
   KltTracker tracker(o, cams[0], &cams[1]);
-  const FeatureFrame f = tracker.Track(ds.frames()[0].t, left, right);
+  const FeatureFrame f = tracker.Track(pair.t, left, right);
 
   // Ground truth: the scene point the left ray hits, projected into the right camera.
   const sim::Scene scene = sim::Scene::MakeRoom(so.seed, so.texel_size_m);
@@ -65,7 +93,8 @@ TEST(KltFisheye, DoubleSphereStereoMatchesAgreeWithTheSceneOutTo80Degrees) {
     wide += angle > 60.0;
     wide_off += angle > 60.0 && e > 1.0;
   }
-  // Measured: 273 matches, 116 beyond 60 deg (widest 89.8), median 0.11 px; 2 off by more than
+  // Measured: 290 matches, 127 beyond 60 deg (widest 89.8), median 0.11 px (273 / 116 before the
+  // detection mask, ray_angle_mask.h); 2 off by more than
   // 1 px (a look-alike at 46 deg, 1.2 px on a near object at 70 deg).
   std::sort(errors.begin(), errors.end());
   ASSERT_GT(matched, 100);
@@ -77,6 +106,51 @@ TEST(KltFisheye, DoubleSphereStereoMatchesAgreeWithTheSceneOutTo80Degrees) {
   EXPECT_LE(wide_off, wide / 20) << "stereo matches beyond 60 deg off the ground truth by > 1 px";
   std::printf("%d stereo matches (%d beyond 60 deg, widest %.1f deg): median %.3f px, 97th percentile %.3f px\n",
               matched, wide, widest, median, p97);
+}
+
+// frontend.max_ray_angle_deg 60 (configs/tumvi): the 60 deg cone is 48 % of the 512x512 image.
+// Corners are detected only there (ray_angle_mask.h), so the first frame gets its whole budget;
+// detected over the whole image and filtered afterwards it kept 84 of 150.
+TEST(KltFisheye, FirstFrameDetectsItsWholeBudgetInsideA60DegreeCone) {
+  const FirstPair& pair = RenderedFirstPair();
+  FrontendOptions o;
+  o.max_features = 150;
+  o.min_distance = 15;
+  o.max_ray_angle_deg = 60.0;
+  KltTracker tracker(o, pair.cams[0], &pair.cams[1]);
+  const FeatureFrame f = tracker.Track(pair.t, pair.left, pair.right);
+  double widest = 0.0;
+  for (const TrackedFeature& t : f.features) {
+    Vec3 b;
+    ASSERT_TRUE(pair.cams[0].camera.Unproject(t.uv0, &b));
+    widest = std::max(widest, std::acos(std::clamp(b.z(), -1.0, 1.0)) * 180.0 / M_PI);
+  }
+  std::printf("%zu features within %.1f deg\n", f.features.size(), widest);
+  EXPECT_GE(f.features.size(), 140u);
+  EXPECT_LE(widest, 60.0 + 1e-6);
+}
+
+// The mask is the ray cone: at 60 deg on TUM-VI's equidistant lens a disk of f * theta_d(60 deg)
+// ~ 200 px around the principal point; pinhole lenses at the default 90 deg need none.
+TEST(RayAngleMask, FisheyeMaskIsTheRayConeAndPinholeNeedsNone) {
+  EXPECT_FALSE(NeedsRayAngleMask(Camera(), 90.0));
+  EXPECT_TRUE(NeedsRayAngleMask(Camera(), 60.0));
+  const Camera kb4 = sim::SimStereoRig(sim::SimCamera::kKannalaBrandt)[0].camera;
+  ASSERT_TRUE(NeedsRayAngleMask(kb4, 90.0));
+  const cv::Mat mask = RayAngleMask(kb4, RayToNormalized(60.0), 2);
+  ASSERT_EQ(mask.rows, 512);
+  ASSERT_EQ(mask.cols, 512);
+  Vec2 edge;
+  ASSERT_TRUE(kb4.Project(Vec3(std::sin(M_PI / 3), 0.0, std::cos(M_PI / 3)), &edge));
+  const double r = edge.x() - kb4.intrinsics().cx;
+  EXPECT_NEAR(r, 200.0, 5.0);
+  const double expected_share = M_PI * r * r / (512.0 * 512.0);
+  EXPECT_NEAR(cv::countNonZero(mask) / (512.0 * 512.0), expected_share, 0.01);
+  const int cx = static_cast<int>(kb4.intrinsics().cx), cy = static_cast<int>(kb4.intrinsics().cy);
+  EXPECT_EQ(mask.at<uchar>(cy, cx), 255);
+  EXPECT_EQ(mask.at<uchar>(cy, cx + static_cast<int>(r) - 3), 255);
+  EXPECT_EQ(mask.at<uchar>(cy, cx + static_cast<int>(r) + 3), 0);
+  EXPECT_EQ(mask.at<uchar>(0, 0), 0);
 }
 
 }  // namespace
