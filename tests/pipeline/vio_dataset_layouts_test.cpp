@@ -54,12 +54,18 @@ double PinholeEurocAte() {
   return ate;
 }
 
+// The target is 1.5x the pinhole run; measured (Release) tumvi kb4 0.77x and uzhfpv eucm
+// 0.73x, before the lens whitening and the ray-cone detection (60 deg, one focal length for every
+// residual) 1.21x and 1.34x: the bound below holds the gain.
+constexpr double kMeasuredRatioBound = 1.0;
+
 void ExpectWithinTargetOfPinhole(sim::SimLayout layout, sim::SimCamera camera, const std::string& gt) {
   const double pinhole = PinholeEurocAte();
   const double ate = Ate(SimulateAndRun(layout, camera, "configs/sim/stereo_imu_fisheye.yaml"), gt);
   std::cout << sim::ToString(layout) << " " << sim::ToString(camera) << ": ATE " << ate << " m, pinhole EuRoC " << pinhole
             << " m, ratio " << ate / pinhole << "\n";
   EXPECT_LT(ate, 1.5 * pinhole);
+  EXPECT_LT(ate, kMeasuredRatioBound * pinhole);
 }
 
 TEST(VioDatasetLayouts, TumviLayoutKannalaBrandtWithin1p5xOfPinholeEuroc) {
