@@ -4,7 +4,8 @@
 # tumvi_512_ds_calib.json); this file holds only estimator and front-end settings. The pixel
 # scales (estimator.focal_px, frontend.ransac_focal_px) are left to the calibration: cam0's focal
 # length at the image centre, ~190 px; features are kept within 60 deg of the optical axis
-# (configs/sim/stereo_imu_fisheye.yaml: the same for the simulated TUM-VI rig, scales set to 190).
+# (configs/sim/stereo_imu_fisheye.yaml, the simulated TUM-VI rig: 80 deg, which the lens-whitened
+# residuals make pay off there; left at 60 here until real TUM-VI data is measured).
 estimator:
   mode: mono_imu
   window_size: 10
