@@ -100,8 +100,12 @@ struct EstimatorOptions {
   double td_sigma_s = 0.01;
   // td is released only while the newest frame's features move faster than this (median, pixels
   // per second at focal_px): at rest the velocities are pixel noise, which fits the noise rather
-  // than the clock and would stay in the marginalization prior.
-  double td_min_image_speed_px_s = 20.0;
+  // than the clock and would stay in the marginalization prior. Low, because the first frames of
+  // a slow start are the ones the prior keeps: with td held at td_s while they were fitted, td
+  // then climbs slowly (easy seed 1, 20 s, +20 ms: ATE 1.68x the unshifted run at 20 px/s, 1.48x
+  // at 5, the same from 0 to 5; aggressive and the real V1_01 tracks unchanged). In IMU modes the
+  // td factors use the state's predicted velocity (Estimator::ObservationVelocity), ~0 at rest.
+  double td_min_image_speed_px_s = 5.0;
   // Share of td's information in the marginalization prior that survives each keyframe's
   // marginalization (1: all; the memory of td spans ~1 / (1 - fade) keyframes): the prior's
   // older states were fitted while td was still far off (estimator_marginalize.cpp).
