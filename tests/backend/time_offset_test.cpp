@@ -63,21 +63,39 @@ TEST(OnlineTimeOffset, CameraStampsLateBy20msRecoveredWithinOneMillisecond) { Ex
 // the rest (Estimator::CompleteNewestImu).
 TEST(OnlineTimeOffset, CameraStampsEarlyBy15msRecoveredWithinOneMillisecond) { ExpectRecovered(-15.0); }
 
-// The benchmark's sequence (dkvins sim --trajectory easy --seed 1 --features-only, here 20 s),
-// which starts slowly: with the prior's full memory of td (td_prior_fade 1, the estimator before
-// the fade) td read -18.4 ms at 10 s, held near the values it had while the prior's older states
-// were fitted; with the fade it is within 1 ms.
-TEST(OnlineTimeOffset, SlowStartLateBy20msWithinOneMillisecondAt10s) {
+// The benchmark's sequence (dkvins sim --trajectory easy --seed 1 --features-only, here 20 s).
+sim::SimOptions EasySlowStart() {
   sim::SimOptions o;
   o.trajectory = sim::TrajectoryKind::kEasy;
   o.duration_s = 20.0;
   o.seed = 1;
   o.progress = false;
-  const TdRun r = RunShifted(20.0, true, o);
+  return o;
+}
+
+// That sequence starts slowly: with the prior's full memory of td (td_prior_fade 1, the estimator before
+// the fade) td read -18.4 ms at 10 s, held near the values it had while the prior's older states
+// were fitted; with the fade it is within 1 ms.
+TEST(OnlineTimeOffset, SlowStartLateBy20msWithinOneMillisecondAt10s) {
+  const TdRun r = RunShifted(20.0, true, EasySlowStart());
   std::cout << "easy seed 1, +20 ms: td at 10 s " << r.td_at_10s * 1e3 << " ms, final " << r.td_s * 1e3 << " ms\n";
   EXPECT_EQ(r.resets, 0);
   EXPECT_NEAR(r.td_at_10s, -0.020, 1e-3);
   EXPECT_NEAR(r.td_s, -0.020, 1e-3);
+}
+
+// The same slow start, its ATE (poses stamped in the IMU clock) against the unshifted run with td
+// off. The first frames that move are the ones the marginalization prior keeps: with td held at 0
+// until the image moved 20 px/s (td_min_image_speed_px_s before), they were fitted with the
+// camera 20 ms late and td climbed slowly from there. Issue 18's target is 1.2x; this bound
+// guards the part gained by releasing td from 5 px/s: 1.68x before, 1.48x now.
+TEST(OnlineTimeOffset, SlowStartLateBy20msAteWithinOneAndAHalfOfTheUnshiftedRun) {
+  const double unshifted = RunShifted(0.0, false, EasySlowStart()).ate_m;
+  const TdRun r = RunShifted(20.0, true, EasySlowStart());
+  std::cout << "easy seed 1, +20 ms: ATE " << r.ate_m << " m = " << r.ate_m / unshifted << "x the unshifted "
+            << unshifted << " m\n";
+  EXPECT_EQ(r.resets, 0);
+  EXPECT_LT(r.ate_m, 1.5 * unshifted);
 }
 
 TEST(OnlineTimeOffset, SynchronizedDataKeepsTheOffsetNearZero) {
