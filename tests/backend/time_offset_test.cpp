@@ -63,11 +63,13 @@ TEST(OnlineTimeOffset, CameraStampsLateBy20msRecoveredWithinOneMillisecond) { Ex
 // the rest (Estimator::CompleteNewestImu).
 TEST(OnlineTimeOffset, CameraStampsEarlyBy15msRecoveredWithinOneMillisecond) { ExpectRecovered(-15.0); }
 
-// The benchmark's sequence (dkvins sim --trajectory easy --seed 1 --features-only, here 20 s).
-sim::SimOptions EasySlowStart() {
+// The benchmark's sequence (dkvins sim --trajectory easy --seed 1 --features-only) over duration_s
+// (its time scale is fitted to a mean speed over the duration: 10 s is a similar slow start, not
+// the first half of the 20 s one).
+sim::SimOptions EasySlowStart(double duration_s) {
   sim::SimOptions o;
   o.trajectory = sim::TrajectoryKind::kEasy;
-  o.duration_s = 20.0;
+  o.duration_s = duration_s;
   o.seed = 1;
   o.progress = false;
   return o;
@@ -77,7 +79,7 @@ sim::SimOptions EasySlowStart() {
 // the fade) td read -18.4 ms at 10 s, held near the values it had while the prior's older states
 // were fitted; with the fade it is within 1 ms.
 TEST(OnlineTimeOffset, SlowStartLateBy20msWithinOneMillisecondAt10s) {
-  const TdRun r = RunShifted(20.0, true, EasySlowStart());
+  const TdRun r = RunShifted(20.0, true, EasySlowStart(20.0));
   std::cout << "easy seed 1, +20 ms: td at 10 s " << r.td_at_10s * 1e3 << " ms, final " << r.td_s * 1e3 << " ms\n";
   EXPECT_EQ(r.resets, 0);
   EXPECT_NEAR(r.td_at_10s, -0.020, 1e-3);
@@ -85,17 +87,18 @@ TEST(OnlineTimeOffset, SlowStartLateBy20msWithinOneMillisecondAt10s) {
 }
 
 // The same slow start, its ATE (poses stamped in the IMU clock) against the unshifted run with td
-// off. The first frames that move are the ones the marginalization prior keeps: with td held at 0
-// until the image moved 20 px/s (td_min_image_speed_px_s before), they were fitted with the
-// camera 20 ms late and td climbed slowly from there. Issue 18's target is 1.2x; this bound
-// guards the part gained by releasing td from 5 px/s: 1.68x before, 1.48x now.
-TEST(OnlineTimeOffset, SlowStartLateBy20msAteWithinOneAndAHalfOfTheUnshiftedRun) {
-  const double unshifted = RunShifted(0.0, false, EasySlowStart()).ate_m;
-  const TdRun r = RunShifted(20.0, true, EasySlowStart());
-  std::cout << "easy seed 1, +20 ms: ATE " << r.ate_m << " m = " << r.ate_m / unshifted << "x the unshifted "
+// off, over the first 10 s (the excess is made in the first 5 s, while td converges; two 10 s
+// runs instead of two 20 s ones). The first frames that move are the ones the marginalization
+// prior keeps: with td held at 0 until the image moved 20 px/s (td_min_image_speed_px_s before),
+// they were fitted with the camera 20 ms late. Issue 18's target is 1.2x; this bound guards the
+// part gained by releasing td from 5 px/s: 1.77x before, 1.55x now (at 20 s: 1.68x, 1.48x).
+TEST(OnlineTimeOffset, SlowStartLateBy20msAteWithinOneAndTwoThirdsOfTheUnshiftedRunOver10s) {
+  const double unshifted = RunShifted(0.0, false, EasySlowStart(10.0)).ate_m;
+  const TdRun r = RunShifted(20.0, true, EasySlowStart(10.0));
+  std::cout << "easy seed 1, 10 s, +20 ms: ATE " << r.ate_m << " m = " << r.ate_m / unshifted << "x the unshifted "
             << unshifted << " m\n";
   EXPECT_EQ(r.resets, 0);
-  EXPECT_LT(r.ate_m, 1.5 * unshifted);
+  EXPECT_LT(r.ate_m, 5.0 / 3.0 * unshifted);
 }
 
 TEST(OnlineTimeOffset, SynchronizedDataKeepsTheOffsetNearZero) {
