@@ -1,8 +1,6 @@
 // dkvins: one CLI with subcommands (see `dkvins --help`).
 // Exit codes: 0 done, 1 the run failed, 2 bad input or usage; every error is one line on stderr
 // starting with `dkvins: error:`.
-#include <malloc.h>
-
 #include <algorithm>
 #include <iostream>
 #include <map>
@@ -11,6 +9,7 @@
 
 #include "command_registry.h"
 #include "core/error.h"
+#include "core/heap_tuning.h"
 #include "core/log.h"
 
 namespace dkvins::app {
@@ -26,10 +25,7 @@ GlobalOptions& Globals() {
 
 int main(int argc, char** argv) {
   using namespace dkvins::app;
-  // The estimator rebuilds large solver buffers every frame; keep freed memory in the heap
-  // instead of returning it to the OS (and faulting it back in) each time.
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  dkvins::KeepFreedMemoryInHeap();
   // Log lines (info, warnings about damaged input) go to stderr; stdout carries results only.
   spdlog::set_default_logger(spdlog::stderr_color_mt("dkvins"));
   GlobalOptions& g = Globals();

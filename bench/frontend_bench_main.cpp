@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "core/heap_tuning.h"
 #include "frontend_bench.h"
 #include "io/text_fields.h"
 #include "sim/image_degradation.h"
@@ -86,6 +87,7 @@ int Main(int argc, char** argv) {
 }  // namespace dkvins::bench
 
 int main(int argc, char** argv) {
+  dkvins::KeepFreedMemoryInHeap();  // as the dkvins CLI: the same allocator behaviour as a real run
   try {
     return dkvins::bench::Main(argc, argv);
   } catch (const std::exception& e) {

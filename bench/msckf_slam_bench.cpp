@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "core/heap_tuning.h"
 #include "eval/alignment.h"
 #include "eval/metrics.h"
 #include "filter/msckf.h"
@@ -174,4 +175,7 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace dkvins::bench
 
-int main(int argc, char** argv) { return dkvins::bench::Main(argc, argv); }
+int main(int argc, char** argv) {
+  dkvins::KeepFreedMemoryInHeap();  // as the dkvins CLI: the same allocator behaviour as a real run
+  return dkvins::bench::Main(argc, argv);
+}

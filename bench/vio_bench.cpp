@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "core/heap_tuning.h"
 #include "core/error.h"
 #include "core/sample_stats.h"
 #include "eval/metrics.h"
@@ -671,6 +672,7 @@ int Main(int argc, char** argv) {
 }  // namespace dkvins::bench
 
 int main(int argc, char** argv) {
+  dkvins::KeepFreedMemoryInHeap();  // as the dkvins CLI: the same allocator behaviour as a real run
   try {
     return dkvins::bench::Main(argc, argv);
   } catch (const std::exception& e) {
