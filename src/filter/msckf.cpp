@@ -28,6 +28,7 @@ Msckf::Msckf(const backend::EstimatorOptions& options, const MsckfOptions& msckf
   stereo_ = backend::UsesStereo(options_.mode);
   if (stereo_ && cameras_.size() < 2) throw ConfigError("sensor mode stereo_imu needs two cameras");
   td_active_ = options_.estimate_td || options_.td_s != 0.0;
+  whitening_ = backend::ObservationWhitening(cameras_, options_.focal_px, msckf_.pixel_sigma, options_.whiten_by_lens);
   noise_.accel_noise_density *= options_.accel_noise_scale;
   noise_.gyro_noise_density *= options_.gyro_noise_scale;
   init_ = std::make_unique<backend::Estimator>(options_, cameras_, raw_noise_);

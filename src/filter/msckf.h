@@ -32,6 +32,7 @@
 
 #include "backend/estimator.h"
 #include "backend/estimator_options.h"
+#include "backend/observation_whitening.h"
 #include "backend/vio_estimator.h"
 #include "camera/camera.h"
 #include "filter/feature_measurement.h"
@@ -145,6 +146,10 @@ class Msckf : public backend::VioEstimator {
                           bool* low_parallax);
   Triangulation TriangulateCandidate(const Candidate& c) const;
   void HoldExtrinsicTranslations(FeatureLinearization* f) const;  // while not excited: as if fixed
+  // Fisheye lenses: each observation's two rows (r, H_x, H_f) times W sigma, W its lens's square-root
+  // information (backend/observation_whitening.h) and sigma = pixel_sigma / focal_px, so that every
+  // row keeps the one noise sigma^2 the gate and the update assume. Pinhole lenses: unchanged.
+  void WhitenByLens(const std::vector<FeatureObservation>& obs, FeatureLinearization* f) const;
   // The chi-square gate of a null-space-projected feature (zero on the IMU columns).
   bool PassesGate(const FeatureLinearization& f, const GateCovariance& gate, FeatureId id);
   void ApplyUpdate(UpdateRows* u);
@@ -172,6 +177,7 @@ class Msckf : public backend::VioEstimator {
   backend::EstimatorOptions options_;
   MsckfOptions msckf_;
   std::vector<CameraCalibration> cameras_;
+  backend::ObservationWhitening whitening_;  // estimator.whiten_by_lens at msckf.pixel_sigma
   ImuNoise raw_noise_, noise_;  // as read; scaled by the estimator's noise scales
   bool stereo_ = false;
   bool td_active_ = false;  // frames are shifted by td (estimated, or a non-zero fixed td_s)

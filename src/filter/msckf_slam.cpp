@@ -48,6 +48,7 @@ void Msckf::LinearizeSlamObservations(const FeatureFrame& frame, UpdateRows* u) 
       u->slam_rejected.push_back(sf.id);
       continue;
     }
+    WhitenByLens(obs, &lin);
     lin.H_x.middleCols<kSlamDim>(s_.SlamIndex(static_cast<int>(j))) += lin.H_f;
     HoldExtrinsicTranslations(&lin);
     const int dof = static_cast<int>(lin.r.size());
@@ -77,6 +78,7 @@ bool Msckf::LinearizeSlamInit(const Candidate& c, const GateCovariance& gate, Up
   f.abr_fej = InverseDepthOf(p_C_fej);
   FeatureLinearization lin;
   if (!LinearizeSlamFeature(s_, f, c.obs, msckf_.first_estimate_jacobians, &lin)) return false;
+  WhitenByLens(c.obs, &lin);
   HoldExtrinsicTranslations(&lin);
   SlamInit init;
   init.f = f;

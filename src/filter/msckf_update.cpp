@@ -78,6 +78,18 @@ void Msckf::HoldExtrinsicTranslations(FeatureLinearization* f) const {
   for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3).setZero();
 }
 
+void Msckf::WhitenByLens(const std::vector<FeatureObservation>& obs, FeatureLinearization* f) const {
+  const double sigma = msckf_.pixel_sigma / options_.focal_px;
+  for (size_t k = 0; k < obs.size(); ++k) {
+    if (!whitening_.PerObservation(obs[k].cam)) continue;
+    const Mat2 S = sigma * whitening_.At(obs[k].cam, obs[k].xy);
+    const auto rows = static_cast<Eigen::Index>(2 * k);
+    f->H_x.middleRows<2>(rows) = S * f->H_x.middleRows<2>(rows);
+    f->H_f.middleRows<2>(rows) = S * f->H_f.middleRows<2>(rows);
+    f->r.segment<2>(rows) = S * f->r.segment<2>(rows);
+  }
+}
+
 bool Msckf::PassesGate(const FeatureLinearization& f, const GateCovariance& gate, FeatureId id) {
   const int dof = static_cast<int>(f.r.size());
   if (dof < 1) return false;
@@ -99,6 +111,7 @@ bool Msckf::LinearizeCandidate(const Candidate& c, const GateCovariance& gate,
   *low_parallax = tri.low_parallax;
   if (!tri.ok) return false;
   if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
+  WhitenByLens(c.obs, f);
   HoldExtrinsicTranslations(f);
   ProjectOutFeature(f);
   if (!PassesGate(*f, gate, c.id)) return false;
