@@ -31,6 +31,7 @@
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
 #include "frontend/lk_flow.h"
+#include "frontend/ray_angle_mask.h"
 #include "frontend/spacing_grid.h"
 #include "frontend/temporal_ransac.h"
 
@@ -544,8 +545,8 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
   m.extractor = std::move(extractor);
   m.temporal = std::move(temporal_matcher);
   m.stereo_matcher = std::move(stereo_matcher);
-  m.mask0 = BorderMask(m.cam0, options.border_px);
   m.to_normalized = RayToNormalized(options.max_ray_angle_deg);
+  m.mask0 = DetectionMask(m.cam0, m.to_normalized, options);
   if (cam1 != nullptr && options.stereo) {
     if (!m.stereo_matcher) throw ConfigError("MatchingTracker: stereo is on but no stereo matcher was given");
     m.cam1 = cam1->camera;
@@ -556,7 +557,7 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
     m.t_10 = T_C1_C0.t();
     m.focal1 = 0.5 * (m.cam1.intrinsics().fx + m.cam1.intrinsics().fy);
     m.wide_angle = IsWideAngle(m.cam0) || IsWideAngle(m.cam1);
-    m.mask1 = BorderMask(m.cam1, options.border_px);
+    m.mask1 = DetectionMask(m.cam1, m.to_normalized, options);
   }
 }
 

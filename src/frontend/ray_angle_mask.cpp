@@ -1,5 +1,7 @@
 #include "frontend/ray_angle_mask.h"
 
+#include "frontend/image_preprocess.h"
+
 namespace dkvins {
 
 bool NeedsRayAngleMask(const Camera& camera, double max_ray_angle_deg) {
@@ -16,6 +18,11 @@ cv::Mat RayAngleMask(const Camera& camera, const RayToNormalized& to_normalized,
       if (to_normalized(camera, Vec2(u, v), &xy)) row[u] = 255;
   }
   return mask;
+}
+
+cv::Mat DetectionMask(const Camera& camera, const RayToNormalized& to_normalized, const FrontendOptions& options) {
+  return NeedsRayAngleMask(camera, options.max_ray_angle_deg) ? RayAngleMask(camera, to_normalized, options.border_px)
+                                                               : BorderMask(camera, options.border_px);
 }
 
 }  // namespace dkvins

@@ -11,6 +11,7 @@
 
 #include "camera/camera.h"
 #include "frontend/epipolar.h"
+#include "frontend/frontend_options.h"
 
 namespace dkvins {
 
@@ -21,5 +22,9 @@ bool NeedsRayAngleMask(const Camera& camera, double max_ray_angle_deg);
 // CV_8UC1, camera.width() x camera.height(): 255 where a corner may be detected, else 0.
 // Tested at every pixel centre (a 512x512 fisheye: ~30 ms, once per tracker).
 cv::Mat RayAngleMask(const Camera& camera, const RayToNormalized& to_normalized, int border_px);
+
+// A detector's mask for a tracker that always passes one (the matching trackers): the ray-angle
+// mask where NeedsRayAngleMask, else the plain border rectangle (image_preprocess.h).
+cv::Mat DetectionMask(const Camera& camera, const RayToNormalized& to_normalized, const FrontendOptions& options);
 
 }  // namespace dkvins

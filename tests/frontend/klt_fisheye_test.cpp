@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "frontend/klt_tracker.h"
+#include "frontend/tracker.h"
 #include "frontend/ray_angle_mask.h"
 #include "io/euroc_dataset.h"
 #include "sim/euroc_writer.h"
@@ -128,6 +129,31 @@ TEST(KltFisheye, FirstFrameDetectsItsWholeBudgetInsideA60DegreeCone) {
   std::printf("%zu features within %.1f deg\n", f.features.size(), widest);
   EXPECT_GE(f.features.size(), 140u);
   EXPECT_LE(widest, 60.0 + 1e-6);
+}
+
+// The matching trackers (ORB here; the learned ones share the code) pass the same mask to their
+// extractor, so they spend their whole keypoint budget inside the cone (without it ORB's keypoints
+// reach the image corners, rays past 90 deg, and those outside the cone are dropped afterwards).
+TEST(MatchingFisheye, OrbKeypointsAreExtractedOnlyInsideA60DegreeCone) {
+  const FirstPair& pair = RenderedFirstPair();
+  FrontendOptions o;
+  o.tracker = "orb";
+  o.max_features = 150;
+  o.max_ray_angle_deg = 60.0;
+  const std::unique_ptr<Tracker> tracker = MakeTracker(o, pair.cams[0], &pair.cams[1]);
+  const FeatureFrame f = tracker->Track(pair.t, pair.left, pair.right);
+  const std::shared_ptr<const ExtractedFeatures> kps = tracker->LastLeftFeatures();
+  ASSERT_NE(kps, nullptr);
+  double widest = 0.0;
+  for (const cv::KeyPoint& k : kps->keypoints) {
+    Vec3 b;
+    ASSERT_TRUE(pair.cams[0].camera.Unproject(Vec2(k.pt.x, k.pt.y), &b));
+    widest = std::max(widest, std::acos(std::clamp(b.z(), -1.0, 1.0)) * 180.0 / M_PI);
+  }
+  std::printf("%d keypoints within %.1f deg, %zu tracks\n", kps->size(), widest, f.features.size());
+  EXPECT_EQ(kps->size(), o.match_candidates);
+  EXPECT_GT(f.features.size(), 0u);
+  EXPECT_LE(widest, 60.0 + 0.5);  // keypoints of coarser ORB levels sit up to a pixel off their mask pixel
 }
 
 // The mask is the ray cone: at 60 deg on TUM-VI's equidistant lens a disk of f * theta_d(60 deg)
