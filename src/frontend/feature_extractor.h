@@ -8,6 +8,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/feature_frame.h"
+
 namespace dkvins {
 
 struct FrontendOptions;
@@ -22,6 +24,9 @@ struct ExtractedFeatures {
   cv::Mat descriptors;                  // one row per keypoint, index-aligned with keypoints
   DescriptorType type = DescriptorType::kFloat;
   cv::Size image_size;                  // size of the image they were extracted from
+  // Filled by a tracker that hands its features on (Tracker::LastLeftFeatures): the output track
+  // of each keypoint (0: none), index-aligned with keypoints; empty from an extractor.
+  std::vector<FeatureId> track_ids;
 
   int size() const { return static_cast<int>(keypoints.size()); }
 };

@@ -586,6 +586,7 @@ std::shared_ptr<const ExtractedFeatures> MatchingTracker::LastLeftFeatures() con
   if (!impl_->have_prev || !impl_->last_described) return nullptr;  // a followed frame extracted nothing
   auto f = std::make_shared<ExtractedFeatures>(impl_->prev.feats);
   f->descriptors = impl_->prev.feats.descriptors.clone();
+  f->track_ids = impl_->prev.id;
   return f;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <opencv2/features2d.hpp>
@@ -16,6 +17,45 @@ constexpr int kOrbPatch = 31;  // cv::ORB default patch size
 // BRIEF pairs stay within patch/2 = 15 px of the keypoint (plus the smoothing kernel), so 19 px
 // keeps corners that the default edge threshold (31) would throw away.
 constexpr int kOrbBorder = 19;
+
+// The front-end's own features: it knows which output track each keypoint became.
+void AssociateByTrackId(const std::vector<FeatureId>& track_ids, const std::vector<TrackedFeature>& tracked,
+                        std::vector<cv::KeyPoint>* keypoints) {
+  std::unordered_map<FeatureId, int> index_of;
+  for (std::size_t t = 0; t < tracked.size(); ++t) index_of.emplace(tracked[t].id, static_cast<int>(t));
+  for (std::size_t k = 0; k < keypoints->size(); ++k) {
+    const auto it = track_ids[k] != 0 ? index_of.find(track_ids[k]) : index_of.end();
+    (*keypoints)[k].class_id = it != index_of.end() ? it->second : -1;
+  }
+}
+
+// Keypoints extracted here (no front-end features for this image): each tracked feature takes the
+// nearest keypoint within the radius, the closest pairs first, each keypoint once.
+void AssociateByRadius(const std::vector<TrackedFeature>& tracked, double radius_px, std::vector<cv::KeyPoint>* keypoints) {
+  const double r2 = radius_px * radius_px;
+  struct Pair {
+    double d2;
+    int t, k;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t t = 0; t < tracked.size(); ++t)
+    for (std::size_t k = 0; k < keypoints->size(); ++k) {
+      const double dx = (*keypoints)[k].pt.x - tracked[t].uv0.x(), dy = (*keypoints)[k].pt.y - tracked[t].uv0.y();
+      const double d2 = dx * dx + dy * dy;
+      if (d2 <= r2) pairs.push_back({d2, static_cast<int>(t), static_cast<int>(k)});
+    }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    return a.d2 < b.d2 || (a.d2 == b.d2 && (a.t < b.t || (a.t == b.t && a.k < b.k)));
+  });
+  for (cv::KeyPoint& k : *keypoints) k.class_id = -1;
+  std::vector<bool> tracked_used(tracked.size(), false);
+  for (const Pair& p : pairs) {
+    cv::KeyPoint& k = (*keypoints)[static_cast<std::size_t>(p.k)];
+    if (tracked_used[static_cast<std::size_t>(p.t)] || k.class_id >= 0) continue;
+    tracked_used[static_cast<std::size_t>(p.t)] = true;
+    k.class_id = p.t;
+  }
+}
 
 }  // namespace
 
@@ -102,31 +142,10 @@ KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::
     if (out.descriptors.size() != out.keypoints.size())
       throw DataError(fmt::format("keyframe describer: extractor '{}' gave {} keypoints but {} descriptors",
                                   extractor_->name(), out.keypoints.size(), out.descriptors.size()));
-    for (cv::KeyPoint& k : out.keypoints) k.class_id = -1;
-    // Tracked feature -> nearest keypoint within the radius (each keypoint taken once, by the
-    // closest tracked feature first).
-    const double r2 = options_.associate_radius_px * options_.associate_radius_px;
-    struct Pair {
-      double d2;
-      int t, k;
-    };
-    std::vector<Pair> pairs;
-    for (std::size_t t = 0; t < tracked.size(); ++t)
-      for (std::size_t k = 0; k < out.keypoints.size(); ++k) {
-        const double dx = out.keypoints[k].pt.x - tracked[t].uv0.x(), dy = out.keypoints[k].pt.y - tracked[t].uv0.y();
-        const double d2 = dx * dx + dy * dy;
-        if (d2 <= r2) pairs.push_back({d2, static_cast<int>(t), static_cast<int>(k)});
-      }
-    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
-      return a.d2 < b.d2 || (a.d2 == b.d2 && (a.t < b.t || (a.t == b.t && a.k < b.k)));
-    });
-    std::vector<bool> tracked_used(tracked.size(), false);
-    for (const Pair& p : pairs) {
-      if (tracked_used[static_cast<std::size_t>(p.t)] || out.keypoints[static_cast<std::size_t>(p.k)].class_id >= 0)
-        continue;
-      tracked_used[static_cast<std::size_t>(p.t)] = true;
-      out.keypoints[static_cast<std::size_t>(p.k)].class_id = p.t;
-    }
+    if (features != nullptr && features->track_ids.size() == out.keypoints.size())
+      AssociateByTrackId(features->track_ids, tracked, &out.keypoints);
+    else
+      AssociateByRadius(tracked, options_.associate_radius_px, &out.keypoints);
   }
   out.tracked_index.resize(out.keypoints.size());
   out.feature_ids.assign(out.keypoints.size(), 0);

@@ -3,10 +3,12 @@
 //     steered-less BRIEF as VINS-Fusion uses) at the tracked corners plus up to
 //     extra_fast_corners strongest FAST corners of the image;
 //   - descriptor / learned front-ends: the FeatureExtractor of the front-end
-//     (MakeFeatureExtractor), float descriptors binarized with BinarizeDescriptors; tracked
-//     features are associated to the nearest extracted keypoint within associate_radius_px.
-//     With reuse_frontend_features the run hands the describer the front-end's own extraction
-//     of the keyframe image (Tracker::LastLeftFeatures) instead of running the extractor again.
+//     (MakeFeatureExtractor), float descriptors binarized with BinarizeDescriptors. With
+//     reuse_frontend_features the run hands the describer the front-end's own extraction of the
+//     keyframe image (Tracker::LastLeftFeatures) instead of running the extractor again; its
+//     track_ids say which tracked feature each keypoint is. A keyframe extracted here (no
+//     front-end features for that image) associates each tracked feature with the nearest
+//     keypoint within associate_radius_px.
 #pragma once
 #include <memory>
 #include <string>
@@ -25,7 +27,7 @@ struct KeyframeDescriberOptions {
   int extra_fast_corners = 500;      // KLT: FAST corners added to the tracked ones
   int fast_threshold = 20;           // KLT: cv::FAST threshold
   int max_extracted_features = 1000; // extractor path: features per keyframe
-  double associate_radius_px = 2.0;  // extractor path: tracked feature <-> keypoint
+  double associate_radius_px = 2.0;  // extractor path, extracted here: tracked feature <-> keypoint
   // Extractor path: describe keyframes with the front-end's features of the image (no second
   // network run; the vocabulary must be built the same way, `dkvins vocab build` does).
   bool reuse_frontend_features = true;

@@ -131,12 +131,18 @@ void LoopCloser::LoadMap(const MapData& map) {
   stats_.map_keyframes = static_cast<int>(map.keyframes.size());
 }
 
-LoopKeyframe LoopCloser::DescribeKeyframe(const KeyframeData& kd, const cv::Mat& image,
-                                          const ExtractedFeatures* features, bool* from_frontend) const {
+LoopKeyframe LoopCloser::BareKeyframe(const KeyframeData& kd) const {
   LoopKeyframe kf;
   kf.t = kd.t;
   kf.segment = kd.segment;
   kf.T_W_B_odom = kd.T_W_B;
+  kf.descriptors = DescriptorSet(voc_->descriptor_bits());
+  return kf;
+}
+
+LoopKeyframe LoopCloser::DescribeKeyframe(const KeyframeData& kd, const cv::Mat& image,
+                                          const ExtractedFeatures* features, bool* from_frontend) const {
+  LoopKeyframe kf = BareKeyframe(kd);
   std::vector<TrackedFeature> tracked;
   for (const auto& f : kd.features) {
     TrackedFeature tf;
@@ -155,7 +161,6 @@ LoopKeyframe LoopCloser::DescribeKeyframe(const KeyframeData& kd, const cv::Mat&
     }
   }
   const SE3 T_B_W = kd.T_W_B.Inverse();
-  kf.descriptors = DescriptorSet(voc_->descriptor_bits());
   for (size_t k = 0; k < desc.size(); ++k) {
     const Vec2 uv(desc.keypoints[k].pt.x, desc.keypoints[k].pt.y);
     Vec2 xy;
@@ -197,15 +202,7 @@ void LoopCloser::Process(const KeyframeData& kd, const cv::Mat& image, Timestamp
   const auto t0 = std::chrono::steady_clock::now();
   const bool describe = ShouldDescribe(kd);
   bool from_frontend = false;
-  LoopKeyframe kf;
-  if (describe) {
-    kf = DescribeKeyframe(kd, image, features, &from_frontend);
-  } else {
-    kf.t = kd.t;
-    kf.segment = kd.segment;
-    kf.T_W_B_odom = kd.T_W_B;
-    kf.descriptors = DescriptorSet(voc_->descriptor_bits());
-  }
+  LoopKeyframe kf = describe ? DescribeKeyframe(kd, image, features, &from_frontend) : BareKeyframe(kd);
   const double describe_ms = MsSince(t0);
 
   int node = 0;

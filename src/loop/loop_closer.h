@@ -96,7 +96,9 @@ class LoopCloser {
     int first_node = -1;
   };
   void Process(const KeyframeData& kd, const cv::Mat& image, Timestamp now, const ExtractedFeatures* features);
-  // The keyframe with its descriptors, bag of words and 3D points (from kd's tracked features).
+  // The keyframe as a pose-graph node only: time, segment, odometry pose, no descriptors.
+  LoopKeyframe BareKeyframe(const KeyframeData& kd) const;
+  // BareKeyframe with its descriptors, bag of words and 3D points (from kd's tracked features).
   LoopKeyframe DescribeKeyframe(const KeyframeData& kd, const cv::Mat& image,
                                 const ExtractedFeatures* features, bool* from_frontend) const;
   // loop.describe_interval_s: whether kd is described (and then remembers it as the last one).

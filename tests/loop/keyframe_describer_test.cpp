@@ -181,6 +181,42 @@ TEST(KeyframeDescriber, GivenFrontendFeaturesAreUsedWithoutExtracting) {
   EXPECT_THROW(d.Describe(img, tracked, &given), DataError);
 }
 
+// The front-end's features carry the track of each keypoint (ExtractedFeatures::track_ids):
+// the association follows them, not the distance. Keypoint 20 is track 7's, although track 8
+// sits on keypoint 30 and another keypoint may lie closer to track 7's pixel; a track id the
+// keyframe does not hold (9) and keypoints of no track (0) stay untracked.
+TEST(KeyframeDescriber, FrontendFeaturesAreAssociatedByTheirTrackIds) {
+  DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
+  const cv::Mat img = MicroImage(30);
+  auto ext = std::make_unique<FloatOrbExtractor>();
+  FloatOrbExtractor* raw = ext.get();
+  const KeyframeDescriber d(std::move(ext));
+  ExtractedFeatures given = raw->Extract(img, 120, cv::Mat());
+  ASSERT_GT(given.size(), 50);
+  given.track_ids.assign(given.keypoints.size(), 0);
+  given.track_ids[20] = 7;
+  given.track_ids[30] = 8;
+  given.track_ids[40] = 9;
+  std::vector<TrackedFeature> tracked(2);
+  tracked[0].id = 8;  // at keypoint 30's pixel
+  tracked[0].uv0 = Vec2(given.keypoints[30].pt.x, given.keypoints[30].pt.y);
+  tracked[1].id = 7;  // 5 px from keypoint 20: outside the radius a fresh extraction would use
+  tracked[1].uv0 = Vec2(given.keypoints[20].pt.x + 5.0, given.keypoints[20].pt.y);
+  const KeyframeDescriptors k = d.Describe(img, tracked, &given);
+  ASSERT_EQ(k.size(), static_cast<std::size_t>(given.size()));
+  EXPECT_EQ(k.NumTracked(), 2);
+  EXPECT_EQ(k.tracked_index[30], 0);
+  EXPECT_EQ(k.feature_ids[30], 8u);
+  EXPECT_EQ(k.tracked_index[20], 1);
+  EXPECT_EQ(k.feature_ids[20], 7u);
+  EXPECT_EQ(k.tracked_index[40], -1);
+  // Without the ids (keypoints of an extraction) the same input associates by the radius.
+  given.track_ids.clear();
+  const KeyframeDescriptors r = d.Describe(img, tracked, &given);
+  EXPECT_EQ(r.feature_ids[30], 8u);
+  EXPECT_EQ(r.tracked_index[20], -1);
+}
+
 TEST(KeyframeDescriber, BadInput) {
   const KeyframeDescriber d{FrontendOptions{}};
   EXPECT_THROW(d.Describe(cv::Mat()), DataError);
