@@ -1,5 +1,5 @@
 // dkvins sim: writes a simulated sequence (images, IMU, ground truth) in the EuRoC, TUM-VI or
-// UZH-FPV layout (sim/layout_writers.h), or with --features-only the feature-level simulation.
+// UZH-FPV layout or as a ROS bag (sim/layout_writers.h), or with --features-only the feature-level simulation.
 // The sequence is written into OUT/sim.partial/ and its entries (mav0, ...) are renamed into OUT only once complete,
 // so an interrupted simulation never leaves a folder that looks complete: SIGINT / SIGTERM remove
 // the staging folder and exit 130 / 143; after SIGKILL only OUT/sim.partial is left.
@@ -81,7 +81,8 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str();
   c->add_option("--layout", a->layout,
                 "folder layout: euroc (mav0/ with sensor.yaml) | tumvi (mav0/ with mocap0/, dso/ Kalibr calibration, "
-                "16-bit PNGs) | uzhfpv (left_images.txt, right_images.txt, imu.txt, groundtruth.txt, img/, Kalibr yaml)")
+                "16-bit PNGs) | uzhfpv (left_images.txt, right_images.txt, imu.txt, groundtruth.txt, img/, Kalibr yaml) | "
+                "rosbag (sim.bag with EuRoC's topics, camchain.yaml + imu.yaml, groundtruth.csv)")
       ->capture_default_str();
   c->add_option("--camera-rate", a->o.camera_rate_hz, "Camera frame rate in Hz")->capture_default_str();
   c->add_option("--imu-rate", a->o.imu_rate_hz, "IMU rate in Hz")->capture_default_str();

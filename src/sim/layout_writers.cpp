@@ -2,7 +2,11 @@
 
 #include <cstdio>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "core/error.h"
+#include "io/rosbag/bag_writer.h"
+#include "io/rosbag/ros_messages.h"
 #include "sim/euroc_format.h"
 #include "sim/kalibr_format.h"
 
@@ -71,7 +75,8 @@ SimLayout ParseSimLayout(const std::string& name) {
   if (name == "euroc") return SimLayout::kEuroc;
   if (name == "tumvi") return SimLayout::kTumvi;
   if (name == "uzhfpv") return SimLayout::kUzhfpv;
-  throw ConfigError("--layout '" + name + "': expected euroc, tumvi or uzhfpv");
+  if (name == "rosbag") return SimLayout::kRosbag;
+  throw ConfigError("--layout '" + name + "': expected euroc, tumvi, uzhfpv or rosbag");
 }
 
 std::string ToString(SimLayout layout) {
@@ -79,6 +84,7 @@ std::string ToString(SimLayout layout) {
     case SimLayout::kEuroc: return "euroc";
     case SimLayout::kTumvi: return "tumvi";
     case SimLayout::kUzhfpv: return "uzhfpv";
+    case SimLayout::kRosbag: return "rosbag";
   }
   return "euroc";
 }
@@ -90,6 +96,7 @@ std::vector<std::string> LayoutEntries(SimLayout layout) {
     case SimLayout::kUzhfpv:
       return {"img", "left_images.txt", "right_images.txt", "imu.txt", "groundtruth.txt", "camchain-imucam-sim.yaml",
               "imu-sim.yaml"};
+    case SimLayout::kRosbag: return {"sim.bag", "camchain.yaml", "imu.yaml", "groundtruth.csv"};
   }
   return {};
 }
@@ -132,8 +139,46 @@ WriteSummary WriteUzhfpvSequence(const SimOptions& o, const std::string& out_dir
   return FinishSummary(r, s, t_start);
 }
 
+WriteSummary WriteRosbagSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop) {
+  if (const std::string e = o.Check(); !e.empty()) throw ConfigError("simulator options: " + e);
+  const auto t_start = std::chrono::steady_clock::now();
+  const fs::path out(out_dir), render = out / "render.tmp";
+  MakeDirs(out, {"render.tmp"});
+  const MotionModel motion(o);
+  const SimulatedSignals s = SimulateSignals(o, motion);
+  WriteKalibrCamchain((out / "camchain.yaml").string(), s.cams, CameraComment(o) + " (rosbag layout)");
+  WriteKalibrImu((out / "imu.yaml").string(), s.imu_noise, true, "dkvins simulated IMU");
+  WriteGroundTruthCsv((out / "groundtruth.csv").string(), s.gt);
+  // Rendered as PNGs first (the renderer's threads write files), then streamed into the bag in time order.
+  auto png = [&](int c, int k) { return (render / ("c" + std::to_string(c) + "_" + std::to_string(k) + ".png")).string(); };
+  const RenderResult r = RenderImages(o, motion, s, png, false, stop);
+  if (!r.interrupted) {
+    io::BagWriter bag((out / "sim.bag").string());
+    const std::string image_md5 = io::RosMd5ForType(io::kRosImageType), imu_md5 = io::RosMd5ForType(io::kRosImuType);
+    const uint32_t cams[2] = {
+        bag.AddConnection("/cam0/image_raw", io::kRosImageType, image_md5, io::RosMessageDefinition(io::kRosImageType)),
+        bag.AddConnection("/cam1/image_raw", io::kRosImageType, image_md5, io::RosMessageDefinition(io::kRosImageType))};
+    const uint32_t imu = bag.AddConnection("/imu0", io::kRosImuType, imu_md5, io::RosMessageDefinition(io::kRosImuType));
+    size_t i = 0;
+    for (int k = 0; k < r.frames; ++k) {
+      const Timestamp t = s.written[static_cast<size_t>(k)];
+      for (; i < s.imu.size() && s.imu[i].t <= t; ++i) bag.Write(imu, s.imu[i].t, io::SerializeRosImu(s.imu[i], "imu0", static_cast<uint32_t>(i)));
+      for (int c = 0; c < 2; ++c) {
+        const cv::Mat grey = cv::imread(png(c, k), cv::IMREAD_GRAYSCALE);
+        if (grey.empty()) throw DataError("dkvins sim: cannot read back the rendered " + png(c, k));
+        bag.Write(cams[c], t, io::SerializeRosMono8Image(t, "cam" + std::to_string(c), static_cast<uint32_t>(k), grey));
+      }
+    }
+    for (; i < s.imu.size(); ++i) bag.Write(imu, s.imu[i].t, io::SerializeRosImu(s.imu[i], "imu0", static_cast<uint32_t>(i)));
+    bag.Close();
+  }
+  fs::remove_all(render);
+  return FinishSummary(r, s, t_start);
+}
+
 WriteSummary WriteSimSequence(const SimOptions& o, SimLayout layout, const std::string& out_dir, const StopToken* stop) {
   switch (layout) {
+    case SimLayout::kRosbag: return WriteRosbagSequence(o, out_dir, stop);
     case SimLayout::kTumvi: return WriteTumviSequence(o, out_dir, stop);
     case SimLayout::kUzhfpv: return WriteUzhfpvSequence(o, out_dir, stop);
     case SimLayout::kEuroc: break;

@@ -6,6 +6,11 @@
 //   uzhfpv  OUT/{left_images.txt, right_images.txt, imu.txt, groundtruth.txt} (id, seconds;
 //           io/uzhfpv_dataset.h), OUT/img/image_{0,1}_<k>.png, and Kalibr's
 //           OUT/camchain-imucam-sim.yaml + OUT/imu-sim.yaml (imu0: ...)
+//   rosbag  OUT/sim.bag (ROS bag 2.0, io/rosbag/bag_writer.h: /cam0/image_raw and /cam1/image_raw
+//           sensor_msgs/Image mono8, /imu0 sensor_msgs/Imu, EuRoC's topic names, in time order),
+//           its calibration in OUT/camchain.yaml + OUT/imu.yaml (Kalibr: `dkvins run --dataset
+//           OUT/sim.bag --calib OUT/camchain.yaml --imu OUT/imu.yaml`) and the ground truth in
+//           OUT/groundtruth.csv (EuRoC's state_groundtruth_estimate0/data.csv format)
 // Every layout holds the same images, IMU samples and ground truth for the same options.
 #pragma once
 #include <string>
@@ -16,7 +21,7 @@
 
 namespace dkvins::sim {
 
-enum class SimLayout { kEuroc, kTumvi, kUzhfpv };
+enum class SimLayout { kEuroc, kTumvi, kUzhfpv, kRosbag };
 SimLayout ParseSimLayout(const std::string& name);  // throws ConfigError
 std::string ToString(SimLayout layout);
 
@@ -25,6 +30,7 @@ std::vector<std::string> LayoutEntries(SimLayout layout);
 
 WriteSummary WriteTumviSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop = nullptr);
 WriteSummary WriteUzhfpvSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop = nullptr);
+WriteSummary WriteRosbagSequence(const SimOptions& o, const std::string& out_dir, const StopToken* stop = nullptr);
 WriteSummary WriteSimSequence(const SimOptions& o, SimLayout layout, const std::string& out_dir,
                               const StopToken* stop = nullptr);
 

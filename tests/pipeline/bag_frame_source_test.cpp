@@ -178,6 +178,20 @@ TEST_F(BagFrameSourceTest, KalibrCalibrationGivesTheFoldersRigAndShiftsImagesOnt
   EXPECT_NE(e.find("the bag has IMU topic /imu0: pass Kalibr's --imu imu.yaml with --calib"), std::string::npos) << e;
 }
 
+// `dkvins sim --layout rosbag`: the simulator's own bag (C++ writer, no python) with its Kalibr
+// files gives the EuRoC folder's frames, IMU and rig.
+TEST_F(BagFrameSourceTest, SimulatorsRosbagLayoutGivesTheFoldersFramesAndRig) {
+  EurocFrameSource folder(Seq().string());
+  BagFrameSource bag((SimBagDir() / "sim.bag").string(), SimBagCalib());
+  ASSERT_EQ(bag.cameras().size(), 2u);
+  for (size_t c = 0; c < 2; ++c) {
+    EXPECT_TRUE(bag.cameras()[c].T_B_C.Matrix().isApprox(folder.cameras()[c].T_B_C.Matrix(), 1e-12));
+    EXPECT_NEAR(bag.cameras()[c].camera.intrinsics().fx, folder.cameras()[c].camera.intrinsics().fx, 1e-9);
+  }
+  EXPECT_NEAR(bag.imu_noise().gyro_noise_density, folder.imu_noise().gyro_noise_density, 1e-15);
+  ExpectSameFrames(folder, bag);
+}
+
 std::string ErrorOf(const std::function<void()>& f) { return test::ErrorOf<Error>(f); }
 
 TEST_F(BagFrameSourceTest, WrongTopicsAndMissingCalibrationSayWhatToPass) {

@@ -14,11 +14,10 @@ namespace {
 using BagRun = test::BagSequenceFixture;
 
 // Runs the shipped stereo_imu config deterministically on the folder and on `bag`: the same poses.
-void ExpectTheFoldersTrajectory(const std::string& folder_path, BagFrameSource& bag) {
+void ExpectTheFoldersTrajectory(FrameSource& folder, FrameSource& bag) {
   const auto config = SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
   RunOptions ro;
   ro.deterministic = true;
-  EurocFrameSource folder(folder_path);
   const RunResult a = RunVio(folder, config, ro);
   const RunResult b = RunVio(bag, config, ro);
   ASSERT_GE(a.trajectory.size(), 55u);
@@ -33,7 +32,8 @@ void ExpectTheFoldersTrajectory(const std::string& folder_path, BagFrameSource& 
 TEST_F(BagRun, DeterministicRunOnTheBagWritesTheFoldersTrajectory) {
   DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
   BagFrameSource bag(Bag("lz4").string(), WithCalib());
-  ExpectTheFoldersTrajectory(Seq().string(), bag);
+  EurocFrameSource folder(Seq().string());
+  ExpectTheFoldersTrajectory(folder, bag);
 }
 
 // The same for a rosbag2 bag (sqlite3, CDR, raw mono8 images) of the same folder.
@@ -41,7 +41,17 @@ TEST_F(BagRun, DeterministicRunOnTheRosbag2WritesTheFoldersTrajectory) {
   const auto dir = Bag("mono8").replace_extension(".rosbag2");
   DKVINS_WRITE_ROSBAG2_OR_SKIP(Seq(), dir, "mono8");
   BagFrameSource bag(dir.string(), WithCalib());
-  ExpectTheFoldersTrajectory(Seq().string(), bag);
+  EurocFrameSource folder(Seq().string());
+  ExpectTheFoldersTrajectory(folder, bag);
+}
+
+// The simulator's own bag (`dkvins sim --layout rosbag`) with its Kalibr files; the folder is
+// read with the same files (--calib), as their 17 digits differ from sensor.yaml's 12 in the last
+// digits of the trajectory.
+TEST_F(BagRun, DeterministicRunOnTheSimulatorsBagWritesTheFoldersTrajectory) {
+  BagFrameSource bag((SimBagDir() / "sim.bag").string(), SimBagCalib());
+  const std::unique_ptr<FrameSource> folder = OpenFrameSource(Seq().string(), SimBagCalib());
+  ExpectTheFoldersTrajectory(*folder, bag);
 }
 
 }  // namespace

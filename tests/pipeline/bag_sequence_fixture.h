@@ -1,5 +1,6 @@
 // The fixture of the bag tests: one 3 s simulated EuRoC sequence per test executable, bags
-// written from it by python3-rosbag (support/bag_writer.h), and a frame-by-frame comparison.
+// written from it by python3-rosbag (support/bag_writer.h) and by the simulator itself
+// (sim/layout_writers.h, rosbag layout), and a frame-by-frame comparison.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@
 #include "pipeline/bag_frame_source.h"
 #include "pipeline/frame_source.h"
 #include "sim/euroc_writer.h"
+#include "sim/layout_writers.h"
 #include "sim/sim_options.h"
 #include "support/shared_product.h"
 
@@ -29,15 +31,27 @@ class BagSequenceFixture : public ::testing::Test {
   static void SetUpTestSuite() {
     // One sequence for the suite, made by the first of the test processes (ctest runs each alone).
     dir_ = new fs::path(test::SharedProduct("BagFrameSourceTest", "data", [](const fs::path& dir) {
-      sim::SimOptions so;
-      so.trajectory = sim::TrajectoryKind::kEasy;
-      so.duration_s = 3.0;
-      so.seed = 2;
-      so.progress = false;
-      sim::WriteEurocSequence(so, (dir / "seq").string());
+      sim::WriteEurocSequence(SequenceOptions(), (dir / "seq").string());
+      // The same sequence as the simulator's own bag (`dkvins sim --layout rosbag`, io/rosbag/bag_writer.h).
+      sim::WriteRosbagSequence(SequenceOptions(), (dir / "sim_rosbag").string());
     }));
   }
+  static sim::SimOptions SequenceOptions() {
+    sim::SimOptions so;
+    so.trajectory = sim::TrajectoryKind::kEasy;
+    so.duration_s = 3.0;
+    so.seed = 2;
+    so.progress = false;
+    return so;
+  }
   static void TearDownTestSuite() { delete dir_; }
+  static fs::path SimBagDir() { return *dir_ / "sim_rosbag"; }
+  static BagSourceOptions SimBagCalib() {
+    BagSourceOptions o;
+    o.calib = (SimBagDir() / "camchain.yaml").string();
+    o.imu_calib = (SimBagDir() / "imu.yaml").string();
+    return o;
+  }
   static fs::path Seq() { return *dir_ / "seq"; }
   static fs::path Bag(const std::string& name) { return *dir_ / (name + ".bag"); }
 
