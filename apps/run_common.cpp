@@ -140,39 +140,35 @@ int RunAndReport(const RunRequest& req, const pipeline::SystemConfig& config) {
   }
   server.reset();
   RemoveStaleOutputs(earlier);
-  const auto& s = r.stats;
+  const pipeline::RunStats& s = r.stats;
   std::cout << fmt::format("dkvins run: {} frames ({} with estimate), {} keyframes, {} resets, mode {}, front-end {}\n",
-                           s["frames"].get<int>(), s["frames_with_estimate"].get<int>(), s["keyframes"].get<int>(),
-                           s["resets"].get<int>(), s["mode"].get<std::string>(), FrontendName(config));
-  std::cout << fmt::format("  init: {}\n", s["init_method"].get<std::string>());
-  const auto& tot = s["timing"]["total_per_frame"];
+                           s.counters.frames, s.frames_with_estimate, s.keyframes, s.estimator.resets, s.mode,
+                           FrontendName(config));
+  std::cout << fmt::format("  init: {}\n", s.estimator.init_method);
   std::cout << fmt::format("  time per frame: median {:.2f} ms, p99 {:.2f} ms; real-time factor {:.2f}; peak memory {:.1f} MiB\n",
-                           tot["median_ms"].get<double>(), tot["p99_ms"].get<double>(),
-                           s["real_time_factor"].get<double>(), s["peak_memory_mib"].get<double>());
-  if (s["timing"].contains("frontend_extract")) {
-    const auto& t = s["timing"];
+                           s.timing.total_per_frame.median, s.timing.total_per_frame.p99, s.real_time_factor,
+                           s.peak_memory_mib);
+  if (s.timing.frontend_extract)
     std::cout << fmt::format("  front-end per frame (mean): extract {:.2f} ms, match {:.2f} ms, geometry {:.2f} ms; estimator {:.2f} ms\n",
-                             t["frontend_extract"]["mean_ms"].get<double>(), t["frontend_match"]["mean_ms"].get<double>(),
-                             t["frontend_geometry"]["mean_ms"].get<double>(), t["estimator_per_frame"]["mean_ms"].get<double>());
-  }
-  if (s.contains("loop")) {
-    const auto& l = s["loop"];
+                             s.timing.frontend_extract->mean, s.timing.frontend_match->mean,
+                             s.timing.frontend_geometry->mean, s.timing.estimator_per_frame.mean);
+  if (s.loop) {
+    const loop::LoopStats& l = *s.loop;
+    const int described = l.keyframes - l.undescribed;
     std::cout << fmt::format(
         "  loop closure: {} keyframes, {} candidates, {} verified, {} rejected, {} relocalizations; {} keyframes "
         "described\n",
-        l["keyframes"].get<int>(), l["candidates"].get<int>(), l["verified"].get<int>(), l["rejected"].get<int>(),
-        l["relocalizations"].get<int>(), l["keyframes"].get<int>() - l.value("undescribed_keyframes", 0));
-    const int from_frontend = l.value("described_from_frontend", 0);
-    const int described = l["keyframes"].get<int>() - l.value("undescribed_keyframes", 0);
-    if (from_frontend > 0)
-      std::cout << (from_frontend == described
+        l.keyframes, l.candidates, l.verified, l.rejected, l.relocalizations, described);
+    if (l.described_from_frontend > 0)
+      std::cout << (l.described_from_frontend == described
                         ? fmt::format("  loop closure: all {} described keyframes used the front-end's features\n", described)
                         : fmt::format("  loop closure: {} of {} described keyframes used the front-end's features\n",
-                                      from_frontend, described));
+                                      l.described_from_frontend, described));
+  } else {
+    std::cout << "  loop closure: off\n";
   }
-  if (!s.contains("loop")) std::cout << "  loop closure: off\n";
   if (!req.out_dir.empty())
-    std::cout << "  wrote " << req.out_dir << "/{trajectory.tum,keyframes.tum," << (s.contains("loop") ? "trajectory_loop.tum," : "")
+    std::cout << "  wrote " << req.out_dir << "/{trajectory.tum,keyframes.tum," << (s.loop ? "trajectory_loop.tum," : "")
               << (std::filesystem::exists(req.out_dir + "/calibration.yaml") ? "calibration.yaml," : "")
               << (config.output.state_csv ? "state.csv," : "")
               << (config.output.landmarks_ply ? fmt::format("landmarks.ply ({} points),", r.landmarks.size()) : "")

@@ -48,8 +48,8 @@ Run Evaluate(pipeline::FrameSource& source, const pipeline::SystemConfig& config
   const pipeline::RunResult r = pipeline::RunVio(source, config, ro);
   Run out;
   out.ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{}).stats.rmse;
-  out.median_ms = r.stats["timing"]["estimator_per_frame"]["median_ms"].get<double>();
-  out.resets = r.stats["resets"].get<int>();
+  out.median_ms = r.stats.timing.estimator_per_frame.median;
+  out.resets = r.stats.estimator.resets;
   return out;
 }
 

@@ -257,27 +257,25 @@ json RunCaseOnce(const Settings& s, const BenchCase& c) {
   const auto t0 = std::chrono::steady_clock::now();
   const pipeline::RunResult res = pipeline::RunVio(rec, config, ro);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const json& st = res.stats;
+  const pipeline::RunStats& st = res.stats;
   const double seq_s = rec.first() >= 0 ? ToSeconds(rec.last() - rec.first()) : 0.0;
-  const auto& tot = st["timing"]["total_per_frame"];
-  r["frames"] = st["frames"];
-  r["frames_with_estimate"] = st["frames_with_estimate"];
+  r["frames"] = st.counters.frames;
+  r["frames_with_estimate"] = st.frames_with_estimate;
   r["sequence_s"] = seq_s;
   r["wall_s"] = wall_s;
   r["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
-  r["ms_median"] = tot["median_ms"];
-  r["ms_p99"] = tot["p99_ms"];
+  r["ms_median"] = st.timing.total_per_frame.median;
+  r["ms_p99"] = st.timing.total_per_frame.p99;
   // Means of the stages (the real-time factor follows the mean; descriptor frames make medians lie).
-  const json& timing = st["timing"];
-  auto mean = [&](const char* k) { return timing.contains(k) ? timing[k]["mean_ms"].get<double>() : 0.0; };
-  r["stage_mean_ms"] = {{"tracking", mean("tracking")},
-                        {"frontend_extract", mean("frontend_extract")},
-                        {"frontend_match", mean("frontend_match")},
-                        {"frontend_geometry", mean("frontend_geometry")},
-                        {"estimator", mean("estimator_per_frame")}};
-  r["resets"] = st["resets"];
-  r["keyframes"] = st["keyframes"];
-  r["init_method"] = st["init_method"];
+  auto mean = [](const std::optional<pipeline::TimingSummary>& t) { return t ? t->mean : 0.0; };
+  r["stage_mean_ms"] = {{"tracking", st.timing.tracking.mean},
+                        {"frontend_extract", mean(st.timing.frontend_extract)},
+                        {"frontend_match", mean(st.timing.frontend_match)},
+                        {"frontend_geometry", mean(st.timing.frontend_geometry)},
+                        {"estimator", st.timing.estimator_per_frame.mean}};
+  r["resets"] = st.estimator.resets;
+  r["keyframes"] = st.keyframes;
+  r["init_method"] = st.estimator.init_method;
   r["peak_memory_mib_self"] = PeakRssMiB();
   json ates = json::array();
   for (const auto& g : c.gts) {

@@ -136,7 +136,7 @@ void WriteFinalOutputs(const std::string& dir, const RunResult& result, const ba
   if (output.state_csv) WriteStateCsv(dir + "/state.csv", result.states);
   if (output.landmarks_ply) WriteLandmarkPly(dir + "/landmarks.ply", result.landmarks);
   WriteFileAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
-  WriteFileAtomically(dir + "/stats.json", result.stats.dump(2) + "\n");
+  WriteFileAtomically(dir + "/stats.json", ToJson(result.stats).dump(2) + "\n");
 }
 
 }  // namespace
@@ -207,7 +207,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   counters.latency_ms = consumer.latency_ms();
   counters.loop_abandoned = consumer.loop_abandoned();
   counters.loop_finish_s = consumer.loop_finish_s();
-  result.stats = RunStatsJson(result, counters, estimator.stats(), control, closer.get(), config, options);
+  result.stats = MakeRunStats(result, counters, estimator.stats(), control, closer.get(), config, options);
   if (!options.out_dir.empty()) {
     if (stream) stream->Close();
     WriteFinalOutputs(options.out_dir, result, estimator.stats(), closer != nullptr, config.output);

@@ -35,6 +35,7 @@
 #include "pipeline/frame_source.h"
 #include "pipeline/run_observer.h"
 #include "pipeline/run_control.h"
+#include "pipeline/run_stats.h"
 #include "pipeline/system_config.h"
 
 namespace dkvins::pipeline {
@@ -69,7 +70,7 @@ struct RunResult {
   Trajectory trajectory_loop;   // loop-corrected (empty without loop closure)
   std::vector<StateCsvRow> states;   // every trajectory frame's state (output.state_csv only)
   std::vector<ColoredPoint> landmarks;  // the final map's landmarks (output.landmarks_ply only)
-  nlohmann::json stats;
+  RunStats stats;                       // OUT/stats.json is ToJson(stats)
 };
 
 RunResult RunVio(FrameSource& source, const SystemConfig& config, const RunOptions& options);

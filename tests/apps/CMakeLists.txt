@@ -100,7 +100,7 @@ dkvins_cli_test(uzhfpv_without_calibration EXIT 2 SHORT_ERROR NO_FIXTURE
                 REGEX "dkvins: error: [^ ]*uzh_nocalib: a UZH-FPV sequence carries no calibration: pass --calib camchain.yaml --imu imu.yaml"
                 COMMAND ${dk} run --dataset ${cli_dir}/uzh_nocalib --config ${PROJECT_SOURCE_DIR}/configs/uzhfpv/stereo_imu.yaml
                         --out ${cli_dir}/uzh_nocalib_out)
-dkvins_cli_test(sim_unknown_layout EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: --layout 'kitti': expected euroc, tumvi or uzhfpv"
+dkvins_cli_test(sim_unknown_layout EXIT 2 SHORT_ERROR NO_FIXTURE REGEX "dkvins: error: --layout 'kitti': expected euroc, tumvi, uzhfpv or rosbag"
                 COMMAND ${dk} sim --out ${cli_dir}/kitti --layout kitti --duration 3 --quiet)
 # Rolling shutter: the line delay goes into the sensor.yaml; layouts without one and readouts longer
 # than a frame are refused.

@@ -86,13 +86,14 @@ TEST(RealtimePlayback, PacesAtTheDatasetClockAndReportsLatency) {
   ro.realtime_rate = 8.0;  // 4 s of data in 0.5 s
   const pipeline::RunResult r = pipeline::RunVio(source, pipeline::SystemConfig(), ro);
   const double data_s = ToSeconds(seq.frames.back().t - seq.frames.front().t);
-  EXPECT_GE(r.stats["wall_time_s"].get<double>(), 0.95 * data_s / 8.0) << "frames were fed faster than the clock";
-  ASSERT_TRUE(r.stats.contains("realtime")) << r.stats.dump(2);
-  const auto& rt = r.stats["realtime"];
+  const nlohmann::json stats = pipeline::ToJson(r.stats);  // as stats.json has it
+  EXPECT_GE(stats["wall_time_s"].get<double>(), 0.95 * data_s / 8.0) << "frames were fed faster than the clock";
+  ASSERT_TRUE(stats.contains("realtime")) << stats.dump(2);
+  const auto& rt = stats["realtime"];
   EXPECT_EQ(rt["rate"].get<double>(), 8.0);
-  EXPECT_EQ(rt["latency"]["count"].get<int>(), r.stats["frames_with_estimate"].get<int>());
+  EXPECT_EQ(rt["latency"]["count"].get<int>(), r.stats.frames_with_estimate);
   EXPECT_GT(rt["latency"]["median_ms"].get<double>(), 0.0);
-  EXPECT_EQ(r.stats["frames"].get<int>(), static_cast<int>(seq.frames.size()));  // dropped frames are counted too
+  EXPECT_EQ(r.stats.counters.frames, static_cast<int>(seq.frames.size()));  // dropped frames are counted too
 }
 
 TEST(RealtimePlayback, DropsFramesWhenTheSystemIsBehind) {
@@ -101,9 +102,10 @@ TEST(RealtimePlayback, DropsFramesWhenTheSystemIsBehind) {
   pipeline::RunOptions ro;
   ro.realtime_rate = 1000.0;  // 60 frames in 3 ms: no estimator keeps up
   const pipeline::RunResult r = pipeline::RunVio(source, pipeline::SystemConfig(), ro);
-  const int dropped = r.stats["realtime"]["frames_dropped"].get<int>();
-  EXPECT_GT(dropped, 0) << r.stats.dump(2);
-  EXPECT_LE(r.stats["frames_with_estimate"].get<int>(), r.stats["frames"].get<int>() - dropped);
+  const int dropped = r.stats.counters.realtime_dropped;
+  EXPECT_GT(dropped, 0) << pipeline::ToJson(r.stats).dump(2);
+  EXPECT_EQ(pipeline::ToJson(r.stats)["realtime"]["frames_dropped"].get<int>(), dropped);
+  EXPECT_LE(r.stats.frames_with_estimate, r.stats.counters.frames - dropped);
 }
 
 TEST(RealtimePlayback, IsNotDeterministic) {

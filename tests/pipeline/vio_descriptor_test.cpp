@@ -22,8 +22,8 @@ TEST(VioDescriptor, OrbStereoImuOnRenderedEasySequence) {
   const pipeline::SystemConfig config = OrbConfig();
   ASSERT_EQ(config.frontend.tracker, "orb");
   const pipeline::RunResult r = test::RunOnRenderedEasy(dir, 4.0, config);
-  EXPECT_EQ(r.stats["frames"].get<int>(), 81);
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.counters.frames, 81);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   const Trajectory gt = test::RenderedGroundTruth(dir);
   const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "image sim stereo_imu orb 4 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses\n";
@@ -37,9 +37,9 @@ TEST(VioDescriptor, OrbStereoImuOnRealSliceStaysAtRest) {
   pipeline::RunOptions ro;
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(*source, OrbConfig(), ro);
-  EXPECT_EQ(r.stats["frames"].get<int>(), 95);
+  EXPECT_EQ(r.stats.counters.frames, 95);
   EXPECT_GE(r.trajectory.size(), 93u);
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   double moved = 0;
   for (const auto& p : r.trajectory) {
     ASSERT_TRUE(p.T_W_B.t().allFinite());

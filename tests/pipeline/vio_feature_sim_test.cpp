@@ -44,17 +44,17 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
   if (out) *out = r;
   std::cout << "mode " << backend::ToString(c.mode) << " " << sim::ToString(c.kind) << " " << c.duration
             << " s: ATE rmse " << ate.stats.rmse << " m over " << ate.stats.count << " poses, resets "
-            << r.stats["resets"] << ", estimator median ms "
-            << r.stats["timing"]["estimator_per_frame"]["median_ms"] << " (opt "
-            << r.stats["timing"]["optimization"]["median_ms"] << ", marg "
-            << r.stats["timing"]["marginalization"]["median_ms"] << ")\n";
+            << r.stats.estimator.resets << ", estimator median ms "
+            << r.stats.timing.estimator_per_frame.median << " (opt "
+            << r.stats.timing.optimization.median << ", marg "
+            << r.stats.timing.marginalization.median << ")\n";
   return ate.stats.rmse;
 }
 
 TEST(VioFeatureSim, StereoImuEasy) {
   pipeline::RunResult r;
   EXPECT_LT(RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereoImu}, &r), 0.01);  // issue target (40 s images): 1 cm
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
 }
 
 TEST(VioFeatureSim, StereoOnlyEasy) {
@@ -69,7 +69,7 @@ TEST(VioFeatureSim, MonoImuEasy) {
 TEST(VioFeatureSim, MonoImuMovingStartInitializesDynamically) {
   pipeline::RunResult r;
   const double ate = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kMonoImu, 0.0}, &r);
-  EXPECT_EQ(r.stats["init_method"].get<std::string>().rfind("dynamic", 0), 0u) << r.stats["init_method"];
+  EXPECT_EQ(r.stats.estimator.init_method.rfind("dynamic", 0), 0u) << r.stats.estimator.init_method;
   EXPECT_LT(ate, 0.06);
 }
 
@@ -79,8 +79,8 @@ TEST(VioFeatureSim, ThreadedRunIsAsAccurateAsTheDeterministicOne) {
   const double deterministic = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereoImu});
   pipeline::RunResult r;
   const double threaded = RunCase({sim::TrajectoryKind::kEasy, 15, backend::SensorMode::kStereoImu, 1.0, false}, &r);
-  EXPECT_FALSE(r.stats["deterministic"].get<bool>());
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_FALSE(r.stats.deterministic);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   EXPECT_LT(threaded, 1.5 * deterministic + 0.001) << "deterministic " << deterministic << " m";
 }
 

@@ -16,8 +16,8 @@ TEST(VioImageSim, StereoImuOnRenderedEasySequence) {
   const auto dir = test::ScratchDir();
   const auto config = pipeline::SystemConfig::LoadFile((test::SourceDir() / "configs/euroc/stereo_imu.yaml").string());
   const pipeline::RunResult r = test::RunOnRenderedEasy(dir, 6.0, config);
-  EXPECT_EQ(r.stats["frames"].get<int>(), 121);
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.counters.frames, 121);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   const Trajectory gt = test::RenderedGroundTruth(dir);
   const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "image sim stereo_imu 6 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses\n";

@@ -33,9 +33,9 @@ TEST(VioLearned, XFeatOnRealSliceStaysAtRest) {
   ro.deterministic = true;
   ro.max_frames = 40;  // 2 s: keeps the test quick on a small CPU
   const pipeline::RunResult r = pipeline::RunVio(*source, Config("stereo_imu_xfeat"), ro);
-  EXPECT_EQ(r.stats["frames"].get<int>(), 40);
+  EXPECT_EQ(r.stats.counters.frames, 40);
   EXPECT_GE(r.trajectory.size(), 38u);
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   double moved = 0;
   for (const auto& p : r.trajectory) {
     ASSERT_TRUE(p.T_W_B.t().allFinite());
@@ -49,7 +49,7 @@ TEST(VioLearned, XFeatOnSimulatedEasySequence) {
   DKVINS_REQUIRE_XFEAT();
   const auto dir = test::ScratchDir();
   const pipeline::RunResult r = test::RunOnRenderedEasy(dir, 3.0, Config("stereo_imu_xfeat"));
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   const Trajectory gt = test::RenderedGroundTruth(dir);
   const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "xfeat image sim stereo_imu 3 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count

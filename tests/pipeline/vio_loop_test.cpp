@@ -171,7 +171,7 @@ TEST(VioLoop, LoopsReduceAteWithoutFalseLoops) {
   const auto seq = LoopScene();
   const auto r = LoopSceneRun();
   const double ate_odom = Ate(r.trajectory, seq), ate_loop = Ate(r.trajectory_loop, seq);
-  const auto& ls = r.stats["loop"];
+  const auto& ls = r.stats["loop"];  // read back from its stats.json
   std::cout << "loop seq " << kLoopSeconds << " s stereo: odometry ATE " << ate_odom << " m, loop-corrected "
             << ate_loop << " m; " << ls["loops_applied"] << " loops, " << ls["rejected"] << " rejected\n";
   ASSERT_GE(ls["loops_applied"].get<int>(), 1);
@@ -188,7 +188,7 @@ TEST(VioLoop, SavedMapRelocalizesASecondRunWithin1sAnd5cm) {
   // Second run: starts 4 s later (another odometry frame) and localizes against the map.
   SkipSource src(pipeline::OpenFrameSource(seq.string()), kSecondRunFirstFrame);
   const auto r2 = RunLoopVio(src, Config("stereo.yaml"), test::ScratchDir() / "out", r.map, "", kSecondRunFrames);
-  const auto& l2 = r2.stats["loop"];
+  const nlohmann::json l2 = pipeline::ToJson(r2.stats)["loop"];
   ASSERT_GE(l2["relocalizations"].get<int>(), 1);
   const double t_link = ToSeconds(l2["first_map_link_t"].get<Timestamp>() - r2.trajectory.front().t);
   std::cout << "second run: relocalized after " << t_link << " s of data; " << r2.trajectory_loop.size() << "/"
@@ -211,8 +211,9 @@ TEST(VioLoop, SavedMapDoesNotRelocalizeInAnotherScene) {
   const auto r = LoopSceneRun();
   auto other = pipeline::OpenFrameSource(other_seq.string());
   const auto r3 = RunLoopVio(*other, Config("stereo.yaml"), test::ScratchDir() / "out", r.map);
-  EXPECT_EQ(r3.stats["loop"]["relocalizations"].get<int>(), 0);
-  EXPECT_EQ(FalseLoops(r3.stats["loop"], other_seq), 0);
+  const nlohmann::json l3 = pipeline::ToJson(r3.stats)["loop"];
+  EXPECT_EQ(l3["relocalizations"].get<int>(), 0);
+  EXPECT_EQ(FalseLoops(l3, other_seq), 0);
 }
 
 TEST(VioLoop, NoFalseLoopWithoutRevisits) {
@@ -226,7 +227,7 @@ TEST(VioLoop, NoFalseLoopWithoutRevisits) {
   c.loop.detector.exclude_recent = 5;
   auto source = pipeline::OpenFrameSource(seq.string());
   const auto r = RunLoopVio(*source, c, test::ScratchDir() / "out");
-  const auto& ls = r.stats["loop"];
+  const nlohmann::json ls = pipeline::ToJson(r.stats)["loop"];  // as stats.json has it
   std::cout << "easy " << kOtherSeconds << " s: " << ls["loops_applied"] << " loops, " << ls["candidates"]
             << " candidates over " << ls["queries"] << " queries\n";
   EXPECT_GT(ls["candidates"].get<int>(), 0);  // the check is not vacuous

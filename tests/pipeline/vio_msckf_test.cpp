@@ -56,13 +56,13 @@ TEST_P(MsckfFeatureSim, AteIsCloseToTheSlidingWindows) {
   const std::string mode = GetParam();
   const pipeline::RunResult f = RunConfig(mode + "_msckf");
   const pipeline::RunResult w = RunConfig(mode);
-  EXPECT_EQ(f.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(f.stats.estimator.resets, 0);
   EXPECT_GT(f.trajectory.size(), EasySequence().frames.size() * 9 / 10);
-  EXPECT_NE(f.stats["init_method"].get<std::string>().find("then msckf"), std::string::npos);
+  EXPECT_NE(f.stats.estimator.init_method.find("then msckf"), std::string::npos);
   const double ate_f = Ate(f), ate_w = Ate(w);
   std::cout << mode << ": ATE msckf " << ate_f << " m, sliding window " << ate_w << " m; estimator median ms msckf "
-            << f.stats["timing"]["estimator_per_frame"]["median_ms"] << ", sliding window "
-            << w.stats["timing"]["estimator_per_frame"]["median_ms"] << "\n";
+            << f.stats.timing.estimator_per_frame.median << ", sliding window "
+            << w.stats.timing.estimator_per_frame.median << "\n";
   if (mode == "stereo_imu") {
     EXPECT_LT(ate_f, 1.5 * ate_w);
   }
@@ -98,7 +98,8 @@ TEST(MsckfRunner, OnlineCalibrationIsReportedInStatsAndCalibrationYaml) {
   EXPECT_GT(y["td_history"].size(), 10u);
   EXPECT_TRUE(y["extrinsics_estimated"].as<bool>());
   EXPECT_EQ(y["cam1"]["T_BS"]["data"].size(), 16u);
-  const auto& cal = r.stats["calibration"];
+  const nlohmann::json stats = pipeline::ToJson(r.stats);  // as stats.json has it
+  const auto& cal = stats["calibration"];
   EXPECT_TRUE(cal["td_estimated"].get<bool>());
   EXPECT_DOUBLE_EQ(cal["td_s"].get<double>(), y["td_s"].as<double>());
   EXPECT_LT(std::abs(cal["td_s"].get<double>()), 0.003);  // synchronized data
@@ -115,10 +116,10 @@ TEST_P(MsckfMicroSlice, StaysWithinOneCentimetreAtRest) {
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(*source, ShippedConfig(GetParam()), ro);
   EXPECT_GE(r.trajectory.size(), 93u);
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   double moved = 0;
   for (const auto& p : r.trajectory) moved = std::max(moved, (p.T_W_B.t() - r.trajectory.front().T_W_B.t()).norm());
-  std::cout << GetParam() << ": max distance from start " << moved << " m, static frames " << r.stats["static_frames"]
+  std::cout << GetParam() << ": max distance from start " << moved << " m, static frames " << r.stats.estimator.static_frames
             << "\n";
   EXPECT_LT(moved, 0.01);
 }
@@ -136,7 +137,7 @@ TEST(MsckfEqvioTracks, MonoImuAteUnderSixCentimetres) {
   const Trajectory gt = ReadTumTrajectory((test::SharedDir() / "data/euroc_groundtruth/V1_01_easy_original.txt").string());
   const auto ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{});
   std::cout << "eqvio mono_imu msckf: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses\n";
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
   EXPECT_GE(ate.stats.count, 570);
   EXPECT_LT(ate.stats.rmse, 0.06);
 }

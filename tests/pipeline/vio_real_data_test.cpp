@@ -41,11 +41,11 @@ TEST_P(MicroSlice, RunsInitializesAndMatchesTheGroundTruthAtRest) {
   pipeline::RunOptions ro;
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(*source, ConfigFor(mode), ro);
-  EXPECT_EQ(r.stats["frames"].get<int>(), 95);
+  EXPECT_EQ(r.stats.counters.frames, 95);
   EXPECT_GE(r.trajectory.size(), 93u);
-  EXPECT_EQ(r.stats["resets"].get<int>(), 0);
-  EXPECT_GE(r.stats["keyframes"].get<int>(), 5);
-  EXPECT_GT(r.stats["ceres_iterations"].get<int>(), 50);
+  EXPECT_EQ(r.stats.estimator.resets, 0);
+  EXPECT_GE(r.stats.keyframes, 5);
+  EXPECT_GT(r.stats.estimator.ceres_iterations, 50);
   for (const auto& p : r.trajectory) ASSERT_TRUE(p.T_W_B.t().allFinite() && p.T_W_B.so3().coeffs().allFinite());
 
   const Trajectory gt = ReadEurocTrajectory(
@@ -56,14 +56,14 @@ TEST_P(MicroSlice, RunsInitializesAndMatchesTheGroundTruthAtRest) {
   double max_tilt_deg = 0;
   for (const StampedPose& p : r.trajectory)
     if (gt_at.count(p.t)) max_tilt_deg = std::max(max_tilt_deg, TiltErrorDeg(p, gt_at[p.t]));
-  std::cout << mode << ": init '" << r.stats["init_method"].get<std::string>() << "', ATE " << ate.stats.rmse
+  std::cout << mode << ": init '" << r.stats.estimator.init_method << "', ATE " << ate.stats.rmse
             << " m over " << ate.stats.count << " poses, max tilt error " << max_tilt_deg << " deg\n";
   EXPECT_GE(ate.stats.count, 90);
   // Twice the measured value (stereo_imu, mono_imu, stereo) plus 1 mm.
   const double measured_ate = mode == "stereo_imu" ? 1.02e-3 : mode == "mono_imu" ? 2.93e-3 : 1.04e-3;
   EXPECT_LT(ate.stats.rmse, 2 * measured_ate + 0.001);
   if (mode != "stereo") {
-    EXPECT_EQ(r.stats["init_method"].get<std::string>().rfind("static", 0), 0u) << "expected a static initialization";
+    EXPECT_EQ(r.stats.estimator.init_method.rfind("static", 0), 0u) << "expected a static initialization";
     EXPECT_LT(max_tilt_deg, 2.0);  // measured 0.83 (stereo_imu), 0.94 (mono_imu); identity would be 113
   }
 }
@@ -78,12 +78,12 @@ TEST(EqvioTracks, MonoImuAgainstOriginalGroundTruth) {
   pipeline::RunOptions ro;
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(*source, ConfigFor("mono_imu"), ro);
-  EXPECT_EQ(r.stats["frames"].get<int>(), 601);
+  EXPECT_EQ(r.stats.counters.frames, 601);
   EXPECT_GE(r.trajectory.size(), 590u);
   const Trajectory gt = ReadTumTrajectory((test::SharedDir() / "data/euroc_groundtruth/V1_01_easy_original.txt").string());
   const auto ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{});
   std::cout << "eqvio mono_imu: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses, resets "
-            << r.stats["resets"] << "\n";
+            << r.stats.estimator.resets << "\n";
   EXPECT_GE(ate.stats.count, 570);
   EXPECT_LT(ate.stats.rmse, 0.05);
 }

@@ -32,10 +32,10 @@ TEST_P(TrackingLoss, ResetsAndRecovers) {
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(source, config, ro);
 
-  EXPECT_GE(r.stats["resets"].get<int>(), 1);
+  EXPECT_GE(r.stats.estimator.resets, 1);
   bool reason_found = false;
-  for (const auto& why : r.stats["reset_reasons"]) reason_found |= why.get<std::string>().find("too few") != std::string::npos;
-  EXPECT_TRUE(reason_found) << r.stats["reset_reasons"].dump();
+  for (const std::string& why : r.stats.estimator.reset_reasons) reason_found |= why.find("too few") != std::string::npos;
+  EXPECT_TRUE(reason_found) << pipeline::ToJson(r.stats)["reset_reasons"].dump();
   for (const auto& p : r.trajectory) ASSERT_TRUE(p.T_W_B.t().allFinite() && p.T_W_B.so3().coeffs().allFinite());
   // Tracking again after the loss: estimates for (almost) every frame of the last 5 s.
   int after = 0;
@@ -46,7 +46,7 @@ TEST_P(TrackingLoss, ResetsAndRecovers) {
   for (const auto& p : r.trajectory)
     if (p.t >= loss_end + 1'500'000'000) tail.push_back(p);
   const auto ate = eval::ComputeAte(tail, ToTrajectory(seq.gt), eval::EvalOptions{});
-  std::cout << backend::ToString(GetParam()) << ": resets " << r.stats["resets"] << ", ATE after recovery "
+  std::cout << backend::ToString(GetParam()) << ": resets " << r.stats.estimator.resets << ", ATE after recovery "
             << ate.stats.rmse << " m\n";
   EXPECT_LT(ate.stats.rmse, 0.05);
 }

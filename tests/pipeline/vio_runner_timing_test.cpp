@@ -64,11 +64,12 @@ void ExpectAlignedTiming(bool deterministic) {
     }
     EXPECT_GE(f.estimator_ms, 0.0);
   }
-  const auto& timing = r.stats["timing"];
-  EXPECT_EQ(r.stats["frames_skipped"].get<int>(), 2);
+  const nlohmann::json stats = pipeline::ToJson(r.stats);  // as stats.json has it
+  const auto& timing = stats["timing"];
+  EXPECT_EQ(stats["frames_skipped"].get<int>(), 2);
   EXPECT_EQ(timing["total_per_frame"]["count"].get<int>(), n);
   EXPECT_EQ(timing["tracking"]["count"].get<int>(), n - 2) << "tracking is summarized over tracked frames";
-  EXPECT_EQ(r.stats["last_frame_t_ns"].get<Timestamp>(), seq.frames.back().t) << "the skipped last frame was read last";
+  EXPECT_EQ(stats["last_frame_t_ns"].get<Timestamp>(), seq.frames.back().t) << "the skipped last frame was read last";
 }
 
 TEST(VioRunnerTiming, DeterministicRunAlignsTrackingAndEstimatorTimePerFrame) { ExpectAlignedTiming(true); }

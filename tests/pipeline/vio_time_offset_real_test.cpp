@@ -64,7 +64,7 @@ RealRun RunTracks(const std::string& csv, bool estimate_td) {
   const Trajectory gt = ReadTumTrajectory((test::SharedDir() / kGroundTruth).string());
   RealRun out;
   out.ate_m = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{}).stats.rmse;
-  out.td_s = r.stats["calibration"]["td_s"].get<double>();
+  out.td_s = r.stats.estimator.calibration.td_s;
   return out;
 }
 

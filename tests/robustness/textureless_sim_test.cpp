@@ -28,12 +28,12 @@ TEST(TexturelessSim, TwoSecondsWithoutFeaturesThenReinitializes) {
   pipeline::RunOptions ro;
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(source, config, ro);
-  EXPECT_GE(r.stats["resets"].get<int>(), 1) << r.stats.dump();
+  EXPECT_GE(r.stats.estimator.resets, 1) << pipeline::ToJson(r.stats).dump();
   for (const auto& p : r.trajectory) ASSERT_TRUE(p.T_W_B.t().allFinite() && p.T_W_B.so3().coeffs().allFinite());
   const Trajectory gt = ToTrajectory(seq.gt);
   const double before = AteRmse(r.trajectory, gt, t0, loss0), after = AteRmse(r.trajectory, gt, loss1 + 1'500'000'000, t0 + 12'000'000'000);
   const double cov_after = Coverage(r.trajectory, stamps, loss1 + 1'500'000'000, t0 + 12'000'000'000);
-  std::cout << "  resets " << r.stats["resets"] << " " << r.stats["reset_reasons"].dump() << ", ATE before " << before
+  std::cout << "  resets " << r.stats.estimator.resets << " " << pipeline::ToJson(r.stats)["reset_reasons"].dump() << ", ATE before " << before
             << " m, after " << after << " m, coverage after " << cov_after << "\n";
   EXPECT_LT(before, 0.03);
   EXPECT_GE(Coverage(r.trajectory, stamps, t0 + 100'000'000, loss0), 0.95);
