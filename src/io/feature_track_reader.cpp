@@ -63,18 +63,14 @@ int FeatureTrackLog::NumObservations() const {
   return n;
 }
 
-FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw DataError(path + ": cannot open file");
-  FeatureTrackLog log;
-  Diagnostics& diag = log.diagnostics;
+namespace {
 
+// The header line (the first non-empty one): every column the format needs, by name.
+Columns ReadColumns(std::istream& in, const std::string& path, int* line_no, size_t* ncols) {
   std::string line;
-  int line_no = 0;
-  // Header.
   std::vector<std::string> header;
   while (std::getline(in, line)) {
-    ++line_no;
+    ++*line_no;
     if (!Trim(line).empty()) {
       header = Split(Trim(line));
       break;
@@ -83,7 +79,7 @@ FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
   if (header.empty()) throw DataError(path + ": empty file (no header line)");
   std::unordered_map<std::string, int> col;
   for (size_t i = 0; i < header.size(); ++i) col[header[i]] = static_cast<int>(i);
-  const int header_line = line_no;
+  const int header_line = *line_no;
   auto need = [&](const std::string& name) {
     auto it = col.find(name);
     if (it == col.end()) throw DataError(fmt::format("{}:{}: header has no column '{}'", path, header_line, name));
@@ -105,153 +101,178 @@ FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
     c.g[i] = need(gn[i]);
     c.a[i] = need(an[i]);
   }
-  const size_t ncols = header.size();
+  *ncols = header.size();
+  return c;
+}
 
-  // Vision rows are collected per frame (run of equal seq), finished when the run ends.
-  struct Obs {
-    FeatureId id;
-    Vec2 xy;
-    int line;
-  };
-  struct PendingFrame {
-    bool active = false;
-    long long seq = 0, frame_idx = 0;
-    double t_abs = 0.0;
-    Timestamp t_ns = 0;
-    int first_line = 0;
-    std::vector<Obs> obs;
-  } cur;
-  std::vector<std::pair<PendingFrame, int>> raw_frames;  // frame + first line
-  auto flush = [&]() {
-    if (cur.active) raw_frames.emplace_back(cur, cur.first_line);
-    cur = PendingFrame{};
-  };
+// Vision rows are collected per frame (a run of equal seq), finished when the run ends.
+struct Obs {
+  FeatureId id;
+  Vec2 xy;
+  int line;
+};
+struct PendingFrame {
+  bool active = false;
+  long long seq = 0, frame_idx = 0;
+  double t_abs = 0.0;
+  Timestamp t_ns = 0;
+  int first_line = 0;
+  std::vector<Obs> obs;
+};
 
-  Timestamp last_imu = 0;
-  bool have_imu = false;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string t = Trim(line);
-    if (t.empty()) continue;
-    const std::vector<std::string> f = Split(t);
-    if (f.size() != ncols) {
-      diag.Warn(path, line_no, fmt::format("expected {} fields, got {}; row skipped", ncols, f.size()));
-      continue;
+// The data rows: meta into log.meta, imu into log.imu (in increasing time), vision_feature rows
+// into frames; bad rows are skipped with a diagnostic naming the line.
+class RowReader {
+ public:
+  RowReader(const std::string& path, const Columns& c, size_t ncols, FeatureTrackLog* log)
+      : path_(path), c_(c), ncols_(ncols), log_(log), diag_(log->diagnostics) {}
+
+  void Row(const std::string& trimmed, int line_no) {
+    const std::vector<std::string> f = Split(trimmed);
+    if (f.size() != ncols_) {
+      diag_.Warn(path_, line_no, fmt::format("expected {} fields, got {}; row skipped", ncols_, f.size()));
+      return;
     }
-    const std::string& type = f[static_cast<size_t>(c.row_type)];
+    const std::string& type = f[static_cast<size_t>(c_.row_type)];
     auto field = [&](int i) -> const std::string& { return f[static_cast<size_t>(i)]; };
     if (type == "meta") {
-      if (field(c.key).empty()) {
-        diag.Warn(path, line_no, "meta row without a key; skipped");
-        continue;
+      if (field(c_.key).empty()) {
+        diag_.Warn(path_, line_no, "meta row without a key; skipped");
+        return;
       }
-      log.meta[field(c.key)] = field(c.value);
-      continue;
+      log_->meta[field(c_.key)] = field(c_.value);
+      return;
     }
     if (type != "imu" && type != "vision_feature") {
-      diag.Error(path, line_no, fmt::format("unknown row_type '{}'; row skipped", type));
-      continue;
+      diag_.Error(path_, line_no, fmt::format("unknown row_type '{}'; row skipped", type));
+      return;
     }
     double t_abs;
     Timestamp t_ns;
-    if (!ToDouble(field(c.t_abs), &t_abs) || !SecondsToNs(field(c.t_abs), &t_ns)) {
-      diag.Warn(path, line_no, fmt::format("t_abs '{}' is not a number; row skipped", field(c.t_abs)));
-      continue;
+    if (!ToDouble(field(c_.t_abs), &t_abs) || !SecondsToNs(field(c_.t_abs), &t_ns)) {
+      diag_.Warn(path_, line_no, fmt::format("t_abs '{}' is not a number; row skipped", field(c_.t_abs)));
+      return;
     }
-    if (type == "imu") {
-      if (cur.active) flush();
-      double g[3], a[3];
-      bool ok = true;
-      for (int i = 0; i < 3 && ok; ++i) {
-        ok = ToDouble(field(c.g[i]), &g[i]) && ToDouble(field(c.a[i]), &a[i]);
-      }
-      if (!ok) {
-        diag.Warn(path, line_no, "imu row with a missing, non-numeric or non-finite reading; row skipped");
-        continue;
-      }
-      ImuSample s;
-      s.t = t_ns;
-      s.gyro = Vec3(g[0], g[1], g[2]);
-      s.accel = Vec3(a[0], a[1], a[2]);
-      if (s.gyro.cwiseAbs().maxCoeff() > 1e2 || s.accel.cwiseAbs().maxCoeff() > 1e3) {
-        diag.Warn(path, line_no, "imu reading out of range (|gyro| > 100 rad/s or |accel| > 1000 m/s^2); row skipped");
-        continue;
-      }
-      if (have_imu && s.t <= last_imu) {
-        diag.Warn(path, line_no, fmt::format("imu time {} does not increase; row dropped", t_abs));
-        continue;
-      }
-      have_imu = true;
-      last_imu = s.t;
-      log.imu.push_back(s);
-      continue;
+    if (type == "imu")
+      ImuRow(field, t_abs, t_ns, line_no);
+    else
+      VisionRow(field, t_abs, t_ns, line_no);
+  }
+
+  // The frames read, each with its first line, once the last row is in.
+  std::vector<PendingFrame> Finish() {
+    Flush();
+    return std::move(frames_);
+  }
+
+ private:
+  template <typename Field>
+  void ImuRow(const Field& field, double t_abs, Timestamp t_ns, int line_no) {
+    if (cur_.active) Flush();
+    double g[3], a[3];
+    bool ok = true;
+    for (int i = 0; i < 3 && ok; ++i) ok = ToDouble(field(c_.g[i]), &g[i]) && ToDouble(field(c_.a[i]), &a[i]);
+    if (!ok) {
+      diag_.Warn(path_, line_no, "imu row with a missing, non-numeric or non-finite reading; row skipped");
+      return;
     }
-    // vision_feature
+    ImuSample s;
+    s.t = t_ns;
+    s.gyro = Vec3(g[0], g[1], g[2]);
+    s.accel = Vec3(a[0], a[1], a[2]);
+    if (s.gyro.cwiseAbs().maxCoeff() > 1e2 || s.accel.cwiseAbs().maxCoeff() > 1e3) {
+      diag_.Warn(path_, line_no, "imu reading out of range (|gyro| > 100 rad/s or |accel| > 1000 m/s^2); row skipped");
+      return;
+    }
+    if (!log_->imu.empty() && s.t <= log_->imu.back().t) {
+      diag_.Warn(path_, line_no, fmt::format("imu time {} does not increase; row dropped", t_abs));
+      return;
+    }
+    log_->imu.push_back(s);
+  }
+
+  template <typename Field>
+  void VisionRow(const Field& field, double t_abs, Timestamp t_ns, int line_no) {
     long long seq, frame_idx, id;
     double u, v;
-    if (!ToInt(field(c.seq), &seq) || !ToInt(field(c.frame_idx), &frame_idx) || !ToInt(field(c.landmark_id), &id) ||
+    if (!ToInt(field(c_.seq), &seq) || !ToInt(field(c_.frame_idx), &frame_idx) || !ToInt(field(c_.landmark_id), &id) ||
         id < 0) {
-      diag.Warn(path, line_no, "vision_feature row with a bad seq, frame_idx or landmark_id; row skipped");
-      continue;
+      diag_.Warn(path_, line_no, "vision_feature row with a bad seq, frame_idx or landmark_id; row skipped");
+      return;
     }
-    if (!ToDouble(field(c.u), &u) || !ToDouble(field(c.v), &v)) {
-      diag.Warn(path, line_no, "vision_feature row with a missing or non-numeric u_norm/v_norm; row skipped");
-      continue;
+    if (!ToDouble(field(c_.u), &u) || !ToDouble(field(c_.v), &v)) {
+      diag_.Warn(path_, line_no, "vision_feature row with a missing or non-numeric u_norm/v_norm; row skipped");
+      return;
     }
-    if (cur.active && seq != cur.seq) flush();
-    if (!cur.active) {
-      cur.active = true;
-      cur.seq = seq;
-      cur.frame_idx = frame_idx;
-      cur.t_abs = t_abs;
-      cur.t_ns = t_ns;
-      cur.first_line = line_no;
-    } else if (frame_idx != cur.frame_idx || t_ns != cur.t_ns) {
-      diag.Warn(path, line_no,
-                fmt::format("row of frame seq {} has frame_idx {} / t_abs {} but the frame started at line {} with "
-                            "frame_idx {} / t_abs {}; row skipped",
-                            seq, frame_idx, field(c.t_abs), cur.first_line, cur.frame_idx, cur.t_abs));
-      continue;
+    if (cur_.active && seq != cur_.seq) Flush();
+    if (!cur_.active) {
+      cur_.active = true;
+      cur_.seq = seq;
+      cur_.frame_idx = frame_idx;
+      cur_.t_abs = t_abs;
+      cur_.t_ns = t_ns;
+      cur_.first_line = line_no;
+    } else if (frame_idx != cur_.frame_idx || t_ns != cur_.t_ns) {
+      diag_.Warn(path_, line_no,
+                 fmt::format("row of frame seq {} has frame_idx {} / t_abs {} but the frame started at line {} with "
+                             "frame_idx {} / t_abs {}; row skipped",
+                             seq, frame_idx, field(c_.t_abs), cur_.first_line, cur_.frame_idx, cur_.t_abs));
+      return;
     }
-    cur.obs.push_back({static_cast<FeatureId>(id), Vec2(u, v), line_no});
+    cur_.obs.push_back({static_cast<FeatureId>(id), Vec2(u, v), line_no});
   }
-  flush();
 
-  // Camera and extrinsics from meta.
+  void Flush() {
+    if (cur_.active) frames_.push_back(cur_);
+    cur_ = PendingFrame{};
+  }
+
+  const std::string& path_;
+  const Columns c_;
+  const size_t ncols_;
+  FeatureTrackLog* log_;
+  Diagnostics& diag_;
+  PendingFrame cur_;
+  std::vector<PendingFrame> frames_;
+};
+
+// The camera (pinhole, no distortion), the camera-IMU extrinsics and t0 from the meta rows.
+void ReadMetaCalibration(const std::string& path, FeatureTrackLog* log) {
   auto meta_num = [&](const std::string& key) {
-    auto it = log.meta.find(key);
+    auto it = log->meta.find(key);
     double v;
-    if (it == log.meta.end()) throw DataError(fmt::format("{}: missing meta key '{}'", path, key));
+    if (it == log->meta.end()) throw DataError(fmt::format("{}: missing meta key '{}'", path, key));
     if (!ToDouble(it->second, &v))
       throw DataError(fmt::format("{}: meta key '{}' = '{}' is not a number", path, key, it->second));
     return v;
   };
-  CameraIntrinsics& k = log.intrinsics;
+  CameraIntrinsics& k = log->intrinsics;
   k.distortion = DistortionModel::kNone;
   k.coeffs.clear();
   k.fx = meta_num("camera_fx");
   k.fy = meta_num("camera_fy");
   k.cx = meta_num("camera_cx");
   k.cy = meta_num("camera_cy");
-  if (log.meta.count("camera_width")) k.width = static_cast<int>(meta_num("camera_width"));
-  if (log.meta.count("camera_height")) k.height = static_cast<int>(meta_num("camera_height"));
+  if (log->meta.count("camera_width")) k.width = static_cast<int>(meta_num("camera_width"));
+  if (log->meta.count("camera_height")) k.height = static_cast<int>(meta_num("camera_height"));
   const std::string kerr = k.Check();
   if (!kerr.empty()) throw DataError(fmt::format("{}: meta camera_*: {}", path, kerr));
   const Quat q(meta_num("T_ci_qw"), meta_num("T_ci_qx"), meta_num("T_ci_qy"), meta_num("T_ci_qz"));
   if (std::abs(q.norm() - 1.0) > 1e-6)
     throw DataError(fmt::format("{}: meta T_ci_q* is not a unit quaternion (norm {})", path, q.norm()));
-  log.T_B_C = SE3(q, Vec3(meta_num("T_ci_tx"), meta_num("T_ci_ty"), meta_num("T_ci_tz")));
-  if (log.meta.count("t0_abs") && !SecondsToNs(log.meta["t0_abs"], &log.t0))
-    throw DataError(fmt::format("{}: meta key 't0_abs' = '{}' is not a number", path, log.meta["t0_abs"]));
+  log->T_B_C = SE3(q, Vec3(meta_num("T_ci_tx"), meta_num("T_ci_ty"), meta_num("T_ci_tz")));
+  if (log->meta.count("t0_abs") && !SecondsToNs(log->meta["t0_abs"], &log->t0))
+    throw DataError(fmt::format("{}: meta key 't0_abs' = '{}' is not a number", path, log->meta["t0_abs"]));
+}
 
-  // Build frames: sort ids, drop duplicates, count track lengths.
+// The frames in increasing time: ids sorted, duplicates dropped, track lengths counted.
+void BuildFrames(const std::string& path, std::vector<PendingFrame> pending, FeatureTrackLog* log) {
+  const CameraIntrinsics& k = log->intrinsics;
   std::unordered_map<FeatureId, int> seen;
-  Timestamp last_t = 0;
-  bool have_frame = false;
-  for (auto& [pf, first_line] : raw_frames) {
+  for (PendingFrame& pf : pending) {
     const Timestamp t = pf.t_ns;
-    if (have_frame && t <= last_t) {
-      diag.Warn(path, first_line, fmt::format("frame {} time does not increase; frame dropped", pf.frame_idx));
+    if (!log->frames.empty() && t <= log->frames.back().t) {
+      log->diagnostics.Warn(path, pf.first_line, fmt::format("frame {} time does not increase; frame dropped", pf.frame_idx));
       continue;
     }
     std::stable_sort(pf.obs.begin(), pf.obs.end(), [](const Obs& a, const Obs& b) { return a.id < b.id; });
@@ -260,7 +281,7 @@ FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
     for (size_t i = 0; i < pf.obs.size(); ++i) {
       const Obs& o = pf.obs[i];
       if (i > 0 && o.id == pf.obs[i - 1].id) {
-        diag.Warn(path, o.line, fmt::format("landmark {} appears twice in frame {}; row dropped", o.id, pf.frame_idx));
+        log->diagnostics.Warn(path, o.line, fmt::format("landmark {} appears twice in frame {}; row dropped", o.id, pf.frame_idx));
         continue;
       }
       TrackedFeature tf;
@@ -271,10 +292,29 @@ FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
       if (tf.track_length == 1) ++fr.num_new;
       fr.features.push_back(tf);
     }
-    have_frame = true;
-    last_t = t;
-    log.frames.push_back(std::move(fr));
+    log->frames.push_back(std::move(fr));
   }
+}
+
+}  // namespace
+
+FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path + ": cannot open file");
+  FeatureTrackLog log;
+  int line_no = 0;
+  size_t ncols = 0;
+  const Columns c = ReadColumns(in, path, &line_no, &ncols);
+  RowReader rows(path, c, ncols, &log);
+  std::string line;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string t = Trim(line);
+    if (!t.empty()) rows.Row(t, line_no);
+  }
+  std::vector<PendingFrame> pending = rows.Finish();
+  ReadMetaCalibration(path, &log);
+  BuildFrames(path, std::move(pending), &log);
   return log;
 }
 
