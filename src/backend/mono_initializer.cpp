@@ -153,6 +153,52 @@ MonoInitResult InitializeMonoInertial(const std::vector<FrameObservations>& fram
   return AlignVisualInertial(sfm, preintegrations, T_B_C, o);
 }
 
+namespace {
+
+// Gyroscope bias, twice: the second pass linearizes at the terms re-integrated with the first.
+// in->pre ends re-integrated at *bg. False (with *why) for an implausible bias.
+bool EstimateGyroBias(const std::vector<std::shared_ptr<imu::Preintegration>>& preintegrations, const MonoInitOptions& o,
+                      AlignmentInput* in, Vec3* bg, std::string* why) {
+  const int n = static_cast<int>(preintegrations.size());
+  *bg = preintegrations[1]->bg_lin();
+  for (int pass = 0; pass < 2; ++pass) {
+    *bg = SolveGyroBias(*in, *bg);
+    if (!bg->allFinite() || bg->norm() > o.max_gyro_bias) {
+      *why = "implausible gyroscope bias " + Num(bg->norm()) + " rad/s (> " + Num(o.max_gyro_bias) + ")";
+      return false;
+    }
+    for (int k = 1; k < n; ++k) {
+      auto fresh = std::make_shared<imu::Preintegration>(*preintegrations[k]);
+      fresh->Repropagate(*bg, preintegrations[k]->ba_lin());
+      in->pre[k] = fresh;
+    }
+  }
+  return true;
+}
+
+// The aligned states and points in the world frame: gravity along -z, yaw of the first body
+// frame 0, first body at the origin. x: the final alignment's unknowns (velocities first).
+void ExpressInWorldFrame(const AlignmentInput& in, const Vec3& g_hat, double s, const Eigen::VectorXd& x, const Vec3& bg,
+                         const Vec3& ba, MonoInitResult* res) {
+  const int n = static_cast<int>(in.R_c0_B.size());
+  Mat3 R_W_c0 = Quat::FromTwoVectors(g_hat, -Vec3::UnitZ()).toRotationMatrix();
+  const Mat3 R0 = R_W_c0 * in.R_c0_B[0];
+  R_W_c0 = Eigen::AngleAxisd(-std::atan2(R0(1, 0), R0(0, 0)), Vec3::UnitZ()).toRotationMatrix() * R_W_c0;
+  auto p_c0_B = [&](int k) { return Vec3(s * in.pbar_c0_C[k] - in.R_c0_B[k] * in.p_B_C); };
+  const Vec3 origin = p_c0_B(0);
+  for (int k = 0; k < n; ++k) {
+    imu::NavState st;
+    st.T_W_B = SE3(Mat3(R_W_c0 * in.R_c0_B[k]), Vec3(R_W_c0 * (p_c0_B(k) - origin)));
+    st.v_W = R_W_c0 * in.R_c0_B[k] * x.segment<3>(3 * k);
+    st.bg = bg;
+    st.ba = ba;
+    res->states.push_back(st);
+  }
+  for (const auto& [id, p] : res->sfm.points_c0) res->points_W[id] = R_W_c0 * (s * p - origin);
+}
+
+}  // namespace
+
 MonoInitResult AlignVisualInertial(const SfmResult& sfm,
                                    const std::vector<std::shared_ptr<imu::Preintegration>>& preintegrations,
                                    const SE3& T_B_C, const MonoInitOptions& o) {
@@ -178,21 +224,10 @@ MonoInitResult AlignVisualInertial(const SfmResult& sfm,
     in.pbar_c0_C.push_back(res.sfm.T_c0_C[k].t());
   }
 
-  // (a) Gyroscope bias, twice: the second pass linearizes at the re-integrated terms.
+  // (a) Gyroscope bias.
   in.pre = preintegrations;
-  Vec3 bg = preintegrations[1]->bg_lin();
-  for (int pass = 0; pass < 2; ++pass) {
-    bg = SolveGyroBias(in, bg);
-    if (!bg.allFinite() || bg.norm() > o.max_gyro_bias) {
-      res.reason = "implausible gyroscope bias " + Num(bg.norm()) + " rad/s (> " + Num(o.max_gyro_bias) + ")";
-      return res;
-    }
-    for (int k = 1; k < n; ++k) {
-      auto fresh = std::make_shared<imu::Preintegration>(*preintegrations[k]);
-      fresh->Repropagate(bg, preintegrations[k]->ba_lin());
-      in.pre[k] = fresh;
-    }
-  }
+  Vec3 bg;
+  if (!EstimateGyroBias(preintegrations, o, &in, &bg, &res.reason)) return res;
   res.gyro_bias = bg;
 
   // (b) Velocities, gravity and scale.
@@ -250,21 +285,7 @@ MonoInitResult AlignVisualInertial(const SfmResult& sfm,
     return res;
   }
 
-  // World frame: gravity along -z, yaw of the first body frame 0, first body at the origin.
-  Mat3 R_W_c0 = Quat::FromTwoVectors(g_hat, -Vec3::UnitZ()).toRotationMatrix();
-  const Mat3 R0 = R_W_c0 * in.R_c0_B[0];
-  R_W_c0 = Eigen::AngleAxisd(-std::atan2(R0(1, 0), R0(0, 0)), Vec3::UnitZ()).toRotationMatrix() * R_W_c0;
-  auto p_c0_B = [&](int k) { return Vec3(s * in.pbar_c0_C[k] - in.R_c0_B[k] * in.p_B_C); };
-  const Vec3 origin = p_c0_B(0);
-  for (int k = 0; k < n; ++k) {
-    imu::NavState st;
-    st.T_W_B = SE3(Mat3(R_W_c0 * in.R_c0_B[k]), Vec3(R_W_c0 * (p_c0_B(k) - origin)));
-    st.v_W = R_W_c0 * in.R_c0_B[k] * x.segment<3>(3 * k);
-    st.bg = bg;
-    st.ba = ba;
-    res.states.push_back(st);
-  }
-  for (const auto& [id, p] : res.sfm.points_c0) res.points_W[id] = R_W_c0 * (s * p - origin);
+  ExpressInWorldFrame(in, g_hat, s, x, bg, ba, &res);
   if (o.estimate_accel_bias)  // hand back terms linearized at the estimated biases
     for (int k = 1; k < n; ++k) {
       auto fresh = std::make_shared<imu::Preintegration>(*preintegrations[k]);
