@@ -250,13 +250,16 @@ class LighterGlueRealWeightsTest(unittest.TestCase):
 
 
 HEADS = os.path.join(os.environ.get('DKVINS_BINARY_DIR', ''), 'models', 'lighterglue-xfeat-heads.pt')
+TUM_PHOTOS = model_io.shared_path('data', 'photos', 'assets', 'tum')
+KEPT_ON_ANOTHER_SCENE = 0.9  # measured 93.3 % (284 full-depth matches; exit after layer 1), as on the slice
 
 
 @unittest.skipUnless(HAVE_SHARED, 'needs ../shared/models/xfeat and ../shared/data/euroc_v101_micro')
 class LighterGlueHeadsTest(unittest.TestCase):
     """The adaptive heads trained by train_lighterglue_heads.py on odd frames of the slice, checked
-    on the stereo pair of frame 10 (held out): they change nothing with adaptivity off, exit early and keep the matches
-    with it on, and survive TorchScript."""
+    on the stereo pair of frame 10 (held out, but a near-identical view of the same static scene) and
+    on a pair of another real scene (TUM RGB-D frames 0 and 2, never trained on): they change nothing
+    with adaptivity off, exit early and keep the matches with it on, and survive TorchScript."""
     setUpClass = classmethod(LighterGlueRealWeightsTest.setUpClass.__func__)
     match = LighterGlueRealWeightsTest.match
 
@@ -286,6 +289,29 @@ class LighterGlueHeadsTest(unittest.TestCase):
         scripted = torch.jit.script(heads)
         sc = self.match(scripted)
         self.assertTrue(torch.equal(sc[0], ad[0]) and torch.equal(sc[2], ad[2]))
+
+    @unittest.skipUnless(os.path.isfile(HEADS) and os.path.isdir(TUM_PHOTOS),
+                         'heads not built, or ../shared/data/photos/assets/tum missing')
+    def test_built_heads_keep_matches_on_another_scene(self):
+        import xfeat
+        names = sorted(f for f in os.listdir(TUM_PHOTOS) if f.endswith('.png'))
+        ext = xfeat.xfeat_from_onnx(XF_ONNX)
+        kd = []
+        for n in (names[0], names[2]):
+            img = model_io.load_gray(os.path.join(TUM_PHOTOS, n))
+            with torch.no_grad():
+                k, _, d, _ = ext(torch.from_numpy(img)[None, None], 512, 0.05)
+            kd.append((k, d))
+        size = torch.tensor([float(img.shape[1]), float(img.shape[0])])
+        heads = lg.lighterglue_from_onnx(LG_ONNX, HEADS)
+        with torch.no_grad():
+            full = heads(kd[0][0], kd[1][0], kd[0][1], kd[1][1], size, -1.0, -1.0, 0.1)
+            ad = heads(kd[0][0], kd[1][0], kd[0][1], kd[1][1], size, 0.95, 0.99, 0.1)
+        kept = set(map(tuple, ad[0].tolist())) & set(map(tuple, full[0].tolist()))
+        print('TUM pair: %d matches at full depth, %d adaptive (%d layers), %.1f %% of the full ones kept'
+              % (len(full[0]), len(ad[0]), int(ad[2]), 100.0 * len(kept) / max(len(full[0]), 1)))
+        self.assertGreater(len(full[0]), 50)
+        self.assertGreater(len(kept), KEPT_ON_ANOTHER_SCENE * len(full[0]))
 
 
 if __name__ == '__main__':

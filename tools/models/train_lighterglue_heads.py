@@ -9,8 +9,9 @@ assignment only. LightGlue's early exit (paper Sec. 3.3, Eq. 8-9) and point prun
 every layer l but the last, a token-confidence classifier and a match-assignment head (its
 matchability drives the pruning; its assignment gives the matches when the network exits at l).
 They are learned here on top of the frozen real network, on XFeat features of real EuRoC images
-(odd frames of the micro slice; even frames are held out and reported; XFeat's top-k keypoints
-and the tracker's grid-spread ones), with the network's own
+(odd frames of the micro slice; XFeat's top-k keypoints and the tracker's grid-spread ones; held
+out and reported: the slice's even frames, near-identical views of the same static scene, and
+pairs of other real scenes, TUM RGB-D and KITTI frames from ../shared/data/photos), with the network's own
 final-layer output as the target, which is what those heads estimate:
   * assignment head l (final_proj + matchability, warm-started from the last layer's): the
     log-likelihood of the final layer's matches and of its unmatched points (LightGlue's loss,
@@ -56,6 +57,18 @@ def image_pairs(data: str, frames: List[int]) -> List[Tuple[str, str]]:
             pairs.append((c0[k], c1[k]))
         if k + 2 < len(names):
             pairs.append((c0[k], c0[k + 2]))
+    return pairs
+
+
+def other_scene_pairs(photos: str) -> List[Tuple[str, str]]:
+    """Held-out pairs of real scenes the heads never see: TUM RGB-D (k, k+2) and KITTI (k, k+1)."""
+    pairs = []
+    for sub, step in (('tum', 2), ('kitti', 1)):
+        d = os.path.join(photos, sub)
+        if not os.path.isdir(d):
+            continue
+        names = sorted(f for f in os.listdir(d) if f.endswith('.png'))
+        pairs += [(os.path.join(d, names[k]), os.path.join(d, names[k + step])) for k in range(0, len(names) - step, 2)]
     return pairs
 
 
@@ -141,6 +154,8 @@ def main(argv=None) -> int:
     p.add_argument('--onnx', default=model_io.shared_path('models', 'xfeat', 'lighterglue_L3.onnx'))
     p.add_argument('--xfeat', default=model_io.shared_path('models', 'xfeat', 'xfeat_1024_640x360.onnx'))
     p.add_argument('--data', default=model_io.shared_path('data', 'euroc_v101_micro', 'mav0'))
+    p.add_argument('--photos', default=model_io.shared_path('data', 'photos', 'assets'),
+                   help='held-out pairs of other scenes (tum/, kitti/); a missing folder is skipped')
     p.add_argument('--steps', type=int, default=150)
     p.add_argument('--batch', type=int, default=8, help='image pairs per step of the assignment heads')
     p.add_argument('--top-k', type=int, default=512)
@@ -175,18 +190,20 @@ def main(argv=None) -> int:
             cache[(path, spread)] = (k, d, torch.tensor([float(img.shape[3]), float(img.shape[2])]))
         return cache[(path, spread)]
 
-    def dataset(frames):
+    def dataset(pairs):
         out = []
         with torch.no_grad():
-            for p0, p1 in image_pairs(a.data, frames):
+            for p0, p1 in pairs:
                 for spread in (False, True):
                     k0, d0, size = features(p0, spread)
                     k1, d1, _ = features(p1, spread)
                     out.append(layer_states(model, (k0, d0), (k1, d1), size))
         return out
 
-    train = dataset(list(range(1, n_frames, 2)))
-    held = dataset(list(range(0, n_frames, 2)))
+    train = dataset(image_pairs(a.data, list(range(1, n_frames, 2))))
+    held_sets = [("the slice's even frames", dataset(image_pairs(a.data, list(range(0, n_frames, 2)))))]
+    if a.frames == 0:  # the test's short runs skip the other scenes
+        held_sets.append(('other scenes (TUM RGB-D, KITTI)', dataset(other_scene_pairs(a.photos))))
     last = model.n_layers - 1
     heads = torch.nn.ModuleList([lightglue.MatchAssignment(model.descriptor_dim) for _ in range(last)])
     for h in heads:
@@ -218,22 +235,26 @@ def main(argv=None) -> int:
     os.makedirs(a.out, exist_ok=True)
     out = os.path.join(a.out, HEADS_FILE)
     torch.save(sd, out)
-    print('wrote %s (%d pairs for training, %d held out)' % (out, len(train), len(held)))
+    print('wrote %s (%d pairs for training, %s held out)' % (
+        out, len(train), ', '.join('%d of %s' % (len(h), name) for name, h in held_sets)))
     with torch.no_grad():
-        for l in range(last):
-            agree, n, n_conf, conf_right = 0.0, 0, 0.0, 0.0
-            for st, fin in held:
-                m0, m1 = match_ids(heads[l](*st[l]))
-                c0, c1 = confs[l](*st[l])
-                same = torch.cat([m0 == fin[0], m1 == fin[1]])
-                confident = torch.cat([c0[0], c1[0]]) > float(model.confidence_thresholds[l])
-                agree += float(same.float().sum())
-                n += same.numel()
-                n_conf += float(confident.float().sum())
-                conf_right += float((same & confident).float().sum())
-            print('held out, layer %d: prediction = final for %.1f %% of points; %.1f %% confident, of '
-                  'which %.1f %% right' % (l + 1, 100 * agree / n, 100 * n_conf / n,
-                                           100 * conf_right / max(n_conf, 1.0)))
+        for name, held in held_sets:
+            if not held:
+                continue
+            for l in range(last):
+                agree, n, n_conf, conf_right = 0.0, 0, 0.0, 0.0
+                for st, fin in held:
+                    m0, m1 = match_ids(heads[l](*st[l]))
+                    c0, c1 = confs[l](*st[l])
+                    same = torch.cat([m0 == fin[0], m1 == fin[1]])
+                    confident = torch.cat([c0[0], c1[0]]) > float(model.confidence_thresholds[l])
+                    agree += float(same.float().sum())
+                    n += same.numel()
+                    n_conf += float(confident.float().sum())
+                    conf_right += float((same & confident).float().sum())
+                print('held out, %s, layer %d: prediction = final for %.1f %% of points; %.1f %% confident, of '
+                      'which %.1f %% right' % (name, l + 1, 100 * agree / n, 100 * n_conf / n,
+                                               100 * conf_right / max(n_conf, 1.0)))
     return 0
 
 
