@@ -40,6 +40,16 @@ bool IsWideAngle(const Camera& camera) {
   return IsFisheyeModel(m);
 }
 
+StereoPair::StereoPair(const CameraCalibration& cam0, const CameraCalibration& cam1_calibration)
+    : cam1(cam1_calibration.camera) {
+  const SE3 T_C1_C0 = cam1_calibration.T_B_C.Inverse() * cam0.T_B_C;
+  R_10 = T_C1_C0.R();
+  t_10 = T_C1_C0.t();
+  E_10 = EssentialMatrix(T_C1_C0);
+  focal1 = 0.5 * (cam1.intrinsics().fx + cam1.intrinsics().fy);
+  wide_angle = IsWideAngle(cam0.camera) || IsWideAngle(cam1);
+}
+
 RayToNormalized::RayToNormalized(double max_ray_angle_deg)
     : max_tan2_(max_ray_angle_deg >= 90.0 ? std::numeric_limits<double>::infinity()
                                           : std::pow(std::tan(max_ray_angle_deg * M_PI / 180.0), 2)) {}

@@ -39,6 +39,24 @@ double StereoEpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_
 // extended unified): their pairs use the angular stereo check.
 bool IsWideAngle(const Camera& camera);
 
+// The right camera of a stereo tracker: its lens, the pose of cam0 in it (p_C1 = R_10 p_C0 +
+// t_10), the essential matrix, and the stereo check the pair needs (one set-up for every tracker).
+struct StereoPair {
+  Camera cam1;
+  Mat3 R_10 = Mat3::Identity();
+  Vec3 t_10 = Vec3::Zero();
+  Mat3 E_10 = Mat3::Zero();
+  double focal1 = 1.0;      // cam1's mean focal length: the check's pixels
+  bool wide_angle = false;  // a fisheye in the pair: the angular check
+
+  StereoPair() = default;
+  StereoPair(const CameraCalibration& cam0, const CameraCalibration& cam1);
+  // StereoEpipolarDistancePx of a left/right pair of normalized coordinates.
+  double EpipolarDistancePx(const Vec2& xy0, const Vec2& xy1) const {
+    return StereoEpipolarDistancePx(xy0, xy1, E_10, focal1, wide_angle);
+  }
+};
+
 // Pixel -> normalized coordinates for the estimator: Camera::UndistortToNormalized, refused
 // (false) when the ray is more than max_ray_angle_deg off the optical axis.
 class RayToNormalized {

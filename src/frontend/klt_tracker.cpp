@@ -30,13 +30,8 @@ KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& 
   if (NeedsRayAngleMask(cam0_, opt_.max_ray_angle_deg))
     detect_mask_ = RayAngleMask(cam0_, to_normalized_, opt_.border_px);
   if (cam1 != nullptr && opt_.stereo) {
-    cam1_ = cam1->camera;
     stereo_ = true;
-    const SE3 T_C1_C0 = cam1->T_B_C.Inverse() * cam0.T_B_C;
-    E_10_ = EssentialMatrix(T_C1_C0);
-    R_10_ = T_C1_C0.R();
-    focal1_ = 0.5 * (cam1_.intrinsics().fx + cam1_.intrinsics().fy);
-    wide_angle_ = IsWideAngle(cam0_) || IsWideAngle(cam1_);
+    pair_ = StereoPair(cam0, *cam1);
   }
 }
 
@@ -160,19 +155,19 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
   // and the different intrinsics applied); the true match lies at a disparity from there.
   std::vector<cv::Point2f> pr = pl;
   for (size_t i = 0; i < pl.size(); ++i) {
-    const Vec3 ray = R_10_ * Vec3(out->features[i].xy0.x(), out->features[i].xy0.y(), 1.0);
+    const Vec3 ray = pair_.R_10 * Vec3(out->features[i].xy0.x(), out->features[i].xy0.y(), 1.0);
     Vec2 uv;
-    if (cam1_.Project(ray, &uv) && cam1_.InImage(uv))  // fisheye: the ray may be past 90 deg in cam1
+    if (pair_.cam1.Project(ray, &uv) && pair_.cam1.InImage(uv))  // fisheye: the ray may be past 90 deg in cam1
       pr[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
   }
   const std::vector<char> ok = FollowLk(left_pyr, right_pyr, pl, &pr, opt_, opt_.stereo_back_check);
   int rejected = 0;
   for (size_t i = 0; i < pl.size(); ++i) {
-    if (!ok[i] || !Inside(pr[i], cam1_)) continue;
+    if (!ok[i] || !Inside(pr[i], pair_.cam1)) continue;
     TrackedFeature& f = out->features[i];
     Vec2 xy1;
-    if (!to_normalized_(cam1_, ToVec(pr[i]), &xy1)) continue;
-    if (StereoEpipolarDistancePx(f.xy0, xy1, E_10_, focal1_, wide_angle_) > opt_.epipolar_threshold_px) {
+    if (!to_normalized_(pair_.cam1, ToVec(pr[i]), &xy1)) continue;
+    if (pair_.EpipolarDistancePx(f.xy0, xy1) > opt_.epipolar_threshold_px) {
       ++rejected;
       continue;
     }
@@ -190,7 +185,7 @@ FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& 
   const std::optional<Mat3> hint = std::exchange(predicted_R_, std::nullopt);
   const cv::Mat img = Preprocess(left, cam0_, "left", t);
   const bool use_right = stereo_ && !right.empty();
-  const cv::Mat right_img = use_right ? Preprocess(right, cam1_, "right", t) : cv::Mat();
+  const cv::Mat right_img = use_right ? Preprocess(right, pair_.cam1, "right", t) : cv::Mat();
   std::vector<cv::Mat> pyr = BuildPyramid(img);
 
   std::vector<Feature> features = TrackTemporal(pyr, hint);

@@ -29,7 +29,7 @@ class KltTracker : public Tracker {
   const FrontendOptions& options() const { return opt_; }
   bool stereo() const { return stereo_; }
   // E = [t]x R of T_C1_C0 used by the epipolar check (zero in mono).
-  const Mat3& essential() const { return E_10_; }
+  const Mat3& essential() const { return pair_.E_10; }
 
  private:
   struct Feature {
@@ -56,12 +56,8 @@ class KltTracker : public Tracker {
 
   FrontendOptions opt_;
   Camera cam0_;
-  Camera cam1_;
   bool stereo_ = false;
-  Mat3 E_10_ = Mat3::Zero();
-  Mat3 R_10_ = Mat3::Identity();
-  double focal1_ = 1.0;
-  bool wide_angle_ = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
+  StereoPair pair_;  // stereo_: the right camera
   ImagePreprocessor preprocessor_;  // blur + equalisation, built once
   RayToNormalized to_normalized_;   // pixel -> normalized, within opt_.max_ray_angle_deg
   cv::Mat detect_mask_;             // fisheye: where corners may be detected (ray_angle_mask.h); else empty

@@ -72,14 +72,10 @@ TrackedFeature OutputFeature(const FrameState& s, int j) {
 
 struct MatchingTracker::Impl {
   FrontendOptions opt;
-  Camera cam0, cam1;
+  Camera cam0;
   bool stereo = false;
-  Mat3 E_10 = Mat3::Zero();
-  Mat3 R_10 = Mat3::Identity();
-  Vec3 t_10 = Vec3::Zero();
-  double focal1 = 1.0;
+  StereoPair pair;  // stereo: the right camera
   RayToNormalized to_normalized{90.0};  // set from opt.max_ray_angle_deg
-  bool wide_angle = false;  // fisheye pair: angular stereo check (frontend/epipolar.h)
   std::unique_ptr<FeatureExtractor> extractor;
   std::unique_ptr<DescriptorMatcher> temporal, stereo_matcher;
   ImagePreprocessor pre, follow_pre;  // the extractor's images, the LK-followed ones
@@ -266,7 +262,7 @@ struct MatchingTracker::Impl {
   // The stereo pair (x0 in cam0, x1 in cam1) triangulates in front of both cameras.
   bool InFrontOfBoth(const Vec2& x0, const Vec2& x1) const {
     double d0 = 0, d1 = 0;
-    return TriangulateDepths(x0, x1, R_10, t_10, &d0, &d1) && d0 > 0.0 && d1 > 0.0;
+    return TriangulateDepths(x0, x1, pair.R_10, pair.t_10, &d0, &d1) && d0 > 0.0 && d1 > 0.0;
   }
 
   // Right observations for out->features (left keypoints `chosen` of cur); returns the number
@@ -277,7 +273,7 @@ struct MatchingTracker::Impl {
     const auto t_extract = std::chrono::steady_clock::now();
     r.feats = extractor->Extract(right_img, opt.match_candidates, mask1);
     out->timing.extract_ms += MsSince(t_extract);
-    Describe(cam1, &r);
+    Describe(pair.cam1, &r);
     const int nl = static_cast<int>(chosen.size()), nr = r.feats.size();
     if (nl == 0 || nr == 0) return 0;
     ExtractedFeatures left;
@@ -295,7 +291,7 @@ struct MatchingTracker::Impl {
       const Vec2& x0 = cur.xy[chosen[s]];
       uchar* row = allowed.ptr<uchar>(s);
       for (int k = 0; k < nr; ++k)
-        if (r.valid[k] && StereoEpipolarDistancePx(x0, r.xy[k], E_10, focal1, wide_angle) < opt.stereo_band_px &&
+        if (r.valid[k] && pair.EpipolarDistancePx(x0, r.xy[k]) < opt.stereo_band_px &&
             depth_ok(x0, r.xy[k]))
           row[k] = 1;
     }
@@ -316,10 +312,10 @@ struct MatchingTracker::Impl {
     if (opt.refine_lk) {
       std::vector<cv::Point2f> a;
       for (const cv::DMatch& m : matches) a.push_back(cur.feats.keypoints[chosen[m.queryIdx]].pt);
-      const auto refined = Refine(left_img, right_img, a, uv1, cam1);
+      const auto refined = Refine(left_img, right_img, a, uv1, pair.cam1);
       for (size_t k = 0; k < matches.size(); ++k) {
         Vec2 xy;
-        if (!refined[k] || !to_normalized(cam1, ToVec(*refined[k]), &xy)) continue;
+        if (!refined[k] || !to_normalized(pair.cam1, ToVec(*refined[k]), &xy)) continue;
         uv1[k] = *refined[k];
         x1[k] = xy;
         ok[k] = 1;
@@ -328,7 +324,7 @@ struct MatchingTracker::Impl {
     int rejected = 0;
     for (size_t k = 0; k < matches.size(); ++k) {
       TrackedFeature& f = out->features[matches[k].queryIdx];
-      if (!ok[k] || !(StereoEpipolarDistancePx(f.xy0, x1[k], E_10, focal1, wide_angle) < opt.epipolar_threshold_px) ||
+      if (!ok[k] || !(pair.EpipolarDistancePx(f.xy0, x1[k]) < opt.epipolar_threshold_px) ||
           !depth_ok(f.xy0, x1[k])) {
         ++rejected;
         continue;
@@ -432,7 +428,7 @@ struct MatchingTracker::Impl {
         guess = prev.uv1[i] + (f.uv0 - ToVec(prev.feats.keypoints[i].pt));
       } else {  // infinite depth: the inter-camera rotation and the right intrinsics applied
         Vec2 uv;
-        if (ProjectRotated(R_10, f.xy0, cam1, &uv)) guess = uv;
+        if (ProjectRotated(pair.R_10, f.xy0, pair.cam1, &uv)) guess = uv;
       }
       pr.emplace_back(static_cast<float>(guess.x()), static_cast<float>(guess.y()));
     }
@@ -440,9 +436,9 @@ struct MatchingTracker::Impl {
     int rejected = 0;
     for (size_t j = 0; j < pl.size(); ++j) {
       Vec2 xy1;
-      if (!ok[j] || !Inside(pr[j], cam1) || !to_normalized(cam1, ToVec(pr[j]), &xy1)) continue;
+      if (!ok[j] || !Inside(pr[j], pair.cam1) || !to_normalized(pair.cam1, ToVec(pr[j]), &xy1)) continue;
       TrackedFeature& f = out->features[j];
-      if (!(StereoEpipolarDistancePx(f.xy0, xy1, E_10, focal1, wide_angle) < opt.epipolar_threshold_px) ||
+      if (!(pair.EpipolarDistancePx(f.xy0, xy1) < opt.epipolar_threshold_px) ||
           !InFrontOfBoth(f.xy0, xy1)) {
         ++rejected;
         continue;
@@ -469,7 +465,7 @@ struct MatchingTracker::Impl {
     const cv::Mat gray = CheckedGray(left, cam0, who, "left", t);
     const cv::Mat img = pre.Apply(gray), follow_img = follow_own ? follow_pre.Apply(gray) : img;
     const bool use_right = stereo && !right.empty();
-    const cv::Mat gray1 = use_right ? CheckedGray(right, cam1, who, "right", t) : cv::Mat();
+    const cv::Mat gray1 = use_right ? CheckedGray(right, pair.cam1, who, "right", t) : cv::Mat();
     if (!DescribeThisFrame())
       return FollowFrame(std::move(out), follow_img, use_right ? follow_pre.Apply(gray1) : cv::Mat(), img, use_right);
     const cv::Mat right_img = use_right ? pre.Apply(gray1) : cv::Mat();
@@ -549,15 +545,9 @@ MatchingTracker::MatchingTracker(const FrontendOptions& options, const CameraCal
   m.mask0 = DetectionMask(m.cam0, m.to_normalized, options);
   if (cam1 != nullptr && options.stereo) {
     if (!m.stereo_matcher) throw ConfigError("MatchingTracker: stereo is on but no stereo matcher was given");
-    m.cam1 = cam1->camera;
     m.stereo = true;
-    const SE3 T_C1_C0 = cam1->T_B_C.Inverse() * cam0.T_B_C;
-    m.E_10 = EssentialMatrix(T_C1_C0);
-    m.R_10 = T_C1_C0.R();
-    m.t_10 = T_C1_C0.t();
-    m.focal1 = 0.5 * (m.cam1.intrinsics().fx + m.cam1.intrinsics().fy);
-    m.wide_angle = IsWideAngle(m.cam0) || IsWideAngle(m.cam1);
-    m.mask1 = DetectionMask(m.cam1, m.to_normalized, options);
+    m.pair = StereoPair(cam0, *cam1);
+    m.mask1 = DetectionMask(m.pair.cam1, m.to_normalized, options);
   }
 }
 
