@@ -57,8 +57,8 @@ int main(int argc, char** argv) {
   View view;
   view.pinhole = {229.0, 229.0, 187.5, 119.5, 376, 240};
   const Image target(376, 240, 1, 0.5);
-  fmt::print("{:>9} {:>7} {:>12} {:>12} {:>17} {:>10} {:>14}\n", "gaussians", "threads", "forward_ms", "backward_ms",
-             "backward_pose_ms", "loss_ms", "list_entries");
+  fmt::print("{:>9} {:>7} {:>12} {:>12} {:>17} {:>10} {:>14} {:>24} {:>24} {:>24}\n", "gaussians", "threads", "forward_ms", "backward_ms",
+             "backward_pose_ms", "loss_ms", "list_entries", "image_sum", "grad_sum", "pose_grad_sum");
   for (int t : threads) {
     RasterOptions o;
     o.threads = t;
@@ -69,8 +69,15 @@ int main(int argc, char** argv) {
     const double bwd = MedianMs(repeat, [&] { RenderBackward(set, view, o, r, grad); });
     // With the camera pose gradient (pose refinement in training, the held-out pose fit).
     const double bwd_pose = MedianMs(repeat, [&] { RenderBackward(set, view, o, r, grad, true); });
-    fmt::print("{:>9} {:>7} {:>12.1f} {:>12.1f} {:>17.1f} {:>10.1f} {:>14}\n", gaussians, t, fwd, bwd, bwd_pose, loss,
-               r.list.size());
+    // Checksums of the image and the gradients: identical across thread counts and across
+    // rasterizer changes that keep its arithmetic.
+    const RenderGradients g = RenderBackward(set, view, o, r, grad, true);
+    double image_sum = 0, grad_sum = 0;
+    for (double v : r.image.data) image_sum += v;
+    for (const GaussianGrad& p : g.params)
+      for (double v : p) grad_sum += v;
+    fmt::print("{:>9} {:>7} {:>12.1f} {:>12.1f} {:>17.1f} {:>10.1f} {:>14} {:>24.17g} {:>24.17g} {:>24.17g}\n", gaussians,
+               t, fwd, bwd, bwd_pose, loss, r.list.size(), image_sum, grad_sum, g.pose.sum());
   }
   return 0;
 }

@@ -55,37 +55,54 @@ void ParallelRange(size_t n, int threads, const Job& job) {
   for (auto& th : pool) th.join();
 }
 
-// Gaussian falloff of splat s at pixel (x, y): the exponent -0.5 d^T conic d.
-inline double Power(const Splat2D& s, double x, double y, double* dx, double* dy) {
-  *dx = x - s.uv.x();
-  *dy = y - s.uv.y();
-  return -0.5 * (s.conic[0] * *dx * *dx + s.conic[2] * *dy * *dy) - s.conic[1] * *dx * *dy;
-}
-
-// A tile's splats in blending order, with their pixel support boxes, copied contiguously.
+// A tile's splats in blending order, with the fields the pixel loops read copied contiguously
+// (the splat array itself is too large to stay in cache).
 struct TileSplat {
-  const Splat2D* s;
-  int gi, entry;
+  double u, v, ca, cb, cc, opacity;  // mean pixel, conic (a, b, c), opacity
+  double colour[3];
+  int entry;
   double x0, x1, y0, y1;
   double min_power;  // below this exponent alpha < min_alpha: skipped without evaluating exp
 };
 
-std::vector<TileSplat> TileSplats(const RenderResult& r, int b, int e, double min_alpha) {
+std::vector<TileSplat> TileSplats(const GaussianSet& set, const RenderResult& r, int b, int e, double min_alpha) {
   std::vector<TileSplat> out;
   out.reserve(e - b);
   for (int k = b; k < e; ++k) {
     const Splat2D& s = r.splats[r.list[k]];
-    out.push_back({&s, r.list[k], k, s.uv.x() - s.radius, s.uv.x() + s.radius, s.uv.y() - s.radius,
-                   s.uv.y() + s.radius, std::log(min_alpha / s.opacity) - 1e-9});
+    const Gaussian& g = set.gaussians[r.list[k]];
+    TileSplat t{s.uv.x(), s.uv.y(), s.conic[0], s.conic[1], s.conic[2], s.opacity, {0, 0, 0}, k,
+                s.uv.x() - s.radius, s.uv.x() + s.radius, s.uv.y() - s.radius, s.uv.y() + s.radius,
+                std::log(min_alpha / s.opacity) - 1e-9};
+    for (int c = 0; c < set.channels; ++c) t.colour[c] = g.colour(c);
+    out.push_back(t);
   }
   return out;
 }
 
-// Indices into `splats` of those whose support box covers row y (in blending order).
-void RowSplats(const std::vector<TileSplat>& splats, int y, std::vector<int>* row) {
-  row->clear();
-  for (int i = 0; i < static_cast<int>(splats.size()); ++i)
-    if (splats[i].y0 <= y && y <= splats[i].y1) row->push_back(i);
+// Gaussian falloff of splat s at pixel (x, y): the exponent -0.5 d^T conic d.
+inline double Power(const TileSplat& s, double x, double y, double* dx, double* dy) {
+  *dx = x - s.u;
+  *dy = y - s.v;
+  return -0.5 * (s.ca * *dx * *dx + s.cc * *dy * *dy) - s.cb * *dx * *dy;
+}
+
+// Pixel columns [*a, *b] of [xb, xe) inside s's support box (x0 <= x <= x1).
+inline bool SpanInRow(const TileSplat& s, int xb, int xe, int* a, int* b) {
+  *a = static_cast<int>(std::max<double>(xb, std::ceil(s.x0)));
+  *b = static_cast<int>(std::min<double>(xe - 1, std::floor(s.x1)));
+  return *a <= *b;
+}
+
+// Per row y0 + j of a tile (j < rows->size()): the indices into `splats` of those whose support
+// box covers that row, in blending order; one pass over the tile's splats for all its rows.
+void RowLists(const std::vector<TileSplat>& splats, int y0, int ye, std::vector<std::vector<int>>* rows) {
+  for (auto& r : *rows) r.clear();
+  for (int i = 0; i < static_cast<int>(splats.size()); ++i) {
+    const int a = static_cast<int>(std::max<double>(y0, std::ceil(splats[i].y0)));
+    const int b = static_cast<int>(std::min<double>(ye - 1, std::floor(splats[i].y1)));
+    for (int y = a; y <= b; ++y) (*rows)[y - y0].push_back(i);
+  }
 }
 
 void BuildTileLists(const std::vector<Splat2D>& splats, const TileGrid& grid, RenderResult* r) {
@@ -129,33 +146,52 @@ RenderResult Render(const GaussianSet& set, const View& view, const RasterOption
       return r.splats[i].depth < r.splats[j].depth || (r.splats[i].depth == r.splats[j].depth && i < j);
     });
     const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
-    const std::vector<TileSplat> ts = TileSplats(r, b, e, o.min_alpha);
-    std::vector<int> row;
-    for (int y = y0; y < std::min(H, y0 + grid.size); ++y) {
-      RowSplats(ts, y, &row);
-      for (int x = x0; x < std::min(W, x0 + grid.size); ++x) {
-        double T = 1.0, col[3] = {0, 0, 0};
-        int last = b;
-        for (int i : row) {
-          const TileSplat& sp = ts[i];
-          if (x < sp.x0 || x > sp.x1) continue;
-          const Splat2D& s = *sp.s;
+    const std::vector<TileSplat> ts = TileSplats(set, r, b, e, o.min_alpha);
+    const int xe = std::min(W, x0 + grid.size), n = xe - x0;
+    const int ye = std::min(H, y0 + grid.size);
+    std::vector<std::vector<int>> rows(ye - y0);
+    RowLists(ts, y0, ye, &rows);
+    std::vector<int> last(n);
+    std::vector<double> T(n), col(3 * size_t(n));
+    std::vector<char> done(n);
+    for (int y = y0; y < ye; ++y) {
+      const std::vector<int>& row = rows[y - y0];
+      std::fill(T.begin(), T.end(), 1.0);
+      std::fill(col.begin(), col.end(), 0.0);
+      std::fill(last.begin(), last.end(), b);
+      std::fill(done.begin(), done.end(), 0);
+      int active = n;
+      // Splat by splat over the row's pixels it covers: each pixel still blends its splats front
+      // to back with the same arithmetic as a per-pixel loop, without testing every splat of the row.
+      for (int i : row) {
+        const TileSplat& sp = ts[i];
+        int xa, xb;
+        if (!SpanInRow(sp, x0, xe, &xa, &xb)) continue;
+        for (int x = xa; x <= xb; ++x) {
+          const int j = x - x0;
+          if (done[j]) continue;
           double dx, dy;
-          const double power = Power(s, x, y, &dx, &dy);
+          const double power = Power(sp, x, y, &dx, &dy);
           if (power > 0 || power < sp.min_power) continue;
-          const double alpha = std::min(o.max_alpha, s.opacity * std::exp(power));
+          const double alpha = std::min(o.max_alpha, sp.opacity * std::exp(power));
           if (alpha < o.min_alpha) continue;
-          const double next_T = T * (1.0 - alpha);
-          if (next_T < o.min_transmittance) break;
-          const Gaussian& g = set.gaussians[sp.gi];
-          for (int c = 0; c < C; ++c) col[c] += g.colour(c) * alpha * T;
-          T = next_T;
-          last = sp.entry + 1;
+          const double next_T = T[j] * (1.0 - alpha);
+          if (next_T < o.min_transmittance) {
+            done[j] = 1;
+            --active;
+            continue;
+          }
+          for (int c = 0; c < C; ++c) col[3 * j + c] += sp.colour[c] * alpha * T[j];
+          T[j] = next_T;
+          last[j] = sp.entry + 1;
         }
-        const size_t pix = size_t(y) * W + x;
-        r.transmittance[pix] = T;
-        r.last_entry[pix] = last;
-        for (int c = 0; c < C; ++c) r.image.at(c, y, x) = col[c] + T * o.background[c];
+        if (active == 0) break;
+      }
+      for (int j = 0; j < n; ++j) {
+        const size_t pix = size_t(y) * W + x0 + j;
+        r.transmittance[pix] = T[j];
+        r.last_entry[pix] = last[j];
+        for (int c = 0; c < C; ++c) r.image.at(c, y, x0 + j) = col[3 * j + c] + T[j] * o.background[c];
       }
     }
   });
@@ -178,51 +214,71 @@ RenderGradients RenderBackward(const GaussianSet& set, const View& view, const R
   ForEachTile(grid.count(), o.threads, [&](int t) {
     const int b = r.tile_start[t], e = r.tile_start[t + 1];
     const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
-    const std::vector<TileSplat> ts = TileSplats(r, b, e, o.min_alpha);
-    std::vector<int> row;
-    for (int y = y0; y < std::min(H, y0 + grid.size); ++y) {
-      RowSplats(ts, y, &row);
-      for (int x = x0; x < std::min(W, x0 + grid.size); ++x) {
-        const size_t pix = size_t(y) * W + x;
-        const double T_final = r.transmittance[pix];
-        double dC[3] = {0, 0, 0}, bg_dot = 0;
+    const std::vector<TileSplat> ts = TileSplats(set, r, b, e, o.min_alpha);
+    const int xe = std::min(W, x0 + grid.size), n = xe - x0;
+    // Per pixel of the row: the backward state of a per-pixel loop, kept while the splats are
+    // visited back to front (each entry's gradient still sums its pixels in row-major order).
+    const int ye = std::min(H, y0 + grid.size);
+    std::vector<std::vector<int>> rows(ye - y0);
+    RowLists(ts, y0, ye, &rows);
+    std::vector<int> last(n);
+    std::vector<double> T_final(n), T(n), dC(3 * size_t(n)), bg_dot(n), accum(3 * size_t(n)), last_alpha(n),
+        last_col(3 * size_t(n));
+    for (int y = y0; y < ye; ++y) {
+      const std::vector<int>& row = rows[y - y0];
+      int max_last = b;
+      for (int j = 0; j < n; ++j) {
+        const size_t pix = size_t(y) * W + x0 + j;
+        T_final[j] = T[j] = r.transmittance[pix];
+        last[j] = r.last_entry[pix];
+        max_last = std::max(max_last, last[j]);
+        bg_dot[j] = 0;
         for (int c = 0; c < C; ++c) {
-          dC[c] = dL_dimage.at(c, y, x);
-          bg_dot += o.background[c] * dC[c];
+          dC[3 * j + c] = dL_dimage.at(c, y, x0 + j);
+          bg_dot[j] += o.background[c] * dC[3 * j + c];
+          accum[3 * j + c] = last_col[3 * j + c] = 0;
         }
-        double T = T_final, accum[3] = {0, 0, 0}, last_alpha = 0, last_col[3] = {0, 0, 0};
-        const int last = r.last_entry[pix];
-        for (int ri = static_cast<int>(row.size()) - 1; ri >= 0; --ri) {
-          const TileSplat& sp = ts[row[ri]];
-          if (sp.entry >= last || x < sp.x0 || x > sp.x1) continue;
-          const int gi = sp.gi, k = sp.entry;
-          const Splat2D& s = *sp.s;
+        last_alpha[j] = 0;
+      }
+      // Start behind the last entry that contributed to any pixel of the row (the forward pass
+      // stopped there): deep tiles hold far more entries than reach a pixel.
+      const int first_after = static_cast<int>(
+          std::lower_bound(row.begin(), row.end(), max_last, [&](int i, int v) { return ts[i].entry < v; }) -
+          row.begin());
+      for (int ri = first_after - 1; ri >= 0; --ri) {
+        const TileSplat& sp = ts[row[ri]];
+        int xa, xb;
+        if (!SpanInRow(sp, x0, xe, &xa, &xb)) continue;
+        const int k = sp.entry;
+        Splat2DGrad& eg = entry_grad[k];
+        for (int x = xa; x <= xb; ++x) {
+          const int j = x - x0;
+          if (k >= last[j]) continue;
           double dx, dy;
-          const double power = Power(s, x, y, &dx, &dy);
+          const double power = Power(sp, x, y, &dx, &dy);
           if (power > 0 || power < sp.min_power) continue;
           const double G = std::exp(power);
-          const double raw_alpha = s.opacity * G;
+          const double raw_alpha = sp.opacity * G;
           const double alpha = std::min(o.max_alpha, raw_alpha);
           if (alpha < o.min_alpha) continue;
-          T /= (1.0 - alpha);  // transmittance in front of this splat
-          const Gaussian& g = set.gaussians[gi];
-          Splat2DGrad& eg = entry_grad[k];
+          T[j] /= (1.0 - alpha);  // transmittance in front of this splat
           double dL_dalpha = 0;
           for (int c = 0; c < C; ++c) {
-            eg.colour[c] += alpha * T * dC[c];
+            const int jc = 3 * j + c;
+            eg.colour[c] += alpha * T[j] * dC[jc];
             // accum = colour blended behind this splat (normalized by its transmittance).
-            accum[c] = last_alpha * last_col[c] + (1.0 - last_alpha) * accum[c];
-            last_col[c] = g.colour(c);
-            dL_dalpha += (g.colour(c) - accum[c]) * T * dC[c];
+            accum[jc] = last_alpha[j] * last_col[jc] + (1.0 - last_alpha[j]) * accum[jc];
+            last_col[jc] = sp.colour[c];
+            dL_dalpha += (sp.colour[c] - accum[jc]) * T[j] * dC[jc];
           }
-          dL_dalpha -= T_final / (1.0 - alpha) * bg_dot;
-          last_alpha = alpha;
+          dL_dalpha -= T_final[j] / (1.0 - alpha) * bg_dot[j];
+          last_alpha[j] = alpha;
           if (raw_alpha >= o.max_alpha) continue;  // clamped: no gradient to opacity or shape
           eg.opacity += G * dL_dalpha;
-          const double dL_dpower = s.opacity * G * dL_dalpha;
+          const double dL_dpower = sp.opacity * G * dL_dalpha;
           // power = -0.5 (a dx^2 + c dy^2) - b dx dy, d = pixel - uv.
-          eg.uv.x() += dL_dpower * (s.conic[0] * dx + s.conic[1] * dy);
-          eg.uv.y() += dL_dpower * (s.conic[1] * dx + s.conic[2] * dy);
+          eg.uv.x() += dL_dpower * (sp.ca * dx + sp.cb * dy);
+          eg.uv.y() += dL_dpower * (sp.cb * dx + sp.cc * dy);
           eg.conic[0] += -0.5 * dx * dx * dL_dpower;
           eg.conic[1] += -dx * dy * dL_dpower;
           eg.conic[2] += -0.5 * dy * dy * dL_dpower;
