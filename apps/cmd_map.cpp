@@ -300,6 +300,9 @@ int RunBuild(const MapArgs& a) {
   o.train.lr_colour = a.lr_colour;
   o.train.lr_log_scale = a.lr_log_scale;
   o.seed.grid_step = a.grid_step;
+  // A depth's disparity scales with the image: the SGBM range (64 px at half resolution) follows
+  // --scale, so the nearest seeded depth is the same at any resolution.
+  o.seed.num_disparities = 16 * std::max(1, static_cast<int>(std::lround(8 * a.scale)));
   o.seed.size_factor = a.seed_size;
   o.train.raster.dilation = a.dilation;
   o.train.densify.max_gaussians = a.max_gaussians;
