@@ -2,6 +2,8 @@
 // gradient against central differences of the rendered loss).
 #include "map/rasterizer.h"
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -126,6 +128,48 @@ TEST(MapRasterizer, EarlyStopLeavesTransmittanceAboveThreshold) {
   EXPECT_GE(T, o.min_transmittance);
   EXPECT_LT(T, 1e-3);  // 0.01^k: stopped after two splats
   EXPECT_EQ(r.last_entry[10 * 21 + 10] - r.tile_start[0], 2);
+}
+
+// The tile rasterizer blends splat by splat over each row's covered pixels; per pixel that must be
+// the plain definition: every visible splat whose box covers the pixel, front to back (ties by
+// index), with the alpha clamp, the 1/255 skip and the early stop.
+TEST(MapRasterizer, RenderMatchesPerPixelFrontToBackBlending) {
+  const View v = SmallPinholeView();
+  GaussianSet set = RandomSet(200, 3, 7);  // deep, overlapping lists across tile borders
+  for (size_t i = 0; i < set.size(); i += 3) set.gaussians[i].p[kOpacity] = 4.0;  // some alphas clamp
+  RasterOptions o;
+  o.background = {0.1, 0.2, 0.3};
+  const RenderResult r = Render(set, v, o);
+  std::vector<int> order;
+  for (int i = 0; i < static_cast<int>(set.size()); ++i)
+    if (r.splats[i].visible) order.push_back(i);
+  std::sort(order.begin(), order.end(), [&](int i, int j) {
+    return r.splats[i].depth < r.splats[j].depth || (r.splats[i].depth == r.splats[j].depth && i < j);
+  });
+  ASSERT_GT(order.size(), 100u);
+  int stopped = 0;
+  for (int y = 0; y < v.height(); ++y)
+    for (int x = 0; x < v.width(); ++x) {
+      double T = 1.0, col[3] = {0, 0, 0};
+      for (int i : order) {
+        const Splat2D& s = r.splats[i];
+        if (std::abs(x - s.uv.x()) > s.radius || std::abs(y - s.uv.y()) > s.radius) continue;
+        const double dx = x - s.uv.x(), dy = y - s.uv.y();
+        const double power = -0.5 * (s.conic[0] * dx * dx + s.conic[2] * dy * dy) - s.conic[1] * dx * dy;
+        if (power > 0) continue;
+        const double alpha = std::min(o.max_alpha, s.opacity * std::exp(power));
+        if (alpha < o.min_alpha) continue;
+        if (T * (1.0 - alpha) < o.min_transmittance) {
+          ++stopped;
+          break;
+        }
+        for (int c = 0; c < 3; ++c) col[c] += set.gaussians[i].colour(c) * alpha * T;
+        T *= 1.0 - alpha;
+      }
+      ASSERT_NEAR(r.transmittance[size_t(y) * v.width() + x], T, 1e-12) << x << " " << y;
+      for (int c = 0; c < 3; ++c) ASSERT_NEAR(r.image.at(c, y, x), col[c] + T * o.background[c], 1e-12) << x << " " << y;
+    }
+  EXPECT_GT(stopped, 0);  // the early stop was exercised
 }
 
 TEST(MapRasterizer, ResultDoesNotDependOnThreadCount) {
