@@ -23,6 +23,7 @@ struct SimArgs {
   std::string out;
   std::string trajectory = "easy";
   std::string camera = "radtan";
+  std::string scene = "room";
   std::string layout = "euroc";
   sim::SimOptions o;
   bool no_noise = false, no_bias = false, no_gravity = false, features_only = false, quiet = false;
@@ -94,6 +95,10 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
   c->add_option("--blur-samples", a->o.blur_samples, "Sub-frames averaged for motion blur (0 = one per 2 ms)")->capture_default_str();
   c->add_flag("--low-light", a->o.low_light, "Dark, noisy images");
   c->add_flag("--exposure-changes", a->o.exposure_changes, "Smoothly varying image gain");
+  c->add_flag("--exposure-jumps", a->o.exposure_jumps, "Image gain held for 2 s, then a step by 2-3.2x (auto-exposure)");
+  c->add_option("--low-light-gain", a->o.low_light_gain, "Image gain of --low-light")->capture_default_str();
+  c->add_option("--scene", a->scene, "room (textured) | low_texture (nearly uniform walls, floor, ceiling; textured boxes)")
+      ->capture_default_str();
   c->add_option("--image-noise", a->o.image_noise_sigma, "Image noise sigma in grey levels")->capture_default_str();
   c->add_option("--threads", a->o.threads, "Render threads (output does not depend on it)")->capture_default_str();
   c->add_flag("--features-only", a->features_only, "Feature-level simulation only (no images)");
@@ -113,6 +118,7 @@ CommandRegistrar reg("sim", [](CLI::App& app) -> std::function<int()> {
     sim::SimOptions o = a->o;
     o.trajectory = sim::ParseTrajectoryKind(a->trajectory);
     o.camera = sim::ParseSimCamera(a->camera);
+    o.scene = sim::ParseSceneKind(a->scene);
     o.seed = a->seed;
     if (a->no_noise) o.DisableNoise();
     if (a->no_bias) o.imu_bias = false;

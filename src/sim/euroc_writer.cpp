@@ -45,7 +45,13 @@ std::uint64_t Mix(std::uint64_t a, std::uint64_t b) {
 double ImageGain(const SimOptions& o, double t) {
   double g = 1.0;
   if (o.exposure_changes) g *= 1.0 + 0.35 * std::sin(2.0 * kPi * t / 7.0) + 0.15 * std::sin(2.0 * kPi * t / 2.3 + 1.0);
-  if (o.low_light) g *= 0.25;
+  if (o.exposure_jumps) {
+    // Auto-exposure steps: the gain is held for 2 s, then jumps by a factor 2-3.2 (levels in
+    // this order, repeated), so LK's brightness constancy breaks between two frames.
+    static constexpr double kLevels[] = {1.0, 0.45, 1.4, 0.55, 1.6, 0.5};
+    g *= kLevels[static_cast<long>(std::floor(std::max(0.0, t) / 2.0)) % 6];
+  }
+  if (o.low_light) g *= o.low_light_gain;
   return g;
 }
 
@@ -87,7 +93,8 @@ SimulatedSignals SimulateSignals(const SimOptions& o, const MotionModel& motion)
 
 RenderResult RenderImages(const SimOptions& o, const MotionModel& motion, const SimulatedSignals& s,
                           const ImagePathFn& image_path, bool sixteen_bit, const StopToken* stop) {
-  const Scene scene = Scene::MakeRoom(o.seed, o.texel_size_m);
+  const Scene scene = o.scene == SceneKind::kLowTexture ? Scene::MakeLowTextureRoom(o.seed, o.texel_size_m)
+                                                       : Scene::MakeRoom(o.seed, o.texel_size_m);
   const Renderer r0(scene, s.cams[0].camera), r1(scene, s.cams[1].camera);
   const Renderer* renderers[2] = {&r0, &r1};
 

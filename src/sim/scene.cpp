@@ -47,15 +47,24 @@ Scene Scene::MakeGeometry(double texel_size_m) {
   return s;
 }
 
-Scene Scene::MakeRoom(std::uint32_t seed, double texel_size_m) {
+Scene Scene::MakeTextured(std::uint32_t seed, double texel_size_m, double wall_density, double wall_contrast) {
   Scene s = MakeGeometry(texel_size_m);
   for (size_t i = 0; i < s.faces_.size(); ++i) {
     const Face& f = s.faces_[i];
     const int w = std::max(1, static_cast<int>(std::ceil((f.hi.x() - f.lo.x()) / texel_size_m)));
     const int h = std::max(1, static_cast<int>(std::ceil((f.hi.y() - f.lo.y()) / texel_size_m)));
-    s.textures_.push_back(Texture::Procedural(w, h, texel_size_m, seed * 7919u + static_cast<std::uint32_t>(i) * 104729u + 1u));
+    const bool wall = i < 6;  // the room's faces come first
+    s.textures_.push_back(Texture::Procedural(w, h, texel_size_m,
+                                              seed * 7919u + static_cast<std::uint32_t>(i) * 104729u + 1u,
+                                              wall ? wall_density : 1.0, wall ? wall_contrast : 1.0));
   }
   return s;
+}
+
+Scene Scene::MakeRoom(std::uint32_t seed, double texel_size_m) { return MakeTextured(seed, texel_size_m, 1.0, 1.0); }
+
+Scene Scene::MakeLowTextureRoom(std::uint32_t seed, double texel_size_m) {
+  return MakeTextured(seed, texel_size_m, 0.01, 0.15);
 }
 
 Scene Scene::MakeRoomConstant() {

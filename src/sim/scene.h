@@ -35,6 +35,9 @@ class Scene {
  public:
   // Room [-3,3] x [-3,3] x [0,3] m with a few boxes near the walls and on the floor.
   static Scene MakeRoom(std::uint32_t seed, double texel_size_m = 0.005);
+  // Same geometry, the room's six faces nearly uniform (background contrast 0.15, 1 % of the
+  // shapes), the boxes textured as in MakeRoom: large untextured surfaces with a few structures.
+  static Scene MakeLowTextureRoom(std::uint32_t seed, double texel_size_m = 0.005);
   // Same geometry with constant-valued faces (value = 40 + 20 * face index), for tests.
   static Scene MakeRoomConstant();
 
@@ -57,6 +60,7 @@ class Scene {
 
  private:
   static Scene MakeGeometry(double texel_size_m);
+  static Scene MakeTextured(std::uint32_t seed, double texel_size_m, double wall_density, double wall_contrast);
   void AddFace(const Face& f) { faces_.push_back(f); }
 
   AlignedBox room_;

@@ -22,6 +22,20 @@ std::string ToString(TrajectoryKind kind) {
   return "?";
 }
 
+SceneKind ParseSceneKind(const std::string& name) {
+  if (name == "room") return SceneKind::kRoom;
+  if (name == "low_texture") return SceneKind::kLowTexture;
+  throw ConfigError("unknown scene '" + name + "' (expected room or low_texture)");
+}
+
+std::string ToString(SceneKind kind) {
+  switch (kind) {
+    case SceneKind::kRoom: return "room";
+    case SceneKind::kLowTexture: return "low_texture";
+  }
+  return "?";
+}
+
 void SimOptions::DisableNoise() {
   imu_noise = false;
   imu_bias = false;
@@ -47,6 +61,8 @@ std::string SimOptions::Check() const {
   if (!finite_nonneg(blur_exposure_ms) || blur_exposure_ms >= 1000.0 / camera_rate_hz)
     return "blur exposure must be >= 0 and shorter than the frame period";
   if (blur_samples < 0 || blur_samples > 64) return "blur_samples must be in [0 (auto), 64]";
+  if (!std::isfinite(low_light_gain) || low_light_gain <= 0.0 || low_light_gain > 1.0)
+    return "low_light_gain must be in (0, 1]";
   if (png_compression < 0 || png_compression > 9) return "png_compression must be in [0, 9]";
   if (threads < 1 || threads > 64) return "threads must be in [1, 64]";
   if (!finite_pos(texel_size_m) || texel_size_m < 0.001) return "texel_size_m must be >= 0.001 m";

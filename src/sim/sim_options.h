@@ -17,6 +17,13 @@ enum class TrajectoryKind {
 TrajectoryKind ParseTrajectoryKind(const std::string& name);  // throws ConfigError
 std::string ToString(TrajectoryKind kind);
 
+enum class SceneKind {
+  kRoom,        // every surface textured (sim/texture.h)
+  kLowTexture,  // walls, floor and ceiling nearly uniform with a few shapes; the boxes textured
+};
+SceneKind ParseSceneKind(const std::string& name);  // throws ConfigError
+std::string ToString(SceneKind kind);
+
 struct SimOptions {
   // Motion.
   TrajectoryKind trajectory = TrajectoryKind::kEasy;
@@ -36,13 +43,16 @@ struct SimOptions {
   double initial_accel_bias_sigma = 0.03;   // m/s^2, per axis
 
   // Images.
+  SceneKind scene = SceneKind::kRoom;
   SimCamera camera = SimCamera::kRadtan;  // the stereo rig's lens model (sim/sim_cameras.h)
   double camera_rate_hz = 20.0;
   double image_noise_sigma = 2.0;  // grey levels, 0 = none
   double blur_exposure_ms = 0.0;   // motion blur exposure time (0 = off), centred on the stamp
   int blur_samples = 0;            // sub-frames averaged when blurring; 0 = one per 2 ms (3..16)
   bool exposure_changes = false;   // smoothly varying gain over time
+  bool exposure_jumps = false;     // gain held for 2 s, then a step (auto-exposure): ImageGain
   bool low_light = false;          // dark, noisy images
+  double low_light_gain = 0.25;    // the gain of low_light
   int png_compression = 1;         // 0..9
   int threads = 2;                 // render threads (output is identical for any count)
   double texel_size_m = 0.005;     // scene texture resolution

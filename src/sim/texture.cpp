@@ -16,7 +16,8 @@ Texture Texture::Constant(int width, int height, float value) {
   return t;
 }
 
-Texture Texture::Procedural(int width, int height, double texel_size_m, std::uint32_t seed) {
+Texture Texture::Procedural(int width, int height, double texel_size_m, std::uint32_t seed, double density,
+                            double contrast) {
   Texture t;
   Level l0{width, height, std::vector<float>(static_cast<size_t>(width) * height)};
   std::mt19937 rng(seed);
@@ -28,7 +29,8 @@ Texture Texture::Procedural(int width, int height, double texel_size_m, std::uin
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x)
       l0.v[static_cast<size_t>(y) * width + x] =
-          static_cast<float>(128.0 + 30.0 * std::cos(fx1 * x + fy1 * y + p1) + 20.0 * std::cos(fx2 * x - fy2 * y + p2));
+          static_cast<float>(128.0 + contrast * 30.0 * std::cos(fx1 * x + fy1 * y + p1) +
+                             contrast * 20.0 * std::cos(fx2 * x - fy2 * y + p2));
 
   auto fill_rect = [&](int x0, int y0, int x1, int y1, float v) {
     x0 = std::max(x0, 0), y0 = std::max(y0, 0), x1 = std::min(x1, width), y1 = std::min(y1, height);
@@ -42,7 +44,7 @@ Texture Texture::Procedural(int width, int height, double texel_size_m, std::uin
   for (const auto& sc : scales) {
     const double s = sc[0] / texel_size_m;  // in texels
     if (s < 3.0) continue;
-    const int count = static_cast<int>(sc[1] * area / (s * s)) + 1;
+    const int count = static_cast<int>(density * sc[1] * area / (s * s)) + (density > 0.0 ? 1 : 0);
     for (int i = 0; i < count; ++i) {
       const double cx = U(rng) * width, cy = U(rng) * height;
       const double w = s * (0.4 + 1.2 * U(rng)), h = s * (0.4 + 1.2 * U(rng));

@@ -10,7 +10,10 @@ class Texture {
   Texture() = default;
   // A width x height texture of random rectangles, discs and checker patches at several
   // scales (strong corners for KLT / descriptors), on a smooth background. Deterministic in seed.
-  static Texture Procedural(int width, int height, double texel_size_m, std::uint32_t seed);
+  // density scales the number of shapes, contrast the background's cosines (1, 1: the default
+  // room; small values: the low-texture room's walls, sim/scene.h).
+  static Texture Procedural(int width, int height, double texel_size_m, std::uint32_t seed, double density = 1.0,
+                            double contrast = 1.0);
   // Uniform value (for tests).
   static Texture Constant(int width, int height, float value);
 
