@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The degraded-case table of issue 16: each shipped stereo+IMU config (KLT and the learned
 # front-ends) on simulated sequences that separate front-ends, deterministic runs; one Markdown
-# row per (case, config): ATE RMSE (SE3), resets, front-end and total ms per frame (means), the
-# split of the front-end's time, peak memory.
+# row per (case, config): ATE RMSE (SE3), resets, front-end and total wall ms per frame (means), the
+# split of the front-end's time, CPU ms per frame (user + system of the whole process / frames,
+# model loading included), peak memory.
 #   scripts/bench_degraded_vio.sh [--build DIR] [--out DIR] [--duration S] [--cases a,b] [--configs a.yaml,b.yaml]
 #                                 [--resume]
 # Cases (dkvins sim, seed 1): clean (easy), fast_blur (aggressive, 20 ms motion blur), low_light
@@ -63,32 +64,34 @@ row() {  # row CASE CONFIG
   local run="$OUT/runs/${case}_$tag" conf
   local gt="$seq/mav0/state_groundtruth_estimate0/data.csv" rc=0
   conf=$(config_file "$cfg")
-  /usr/bin/time -o "$run.time" -f "%M" "$BIN" run --dataset "$seq" --config "$conf" --out "$run" \
+  /usr/bin/time -o "$run.time" -f "%M %U %S" "$BIN" run --dataset "$seq" --config "$conf" --out "$run" \
     --deterministic --no-progress --overwrite > "$run.log" 2>&1 || rc=$?
   local ate="n/a"
   if [[ $rc == 0 ]]; then
     ate=$("$BIN" eval --est "$run/trajectory.tum" --gt "$gt" 2>/dev/null | awk '$1 == "ATE" { print $2; exit }')
   fi
-  python3 - "$case" "$cfg" "$run/stats.json" "$ate" "$rc" "$(cat "$run.time" 2>/dev/null || echo 0)" <<'PY'
+  python3 - "$case" "$cfg" "$run/stats.json" "$ate" "$rc" "$(tail -1 "$run.time" 2>/dev/null || echo 0 0 0)" <<'PY'
 import json, sys
-case, cfg, stats, ate, rc, peak_kb = sys.argv[1:]
+case, cfg, stats, ate, rc, usage = sys.argv[1:]
+peak_kb, user_s, sys_s = (usage.split() + ["0", "0", "0"])[:3]
 try:
     s = json.load(open(stats))
 except (OSError, ValueError):
-    print(f"| {case} | {cfg} | failed (exit {rc}) | | | | | |"); sys.exit()
+    print(f"| {case} | {cfg} | failed (exit {rc}) | | | | | | |"); sys.exit()
 t = s["timing"]
 mean = lambda k: t[k]["mean_ms"] if k in t else 0.0
 split = (f"{mean('frontend_extract'):.1f} / {mean('frontend_match'):.1f} / {mean('frontend_geometry'):.1f}"
          if "frontend_extract" in t else "-")
 ate_cm = f"{float(ate) * 100:.2f}" if ate not in ("", "n/a") else "n/a"
 print(f"| {case} | {cfg} | {ate_cm} | {s['resets']} | {mean('tracking'):.1f} | {split} | "
-      f"{mean('total_per_frame'):.1f} | {int(peak_kb) / 1024:.0f} |")
+      f"{mean('total_per_frame'):.1f} | {1000 * (float(user_s) + float(sys_s)) / max(1, s['frames']):.1f} | "
+      f"{int(peak_kb) / 1024:.0f} |")
 PY
 }
 
 header() {
-  echo "| case | config | ATE cm | resets | front-end ms | extract / match / geometry ms | total ms | peak MiB |"
-  echo "|---|---|---|---|---|---|---|---|"
+  echo "| case | config | ATE cm | resets | front-end ms | extract / match / geometry ms | total ms | CPU ms | peak MiB |"
+  echo "|---|---|---|---|---|---|---|---|---|"
 }
 header
 for case in ${CASES//,/ }; do
