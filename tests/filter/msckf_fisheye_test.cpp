@@ -22,15 +22,7 @@ struct FisheyeRun {
 };
 
 FisheyeRun RunKb4(bool whiten_by_lens) {
-  sim::SimOptions o;
-  o.trajectory = sim::TrajectoryKind::kEasy;
-  o.duration_s = 8.0;
-  o.num_landmarks = 1000;
-  o.camera = sim::SimCamera::kKannalaBrandt;
-  o.pixel_noise_sigma = 1.0;
-  o.seed = 1;
-  o.progress = false;
-  static const sim::FeatureSequence s = sim::SimulateFeatures(o);
+  const sim::FeatureSequence& s = dkvins::test::FisheyeFeatureSequence();
   backend::EstimatorOptions eo;  // configs/sim/stereo_imu_fisheye.yaml's scales
   eo.type = backend::kMsckfType;
   eo.focal_px = 190.0;

@@ -42,4 +42,21 @@ inline Trajectory GroundTruthOf(const sim::FeatureSequence& s) {
   return gt;
 }
 
+// The fisheye tests' sequence (issue 19; both back-ends): 8 s of `easy` through TUM-VI's 512x512
+// equidistant lenses (rays out to ~85 deg), 1000 landmarks, 1 px noise on the raw pixel, seed 1.
+inline const sim::FeatureSequence& FisheyeFeatureSequence() {
+  static const sim::FeatureSequence s = [] {
+    sim::SimOptions o;
+    o.trajectory = sim::TrajectoryKind::kEasy;
+    o.duration_s = 8.0;
+    o.num_landmarks = 1000;
+    o.camera = sim::SimCamera::kKannalaBrandt;
+    o.pixel_noise_sigma = 1.0;
+    o.seed = 1;
+    o.progress = false;
+    return sim::SimulateFeatures(o);
+  }();
+  return s;
+}
+
 }  // namespace dkvins::test
