@@ -51,8 +51,11 @@ TEST(LayoutWriters, LayoutNamesParseAndUnknownOnesAreRefused) {
   EXPECT_EQ(ParseSimLayout("tumvi"), SimLayout::kTumvi);
   EXPECT_EQ(ToString(ParseSimLayout("uzhfpv")), "uzhfpv");
   EXPECT_EQ(LayoutEntries(SimLayout::kEuroc), std::vector<std::string>{"mav0"});
+  EXPECT_EQ(ToString(ParseSimLayout("rosbag")), "rosbag");
+  EXPECT_EQ(LayoutEntries(SimLayout::kRosbag),
+            (std::vector<std::string>{"sim.bag", "camchain.yaml", "imu.yaml", "groundtruth.csv"}));
   EXPECT_EQ(test::ErrorOf<ConfigError>([] { ParseSimLayout("kitti"); }),
-            "--layout 'kitti': expected euroc, tumvi or uzhfpv");
+            "--layout 'kitti': expected euroc, tumvi, uzhfpv or rosbag");
 }
 
 }  // namespace
