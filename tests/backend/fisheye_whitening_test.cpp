@@ -9,17 +9,13 @@
 #include <gtest/gtest.h>
 
 #include "backend/estimator.h"
-#include "eval/metrics.h"
 #include "sim/feature_sim.h"
 #include "support/feature_sequence_run.h"
 
 namespace dkvins::backend {
 namespace {
 
-struct FisheyeRun {
-  double ate_m = 0;
-  int resets = 0;
-};
+using dkvins::test::FisheyeRun;
 
 FisheyeRun RunKb4(bool whiten_by_lens) {
   const sim::FeatureSequence& s = dkvins::test::FisheyeFeatureSequence();
@@ -27,11 +23,7 @@ FisheyeRun RunKb4(bool whiten_by_lens) {
   eo.focal_px = 190.0;
   eo.whiten_by_lens = whiten_by_lens;
   Estimator e(eo, s.cameras, s.noise);
-  const Trajectory est = test::RunOnFeatureSequence(s, &e);
-  FisheyeRun r;
-  r.ate_m = eval::ComputeAte(est, test::GroundTruthOf(s), eval::EvalOptions{}).stats.rmse;
-  r.resets = e.stats().resets;
-  return r;
+  return dkvins::test::RunOnFisheyeSequence(&e);
 }
 
 // Measured (Release, 8 s, 1000 landmarks): whitened by the lens 0.0147 m, by one focal length (the

@@ -8,7 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include "eval/metrics.h"
 #include "filter/msckf.h"
 #include "sim/feature_sim.h"
 #include "support/feature_sequence_run.h"
@@ -16,10 +15,7 @@
 namespace dkvins::filter {
 namespace {
 
-struct FisheyeRun {
-  double ate_m = 0;
-  int resets = 0;
-};
+using dkvins::test::FisheyeRun;
 
 FisheyeRun RunKb4(bool whiten_by_lens) {
   const sim::FeatureSequence& s = dkvins::test::FisheyeFeatureSequence();
@@ -28,11 +24,7 @@ FisheyeRun RunKb4(bool whiten_by_lens) {
   eo.focal_px = 190.0;
   eo.whiten_by_lens = whiten_by_lens;
   Msckf e(eo, MsckfOptions{}, s.cameras, s.noise);
-  const Trajectory est = dkvins::test::RunOnFeatureSequence(s, &e);
-  FisheyeRun r;
-  r.ate_m = eval::ComputeAte(est, dkvins::test::GroundTruthOf(s), eval::EvalOptions{}).stats.rmse;
-  r.resets = e.stats().resets;
-  return r;
+  return dkvins::test::RunOnFisheyeSequence(&e);
 }
 
 // Measured (Release, 8 s, 1000 landmarks): whitened by the lens 0.0134 m, one noise for every row

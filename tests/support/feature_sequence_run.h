@@ -1,7 +1,9 @@
 // Runs an estimator over a feature-level simulated sequence the way the runner does (the IMU up
 // to each frame, image-plane velocities filled), for the back-end tests.
 #pragma once
+#include "backend/estimator.h"
 #include "backend/vio_estimator.h"
+#include "eval/metrics.h"
 #include "core/trajectory.h"
 #include "frontend/feature_velocity.h"
 #include "sim/feature_sim.h"
@@ -57,6 +59,20 @@ inline const sim::FeatureSequence& FisheyeFeatureSequence() {
     return sim::SimulateFeatures(o);
   }();
   return s;
+}
+
+// ATE and resets of an estimator over FisheyeFeatureSequence() (built on its cameras and noise).
+struct FisheyeRun {
+  double ate_m = 0;
+  int resets = 0;
+};
+inline FisheyeRun RunOnFisheyeSequence(backend::VioEstimator* e) {
+  const sim::FeatureSequence& s = FisheyeFeatureSequence();
+  const Trajectory est = RunOnFeatureSequence(s, e);
+  FisheyeRun r;
+  r.ate_m = eval::ComputeAte(est, GroundTruthOf(s), eval::EvalOptions{}).stats.rmse;
+  r.resets = e->stats().resets;
+  return r;
 }
 
 }  // namespace dkvins::test
