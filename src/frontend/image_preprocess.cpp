@@ -15,7 +15,7 @@ cv::Mat CheckedGray(const cv::Mat& img, const Camera& cam, const std::string& wh
     throw DataError(fmt::format("{}: {} image at t={} ns is not 8-bit (OpenCV depth {})", who, which, t, img.depth()));
   cv::Mat gray;
   if (img.channels() == 1) {
-    gray = img.clone();
+    gray = img;
   } else if (img.channels() == 3) {
     cv::cvtColor(img, gray, cv::COLOR_BGR2GRAY);
   } else if (img.channels() == 4) {

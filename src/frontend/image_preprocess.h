@@ -15,8 +15,9 @@
 
 namespace dkvins {
 
-// 8-bit gray copy (never a view of the caller's buffer) of a 1, 3 (BGR) or 4 (BGRA) channel
-// 8-bit image of the calibrated size. Throws DataError naming who, which image and t otherwise.
+// 8-bit gray version of a 1, 3 (BGR) or 4 (BGRA) channel 8-bit image of the calibrated size: the
+// image itself when it is gray (a view, to be read only: ImagePreprocessor::Apply never returns
+// a view of its input), else a converted copy. Throws DataError naming who, which image and t otherwise.
 cv::Mat CheckedGray(const cv::Mat& img, const Camera& cam, const std::string& who, const char* which, Timestamp t);
 
 class ImagePreprocessor {

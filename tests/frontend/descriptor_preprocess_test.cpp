@@ -28,11 +28,11 @@ cv::Mat DarkRamp() {
   return m;
 }
 
-TEST(ImagePreprocess, CheckedGrayValidatesAndCopies) {
+TEST(ImagePreprocess, CheckedGrayValidatesAndConvertsOnlyColour) {
   const Camera cam = SmallCamera();
   const cv::Mat img = DarkRamp();
   const cv::Mat g = CheckedGray(img, cam, "T", "left", 5);
-  EXPECT_NE(g.data, img.data);  // a copy, never a view of the caller's buffer
+  EXPECT_EQ(g.data, img.data);  // a gray image is passed on as it is (no copy)
   EXPECT_EQ(cv::norm(g, img, cv::NORM_INF), 0.0);
   cv::Mat bgr;
   cv::cvtColor(img, bgr, cv::COLOR_GRAY2BGR);
@@ -50,6 +50,18 @@ TEST(ImagePreprocess, CheckedGrayValidatesAndCopies) {
   EXPECT_THROW(CheckedGray(cv::Mat(), cam, "T", "left", 0), DataError);
   EXPECT_THROW(CheckedGray(cv::Mat(48, 64, CV_32F), cam, "T", "left", 0), DataError);
   EXPECT_THROW(CheckedGray(cv::Mat(48, 64, CV_8UC2), cam, "T", "left", 0), DataError);
+}
+
+TEST(ImagePreprocess, ApplyNeverReturnsAViewOfItsInput) {
+  // CheckedGray passes gray images on as views: the trackers keep only what Apply returns.
+  const cv::Mat img = DarkRamp();
+  for (const char* mode : {"none", "global", "clahe"})
+    for (const double blur : {0.0, 1.0}) {
+      FrontendOptions o;
+      o.equalization = mode;
+      o.blur_sigma = blur;
+      EXPECT_NE(ImagePreprocessor(o).Apply(img).data, img.data) << mode << " blur " << blur;
+    }
 }
 
 TEST(ImagePreprocess, EqualisationModesAndBlur) {
