@@ -11,6 +11,8 @@
 #include <libdeflate.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "io/png_paeth.h"
+
 namespace dkvins::io {
 namespace {
 
@@ -27,22 +29,6 @@ struct DecompressorDeleter {
 libdeflate_decompressor* ThreadDecompressor() {
   thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> d(libdeflate_alloc_decompressor());
   return d.get();
-}
-
-// One Paeth pixel: of left a, up b, upper left c, the prediction is the one closest to
-// p = a + b - c (ties: a, b, c); |p - a| = |b - c|, |p - b| = |a - c|, |p - c| = |(b - c) + (a - c)|.
-// The choice is made with masks, not branches (it depends on the image). Updates a and c for the
-// next pixel of the row.
-inline uint8_t PaethStep(int raw, int b, int* a, int* c) {
-  const int da = b - *c, db = *a - *c;
-  const int pa = std::abs(da), pb = std::abs(db), pc = std::abs(da + db);
-  const int take_b = -static_cast<int>(pb <= pc);                // all ones or zero
-  const int take_a = -static_cast<int>((pa <= pb) & (pa <= pc));  // all ones or zero
-  const int bc = (b & take_b) | (*c & ~take_b);
-  const int prediction = (*a & take_a) | (bc & ~take_a);
-  *a = (raw + prediction) & 0xff;
-  *c = b;
-  return static_cast<uint8_t>(*a);
 }
 
 // Reverses one row's filter (one byte per pixel): out = raw + prediction; prior is the
@@ -66,33 +52,14 @@ bool Unfilter(uint8_t type, const uint8_t* raw, const uint8_t* prior, uint8_t* o
       for (int x = 0; x < w; ++x) out[x] = static_cast<uint8_t>(a = (raw[x] + ((a + prior[x]) >> 1)) & 0xff);
       return true;
     }
-    case 4: {
-      int a = 0, c = 0;
-      for (int x = 0; x < w; ++x) out[x] = PaethStep(raw[x], prior[x], &a, &c);
+    case 4:
+      UnfilterPaethRow(raw, prior, out, w);
       return true;
-    }
     default:
       return false;
   }
 }
 
-
-// kPaethRows consecutive Paeth rows at once. Within a row each pixel waits for the one to its
-// left, a chain of ~10 cycles per pixel; rows y+1.. lag one pixel behind the row above (which
-// they need up to x), so the rows' chains are independent and run side by side (perf: the
-// single-row loop was 56 % of decoding a rendered image).
-constexpr int kPaethRows = 4;
-void UnfilterPaethRows(const uint8_t* const* raw, const uint8_t* prior, uint8_t* const* out, int w) {
-  int a[kPaethRows] = {}, c[kPaethRows] = {};
-  for (int s = 0; s < w + kPaethRows - 1; ++s) {
-    for (int r = 0; r < kPaethRows; ++r) {
-      const int x = s - r;
-      if (x < 0 || x >= w) continue;
-      const uint8_t* up = r == 0 ? prior : out[r - 1];
-      out[r][x] = PaethStep(raw[r][x], up[x], &a[r], &c[r]);
-    }
-  }
-}
 
 }  // namespace
 
@@ -155,20 +122,23 @@ PngGreyStatus DecodePngGrey(const uint8_t* data, size_t size, cv::Mat* image, st
   cv::Mat out(static_cast<int>(height), static_cast<int>(width), CV_8UC1);
   const std::vector<uint8_t> zeros(width, 0);
   const int w = static_cast<int>(width);
+  std::vector<uint8_t> paeth_scratch;
+  std::vector<const uint8_t*> paeth_raw;
+  std::vector<uint8_t*> paeth_out;
   for (uint32_t y = 0; y < height;) {
     const uint8_t* row = raw.data() + y * stride;
     const uint8_t* prior = y == 0 ? zeros.data() : out.ptr<uint8_t>(static_cast<int>(y) - 1);
-    uint32_t paeth_run = 0;
-    while (paeth_run < kPaethRows && y + paeth_run < height && row[paeth_run * stride] == 4) ++paeth_run;
-    if (paeth_run == kPaethRows) {
-      const uint8_t* rows_raw[kPaethRows];
-      uint8_t* rows_out[kPaethRows];
-      for (int r = 0; r < kPaethRows; ++r) {
-        rows_raw[r] = row + r * stride + 1;
-        rows_out[r] = out.ptr<uint8_t>(static_cast<int>(y) + r);
+    uint32_t paeth_run = 0;  // Paeth rows in a row: decoded side by side
+    while (y + paeth_run < height && row[paeth_run * stride] == 4) ++paeth_run;
+    if (paeth_run > 1) {
+      paeth_raw.resize(paeth_run);
+      paeth_out.resize(paeth_run);
+      for (uint32_t r = 0; r < paeth_run; ++r) {
+        paeth_raw[r] = row + r * stride + 1;
+        paeth_out[r] = out.ptr<uint8_t>(static_cast<int>(y + r));
       }
-      UnfilterPaethRows(rows_raw, prior, rows_out, w);
-      y += kPaethRows;
+      UnfilterPaethRun(paeth_raw.data(), prior, paeth_out.data(), static_cast<int>(paeth_run), w, &paeth_scratch);
+      y += paeth_run;
       continue;
     }
     if (!Unfilter(row[0], row + 1, prior, out.ptr<uint8_t>(static_cast<int>(y)), w))

@@ -99,19 +99,21 @@ TEST(PngGrey, EveryRowFilterDecodesToTheImageAndAgreesWithOpenCv) {
   }
 }
 
-// Paeth rows are decoded four at a time: runs of every length from 1 to 9 between other filters,
-// and a run cut short by the image's last row, must give the same pixels.
+// Paeth rows are decoded side by side (16, then 4 at a time): runs of every length from 1 to 9 and around 16 and 32
+// between other filters, and a run cut short by the image's last row, must give the same pixels.
 TEST(PngGrey, RunsOfPaethRowsOfEveryLengthDecodeExactly) {
   std::vector<int> filters;
-  for (int run = 1; run <= 9; ++run) {
+  for (const int run : {1, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 31, 32, 33}) {
     filters.insert(filters.end(), static_cast<size_t>(run), 4);
     filters.push_back(run % 4);  // 1, 2, 3, 0 in turn: Sub, Up, Average, None
   }
-  filters.insert(filters.end(), 6, 4);
-  const cv::Mat img = TexturedImage(61, static_cast<int>(filters.size()));
-  const auto png = EncodeWithFilters(img, [&](int y) { return filters[static_cast<size_t>(y)]; }, img.rows);
-  EXPECT_TRUE(SameImage(Decode(png), img));
-  EXPECT_TRUE(SameImage(cv::imdecode(png, cv::IMREAD_GRAYSCALE), img));
+  filters.insert(filters.end(), 20, 4);
+  for (const int width : {1, 2, 17, 61, 752}) {
+    const cv::Mat img = TexturedImage(width, static_cast<int>(filters.size()));
+    const auto png = EncodeWithFilters(img, [&](int y) { return filters[static_cast<size_t>(y)]; }, img.rows);
+    EXPECT_TRUE(SameImage(Decode(png), img)) << "width " << width;
+    EXPECT_TRUE(SameImage(cv::imdecode(png, cv::IMREAD_GRAYSCALE), img)) << "width " << width;
+  }
 }
 
 TEST(PngGrey, MatchesOpenCvOnThePngsItWrites) {
