@@ -145,11 +145,18 @@ class Msckf : public backend::VioEstimator {
   bool LinearizeCandidate(const Candidate& c, const GateCovariance& gate, FeatureLinearization* f,
                           bool* low_parallax);
   Triangulation TriangulateCandidate(const Candidate& c) const;
-  void HoldExtrinsicTranslations(FeatureLinearization* f) const;  // while not excited: as if fixed
+  // While not excited, as if fixed: cam0's translation in mono, cam1's in stereo (it holds the rig;
+  // cam0 is estimated against it through the stereo baseline).
+  void HoldExtrinsicTranslations(FeatureLinearization* f) const;
+  bool Cam0TranslationHeld() const;  // mono and not excited (SLAM anchors then give it no column)
   // Fisheye lenses: each observation's two rows (r, H_x, H_f) times W sigma, W its lens's square-root
   // information (backend/observation_whitening.h) and sigma = pixel_sigma / focal_px, so that every
   // row keeps the one noise sigma^2 the gate and the update assume. Pinhole lenses: unchanged.
   void WhitenByLens(const std::vector<FeatureObservation>& obs, FeatureLinearization* f) const;
+  // Both extrinsics estimated: a stereo track is used as its cameras' two tracks while the
+  // rotations are uncertain (per_camera_extrinsic_sigma_rad), and later when it failed.
+  bool StereoGeometryUncertain() const;
+  bool AddPerCameraFeatures(const Candidate& c, const GateCovariance& gate, UpdateRows* u);
   // The chi-square gate of a null-space-projected feature (zero on the IMU columns).
   bool PassesGate(const FeatureLinearization& f, const GateCovariance& gate, FeatureId id);
   void ApplyUpdate(UpdateRows* u);

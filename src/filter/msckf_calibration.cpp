@@ -86,9 +86,12 @@ void Msckf::UpdateCalibrationStats() {
     return;
   }
   ++c.solves_extrinsics_fixed;
-  if (c.solves_extrinsics_released == 0)
-    c.extrinsics_status =
-        "rotations estimated; translations not excited: the clones never rotated about two axes (fixed at sensor.yaml)";
+  if (c.solves_extrinsics_released > 0) return;
+  c.extrinsics_status =
+      s_.extrinsics_in_state == 1
+          ? "rotations estimated; translations not excited: the clones never rotated about two axes (fixed at sensor.yaml)"
+          : "rotations and cam0's translation against cam1 estimated; the rig's translation not excited: the clones "
+            "never rotated about two axes (cam1's fixed at sensor.yaml)";
 }
 
 }  // namespace dkvins::filter

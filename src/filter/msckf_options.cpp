@@ -13,6 +13,7 @@ std::string MsckfOptions::Check() const {
   if (!pos(max_triangulation_rms_px) || !pos(min_triangulation_angle_deg))
     return "max_triangulation_rms_px and min_triangulation_angle_deg must be positive";
   if (!(chi2_probability > 0 && chi2_probability < 1)) return "chi2_probability must be in (0, 1)";
+  if (!(per_camera_extrinsic_sigma_rad >= 0)) return "per_camera_extrinsic_sigma_rad must be >= 0";
   if (max_slam_features < 0 || max_slam_features > 500) return "max_slam_features must be in [0, 500]";
   if (!pos(static_parallax_px) || !pos(static_max_gyro) || !pos(zero_velocity_sigma) || !pos(zero_motion_sigma_m) ||
       !pos(zero_motion_sigma_rad))

@@ -20,6 +20,9 @@ struct MsckfOptions {
   double max_triangulation_rms_px = 3.0;  // triangulated features with a larger reprojection RMS are dropped
   double min_triangulation_angle_deg = 0.5;  // parallax between the rays (stereo included)
   double chi2_probability = 0.95;       // per-feature gate of the Mahalanobis test
+  // Stereo with estimate_extrinsics: while either camera's extrinsic rotation sigma (largest axis)
+  // is above this, each stereo track is used as its two cameras' tracks (msckf_update.cpp).
+  double per_camera_extrinsic_sigma_rad = 0.01;
   // SLAM features (slam_feature.h): tracks that span the whole window are kept in the state, up to
   // this many (0: pure MSCKF), and updated by each later observation until lost or gated out.
   int max_slam_features = 0;
@@ -63,6 +66,7 @@ struct MsckfOptions {
     v("max_triangulation_rms_px", &o.max_triangulation_rms_px);
     v("min_triangulation_angle_deg", &o.min_triangulation_angle_deg);
     v("chi2_probability", &o.chi2_probability);
+    v("per_camera_extrinsic_sigma_rad", &o.per_camera_extrinsic_sigma_rad);
     v("max_slam_features", &o.max_slam_features);
     v("zero_velocity_update", &o.zero_velocity_update);
     v("static_parallax_px", &o.static_parallax_px);

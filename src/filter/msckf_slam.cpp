@@ -131,7 +131,7 @@ void Msckf::ReanchorSlamFeatures() {
   const int newest = static_cast<int>(s_.clones.size()) - 1;
   for (int j = static_cast<int>(s_.slam.size()) - 1; j >= 0; --j) {
     if (s_.slam[static_cast<size_t>(j)].anchor != 0) continue;
-    if (!ChangeAnchor(&s_, j, newest, msckf_.first_estimate_jacobians, !extrinsic_translations_free_))
+    if (!ChangeAnchor(&s_, j, newest, msckf_.first_estimate_jacobians, Cam0TranslationHeld()))
       s_.RemoveSlamFeature(j);
   }
 }

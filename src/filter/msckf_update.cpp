@@ -1,5 +1,6 @@
 // Msckf measurements: feature tracks, the MSCKF feature update and the zero-velocity update.
 #include <algorithm>
+#include <cmath>
 
 #include "core/log.h"
 #include "filter/ekf_update.h"
@@ -74,9 +75,15 @@ Triangulation Msckf::TriangulateCandidate(const Candidate& c) const {
 }
 
 void Msckf::HoldExtrinsicTranslations(FeatureLinearization* f) const {
-  if (extrinsic_translations_free_) return;
-  for (int cam = 0; cam < s_.extrinsics_in_state; ++cam) f->H_x.middleCols(s_.ExtrinsicIndex(cam) + 3, 3).setZero();
+  if (extrinsic_translations_free_ || s_.extrinsics_in_state == 0) return;
+  // Mono: cam0's translation. Stereo: only the rig's translation is unobservable (along the
+  // rotation axis); the baseline is seen by every stereo match and, held, a wrong one breaks the
+  // stereo geometry (cam0 3 cm off on `easy`: the rotations drift to 11 deg, the filter diverges).
+  // So cam1 holds the rig and cam0 is estimated against it.
+  f->H_x.middleCols<3>(s_.ExtrinsicIndex(s_.extrinsics_in_state - 1) + 3).setZero();
 }
+
+bool Msckf::Cam0TranslationHeld() const { return !extrinsic_translations_free_ && s_.extrinsics_in_state == 1; }
 
 void Msckf::WhitenByLens(const std::vector<FeatureObservation>& obs, FeatureLinearization* f) const {
   const double sigma = msckf_.pixel_sigma / options_.focal_px;
@@ -131,6 +138,7 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   gate.llt.compute(gate.P);
   UpdateRows u;
   LinearizeSlamObservations(frame, &u);
+  const bool per_camera = StereoGeometryUncertain();
   int low_parallax = 0, room = msckf_.max_slam_features - static_cast<int>(s_.slam.size());
   for (const Candidate& c : candidates) {
     // A track that spans the window (still seen, in the oldest clone) joins the state if there is room.
@@ -141,17 +149,65 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
     }
     FeatureLinearization f;
     bool parallel = false;
+    const bool stereo_track = std::any_of(c.obs.begin(), c.obs.end(), [](const FeatureObservation& o) { return o.cam == 1; });
+    if (per_camera && stereo_track) {
+      const bool used = AddPerCameraFeatures(c, gate, &u);
+      if (!c.lost && used) tracks_.erase(c.id);
+      continue;
+    }
     const bool ok = LinearizeCandidate(c, gate, &f, &parallel);
     low_parallax += parallel;
     // A track still seen keeps waiting for parallax; otherwise its measurements are spent.
     if (!c.lost && (ok || !parallel)) tracks_.erase(c.id);
-    if (!ok) continue;
-    u.rows += static_cast<int>(f.r.size());
-    u.accepted.push_back(std::move(f));
+    if (ok) {
+      u.rows += static_cast<int>(f.r.size());
+      u.accepted.push_back(std::move(f));
+    } else if (!parallel && stereo_track && s_.extrinsics_in_state == 2) {
+      AddPerCameraFeatures(c, gate, &u);
+    }
   }
   spdlog::debug("msckf: t={} {} features: {} rows, {} low parallax; {} SLAM features ({} rows, +{} -{})", frame.t,
                 candidates.size(), u.rows, low_parallax, s_.slam.size(), u.slam_rows, u.inits.size(), u.slam_rejected.size());
   ApplyUpdate(&u);
+}
+
+// While both extrinsics are estimated, the stereo geometry may be wrong (cam0 2 deg off: 16 px
+// across the baseline). A stereo track then fails the triangulation or the gate, or, accepted,
+// pulls the rotations along the direction the stereo rows cannot tell from the baseline and the
+// depths (about the camera's y axis: a horizontal shift is a disparity), although each camera's
+// own track is consistent. So while the rotations are uncertain, and later for a stereo track that
+// fails, its cameras' tracks are used as two features (each with its own point projected out: no
+// measurement used twice, only the stereo link is lost); with the IMU they fix each camera's
+// rotation (the motion seen in each camera against the body's) until the stereo tracks agree.
+bool Msckf::StereoGeometryUncertain() const {
+  if (s_.extrinsics_in_state < 2) return false;
+  double var = 0;
+  for (int cam = 0; cam < 2; ++cam) {
+    const int e = s_.ExtrinsicIndex(cam);
+    var = std::max(var, s_.P.block<3, 3>(e, e).diagonal().maxCoeff());
+  }
+  return std::sqrt(var) > msckf_.per_camera_extrinsic_sigma_rad;
+}
+
+// False: neither camera's track was spent (each still too parallel, or too short).
+bool Msckf::AddPerCameraFeatures(const Candidate& c, const GateCovariance& gate, UpdateRows* u) {
+  bool used = false;
+  for (int cam = 0; cam < 2; ++cam) {
+    Candidate one{c.id, {}, c.lost};
+    for (const auto& o : c.obs)
+      if (o.cam == cam) one.obs.push_back(o);
+    if (one.obs.size() == c.obs.size() || static_cast<int>(one.obs.size()) < msckf_.min_observations) continue;
+    FeatureLinearization f;
+    bool parallel = false;
+    if (!LinearizeCandidate(one, gate, &f, &parallel)) {
+      used = used || !parallel;
+      continue;
+    }
+    used = true;
+    u->rows += static_cast<int>(f.r.size());
+    u->accepted.push_back(std::move(f));
+  }
+  return used;
 }
 
 std::vector<int> Msckf::CalibrationAndCloneColumns() const {

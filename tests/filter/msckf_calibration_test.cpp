@@ -16,11 +16,12 @@
 namespace dkvins::filter {
 namespace {
 
-sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double shift_ms, std::uint32_t seed) {
+sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double shift_ms, std::uint32_t seed, double duration_s = 12.0,
+                              int landmarks = 800) {
   sim::SimOptions o;
   o.trajectory = kind;
-  o.duration_s = 12.0;
-  o.num_landmarks = 800;
+  o.duration_s = duration_s;
+  o.num_landmarks = landmarks;
   o.pixel_noise_sigma = 0.5;
   o.seed = seed;
   o.progress = false;
@@ -35,12 +36,16 @@ struct CalibratedRun {
   int resets = 0;
 };
 
-CalibratedRun RunMsckf(const sim::FeatureSequence& s, const std::vector<CameraCalibration>& cams,
-                       const backend::EstimatorOptions& eo) {
-  backend::EstimatorOptions o = eo;
-  o.type = backend::kMsckfType;
+MsckfOptions FifteenClones() {
   MsckfOptions mo;
   mo.max_clones = 15;  // as configs/euroc/stereo_imu_msckf.yaml
+  return mo;
+}
+
+CalibratedRun RunMsckf(const sim::FeatureSequence& s, const std::vector<CameraCalibration>& cams,
+                       const backend::EstimatorOptions& eo, const MsckfOptions& mo = FifteenClones()) {
+  backend::EstimatorOptions o = eo;
+  o.type = backend::kMsckfType;
   const auto e = MakeVioEstimator(o, mo, cams, s.noise);
   const Trajectory est = test::RunOnFeatureSequence(s, e.get());
   CalibratedRun r;
@@ -113,21 +118,31 @@ const SE3 kPerturbation(so3::ExpQuat(Vec3(1.0, -1.0, 0.5).normalized() * (2.0 * 
 
 struct ExtrinsicResult {
   CalibratedRun run, fixed;
+  double ate_true_m = 0;  // with the true extrinsics, not estimated
   double rot_err_deg = 0, trans_err_m = 0;
 };
 
-ExtrinsicResult RunPerturbed(sim::TrajectoryKind kind) {
-  const auto s = Simulate(kind, 0.0, 7);
+// shipped: the options of configs/euroc/stereo_imu_msckf.yaml that differ from the defaults
+// (the initializer's pixel sigma and noise scales, the fixed hand-over covariance), else the
+// defaults with 15 clones.
+ExtrinsicResult RunPerturbed(const sim::FeatureSequence& s, bool shipped = false) {
   std::vector<CameraCalibration> cams = s.cameras;
   const SE3 truth = cams[0].T_B_C;
   cams[0].T_B_C = truth * kPerturbation;
-  backend::EstimatorOptions o;
+  backend::EstimatorOptions fixed;
+  MsckfOptions mo = FifteenClones();
+  if (shipped) {
+    fixed.pixel_sigma = 1.5;
+    fixed.accel_noise_scale = fixed.gyro_noise_scale = 2.0;
+    mo.init_covariance_from_window = false;
+  }
+  backend::EstimatorOptions o = fixed;
   o.estimate_extrinsics = true;
   ExtrinsicResult r;
-  r.run = RunMsckf(s, cams, o);
-  r.fixed = RunMsckf(s, cams, backend::EstimatorOptions{});
-  const double ate_true = RunMsckf(s, s.cameras, backend::EstimatorOptions{}).ate_m;
-  std::cout << "msckf with the true extrinsics: ATE " << ate_true << " m\n";
+  r.run = RunMsckf(s, cams, o, mo);
+  r.fixed = RunMsckf(s, cams, fixed, mo);
+  r.ate_true_m = RunMsckf(s, s.cameras, fixed, mo).ate_m;
+  std::cout << "msckf with the true extrinsics: ATE " << r.ate_true_m << " m\n";
   const SE3& est = r.run.calib.T_B_C.at(0);
   r.rot_err_deg = so3::Log((truth.Inverse() * est).so3()).norm() * 180.0 / M_PI;
   r.trans_err_m = (est.t() - truth.t()).norm();
@@ -139,13 +154,31 @@ ExtrinsicResult RunPerturbed(sim::TrajectoryKind kind) {
 }
 
 TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredOnAggressiveMotion) {
-  const ExtrinsicResult r = RunPerturbed(sim::TrajectoryKind::kAggressive);
+  const ExtrinsicResult r = RunPerturbed(Simulate(sim::TrajectoryKind::kAggressive, 0.0, 7));
   EXPECT_EQ(r.run.resets, 0);
   EXPECT_GT(r.run.calib.solves_extrinsics_released, 0);
   EXPECT_EQ(r.run.calib.extrinsics_status, "estimated");
   EXPECT_LT(r.rot_err_deg, 0.3);
   EXPECT_LT(r.trans_err_m, 0.01);
   EXPECT_LT(r.run.ate_m, r.fixed.ate_m);
+}
+
+// Gentle motion (rotation about one axis): the rig's translation is not excited and is held at
+// cam1's sensor.yaml value, but cam0's rotation and its translation against cam1 (the stereo
+// baseline) are estimated. Held too, the wrong baseline broke the stereo geometry and the filter
+// diverged (cam0 11 deg off, ATE 0.25 m; scripts/bench_calibration.sh's `easy` case, whose
+// sequence this is: 20 s, seed 1, 4000 landmarks). The sparse 12 s scene of the other tests
+// (800 landmarks, seed 7) still ends 0.3-0.5 m off (docs/msckf.md).
+TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredAgainstCam1OnGentleMotion) {
+  const ExtrinsicResult r = RunPerturbed(Simulate(sim::TrajectoryKind::kEasy, 0.0, 1, 20.0, 4000), true);
+  EXPECT_EQ(r.run.resets, 0);
+  EXPECT_EQ(r.run.calib.solves_extrinsics_released, 0);
+  EXPECT_NE(r.run.calib.extrinsics_status.find("cam1's fixed at sensor.yaml"), std::string::npos);
+  EXPECT_LT(r.rot_err_deg, 0.3);
+  EXPECT_LT(r.trans_err_m, 0.01);
+  // Not diverged: the first seconds, while the rotations converge, cost accuracy (the issue's
+  // bound is recovery; 2.5 cm against 3 mm with the true extrinsics, 12.6 m held at sensor.yaml).
+  EXPECT_LT(r.run.ate_m, 10.0 * r.ate_true_m);
 }
 
 }  // namespace
