@@ -19,7 +19,11 @@ msckf:
   # sliding-window initializer that seeds the filter).
   max_clones: 15
   first_estimate_jacobians: true
-  pixel_sigma: 1.0
+  # Rendered 40 s easy, KLT (docs/msckf.md): a 1.5 px triangulation RMS bound drops the KLT tracks
+  # that drift (seeds 1-3 ATE 8.3 / 5.1 / 4.1 -> 7.4 / 5.3 / 3.7 mm), and 1.5 px, the sliding
+  # window's sigma, with it 6.9 / 5.2 / 3.8 mm (aggressive seed 1 8.3 -> 7.7 mm).
+  pixel_sigma: 1.5
+  max_triangulation_rms_px: 1.5
   min_observations: 3
   max_features_per_update: 60
   # SLAM features (tracks spanning the window kept in the state, anchored inverse depth). Feature

@@ -21,8 +21,11 @@ struct MsckfOptions {
   double min_triangulation_angle_deg = 0.5;  // parallax between the rays (stereo included)
   double chi2_probability = 0.95;       // per-feature gate of the Mahalanobis test
   // Stereo with estimate_extrinsics: while either camera's extrinsic rotation sigma (largest axis)
-  // is above this, each stereo track is used as its two cameras' tracks (msckf_update.cpp).
-  double per_camera_extrinsic_sigma_rad = 0.01;
+  // is above this, each stereo track is used as its two cameras' tracks (msckf_update.cpp); 0: off.
+  // Off by default: 0.02 recovers cam0 2 deg / 3 cm off on gentle motion with 1.4 instead of 4.8 cm
+  // ATE, but costs correct extrinsics on a sparse scene (15 s easy, 600 landmarks: 12.8 mm, over
+  // MsckfRunner.OnlineCalibration...'s 1 cm bound).
+  double per_camera_extrinsic_sigma_rad = 0.0;
   // SLAM features (slam_feature.h): tracks that span the whole window are kept in the state, up to
   // this many (0: pure MSCKF), and updated by each later observation until lost or gated out.
   int max_slam_features = 0;

@@ -175,12 +175,13 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
 // across the baseline). A stereo track then fails the triangulation or the gate, or, accepted,
 // pulls the rotations along the direction the stereo rows cannot tell from the baseline and the
 // depths (about the camera's y axis: a horizontal shift is a disparity), although each camera's
-// own track is consistent. So while the rotations are uncertain, and later for a stereo track that
-// fails, its cameras' tracks are used as two features (each with its own point projected out: no
+// own track is consistent. So for a stereo track that fails (and, with
+// msckf.per_camera_extrinsic_sigma_rad, for every one while the rotations are uncertain), its
+// cameras' tracks are used as two features (each with its own point projected out: no
 // measurement used twice, only the stereo link is lost); with the IMU they fix each camera's
 // rotation (the motion seen in each camera against the body's) until the stereo tracks agree.
 bool Msckf::StereoGeometryUncertain() const {
-  if (s_.extrinsics_in_state < 2) return false;
+  if (s_.extrinsics_in_state < 2 || msckf_.per_camera_extrinsic_sigma_rad <= 0) return false;
   double var = 0;
   for (int cam = 0; cam < 2; ++cam) {
     const int e = s_.ExtrinsicIndex(cam);

@@ -123,9 +123,10 @@ struct ExtrinsicResult {
 };
 
 // shipped: the options of configs/euroc/stereo_imu_msckf.yaml that differ from the defaults
-// (the initializer's pixel sigma and noise scales, the fixed hand-over covariance), else the
+// (the initializer's and the filter's pixel sigmas, the noise scales, the triangulation bound, the
+// fixed hand-over covariance), else the
 // defaults with 15 clones.
-ExtrinsicResult RunPerturbed(const sim::FeatureSequence& s, bool shipped = false) {
+ExtrinsicResult RunPerturbed(const sim::FeatureSequence& s, bool shipped = false, double per_camera_sigma_rad = 0.0) {
   std::vector<CameraCalibration> cams = s.cameras;
   const SE3 truth = cams[0].T_B_C;
   cams[0].T_B_C = truth * kPerturbation;
@@ -135,11 +136,15 @@ ExtrinsicResult RunPerturbed(const sim::FeatureSequence& s, bool shipped = false
     fixed.pixel_sigma = 1.5;
     fixed.accel_noise_scale = fixed.gyro_noise_scale = 2.0;
     mo.init_covariance_from_window = false;
+    mo.pixel_sigma = 1.5;
+    mo.max_triangulation_rms_px = 1.5;
   }
   backend::EstimatorOptions o = fixed;
   o.estimate_extrinsics = true;
   ExtrinsicResult r;
-  r.run = RunMsckf(s, cams, o, mo);
+  MsckfOptions estimating = mo;
+  estimating.per_camera_extrinsic_sigma_rad = per_camera_sigma_rad;
+  r.run = RunMsckf(s, cams, o, estimating);
   r.fixed = RunMsckf(s, cams, fixed, mo);
   r.ate_true_m = RunMsckf(s, s.cameras, fixed, mo).ate_m;
   std::cout << "msckf with the true extrinsics: ATE " << r.ate_true_m << " m\n";
@@ -163,21 +168,37 @@ TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredOnAggressiveMotion) {
   EXPECT_LT(r.run.ate_m, r.fixed.ate_m);
 }
 
-// Gentle motion (rotation about one axis): the rig's translation is not excited and is held at
-// cam1's sensor.yaml value, but cam0's rotation and its translation against cam1 (the stereo
-// baseline) are estimated. Held too, the wrong baseline broke the stereo geometry and the filter
-// diverged (cam0 11 deg off, ATE 0.25 m; scripts/bench_calibration.sh's `easy` case, whose
-// sequence this is: 20 s, seed 1, 4000 landmarks). The sparse 12 s scene of the other tests
-// (800 landmarks, seed 7) still ends 0.3-0.5 m off (docs/msckf.md).
-TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredAgainstCam1OnGentleMotion) {
-  const ExtrinsicResult r = RunPerturbed(Simulate(sim::TrajectoryKind::kEasy, 0.0, 1, 20.0, 4000), true);
+const sim::FeatureSequence& GentleSequence() {  // scripts/bench_calibration.sh's `easy`: 20 s, seed 1
+  static const sim::FeatureSequence s = Simulate(sim::TrajectoryKind::kEasy, 0.0, 1, 20.0, 4000);
+  return s;
+}
+
+void ExpectRecoveredAgainstCam1(const ExtrinsicResult& r) {
   EXPECT_EQ(r.run.resets, 0);
   EXPECT_EQ(r.run.calib.solves_extrinsics_released, 0);
   EXPECT_NE(r.run.calib.extrinsics_status.find("cam1's fixed at sensor.yaml"), std::string::npos);
   EXPECT_LT(r.rot_err_deg, 0.3);
   EXPECT_LT(r.trans_err_m, 0.01);
-  // Not diverged: the first seconds, while the rotations converge, cost accuracy (the issue's
-  // bound is recovery; 2.5 cm against 3 mm with the true extrinsics, 12.6 m held at sensor.yaml).
+}
+
+// Gentle motion (rotation about one axis): the rig's translation is not excited and is held at
+// cam1's sensor.yaml value, but cam0's rotation and its translation against cam1 (the stereo
+// baseline) are estimated, with the shipped stereo options. Held too, the wrong baseline broke the
+// stereo geometry and the filter diverged (here: cam0 1.7 deg off, ATE 9.2 m; held at sensor.yaml
+// 9.0 m). The sparse 12 s scene of the tests above (800 landmarks, seed 7) still diverges
+// (docs/msckf.md).
+TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredAgainstCam1OnGentleMotion) {
+  const ExtrinsicResult r = RunPerturbed(GentleSequence(), true);
+  ExpectRecoveredAgainstCam1(r);
+  EXPECT_LT(r.run.ate_m, 0.05);  // not diverged: 20 s, the rotations converge in the first seconds
+}
+
+// msckf.per_camera_extrinsic_sigma_rad: each camera's own tracks while the rotations are
+// uncertain, so that the stereo rows cannot pull them along the rotation they confuse with the
+// depths; the first seconds then cost far less (4.8 cm ATE without).
+TEST(MsckfCalibration, PerCameraTracksWhileTheRotationsAreUncertainKeepTheAteWithinTenTimesTheTrueExtrinsics) {
+  const ExtrinsicResult r = RunPerturbed(GentleSequence(), true, 0.02);
+  ExpectRecoveredAgainstCam1(r);
   EXPECT_LT(r.run.ate_m, 10.0 * r.ate_true_m);
 }
 
