@@ -16,11 +16,12 @@
 namespace dkvins::filter {
 namespace {
 
-sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double shift_ms, std::uint32_t seed) {
+sim::FeatureSequence Simulate(sim::TrajectoryKind kind, double shift_ms, std::uint32_t seed, double duration_s = 12.0,
+                              int landmarks = 800) {
   sim::SimOptions o;
   o.trajectory = kind;
-  o.duration_s = 12.0;
-  o.num_landmarks = 800;
+  o.duration_s = duration_s;
+  o.num_landmarks = landmarks;
   o.pixel_noise_sigma = 0.5;
   o.seed = seed;
   o.progress = false;
@@ -35,12 +36,16 @@ struct CalibratedRun {
   int resets = 0;
 };
 
-CalibratedRun RunMsckf(const sim::FeatureSequence& s, const std::vector<CameraCalibration>& cams,
-                       const backend::EstimatorOptions& eo) {
-  backend::EstimatorOptions o = eo;
-  o.type = backend::kMsckfType;
+MsckfOptions FifteenClones() {
   MsckfOptions mo;
   mo.max_clones = 15;  // as configs/euroc/stereo_imu_msckf.yaml
+  return mo;
+}
+
+CalibratedRun RunMsckf(const sim::FeatureSequence& s, const std::vector<CameraCalibration>& cams,
+                       const backend::EstimatorOptions& eo, const MsckfOptions& mo = FifteenClones()) {
+  backend::EstimatorOptions o = eo;
+  o.type = backend::kMsckfType;
   const auto e = MakeVioEstimator(o, mo, cams, s.noise);
   const Trajectory est = test::RunOnFeatureSequence(s, e.get());
   CalibratedRun r;
@@ -113,21 +118,36 @@ const SE3 kPerturbation(so3::ExpQuat(Vec3(1.0, -1.0, 0.5).normalized() * (2.0 * 
 
 struct ExtrinsicResult {
   CalibratedRun run, fixed;
+  double ate_true_m = 0;  // with the true extrinsics, not estimated
   double rot_err_deg = 0, trans_err_m = 0;
 };
 
-ExtrinsicResult RunPerturbed(sim::TrajectoryKind kind) {
-  const auto s = Simulate(kind, 0.0, 7);
+// shipped: the options of configs/euroc/stereo_imu_msckf.yaml that differ from the defaults
+// (the initializer's and the filter's pixel sigmas, the noise scales, the triangulation bound, the
+// fixed hand-over covariance), else the
+// defaults with 15 clones.
+ExtrinsicResult RunPerturbed(const sim::FeatureSequence& s, bool shipped = false, double per_camera_sigma_rad = 0.0) {
   std::vector<CameraCalibration> cams = s.cameras;
   const SE3 truth = cams[0].T_B_C;
   cams[0].T_B_C = truth * kPerturbation;
-  backend::EstimatorOptions o;
+  backend::EstimatorOptions fixed;
+  MsckfOptions mo = FifteenClones();
+  if (shipped) {
+    fixed.pixel_sigma = 1.5;
+    fixed.accel_noise_scale = fixed.gyro_noise_scale = 2.0;
+    mo.init_covariance_from_window = false;
+    mo.pixel_sigma = 1.5;
+    mo.max_triangulation_rms_px = 1.5;
+  }
+  backend::EstimatorOptions o = fixed;
   o.estimate_extrinsics = true;
   ExtrinsicResult r;
-  r.run = RunMsckf(s, cams, o);
-  r.fixed = RunMsckf(s, cams, backend::EstimatorOptions{});
-  const double ate_true = RunMsckf(s, s.cameras, backend::EstimatorOptions{}).ate_m;
-  std::cout << "msckf with the true extrinsics: ATE " << ate_true << " m\n";
+  MsckfOptions estimating = mo;
+  estimating.per_camera_extrinsic_sigma_rad = per_camera_sigma_rad;
+  r.run = RunMsckf(s, cams, o, estimating);
+  r.fixed = RunMsckf(s, cams, fixed, mo);
+  r.ate_true_m = RunMsckf(s, s.cameras, fixed, mo).ate_m;
+  std::cout << "msckf with the true extrinsics: ATE " << r.ate_true_m << " m\n";
   const SE3& est = r.run.calib.T_B_C.at(0);
   r.rot_err_deg = so3::Log((truth.Inverse() * est).so3()).norm() * 180.0 / M_PI;
   r.trans_err_m = (est.t() - truth.t()).norm();
@@ -139,13 +159,47 @@ ExtrinsicResult RunPerturbed(sim::TrajectoryKind kind) {
 }
 
 TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredOnAggressiveMotion) {
-  const ExtrinsicResult r = RunPerturbed(sim::TrajectoryKind::kAggressive);
+  const ExtrinsicResult r = RunPerturbed(Simulate(sim::TrajectoryKind::kAggressive, 0.0, 7));
   EXPECT_EQ(r.run.resets, 0);
   EXPECT_GT(r.run.calib.solves_extrinsics_released, 0);
   EXPECT_EQ(r.run.calib.extrinsics_status, "estimated");
   EXPECT_LT(r.rot_err_deg, 0.3);
   EXPECT_LT(r.trans_err_m, 0.01);
   EXPECT_LT(r.run.ate_m, r.fixed.ate_m);
+}
+
+const sim::FeatureSequence& GentleSequence() {  // scripts/bench_calibration.sh's `easy`: 20 s, seed 1
+  static const sim::FeatureSequence s = Simulate(sim::TrajectoryKind::kEasy, 0.0, 1, 20.0, 4000);
+  return s;
+}
+
+void ExpectRecoveredAgainstCam1(const ExtrinsicResult& r) {
+  EXPECT_EQ(r.run.resets, 0);
+  EXPECT_EQ(r.run.calib.solves_extrinsics_released, 0);
+  EXPECT_NE(r.run.calib.extrinsics_status.find("cam1's fixed at sensor.yaml"), std::string::npos);
+  EXPECT_LT(r.rot_err_deg, 0.3);
+  EXPECT_LT(r.trans_err_m, 0.01);
+}
+
+// Gentle motion (rotation about one axis): the rig's translation is not excited and is held at
+// cam1's sensor.yaml value, but cam0's rotation and its translation against cam1 (the stereo
+// baseline) are estimated, with the shipped stereo options. Held too, the wrong baseline broke the
+// stereo geometry and the filter diverged (here: cam0 1.7 deg off, ATE 9.2 m; held at sensor.yaml
+// 9.0 m). The sparse 12 s scene of the tests above (800 landmarks, seed 7) still diverges
+// (docs/msckf.md).
+TEST(MsckfCalibration, Cam0PerturbedBy2DegAnd3cmIsRecoveredAgainstCam1OnGentleMotion) {
+  const ExtrinsicResult r = RunPerturbed(GentleSequence(), true);
+  ExpectRecoveredAgainstCam1(r);
+  EXPECT_LT(r.run.ate_m, 0.05);  // not diverged: 20 s, the rotations converge in the first seconds
+}
+
+// msckf.per_camera_extrinsic_sigma_rad: each camera's own tracks while the rotations are
+// uncertain, so that the stereo rows cannot pull them along the rotation they confuse with the
+// depths; the first seconds then cost far less (4.8 cm ATE without).
+TEST(MsckfCalibration, PerCameraTracksWhileTheRotationsAreUncertainKeepTheAteWithinTenTimesTheTrueExtrinsics) {
+  const ExtrinsicResult r = RunPerturbed(GentleSequence(), true, 0.02);
+  ExpectRecoveredAgainstCam1(r);
+  EXPECT_LT(r.run.ate_m, 10.0 * r.ate_true_m);
 }
 
 }  // namespace
