@@ -53,9 +53,9 @@ using nlohmann::json;
 namespace dkvins::bench {
 namespace {
 
-constexpr double kMemoryTargetMB = 200.0;             // 10^6 bytes
+constexpr double kMemoryTargetMB = 150.0;             // 10^6 bytes (issue 14)
 constexpr double kMiB = 1024.0 * 1024.0;
-constexpr double kSpeedTargetMs = 10.0;               // stereo_imu, median per frame
+constexpr double kSpeedTargetMs = 8.0;                // simulated cases, median per frame (issue 14)
 
 struct GtRef {
   std::string label;  // how the table names it
@@ -141,7 +141,7 @@ std::vector<BenchCase> AllCases(const Settings& s) {
   e.ate_target_m = 0.05;
   v.push_back(e);
   for (auto& c : v)
-    if (c.mode == "stereo_imu") c.ms_target = kSpeedTargetMs;
+    if (c.simulated) c.ms_target = kSpeedTargetMs;
   if (s.backend == "msckf")  // the filter needs the IMU
     v.erase(std::remove_if(v.begin(), v.end(), [](const BenchCase& c) { return c.mode == "stereo"; }), v.end());
   if (!s.config_file.empty()) {
