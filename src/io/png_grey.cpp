@@ -60,20 +60,21 @@ bool Unfilter(uint8_t type, const uint8_t* raw, const uint8_t* prior, uint8_t* o
   }
 }
 
+// What the chunks give: the image size and the concatenated IDAT data.
+struct PngChunks {
+  uint32_t width = 0, height = 0;
+  std::vector<uint8_t> zlib;
+};
 
-}  // namespace
-
-PngGreyStatus DecodePngGrey(const uint8_t* data, size_t size, cv::Mat* image, std::string* error) {
+// Walks the chunks after the signature: CRCs of the critical ones, the IHDR of an 8-bit grey,
+// non-interlaced image (else kOtherKind: OpenCV decides), the IDATs, up to IEND.
+PngGreyStatus ReadChunks(const uint8_t* data, size_t size, PngChunks* png, std::string* error) {
   auto corrupt = [&](const std::string& what) {
     *error = what;
     return PngGreyStatus::kCorrupt;
   };
-  if (size < kSignature.size() || std::memcmp(data, kSignature.data(), kSignature.size()) != 0)
-    return PngGreyStatus::kOtherKind;
   size_t pos = kSignature.size();
-  uint32_t width = 0, height = 0;
   bool have_header = false, have_end = false;
-  std::vector<uint8_t> zlib;
   while (!have_end) {
     if (size - pos < 12) return corrupt(fmt::format("PNG truncated at byte {} (no IEND chunk)", pos));
     const uint32_t length = BigEndian32(data + pos);
@@ -89,15 +90,16 @@ PngGreyStatus DecodePngGrey(const uint8_t* data, size_t size, cv::Mat* image, st
     if (!have_header && name != "IHDR") return corrupt("PNG does not start with an IHDR chunk");
     if (name == "IHDR") {
       if (have_header || length != 13) return corrupt("PNG has a malformed or second IHDR chunk");
-      width = BigEndian32(body);
-      height = BigEndian32(body + 4);
+      png->width = BigEndian32(body);
+      png->height = BigEndian32(body + 4);
       const uint8_t depth = body[8], colour = body[9], compression = body[10], filter = body[11], interlace = body[12];
-      if (width == 0 || height == 0 || width > kMaxSide || height > kMaxSide || compression != 0 || filter != 0)
+      if (png->width == 0 || png->height == 0 || png->width > kMaxSide || png->height > kMaxSide || compression != 0 ||
+          filter != 0)
         return PngGreyStatus::kOtherKind;  // OpenCV gives its own verdict
       if (depth != 8 || colour != 0 || interlace != 0) return PngGreyStatus::kOtherKind;
       have_header = true;
     } else if (name == "IDAT") {
-      zlib.insert(zlib.end(), body, body + length);
+      png->zlib.insert(png->zlib.end(), body, body + length);
     } else if (name == "IEND") {
       have_end = true;
     } else if (name == "tRNS" || name == "PLTE") {
@@ -107,43 +109,78 @@ PngGreyStatus DecodePngGrey(const uint8_t* data, size_t size, cv::Mat* image, st
     }
     pos += 12 + length;
   }
-  if (zlib.empty()) return corrupt("PNG has no IDAT chunk");
+  if (png->zlib.empty()) return corrupt("PNG has no IDAT chunk");
+  return PngGreyStatus::kDecoded;
+}
 
-  const size_t stride = static_cast<size_t>(width) + 1;  // filter byte + pixels
-  std::vector<uint8_t> raw(stride * height);
+// The filtered rows (a filter byte, then the pixels) of exactly height rows, or an error.
+bool Inflate(const PngChunks& png, std::vector<uint8_t>* raw, std::string* error) {
+  const size_t stride = static_cast<size_t>(png.width) + 1;
+  raw->resize(stride * png.height);
   size_t produced = 0;
-  const libdeflate_result r =
-      libdeflate_zlib_decompress(ThreadDecompressor(), zlib.data(), zlib.size(), raw.data(), raw.size(), &produced);
-  if (r == LIBDEFLATE_INSUFFICIENT_SPACE) return corrupt("PNG holds more image data than its size needs");
-  if (r != LIBDEFLATE_SUCCESS) return corrupt("PNG image data is not a valid zlib stream");
-  if (produced != raw.size())
-    return corrupt(fmt::format("PNG image data ends after {} of {} rows", produced / stride, height));
+  const libdeflate_result r = libdeflate_zlib_decompress(ThreadDecompressor(), png.zlib.data(), png.zlib.size(),
+                                                         raw->data(), raw->size(), &produced);
+  if (r == LIBDEFLATE_INSUFFICIENT_SPACE) {
+    *error = "PNG holds more image data than its size needs";
+    return false;
+  }
+  if (r != LIBDEFLATE_SUCCESS) {
+    *error = "PNG image data is not a valid zlib stream";
+    return false;
+  }
+  if (produced != raw->size()) {
+    *error = fmt::format("PNG image data ends after {} of {} rows", produced / stride, png.height);
+    return false;
+  }
+  return true;
+}
 
-  cv::Mat out(static_cast<int>(height), static_cast<int>(width), CV_8UC1);
-  const std::vector<uint8_t> zeros(width, 0);
-  const int w = static_cast<int>(width);
+// Reverses the rows' filters into out (height x width); consecutive Paeth rows side by side.
+bool UnfilterRows(const std::vector<uint8_t>& raw, int w, int h, cv::Mat* out, std::string* error) {
+  const size_t stride = static_cast<size_t>(w) + 1;
+  const std::vector<uint8_t> zeros(static_cast<size_t>(w), 0);
   std::vector<uint8_t> paeth_scratch;
   std::vector<const uint8_t*> paeth_raw;
   std::vector<uint8_t*> paeth_out;
-  for (uint32_t y = 0; y < height;) {
-    const uint8_t* row = raw.data() + y * stride;
-    const uint8_t* prior = y == 0 ? zeros.data() : out.ptr<uint8_t>(static_cast<int>(y) - 1);
-    uint32_t paeth_run = 0;  // Paeth rows in a row: decoded side by side
-    while (y + paeth_run < height && row[paeth_run * stride] == 4) ++paeth_run;
+  for (int y = 0; y < h;) {
+    const uint8_t* row = raw.data() + static_cast<size_t>(y) * stride;
+    const uint8_t* prior = y == 0 ? zeros.data() : out->ptr<uint8_t>(y - 1);
+    int paeth_run = 0;
+    while (y + paeth_run < h && row[static_cast<size_t>(paeth_run) * stride] == 4) ++paeth_run;
     if (paeth_run > 1) {
-      paeth_raw.resize(paeth_run);
-      paeth_out.resize(paeth_run);
-      for (uint32_t r = 0; r < paeth_run; ++r) {
-        paeth_raw[r] = row + r * stride + 1;
-        paeth_out[r] = out.ptr<uint8_t>(static_cast<int>(y + r));
+      paeth_raw.resize(static_cast<size_t>(paeth_run));
+      paeth_out.resize(static_cast<size_t>(paeth_run));
+      for (int r = 0; r < paeth_run; ++r) {
+        paeth_raw[static_cast<size_t>(r)] = row + static_cast<size_t>(r) * stride + 1;
+        paeth_out[static_cast<size_t>(r)] = out->ptr<uint8_t>(y + r);
       }
-      UnfilterPaethRun(paeth_raw.data(), prior, paeth_out.data(), static_cast<int>(paeth_run), w, &paeth_scratch);
+      UnfilterPaethRun(paeth_raw.data(), prior, paeth_out.data(), paeth_run, w, &paeth_scratch);
       y += paeth_run;
       continue;
     }
-    if (!Unfilter(row[0], row + 1, prior, out.ptr<uint8_t>(static_cast<int>(y)), w))
-      return corrupt(fmt::format("PNG row {} has filter type {} (0-4 exist)", y, row[0]));
+    if (!Unfilter(row[0], row + 1, prior, out->ptr<uint8_t>(y), w)) {
+      *error = fmt::format("PNG row {} has filter type {} (0-4 exist)", y, row[0]);
+      return false;
+    }
     ++y;
+  }
+  return true;
+}
+
+}  // namespace
+
+PngGreyStatus DecodePngGrey(const uint8_t* data, size_t size, cv::Mat* image, std::string* error) {
+  if (size < kSignature.size() || std::memcmp(data, kSignature.data(), kSignature.size()) != 0)
+    return PngGreyStatus::kOtherKind;
+  PngChunks png;
+  const PngGreyStatus status = ReadChunks(data, size, &png, error);
+  if (status != PngGreyStatus::kDecoded) return status;
+  std::vector<uint8_t> raw;
+  std::string why;
+  cv::Mat out(static_cast<int>(png.height), static_cast<int>(png.width), CV_8UC1);
+  if (!Inflate(png, &raw, &why) || !UnfilterRows(raw, out.cols, out.rows, &out, &why)) {
+    *error = why;
+    return PngGreyStatus::kCorrupt;
   }
   *image = out;
   return PngGreyStatus::kDecoded;
