@@ -23,6 +23,86 @@ const GroundTruthState* FeatureSequence::StateAt(Timestamp t) const {
   return (it != gt.end() && it->t == t) ? &*it : nullptr;
 }
 
+namespace {
+
+constexpr double kMinDepth = 0.05;
+
+// One frame's observations: which landmarks each camera sees, and their pixels with noise (or, for
+// an outlier, a uniform position). The random draws come in a fixed order per landmark, from
+// distributions that live for the whole sequence (std::normal_distribution keeps a spare draw).
+class FrameObserver {
+ public:
+  FrameObserver(const SimOptions& o, const MotionModel& motion, const Scene& scene, std::mt19937_64* rng)
+      : o_(o), motion_(motion), scene_(scene), rng_(*rng) {}
+
+  // track[i]: landmark i's track length so far (0: not seen in the previous frame), updated.
+  FeatureFrame Observe(Timestamp t, const std::vector<CameraCalibration>& cams, const std::vector<Landmark>& landmarks,
+                       std::vector<int>* track, std::vector<bool>* outliers) {
+    const double t_s = ToSeconds(t - o_.start_time);
+    const SE3 T_W_B = motion_.State(t, o_.start_time).T_W_B;
+    const SE3 T_W_C0 = T_W_B * cams[0].T_B_C, T_W_C1 = T_W_B * cams[1].T_B_C;
+    FeatureFrame f;
+    f.t = t;
+    for (size_t i = 0; i < landmarks.size(); ++i) {
+      Vec2 uv0, uv1;
+      if (!Project(cams[0], T_W_C0, t_s, landmarks[i].p_W, &uv0)) {
+        (*track)[i] = 0;
+        continue;
+      }
+      TrackedFeature tf;
+      tf.id = landmarks[i].id;
+      tf.has_right = Project(cams[1], T_W_C1, t_s, landmarks[i].p_W, &uv1);
+      const bool is_outlier = o_.outlier_fraction > 0.0 && U_(rng_) < o_.outlier_fraction;
+      Perturb(cams[0].camera, is_outlier, &uv0);
+      if (!cams[0].camera.UndistortToNormalized(uv0, &tf.xy0)) {
+        (*track)[i] = 0;
+        continue;
+      }
+      tf.uv0 = uv0;
+      if (tf.has_right) {
+        Perturb(cams[1].camera, is_outlier, &uv1);
+        tf.has_right = cams[1].camera.UndistortToNormalized(uv1, &tf.xy1);
+        tf.uv1 = uv1;
+        if (!tf.has_right) tf.uv1 = tf.xy1 = Vec2::Zero();
+      }
+      tf.track_length = ++(*track)[i];
+      f.features.push_back(tf);
+      outliers->push_back(is_outlier);
+    }
+    return f;
+  }
+
+ private:
+  // T_W_C: the pose of the image (global shutter) or of the point's row (rolling shutter).
+  bool Project(const CameraCalibration& cal, SE3 T_W_C, double t, const Vec3& p_W, Vec2* uv) const {
+    if (cal.rolling_shutter()) {
+      if (!ProjectAtRowTime(motion_, cal, t, p_W, kMinDepth, uv, &T_W_C)) return false;
+    } else {
+      const Vec3 p_C = T_W_C.Inverse() * p_W;
+      if (p_C.z() < kMinDepth || !cal.camera.Project(p_C, uv)) return false;
+    }
+    return cal.camera.InImage(*uv, 1.0) && scene_.Visible(T_W_C.t(), p_W, 1e-3);
+  }
+
+  void Perturb(const Camera& cam, bool is_outlier, Vec2* uv) {
+    if (is_outlier) {
+      *uv = Vec2(1.0 + U_(rng_) * (cam.width() - 3.0), 1.0 + U_(rng_) * (cam.height() - 3.0));
+    } else if (o_.pixel_noise_sigma > 0.0) {
+      const double a = N_(rng_), b = N_(rng_);
+      *uv += o_.pixel_noise_sigma * Vec2(a, b);
+    }
+  }
+
+  const SimOptions& o_;
+  const MotionModel& motion_;
+  const Scene& scene_;
+  std::mt19937_64& rng_;
+  std::normal_distribution<double> N_{0.0, 1.0};
+  std::uniform_real_distribution<double> U_{0.0, 1.0};
+};
+
+}  // namespace
+
 FeatureSequence SimulateFeatures(const SimOptions& o) {
   if (const std::string e = o.Check(); !e.empty()) throw ConfigError("simulator options: " + e);
   FeatureSequence s;
@@ -44,65 +124,12 @@ FeatureSequence SimulateFeatures(const SimOptions& o) {
   scene.SamplePoints(o.num_landmarks, &rng, &pts, &faces);
   for (size_t i = 0; i < pts.size(); ++i) s.landmarks.push_back({static_cast<FeatureId>(i + 1), pts[i], faces[i]});
 
-  std::normal_distribution<double> N(0.0, 1.0);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
+  FrameObserver observer(o, motion, scene, &rng);
   std::vector<int> track(s.landmarks.size(), 0);
-  const std::vector<Timestamp> stamps = SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz);
-
-  constexpr double kMinDepth = 0.05;
-  // T_W_C: the pose of the image (global shutter) or of the point's row (rolling shutter).
-  auto observe = [&](const CameraCalibration& cal, SE3 T_W_C, double t, const Vec3& p_W, Vec2* uv) {
-    if (cal.rolling_shutter()) {
-      if (!ProjectAtRowTime(motion, cal, t, p_W, kMinDepth, uv, &T_W_C)) return false;
-    } else {
-      const Vec3 p_C = T_W_C.Inverse() * p_W;
-      if (p_C.z() < kMinDepth || !cal.camera.Project(p_C, uv)) return false;
-    }
-    return cal.camera.InImage(*uv, 1.0) && scene.Visible(T_W_C.t(), p_W, 1e-3);
-  };
-  for (const Timestamp t : stamps) {
-    const double t_s = ToSeconds(t - o.start_time);
-    const SE3 T_W_B = motion.State(t, o.start_time).T_W_B;
-    const SE3 T_W_C0 = T_W_B * s.cameras[0].T_B_C, T_W_C1 = T_W_B * s.cameras[1].T_B_C;
-    FeatureFrame f;
-    f.t = t;
-    std::vector<bool> outl;
-    for (size_t i = 0; i < s.landmarks.size(); ++i) {
-      Vec2 uv0, uv1;
-      if (!observe(s.cameras[0], T_W_C0, t_s, s.landmarks[i].p_W, &uv0)) {
-        track[i] = 0;
-        continue;
-      }
-      TrackedFeature tf;
-      tf.id = s.landmarks[i].id;
-      tf.has_right = observe(s.cameras[1], T_W_C1, t_s, s.landmarks[i].p_W, &uv1);
-      const bool is_outlier = o.outlier_fraction > 0.0 && U(rng) < o.outlier_fraction;
-      auto perturb = [&](const Camera& cam, Vec2* uv) {
-        if (is_outlier) {
-          *uv = Vec2(1.0 + U(rng) * (cam.width() - 3.0), 1.0 + U(rng) * (cam.height() - 3.0));
-        } else if (o.pixel_noise_sigma > 0.0) {
-          const double a = N(rng), b = N(rng);
-          *uv += o.pixel_noise_sigma * Vec2(a, b);
-        }
-      };
-      perturb(s.cameras[0].camera, &uv0);
-      if (!s.cameras[0].camera.UndistortToNormalized(uv0, &tf.xy0)) {
-        track[i] = 0;
-        continue;
-      }
-      tf.uv0 = uv0;
-      if (tf.has_right) {
-        perturb(s.cameras[1].camera, &uv1);
-        tf.has_right = s.cameras[1].camera.UndistortToNormalized(uv1, &tf.xy1);
-        tf.uv1 = uv1;
-        if (!tf.has_right) tf.uv1 = tf.xy1 = Vec2::Zero();
-      }
-      tf.track_length = ++track[i];
-      f.features.push_back(tf);
-      outl.push_back(is_outlier);
-    }
-    s.frames.push_back(std::move(f));
-    s.outlier.push_back(std::move(outl));
+  for (const Timestamp t : SampleTimes(o.start_time, o.duration_s, o.camera_rate_hz)) {
+    std::vector<bool> outliers;
+    s.frames.push_back(observer.Observe(t, s.cameras, s.landmarks, &track, &outliers));
+    s.outlier.push_back(std::move(outliers));
   }
   ShiftCameraStamps(o, &s.frames);
   return s;
