@@ -49,6 +49,68 @@ void ApplyLoss(const ceres::LossFunction& loss, Eigen::VectorXd& r, std::vector<
   CorrectResidual(c, r);
 }
 
+// The Schur complement of the first m (dropped) tangent dimensions of H, b: H* and b* of the k
+// kept ones. H_mm positive definite (the usual case): Cholesky solves; rank-deficient: its
+// pseudo-inverse.
+void SchurComplementOfDropped(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, int m, int k, double eps,
+                              Eigen::MatrixXd* Hs, Eigen::VectorXd* bs) {
+  if (m == 0) {
+    *Hs = H;
+    *bs = b;
+    return;
+  }
+  const Eigen::MatrixXd Hmm = H.topLeftCorner(m, m);
+  Eigen::LLT<Eigen::MatrixXd> llt(Hmm);
+  if (WellConditioned(llt, eps)) {
+    const Eigen::MatrixXd X = llt.solve(H.topRightCorner(m, k));  // H_mm^-1 H_mk
+    *Hs = H.bottomRightCorner(k, k) - H.bottomLeftCorner(k, m) * X;
+    *bs = b.tail(k) - X.transpose() * b.head(m);
+  } else {
+    const Eigen::MatrixXd Hkm_Hmm_inv = H.bottomLeftCorner(k, m) * PseudoInverse(Hmm, eps);
+    *Hs = H.bottomRightCorner(k, k) - Hkm_Hmm_inv * H.topRightCorner(m, k);
+    *bs = b.tail(k) - Hkm_Hmm_inv * b.head(m);
+  }
+}
+
+// The prior's residual form of H*, b*: J_p^T J_p = H*, J_p^T r_p = -b*.
+struct PriorFactor {
+  Eigen::MatrixXd J, information;
+  Eigen::VectorXd r;
+  int rank = 0;
+};
+
+PriorFactor FactorPrior(const Eigen::MatrixXd& Hs, const Eigen::VectorXd& bs, double eps) {
+  const int k = static_cast<int>(Hs.rows());
+  const Eigen::MatrixXd Hsym = 0.5 * (Hs + Hs.transpose());
+  PriorFactor f;
+  // Full rank: H* = L L^T  ->  J_p = L^T, r_p = -L^-1 b*.
+  Eigen::LLT<Eigen::MatrixXd> llt(Hsym);
+  if (WellConditioned(llt, eps)) {
+    const Eigen::MatrixXd L = llt.matrixL();
+    f.J = L.transpose();
+    f.r = -L.triangularView<Eigen::Lower>().solve(bs);
+    f.rank = k;
+    f.information = Hsym;  // = J_p^T J_p up to rounding, without the k^3 product
+    return f;
+  }
+  // Rank-deficient: H* = V diag(l) V^T  ->  J_p = diag(sqrt(l)) V^T,  r_p = -diag(1/sqrt(l)) V^T b*.
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hsym);
+  const Eigen::VectorXd l = es.eigenvalues();
+  Eigen::VectorXd sqrt_l(k), inv_sqrt_l(k);
+  for (int i = 0; i < k; ++i) {
+    const bool keep = l(i) > eps;
+    f.rank += keep ? 1 : 0;
+    sqrt_l(i) = keep ? std::sqrt(l(i)) : 0.0;
+    inv_sqrt_l(i) = keep ? 1.0 / std::sqrt(l(i)) : 0.0;
+  }
+  const Eigen::MatrixXd Vt = es.eigenvectors().transpose();
+  f.J = sqrt_l.asDiagonal() * Vt;
+  f.r = -(inv_sqrt_l.asDiagonal() * (Vt * bs));
+  f.information = f.J.transpose() * f.J;
+  return f;
+}
+
+
 }  // namespace
 
 // ---------------------------------------------------------------- MarginalizationPrior
@@ -258,61 +320,14 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
   const Reduced reduced = linearization_ == Linearization::kWindowSolver && FitsWindowSolver()
                               ? LinearizeWithWindowSolver(eps)
                               : LinearizeDense(offset, dropped_scalars, n, eps);
-  const Eigen::MatrixXd& H = reduced.H;
-  const Eigen::VectorXd& b = reduced.b;
-  const int m = reduced.m;
-
-  // Schur complement of the dropped part.
   Eigen::MatrixXd Hs;
   Eigen::VectorXd bs;
-  if (m > 0) {
-    // Fast path: H_mm positive definite (the usual case) -> Cholesky solves instead of an
-    // eigen-decomposition; the pseudo-inverse handles rank-deficient H_mm.
-    const Eigen::MatrixXd Hmm = H.topLeftCorner(m, m);
-    Eigen::LLT<Eigen::MatrixXd> llt(Hmm);
-    if (WellConditioned(llt, eps)) {
-      const Eigen::MatrixXd X = llt.solve(H.topRightCorner(m, k));  // H_mm^-1 H_mk
-      Hs = H.bottomRightCorner(k, k) - H.bottomLeftCorner(k, m) * X;
-      bs = b.tail(k) - X.transpose() * b.head(m);
-    } else {
-      const Eigen::MatrixXd Hkm_Hmm_inv = H.bottomLeftCorner(k, m) * PseudoInverse(Hmm, eps);
-      Hs = H.bottomRightCorner(k, k) - Hkm_Hmm_inv * H.topRightCorner(m, k);
-      bs = b.tail(k) - Hkm_Hmm_inv * b.head(m);
-    }
-  } else {
-    Hs = H;
-    bs = b;
-  }
-
-  // Full-rank H* = L L^T  ->  J_p = L^T, r_p = -L^-1 b* (J_p^T J_p = H*, J_p^T r_p = -b*).
-  {
-    const Eigen::MatrixXd Hsym = 0.5 * (Hs + Hs.transpose());
-    Eigen::LLT<Eigen::MatrixXd> llt(Hsym);
-    if (WellConditioned(llt, eps)) {
-      const Eigen::MatrixXd L = llt.matrixL();
-      prior->J_ = L.transpose();
-      prior->r_ = -L.triangularView<Eigen::Lower>().solve(bs);
-      prior->rank_ = k;
-      prior->information_ = Hsym;  // = J_p^T J_p up to rounding, without the k^3 product
-      return prior;
-    }
-  }
-  // Rank-deficient: H* = V diag(l) V^T  ->  J_p = diag(sqrt(l)) V^T,  r_p = -diag(1/sqrt(l)) V^T b*.
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hs + Hs.transpose()));
-  const Eigen::VectorXd l = es.eigenvalues();
-  Eigen::VectorXd sqrt_l(k), inv_sqrt_l(k);
-  int rank = 0;
-  for (int i = 0; i < k; ++i) {
-    const bool keep = l(i) > eps;
-    rank += keep ? 1 : 0;
-    sqrt_l(i) = keep ? std::sqrt(l(i)) : 0.0;
-    inv_sqrt_l(i) = keep ? 1.0 / std::sqrt(l(i)) : 0.0;
-  }
-  const Eigen::MatrixXd Vt = es.eigenvectors().transpose();
-  prior->J_ = sqrt_l.asDiagonal() * Vt;
-  prior->r_ = -(inv_sqrt_l.asDiagonal() * (Vt * bs));
-  prior->rank_ = rank;
-  prior->information_ = prior->J_.transpose() * prior->J_;
+  SchurComplementOfDropped(reduced.H, reduced.b, reduced.m, k, eps, &Hs, &bs);
+  PriorFactor f = FactorPrior(Hs, bs, eps);
+  prior->J_ = std::move(f.J);
+  prior->r_ = std::move(f.r);
+  prior->rank_ = f.rank;
+  prior->information_ = std::move(f.information);
   return prior;
 }
 
