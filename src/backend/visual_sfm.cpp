@@ -80,7 +80,11 @@ class Sfm {
   // Triangulates features not yet triangulated that are seen by >= 2 solved frames.
   int TriangulateNew();
   bool Register(int i, int guess_from, std::string* why);
+  // Refines poses_ and points_ (frame `reference` fixed, scaled to |p_c0_CN| = 1), then drops the
+  // points that stay far off and measures the rest.
   bool BundleAdjust(std::string* why, SfmResult* r);
+  bool SolveBundle(int reference, std::string* why);
+  void DropFarPointsAndMeasure(SfmResult* r);
 
   const std::vector<FrameObservations>& frames_;
   SfmOptions o_;
@@ -296,8 +300,13 @@ struct SfmScaleCost {
 };
 
 bool Sfm::BundleAdjust(std::string* why, SfmResult* res) {
+  if (!SolveBundle(res->reference_frame, why)) return false;
+  DropFarPointsAndMeasure(res);
+  return true;
+}
+
+bool Sfm::SolveBundle(int l, std::string* why) {
   const int n = static_cast<int>(frames_.size());
-  const int l = res->reference_frame;
   std::vector<Eigen::Vector4d> q(n);
   std::vector<Vec3> t(n);
   for (int i = 0; i < n; ++i) {
@@ -355,7 +364,12 @@ bool Sfm::BundleAdjust(std::string* why, SfmResult* res) {
       return false;
     }
   }
-  // Drop points that stay far off (outliers) and measure the RMS of the rest.
+  return true;
+}
+
+// Points that stay far off (outliers) or behind a camera are dropped; the RMS of the rest.
+void Sfm::DropFarPointsAndMeasure(SfmResult* res) {
+  const int n = static_cast<int>(frames_.size());
   double sq = 0.0;
   int m = 0;
   for (auto it = points_.begin(); it != points_.end();) {
@@ -382,7 +396,6 @@ bool Sfm::BundleAdjust(std::string* why, SfmResult* res) {
   }
   res->num_observations = m;
   res->rms_px = m ? std::sqrt(sq / m) : 0.0;
-  return true;
 }
 
 SfmResult Sfm::Run() {
