@@ -12,8 +12,9 @@ namespace dkvins::io {
 void UnfilterPaethRow(const uint8_t* raw, const uint8_t* prior, uint8_t* out, int w);
 
 // n consecutive Paeth rows: raw[r] / out[r] for r < n, prior the row above raw[0]'s. With SSE2,
-// 16 rows at a time, each in one byte lane of a vector (about 2 instructions per pixel instead
-// of ~45); then four scalar rows at a time, then single rows. scratch: reused between calls.
+// 16 rows at a time, each in one byte lane of a vector (about 7 instructions per pixel with the
+// transposes, against ~45 one row at a time; callgrind); then four scalar rows at a time, then single
+// rows. scratch: reused between calls.
 void UnfilterPaethRun(const uint8_t* const* raw, const uint8_t* prior, uint8_t* const* out, int n, int w,
                       std::vector<uint8_t>* scratch);
 // The same without SSE2 (what other builds run), callable everywhere.
