@@ -176,12 +176,9 @@ PngGreyStatus DecodePngGrey(const uint8_t* data, size_t size, cv::Mat* image, st
   const PngGreyStatus status = ReadChunks(data, size, &png, error);
   if (status != PngGreyStatus::kDecoded) return status;
   std::vector<uint8_t> raw;
-  std::string why;
   cv::Mat out(static_cast<int>(png.height), static_cast<int>(png.width), CV_8UC1);
-  if (!Inflate(png, &raw, &why) || !UnfilterRows(raw, out.cols, out.rows, &out, &why)) {
-    *error = why;
+  if (!Inflate(png, &raw, error) || !UnfilterRows(raw, out.cols, out.rows, &out, error))
     return PngGreyStatus::kCorrupt;
-  }
   *image = out;
   return PngGreyStatus::kDecoded;
 }

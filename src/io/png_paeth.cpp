@@ -82,10 +82,15 @@ void UnfilterPaethSse2(const uint8_t* const* raw, const uint8_t* prior, uint8_t*
   constexpr int R = kSse2Rows;
   const int steps = w + R - 1;
   const size_t pitch = static_cast<size_t>((steps + 15) / 16 * 16);
-  scratch->assign(2 * R * pitch, 0);
+  scratch->resize(2 * R * pitch);
   uint8_t* skewed_in = scratch->data();
   uint8_t* skewed_out = skewed_in + R * pitch;
-  for (int r = 0; r < R; ++r) std::memcpy(skewed_in + r * pitch + r, raw[r], static_cast<size_t>(w));
+  for (int r = 0; r < R; ++r) {  // zeros before and after the row; skewed_out is written before it is read
+    uint8_t* row = skewed_in + r * pitch;
+    std::memset(row, 0, static_cast<size_t>(r));
+    std::memcpy(row + r, raw[r], static_cast<size_t>(w));
+    std::memset(row + r + w, 0, pitch - static_cast<size_t>(r + w));
+  }
   __m128i left = _mm_setzero_si128(), previous_up = _mm_setzero_si128();
   for (size_t s0 = 0; s0 < pitch; s0 += 16) {
     __m128i t[16];
@@ -113,19 +118,10 @@ void UnfilterPaethRow(const uint8_t* raw, const uint8_t* prior, uint8_t* out, in
   for (int x = 0; x < w; ++x) out[x] = PaethStep(raw[x], prior[x], &a, &c);
 }
 
-namespace {
-
-// Rows left after the groups of 16: four at a time, then one by one.
-void UnfilterPaethScalarRun(const uint8_t* const* raw, const uint8_t* prior, uint8_t* const* out, int n, int w) {
+void UnfilterPaethRunScalar(const uint8_t* const* raw, const uint8_t* prior, uint8_t* const* out, int n, int w) {
   int r = 0;
   for (; r + kScalarRows <= n; r += kScalarRows) UnfilterPaethScalarRows(raw + r, r == 0 ? prior : out[r - 1], out + r, w);
   for (; r < n; ++r) UnfilterPaethRow(raw[r], r == 0 ? prior : out[r - 1], out[r], w);
-}
-
-}  // namespace
-
-void UnfilterPaethRunScalar(const uint8_t* const* raw, const uint8_t* prior, uint8_t* const* out, int n, int w) {
-  UnfilterPaethScalarRun(raw, prior, out, n, w);
 }
 
 void UnfilterPaethRun(const uint8_t* const* raw, const uint8_t* prior, uint8_t* const* out, int n, int w,
@@ -136,7 +132,7 @@ void UnfilterPaethRun(const uint8_t* const* raw, const uint8_t* prior, uint8_t* 
 #else
   (void)scratch;
 #endif
-  UnfilterPaethScalarRun(raw + r, r == 0 ? prior : out[r - 1], out + r, n - r, w);
+  UnfilterPaethRunScalar(raw + r, r == 0 ? prior : out[r - 1], out + r, n - r, w);  // the rows left
 }
 
 }  // namespace dkvins::io

@@ -66,6 +66,24 @@ TEST(PngPaeth, ZeroRowAboveAndZeroFilteredBytesGiveZeros) {
   EXPECT_EQ(UnfilterAsRun(raw, std::vector<uint8_t>(w, 0), w), raw);
 }
 
+// The scratch buffer keeps what an earlier call left in it (here 0xFF, as from a wider image): the
+// skewed rows' zero margins must be written again.
+TEST(PngPaeth, ScratchLeftByAnotherCallGivesTheSameRows) {
+  const int w = 37;
+  const Rows raw = RandomRows(33, w, 5, false);
+  const std::vector<uint8_t> prior = RandomRows(1, w, 6, false)[0];
+  std::vector<const uint8_t*> raw_rows;
+  std::vector<uint8_t*> out_rows;
+  Rows out(raw.size(), std::vector<uint8_t>(static_cast<size_t>(w)));
+  for (size_t r = 0; r < raw.size(); ++r) {
+    raw_rows.push_back(raw[r].data());
+    out_rows.push_back(out[r].data());
+  }
+  std::vector<uint8_t> scratch(1 << 16, 0xFF);
+  UnfilterPaethRun(raw_rows.data(), prior.data(), out_rows.data(), static_cast<int>(raw.size()), w, &scratch);
+  EXPECT_EQ(out, ReferenceRowByRow(raw, prior, w));
+}
+
 // The reference itself, on hand-computed pixels: a = left, b = up, c = upper left.
 TEST(PngPaeth, OneRowFollowsThePredictorsTieOrder) {
   // Row above: 10 20 30. Raw 5 0 0 -> x0: a = c = 0, b = 10: pa = 10, pb = 0, pc = 10 -> b, 15.
