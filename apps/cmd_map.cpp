@@ -76,21 +76,21 @@ bool PoseAt(const Trajectory& traj, Timestamp t, SE3* T) {
   return true;
 }
 
-Trajectory ReadPoses(const MapArgs& a, const EurocDataset& ds, const std::string& file) {
+Trajectory ReadPoses(const MapArgs& a, const io::EurocDataset& ds, const std::string& file) {
   if (a.poses == "ground-truth") {
     if (ds.ground_truth().empty()) throw DataError(a.dataset + ": no ground truth for --poses ground-truth");
-    return ToTrajectory(ds.ground_truth());
+    return io::ToTrajectory(ds.ground_truth());
   }
   const std::string path = (fs::path(a.run) / file).string();
   if (!fs::exists(path)) throw DataError(path + ": missing (is --run the --out folder of a finished `dkvins run`?)");
-  return ReadTumTrajectory(path);
+  return io::ReadTumTrajectory(path);
 }
 
-std::vector<map::MapFrame> LoadFrames(const MapArgs& a, const EurocDataset& ds, const map::StereoRectifier& rect) {
+std::vector<map::MapFrame> LoadFrames(const MapArgs& a, const io::EurocDataset& ds, const map::StereoRectifier& rect) {
   const std::string kf_path = (fs::path(a.run) / "keyframes.tum").string();
   if (!fs::exists(kf_path)) throw DataError(kf_path + ": missing (is --run the --out folder of a finished `dkvins run`?)");
   std::set<Timestamp> keyframes;
-  for (const StampedPose& p : ReadTumTrajectory(kf_path)) keyframes.insert(p.t);
+  for (const StampedPose& p : io::ReadTumTrajectory(kf_path)) keyframes.insert(p.t);
   const Trajectory poses = ReadPoses(a, ds, a.poses == "loop-corrected" ? "trajectory_loop.tum" : "trajectory.tum");
   std::vector<map::MapFrame> frames;
   int trained = 0, keyframe_index = -1;
@@ -143,10 +143,10 @@ void WriteComparison(const std::string& path, const map::GaussianSet& set, const
 // (`dkvins sim --seed a.sim_seed`): the map is rendered at each frame's pose in the map's frame
 // (estimated or true), the truth is ray-cast from the ground-truth pose; camera-frame depths of
 // the two are comparable whatever the map's world frame. Medians over frames of each frame's median.
-nlohmann::json HeldOutDepthError(const MapArgs& a, const EurocDataset& ds, const map::StereoRectifier& rect,
+nlohmann::json HeldOutDepthError(const MapArgs& a, const io::EurocDataset& ds, const map::StereoRectifier& rect,
                                  const std::vector<map::MapFrame>& frames, const map::GaussianSet& set,
                                  const map::RasterOptions& raster) {
-  const Trajectory gt = ToTrajectory(ds.ground_truth());
+  const Trajectory gt = io::ToTrajectory(ds.ground_truth());
   if (gt.empty()) throw DataError(a.dataset + ": --sim-seed needs the dataset's ground truth");
   const sim::Scene scene = sim::Scene::MakeRoom(static_cast<std::uint32_t>(a.sim_seed));
   const map::Pinhole& k = rect.pinhole;
@@ -195,7 +195,7 @@ std::vector<int> RevisitedHeldOut(const std::vector<map::MapFrame>& frames) {
 // --loop-control also after the same refinement without the correction (on a copy).
 nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier& rect, const map::MapBuildOptions& o,
                                    std::vector<map::MapFrame>* frames, map::MapBuildResult* r) {
-  const Trajectory loop = ReadTumTrajectory((fs::path(a.run) / "trajectory_loop.tum").string());
+  const Trajectory loop = io::ReadTumTrajectory((fs::path(a.run) / "trajectory_loop.tum").string());
   std::vector<SE3> corrected, unchanged;
   double max_shift = 0;
   for (const map::MapFrame& f : *frames) {
@@ -241,7 +241,7 @@ nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier&
 void WriteMapPoses(const std::string& path, const std::vector<map::MapFrame>& frames, const SE3& T_B_C) {
   Trajectory traj;
   for (const map::MapFrame& f : frames) traj.push_back({f.t, f.T_W_C * T_B_C.Inverse()});
-  WriteTumTrajectory(path, traj);
+  io::WriteTumTrajectory(path, traj);
 }
 
 nlohmann::json PoseRefinementJson(const map::MapBuildOptions& o, const map::MapBuildResult& r) {
@@ -289,7 +289,7 @@ int RunBuild(const MapArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string out = a.out.empty() ? a.run : a.out;
   fs::create_directories(out);
-  const EurocDataset ds = pipeline::OpenImageDataset(a.dataset);  // EuRoC, TUM-VI or UZH-FPV folder
+  const io::EurocDataset ds = pipeline::OpenImageDataset(a.dataset);  // EuRoC, TUM-VI or UZH-FPV folder
   if (!ds.is_stereo()) throw DataError(a.dataset + ": the map needs a stereo pair (cam0 and cam1) for seeding");
   const map::StereoRectifier rect = map::MakeStereoRectifier(ds.cameras()[0], ds.cameras()[1], a.scale);
   std::vector<map::MapFrame> frames = LoadFrames(a, ds, rect);
@@ -418,7 +418,7 @@ int RunRender(const RenderArgs& a) {
     std::string traj = (fs::path(a.run) / "trajectory.tum").string();
     if (!fs::exists(traj) && j.contains("run") && j["run"].is_string())
       traj = (fs::path(j["run"].get<std::string>()) / "trajectory.tum").string();
-    if (!PoseAt(ReadTumTrajectory(traj), static_cast<Timestamp>(std::llround(a.time * 1e9)), &T_W_B))
+    if (!PoseAt(io::ReadTumTrajectory(traj), static_cast<Timestamp>(std::llround(a.time * 1e9)), &T_W_B))
       throw DataError(fmt::format("{}: no pose at t = {:.3f} s", traj, a.time));
   } else {
     throw ConfigError("dkvins map render: give --pose or --time");

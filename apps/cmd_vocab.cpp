@@ -78,7 +78,7 @@ void AddDescribeOptions(CLI::App* c, DescribeArgs* a) {
 // Front-end and describer options: defaults, or the config's, then the explicit options.
 bool Given(const CLI::Option* o) { return o != nullptr && o->count() > 0; }
 
-void ResolveDescribeOptions(const DescribeArgs& a, FrontendOptions* fo, loop::KeyframeDescriberOptions* kd) {
+void ResolveDescribeOptions(const DescribeArgs& a, frontend::FrontendOptions* fo, loop::KeyframeDescriberOptions* kd) {
   *kd = a.describer;
   if (!a.config.empty()) {
     // LoadFile names the file on a missing file, bad YAML or a bad key / value.
@@ -91,7 +91,7 @@ void ResolveDescribeOptions(const DescribeArgs& a, FrontendOptions* fo, loop::Ke
   if (a.config.empty() || Given(a.frontend_opt)) fo->tracker = a.frontend;
   if (Given(a.variant_opt)) {
     fo->learned.variant = a.variant;
-    (void)ResolvedVariant(fo->tracker, fo->learned.variant);  // ConfigError: no such variant / not learned
+    (void)frontend::ResolvedVariant(fo->tracker, fo->learned.variant);  // ConfigError: no such variant / not learned
   }
   if (const std::string e = fo->Check(); !e.empty()) throw ConfigError("dkvins vocab: frontend: " + e);
   if (const std::string e = kd->Check(); !e.empty()) throw ConfigError("dkvins vocab: describer: " + e);
@@ -99,7 +99,7 @@ void ResolveDescribeOptions(const DescribeArgs& a, FrontendOptions* fo, loop::Ke
 
 // One DescriptorSet per image of the datasets, in dataset / frame order.
 std::vector<loop::DescriptorSet> DescribeDatasets(const DescribeArgs& a, std::string* name) {
-  FrontendOptions fo;
+  frontend::FrontendOptions fo;
   loop::KeyframeDescriberOptions kd;
   ResolveDescribeOptions(a, &fo, &kd);
   const loop::KeyframeDescriber describer(fo, kd);
@@ -114,13 +114,13 @@ std::vector<loop::DescriptorSet> DescribeDatasets(const DescribeArgs& a, std::st
   if (reuse) std::cout << "keypoints: the front-end's extraction (loop.reuse_frontend_features)\n";
   std::vector<loop::DescriptorSet> docs;
   for (const std::string& dir : a.datasets) {
-    const EurocDataset ds = pipeline::OpenImageDataset(dir);  // EuRoC, TUM-VI or UZH-FPV folder
-    std::unique_ptr<Tracker> trackers[2];
+    const io::EurocDataset ds = pipeline::OpenImageDataset(dir);  // EuRoC, TUM-VI or UZH-FPV folder
+    std::unique_ptr<frontend::Tracker> trackers[2];
     auto describe = [&](const cv::Mat& img, int cam, Timestamp t) {
       if (!reuse) return describer.Describe(img).descriptors;
       const auto& cams = ds.cameras();
       const int c = cam < static_cast<int>(cams.size()) ? cam : 0;
-      if (!trackers[cam]) trackers[cam] = MakeTracker(fo, cams.at(c), nullptr);
+      if (!trackers[cam]) trackers[cam] = frontend::MakeTracker(fo, cams.at(c), nullptr);
       trackers[cam]->Reset();
       trackers[cam]->Track(t, img, cv::Mat());
       const auto feats = trackers[cam]->LastLeftFeatures();

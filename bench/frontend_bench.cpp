@@ -69,8 +69,8 @@ bool GroundTruthAt(const std::vector<GroundTruthState>& gt, Timestamp t, SE3* T_
 }
 
 struct CellRun {
-  const EurocDataset& ds;
-  const std::vector<StereoFrameRef>& frames;
+  const io::EurocDataset& ds;
+  const std::vector<io::StereoFrameRef>& frames;
   const FrontendBenchOptions& opt;
   bool stereo;
 };
@@ -80,12 +80,12 @@ FrontendBenchCell RunCell(const CellRun& run, const std::string& frontend, const
   cell.frontend = frontend;
   cell.degradation = spec.label;
   const auto& cams = run.ds.cameras();
-  FrontendOptions fo = run.opt.config.frontend;
+  frontend::FrontendOptions fo = run.opt.config.frontend;
   fo.tracker = frontend;
   fo.stereo = fo.stereo && run.stereo;
-  std::unique_ptr<Tracker> tracker;
+  std::unique_ptr<frontend::Tracker> tracker;
   try {
-    tracker = MakeTracker(fo, cams[0], fo.stereo ? &cams[1] : nullptr);
+    tracker = frontend::MakeTracker(fo, cams[0], fo.stereo ? &cams[1] : nullptr);
   } catch (const std::exception& e) {
     cell.error = fmt::format("cannot build front-end '{}': {}", frontend, e.what());
     return cell;
@@ -97,7 +97,7 @@ FrontendBenchCell RunCell(const CellRun& run, const std::string& frontend, const
   Mat3 E_10 = Mat3::Zero();
   double focal1 = 0;
   if (fo.stereo) {
-    E_10 = EssentialMatrix(cams[1].T_B_C.Inverse() * cams[0].T_B_C);
+    E_10 = frontend::EssentialMatrix(cams[1].T_B_C.Inverse() * cams[0].T_B_C);
     focal1 = 0.5 * (cams[1].camera.intrinsics().fx + cams[1].camera.intrinsics().fy);
   }
   const double focal0 = 0.5 * (cams[0].camera.intrinsics().fx + cams[0].camera.intrinsics().fy);
@@ -111,7 +111,7 @@ FrontendBenchCell RunCell(const CellRun& run, const std::string& frontend, const
   SE3 T_W_Cprev;
   Diagnostics diag;
   for (size_t i = 0; i < run.frames.size(); ++i) {
-    const StereoFrameRef& ref = run.frames[i];
+    const io::StereoFrameRef& ref = run.frames[i];
     cv::Mat left, right;
     if (!run.ds.LoadImages(ref, &left, &right, &diag) || left.empty()) {
       have_prev = false;  // no temporal pair across a gap
@@ -141,7 +141,7 @@ FrontendBenchCell RunCell(const CellRun& run, const std::string& frontend, const
       const SE3 T_Ck_Ckm1 = run.opt.gt_relative_perturbation * (T_W_C.Inverse() * T_W_Cprev);
       // Without translation the epipolar constraint is undefined: no test for this pair.
       if (T_Ck_Ckm1.t().norm() > 1e-4) {
-        E_kkm1 = EssentialMatrix(T_Ck_Ckm1);
+        E_kkm1 = frontend::EssentialMatrix(T_Ck_Ckm1);
         gt_pair = true;
       }
     }
@@ -155,14 +155,14 @@ FrontendBenchCell RunCell(const CellRun& run, const std::string& frontend, const
       if (f.track_length > 1) n_temporal += 1;
       if (f.has_right && fo.stereo) {
         n_stereo += 1;
-        const double d = EpipolarDistancePx(f.xy0, f.xy1, E_10, focal1);
+        const double d = frontend::EpipolarDistancePx(f.xy0, f.xy1, E_10, focal1);
         stereo_err.push_back(d);
         if (d < thr) n_stereo_in += 1;
       }
       if (gt_pair) {
         const auto p = prev_xy.find(f.id);
         if (p != prev_xy.end()) {
-          const double d = EpipolarDistancePx(p->second, f.xy0, E_kkm1, focal0);
+          const double d = frontend::EpipolarDistancePx(p->second, f.xy0, E_kkm1, focal0);
           temporal_err.push_back(d);
           if (d < thr) n_temporal_in += 1;
         }
@@ -213,7 +213,7 @@ FrontendBenchCell RunCell(const CellRun& run, const std::string& frontend, const
   return cell;
 }
 
-void RunCellVio(const FrontendBenchOptions& opt, const EurocDataset& ds, const sim::DegradationSpec& spec,
+void RunCellVio(const FrontendBenchOptions& opt, const io::EurocDataset& ds, const sim::DegradationSpec& spec,
                 size_t degradation_index, FrontendBenchCell* cell) {
   cell->vio_run = true;
   try {
@@ -226,7 +226,7 @@ void RunCellVio(const FrontendBenchOptions& opt, const EurocDataset& ds, const s
     if (!opt.vio_out_dir.empty())
       ro.out_dir = (fs::path(opt.vio_out_dir) / fmt::format("{}__d{}", cell->frontend, degradation_index)).string();
     const RunResult r = RunVio(source, cfg, ro);
-    const eval::AteResult ate = eval::ComputeAte(r.trajectory, ToTrajectory(ds.ground_truth()), eval::EvalOptions{});
+    const eval::AteResult ate = eval::ComputeAte(r.trajectory, io::ToTrajectory(ds.ground_truth()), eval::EvalOptions{});
     cell->vio_ate_rmse_m = ate.stats.rmse;
     cell->vio_poses = ate.stats.count;
   } catch (const std::exception& e) {
@@ -360,8 +360,8 @@ const FrontendBenchCell* FrontendBenchReport::Find(const std::string& frontend, 
 
 FrontendBenchReport RunFrontendBench(const FrontendBenchOptions& options) {
   if (const std::string e = options.Check(); !e.empty()) throw ConfigError("dkvins_bench_frontend: " + e);
-  const EurocDataset ds = OpenImageDataset(options.dataset_dir);  // EuRoC, TUM-VI or UZH-FPV folder
-  std::vector<StereoFrameRef> frames = ds.frames();
+  const io::EurocDataset ds = OpenImageDataset(options.dataset_dir);  // EuRoC, TUM-VI or UZH-FPV folder
+  std::vector<io::StereoFrameRef> frames = ds.frames();
   if (options.max_frames > 0 && static_cast<int>(frames.size()) > options.max_frames)
     frames.resize(static_cast<size_t>(options.max_frames));
   if (frames.empty()) throw DataError(options.dataset_dir + ": no image frames");

@@ -26,7 +26,7 @@ struct BenchArgs {
 // "klt, orb,,sift" -> {klt, orb, sift}: the io readers' comma split, fields trimmed, empty ones dropped.
 std::vector<std::string> SplitCommas(const std::string& s) {
   std::vector<std::string> out;
-  for (std::string& f : io_text::SplitComma(s))
+  for (std::string& f : io::text::SplitComma(s))
     if (!f.empty()) out.push_back(std::move(f));
   return out;
 }

@@ -41,8 +41,8 @@ double MedianMs(int repeat, int warmup, F&& f) {
   return Median(t);
 }
 
-ExtractedFeatures RandomUnit(int n, int d, std::mt19937& rng) {
-  ExtractedFeatures f;
+frontend::ExtractedFeatures RandomUnit(int n, int d, std::mt19937& rng) {
+  frontend::ExtractedFeatures f;
   f.descriptors = cv::Mat(n, d, CV_32F);
   cv::randn(f.descriptors, 0, 1);
   for (int i = 0; i < n; ++i) {
@@ -104,8 +104,8 @@ int main(int argc, char** argv) {
       std::cout << fmt::format("{:<14} SKIPPED: absent ({})\n", net, p.string()) << std::flush;
       continue;
     }
-    LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(p.string(), mo), LearnedExtractorOptions{});
-    ExtractedFeatures f;
+    frontend::LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(p.string(), mo), frontend::LearnedExtractorOptions{});
+    frontend::ExtractedFeatures f;
     const double ms = MedianMs(repeat, 2, [&] { f = ex.Extract(left, 512); });
     std::cout << fmt::format("{:<14} {:8.1f} ms / image  ({} keypoints, {} dims)  peak RSS {:.0f} MiB\n", net, ms,
                              f.size(), f.descriptors.cols, PeakRssMiB());
@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
   std::mt19937 rng(1);
   for (int d : {64, 128}) {
     const auto a = RandomUnit(512, d, rng), b = RandomUnit(512, d, rng);
-    NnMatcher nn({});
+    frontend::NnMatcher nn({});
     size_t n = 0;
     const double ms = MedianMs(std::max(repeat, 20), 3, [&] { n = nn.Match(a, b).size(); });
     std::cout << fmt::format("nn 512x512 d={:<4} {:8.2f} ms  ({} mutual matches)\n", d, ms, n) << std::flush;
@@ -125,11 +125,11 @@ int main(int argc, char** argv) {
   const auto cam0 = SortedImages(fs::path(data) / "cam0" / "data");
   const auto cam1 = SortedImages(fs::path(data) / "cam1" / "data");
   if (fs::exists(lg) && fs::exists(xf) && cam0.size() > 1 && cam1.size() == cam0.size()) {
-    LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(xf.string(), mo), LearnedExtractorOptions{});
+    frontend::LearnedExtractor ex(std::make_shared<const learned::KeypointModel>(xf.string(), mo), frontend::LearnedExtractorOptions{});
     auto features = [&](const fs::path& f) { return ex.Extract(cv::imread(f.string(), cv::IMREAD_GRAYSCALE), 512); };
-    std::vector<std::pair<ExtractedFeatures, ExtractedFeatures>> stereo, temporal;
+    std::vector<std::pair<frontend::ExtractedFeatures, frontend::ExtractedFeatures>> stereo, temporal;
     for (size_t k = 0; k + 1 < cam0.size(); k += 10) {
-      const ExtractedFeatures a = features(cam0[k]);
+      const frontend::ExtractedFeatures a = features(cam0[k]);
       stereo.emplace_back(a, features(cam1[k]));
       temporal.emplace_back(a, features(cam0[k + 1]));
     }
@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
       for (bool adaptive : {true, false}) {
         learned::LightGlueParams p;
         if (!adaptive) p.depth_confidence = p.width_confidence = -1;
-        LightGlueMatcher m(model, p);
+        frontend::LightGlueMatcher m(model, p);
         std::vector<double> ms, matches, layers;
         for (const auto& [a, b] : *kind) {
           size_t n = 0;
@@ -164,7 +164,7 @@ int main(int argc, char** argv) {
     for (bool adaptive : {true, false}) {
       learned::LightGlueParams pr;
       if (!adaptive) pr.depth_confidence = pr.width_confidence = -1;
-      LightGlueMatcher m(model, pr);
+      frontend::LightGlueMatcher m(model, pr);
       const double ms = MedianMs(std::max(3, repeat / 3), 1, [&] { m.Match(a, b); });
       std::cout << fmt::format("{} 512x512 {:<9} {:8.1f} ms ({} layers; random weights, random points)\n", layout,
                                adaptive ? "adaptive" : "full", ms, m.last_layers_used());

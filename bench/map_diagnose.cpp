@@ -43,7 +43,7 @@ SE3 NearestPose(const Trajectory& gt, Timestamp t) {
   return it->T_W_B;
 }
 
-Frame LoadFrame(const EurocDataset& ds, size_t i, const StereoRectifier& rect, const Trajectory& gt,
+Frame LoadFrame(const io::EurocDataset& ds, size_t i, const StereoRectifier& rect, const Trajectory& gt,
                 const sim::Scene& scene) {
   Frame f;
   cv::Mat l, r;
@@ -125,9 +125,9 @@ int main(int argc, char** argv) {
   app.add_option("--dilation", g_raster.dilation, "px^2 added to every splat's 2D covariance")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  const EurocDataset ds = EurocDataset::Open(dataset);
+  const io::EurocDataset ds = io::EurocDataset::Open(dataset);
   const StereoRectifier rect = MakeStereoRectifier(ds.cameras()[0], ds.cameras()[1], scale);
-  const Trajectory gt = ToTrajectory(ds.ground_truth());
+  const Trajectory gt = io::ToTrajectory(ds.ground_truth());
   const sim::Scene scene = sim::Scene::MakeRoom(scene_seed);
   const Pinhole& k = rect.pinhole;
   const size_t n = ds.frames().size();

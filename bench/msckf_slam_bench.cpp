@@ -113,7 +113,7 @@ void Diagnose(const std::string& mode, int seed, int max_slam, const sim::Featur
 
 std::vector<int> ParseInts(const std::string& s) {
   std::vector<int> out;
-  for (const auto& p : io_text::SplitComma(s))
+  for (const auto& p : io::text::SplitComma(s))
     if (!p.empty()) out.push_back(std::stoi(p));
   return out;
 }
@@ -132,7 +132,7 @@ int Main(int argc, char** argv) {
   const std::vector<int> slams = ParseInts(slam);
   fmt::print("| case | max_slam | ATE msckf (m) | ATE sliding window (m) | ratio | msckf ms/frame | sw ms/frame | resets |\n");
   fmt::print("|---|---|---|---|---|---|---|---|\n");
-  for (const auto& mode : io_text::SplitComma(modes))
+  for (const auto& mode : io::text::SplitComma(modes))
     for (int seed : mode.empty() ? std::vector<int>{} : ParseInts(seeds)) {
       sim::SimOptions so;
       so.trajectory = sim::TrajectoryKind::kEasy;
@@ -142,7 +142,7 @@ int Main(int argc, char** argv) {
       so.num_landmarks = 600;
       so.progress = false;
       const sim::FeatureSequence seq = sim::SimulateFeatures(so);
-      const Trajectory gt = ToTrajectory(seq.gt);
+      const Trajectory gt = io::ToTrajectory(seq.gt);
       pipeline::FeatureFrameSource sw_source(seq.frames, seq.imu, seq.cameras, seq.noise);
       const Run w = Evaluate(sw_source, Shipped(mode, -1), gt);
       for (int m : slams) {
@@ -159,7 +159,7 @@ int Main(int argc, char** argv) {
   const std::string csv = shared + "/data/euroc_v101_eqvio_30s/eqvio_processed_30s.csv";
   const std::string gt_path = shared + "/data/euroc_groundtruth/V1_01_easy_original.txt";
   if (eqvio && std::filesystem::exists(csv) && std::filesystem::exists(gt_path)) {
-    const Trajectory gt = ReadTumTrajectory(gt_path);
+    const Trajectory gt = io::ReadTumTrajectory(gt_path);
     for (int m : slams) {
       auto source = pipeline::OpenFrameSource(csv);
       const Run f = Evaluate(*source, Shipped("mono_imu_msckf", m), gt);

@@ -283,7 +283,7 @@ json RunCaseOnce(const Settings& s, const BenchCase& c) {
     a["gt"] = g.label;
     a["gt_path"] = g.path;
     try {
-      const Trajectory gt = ReadTrajectoryAuto(g.path);
+      const Trajectory gt = io::ReadTrajectoryAuto(g.path);
       a["gt_max_dist_from_start_m"] = MaxDistanceFromStart(gt, rec.first(), rec.last());
       if (res.trajectory.size() < 3) throw DataError("only " + std::to_string(res.trajectory.size()) + " estimated poses");
       eval::EvalOptions eo;

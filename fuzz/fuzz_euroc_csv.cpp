@@ -19,11 +19,11 @@ std::string Root() {
     CameraCalibration c;
     c.camera = Camera(CameraIntrinsics{});
     c.rate_hz = 20;
-    fuzz::WriteFile(cam, CameraSensorYamlString(c));
+    fuzz::WriteFile(cam, io::CameraSensorYamlString(c));
     fuzz::ScratchPath("seq/mav0/cam0/data/x");
     fuzz::WriteFile(fuzz::ScratchPath("seq/mav0/cam0/data/1.png"), "not a png");
-    ImuCalibration imu;
-    fuzz::WriteFile(fuzz::ScratchPath("seq/mav0/imu0/sensor.yaml"), ImuSensorYamlString(imu));
+    io::ImuCalibration imu;
+    fuzz::WriteFile(fuzz::ScratchPath("seq/mav0/imu0/sensor.yaml"), io::ImuSensorYamlString(imu));
     fuzz::ScratchPath("seq/mav0/state_groundtruth_estimate0/x");
     return fuzz::ScratchPath("seq");
   }();
@@ -41,7 +41,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   fuzz::WriteFile(root + "/mav0/imu0/data.csv", which == 1 ? content : imu_ok);
   fuzz::WriteFile(root + "/mav0/state_groundtruth_estimate0/data.csv", which == 2 ? content : gt_ok);
   try {
-    const EurocDataset ds = EurocDataset::Open(root);
+    const io::EurocDataset ds = io::EurocDataset::Open(root);
     for (size_t i = 1; i < ds.imu().size(); ++i)
       if (ds.imu()[i].t <= ds.imu()[i - 1].t) __builtin_trap();
     for (const auto& s : ds.imu())

@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   static const std::string path = fuzz::ScratchPath("tracks.csv");
   fuzz::WriteFile(path, data, size);
   try {
-    const FeatureTrackLog log = ReadFeatureTrackCsv(path);
+    const dkvins::io::FeatureTrackLog log = dkvins::io::ReadFeatureTrackCsv(path);
     for (size_t i = 1; i < log.imu.size(); ++i)
       if (log.imu[i].t <= log.imu[i - 1].t) __builtin_trap();
     for (const auto& f : log.frames)
@@ -22,7 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   }
   try {
     Diagnostics diag;
-    const auto frames = ReadSimFeatureCsv(path, &diag);
+    const auto frames = dkvins::io::ReadSimFeatureCsv(path, &diag);
     for (size_t i = 1; i < frames.size(); ++i)
       if (frames[i].t <= frames[i - 1].t) __builtin_trap();
   } catch (const Error&) {

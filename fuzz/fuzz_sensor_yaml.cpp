@@ -13,7 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   static const std::string path = dkvins::fuzz::ScratchPath("sensor.yaml");
   dkvins::fuzz::WriteFile(path, data, size);
   try {
-    const dkvins::CameraCalibration c = dkvins::ReadCameraSensorYaml(path);
+    const dkvins::CameraCalibration c = dkvins::io::ReadCameraSensorYaml(path);
     if (!c.T_B_C.t().allFinite() || !(c.rate_hz > 0)) __builtin_trap();
   } catch (const dkvins::Error&) {
   }
@@ -22,7 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   }
 #endif
   try {
-    const dkvins::ImuCalibration c = dkvins::ReadImuSensorYaml(path);
+    const dkvins::io::ImuCalibration c = dkvins::io::ReadImuSensorYaml(path);
     if (!c.T_B_I.t().allFinite() || !(c.noise.rate_hz > 0)) __builtin_trap();
   } catch (const dkvins::Error&) {
   }

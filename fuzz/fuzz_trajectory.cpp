@@ -19,20 +19,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   static const std::string path = fuzz::ScratchPath("traj.txt");
   fuzz::WriteFile(path, data, size);
   Diagnostics diag;
-  try { CheckFinite(ReadTumTrajectory(path, &diag)); } catch (const Error&) {}
-  try { CheckFinite(ReadEurocTrajectory(path, &diag)); } catch (const Error&) {}
-  try { CheckFinite(ReadTrajectoryAuto(path, &diag)); } catch (const Error&) {}
+  try { CheckFinite(dkvins::io::ReadTumTrajectory(path, &diag)); } catch (const Error&) {}
+  try { CheckFinite(dkvins::io::ReadEurocTrajectory(path, &diag)); } catch (const Error&) {}
+  try { CheckFinite(dkvins::io::ReadTrajectoryAuto(path, &diag)); } catch (const Error&) {}
   try {
-    for (const auto& g : ReadGroundTruthCsv(path, &diag))
+    for (const auto& g : dkvins::io::ReadGroundTruthCsv(path, &diag))
       if (!g.T_W_B.t().allFinite()) __builtin_trap();
   } catch (const Error&) {
   }
   Timestamp ns;
   const std::string text(reinterpret_cast<const char*>(data), size < 64 ? size : 64);
-  if (ParseSecondsToNs(text, &ns)) {
+  if (dkvins::io::ParseSecondsToNs(text, &ns)) {
     // Round trip through the writer's formatting must give the same stamp.
     Timestamp back;
-    if (!ParseSecondsToNs(FormatNsAsSeconds(ns), &back) || back != ns) __builtin_trap();
+    if (!dkvins::io::ParseSecondsToNs(dkvins::io::FormatNsAsSeconds(ns), &back) || back != ns) __builtin_trap();
   }
   return 0;
 }

@@ -31,11 +31,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size) {
   const int which = data[0] % 4;
   const std::string content(reinterpret_cast<const char*>(data + 1), size - 1);
   for (int i = 0; i < 4; ++i) fuzz::WriteFile(root + "/" + files[i], i == which ? content : ok[i]);
-  EurocReadOptions o;
+  io::EurocReadOptions o;
   o.cameras = {CameraCalibration{}, CameraCalibration{}};
   o.has_imu_noise = true;
   try {
-    const EurocDataset ds = OpenUzhfpvDataset(root, o);
+    const io::EurocDataset ds = io::OpenUzhfpvDataset(root, o);
     for (size_t i = 1; i < ds.imu().size(); ++i)
       if (ds.imu()[i].t <= ds.imu()[i - 1].t) __builtin_trap();
     for (const auto& s : ds.imu())

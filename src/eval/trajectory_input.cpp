@@ -20,7 +20,7 @@ Trajectory ReadTrajectoryInput(const std::string& path, const std::string& what)
   if (!fs::exists(path, ec)) throw DataError(name + ": not found");
   Trajectory t;
   try {
-    t = ReadTrajectoryAuto(path);
+    t = io::ReadTrajectoryAuto(path);
   } catch (const DataError& e) {
     std::string m = e.what();
     if (m.find("no valid pose") != std::string::npos) m += " (not a TUM or EuRoC csv trajectory?)";

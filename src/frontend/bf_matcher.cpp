@@ -9,7 +9,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 struct Nearest {
@@ -98,4 +98,4 @@ std::vector<cv::DMatch> BruteForceMatcher::Match(const ExtractedFeatures& a, con
   return out;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -8,7 +8,7 @@
 
 #include "frontend/descriptor_matcher.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 enum class MatchNorm {
   kAuto,      // Hamming for DescriptorType::kBinary, L2 for kFloat
@@ -35,4 +35,4 @@ class BruteForceMatcher : public DescriptorMatcher {
   MatchNorm norm_;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -1,7 +1,7 @@
 #include "core/error.h"
 #include "frontend/feature_extractor.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 cv::Mat BinarizeDescriptors(const cv::Mat& d) {
   if (d.empty()) return cv::Mat(0, 0, CV_8U);
@@ -17,4 +17,4 @@ cv::Mat BinarizeDescriptors(const cv::Mat& d) {
   return out;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -9,7 +9,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 constexpr int kBins = 256;
@@ -141,4 +141,4 @@ cv::Mat Clahe::Apply(const cv::Mat& src) const {
   return dst;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

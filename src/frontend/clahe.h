@@ -8,7 +8,7 @@
 
 #include <opencv2/core.hpp>
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class Clahe {
  public:
@@ -38,4 +38,4 @@ class RoundingDivider {
   bool exact_;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

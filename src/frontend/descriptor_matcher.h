@@ -8,7 +8,7 @@
 
 #include "frontend/feature_extractor.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class DescriptorMatcher {
  public:
@@ -25,4 +25,4 @@ class DescriptorMatcher {
   virtual bool geometric_quality() const { return false; }
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

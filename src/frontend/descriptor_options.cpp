@@ -4,7 +4,7 @@
 
 #include <fmt/format.h>
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 std::string DescriptorOptions::Check() const {
   if (orb_features < 1) return fmt::format("descriptor.orb_features must be >= 1, got {}", orb_features);
@@ -43,4 +43,4 @@ void DescriptorOptions::Save(YAML::Node& n) const { SaveFields(*this, n); }
 
 bool DescriptorOptions::operator==(const DescriptorOptions& o) const { return FieldsEqual(*this, o); }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -7,7 +7,7 @@
 #include "core/config.h"
 #include "core/option_fields.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 struct DescriptorOptions {
   // ORB (defaults of the agile-flight study: 1500 features, 1.2, 8 levels, FAST 20, patch 31).
@@ -72,4 +72,4 @@ struct DescriptorOptions {
   bool operator==(const DescriptorOptions& o) const;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

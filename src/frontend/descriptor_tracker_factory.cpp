@@ -5,7 +5,7 @@
 #include "frontend/opencv_extractors.h"
 #include "frontend/tracker_factories.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 MatchNorm NormFor(const FrontendOptions& o) {
@@ -31,4 +31,4 @@ std::unique_ptr<Tracker> MakeDescriptorTracker(const FrontendOptions& options, c
       std::make_unique<BruteForceMatcher>(options.descriptor.ratio, options.descriptor.cross_check, norm));
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

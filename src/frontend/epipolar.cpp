@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 Mat3 EssentialMatrix(const SE3& T_C1_C0) { return Hat(T_C1_C0.t()) * T_C1_C0.R(); }
 
@@ -67,4 +67,4 @@ double StereoEpipolarDistancePx(const Vec2& xy0, const Vec2& xy1, const Mat3& E_
   return EpipolarAngleDistancePx(Vec3(xy0.x(), xy0.y(), 1.0), Vec3(xy1.x(), xy1.y(), 1.0), E_10, focal_px);
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -9,7 +9,7 @@
 #include "core/lie.h"
 #include "core/types.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // E = [t]x R of T_C1_C0 (maps cam0 points into cam1).
 Mat3 EssentialMatrix(const SE3& T_C1_C0);
@@ -68,4 +68,4 @@ class RayToNormalized {
   double max_tan2_;  // +inf at 90 deg
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

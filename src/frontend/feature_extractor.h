@@ -10,7 +10,7 @@
 
 #include "core/feature_frame.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 struct FrontendOptions;
 
@@ -46,12 +46,12 @@ class FeatureExtractor {
 // throws ConfigError for other names or when a model cannot be loaded (the message says why).
 std::unique_ptr<FeatureExtractor> MakeFeatureExtractor(const FrontendOptions& options);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // One bit per dimension of float descriptors (bit i of a row = d_i > 0), packed into bytes
 // LSB first: CV_32F N x D -> CV_8U N x ceil(D / 8). For bag-of-words on learned descriptors.
 cv::Mat BinarizeDescriptors(const cv::Mat& float_descriptors);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -2,7 +2,7 @@
 
 #include "core/time.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 // (b - a) / (b.t - a.t) for the left and the right point; zero where undefined.
@@ -44,4 +44,4 @@ void FeatureVelocity::Fill(FeatureFrame* frame) {
   t_prev_ = frame->t;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

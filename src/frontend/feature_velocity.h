@@ -16,7 +16,7 @@
 
 #include "core/feature_frame.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class FeatureVelocity {
  public:
@@ -39,4 +39,4 @@ class FeatureVelocity {
   std::unordered_map<FeatureId, History> history_;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

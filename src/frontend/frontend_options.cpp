@@ -4,7 +4,7 @@
 
 #include <fmt/format.h>
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 std::string FrontendOptions::Check() const {
   if (tracker != "klt" && tracker != "orb" && tracker != "sift" && tracker != "akaze" && tracker != "xfeat" &&
@@ -77,4 +77,4 @@ void FrontendOptions::Save(YAML::Node& n) const { SaveFields(*this, n); }
 
 bool FrontendOptions::operator==(const FrontendOptions& o) const { return FieldsEqual(*this, o); }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -10,7 +10,7 @@
 #include "frontend/descriptor_options.h"
 #include "frontend/learned_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 struct FrontendOptions {
   // Which Tracker MakeTracker() builds: "klt" (optical flow), "orb" | "sift" | "akaze"
@@ -147,4 +147,4 @@ struct FrontendOptions {
   bool operator==(const FrontendOptions& o) const;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -4,7 +4,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 cv::Mat CheckedGray(const cv::Mat& img, const Camera& cam, const std::string& who, const char* which, Timestamp t) {
   if (img.empty()) throw DataError(fmt::format("{}: empty {} image at t={} ns", who, which, t));
@@ -61,4 +61,4 @@ cv::Mat BorderMask(const Camera& cam, int border_px) {
   return m;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

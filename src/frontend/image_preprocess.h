@@ -13,7 +13,7 @@
 #include "frontend/clahe.h"
 #include "frontend/frontend_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // 8-bit gray version of a 1, 3 (BGR) or 4 (BGRA) channel 8-bit image of the calibrated size: the
 // image itself when it is gray (a view, to be read only: ImagePreprocessor::Apply never returns
@@ -37,4 +37,4 @@ class ImagePreprocessor {
 // Border mask: 0 within border_px of the image edge, 255 inside.
 cv::Mat BorderMask(const Camera& cam, int border_px);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -16,7 +16,7 @@
 #include "frontend/spacing_grid.h"
 #include "frontend/temporal_ransac.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
@@ -208,4 +208,4 @@ FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& 
   return out;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -14,7 +14,7 @@
 #include "frontend/image_preprocess.h"
 #include "frontend/tracker.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class KltTracker : public Tracker {
  public:
@@ -68,4 +68,4 @@ class KltTracker : public Tracker {
   std::optional<Mat3> predicted_R_;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

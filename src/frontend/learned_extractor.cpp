@@ -10,7 +10,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 std::vector<int> SpreadOverGrid(const std::vector<float>& scores, const std::vector<int>& cell, int num_cells,
                                 int budget) {
@@ -134,4 +134,4 @@ ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_feature
   return f;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

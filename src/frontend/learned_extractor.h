@@ -14,7 +14,7 @@
 #include "frontend/feature_extractor.h"
 #include "learned/keypoint_model.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 struct LearnedExtractorOptions {
   std::string name = "learned";  // reported by name(), e.g. "xfeat", "aliked-n16"
@@ -54,4 +54,4 @@ cv::Point2f RefineSubpixel(const cv::Mat& score_map, const cv::Point2f& p, int r
 std::vector<int> SpreadOverGrid(const std::vector<float>& scores, const std::vector<int>& cell, int num_cells,
                                 int budget);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

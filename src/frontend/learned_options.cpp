@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 std::string LearnedOptions::Check() const {
   if (device != "cpu" && device != "cuda") return fmt::format("learned.device must be cpu or cuda, got '{}'", device);
@@ -66,4 +66,4 @@ std::string LightGlueModelFile(const std::string& tracker) {
   return tracker == "xfeat" ? "lighterglue-xfeat.pt" : "lightglue-" + tracker + ".pt";
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

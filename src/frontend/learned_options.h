@@ -7,7 +7,7 @@
 #include "core/config.h"
 #include "core/option_fields.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 struct LearnedOptions {
   std::string variant = "";     // model variant: ALIKED "t16" | "n16" | "n32" ("" = n16); XFeat/DISK: ""
@@ -73,4 +73,4 @@ std::string ResolvedVariant(const std::string& tracker, const std::string& varia
 std::string ExtractorModelFile(const std::string& tracker, const std::string& variant);
 std::string LightGlueModelFile(const std::string& tracker);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -14,7 +14,7 @@
 #include "frontend/tracker_factories.h"
 #include "learned/torch_model.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 learned::TorchModelOptions TorchOptions(const LearnedOptions& l) {
@@ -101,4 +101,4 @@ std::unique_ptr<Tracker> MakeLearnedTracker(const FrontendOptions& options, cons
                                            std::move(stereo));
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -4,7 +4,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 std::vector<cv::Point2f> Points(const ExtractedFeatures& f) {
@@ -42,4 +42,4 @@ std::vector<cv::DMatch> LightGlueMatcher::Match(const ExtractedFeatures& a, cons
   return out;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -8,7 +8,7 @@
 #include "frontend/descriptor_matcher.h"
 #include "learned/lightglue_model.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class LightGlueMatcher : public DescriptorMatcher {
  public:
@@ -28,4 +28,4 @@ class LightGlueMatcher : public DescriptorMatcher {
   int last_layers_used_ = 0;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -2,7 +2,7 @@
 
 #include <opencv2/video/tracking.hpp>
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& opt, LkPyramid kind) {
   std::vector<cv::Mat> pyr;
@@ -37,4 +37,4 @@ std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vect
   return ok;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

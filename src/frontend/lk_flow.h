@@ -8,7 +8,7 @@
 
 #include "frontend/frontend_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // Image pyramid with the window and levels of `opt` (klt_window, pyramid_levels). A pyramid that
 // LK only tracks into (never from) needs no stored derivatives: kImagesOnly skips their Scharr
@@ -24,4 +24,4 @@ std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vect
                            const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to,
                            const FrontendOptions& opt, bool back_check);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

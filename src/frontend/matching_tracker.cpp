@@ -35,7 +35,7 @@
 #include "frontend/spacing_grid.h"
 #include "frontend/temporal_ransac.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
@@ -580,4 +580,4 @@ std::shared_ptr<const ExtractedFeatures> MatchingTracker::LastLeftFeatures() con
   return f;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -10,7 +10,7 @@
 #include "frontend/feature_extractor.h"
 #include "frontend/tracker.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class MatchingTracker : public Tracker {
  public:
@@ -36,4 +36,4 @@ class MatchingTracker : public Tracker {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 using RowMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -102,4 +102,4 @@ std::vector<cv::DMatch> NnMatcher::Match(const ExtractedFeatures& a, const Extra
   return out;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -9,7 +9,7 @@
 
 #include "frontend/descriptor_matcher.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 struct NnMatcherOptions {
   double max_distance = 1.0;  // L2 bound (unit descriptors: 0 = identical, 2 = opposite)
@@ -29,4 +29,4 @@ class NnMatcher : public DescriptorMatcher {
   NnMatcherOptions options_;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

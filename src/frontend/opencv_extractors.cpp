@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 std::vector<int> SpreadKeypoints(const std::vector<cv::KeyPoint>& keypoints, cv::Size image_size, int budget,
                                  int cell_px, double min_separation_px) {
@@ -140,4 +140,4 @@ ExtractedFeatures OpenCvExtractor::Extract(const cv::Mat& gray, int max_features
   return out;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

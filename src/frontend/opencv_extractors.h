@@ -12,7 +12,7 @@
 #include "frontend/descriptor_options.h"
 #include "frontend/feature_extractor.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class OpenCvExtractor : public FeatureExtractor {
  public:
@@ -42,4 +42,4 @@ class OpenCvExtractor : public FeatureExtractor {
 std::vector<int> SpreadKeypoints(const std::vector<cv::KeyPoint>& keypoints, cv::Size image_size, int budget,
                                  int cell_px = 0, double min_separation_px = 0.0);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

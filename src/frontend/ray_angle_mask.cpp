@@ -2,7 +2,7 @@
 
 #include "frontend/image_preprocess.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 bool NeedsRayAngleMask(const Camera& camera, double max_ray_angle_deg) {
   return IsFisheyeModel(camera.intrinsics().distortion) || max_ray_angle_deg < 90.0;
@@ -25,4 +25,4 @@ cv::Mat DetectionMask(const Camera& camera, const RayToNormalized& to_normalized
                                                                : BorderMask(camera, options.border_px);
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

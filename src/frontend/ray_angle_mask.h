@@ -13,7 +13,7 @@
 #include "frontend/epipolar.h"
 #include "frontend/frontend_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // Whether the mask can differ from the plain border rectangle: fisheye models, or a ray
 // cone narrower than 90 deg. Pinhole lenses at the default 90 deg keep the rectangle (no cost).
@@ -27,4 +27,4 @@ cv::Mat RayAngleMask(const Camera& camera, const RayToNormalized& to_normalized,
 // mask where NeedsRayAngleMask, else the plain border rectangle (image_preprocess.h).
 cv::Mat DetectionMask(const Camera& camera, const RayToNormalized& to_normalized, const FrontendOptions& options);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

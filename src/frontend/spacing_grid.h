@@ -9,7 +9,7 @@
 
 #include <opencv2/core/types.hpp>
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // Free(p): no accepted point closer than min_distance (strictly); min_distance <= 0: always free.
 class SpacingGrid {
@@ -42,4 +42,4 @@ class SpacingGrid {
   std::unordered_map<std::uint64_t, std::vector<cv::Point2f>> cells_;
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -2,7 +2,7 @@
 
 #include <opencv2/calib3d.hpp>
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 std::vector<char> FundamentalInliers(const std::vector<Vec2>& x0, const std::vector<Vec2>& x1, const cv::Size& image,
                                      const FrontendOptions& opt) {
@@ -23,4 +23,4 @@ std::vector<char> FundamentalInliers(const std::vector<Vec2>& x0, const std::vec
   return keep;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

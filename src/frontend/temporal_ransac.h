@@ -10,11 +10,11 @@
 #include "core/types.h"
 #include "frontend/frontend_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // Inlier flags of the pairs x0[k] (previous frame) <-> x1[k] (this frame); all true when there are
 // fewer than 8 pairs or the estimate is degenerate. image: the camera's size (the virtual centre).
 std::vector<char> FundamentalInliers(const std::vector<Vec2>& x0, const std::vector<Vec2>& x1, const cv::Size& image,
                                      const FrontendOptions& opt);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -6,7 +6,7 @@
 #include "frontend/klt_tracker.h"
 #include "frontend/tracker_factories.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 Tracker::~Tracker() = default;
 FeatureExtractor::~FeatureExtractor() = default;
@@ -33,4 +33,4 @@ std::unique_ptr<FeatureExtractor> MakeFeatureExtractor(const FrontendOptions& op
   throw ConfigError("frontend options: tracker '" + options.tracker + "' has no feature extractor");
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -13,7 +13,7 @@
 #include "frontend/feature_extractor.h"
 #include "frontend/frontend_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 class Tracker {
  public:
@@ -40,4 +40,4 @@ class Tracker {
 std::unique_ptr<Tracker> MakeTracker(const FrontendOptions& options, const CameraCalibration& cam0,
                                      const CameraCalibration* cam1);
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

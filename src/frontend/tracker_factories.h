@@ -8,7 +8,7 @@
 #include "frontend/frontend_options.h"
 #include "frontend/tracker.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 // options.tracker in {"orb", "sift", "akaze"} (descriptor_tracker_factory.cpp).
 std::unique_ptr<FeatureExtractor> MakeOpenCvExtractor(const FrontendOptions& options);
@@ -23,4 +23,4 @@ std::unique_ptr<Tracker> MakeLearnedTracker(const FrontendOptions& options, cons
 bool IsDescriptorTracker(const std::string& name);  // orb, sift, akaze
 bool IsLearnedTracker(const std::string& name);     // xfeat, aliked, disk
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 using Json = nlohmann::json;
@@ -151,4 +151,4 @@ BasaltCalibration ReadBasaltCalibration(const std::string& path) {
   return cal;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

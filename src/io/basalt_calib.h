@@ -19,7 +19,7 @@
 #include "core/measurements.h"
 #include "core/time.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 struct BasaltCalibration {
   std::vector<CameraCalibration> cameras;
@@ -29,4 +29,4 @@ struct BasaltCalibration {
 
 BasaltCalibration ReadBasaltCalibration(const std::string& path);  // throws ConfigError
 
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -1,6 +1,6 @@
 #include "io/euroc_calibration.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 SE3 FromRowMajor(const double (&d)[16]) {
@@ -67,4 +67,4 @@ ImuNoise EurocImuNoise() {
   return n;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

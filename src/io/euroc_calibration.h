@@ -7,11 +7,11 @@
 #include "camera/camera.h"
 #include "core/measurements.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 CameraCalibration EurocCam0();
 CameraCalibration EurocCam1();
 std::vector<CameraCalibration> EurocStereoRig();  // {cam0, cam1}
 ImuNoise EurocImuNoise();                          // ADIS16448
 
-}  // namespace dkvins
+}  // namespace dkvins::io

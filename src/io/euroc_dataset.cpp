@@ -16,15 +16,15 @@
 #include "io/sensor_yaml.h"
 #include "io/text_fields.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace fs = std::filesystem;
 namespace {
 
-using io_text::SplitComma;
-using io_text::Trim;
-using io_text::ParseInt64;
+using text::SplitComma;
+using text::Trim;
+using text::ParseInt64;
 // NaN/Inf must parse here: the readers report them with their line.
-bool ParseDouble(const std::string& s, double* v) { return io_text::ParseDouble(s, v, false); }
+bool ParseDouble(const std::string& s, double* v) { return text::ParseDouble(s, v, false); }
 
 // Calls row(fields, line_number) for every non-empty, non-comment line of a csv file.
 template <typename F>
@@ -377,4 +377,4 @@ ImuSamples EurocDataset::ImuBetween(Timestamp t0, Timestamp t1) const {
   return ImuSamples(b, e);
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

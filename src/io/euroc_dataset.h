@@ -19,7 +19,7 @@
 #include "core/measurements.h"
 #include "core/time.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 struct EurocReadOptions {
   Timestamp stereo_tolerance_ns = 1'000'000;  // cam0/cam1 stamps closer than this form a pair
@@ -137,4 +137,4 @@ class EurocDataset {
 // Loads one image as 8-bit grey and checks its size; empty Mat + warning on failure.
 cv::Mat LoadGreyImage(const std::string& path, int expected_width, int expected_height, Diagnostics* diag);
 
-}  // namespace dkvins
+}  // namespace dkvins::io

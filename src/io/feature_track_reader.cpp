@@ -12,15 +12,15 @@
 #include "core/error.h"
 #include "io/text_fields.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
-using io_text::Trim;
-std::vector<std::string> Split(const std::string& line) { return io_text::SplitComma(line); }
-bool ToDouble(const std::string& s, double* v) { return io_text::ParseDouble(s, v); }
+using text::Trim;
+std::vector<std::string> Split(const std::string& line) { return text::SplitComma(line); }
+bool ToDouble(const std::string& s, double* v) { return text::ParseDouble(s, v); }
 bool ToInt(const std::string& s, long long* v) {
   Timestamp t;
-  if (!io_text::ParseInt64(s, &t)) return false;
+  if (!text::ParseInt64(s, &t)) return false;
   *v = t;
   return true;
 }
@@ -318,4 +318,4 @@ FeatureTrackLog ReadFeatureTrackCsv(const std::string& path) {
   return log;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

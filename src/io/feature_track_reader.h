@@ -15,7 +15,7 @@
 #include "core/lie.h"
 #include "core/measurements.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 struct FeatureTrackLog {
   ImuSamples imu;                    // strictly increasing t (ns, from t_abs)
@@ -38,4 +38,4 @@ struct FeatureTrackLog {
 // or the camera_* / T_ci_* meta keys are missing or invalid.
 FeatureTrackLog ReadFeatureTrackCsv(const std::string& path);
 
-}  // namespace dkvins
+}  // namespace dkvins::io

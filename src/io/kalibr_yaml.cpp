@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "io/sensor_yaml.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 namespace {
 
@@ -153,4 +153,4 @@ KalibrImu ReadKalibrImu(const std::string& path) {
   return imu;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

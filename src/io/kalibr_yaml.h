@@ -18,7 +18,7 @@
 #include "camera/camera.h"
 #include "core/measurements.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 struct KalibrCamera {
   CameraCalibration calibration;
@@ -35,4 +35,4 @@ struct KalibrImu {
 
 KalibrImu ReadKalibrImu(const std::string& path);
 
-}  // namespace dkvins
+}  // namespace dkvins::io

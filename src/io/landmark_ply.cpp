@@ -12,7 +12,7 @@
 #include "core/time.h"
 #include "io/text_fields.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 struct Property {
@@ -45,19 +45,19 @@ double ReadBinary(const std::string& t, const char* p) {
 
 struct Header {
   bool binary = false;
-  Timestamp count = -1;  // int64 (io_text::ParseInt64)
+  Timestamp count = -1;  // int64 (text::ParseInt64)
   std::vector<Property> props;  // of the vertex element
 };
 
 Header ReadHeader(std::istream& in, const std::string& path) {
   std::string line;
-  if (!std::getline(in, line) || io_text::Trim(line) != "ply") throw DataError(path + ": not a PLY file (no 'ply' line)");
+  if (!std::getline(in, line) || text::Trim(line) != "ply") throw DataError(path + ": not a PLY file (no 'ply' line)");
   Header h;
   bool format = false, in_vertex = false;
   int n = 1;
   while (std::getline(in, line)) {
     ++n;
-    const auto tok = io_text::SplitWhitespace(line);
+    const auto tok = text::SplitWhitespace(line);
     if (tok.empty() || tok[0] == "comment" || tok[0] == "obj_info") continue;
     if (tok[0] == "end_header") {
       if (!format) throw DataError(path + ": PLY header has no format line");
@@ -74,7 +74,7 @@ Header ReadHeader(std::istream& in, const std::string& path) {
     } else if (tok[0] == "element") {
       if (tok.size() != 3) throw DataError(where + "bad element line");
       in_vertex = tok[1] == "vertex";
-      if (in_vertex && (!io_text::ParseInt64(tok[2], &h.count) || h.count < 0))
+      if (in_vertex && (!text::ParseInt64(tok[2], &h.count) || h.count < 0))
         throw DataError(where + "bad vertex count '" + tok[2] + "'");
       if (!in_vertex && h.count < 0) throw DataError(where + "elements before 'vertex' are not supported");
     } else if (tok[0] == "property") {
@@ -139,11 +139,11 @@ std::vector<ColoredPoint> ReadLandmarkPly(const std::string& path) {
       for (size_t k = 0; k < v.size(); ++k) v[k] = ReadBinary(h.props[k].type, buf.data() + offset[k]);
     } else {
       if (!std::getline(in, line)) throw DataError(fmt::format("{}: PLY truncated at vertex {} of {}", path, i, h.count));
-      const auto tok = io_text::SplitWhitespace(line);
+      const auto tok = text::SplitWhitespace(line);
       if (tok.size() != v.size())
         throw DataError(fmt::format("{}: PLY vertex {}: {} values, expected {}", path, i, tok.size(), v.size()));
       for (size_t k = 0; k < v.size(); ++k)
-        if (!io_text::ParseDouble(tok[k], &v[k]))
+        if (!text::ParseDouble(tok[k], &v[k]))
           throw DataError(fmt::format("{}: PLY vertex {}: bad number '{}'", path, i, tok[k]));
     }
     ColoredPoint c;
@@ -156,4 +156,4 @@ std::vector<ColoredPoint> ReadLandmarkPly(const std::string& path) {
   return out;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -14,7 +14,7 @@
 
 #include "core/types.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 struct ColoredPoint {
   Vec3 p_W = Vec3::Zero();
@@ -24,4 +24,4 @@ struct ColoredPoint {
 void WriteLandmarkPly(const std::string& path, const std::vector<ColoredPoint>& points);
 std::vector<ColoredPoint> ReadLandmarkPly(const std::string& path);
 
-}  // namespace dkvins
+}  // namespace dkvins::io

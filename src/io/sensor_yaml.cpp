@@ -9,7 +9,7 @@
 #include "core/config.h"
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 std::string Num(double v) { return fmt::format("{:.17g}", v); }
@@ -209,4 +209,4 @@ void WriteImuSensorYaml(const std::string& path, const ImuCalibration& cal, cons
   WriteText(path, ImuSensorYamlString(cal, comment));
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

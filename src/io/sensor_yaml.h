@@ -20,8 +20,10 @@
 #include "core/measurements.h"
 
 namespace dkvins {
-
 class ConfigNode;
+}  // namespace dkvins
+
+namespace dkvins::io {
 
 struct ImuCalibration {
   ImuNoise noise;  // noise densities + rate_hz
@@ -46,4 +48,4 @@ void WriteCameraSensorYaml(const std::string& path, const CameraCalibration& cal
                            const std::string& comment = "");  // throws DataError if unwritable
 void WriteImuSensorYaml(const std::string& path, const ImuCalibration& cal, const std::string& comment = "");
 
-}  // namespace dkvins
+}  // namespace dkvins::io

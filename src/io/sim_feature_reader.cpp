@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "io/text_fields.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 std::vector<FeatureFrame> ReadSimFeatureCsv(const std::string& path, Diagnostics* diag) {
   std::ifstream in(path);
@@ -20,16 +20,16 @@ std::vector<FeatureFrame> ReadSimFeatureCsv(const std::string& path, Diagnostics
   int n = 0;
   while (std::getline(in, line)) {
     ++n;
-    const std::string t = io_text::Trim(line);
+    const std::string t = text::Trim(line);
     if (t.empty() || t[0] == '#') continue;
-    const std::vector<std::string> f = io_text::SplitComma(t);
+    const std::vector<std::string> f = text::SplitComma(t);
     if (f.size() != 12) {
       diag->Warn(path, n, fmt::format("expected 12 columns, got {}; row skipped", f.size()));
       continue;
     }
     Timestamp stamp, id, has_right, length;
-    if (!io_text::ParseInt64(f[0], &stamp) || !io_text::ParseInt64(f[1], &id) || id < 0 ||
-        !io_text::ParseInt64(f[6], &has_right) || !io_text::ParseInt64(f[11], &length)) {
+    if (!text::ParseInt64(f[0], &stamp) || !text::ParseInt64(f[1], &id) || id < 0 ||
+        !text::ParseInt64(f[6], &has_right) || !text::ParseInt64(f[11], &length)) {
       diag->Warn(path, n, "timestamp, id, has_right or track_length is not a (non-negative) integer; row skipped");
       continue;
     }
@@ -40,7 +40,7 @@ std::vector<FeatureFrame> ReadSimFeatureCsv(const std::string& path, Diagnostics
     double v[8];
     const int cols[8] = {2, 3, 4, 5, 7, 8, 9, 10};
     bool ok = true;
-    for (int i = 0; i < 8 && ok; ++i) ok = io_text::ParseDouble(f[static_cast<size_t>(cols[i])], &v[i], true);
+    for (int i = 0; i < 8 && ok; ++i) ok = text::ParseDouble(f[static_cast<size_t>(cols[i])], &v[i], true);
     if (!ok) {
       diag->Warn(path, n, "a coordinate is not a finite number; row skipped");
       continue;
@@ -71,4 +71,4 @@ std::vector<FeatureFrame> ReadSimFeatureCsv(const std::string& path, Diagnostics
   return frames;
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

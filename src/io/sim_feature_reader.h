@@ -12,8 +12,8 @@
 #include "core/diagnostics.h"
 #include "core/feature_frame.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 std::vector<FeatureFrame> ReadSimFeatureCsv(const std::string& path, Diagnostics* diag);
 
-}  // namespace dkvins
+}  // namespace dkvins::io

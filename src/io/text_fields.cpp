@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <sstream>
 
-namespace dkvins::io_text {
+namespace dkvins::io::text {
 
 std::string Trim(const std::string& s) {
   size_t b = 0, e = s.size();
@@ -56,4 +56,4 @@ bool ParseDouble(const std::string& text, double* v, bool require_finite) {
   return errno != ERANGE && std::isfinite(*v);
 }
 
-}  // namespace dkvins::io_text
+}  // namespace dkvins::io::text

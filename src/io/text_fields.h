@@ -5,7 +5,7 @@
 
 #include "core/time.h"
 
-namespace dkvins::io_text {
+namespace dkvins::io::text {
 
 std::string Trim(const std::string& s);
 // Comma-separated fields, each trimmed. Empty fields are kept (column positions matter);
@@ -18,4 +18,4 @@ bool ParseInt64(const std::string& text, Timestamp* v);
 // reader can report them as such).
 bool ParseDouble(const std::string& text, double* v, bool require_finite = true);
 
-}  // namespace dkvins::io_text
+}  // namespace dkvins::io::text

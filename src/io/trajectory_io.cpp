@@ -19,14 +19,14 @@
 #include "core/log.h"
 #include "io/text_fields.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
-using io_text::ParseDouble;
-using io_text::ParseInt64;
-using io_text::SplitWhitespace;
-using io_text::Trim;
-std::vector<std::string> SplitComma(const std::string& s) { return io_text::SplitComma(s, true); }
+using text::ParseDouble;
+using text::ParseInt64;
+using text::SplitWhitespace;
+using text::Trim;
+std::vector<std::string> SplitComma(const std::string& s) { return text::SplitComma(s, true); }
 
 std::string ShortestDouble(double v) {
   char buf[64];
@@ -341,4 +341,4 @@ Trajectory ReadTrajectoryAuto(const std::string& path, Diagnostics* diag) {
                                                                     : ReadTumTrajectory(path, diag);
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

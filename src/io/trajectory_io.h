@@ -29,7 +29,7 @@
 #include "core/measurements.h"
 #include "core/trajectory.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 enum class TrajectoryFormat { kTum, kEurocCsv };
 
@@ -68,4 +68,4 @@ bool ParseSecondsToNs(const std::string& text, Timestamp* ns);
 // Nanoseconds -> seconds text with exactly 9 decimals ("1403636580.838560000").
 std::string FormatNsAsSeconds(Timestamp ns);
 
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -12,7 +12,7 @@
 #include "core/error.h"
 #include "io/trajectory_io.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 TumStreamWriter::TumStreamWriter(const std::string& path, double sync_period_s, SyncMode mode) : path_(path) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -97,4 +97,4 @@ void TumStreamWriter::Close() {
   }
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

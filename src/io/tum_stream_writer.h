@@ -24,7 +24,7 @@
 
 #include "core/trajectory.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 class TumStreamWriter {
  public:
@@ -59,4 +59,4 @@ class TumStreamWriter {
   std::chrono::steady_clock::time_point last_sync_;  // kInline
 };
 
-}  // namespace dkvins
+}  // namespace dkvins::io

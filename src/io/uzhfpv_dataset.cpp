@@ -10,12 +10,12 @@
 #include "io/text_fields.h"
 #include "io/trajectory_io.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace fs = std::filesystem;
 namespace {
 
-using io_text::SplitWhitespace;
-using io_text::Trim;
+using text::SplitWhitespace;
+using text::Trim;
 
 // One of the sequence's text tables: its columns without the optional leading `id`.
 struct TableLayout {
@@ -78,7 +78,7 @@ bool ParseStamp(const std::string& text, const std::string& path, int line, Diag
 bool ParseValues(const std::vector<std::string>& f, size_t first, size_t n, const std::string& path, int line,
                  Diagnostics* diag, double* out) {
   for (size_t i = 0; i < n; ++i) {
-    if (!io_text::ParseDouble(f[first + i], &out[i], false)) {
+    if (!text::ParseDouble(f[first + i], &out[i], false)) {
       diag->Warn(path, line, fmt::format("'{}' is not a number; row skipped", f[first + i]));
       return false;
     }
@@ -183,4 +183,4 @@ EurocDataset OpenUzhfpvDataset(const std::string& dir, const EurocReadOptions& o
   return EurocDataset::FromParts(std::move(p));
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -18,10 +18,10 @@
 
 #include "io/euroc_dataset.h"
 
-namespace dkvins {
+namespace dkvins::io {
 
 // options.cameras must hold cam0 (and cam1 for stereo); options.has_imu_noise the IMU's noise.
 // Throws ConfigError (options) or DataError (files).
 EurocDataset OpenUzhfpvDataset(const std::string& dir, const EurocReadOptions& options);
 
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -63,13 +63,13 @@ int KeyframeDescriptors::NumTracked() const {
   return static_cast<int>(std::count_if(tracked_index.begin(), tracked_index.end(), [](int i) { return i >= 0; }));
 }
 
-KeyframeDescriber::KeyframeDescriber(const FrontendOptions& frontend, const KeyframeDescriberOptions& options)
+KeyframeDescriber::KeyframeDescriber(const frontend::FrontendOptions& frontend, const KeyframeDescriberOptions& options)
     : options_(options) {
   if (const std::string e = options_.Check(); !e.empty()) throw ConfigError("keyframe describer: " + e);
-  if (frontend.tracker != "klt") extractor_ = MakeFeatureExtractor(frontend);
+  if (frontend.tracker != "klt") extractor_ = frontend::MakeFeatureExtractor(frontend);
 }
 
-KeyframeDescriber::KeyframeDescriber(std::unique_ptr<FeatureExtractor> extractor, const KeyframeDescriberOptions& options)
+KeyframeDescriber::KeyframeDescriber(std::unique_ptr<frontend::FeatureExtractor> extractor, const KeyframeDescriberOptions& options)
     : options_(options), extractor_(std::move(extractor)) {
   if (const std::string e = options_.Check(); !e.empty()) throw ConfigError("keyframe describer: " + e);
   if (!extractor_) throw ConfigError("keyframe describer: null feature extractor");
@@ -82,7 +82,7 @@ std::string KeyframeDescriber::name() const { return extractor_ ? extractor_->na
 int KeyframeDescriber::descriptor_bits_hint() const { return extractor_ ? 0 : 256; }
 
 KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked,
-                                                const ExtractedFeatures* features) const {
+                                                const frontend::ExtractedFeatures* features) const {
   if (gray.empty() || gray.type() != CV_8UC1)
     throw DataError(fmt::format("keyframe describer: expected a non-empty 8-bit grey image, got {}x{} type {}", gray.cols,
                                 gray.rows, gray.type()));
@@ -132,11 +132,11 @@ KeyframeDescriptors KeyframeDescriber::Describe(const cv::Mat& gray, const std::
     out.descriptors = DescriptorSet::FromMat(desc, 256);
     out.keypoints = std::move(kps);
   } else {
-    ExtractedFeatures f = features != nullptr ? *features : extractor_->Extract(gray, options_.max_extracted_features);
+    frontend::ExtractedFeatures f = features != nullptr ? *features : extractor_->Extract(gray, options_.max_extracted_features);
     if (features != nullptr && f.image_size != gray.size())
       throw DataError(fmt::format("keyframe describer: front-end features are of a {}x{} image, the keyframe is {}x{}",
                                   f.image_size.width, f.image_size.height, gray.cols, gray.rows));
-    cv::Mat bin = f.type == DescriptorType::kFloat ? BinarizeDescriptors(f.descriptors) : f.descriptors;
+    cv::Mat bin = f.type == frontend::DescriptorType::kFloat ? frontend::BinarizeDescriptors(f.descriptors) : f.descriptors;
     out.descriptors = DescriptorSet::FromMat(bin);
     out.keypoints = std::move(f.keypoints);
     if (out.descriptors.size() != out.keypoints.size())

@@ -49,9 +49,9 @@ class KeyframeDescriber {
  public:
   // frontend.tracker "klt" -> ORB at corners; any other name -> MakeFeatureExtractor(frontend)
   // (ConfigError when it is not available). Throws ConfigError for bad options.
-  KeyframeDescriber(const FrontendOptions& frontend, const KeyframeDescriberOptions& options = {});
+  KeyframeDescriber(const frontend::FrontendOptions& frontend, const KeyframeDescriberOptions& options = {});
   // Uses the given extractor (not owned elsewhere) instead of MakeFeatureExtractor.
-  KeyframeDescriber(std::unique_ptr<FeatureExtractor> extractor, const KeyframeDescriberOptions& options = {});
+  KeyframeDescriber(std::unique_ptr<frontend::FeatureExtractor> extractor, const KeyframeDescriberOptions& options = {});
   ~KeyframeDescriber();
 
   // gray: 8-bit single-channel keyframe image (cam0, raw); tracked: its tracked features (uv0
@@ -60,7 +60,7 @@ class KeyframeDescriber {
   // DataError for a bad image. features: the front-end's extraction of this image (keypoints and
   // descriptors, tracked features among them); used instead of extracting (extractor path only).
   KeyframeDescriptors Describe(const cv::Mat& gray, const std::vector<TrackedFeature>& tracked = {},
-                               const ExtractedFeatures* features = nullptr) const;
+                               const frontend::ExtractedFeatures* features = nullptr) const;
 
   // "orb" (KLT path) or the extractor's name.
   std::string name() const;
@@ -69,7 +69,7 @@ class KeyframeDescriber {
 
  private:
   KeyframeDescriberOptions options_;
-  std::unique_ptr<FeatureExtractor> extractor_;  // null: KLT/ORB path
+  std::unique_ptr<frontend::FeatureExtractor> extractor_;  // null: KLT/ORB path
 };
 
 }  // namespace dkvins::loop

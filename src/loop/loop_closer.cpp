@@ -40,14 +40,14 @@ std::shared_ptr<const Vocabulary> LoadLoopVocabulary(LoopOptions* options) {
 
 namespace {
 // loop.descriptor "orb": the KLT path of the describer (ORB at the tracked corners).
-FrontendOptions DescriberFrontend(const FrontendOptions& frontend, const LoopOptions& options) {
-  FrontendOptions f = frontend;
+frontend::FrontendOptions DescriberFrontend(const frontend::FrontendOptions& frontend, const LoopOptions& options) {
+  frontend::FrontendOptions f = frontend;
   if (options.descriptor == "orb") f.tracker = "klt";
   return f;
 }
 }  // namespace
 
-LoopCloser::LoopCloser(const LoopOptions& options, const CameraCalibration& cam0, const FrontendOptions& frontend,
+LoopCloser::LoopCloser(const LoopOptions& options, const CameraCalibration& cam0, const frontend::FrontendOptions& frontend,
                        std::shared_ptr<const Vocabulary> vocabulary, bool deterministic)
     : options_(options),
       cam_(cam0),
@@ -94,7 +94,7 @@ int LoopCloser::AbandonQueued() {
 }
 
 void LoopCloser::AddKeyframe(const KeyframeData& kd, const cv::Mat& image, Timestamp now,
-                             std::shared_ptr<const ExtractedFeatures> features) {
+                             std::shared_ptr<const frontend::ExtractedFeatures> features) {
   if (!options_.describer.reuse_frontend_features) features.reset();
   if (deterministic_) {
     Process(kd, image, now, features.get());
@@ -141,7 +141,7 @@ LoopKeyframe LoopCloser::BareKeyframe(const KeyframeData& kd) const {
 }
 
 LoopKeyframe LoopCloser::DescribeKeyframe(const KeyframeData& kd, const cv::Mat& image,
-                                          const ExtractedFeatures* features, bool* from_frontend) const {
+                                          const frontend::ExtractedFeatures* features, bool* from_frontend) const {
   LoopKeyframe kf = BareKeyframe(kd);
   std::vector<TrackedFeature> tracked;
   for (const auto& f : kd.features) {
@@ -198,7 +198,7 @@ bool LoopCloser::ShouldDescribe(const KeyframeData& kd) {
 }
 
 void LoopCloser::Process(const KeyframeData& kd, const cv::Mat& image, Timestamp now,
-                         const ExtractedFeatures* features) {
+                         const frontend::ExtractedFeatures* features) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool describe = ShouldDescribe(kd);
   bool from_frontend = false;

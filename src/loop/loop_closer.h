@@ -55,7 +55,7 @@ struct MapData {
 class LoopCloser {
  public:
   // deterministic: processing happens inside AddKeyframe (no thread).
-  LoopCloser(const LoopOptions& options, const CameraCalibration& cam0, const FrontendOptions& frontend,
+  LoopCloser(const LoopOptions& options, const CameraCalibration& cam0, const frontend::FrontendOptions& frontend,
              std::shared_ptr<const Vocabulary> vocabulary, bool deterministic);
   ~LoopCloser();
   LoopCloser(const LoopCloser&) = delete;
@@ -68,7 +68,7 @@ class LoopCloser {
   // features: the front-end's extraction of that image (Tracker::LastLeftFeatures), reused
   // when loop.reuse_frontend_features is on; may be null.
   void AddKeyframe(const KeyframeData& kd, const cv::Mat& image, Timestamp now = 0,
-                   std::shared_ptr<const ExtractedFeatures> features = nullptr);
+                   std::shared_ptr<const frontend::ExtractedFeatures> features = nullptr);
   // Processes everything queued and stops the thread. Idempotent.
   void Finish();
   // For a run that is interrupted: drops the queued keyframes (the one being processed is
@@ -95,12 +95,12 @@ class LoopCloser {
     bool linked = false;
     int first_node = -1;
   };
-  void Process(const KeyframeData& kd, const cv::Mat& image, Timestamp now, const ExtractedFeatures* features);
+  void Process(const KeyframeData& kd, const cv::Mat& image, Timestamp now, const frontend::ExtractedFeatures* features);
   // The keyframe as a pose-graph node only: time, segment, odometry pose, no descriptors.
   LoopKeyframe BareKeyframe(const KeyframeData& kd) const;
   // BareKeyframe with its descriptors, bag of words and 3D points (from kd's tracked features).
   LoopKeyframe DescribeKeyframe(const KeyframeData& kd, const cv::Mat& image,
-                                const ExtractedFeatures* features, bool* from_frontend) const;
+                                const frontend::ExtractedFeatures* features, bool* from_frontend) const;
   // loop.describe_interval_s: whether kd is described (and then remembers it as the last one).
   bool ShouldDescribe(const KeyframeData& kd);
   void LinkSegment(int segment, int query_node, const SE3& desired_pose);
@@ -130,7 +130,7 @@ class LoopCloser {
     KeyframeData kd;
     cv::Mat image;
     Timestamp now = 0;
-    std::shared_ptr<const ExtractedFeatures> features;
+    std::shared_ptr<const frontend::ExtractedFeatures> features;
   };
   std::unique_ptr<BoundedQueue<Job>> queue_;
   std::thread worker_;

@@ -24,18 +24,18 @@ RigCalibration FromSensorYamlFolder(const std::string& calib, const BagRigDescri
     const fs::path yaml = dir / ("cam" + std::to_string(c)) / "sensor.yaml";
     if (!fs::is_regular_file(yaml))
       throw ConfigError(fmt::format("--calib {}: no {} (the bag's camera {} needs it)", calib, yaml.string(), c));
-    cal.cameras.push_back(ReadCameraSensorYaml(yaml.string()));
+    cal.cameras.push_back(io::ReadCameraSensorYaml(yaml.string()));
   }
   if (rig.has_imu) {
     const fs::path yaml = dir / "imu0" / "sensor.yaml";
     if (!fs::is_regular_file(yaml))
       throw ConfigError(fmt::format("--calib {}: no {} (the bag has an IMU topic)", calib, yaml.string()));
-    cal.imu_noise = ReadImuSensorYaml(yaml.string()).noise;
+    cal.imu_noise = io::ReadImuSensorYaml(yaml.string()).noise;
   }
   return cal;
 }
 RigCalibration FromBasalt(const std::string& json, const BagRigDescription& rig) {
-  const BasaltCalibration b = ReadBasaltCalibration(json);
+  const io::BasaltCalibration b = io::ReadBasaltCalibration(json);
   if (static_cast<int>(b.cameras.size()) < rig.num_cameras)
     throw ConfigError(fmt::format("--calib {}: {} camera(s), the data needs {}", json, b.cameras.size(), rig.num_cameras));
   RigCalibration cal;
@@ -47,7 +47,7 @@ RigCalibration FromBasalt(const std::string& json, const BagRigDescription& rig)
 }
 
 RigCalibration FromKalibr(const std::string& camchain, const std::string& imu_yaml, const BagRigDescription& rig) {
-  const std::vector<KalibrCamera> cams = ReadKalibrCamchain(camchain);
+  const std::vector<io::KalibrCamera> cams = io::ReadKalibrCamchain(camchain);
   if (static_cast<int>(cams.size()) < rig.num_cameras)
     throw ConfigError(fmt::format("--calib {}: {} camera(s), the bag's topics need {}", camchain, cams.size(),
                                   rig.num_cameras));
@@ -59,7 +59,7 @@ RigCalibration FromKalibr(const std::string& camchain, const std::string& imu_ya
     if (imu_yaml.empty())
       throw ConfigError("--calib " + camchain + " is a Kalibr camchain: the IMU's noise needs --imu imu.yaml as well");
     if (!fs::is_regular_file(imu_yaml)) throw ConfigError("--imu " + imu_yaml + ": not found");
-    cal.imu_noise = ReadKalibrImu(imu_yaml).noise;
+    cal.imu_noise = io::ReadKalibrImu(imu_yaml).noise;
     cal.source += " + " + imu_yaml;
   }
   return cal;
@@ -78,12 +78,12 @@ bool IsKalibrCamchain(const std::string& calib) {
 std::vector<std::string> CalibrationTopics(const std::string& calib, const std::string& imu_calib) {
   std::vector<std::string> topics;
   if (!IsKalibrCamchain(calib) || !fs::is_regular_file(calib)) return topics;
-  for (const KalibrCamera& c : ReadKalibrCamchain(calib)) {
+  for (const io::KalibrCamera& c : io::ReadKalibrCamchain(calib)) {
     if (c.rostopic.empty()) return {};
     topics.push_back(c.rostopic);
   }
   if (!imu_calib.empty() && fs::is_regular_file(imu_calib)) {
-    const std::string t = ReadKalibrImu(imu_calib).rostopic;
+    const std::string t = io::ReadKalibrImu(imu_calib).rostopic;
     if (!t.empty()) topics.push_back(t);
   }
   return topics;
@@ -106,9 +106,9 @@ RigCalibration LoadBagRigCalibration(const std::string& calib, const std::string
   const bool euroc_images = rig.image_width == 752 && rig.image_height == 480;
   if (rig.euroc_topics && euroc_images) {
     RigCalibration cal;
-    cal.cameras = {EurocCam0()};
-    if (rig.num_cameras > 1) cal.cameras.push_back(EurocCam1());
-    cal.imu_noise = EurocImuNoise();
+    cal.cameras = {io::EurocCam0()};
+    if (rig.num_cameras > 1) cal.cameras.push_back(io::EurocCam1());
+    cal.imu_noise = io::EurocImuNoise();
     cal.source = "EuRoC's VI-Sensor calibration (EuRoC topics and 752x480 images, no --calib)";
     return cal;
   }

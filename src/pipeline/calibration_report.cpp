@@ -46,7 +46,7 @@ std::string CalibrationYaml(const backend::CalibrationStats& c) {
   e << YAML::Key << "td_history" << YAML::Comment("[keyframe t (s, IMU clock), td (s)] per keyframe") << YAML::Value
     << YAML::BeginSeq;
   for (const auto& [t, td] : c.td_history)
-    e << YAML::Flow << YAML::BeginSeq << FormatNsAsSeconds(t) << td << YAML::EndSeq;
+    e << YAML::Flow << YAML::BeginSeq << io::FormatNsAsSeconds(t) << td << YAML::EndSeq;
   e << YAML::EndSeq;
   e << YAML::Key << "extrinsics_estimated" << YAML::Value << c.extrinsics_estimated;
   e << YAML::Key << "extrinsics_status" << YAML::Value << c.extrinsics_status;

@@ -29,19 +29,19 @@ ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, siz
   return out;
 }
 
-EurocFrameSource::EurocFrameSource(const std::string& dir, const EurocReadOptions& options)
-    : dataset_(EurocDataset::Open(dir, options)) {}
+EurocFrameSource::EurocFrameSource(const std::string& dir, const io::EurocReadOptions& options)
+    : dataset_(io::EurocDataset::Open(dir, options)) {}
 
-EurocFrameSource::EurocFrameSource(EurocDataset dataset) : dataset_(std::move(dataset)) {}
+EurocFrameSource::EurocFrameSource(io::EurocDataset dataset) : dataset_(std::move(dataset)) {}
 
 namespace {
 // The rig calibration of an image folder from Kalibr / Basalt files (`dkvins run --dataset DIR
 // --calib ...`, or the files a TUM-VI / UZH-FPV folder ships) instead of sensor.yaml files.
-EurocReadOptions ExternalCalibration(BagRigDescription rig, const BagSourceOptions& bag) {
-  if (rig.num_cameras > 1 && IsKalibrCamchain(bag.calib) && ReadKalibrCamchain(bag.calib).size() < 2) rig.num_cameras = 1;
+io::EurocReadOptions ExternalCalibration(BagRigDescription rig, const BagSourceOptions& bag) {
+  if (rig.num_cameras > 1 && IsKalibrCamchain(bag.calib) && io::ReadKalibrCamchain(bag.calib).size() < 2) rig.num_cameras = 1;
   const RigCalibration cal = LoadBagRigCalibration(bag.calib, bag.imu_calib, rig);
   spdlog::info("calibration: {}", cal.source);
-  EurocReadOptions ro;
+  io::EurocReadOptions ro;
   ro.cameras = cal.cameras;
   ro.has_imu_noise = rig.has_imu;
   ro.imu_noise = cal.imu_noise;
@@ -70,7 +70,7 @@ BagSourceOptions LayoutCalibration(const std::string& path, io::DatasetLayout la
 }
 
 // UZH-FPV: calibration from --calib or the folder's camchain*.yaml + imu*.yaml, which it needs.
-EurocDataset OpenUzhfpv(const std::string& path, const BagSourceOptions& bag) {
+io::EurocDataset OpenUzhfpv(const std::string& path, const BagSourceOptions& bag) {
   namespace fs = std::filesystem;
   const BagSourceOptions calib = LayoutCalibration(path, io::DatasetLayout::kUzhfpv, bag);
   if (calib.calib.empty())
@@ -80,14 +80,14 @@ EurocDataset OpenUzhfpv(const std::string& path, const BagSourceOptions& bag) {
   rig.bag_path = path;
   rig.num_cameras = fs::is_regular_file(fs::path(path) / "right_images.txt") ? 2 : 1;
   rig.has_imu = true;
-  return OpenUzhfpvDataset(path, ExternalCalibration(rig, calib));
+  return io::OpenUzhfpvDataset(path, ExternalCalibration(rig, calib));
 }
 
 }  // namespace
 
-EurocDataset OpenImageDataset(const std::string& path) { return OpenImageDataset(path, BagSourceOptions{}); }
+io::EurocDataset OpenImageDataset(const std::string& path) { return OpenImageDataset(path, BagSourceOptions{}); }
 
-EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& bag) {
+io::EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& bag) {
   namespace fs = std::filesystem;
   if (!fs::exists(path)) throw DataError(path + ": dataset not found");
   const io::DatasetLayout layout = io::DetectDatasetLayout(path);
@@ -97,16 +97,16 @@ EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& b
   if (layout == io::DatasetLayout::kTumvi) {
     // TUM-VI: --calib, else its dso/camchain.yaml + dso/imu_config.yaml, else sensor.yaml files.
     const BagSourceOptions calib = LayoutCalibration(path, layout, bag);
-    if (!calib.calib.empty()) return EurocDataset::Open(path, ExternalCalibration(AslRig(mav0), calib));
+    if (!calib.calib.empty()) return io::EurocDataset::Open(path, ExternalCalibration(AslRig(mav0), calib));
   }
-  if (!bag.calib.empty()) return EurocDataset::Open(path, ExternalCalibration(AslRig(mav0), bag));
+  if (!bag.calib.empty()) return io::EurocDataset::Open(path, ExternalCalibration(AslRig(mav0), bag));
   if (!bag.imu_calib.empty()) throw ConfigError("--imu " + bag.imu_calib + ": only with --calib camchain.yaml");
-  return EurocDataset::Open(path);
+  return io::EurocDataset::Open(path);
 }
 
 bool EurocFrameSource::Next(FrameInput* out) {
   if (next_ >= dataset_.frames().size()) return false;
-  const StereoFrameRef& ref = dataset_.frames()[next_];
+  const io::StereoFrameRef& ref = dataset_.frames()[next_];
   const Timestamp prev = next_ == 0 ? -1 : dataset_.frames()[next_ - 1].t;
   ++next_;
   *out = FrameInput();
@@ -151,7 +151,7 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
   }
   if (io::IsRosbag2Path(path)) return std::make_unique<BagFrameSource>(path, bag);
   if (fs::is_regular_file(path) && fs::path(path).extension() == ".csv") {
-    FeatureTrackLog log = ReadFeatureTrackCsv(path);
+    io::FeatureTrackLog log = io::ReadFeatureTrackCsv(path);
     CameraCalibration cam;
     cam.camera = Camera(log.intrinsics);
     cam.T_B_C = log.T_B_C;
@@ -164,13 +164,13 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
     // Feature-level simulation: calibration + IMU from the EuRoC layout, features instead of images.
     fs::path mav0 = fs::path(path) / "mav0";
     if (!fs::is_directory(mav0)) mav0 = fs::path(path);
-    EurocReadOptions ro;
+    io::EurocReadOptions ro;
     ro.images_required = false;
     ro.read_ground_truth = false;
-    EurocDataset ds = EurocDataset::Open(path, ro);
+    io::EurocDataset ds = io::EurocDataset::Open(path, ro);
     const std::string csv = (mav0 / "features0" / "data.csv").string();
     Diagnostics diag;
-    std::vector<FeatureFrame> frames = ReadSimFeatureCsv(csv, &diag);
+    std::vector<FeatureFrame> frames = io::ReadSimFeatureCsv(csv, &diag);
     if (frames.empty()) throw DataError(csv + ": no usable feature rows");
     return std::make_unique<FeatureFrameSource>(std::move(frames), ds.imu(), ds.cameras(), ds.imu_noise());
   }

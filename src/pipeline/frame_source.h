@@ -44,17 +44,17 @@ class FrameSource {
 // Images and IMU of an EuRoC ASL, TUM-VI or UZH-FPV folder.
 class EurocFrameSource : public FrameSource {
  public:
-  explicit EurocFrameSource(const std::string& dir, const EurocReadOptions& options = {});
-  explicit EurocFrameSource(EurocDataset dataset);  // read by another layout's reader (UZH-FPV)
+  explicit EurocFrameSource(const std::string& dir, const io::EurocReadOptions& options = {});
+  explicit EurocFrameSource(io::EurocDataset dataset);  // read by another layout's reader (UZH-FPV)
   bool Next(FrameInput* out) override;
   int size() const override { return static_cast<int>(dataset_.frames().size()); }
   const std::vector<CameraCalibration>& cameras() const override { return dataset_.cameras(); }
   const ImuNoise& imu_noise() const override { return dataset_.imu_noise(); }
   bool has_imu() const override { return dataset_.has_imu(); }
-  const EurocDataset& dataset() const { return dataset_; }
+  const io::EurocDataset& dataset() const { return dataset_; }
 
  private:
-  EurocDataset dataset_;
+  io::EurocDataset dataset_;
   size_t next_ = 0;
   Diagnostics image_diag_;
 };
@@ -94,8 +94,8 @@ std::unique_ptr<FrameSource> OpenFrameSource(const std::string& path, const BagS
 
 // The images, IMU and ground truth of an EuRoC ASL, TUM-VI or UZH-FPV folder, with the
 // calibration chosen as OpenFrameSource does (`bag.calib`, `bag.imu_calib`: --calib, --imu).
-EurocDataset OpenImageDataset(const std::string& path);  // no --calib
-EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& bag);
+io::EurocDataset OpenImageDataset(const std::string& path);  // no --calib
+io::EurocDataset OpenImageDataset(const std::string& path, const BagSourceOptions& bag);
 
 // IMU samples of `imu` (sorted) in (t_prev, t]; for the first frame (t_prev < 0) those in [t - lead, t].
 ImuSamples ImuForFrame(const ImuSamples& imu, Timestamp t_prev, Timestamp t, size_t* cursor);

@@ -56,7 +56,7 @@ void FrameProducer::Track(FrameInput& in, TrackedInput* out) {
   const auto& cams = source_.cameras();
   const bool stereo = backend::UsesStereo(config_.estimator.mode);
   if (keep_images_) out->left = in.left;
-  if (!tracker_) tracker_ = MakeTracker(config_.frontend, cams[0], cams.size() > 1 && stereo ? &cams[1] : nullptr);
+  if (!tracker_) tracker_ = frontend::MakeTracker(config_.frontend, cams[0], cams.size() > 1 && stereo ? &cams[1] : nullptr);
   try {
     if (gyro_)
       if (const auto R = gyro_->Predict(in.t)) tracker_->SetPredictedRotation(*R);
@@ -71,7 +71,7 @@ void FrameProducer::Track(FrameInput& in, TrackedInput* out) {
 }
 
 FrameConsumer::FrameConsumer(backend::VioEstimator& estimator, loop::LoopCloser* closer, int window_size,
-                             RunObserver* observer, TumStreamWriter* stream, const RealtimePacer* pacer,
+                             RunObserver* observer, io::TumStreamWriter* stream, const RealtimePacer* pacer,
                              ProgressReporter* progress, RunResult* result)
     : estimator_(estimator),
       closer_(closer),
@@ -151,7 +151,7 @@ cv::Mat FrameConsumer::ImageOf(const KeyframeData& kd) const {
 void FrameConsumer::RecordState(const StampedPose& pose) {
   const auto x = estimator_.LatestState();
   if (!x) return;
-  StateCsvRow row;
+  io::StateCsvRow row;
   row.state.t = pose.t;
   row.state.T_W_B = x->T_W_B;
   row.state.v_W = x->v_W;

@@ -34,7 +34,7 @@ struct TrackedInput {
   FeatureFrame features;
   ImuSamples imu;
   cv::Mat left;  // kept for loop closure (keyframe descriptors) and the run observer
-  std::shared_ptr<const ExtractedFeatures> left_features;  // the tracker's, for loop closure
+  std::shared_ptr<const frontend::ExtractedFeatures> left_features;  // the tracker's, for loop closure
   bool valid = true;
   bool tracked = false;    // the front-end ran on this frame (not skipped, not dropped)
   double tracking_ms = 0;  // its time (0 when not tracked)
@@ -61,9 +61,9 @@ class FrameProducer {
   RealtimePacer* pacer_;
   const StopToken* stop_;
   bool keep_images_, reuse_features_;
-  std::unique_ptr<Tracker> tracker_;      // made with the first image
+  std::unique_ptr<frontend::Tracker> tracker_;      // made with the first image
   std::optional<GyroRotationPredictor> gyro_;  // gyro hint: camera rotation since the last tracked frame
-  FeatureVelocity velocity_;              // image-plane velocities, whatever the source
+  frontend::FeatureVelocity velocity_;              // image-plane velocities, whatever the source
   int frames_read_ = 0, skipped_ = 0, realtime_dropped_ = 0;
 };
 
@@ -72,7 +72,7 @@ class FrameConsumer {
   // closer, stream, pacer, progress may be null. Appends to result's trajectory, keyframes and
   // frame_timing.
   FrameConsumer(backend::VioEstimator& estimator, loop::LoopCloser* closer, int window_size, RunObserver* observer,
-                TumStreamWriter* stream, const RealtimePacer* pacer, ProgressReporter* progress, RunResult* result);
+                io::TumStreamWriter* stream, const RealtimePacer* pacer, ProgressReporter* progress, RunResult* result);
   // Optional outputs: every frame's state (result's states: OUT/state.csv) and the keyframes'
   // landmarks (OUT/landmarks.ply; the estimator's keyframe data must be on, images kept).
   void CollectOutputs(bool states, LandmarkMap* landmarks) {
@@ -96,7 +96,7 @@ class FrameConsumer {
   // What loop closure needs of a frame that may still become a keyframe.
   struct KeyframeImage {
     cv::Mat image;
-    std::shared_ptr<const ExtractedFeatures> features;
+    std::shared_ptr<const frontend::ExtractedFeatures> features;
   };
   void HandOnKeyframes(const TrackedInput& in);
   void AddKeyframe(const KeyframeData& kd, Timestamp now);
@@ -107,7 +107,7 @@ class FrameConsumer {
   loop::LoopCloser* closer_;
   int window_size_;
   RunObserver* observer_;
-  TumStreamWriter* stream_;
+  io::TumStreamWriter* stream_;
   const RealtimePacer* pacer_;
   ProgressReporter* progress_;
   RunResult* result_;

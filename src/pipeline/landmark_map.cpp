@@ -4,7 +4,7 @@
 
 namespace dkvins::pipeline {
 
-bool ColourAt(const cv::Mat& image, const Vec2& uv, ColoredPoint* c) {
+bool ColourAt(const cv::Mat& image, const Vec2& uv, io::ColoredPoint* c) {
   if (image.empty() || !uv.allFinite()) return false;
   const int x = static_cast<int>(std::lround(uv.x())), y = static_cast<int>(std::lround(uv.y()));
   if (x < 0 || y < 0 || x >= image.cols || y >= image.rows) return false;
@@ -38,8 +38,8 @@ void LandmarkMap::Add(const KeyframeData& kd, const cv::Mat& image) {
   }
 }
 
-std::vector<ColoredPoint> LandmarkMap::Points() const {
-  std::vector<ColoredPoint> out;
+std::vector<io::ColoredPoint> LandmarkMap::Points() const {
+  std::vector<io::ColoredPoint> out;
   out.reserve(points_.size());
   for (const auto& [id, e] : points_) out.push_back(e.point);
   return out;

@@ -19,12 +19,12 @@ class LandmarkMap {
  public:
   // image: the keyframe's left image (empty when not kept).
   void Add(const KeyframeData& kd, const cv::Mat& image);
-  std::vector<ColoredPoint> Points() const;  // by feature id
+  std::vector<io::ColoredPoint> Points() const;  // by feature id
   size_t size() const { return points_.size(); }
 
  private:
   struct Entry {
-    ColoredPoint point;
+    io::ColoredPoint point;
     bool coloured = false;
   };
   std::map<FeatureId, Entry> points_;
@@ -32,6 +32,6 @@ class LandmarkMap {
 
 // Colour of image at pixel uv (nearest pixel; 8- or 16-bit, 1 or 3 channels, BGR); false when uv
 // is outside or the image is empty.
-bool ColourAt(const cv::Mat& image, const Vec2& uv, ColoredPoint* c);
+bool ColourAt(const cv::Mat& image, const Vec2& uv, io::ColoredPoint* c);
 
 }  // namespace dkvins::pipeline

@@ -22,7 +22,7 @@ LiveMapObserver::LiveMapObserver(const map::LiveMapOptions& options, const std::
   auto load = [this](Timestamp t, cv::Mat* left, cv::Mat* right) {
     const auto& frames = dataset_.frames();
     auto it = std::lower_bound(frames.begin(), frames.end(), t - 1'000'000,
-                               [](const StereoFrameRef& f, Timestamp v) { return f.t < v; });
+                               [](const io::StereoFrameRef& f, Timestamp v) { return f.t < v; });
     if (it == frames.end() || std::llabs(it->t - t) > 1'000'000 || !it->has_right) return false;
     return dataset_.LoadImages(*it, left, right);
   };

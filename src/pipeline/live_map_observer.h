@@ -28,7 +28,7 @@ class LiveMapObserver : public RunObserver {
   void Finish(const std::string& out_dir);
 
  private:
-  EurocDataset dataset_;
+  io::EurocDataset dataset_;
   std::unique_ptr<map::LiveMapper> mapper_;
   Timestamp newest_ = 0;  // newest keyframe handed on
   Trajectory trajectory_loop_;

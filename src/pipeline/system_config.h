@@ -19,7 +19,7 @@ namespace dkvins::pipeline {
 struct SystemConfig {
   backend::EstimatorOptions estimator;
   filter::MsckfOptions msckf;  // `msckf:` block, used when estimator.type is msckf
-  FrontendOptions frontend;
+  frontend::FrontendOptions frontend;
   loop::LoopOptions loop;   // `loop:` block; off unless enabled
   map::LiveMapOptions map;  // `map:` block: Gaussian-splat map on a background thread; off unless enabled
   OutputOptions output;     // `output:` block: optional files (state.csv, landmarks.ply)

@@ -130,11 +130,11 @@ int DriveFrames(FrameProducer& producer, FrameConsumer& consumer, bool threaded,
 void WriteFinalOutputs(const std::string& dir, const RunResult& result, const backend::EstimatorStats& st, bool loop,
                        const OutputOptions& output) {
   // Rewritten atomically over the streamed file: the same content, and complete by construction.
-  WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
-  WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
-  if (loop) WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);
-  if (output.state_csv) WriteStateCsv(dir + "/state.csv", result.states);
-  if (output.landmarks_ply) WriteLandmarkPly(dir + "/landmarks.ply", result.landmarks);
+  io::WriteTumTrajectory(dir + "/trajectory.tum", result.trajectory);
+  io::WriteTumTrajectory(dir + "/keyframes.tum", result.keyframes);
+  if (loop) io::WriteTumTrajectory(dir + "/trajectory_loop.tum", result.trajectory_loop);
+  if (output.state_csv) io::WriteStateCsv(dir + "/state.csv", result.states);
+  if (output.landmarks_ply) io::WriteLandmarkPly(dir + "/landmarks.ply", result.landmarks);
   WriteFileAtomically(dir + "/calibration.yaml", CalibrationYaml(st.calibration));
   WriteFileAtomically(dir + "/stats.json", ToJson(result.stats).dump(2) + "\n");
 }
@@ -157,14 +157,14 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   std::unique_ptr<RealtimePacer> pacer;  // --realtime: frames at the dataset clock, drops when behind
   if (options.realtime_rate > 0) pacer = std::make_unique<RealtimePacer>(options.realtime_rate);
   // trajectory.tum grows pose by pose while the run goes (see the header comment).
-  std::unique_ptr<TumStreamWriter> stream;
+  std::unique_ptr<io::TumStreamWriter> stream;
   if (!options.out_dir.empty()) {
     RemoveFinalOutputs(options.out_dir);
     // Deterministic runs are single-threaded: sync inline rather than start a thread (see the header).
     if (options.stream_trajectory)
-      stream = std::make_unique<TumStreamWriter>(
+      stream = std::make_unique<io::TumStreamWriter>(
           options.out_dir + "/trajectory.tum", 1.0,
-          options.deterministic ? TumStreamWriter::SyncMode::kInline : TumStreamWriter::SyncMode::kBackground);
+          options.deterministic ? io::TumStreamWriter::SyncMode::kInline : io::TumStreamWriter::SyncMode::kBackground);
   }
   std::unique_ptr<ProgressReporter> progress;
   if (options.progress)
@@ -192,7 +192,7 @@ RunResult RunVio(FrameSource& source, const SystemConfig& config_in, const RunOp
   if (interrupted)
     spdlog::warn("run stopped ({}{}) after {} frames{}; writing the outputs", ToString(control.reason()),
                  control.signal() ? ", " + SignalName(control.signal()) : std::string(), consumer.frames_done(),
-                 consumer.last_frame_t() ? ", last frame t=" + FormatNsAsSeconds(*consumer.last_frame_t()) + " s"
+                 consumer.last_frame_t() ? ", last frame t=" + io::FormatNsAsSeconds(*consumer.last_frame_t()) + " s"
                                          : std::string());
   consumer.Finish(interrupted);
   result.landmarks = landmarks.Points();

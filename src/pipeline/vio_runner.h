@@ -68,8 +68,8 @@ struct RunResult {
   Trajectory trajectory;        // every frame with an estimate
   Trajectory keyframes;
   Trajectory trajectory_loop;   // loop-corrected (empty without loop closure)
-  std::vector<StateCsvRow> states;   // every trajectory frame's state (output.state_csv only)
-  std::vector<ColoredPoint> landmarks;  // the final map's landmarks (output.landmarks_ply only)
+  std::vector<io::StateCsvRow> states;   // every trajectory frame's state (output.state_csv only)
+  std::vector<io::ColoredPoint> landmarks;  // the final map's landmarks (output.landmarks_ply only)
   RunStats stats;                       // OUT/stats.json is ToJson(stats)
 };
 

@@ -69,7 +69,7 @@ std::string ToString(SimCamera camera) {
 }
 
 std::vector<CameraCalibration> SimStereoRig(SimCamera camera) {
-  std::vector<CameraCalibration> rig = EurocStereoRig();
+  std::vector<CameraCalibration> rig = io::EurocStereoRig();
   if (camera == SimCamera::kRadtan) return rig;
   const auto [k0, k1] = TumViIntrinsics(camera);
   rig[0].camera = Camera(k0);

@@ -19,7 +19,7 @@ namespace {
 
 Trajectory ReadIfPresent(const fs::path& p) {
   std::error_code ec;
-  return fs::exists(p, ec) ? ReadTumTrajectory(p.string()) : Trajectory{};
+  return fs::exists(p, ec) ? io::ReadTumTrajectory(p.string()) : Trajectory{};
 }
 
 nlohmann::json ReadStats(const fs::path& p) {
@@ -116,7 +116,7 @@ cv::Mat OfflineRun::ImageNear(Timestamp t, Timestamp* found) const {
   if (!dataset_ || dataset_->frames().empty()) return {};
   const auto& frames = dataset_->frames();
   auto it = std::lower_bound(frames.begin(), frames.end(), t,
-                             [](const StereoFrameRef& f, Timestamp v) { return f.t < v; });
+                             [](const io::StereoFrameRef& f, Timestamp v) { return f.t < v; });
   if (it == frames.end() || (it != frames.begin() && t - (it - 1)->t < it->t - t)) --it;
   cv::Mat left;
   if (!dataset_->LoadImages(*it, &left, nullptr)) return {};

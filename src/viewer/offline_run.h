@@ -38,7 +38,7 @@ class OfflineRun {
  private:
   nlohmann::json json_;
   std::string map_ply_;
-  std::optional<EurocDataset> dataset_;
+  std::optional<io::EurocDataset> dataset_;
 };
 
 }  // namespace dkvins::viewer

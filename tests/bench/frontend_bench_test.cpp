@@ -107,7 +107,7 @@ TEST(FrontendBench, DeterministicAndDegradedSourceMatchesDegradeImage) {
   }
   // The VIO source degrades frame k of camera c exactly like the bench does.
   DegradedFrameSource src(o.dataset_dir, o.degradations[0]);
-  const EurocDataset ds = EurocDataset::Open(o.dataset_dir);
+  const io::EurocDataset ds = io::EurocDataset::Open(o.dataset_dir);
   pipeline::FrameInput in;
   for (int k = 0; k < 2; ++k) {
     ASSERT_TRUE(src.Next(&in));

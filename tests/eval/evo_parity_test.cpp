@@ -106,8 +106,8 @@ TEST_P(EvoParity, MatchesReferenceImplementation) {
   const ParityCase& c = GetParam();
   const auto data = test::SharedDir() / "data";
   Diagnostics diag;
-  const Trajectory est = ReadTrajectoryAuto((data / c.est).string(), &diag);
-  const Trajectory gt = ReadTrajectoryAuto((data / c.gt).string(), &diag);
+  const Trajectory est = io::ReadTrajectoryAuto((data / c.est).string(), &diag);
+  const Trajectory gt = io::ReadTrajectoryAuto((data / c.gt).string(), &diag);
   EvalOptions opt;
   opt.alignment = c.alignment;
   opt.rpe_delta = c.rpe_delta;
@@ -127,8 +127,8 @@ INSTANTIATE_TEST_SUITE_P(EvalReference, EvoParity, ::testing::ValuesIn(kCases),
 TEST(EvoParityData, V102QuirksAreHandledLikeEvo) {
   DKVINS_REQUIRE_SHARED("data/eval_reference");
   const auto dir = test::SharedDir() / "data" / "eval_reference";
-  const Trajectory est = ReadTrajectoryAuto((dir / "V102.txt").string());
-  const Trajectory gt = ReadTrajectoryAuto((dir / "V102_groundtruth.csv").string());
+  const Trajectory est = io::ReadTrajectoryAuto((dir / "V102.txt").string());
+  const Trajectory gt = io::ReadTrajectoryAuto((dir / "V102_groundtruth.csv").string());
   const Association a = Associate(est, gt, 0.01);
   EXPECT_EQ(a.size(), 807 - 9);
   int beyond = 0;

@@ -63,8 +63,8 @@ TEST_P(EvoRotationParity, MatchesReferenceImplementation) {
   DKVINS_REQUIRE_SHARED("data/euroc_groundtruth");
   const RotationCase& c = GetParam();
   const auto data = test::SharedDir() / "data";
-  const Trajectory est = ReadTrajectoryAuto((data / c.est).string());
-  const Trajectory gt = ReadTrajectoryAuto((data / c.gt).string());
+  const Trajectory est = io::ReadTrajectoryAuto((data / c.est).string());
+  const Trajectory gt = io::ReadTrajectoryAuto((data / c.gt).string());
   EvalOptions opt;
   opt.alignment = c.alignment;
   opt.rpe_delta = c.rpe_delta;

@@ -61,7 +61,7 @@ Consistency RunWithCovariance(const std::string& type) {
   mo.pixel_sigma = 0.5;
   auto e = MakeVioEstimator(eo, mo, s.cameras, s.noise);
   e->EnableStateCovariance(true);
-  FeatureVelocity velocity;
+  frontend::FeatureVelocity velocity;
   Consistency c;
   std::optional<SE3> gauge;
   size_t next_imu = 0;

@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 // Binary features whose rows are given as 32-byte patterns: row r has its first bits[r] bits set.
@@ -136,4 +136,4 @@ TEST(BruteForceMatcher, EmptyInputsAndBadInput) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

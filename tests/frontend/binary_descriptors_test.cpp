@@ -3,7 +3,7 @@
 #include "core/error.h"
 #include "frontend/feature_extractor.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 
 TEST(BinarizeDescriptors, SignBitsPackedLsbFirst) {
   cv::Mat d = (cv::Mat_<float>(2, 10) << 1, -1, 0.5f, 0, -2, 3, 0.1f, -0.1f, 7, -7,  //
@@ -23,4 +23,4 @@ TEST(BinarizeDescriptors, RejectsNonFloat) {
   EXPECT_THROW(BinarizeDescriptors(d), DataError);
 }
 
-}  // namespace dkvins
+}  // namespace dkvins::frontend

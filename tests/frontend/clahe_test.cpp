@@ -15,7 +15,7 @@
 #include "core/error.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 constexpr double kMaxFractionDiffering = 0.01;
@@ -115,4 +115,4 @@ TEST(RoundingDivider, RoundsEveryBlendValueLikeIntegerDivision) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

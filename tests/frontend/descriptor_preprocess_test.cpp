@@ -5,7 +5,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 Camera SmallCamera() {
@@ -97,4 +97,4 @@ TEST(ImagePreprocess, EqualisationModesAndBlur) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

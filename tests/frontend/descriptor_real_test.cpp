@@ -18,7 +18,7 @@
 #include "io/sensor_yaml.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 namespace fs = std::filesystem;
@@ -64,8 +64,8 @@ struct Bounds {
 
 void CheckTracker(const std::string& name, const Bounds& bounds) {
   const fs::path mav0 = test::SharedDir() / kSlice / "mav0";
-  const CameraCalibration cam0 = ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
-  const CameraCalibration cam1 = ReadCameraSensorYaml((mav0 / "cam1" / "sensor.yaml").string());
+  const CameraCalibration cam0 = io::ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
+  const CameraCalibration cam1 = io::ReadCameraSensorYaml((mav0 / "cam1" / "sensor.yaml").string());
   const SE3 T_C1_C0 = cam1.T_B_C.Inverse() * cam0.T_B_C;
   const Mat3 E = EssentialMatrix(T_C1_C0);
   const double f1 = 0.5 * (cam1.camera.intrinsics().fx + cam1.camera.intrinsics().fy);
@@ -153,4 +153,4 @@ TEST(DescriptorReal, AkazeStereoAndTracksOnV101Slice) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 // A slightly rotated stereo rig with a 0.11 m mostly-horizontal baseline (EuRoC-like).
@@ -130,4 +130,4 @@ TEST(Epipolar, RayToNormalizedRefusesRaysPastTheMaximumAngle) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

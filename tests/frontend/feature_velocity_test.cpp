@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 FeatureFrame FrameAt(double t_s, const std::vector<std::pair<FeatureId, Vec2>>& points) {
@@ -56,4 +56,4 @@ TEST(FeatureVelocity, ALostFrameOrATimeGoingBackRestartsTheTrack) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 TEST(FrontendOptions, DefaultsAreVinsLikeAndValid) {
@@ -185,4 +185,4 @@ TEST(FrontendOptions, EqualizationKeysAreBackwardCompatible) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

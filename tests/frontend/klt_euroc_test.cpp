@@ -21,7 +21,7 @@
 #include "io/sensor_yaml.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 namespace fs = std::filesystem;
@@ -64,8 +64,8 @@ double Median(std::vector<double> v) {
 TEST(KltEuroc, StereoTrackingOnV101Slice) {
   DKVINS_REQUIRE_SHARED(kSlice);
   const fs::path mav0 = test::SharedDir() / kSlice / "mav0";
-  const CameraCalibration cam0 = ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
-  const CameraCalibration cam1 = ReadCameraSensorYaml((mav0 / "cam1" / "sensor.yaml").string());
+  const CameraCalibration cam0 = io::ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
+  const CameraCalibration cam1 = io::ReadCameraSensorYaml((mav0 / "cam1" / "sensor.yaml").string());
   // The calibration the brief states for EuRoC.
   EXPECT_DOUBLE_EQ(cam0.camera.intrinsics().fx, 458.654);
   EXPECT_DOUBLE_EQ(cam0.camera.intrinsics().coeffs[0], -0.28340811);
@@ -161,7 +161,7 @@ TEST(KltEuroc, StereoTrackingOnV101Slice) {
 TEST(KltEuroc, MonoTrackingOnV101Slice) {
   DKVINS_REQUIRE_SHARED(kSlice);
   const fs::path mav0 = test::SharedDir() / kSlice / "mav0";
-  const CameraCalibration cam0 = ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
+  const CameraCalibration cam0 = io::ReadCameraSensorYaml((mav0 / "cam0" / "sensor.yaml").string());
   const std::vector<StereoImage> frames = LoadFrames(mav0, 15);
   ASSERT_EQ(frames.size(), 15u);
   auto tracker = MakeTracker(FrontendOptions(), cam0, nullptr);
@@ -176,4 +176,4 @@ TEST(KltEuroc, MonoTrackingOnV101Slice) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

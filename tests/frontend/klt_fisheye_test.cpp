@@ -20,7 +20,7 @@
 #include "sim/sim_cameras.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 sim::SimOptions FirstPairOptions() {
@@ -46,7 +46,7 @@ const FirstPair& RenderedFirstPair() {
   static const FirstPair pair = [] {
     const auto dir = test::ScratchDir();
     sim::WriteEurocSequence(FirstPairOptions(), dir.string());
-    const EurocDataset ds = EurocDataset::Open(dir.string());
+    const io::EurocDataset ds = io::EurocDataset::Open(dir.string());
     FirstPair p;
     p.cams = ds.cameras();
     p.t = ds.frames()[0].t;
@@ -180,4 +180,4 @@ TEST(RayAngleMask, FisheyeMaskIsTheRayConeAndPinholeNeedsNone) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -4,7 +4,7 @@
 
 #include "frontend/frontend_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 TEST(KltOptions, DefaultsKeepBackChecksAndNoGyroHint) {
@@ -30,4 +30,4 @@ TEST(KltOptions, EachNewFieldRoundTripsAndCountsForEquality) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

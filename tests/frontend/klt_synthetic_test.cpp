@@ -13,7 +13,7 @@
 #include "core/error.h"
 #include "frontend/tracker.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 constexpr int kW = 752, kH = 480;
@@ -402,9 +402,9 @@ TEST(KltTracker, FactoryRejectsBadOptions) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 // Without the backward LK passes (temporal_back_check / stereo_back_check off) tracks and stereo
@@ -451,4 +451,4 @@ TEST(KltTracker, BackChecksOffStillTrackAndMatch) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

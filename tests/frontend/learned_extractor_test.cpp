@@ -14,7 +14,7 @@
 #include "core/error.h"
 #include "learned/test_models.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 std::vector<int> CellCounts(const ExtractedFeatures& f, int cell, cv::Size size) {
@@ -171,4 +171,4 @@ TEST(LearnedExtractor, RealXFeatSpreadsOverAnEurocImage) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

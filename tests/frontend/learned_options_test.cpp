@@ -9,7 +9,7 @@
 #include "frontend/tracker_factories.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 TEST(LearnedOptions, DefaultsValidAndRoundTrip) {
@@ -82,4 +82,4 @@ TEST(LearnedOptions, MissingDiskWeightsNameFetchScript) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "learned/test_models.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 ExtractedFeatures Features(const std::vector<std::vector<float>>& rows) {
@@ -49,4 +49,4 @@ TEST(LightGlueMatcher, MapsModelMatches) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -14,7 +14,7 @@
 #include "frontend/bf_matcher.h"
 #include "frontend/opencv_extractors.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 constexpr int kW = 640, kH = 480;
@@ -484,4 +484,4 @@ TEST(MatchingTracker, FollowEqualizationKeepsTracksThroughAGainChange) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

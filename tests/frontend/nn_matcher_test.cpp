@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 ExtractedFeatures Features(const std::vector<std::vector<float>>& rows) {
@@ -126,4 +126,4 @@ TEST(NnMatcher, EmptyAndBadInput) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "frontend/frontend_options.h"
 
-namespace dkvins {
+namespace dkvins::frontend {
 namespace {
 
 // Smoothed random texture (plenty of corners at all scales), deterministic.
@@ -120,4 +120,4 @@ TEST(OpenCvExtractor, OrbBudgetAndFactory) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::frontend

@@ -13,7 +13,7 @@
 #include "support/error_text.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 std::string BasaltFile(const std::string& name) {
@@ -173,4 +173,4 @@ TEST(BasaltCalib, BadFilesGiveErrorsNamingFileAndKey) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -10,7 +10,7 @@
 #include "io/sensor_yaml.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -371,4 +371,4 @@ TEST(EurocDataset, MissingEssentialsAndMalformedYamlThrowDataError) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -10,7 +10,7 @@
 #include "io/sensor_yaml.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -178,4 +178,4 @@ TEST(FeatureTrackReader, MissingColumnsOrMetaThrowDataError) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

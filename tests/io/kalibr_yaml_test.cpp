@@ -11,7 +11,7 @@
 #include "support/error_text.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 namespace fs = std::filesystem;
 
@@ -181,4 +181,4 @@ TEST(KalibrYaml, DoubleSphereAndExtendedUnifiedCamerasRead) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -9,7 +9,7 @@
 #include "support/error_text.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 std::vector<ColoredPoint> SomePoints() {
@@ -80,4 +80,4 @@ TEST(LandmarkPly, DamagedFilesAreRefusedNamingTheProblem) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

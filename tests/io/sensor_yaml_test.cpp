@@ -9,7 +9,7 @@
 #include "support/error_text.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -212,4 +212,4 @@ TEST(SensorYaml, LineDelayMustBeNonNegativeAndReadOutWithinAFrame) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

@@ -11,7 +11,7 @@
 #include "io/trajectory_io.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 std::vector<StateCsvRow> RandomStates(int n) {
@@ -93,4 +93,4 @@ TEST(StateCsv, MissingFileAndEmptyFileAreErrors) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

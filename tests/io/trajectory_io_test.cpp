@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -243,4 +243,4 @@ TEST(TrajectoryIoRealData, ReadsEvalReferenceAndEurocGroundTruth) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

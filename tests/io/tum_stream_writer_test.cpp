@@ -11,7 +11,7 @@
 #include "io/trajectory_io.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -120,4 +120,4 @@ TEST(TumStreamWriter, UnwritableFolderIsAnError) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

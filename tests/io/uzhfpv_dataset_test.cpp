@@ -9,7 +9,7 @@
 #include "support/error_text.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::io {
 namespace {
 namespace fs = std::filesystem;
 using test::WriteFile;
@@ -131,4 +131,4 @@ TEST(UzhfpvDataset, MissingOrEmptyEssentialsAreErrorsNamingTheFile) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::io

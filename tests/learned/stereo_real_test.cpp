@@ -20,7 +20,7 @@
 #include "io/euroc_dataset.h"
 #include "learned/test_models.h"
 
-namespace dkvins {
+namespace dkvins::learned {
 namespace {
 
 struct StereoStats {
@@ -32,8 +32,8 @@ struct StereoStats {
 // The front-end options of `tracker` with the models of this build, set for unconstrained
 // matching: NN with cosine >= 0.82 (the XFeat authors' bound; the tracker itself matches stereo
 // inside the epipolar band and keeps the looser default) and the grid's score floor at 0.9.
-FrontendOptions Options(const std::string& tracker, const std::string& variant = "") {
-  FrontendOptions o;
+frontend::FrontendOptions Options(const std::string& tracker, const std::string& variant = "") {
+  frontend::FrontendOptions o;
   o.tracker = tracker;
   o.learned.variant = variant;
   o.learned.model_dir = (test::BinaryDir() / "models").string();
@@ -43,20 +43,20 @@ FrontendOptions Options(const std::string& tracker, const std::string& variant =
   return o;
 }
 
-NnMatcherOptions NnOptions(const LearnedOptions& l) {
-  NnMatcherOptions nn;
+frontend::NnMatcherOptions NnOptions(const frontend::LearnedOptions& l) {
+  frontend::NnMatcherOptions nn;
   nn.max_distance = l.nn_max_distance;
   nn.ratio = l.nn_ratio;
   return nn;
 }
 
 // Raw mutual matches (before the tracker's epipolar gate) of every step-th stereo pair.
-StereoStats Measure(const FrontendOptions& o, DescriptorMatcher* matcher, int step) {
-  const auto ds = EurocDataset::Open((test::SharedDir() / "data/euroc_v101_micro").string());
+StereoStats Measure(const frontend::FrontendOptions& o, frontend::DescriptorMatcher* matcher, int step) {
+  const auto ds = io::EurocDataset::Open((test::SharedDir() / "data/euroc_v101_micro").string());
   const auto& c0 = ds.cameras()[0];
   const auto& c1 = ds.cameras()[1];
-  const Mat3 E = EssentialMatrix(c1.T_B_C.Inverse() * c0.T_B_C);
-  auto ex = MakeLearnedExtractor(o);
+  const Mat3 E = frontend::EssentialMatrix(c1.T_B_C.Inverse() * c0.T_B_C);
+  auto ex = frontend::MakeLearnedExtractor(o);
   const int budget = o.learned.max_keypoints;
   long matches = 0, inliers = 0, within3 = 0;
   int pairs = 0;
@@ -73,7 +73,7 @@ StereoStats Measure(const FrontendOptions& o, DescriptorMatcher* matcher, int st
       if (!c0.camera.UndistortToNormalized(Vec2(p0.x, p0.y), &x0) ||
           !c1.camera.UndistortToNormalized(Vec2(p1.x, p1.y), &x1))
         continue;
-      const double d = EpipolarDistancePx(x0, x1, E, c1.camera.intrinsics().fx);
+      const double d = frontend::EpipolarDistancePx(x0, x1, E, c1.camera.intrinsics().fx);
       inliers += d < 1.0;
       within3 += d < 3.0;
       if (debug) std::cout << "D " << f << " " << d << " " << p0.x << " " << p0.y << " " << p1.x << " " << p1.y << " " << mt.distance << "\n";
@@ -95,7 +95,7 @@ TEST(StereoReal, XFeatNn) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
   DKVINS_REQUIRE_BUILT_MODEL(p, "xfeat.pt");
   const auto o = Options("xfeat");
-  NnMatcher nn(NnOptions(o.learned));
+  frontend::NnMatcher nn(NnOptions(o.learned));
   const auto s = Measure(o, &nn, 20);
   // Measured (every 20th pair): 238 matches/pair, 56.1 % within 1 px, 79.1 % within 3 px (was
   // 250 at 39 % / 64 % with cosine >= 0.5, no score floor and no sub-pixel refinement). The 95 % target is missed: XFeat's keypoints are not repeatable to
@@ -110,7 +110,7 @@ TEST(StereoReal, AlikedN16Nn) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
   DKVINS_REQUIRE_BUILT_MODEL(p, "aliked-n16.pt");
   const auto o = Options("aliked", "n16");
-  NnMatcher nn(NnOptions(o.learned));
+  frontend::NnMatcher nn(NnOptions(o.learned));
   const auto s = Measure(o, &nn, 48);
   // Measured (2 pairs): 328 matches/pair, 95.9 % within 1 px, 99.4 % within 3 px.
   EXPECT_GE(s.matches_per_pair, 310);
@@ -122,7 +122,7 @@ TEST(StereoReal, AlikedT16Nn) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
   DKVINS_REQUIRE_BUILT_MODEL(p, "aliked-t16.pt");
   const auto o = Options("aliked", "t16");
-  NnMatcher nn(NnOptions(o.learned));
+  frontend::NnMatcher nn(NnOptions(o.learned));
   const auto s = Measure(o, &nn, 48);
   // Measured (2 pairs): 326 matches/pair, 94.8 % within 1 px, 98.5 % within 3 px.
   EXPECT_GE(s.matches_per_pair, 310);
@@ -139,7 +139,7 @@ TEST(StereoReal, XFeatLighterGlue) {
   params.depth_confidence = o.learned.depth_confidence;
   params.width_confidence = o.learned.width_confidence;
   params.filter_threshold = o.learned.filter_threshold;
-  LightGlueMatcher m(std::make_shared<const learned::LightGlueModel>(lg.string(), learned::TorchModelOptions{}),
+  frontend::LightGlueMatcher m(std::make_shared<const learned::LightGlueModel>(lg.string(), learned::TorchModelOptions{}),
                      params, "lighterglue");
   const auto s = Measure(o, &m, 20);
   // Measured (every 20th pair): 219 matches/pair, 61.9 % within 1 px, 88.0 % within 3 px: fewer
@@ -147,9 +147,9 @@ TEST(StereoReal, XFeatLighterGlue) {
   EXPECT_GE(s.matches_per_pair, 205);
   EXPECT_GE(s.inlier_fraction, 0.59);
   EXPECT_GE(s.within3_fraction, 0.85);
-  NnMatcher nn(NnOptions(o.learned));
+  frontend::NnMatcher nn(NnOptions(o.learned));
   EXPECT_GT(s.inlier_fraction, Measure(o, &nn, 20).inlier_fraction);
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::learned

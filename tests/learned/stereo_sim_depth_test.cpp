@@ -21,7 +21,7 @@
 #include "sim/renderer.h"
 #include "sim/scene.h"
 
-namespace dkvins {
+namespace dkvins::learned {
 namespace {
 
 struct DisparityStats {
@@ -38,15 +38,15 @@ double Median(std::vector<double> v) {
 }
 
 // Frames of the simulated `loop` trajectory (seed 3, as scripts/bench_loop.sh), 1 s apart.
-DisparityStats Measure(const FrontendOptions& o, int frames) {
+DisparityStats Measure(const frontend::FrontendOptions& o, int frames) {
   sim::SimOptions so;
   so.trajectory = sim::TrajectoryKind::kLoop;
   so.seed = 3;
   const sim::MotionModel motion(so);
   const sim::Scene scene = sim::Scene::MakeRoom(so.seed, so.texel_size_m);
-  const auto cams = EurocStereoRig();
+  const auto cams = io::EurocStereoRig();
   const sim::Renderer r0(scene, cams[0].camera), r1(scene, cams[1].camera);
-  auto tracker = MakeTracker(o, cams[0], &cams[1]);
+  auto tracker = frontend::MakeTracker(o, cams[0], &cams[1]);
   std::vector<double> along, across;
   for (int k = 0; k < frames; ++k) {
     const double t = 2.0 + 1.0 * k;
@@ -98,7 +98,7 @@ DisparityStats Measure(const FrontendOptions& o, int frames) {
 }
 
 TEST(StereoSimDepth, KltDisparityIsUnbiased) {
-  FrontendOptions o;
+  frontend::FrontendOptions o;
   o.tracker = "klt";
   const DisparityStats s = Measure(o, 6);
   ASSERT_GT(s.matches, 300);
@@ -111,7 +111,7 @@ TEST(StereoSimDepth, KltDisparityIsUnbiased) {
 bool RawAndRefined(const std::string& tracker, const std::string& variant, const std::string& model_file,
                    DisparityStats* raw, DisparityStats* lk) {
   if (test::BuiltModel(model_file).empty()) return false;
-  FrontendOptions o;
+  frontend::FrontendOptions o;
   o.tracker = tracker;
   o.learned.variant = variant;
   o.learned.model_dir = (test::BinaryDir() / "models").string();
@@ -144,4 +144,4 @@ TEST(StereoSimDepth, XfeatWithAndWithoutLkRefinement) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::learned

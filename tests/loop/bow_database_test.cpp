@@ -137,12 +137,12 @@ TEST(BowDatabase, RealFramesRankTheirNeighboursAboveAnotherScene) {
   if (!std::filesystem::exists(voc_path) || !std::filesystem::exists(sim_dir))
     GTEST_SKIP() << "default vocabulary / sim scene absent (ctest fixture loop.fixture.*)";
   const Vocabulary voc = LoadVocabulary(voc_path.string());
-  FrontendOptions fo;
+  frontend::FrontendOptions fo;
   const KeyframeDescriber describer(fo);
   auto bows_of = [&](const std::filesystem::path& dir) {
-    const EurocDataset ds = EurocDataset::Open(dir.string());
+    const io::EurocDataset ds = io::EurocDataset::Open(dir.string());
     std::vector<BowVector> out;
-    for (const StereoFrameRef& f : ds.frames()) {
+    for (const io::StereoFrameRef& f : ds.frames()) {
       cv::Mat left;
       if (!ds.LoadImages(f, &left, nullptr)) continue;
       BowVector bow;

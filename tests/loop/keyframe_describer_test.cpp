@@ -13,7 +13,7 @@ namespace dkvins::loop {
 namespace {
 
 cv::Mat MicroImage(int index) {
-  const EurocDataset ds = EurocDataset::Open((test::SharedDir() / "data/euroc_v101_micro").string());
+  const io::EurocDataset ds = io::EurocDataset::Open((test::SharedDir() / "data/euroc_v101_micro").string());
   cv::Mat left;
   EXPECT_TRUE(ds.LoadImages(ds.frames().at(static_cast<std::size_t>(index)), &left, nullptr));
   return left;
@@ -41,7 +41,7 @@ TEST(KeyframeDescriber, KltTrackedCornersPlusFastCorners) {
   edge.id = 7;
   edge.uv0 = Vec2(3.0, 200.0);
   tracked.insert(tracked.begin() + 5, edge);
-  FrontendOptions fo;  // klt
+  frontend::FrontendOptions fo;  // klt
   const KeyframeDescriber d(fo);
   EXPECT_EQ(d.name(), "orb");
   const KeyframeDescriptors k = d.Describe(img, tracked);
@@ -88,7 +88,7 @@ TEST(KeyframeDescriber, DescriptorsFollowTheImageContent) {
   for (TrackedFeature& f : b) f.uv0 += Vec2(40, 24);
   KeyframeDescriberOptions o;
   o.extra_fast_corners = 0;
-  const KeyframeDescriber d(FrontendOptions{}, o);
+  const KeyframeDescriber d(frontend::FrontendOptions{}, o);
   const KeyframeDescriptors ka = d.Describe(img, a), kb = d.Describe(shifted, b);
   ASSERT_EQ(ka.size(), a.size());
   ASSERT_EQ(kb.size(), b.size());
@@ -102,12 +102,12 @@ TEST(KeyframeDescriber, DescriptorsFollowTheImageContent) {
 
 // A small real extractor with float descriptors: FAST corners, ORB bits as +-1 floats. It
 // exercises the binarization and the tracked-feature association of the extractor path.
-class FloatOrbExtractor : public FeatureExtractor {
+class FloatOrbExtractor : public frontend::FeatureExtractor {
  public:
   std::string name() const override { return "float-orb"; }
-  DescriptorType descriptor_type() const override { return DescriptorType::kFloat; }
-  ExtractedFeatures Extract(const cv::Mat& gray, int max_features, const cv::Mat&) override {
-    ExtractedFeatures f;
+  frontend::DescriptorType descriptor_type() const override { return frontend::DescriptorType::kFloat; }
+  frontend::ExtractedFeatures Extract(const cv::Mat& gray, int max_features, const cv::Mat&) override {
+    frontend::ExtractedFeatures f;
     cv::Ptr<cv::ORB> orb = cv::ORB::create(max_features);
     cv::Mat bin;
     orb->detectAndCompute(gray, cv::noArray(), f.keypoints, bin);
@@ -115,7 +115,7 @@ class FloatOrbExtractor : public FeatureExtractor {
     for (int r = 0; r < bin.rows; ++r)
       for (int c = 0; c < 256; ++c)
         f.descriptors.at<float>(r, c) = (bin.at<unsigned char>(r, c / 8) >> (c % 8)) & 1 ? 0.1f : -0.1f;
-    f.type = DescriptorType::kFloat;
+    f.type = frontend::DescriptorType::kFloat;
     f.image_size = gray.size();
     last_binary = bin;
     return f;
@@ -162,7 +162,7 @@ TEST(KeyframeDescriber, GivenFrontendFeaturesAreUsedWithoutExtracting) {
   auto ext = std::make_unique<FloatOrbExtractor>();
   FloatOrbExtractor* raw = ext.get();
   const KeyframeDescriber d(std::move(ext));
-  ExtractedFeatures given = raw->Extract(img, 120, cv::Mat());
+  frontend::ExtractedFeatures given = raw->Extract(img, 120, cv::Mat());
   ASSERT_GT(given.size(), 50);
   const cv::Mat given_binary = raw->last_binary.clone();
   raw->last_binary.release();
@@ -191,7 +191,7 @@ TEST(KeyframeDescriber, FrontendFeaturesAreAssociatedByTheirTrackIds) {
   auto ext = std::make_unique<FloatOrbExtractor>();
   FloatOrbExtractor* raw = ext.get();
   const KeyframeDescriber d(std::move(ext));
-  ExtractedFeatures given = raw->Extract(img, 120, cv::Mat());
+  frontend::ExtractedFeatures given = raw->Extract(img, 120, cv::Mat());
   ASSERT_GT(given.size(), 50);
   given.track_ids.assign(given.keypoints.size(), 0);
   given.track_ids[20] = 7;
@@ -218,16 +218,16 @@ TEST(KeyframeDescriber, FrontendFeaturesAreAssociatedByTheirTrackIds) {
 }
 
 TEST(KeyframeDescriber, BadInput) {
-  const KeyframeDescriber d{FrontendOptions{}};
+  const KeyframeDescriber d{frontend::FrontendOptions{}};
   EXPECT_THROW(d.Describe(cv::Mat()), DataError);
   EXPECT_THROW(d.Describe(cv::Mat::zeros(100, 100, CV_32F)), DataError);
   EXPECT_TRUE(d.Describe(cv::Mat::zeros(100, 100, CV_8U)).descriptors.empty());  // no corners
-  FrontendOptions fo;
+  frontend::FrontendOptions fo;
   fo.tracker = "no-such-frontend";
   EXPECT_THROW(KeyframeDescriber{fo}, ConfigError);
   KeyframeDescriberOptions o;
   o.extra_fast_corners = -1;
-  EXPECT_THROW((KeyframeDescriber{FrontendOptions{}, o}), ConfigError);
+  EXPECT_THROW((KeyframeDescriber{frontend::FrontendOptions{}, o}), ConfigError);
 }
 
 }  // namespace

@@ -93,7 +93,7 @@ class LoopCloserTest : public ::testing::Test {
       keyframes_.push_back(std::move(kf));
     }
     // Vocabulary from every 4th image.
-    KeyframeDescriber describer{FrontendOptions{}};
+    KeyframeDescriber describer{frontend::FrontendOptions{}};
     std::vector<DescriptorSet> docs;
     for (size_t k = 0; k < keyframes_.size(); k += 4) docs.push_back(describer.Describe(keyframes_[k].image).descriptors);
     VocabularyOptions vo;
@@ -130,7 +130,7 @@ class LoopCloserTest : public ::testing::Test {
 
   std::unique_ptr<LoopCloser> Feed(bool deterministic, LoopOptions o) const {
     o.threaded = !deterministic;
-    auto closer = std::make_unique<LoopCloser>(o, cam_, FrontendOptions{}, voc_, deterministic);
+    auto closer = std::make_unique<LoopCloser>(o, cam_, frontend::FrontendOptions{}, voc_, deterministic);
     for (const auto& kf : keyframes_) closer->AddKeyframe(kf.data, kf.image, kf.data.t);
     return closer;
   }

@@ -48,13 +48,13 @@ TEST_F(BagFrameSourceTest, EurocBagWithoutCalibUsesEurocsCalibration) {
   DKVINS_WRITE_BAG_OR_SKIP(Seq(), Bag("lz4"), "lz4");
   BagFrameSource bag(Bag("lz4").string());
   EXPECT_NE(bag.calibration_source().find("EuRoC"), std::string::npos);
-  const auto rig = EurocStereoRig();
+  const auto rig = io::EurocStereoRig();
   ASSERT_EQ(bag.cameras().size(), 2u);
   for (size_t c = 0; c < 2; ++c) {
     EXPECT_EQ(bag.cameras()[c].camera.width(), rig[c].camera.width());
     EXPECT_EQ(bag.cameras()[c].T_B_C.Matrix(), rig[c].T_B_C.Matrix());
   }
-  EXPECT_EQ(bag.imu_noise().gyro_noise_density, EurocImuNoise().gyro_noise_density);
+  EXPECT_EQ(bag.imu_noise().gyro_noise_density, io::EurocImuNoise().gyro_noise_density);
   EXPECT_TRUE(bag.has_imu());
 }
 

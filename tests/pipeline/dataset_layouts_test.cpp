@@ -17,7 +17,7 @@
 #include "support/shared_product.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 namespace fs = std::filesystem;
 
@@ -45,8 +45,8 @@ const pipeline::EurocFrameSource& AsImages(const pipeline::FrameSource& s) {
 void ExpectSameSequence(const std::string& layout) {
   const auto ref = pipeline::OpenFrameSource((Sequences() / "euroc").string());
   const auto src = pipeline::OpenFrameSource((Sequences() / layout).string());
-  const EurocDataset& a = AsImages(*ref).dataset();
-  const EurocDataset& b = AsImages(*src).dataset();
+  const io::EurocDataset& a = AsImages(*ref).dataset();
+  const io::EurocDataset& b = AsImages(*src).dataset();
   ASSERT_EQ(b.cameras().size(), 2u);
   for (size_t c = 0; c < 2; ++c) {
     const CameraIntrinsics& ka = a.cameras()[c].camera.intrinsics();
@@ -79,9 +79,9 @@ TEST(DatasetLayouts, TumviFolderReadsLikeTheEurocFolderWithItsDsoCalibration) { 
 TEST(DatasetLayouts, UzhfpvFolderReadsLikeTheEurocFolderWithItsKalibrFiles) { ExpectSameSequence("uzhfpv"); }
 
 TEST(DatasetLayouts, GroundTruthOfEveryLayoutIsReadByEval) {
-  const Trajectory ref = ReadTrajectoryAuto((Sequences() / "euroc/mav0/state_groundtruth_estimate0/data.csv").string());
+  const Trajectory ref = io::ReadTrajectoryAuto((Sequences() / "euroc/mav0/state_groundtruth_estimate0/data.csv").string());
   for (const char* gt : {"tumvi/mav0/mocap0/data.csv", "uzhfpv/groundtruth.txt"}) {
-    const Trajectory t = ReadTrajectoryAuto((Sequences() / gt).string());
+    const Trajectory t = io::ReadTrajectoryAuto((Sequences() / gt).string());
     ASSERT_EQ(t.size(), ref.size()) << gt;
     EXPECT_EQ(t.back().t, ref.back().t) << gt;
     EXPECT_NEAR((t.back().T_W_B.t() - ref.back().T_W_B.t()).norm(), 0.0, 1e-15) << gt;
@@ -118,7 +118,7 @@ TEST(DatasetLayouts, RealUzhfpvKalibrFilesWithCalibShiftTheImageStamps) {
   bag.calib = (cal / "camchain.yaml").string();
   bag.imu_calib = (cal / "imu.yaml").string();
   const auto src = pipeline::OpenFrameSource((Sequences() / "uzhfpv").string(), bag);
-  const EurocDataset& ds = AsImages(*src).dataset();
+  const io::EurocDataset& ds = AsImages(*src).dataset();
   const auto ref = pipeline::OpenFrameSource((Sequences() / "euroc").string());
   // timeshift_cam_imu of cam0: -0.016684572091862235 s, t_imu = t_cam + shift.
   EXPECT_EQ(ds.frames()[0].t, AsImages(*ref).dataset().frames()[0].t - 16684572);
@@ -126,4 +126,4 @@ TEST(DatasetLayouts, RealUzhfpvKalibrFilesWithCalibShiftTheImageStamps) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -47,7 +47,7 @@ TEST(LandmarkMap, ColourComesFromTheFirstObservationThatHasAnImage) {
 
 TEST(LandmarkMap, SixteenBitAndOutsideTheImage) {
   cv::Mat deep(4, 4, CV_16UC1, cv::Scalar(257 * 200));
-  ColoredPoint c;
+  io::ColoredPoint c;
   EXPECT_TRUE(ColourAt(deep, Vec2(1, 1), &c));
   EXPECT_EQ(c.r, 200);
   EXPECT_FALSE(ColourAt(deep, Vec2(-1, 1), &c));

@@ -5,7 +5,7 @@
 #include "pipeline/vio_runner.h"
 #include "sim/feature_sim.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 struct RecordingObserver : pipeline::RunObserver {
@@ -62,4 +62,4 @@ TEST(ObserverFeed, ObserverSeesEveryPoseInOrderAndTheRunIsUnchanged) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -27,7 +27,7 @@ inline pipeline::RunResult RunOnRenderedEasy(const std::filesystem::path& dir, d
 }
 
 inline Trajectory RenderedGroundTruth(const std::filesystem::path& dir) {
-  return ReadTrajectoryAuto((dir / "seq/mav0/state_groundtruth_estimate0/data.csv").string());
+  return io::ReadTrajectoryAuto((dir / "seq/mav0/state_groundtruth_estimate0/data.csv").string());
 }
 
 }  // namespace dkvins::test

@@ -12,7 +12,7 @@
 #include "pipeline/vio_runner.h"
 #include "sim/feature_sim.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 using pipeline::RunControl;
@@ -118,4 +118,4 @@ TEST(RealtimePlayback, IsNotDeterministic) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

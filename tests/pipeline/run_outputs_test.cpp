@@ -16,7 +16,7 @@
 #include "sim/feature_sim.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 const sim::FeatureSequence& Sequence() {
@@ -48,9 +48,9 @@ pipeline::RunResult RunOnSequence(const std::string& type, const std::string& ou
 
 // Distance from each point to the nearest simulated landmark, after moving the points with the
 // alignment of the estimated trajectory onto the ground truth.
-std::vector<double> DistancesToTruth(const std::vector<ColoredPoint>& points, const Trajectory& est) {
+std::vector<double> DistancesToTruth(const std::vector<io::ColoredPoint>& points, const Trajectory& est) {
   const auto& s = Sequence();
-  const auto aligned = eval::AssociateAndAlign(est, ToTrajectory(s.gt), eval::EvalOptions());
+  const auto aligned = eval::AssociateAndAlign(est, io::ToTrajectory(s.gt), eval::EvalOptions());
   std::vector<double> d;
   for (const auto& p : points) {
     const Vec3 q = aligned.alignment.T * p.p_W;
@@ -66,7 +66,7 @@ void CheckOutputs(const std::string& type) {
   const pipeline::RunResult r = RunOnSequence(type, dir.string(), true);
   ASSERT_GT(r.trajectory.size(), 100u);
 
-  const auto states = ReadStateCsv((dir / "state.csv").string());
+  const auto states = io::ReadStateCsv((dir / "state.csv").string());
   ASSERT_EQ(states.size(), r.trajectory.size());
   int with_sigma = 0;
   for (size_t i = 0; i < states.size(); ++i) {
@@ -75,10 +75,10 @@ void CheckOutputs(const std::string& type) {
     with_sigma += states[i].sigma.allFinite() && (states[i].sigma.array() > 0).all();
   }
   EXPECT_GE(with_sigma, static_cast<int>(states.size()) * 95 / 100) << "rows with all 15 standard deviations";
-  const Trajectory as_trajectory = ReadTrajectoryAuto((dir / "state.csv").string());
+  const Trajectory as_trajectory = io::ReadTrajectoryAuto((dir / "state.csv").string());
   EXPECT_EQ(as_trajectory.size(), r.trajectory.size());
 
-  const auto points = ReadLandmarkPly((dir / "landmarks.ply").string());
+  const auto points = io::ReadLandmarkPly((dir / "landmarks.ply").string());
   EXPECT_EQ(points.size(), r.landmarks.size());
   EXPECT_GT(points.size(), 50u);
   for (const auto& p : points) EXPECT_TRUE(p.r == 255 && p.g == 255 && p.b == 255) << "no images: white";
@@ -111,4 +111,4 @@ TEST(RunOutputs, AskingForTheOutputsLeavesTheTrajectoryUnchanged) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -11,7 +11,7 @@
 #include "pipeline/system_config.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 using pipeline::SystemConfig;
@@ -237,4 +237,4 @@ TEST(SystemConfigFields, EnumErrorsNameFileAndKey) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

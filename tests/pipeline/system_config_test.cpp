@@ -6,7 +6,7 @@
 #include "pipeline/system_config.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 TEST(SystemConfig, ShippedConfigsLoadWithTheirModes) {
@@ -74,9 +74,9 @@ TEST(SystemConfig, ErrorsNameFileKeyAndProblem) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 // Every config in configs/ loads, is valid and has loop closure on; a front-end whose own
 // descriptors do not fit the default ORB vocabulary describes keyframes with ORB (or names its own
@@ -100,4 +100,4 @@ TEST(SystemConfig, EveryShippedConfigHasLoopClosureThatCanWork) {
   EXPECT_EQ(n, 13);  // 11 sliding-window configs + stereo_imu_msckf, mono_imu_msckf
 }
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

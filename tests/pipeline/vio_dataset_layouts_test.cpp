@@ -17,7 +17,7 @@
 #include "support/shared_product.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 namespace fs = std::filesystem;
 
@@ -42,8 +42,8 @@ fs::path SimulateAndRun(sim::SimLayout layout, sim::SimCamera camera, const std:
 }
 
 double Ate(const fs::path& dir, const std::string& gt) {
-  const Trajectory est = ReadTumTrajectory((dir / "out/trajectory.tum").string());
-  const eval::AteResult a = eval::ComputeAte(est, ReadTrajectoryAuto((dir / "seq" / gt).string()), eval::EvalOptions{});
+  const Trajectory est = io::ReadTumTrajectory((dir / "out/trajectory.tum").string());
+  const eval::AteResult a = eval::ComputeAte(est, io::ReadTrajectoryAuto((dir / "seq" / gt).string()), eval::EvalOptions{});
   EXPECT_GE(a.stats.count, 195);  // 201 frames; the first few before initialization
   return a.stats.rmse;
 }
@@ -77,4 +77,4 @@ TEST(VioDatasetLayouts, UzhfpvLayoutExtendedUnifiedWithin1p5xOfPinholeEuroc) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

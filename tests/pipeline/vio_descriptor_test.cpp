@@ -10,7 +10,7 @@
 #include "rendered_run.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 pipeline::SystemConfig OrbConfig() {
@@ -25,7 +25,7 @@ TEST(VioDescriptor, OrbStereoImuOnRenderedEasySequence) {
   EXPECT_EQ(r.stats.counters.frames, 81);
   EXPECT_EQ(r.stats.estimator.resets, 0);
   const Trajectory gt = test::RenderedGroundTruth(dir);
-  const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
+  const auto ate = eval::ComputeAte(io::ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "image sim stereo_imu orb 4 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses\n";
   EXPECT_GE(ate.stats.count, 78);
   EXPECT_LT(ate.stats.rmse, 0.01);  // measured 0.0023 m
@@ -50,4 +50,4 @@ TEST(VioDescriptor, OrbStereoImuOnRealSliceStaysAtRest) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

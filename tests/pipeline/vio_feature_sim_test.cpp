@@ -7,7 +7,7 @@
 #include "pipeline/vio_runner.h"
 #include "sim/feature_sim.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 struct SimCase {
@@ -40,7 +40,7 @@ double RunCase(const SimCase& c, pipeline::RunResult* out = nullptr) {
   pipeline::RunResult r = pipeline::RunVio(source, config, ro);
   EXPECT_GT(r.trajectory.size(), seq.frames.size() * 9 / 10);
   eval::EvalOptions eo;
-  const auto ate = eval::ComputeAte(r.trajectory, ToTrajectory(seq.gt), eo);
+  const auto ate = eval::ComputeAte(r.trajectory, io::ToTrajectory(seq.gt), eo);
   if (out) *out = r;
   std::cout << "mode " << backend::ToString(c.mode) << " " << sim::ToString(c.kind) << " " << c.duration
             << " s: ATE rmse " << ate.stats.rmse << " m over " << ate.stats.count << " poses, resets "
@@ -97,4 +97,4 @@ TEST(VioFeatureSim, DeterministicRunsAreIdentical) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -9,7 +9,7 @@
 #include "rendered_run.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 TEST(VioImageSim, StereoImuOnRenderedEasySequence) {
@@ -19,11 +19,11 @@ TEST(VioImageSim, StereoImuOnRenderedEasySequence) {
   EXPECT_EQ(r.stats.counters.frames, 121);
   EXPECT_EQ(r.stats.estimator.resets, 0);
   const Trajectory gt = test::RenderedGroundTruth(dir);
-  const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
+  const auto ate = eval::ComputeAte(io::ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "image sim stereo_imu 6 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses\n";
   EXPECT_GE(ate.stats.count, 118);
   EXPECT_LT(ate.stats.rmse, 0.01);
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

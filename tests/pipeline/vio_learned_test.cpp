@@ -13,7 +13,7 @@
 #include "rendered_run.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 pipeline::SystemConfig Config(const std::string& name) {
@@ -51,7 +51,7 @@ TEST(VioLearned, XFeatOnSimulatedEasySequence) {
   const pipeline::RunResult r = test::RunOnRenderedEasy(dir, 3.0, Config("stereo_imu_xfeat"));
   EXPECT_EQ(r.stats.estimator.resets, 0);
   const Trajectory gt = test::RenderedGroundTruth(dir);
-  const auto ate = eval::ComputeAte(ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
+  const auto ate = eval::ComputeAte(io::ReadTumTrajectory((dir / "out/trajectory.tum").string()), gt, eval::EvalOptions{});
   std::cout << "xfeat image sim stereo_imu 3 s: ATE " << ate.stats.rmse << " m over " << ate.stats.count
             << " poses\n";
   EXPECT_GE(ate.stats.count, 55);
@@ -74,4 +74,4 @@ TEST(VioLearned, DiskLightGlueWithoutWeightsNamesFetchScript) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -26,7 +26,7 @@
 #include "support/shared_product.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 namespace fs = std::filesystem;
@@ -61,8 +61,8 @@ fs::path OtherScene() { return Render("other_scene", sim::TrajectoryKind::kEasy,
 std::string Vocabulary() {
   const fs::path seq = OtherScene();
   const fs::path dir = SharedProduct("vocabulary", [&](const fs::path& out) {
-    const auto ds = EurocDataset::Open(seq.string());
-    loop::KeyframeDescriber describer{FrontendOptions{}};
+    const auto ds = io::EurocDataset::Open(seq.string());
+    loop::KeyframeDescriber describer{frontend::FrontendOptions{}};
     std::vector<loop::DescriptorSet> docs;
     for (size_t i = 0; i < ds.frames().size(); i += 2) {
       cv::Mat l, r;
@@ -112,8 +112,8 @@ FirstRun LoopSceneRun() {
     RunLoopVio(*source, c, out, "", (out / "loop.map").string());
   });
   FirstRun r;
-  r.trajectory = ReadTrajectoryAuto((dir / "trajectory.tum").string());
-  r.trajectory_loop = ReadTrajectoryAuto((dir / "trajectory_loop.tum").string());
+  r.trajectory = io::ReadTrajectoryAuto((dir / "trajectory.tum").string());
+  r.trajectory_loop = io::ReadTrajectoryAuto((dir / "trajectory_loop.tum").string());
   std::ifstream in((dir / "stats.json").string());
   r.stats = nlohmann::json::parse(in);
   r.map = (dir / "loop.map").string();
@@ -121,7 +121,7 @@ FirstRun LoopSceneRun() {
 }
 
 double Ate(const Trajectory& t, const fs::path& seq) {
-  const Trajectory gt = ReadTrajectoryAuto((seq / "mav0/state_groundtruth_estimate0/data.csv").string());
+  const Trajectory gt = io::ReadTrajectoryAuto((seq / "mav0/state_groundtruth_estimate0/data.csv").string());
   return eval::ComputeAte(t, gt, eval::EvalOptions{}).stats.rmse;
 }
 
@@ -134,7 +134,7 @@ SE3 GtAt(const Trajectory& gt, Timestamp t) {
 // Accepted loops whose measured relative translation disagrees with the ground truth by more
 // than 10 cm (false loops).
 int FalseLoops(const nlohmann::json& loop_stats, const fs::path& seq) {
-  const Trajectory gt = ReadTrajectoryAuto((seq / "mav0/state_groundtruth_estimate0/data.csv").string());
+  const Trajectory gt = io::ReadTrajectoryAuto((seq / "mav0/state_groundtruth_estimate0/data.csv").string());
   int bad = 0;
   for (const auto& l : loop_stats["loops"]) {
     const SE3 rel = GtAt(gt, l["t_candidate"].get<Timestamp>()).Inverse() * GtAt(gt, l["t_query"].get<Timestamp>());
@@ -235,4 +235,4 @@ TEST(VioLoop, NoFalseLoopWithoutRevisits) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -10,7 +10,7 @@
 #include "sim/feature_sim.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 pipeline::SystemConfig ShippedConfig(const std::string& name) {
@@ -40,7 +40,7 @@ pipeline::RunResult RunConfig(const std::string& config) {
 }
 
 double Ate(const pipeline::RunResult& r) {
-  return eval::ComputeAte(r.trajectory, ToTrajectory(EasySequence().gt), eval::EvalOptions{}).stats.rmse;
+  return eval::ComputeAte(r.trajectory, io::ToTrajectory(EasySequence().gt), eval::EvalOptions{}).stats.rmse;
 }
 
 class MsckfFeatureSim : public ::testing::TestWithParam<std::string> {};
@@ -134,7 +134,7 @@ TEST(MsckfEqvioTracks, MonoImuAteUnderSixCentimetres) {
   pipeline::RunOptions ro;
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(*source, ShippedConfig("mono_imu_msckf"), ro);
-  const Trajectory gt = ReadTumTrajectory((test::SharedDir() / "data/euroc_groundtruth/V1_01_easy_original.txt").string());
+  const Trajectory gt = io::ReadTumTrajectory((test::SharedDir() / "data/euroc_groundtruth/V1_01_easy_original.txt").string());
   const auto ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{});
   std::cout << "eqvio mono_imu msckf: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses\n";
   EXPECT_EQ(r.stats.estimator.resets, 0);
@@ -143,4 +143,4 @@ TEST(MsckfEqvioTracks, MonoImuAteUnderSixCentimetres) {
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

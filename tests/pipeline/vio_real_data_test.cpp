@@ -13,7 +13,7 @@
 #include "pipeline/vio_runner.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 pipeline::SystemConfig ConfigFor(const std::string& mode) {
@@ -48,7 +48,7 @@ TEST_P(MicroSlice, RunsInitializesAndMatchesTheGroundTruthAtRest) {
   EXPECT_GT(r.stats.estimator.ceres_iterations, 50);
   for (const auto& p : r.trajectory) ASSERT_TRUE(p.T_W_B.t().allFinite() && p.T_W_B.so3().coeffs().allFinite());
 
-  const Trajectory gt = ReadEurocTrajectory(
+  const Trajectory gt = io::ReadEurocTrajectory(
       (test::SharedDir() / "data/euroc_v101_micro/mav0/state_groundtruth_estimate0/groundtruth_openvins.csv").string());
   const auto ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{});
   std::map<Timestamp, StampedPose> gt_at;
@@ -80,7 +80,7 @@ TEST(EqvioTracks, MonoImuAgainstOriginalGroundTruth) {
   const pipeline::RunResult r = pipeline::RunVio(*source, ConfigFor("mono_imu"), ro);
   EXPECT_EQ(r.stats.counters.frames, 601);
   EXPECT_GE(r.trajectory.size(), 590u);
-  const Trajectory gt = ReadTumTrajectory((test::SharedDir() / "data/euroc_groundtruth/V1_01_easy_original.txt").string());
+  const Trajectory gt = io::ReadTumTrajectory((test::SharedDir() / "data/euroc_groundtruth/V1_01_easy_original.txt").string());
   const auto ate = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{});
   std::cout << "eqvio mono_imu: ATE " << ate.stats.rmse << " m over " << ate.stats.count << " poses, resets "
             << r.stats.estimator.resets << "\n";
@@ -148,4 +148,4 @@ TEST_P(DeterministicBackends, RunsWithTheTimeOffsetFreeAreIdenticalWhateverRanBe
 INSTANTIATE_TEST_SUITE_P(Backends, DeterministicBackends, ::testing::Values("sliding_window", "msckf"));
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -7,7 +7,7 @@
 #include "pipeline/vio_runner.h"
 #include "sim/feature_sim.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 class TrackingLoss : public ::testing::TestWithParam<backend::SensorMode> {};
@@ -45,7 +45,7 @@ TEST_P(TrackingLoss, ResetsAndRecovers) {
   Trajectory tail;
   for (const auto& p : r.trajectory)
     if (p.t >= loss_end + 1'500'000'000) tail.push_back(p);
-  const auto ate = eval::ComputeAte(tail, ToTrajectory(seq.gt), eval::EvalOptions{});
+  const auto ate = eval::ComputeAte(tail, io::ToTrajectory(seq.gt), eval::EvalOptions{});
   std::cout << backend::ToString(GetParam()) << ": resets " << r.stats.estimator.resets << ", ATE after recovery "
             << ate.stats.rmse << " m\n";
   EXPECT_LT(ate.stats.rmse, 0.05);
@@ -57,4 +57,4 @@ INSTANTIATE_TEST_SUITE_P(Modes, TrackingLoss,
                          [](const auto& info) { return backend::ToString(info.param); });
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -8,7 +8,7 @@
 #include "pipeline/vio_runner.h"
 #include "sim/feature_sim.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 // Feature frames where the listed frame indices arrive unreadable (skip = true), as an image
@@ -76,4 +76,4 @@ TEST(VioRunnerTiming, DeterministicRunAlignsTrackingAndEstimatorTimePerFrame) { 
 TEST(VioRunnerTiming, ThreadedRunAlignsTrackingAndEstimatorTimePerFrame) { ExpectAlignedTiming(false); }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

@@ -15,7 +15,7 @@
 #include "pipeline/vio_runner.h"
 #include "support/test_paths.h"
 
-namespace dkvins {
+namespace dkvins::pipeline {
 namespace {
 
 const char* kTracks = "data/euroc_v101_eqvio_30s/eqvio_processed_30s.csv";
@@ -61,7 +61,7 @@ RealRun RunTracks(const std::string& csv, bool estimate_td) {
   pipeline::RunOptions ro;
   ro.deterministic = true;
   const pipeline::RunResult r = pipeline::RunVio(*source, config, ro);
-  const Trajectory gt = ReadTumTrajectory((test::SharedDir() / kGroundTruth).string());
+  const Trajectory gt = io::ReadTumTrajectory((test::SharedDir() / kGroundTruth).string());
   RealRun out;
   out.ate_m = eval::ComputeAte(r.trajectory, gt, eval::EvalOptions{}).stats.rmse;
   out.td_s = r.stats.estimator.calibration.td_s;
@@ -82,4 +82,4 @@ TEST(OnlineTimeOffsetReal, EqvioTracksShiftedBy20msGiveTheUnshiftedOffsetMinus20
 }
 
 }  // namespace
-}  // namespace dkvins
+}  // namespace dkvins::pipeline

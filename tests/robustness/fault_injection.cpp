@@ -135,7 +135,7 @@ CliResult RunPipeline(const fs::path& dataset, const fs::path& out, const std::s
 }
 
 Trajectory ReadFiniteTrajectory(const fs::path& tum) {
-  Trajectory t = ReadTumTrajectory(tum.string());
+  Trajectory t = io::ReadTumTrajectory(tum.string());
   for (const auto& p : t) {
     EXPECT_TRUE(p.T_W_B.t().allFinite() && p.T_W_B.so3().coeffs().allFinite()) << tum << " at " << p.t;
     if (!p.T_W_B.t().allFinite()) break;
@@ -186,7 +186,7 @@ std::vector<long long> FrameStamps(const fs::path& mav0) {
 Trajectory GroundTruth(const fs::path& mav0) {
   fs::path p = mav0 / "state_groundtruth_estimate0/data.csv";
   if (!fs::exists(p)) p = mav0 / "state_groundtruth_estimate0/groundtruth_openvins.csv";
-  return ReadEurocTrajectory(p.string());
+  return io::ReadEurocTrajectory(p.string());
 }
 
 

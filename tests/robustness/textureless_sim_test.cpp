@@ -30,7 +30,7 @@ TEST(TexturelessSim, TwoSecondsWithoutFeaturesThenReinitializes) {
   const pipeline::RunResult r = pipeline::RunVio(source, config, ro);
   EXPECT_GE(r.stats.estimator.resets, 1) << pipeline::ToJson(r.stats).dump();
   for (const auto& p : r.trajectory) ASSERT_TRUE(p.T_W_B.t().allFinite() && p.T_W_B.so3().coeffs().allFinite());
-  const Trajectory gt = ToTrajectory(seq.gt);
+  const Trajectory gt = io::ToTrajectory(seq.gt);
   const double before = AteRmse(r.trajectory, gt, t0, loss0), after = AteRmse(r.trajectory, gt, loss1 + 1'500'000'000, t0 + 12'000'000'000);
   const double cov_after = Coverage(r.trajectory, stamps, loss1 + 1'500'000'000, t0 + 12'000'000'000);
   std::cout << "  resets " << r.stats.estimator.resets << " " << pipeline::ToJson(r.stats)["reset_reasons"].dump() << ", ATE before " << before

@@ -22,7 +22,7 @@ TEST(KalibrFormat, CamchainOfEverySimulatedRigReadsBackAsTheSameRig) {
     const std::vector<CameraCalibration> rig = SimStereoRig(cam);
     const std::string path = (dir / ("camchain_" + ToString(cam) + ".yaml")).string();
     WriteKalibrCamchain(path, rig, "test rig");
-    const std::vector<KalibrCamera> read = ReadKalibrCamchain(path);  // also checks T_cn_cnm1 against T_cam_imu
+    const std::vector<io::KalibrCamera> read = io::ReadKalibrCamchain(path);  // also checks T_cn_cnm1 against T_cam_imu
     ASSERT_EQ(read.size(), 2u) << ToString(cam);
     for (size_t c = 0; c < 2; ++c) {
       EXPECT_TRUE(read[c].calibration.camera.intrinsics() == rig[c].camera.intrinsics()) << ToString(cam) << " cam" << c;
@@ -35,12 +35,12 @@ TEST(KalibrFormat, CamchainOfEverySimulatedRigReadsBackAsTheSameRig) {
 
 TEST(KalibrFormat, ImuNoiseReadsBackInBothKalibrForms) {
   const auto dir = test::ScratchDir();
-  ImuNoise n = EurocImuNoise();
+  ImuNoise n = io::EurocImuNoise();
   n.rate_hz = 100.0;
   for (bool under_imu0 : {false, true}) {
     const std::string path = (dir / (under_imu0 ? "imu0.yaml" : "top.yaml")).string();
     WriteKalibrImu(path, n, under_imu0, "test imu");
-    const KalibrImu r = ReadKalibrImu(path);
+    const io::KalibrImu r = io::ReadKalibrImu(path);
     EXPECT_EQ(r.noise.accel_noise_density, n.accel_noise_density);
     EXPECT_EQ(r.noise.gyro_random_walk, n.gyro_random_walk);
     EXPECT_EQ(r.noise.rate_hz, 100.0);

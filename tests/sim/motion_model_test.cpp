@@ -67,7 +67,7 @@ TEST(MotionModel, LoopRevisitsTheStartTwice) {
 
 TEST(MotionModel, StaysInFreeSpaceAndCamerasLookSideways) {
   const Scene scene = Scene::MakeRoomConstant();
-  const CameraCalibration cam0 = EurocCam0();
+  const CameraCalibration cam0 = io::EurocCam0();
   for (TrajectoryKind kind : kKinds)
     for (std::uint32_t seed : {1u, 2u, 3u}) {
       const MotionModel m(kind, 40.0, seed);

@@ -74,8 +74,8 @@ TEST(RollingShutterSim, WrittenSensorYamlCarriesTheLineDelay) {
   o.duration_s = 3.0;
   const auto dir = test::ScratchDir();
   WriteFeatureSequence(SimulateFeatures(o), dir.string());
-  EXPECT_DOUBLE_EQ(ReadCameraSensorYaml((dir / "mav0/cam0/sensor.yaml").string()).line_delay_s, 3e-5);
-  EXPECT_DOUBLE_EQ(ReadCameraSensorYaml((dir / "mav0/cam1/sensor.yaml").string()).line_delay_s, 3e-5);
+  EXPECT_DOUBLE_EQ(io::ReadCameraSensorYaml((dir / "mav0/cam0/sensor.yaml").string()).line_delay_s, 3e-5);
+  EXPECT_DOUBLE_EQ(io::ReadCameraSensorYaml((dir / "mav0/cam1/sensor.yaml").string()).line_delay_s, 3e-5);
 }
 
 TEST(RollingShutterSim, ReadoutLongerThanAFrameIsRefused) {
@@ -93,7 +93,7 @@ TEST(RollingShutterSim, ReadoutLongerThanAFrameIsRefused) {
 
 TEST(RollingShutterRenderer, EveryRowIsRenderedFromItsOwnPose) {
   const Scene scene = Scene::MakeRoom(4, 0.01);  // textured: a moved row shows other grey levels
-  CameraCalibration cal = EurocCam0();
+  CameraCalibration cal = io::EurocCam0();
   cal.line_delay_s = 3e-5;
   const Renderer r(scene, cal.camera);
   const MotionModel motion(TrajectoryKind::kAggressive, 10.0, 1);

@@ -54,7 +54,7 @@ TEST(Scene, SampledPointsLieOnTheirFaces) {
 // scene texture there. A pose off by 1 cm must not.
 TEST(Renderer, ProjectedScenePointsShowTheirTexture) {
   const Scene scene = Scene::MakeRoom(4, 0.005);
-  const CameraCalibration cal = EurocCam0();
+  const CameraCalibration cal = io::EurocCam0();
   const Renderer r(scene, cal.camera);
   const MotionModel m(TrajectoryKind::kEasy, 40.0, 4);
   std::mt19937_64 rng(11);
@@ -98,7 +98,7 @@ TEST(Renderer, ProjectedScenePointsShowTheirTexture) {
 
 TEST(Renderer, ConstantSceneGivesFaceValuesAndBlackInvalidPixels) {
   const Scene scene = Scene::MakeRoomConstant();
-  const CameraCalibration cal = EurocCam1();
+  const CameraCalibration cal = io::EurocCam1();
   const Renderer r(scene, cal.camera);
   const SE3 T_W_C = MotionModel(TrajectoryKind::kLoop, 40.0, 1).State(7.0).T_W_B * cal.T_B_C;
   std::vector<float> img;

@@ -59,7 +59,7 @@ TEST(SimCameras, WrittenSensorYamlReadsBackAndFisheyeCornersAreRendered) {
     o.camera = c;
     const fs::path out = dir / ToString(c);
     WriteEurocSequence(o, out.string());
-    const EurocDataset ds = EurocDataset::Open(out.string());
+    const io::EurocDataset ds = io::EurocDataset::Open(out.string());
     ASSERT_EQ(ds.cameras().size(), 2u);
     const auto rig = SimStereoRig(c);
     for (int i = 0; i < 2; ++i) {

@@ -25,7 +25,7 @@ inline sim::SimOptions CalibrationSimOptions() {
 
 // Every frame's latest pose, in order.
 inline Trajectory RunOnFeatureSequence(const sim::FeatureSequence& s, backend::VioEstimator* e) {
-  FeatureVelocity velocity;
+  frontend::FeatureVelocity velocity;
   Trajectory est;
   size_t next_imu = 0;
   for (FeatureFrame f : s.frames) {
