@@ -197,6 +197,55 @@ void ExpressInWorldFrame(const AlignmentInput& in, const Vec3& g_hat, double s, 
   for (const auto& [id, p] : res->sfm.points_c0) res->points_W[id] = R_W_c0 * (s * p - origin);
 }
 
+// (b) The linear system in velocities, gravity and scale (VINS-Mono sec. V-B, see the header): the
+// direction of gravity, or false with res->reason when the solution is singular or implausible.
+bool LinearAlignment(const AlignmentInput& in, const MonoInitOptions& o, Vec3* g_hat, MonoInitResult* res) {
+  const int n = static_cast<int>(in.R_c0_B.size());
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b;
+  BuildAlignment(in, Mat3::Identity(), Vec3::Zero(), 0.0, &A, &b);
+  double rms = 0.0;
+  const Eigen::VectorXd x = Solve(A, b, &rms);
+  const Vec3 g = x.segment<3>(3 * n);
+  const double s = x(3 * n + 3);
+  res->gravity_norm_linear = g.norm();
+  if (!x.allFinite()) {
+    res->reason = "linear alignment is singular";
+    return false;
+  }
+  if (!(s > o.min_scale)) {
+    res->reason = "linear alignment gave scale " + Num(s) + " (<= " + Num(o.min_scale) + ")";
+    return false;
+  }
+  if (std::abs(g.norm() - o.gravity_norm) > o.max_gravity_norm_error) {
+    res->reason = "linear alignment gave |g| = " + Num(g.norm()) + " m/s^2 (expected " + Num(o.gravity_norm) +
+                  " +- " + Num(o.max_gravity_norm_error) + ")";
+    return false;
+  }
+  *g_hat = g.normalized();
+  return true;
+}
+
+// (c) Gravity refined on the sphere of radius |g| in its 2-D tangent plane (and optionally the
+// accelerometer bias, as in VI ORB-SLAM).
+bool RefineGravityOnSphere(const AlignmentInput& in, const MonoInitOptions& o, double ba_weight, Vec3* g_hat,
+                           std::string* reason) {
+  const int n = static_cast<int>(in.R_c0_B.size());
+  Eigen::MatrixXd A;
+  Eigen::VectorXd b;
+  for (int it = 0; it < o.gravity_refine_iterations; ++it) {
+    const Eigen::Matrix<double, 3, 2> B = TangentBasis(*g_hat);
+    BuildAlignment(in, B, o.gravity_norm * *g_hat, ba_weight, &A, &b);
+    const Eigen::VectorXd x = Solve(A, b, nullptr);
+    if (!x.allFinite()) {
+      *reason = "gravity refinement is singular";
+      return false;
+    }
+    *g_hat = (o.gravity_norm * *g_hat + B * x.segment<2>(3 * n)).normalized();
+  }
+  return true;
+}
+
 }  // namespace
 
 MonoInitResult AlignVisualInertial(const SfmResult& sfm,
@@ -230,47 +279,19 @@ MonoInitResult AlignVisualInertial(const SfmResult& sfm,
   if (!EstimateGyroBias(preintegrations, o, &in, &bg, &res.reason)) return res;
   res.gyro_bias = bg;
 
-  // (b) Velocities, gravity and scale.
+  // (b) Velocities, gravity and scale; (c) gravity refined on the sphere.
+  Vec3 g_hat;
+  if (!LinearAlignment(in, o, &g_hat, &res)) return res;
+  const double ba_weight = o.estimate_accel_bias ? o.alignment_row_sigma / o.accel_bias_prior_sigma : 0.0;
+  if (!RefineGravityOnSphere(in, o, ba_weight, &g_hat, &res.reason)) return res;
+  // Final velocities and scale with gravity fixed on the sphere.
   Eigen::MatrixXd A;
   Eigen::VectorXd b;
-  BuildAlignment(in, Mat3::Identity(), Vec3::Zero(), 0.0, &A, &b);
-  double rms = 0.0;
-  Eigen::VectorXd x = Solve(A, b, &rms);
-  Vec3 g = x.segment<3>(3 * n);
-  double s = x(3 * n + 3);
-  res.gravity_norm_linear = g.norm();
-  if (!x.allFinite()) {
-    res.reason = "linear alignment is singular";
-    return res;
-  }
-  if (!(s > o.min_scale)) {
-    res.reason = "linear alignment gave scale " + Num(s) + " (<= " + Num(o.min_scale) + ")";
-    return res;
-  }
-  if (std::abs(g.norm() - o.gravity_norm) > o.max_gravity_norm_error) {
-    res.reason = "linear alignment gave |g| = " + Num(g.norm()) + " m/s^2 (expected " + Num(o.gravity_norm) + " +- " +
-                 Num(o.max_gravity_norm_error) + ")";
-    return res;
-  }
-
-  // (c) Gravity refinement on the sphere (and optionally the accelerometer bias, as in VI ORB-SLAM).
-  const double ba_weight = o.estimate_accel_bias ? o.alignment_row_sigma / o.accel_bias_prior_sigma : 0.0;
-  Vec3 g_hat = g.normalized();
-  for (int it = 0; it < o.gravity_refine_iterations; ++it) {
-    const Eigen::Matrix<double, 3, 2> B = TangentBasis(g_hat);
-    BuildAlignment(in, B, o.gravity_norm * g_hat, ba_weight, &A, &b);
-    x = Solve(A, b, nullptr);
-    if (!x.allFinite()) {
-      res.reason = "gravity refinement is singular";
-      return res;
-    }
-    g_hat = (o.gravity_norm * g_hat + B * x.segment<2>(3 * n)).normalized();
-  }
-  // Final velocities and scale with gravity fixed on the sphere.
   BuildAlignment(in, Eigen::MatrixXd(3, 0), o.gravity_norm * g_hat, ba_weight, &A, &b);
-  x = Solve(A, b, &rms);
-  s = x(3 * n);
-  g = o.gravity_norm * g_hat;
+  double rms = 0.0;
+  const Eigen::VectorXd x = Solve(A, b, &rms);
+  const double s = x(3 * n);
+  const Vec3 g = o.gravity_norm * g_hat;
   const Vec3 ba = o.estimate_accel_bias ? Vec3(x.segment<3>(3 * n + 1)) : Vec3::Zero();
   res.accel_bias = ba;
   res.gravity_c0 = g;

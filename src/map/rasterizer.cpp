@@ -124,6 +124,124 @@ void BuildTileLists(const std::vector<Splat2D>& splats, const TileGrid& grid, Re
   }
 }
 
+// One tile's pixel rectangle [x0, xe) x [y0, ye), its splats (in its list's order) and, per
+// pixel row, the splats whose extent reaches that row.
+struct TileRows {
+  int x0 = 0, y0 = 0, xe = 0, ye = 0;
+  int n = 0;  // xe - x0
+  std::vector<TileSplat> splats;
+  std::vector<std::vector<int>> rows;
+};
+
+TileRows MakeTileRows(const GaussianSet& set, const RenderResult& r, const TileGrid& grid, int t, int W, int H,
+                      double min_alpha) {
+  TileRows tr;
+  tr.x0 = (t % grid.nx) * grid.size;
+  tr.y0 = (t / grid.nx) * grid.size;
+  tr.splats = TileSplats(set, r, r.tile_start[t], r.tile_start[t + 1], min_alpha);
+  tr.xe = std::min(W, tr.x0 + grid.size);
+  tr.n = tr.xe - tr.x0;
+  tr.ye = std::min(H, tr.y0 + grid.size);
+  tr.rows.resize(tr.ye - tr.y0);
+  RowLists(tr.splats, tr.y0, tr.ye, &tr.rows);
+  return tr;
+}
+
+// The (tile, Gaussian) entries' gradients summed per Gaussian in list order (deterministic).
+std::vector<Splat2DGrad> SumPerGaussian(const RenderResult& r, const std::vector<Splat2DGrad>& entry_grad,
+                                        size_t gaussians) {
+  std::vector<Splat2DGrad> g2(gaussians);
+  for (size_t k = 0; k < r.list.size(); ++k) {
+    Splat2DGrad& d = g2[r.list[k]];
+    const Splat2DGrad& e = entry_grad[k];
+    d.uv += e.uv;
+    d.opacity += e.opacity;
+    for (int j = 0; j < 3; ++j) {
+      d.conic[j] += e.conic[j];
+      d.colour[j] += e.colour[j];
+    }
+  }
+  return g2;
+}
+
+// One tile's share of the backward pass: each (tile, Gaussian) entry's gradient, summed over
+// the tile's pixels in row-major order.
+void BackwardTile(const GaussianSet& set, const RenderResult& r, const RasterOptions& o, const TileGrid& grid,
+                  int t, const Image& dL_dimage, std::vector<Splat2DGrad>* entry_grad) {
+  const int W = r.image.width, H = r.image.height, C = set.channels;
+  const int b = r.tile_start[t];
+  const TileRows tile = MakeTileRows(set, r, grid, t, W, H, o.min_alpha);
+  const int x0 = tile.x0, y0 = tile.y0, xe = tile.xe, ye = tile.ye, n = tile.n;
+  const std::vector<TileSplat>& ts = tile.splats;
+  const std::vector<std::vector<int>>& rows = tile.rows;
+  // Per pixel of the row: the backward state of a per-pixel loop, kept while the splats are
+  // visited back to front (each entry's gradient still sums its pixels in row-major order).
+  std::vector<int> last(n);
+  std::vector<double> T_final(n), T(n), dC(3 * size_t(n)), bg_dot(n), accum(3 * size_t(n)), last_alpha(n),
+      last_col(3 * size_t(n));
+  for (int y = y0; y < ye; ++y) {
+    const std::vector<int>& row = rows[y - y0];
+    int max_last = b;
+    for (int j = 0; j < n; ++j) {
+      const size_t pix = size_t(y) * W + x0 + j;
+      T_final[j] = T[j] = r.transmittance[pix];
+      last[j] = r.last_entry[pix];
+      max_last = std::max(max_last, last[j]);
+      bg_dot[j] = 0;
+      for (int c = 0; c < C; ++c) {
+        dC[3 * j + c] = dL_dimage.at(c, y, x0 + j);
+        bg_dot[j] += o.background[c] * dC[3 * j + c];
+        accum[3 * j + c] = last_col[3 * j + c] = 0;
+      }
+      last_alpha[j] = 0;
+    }
+    // Start behind the last entry that contributed to any pixel of the row (the forward pass
+    // stopped there): deep tiles hold far more entries than reach a pixel.
+    const int first_after = static_cast<int>(
+        std::lower_bound(row.begin(), row.end(), max_last, [&](int i, int v) { return ts[i].entry < v; }) -
+        row.begin());
+    for (int ri = first_after - 1; ri >= 0; --ri) {
+      const TileSplat& sp = ts[row[ri]];
+      int xa, xb;
+      if (!SpanInRow(sp, x0, xe, &xa, &xb)) continue;
+      const int k = sp.entry;
+      Splat2DGrad& eg = (*entry_grad)[k];
+      for (int x = xa; x <= xb; ++x) {
+        const int j = x - x0;
+        if (k >= last[j]) continue;
+        double dx, dy;
+        const double power = Power(sp, x, y, &dx, &dy);
+        if (power > 0 || power < sp.min_power) continue;
+        const double G = std::exp(power);
+        const double raw_alpha = sp.opacity * G;
+        const double alpha = std::min(o.max_alpha, raw_alpha);
+        if (alpha < o.min_alpha) continue;
+        T[j] /= (1.0 - alpha);  // transmittance in front of this splat
+        double dL_dalpha = 0;
+        for (int c = 0; c < C; ++c) {
+          const int jc = 3 * j + c;
+          eg.colour[c] += alpha * T[j] * dC[jc];
+          // accum = colour blended behind this splat (normalized by its transmittance).
+          accum[jc] = last_alpha[j] * last_col[jc] + (1.0 - last_alpha[j]) * accum[jc];
+          last_col[jc] = sp.colour[c];
+          dL_dalpha += (sp.colour[c] - accum[jc]) * T[j] * dC[jc];
+        }
+        dL_dalpha -= T_final[j] / (1.0 - alpha) * bg_dot[j];
+        last_alpha[j] = alpha;
+        if (raw_alpha >= o.max_alpha) continue;  // clamped: no gradient to opacity or shape
+        eg.opacity += G * dL_dalpha;
+        const double dL_dpower = sp.opacity * G * dL_dalpha;
+        // power = -0.5 (a dx^2 + c dy^2) - b dx dy, d = pixel - uv.
+        eg.uv.x() += dL_dpower * (sp.ca * dx + sp.cb * dy);
+        eg.uv.y() += dL_dpower * (sp.cb * dx + sp.cc * dy);
+        eg.conic[0] += -0.5 * dx * dx * dL_dpower;
+        eg.conic[1] += -dx * dy * dL_dpower;
+        eg.conic[2] += -0.5 * dy * dy * dL_dpower;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 RenderResult Render(const GaussianSet& set, const View& view, const RasterOptions& o) {
@@ -145,12 +263,10 @@ RenderResult Render(const GaussianSet& set, const View& view, const RasterOption
     std::sort(r.list.begin() + b, r.list.begin() + e, [&](int i, int j) {
       return r.splats[i].depth < r.splats[j].depth || (r.splats[i].depth == r.splats[j].depth && i < j);
     });
-    const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
-    const std::vector<TileSplat> ts = TileSplats(set, r, b, e, o.min_alpha);
-    const int xe = std::min(W, x0 + grid.size), n = xe - x0;
-    const int ye = std::min(H, y0 + grid.size);
-    std::vector<std::vector<int>> rows(ye - y0);
-    RowLists(ts, y0, ye, &rows);
+    const TileRows tile = MakeTileRows(set, r, grid, t, W, H, o.min_alpha);
+    const int x0 = tile.x0, y0 = tile.y0, xe = tile.xe, ye = tile.ye, n = tile.n;
+    const std::vector<TileSplat>& ts = tile.splats;
+    const std::vector<std::vector<int>>& rows = tile.rows;
     std::vector<int> last(n);
     std::vector<double> T(n), col(3 * size_t(n));
     std::vector<char> done(n);
@@ -207,99 +323,16 @@ Image Coverage(const RenderResult& r) {
 RenderGradients RenderBackward(const GaussianSet& set, const View& view, const RasterOptions& o,
                                const RenderResult& r, const Image& dL_dimage, bool want_pose) {
   if (!dL_dimage.SameShape(r.image)) throw Error("RenderBackward: gradient image shape differs from the render");
-  const int W = view.width(), H = view.height(), C = set.channels;
+  const int W = view.width(), H = view.height();
   const TileGrid grid = Grid(view, o);
   std::vector<Splat2DGrad> entry_grad(r.list.size());  // one slot per (tile, Gaussian) entry
 
-  ForEachTile(grid.count(), o.threads, [&](int t) {
-    const int b = r.tile_start[t], e = r.tile_start[t + 1];
-    const int x0 = (t % grid.nx) * grid.size, y0 = (t / grid.nx) * grid.size;
-    const std::vector<TileSplat> ts = TileSplats(set, r, b, e, o.min_alpha);
-    const int xe = std::min(W, x0 + grid.size), n = xe - x0;
-    // Per pixel of the row: the backward state of a per-pixel loop, kept while the splats are
-    // visited back to front (each entry's gradient still sums its pixels in row-major order).
-    const int ye = std::min(H, y0 + grid.size);
-    std::vector<std::vector<int>> rows(ye - y0);
-    RowLists(ts, y0, ye, &rows);
-    std::vector<int> last(n);
-    std::vector<double> T_final(n), T(n), dC(3 * size_t(n)), bg_dot(n), accum(3 * size_t(n)), last_alpha(n),
-        last_col(3 * size_t(n));
-    for (int y = y0; y < ye; ++y) {
-      const std::vector<int>& row = rows[y - y0];
-      int max_last = b;
-      for (int j = 0; j < n; ++j) {
-        const size_t pix = size_t(y) * W + x0 + j;
-        T_final[j] = T[j] = r.transmittance[pix];
-        last[j] = r.last_entry[pix];
-        max_last = std::max(max_last, last[j]);
-        bg_dot[j] = 0;
-        for (int c = 0; c < C; ++c) {
-          dC[3 * j + c] = dL_dimage.at(c, y, x0 + j);
-          bg_dot[j] += o.background[c] * dC[3 * j + c];
-          accum[3 * j + c] = last_col[3 * j + c] = 0;
-        }
-        last_alpha[j] = 0;
-      }
-      // Start behind the last entry that contributed to any pixel of the row (the forward pass
-      // stopped there): deep tiles hold far more entries than reach a pixel.
-      const int first_after = static_cast<int>(
-          std::lower_bound(row.begin(), row.end(), max_last, [&](int i, int v) { return ts[i].entry < v; }) -
-          row.begin());
-      for (int ri = first_after - 1; ri >= 0; --ri) {
-        const TileSplat& sp = ts[row[ri]];
-        int xa, xb;
-        if (!SpanInRow(sp, x0, xe, &xa, &xb)) continue;
-        const int k = sp.entry;
-        Splat2DGrad& eg = entry_grad[k];
-        for (int x = xa; x <= xb; ++x) {
-          const int j = x - x0;
-          if (k >= last[j]) continue;
-          double dx, dy;
-          const double power = Power(sp, x, y, &dx, &dy);
-          if (power > 0 || power < sp.min_power) continue;
-          const double G = std::exp(power);
-          const double raw_alpha = sp.opacity * G;
-          const double alpha = std::min(o.max_alpha, raw_alpha);
-          if (alpha < o.min_alpha) continue;
-          T[j] /= (1.0 - alpha);  // transmittance in front of this splat
-          double dL_dalpha = 0;
-          for (int c = 0; c < C; ++c) {
-            const int jc = 3 * j + c;
-            eg.colour[c] += alpha * T[j] * dC[jc];
-            // accum = colour blended behind this splat (normalized by its transmittance).
-            accum[jc] = last_alpha[j] * last_col[jc] + (1.0 - last_alpha[j]) * accum[jc];
-            last_col[jc] = sp.colour[c];
-            dL_dalpha += (sp.colour[c] - accum[jc]) * T[j] * dC[jc];
-          }
-          dL_dalpha -= T_final[j] / (1.0 - alpha) * bg_dot[j];
-          last_alpha[j] = alpha;
-          if (raw_alpha >= o.max_alpha) continue;  // clamped: no gradient to opacity or shape
-          eg.opacity += G * dL_dalpha;
-          const double dL_dpower = sp.opacity * G * dL_dalpha;
-          // power = -0.5 (a dx^2 + c dy^2) - b dx dy, d = pixel - uv.
-          eg.uv.x() += dL_dpower * (sp.ca * dx + sp.cb * dy);
-          eg.uv.y() += dL_dpower * (sp.cb * dx + sp.cc * dy);
-          eg.conic[0] += -0.5 * dx * dx * dL_dpower;
-          eg.conic[1] += -dx * dy * dL_dpower;
-          eg.conic[2] += -0.5 * dy * dy * dL_dpower;
-        }
-      }
-    }
-  });
+  ForEachTile(grid.count(), o.threads,
+              [&](int t) { BackwardTile(set, r, o, grid, t, dL_dimage, &entry_grad); });
 
-  // Sum the entries per Gaussian in list order (deterministic), then the chain rule per Gaussian.
+  // The chain rule per Gaussian from its entries' sum.
   const size_t n = set.size();
-  std::vector<Splat2DGrad> g2(n);
-  for (size_t k = 0; k < r.list.size(); ++k) {
-    Splat2DGrad& d = g2[r.list[k]];
-    const Splat2DGrad& e = entry_grad[k];
-    d.uv += e.uv;
-    d.opacity += e.opacity;
-    for (int j = 0; j < 3; ++j) {
-      d.conic[j] += e.conic[j];
-      d.colour[j] += e.colour[j];
-    }
-  }
+  const std::vector<Splat2DGrad> g2 = SumPerGaussian(r, entry_grad, n);
   RenderGradients out;
   out.params.assign(n, GaussianGrad{});
   out.uv_norm.assign(n, 0.0);
