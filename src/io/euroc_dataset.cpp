@@ -236,15 +236,7 @@ bool AcceptImuSample(const ImuSample& s, const EurocReadOptions& options, double
 
 EurocDataset EurocDataset::FromParts(Parts parts) {
   EurocDataset ds;
-  ds.mav0_ = std::move(parts.root);
-  ds.cameras_ = std::move(parts.cameras);
-  ds.has_imu_ = parts.has_imu;
-  ds.imu_noise_ = parts.imu_noise;
-  ds.frames_ = std::move(parts.frames);
-  ds.imu_ = std::move(parts.imu);
-  ds.ground_truth_ = std::move(parts.ground_truth);
-  ds.ground_truth_path_ = std::move(parts.ground_truth_path);
-  ds.diagnostics_ = std::move(parts.diagnostics);
+  ds.parts_ = std::move(parts);
   return ds;
 }
 
@@ -265,24 +257,24 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
     throw DataError(fmt::format("{}: no mav0/cam0 folder (expected an EuRoC ASL folder)", dir));
 
   EurocDataset ds;
-  ds.mav0_ = mav0.string();
+  ds.parts_.root = mav0.string();
   ds.options_ = options;
-  Diagnostics* diag = &ds.diagnostics_;
+  Diagnostics* diag = &ds.parts_.diagnostics;
 
   // Cameras.
   const bool external = !options.cameras.empty();
-  ds.cameras_.push_back(external ? options.cameras[0] : ReadCameraYaml(mav0 / "cam0"));
+  ds.parts_.cameras.push_back(external ? options.cameras[0] : ReadCameraYaml(mav0 / "cam0"));
   std::vector<ImageRow> left = ReadImageList(mav0 / "cam0", options.images_required, diag);
   std::vector<ImageRow> right;
   if (fs::is_directory(mav0 / "cam1") && (!external || options.cameras.size() > 1)) {
-    ds.cameras_.push_back(external ? options.cameras[1] : ReadCameraYaml(mav0 / "cam1"));
+    ds.parts_.cameras.push_back(external ? options.cameras[1] : ReadCameraYaml(mav0 / "cam1"));
     right = ReadImageList(mav0 / "cam1", options.images_required, diag);
   }
   for (auto* rows : {&left, &right})
     for (ImageRow& r : *rows) r.t += options.cam_time_shift_ns;
   if (left.empty() && options.images_required) throw DataError((mav0 / "cam0" / "data.csv").string() + ": no usable image rows");
 
-  ds.frames_ = PairStereoImages(left, right, {"cam0", "cam1", (mav0 / "cam1" / "data.csv").string()},
+  ds.parts_.frames = PairStereoImages(left, right, {"cam0", "cam1", (mav0 / "cam1" / "data.csv").string()},
                                 options.stereo_tolerance_ns, diag);
 
   // IMU.
@@ -290,20 +282,20 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
   if (fs::is_directory(imu_dir)) {
     const fs::path yaml = imu_dir / "sensor.yaml";
     if (options.has_imu_noise) {
-      ds.imu_noise_ = options.imu_noise;  // the body is the IMU: T_B_I stays identity
+      ds.parts_.imu_noise = options.imu_noise;  // the body is the IMU: T_B_I stays identity
     } else {
       if (!fs::exists(yaml)) throw DataError(yaml.string() + ": missing IMU calibration");
       try {
         const ImuCalibration cal = ReadImuSensorYaml(yaml.string());
-        ds.imu_noise_ = cal.noise;
-        ds.T_B_I_ = cal.T_B_I;
+        ds.parts_.imu_noise = cal.noise;
+        ds.parts_.T_B_I = cal.T_B_I;
       } catch (const ConfigError& e) {
         throw DataError(e.what());
       }
     }
     const std::string csv = (imu_dir / "data.csv").string();
     if (!fs::exists(csv)) throw DataError(csv + ": missing IMU data");
-    ds.has_imu_ = true;
+    ds.parts_.has_imu = true;
     ImuOrder imu_order;
     std::vector<double> v;
     ForEachCsvRow(csv, [&](const std::vector<std::string>& f, int line) {
@@ -313,17 +305,17 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
       s.t = t;
       s.gyro = Vec3(v[0], v[1], v[2]);
       s.accel = Vec3(v[3], v[4], v[5]);
-      if (!AcceptImuSample(s, options, ds.imu_noise_.rate_hz, {csv, line}, &imu_order, diag)) return;
-      ds.imu_.push_back(s);
+      if (!AcceptImuSample(s, options, ds.parts_.imu_noise.rate_hz, {csv, line}, &imu_order, diag)) return;
+      ds.parts_.imu.push_back(s);
     });
-    if (ds.imu_.empty()) throw DataError(csv + ": no usable IMU rows");
+    if (ds.parts_.imu.empty()) throw DataError(csv + ": no usable IMU rows");
   }
 
   if (options.read_ground_truth) {
     const fs::path gt = GroundTruthFile(mav0);
     if (!gt.empty()) {
-      ds.ground_truth_path_ = gt.string();
-      ds.ground_truth_ = ReadGroundTruthRows(gt.string(), diag);
+      ds.parts_.ground_truth_path = gt.string();
+      ds.parts_.ground_truth = ReadGroundTruthRows(gt.string(), diag);
     }
   }
   return ds;
@@ -331,7 +323,7 @@ EurocDataset EurocDataset::Open(const std::string& dir, const EurocReadOptions& 
 
 int EurocDataset::NumStereoPairs() const {
   return static_cast<int>(
-      std::count_if(frames_.begin(), frames_.end(), [](const StereoFrameRef& f) { return f.has_right; }));
+      std::count_if(parts_.frames.begin(), parts_.frames.end(), [](const StereoFrameRef& f) { return f.has_right; }));
 }
 
 cv::Mat LoadGreyImage(const std::string& path, int expected_width, int expected_height, Diagnostics* diag) {
@@ -355,13 +347,13 @@ cv::Mat LoadGreyImage(const std::string& path, int expected_width, int expected_
 }
 
 bool EurocDataset::LoadImages(const StereoFrameRef& frame, cv::Mat* left, cv::Mat* right, Diagnostics* diag) const {
-  const Camera& c0 = cameras_[0].camera;
+  const Camera& c0 = parts_.cameras[0].camera;
   *left = LoadGreyImage(frame.left_path, c0.width(), c0.height(), diag);
   bool ok = !left->empty();
   if (right) {
     right->release();
-    if (frame.has_right && cameras_.size() > 1) {
-      const Camera& c1 = cameras_[1].camera;
+    if (frame.has_right && parts_.cameras.size() > 1) {
+      const Camera& c1 = parts_.cameras[1].camera;
       *right = LoadGreyImage(frame.right_path, c1.width(), c1.height(), diag);
       ok = ok && !right->empty();
     }
@@ -371,8 +363,8 @@ bool EurocDataset::LoadImages(const StereoFrameRef& frame, cv::Mat* left, cv::Ma
 
 ImuSamples EurocDataset::ImuBetween(Timestamp t0, Timestamp t1) const {
   auto cmp = [](Timestamp t, const ImuSample& s) { return t < s.t; };
-  auto b = std::upper_bound(imu_.begin(), imu_.end(), t0, cmp);
-  auto e = std::upper_bound(imu_.begin(), imu_.end(), t1, cmp);
+  auto b = std::upper_bound(parts_.imu.begin(), parts_.imu.end(), t0, cmp);
+  auto e = std::upper_bound(parts_.imu.begin(), parts_.imu.end(), t1, cmp);
   if (e < b) return {};
   return ImuSamples(b, e);
 }

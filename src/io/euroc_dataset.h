@@ -95,22 +95,23 @@ class EurocDataset {
     std::vector<GroundTruthState> ground_truth;
     std::string ground_truth_path;
     Diagnostics diagnostics;
+    SE3 T_B_I;  // IMU -> body (identity unless the imu0 sensor.yaml says otherwise)
   };
   static EurocDataset FromParts(Parts parts);
 
-  const std::string& mav0_dir() const { return mav0_; }
+  const std::string& mav0_dir() const { return parts_.root; }
   // cam0, then cam1 when present.
-  const std::vector<CameraCalibration>& cameras() const { return cameras_; }
-  bool is_stereo() const { return cameras_.size() > 1; }
-  bool has_imu() const { return has_imu_; }
-  const ImuNoise& imu_noise() const { return imu_noise_; }
-  const SE3& T_B_I() const { return T_B_I_; }
-  const std::vector<StereoFrameRef>& frames() const { return frames_; }  // increasing t
+  const std::vector<CameraCalibration>& cameras() const { return parts_.cameras; }
+  bool is_stereo() const { return parts_.cameras.size() > 1; }
+  bool has_imu() const { return parts_.has_imu; }
+  const ImuNoise& imu_noise() const { return parts_.imu_noise; }
+  const SE3& T_B_I() const { return parts_.T_B_I; }
+  const std::vector<StereoFrameRef>& frames() const { return parts_.frames; }  // increasing t
   int NumStereoPairs() const;
-  const ImuSamples& imu() const { return imu_; }  // strictly increasing t
-  const std::vector<GroundTruthState>& ground_truth() const { return ground_truth_; }
-  const std::string& ground_truth_path() const { return ground_truth_path_; }  // "" if none
-  const Diagnostics& diagnostics() const { return diagnostics_; }
+  const ImuSamples& imu() const { return parts_.imu; }  // strictly increasing t
+  const std::vector<GroundTruthState>& ground_truth() const { return parts_.ground_truth; }
+  const std::string& ground_truth_path() const { return parts_.ground_truth_path; }  // "" if none
+  const Diagnostics& diagnostics() const { return parts_.diagnostics; }
 
   // Loads the frame's images as 8-bit grey. False (with a warning in *diag if given, else logged)
   // when an image is unreadable/truncated or its size differs from the calibration resolution.
@@ -121,17 +122,8 @@ class EurocDataset {
  private:
   EurocDataset() = default;
 
-  std::string mav0_;
+  Parts parts_;  // what was read
   EurocReadOptions options_;
-  std::vector<CameraCalibration> cameras_;
-  bool has_imu_ = false;
-  ImuNoise imu_noise_;
-  SE3 T_B_I_;
-  std::vector<StereoFrameRef> frames_;
-  ImuSamples imu_;
-  std::vector<GroundTruthState> ground_truth_;
-  std::string ground_truth_path_;
-  Diagnostics diagnostics_;
 };
 
 // Loads one image as 8-bit grey and checks its size; empty Mat + warning on failure.

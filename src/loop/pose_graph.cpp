@@ -76,13 +76,20 @@ bool PoseGraph::Optimize() {
 }
 
 namespace {
-ceres::Solver::Options SolverOptions(int max_iterations) {
+// Sparse Cholesky, one thread, silent; false (with a warning) when Ceres fails.
+bool SolveGraph(int max_iterations, ceres::Problem* problem) {
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   so.max_num_iterations = max_iterations;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
-  return so;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, problem, &summary);
+  if (summary.termination_type == ceres::FAILURE) {
+    spdlog::warn("pose graph: optimization failed: {}", summary.message);
+    return false;
+  }
+  return true;
 }
 }  // namespace
 
@@ -125,12 +132,7 @@ bool PoseGraph::Optimize4Dof() {
       problem.SetParameterBlockConstant(&yaw[i]);
     }
   }
-  ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(options_.max_iterations), &problem, &summary);
-  if (summary.termination_type == ceres::FAILURE) {
-    spdlog::warn("pose graph: optimization failed: {}", summary.message);
-    return false;
-  }
+  if (!SolveGraph(options_.max_iterations, &problem)) return false;
   for (int i = 0; i < n; ++i)
     if (!nodes_[i].fixed) nodes_[i].estimate = SE3(Mat3(RotZ(yaw[i]) * B[i]), Vec3(Eigen::Map<Vec3>(&p[3 * i])));
   return true;
@@ -155,12 +157,7 @@ bool PoseGraph::Optimize6Dof() {
     problem.SetManifold(&x[7 * i], &manifold);
     if (nodes_[i].fixed) problem.SetParameterBlockConstant(&x[7 * i]);
   }
-  ceres::Solver::Summary summary;
-  ceres::Solve(SolverOptions(options_.max_iterations), &problem, &summary);
-  if (summary.termination_type == ceres::FAILURE) {
-    spdlog::warn("pose graph: optimization failed: {}", summary.message);
-    return false;
-  }
+  if (!SolveGraph(options_.max_iterations, &problem)) return false;
   for (int i = 0; i < n; ++i)
     if (!nodes_[i].fixed) nodes_[i].estimate = PoseFromBlock(&x[7 * i]);
   return true;
