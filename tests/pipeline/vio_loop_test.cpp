@@ -181,6 +181,26 @@ TEST(VioLoop, LoopsReduceAteWithoutFalseLoops) {
   EXPECT_EQ(FalseLoops(ls, seq), 0);
 }
 
+// The same scene with the IMU (stereo_imu.yaml as shipped: the 4-DoF pose graph, yaw and
+// position only, since roll and pitch are observable from gravity). The odometry drifts less
+// than without the IMU, so the loops have less to correct; they must still close, lower the
+// ATE and agree with the ground truth.
+TEST(VioLoop, StereoImuLoopsReduceAteOnTheFourDofGraphWithoutFalseLoops) {
+  const auto seq = LoopScene();
+  auto c = Config("stereo_imu.yaml");
+  ASSERT_EQ(c.loop.mode, loop::PoseGraphMode::k4Dof);
+  auto source = pipeline::OpenFrameSource(seq.string());
+  const auto r = RunLoopVio(*source, c, test::ScratchDir() / "out");
+  const nlohmann::json ls = pipeline::ToJson(r.stats)["loop"];
+  const double ate_odom = Ate(r.trajectory, seq), ate_loop = Ate(r.trajectory_loop, seq);
+  std::cout << "loop seq " << kLoopSeconds << " s stereo_imu: odometry ATE " << ate_odom << " m, loop-corrected "
+            << ate_loop << " m; " << ls["loops_applied"] << " loops, " << ls["rejected"] << " rejected\n";
+  ASSERT_GE(ls["loops_applied"].get<int>(), 1);
+  EXPECT_EQ(r.trajectory_loop.size(), r.trajectory.size());
+  EXPECT_LT(ate_loop, 0.85 * ate_odom);  // measured: 8.2 -> 5.4 mm (0.67x), 32 loops
+  EXPECT_EQ(FalseLoops(ls, seq), 0);
+}
+
 TEST(VioLoop, SavedMapRelocalizesASecondRunWithin1sAnd5cm) {
   const auto seq = LoopScene();
   const auto r = LoopSceneRun();
