@@ -73,12 +73,17 @@ double MahalanobisDistanceSparse(const MatX& H, const VecX& r, const MatX& P, do
 void CompressMeasurement(MatX* H, VecX* r) {
   const int rows = static_cast<int>(H->rows()), cols = static_cast<int>(H->cols());
   if (rows <= cols) return;
-  // H^T H = P^T L D L^T P (pivoted LDLT: positive semi-definite, the gauge directions give
-  // D ~ 0) and H' = D^1/2 L^T P, r' = D^-1/2 L^-1 P H^T r: H'^T H' = H^T H, H'^T r' = H^T r.
-  // The same update as Q^T [H r] of a QR (isotropic noise), at a quarter of the flops.
   MatX A = MatX::Zero(cols, cols);
   A.selfadjointView<Eigen::Lower>().rankUpdate(H->transpose());
   const VecX b = H->transpose() * (*r);
+  CompressNormalEquations(A, b, H, r);
+}
+
+void CompressNormalEquations(const MatX& A, const VecX& b, MatX* H, VecX* r) {
+  const int cols = static_cast<int>(A.cols());
+  // H^T H = P^T L D L^T P (pivoted LDLT: positive semi-definite, the gauge directions give
+  // D ~ 0) and H' = D^1/2 L^T P, r' = D^-1/2 L^-1 P H^T r: H'^T H' = H^T H, H'^T r' = H^T r.
+  // The same update as Q^T [H r] of a QR (isotropic noise), at a quarter of the flops.
   const Eigen::LDLT<MatX, Eigen::Lower> ldlt(A.selfadjointView<Eigen::Lower>());
   const VecX D = ldlt.vectorD();
   const MatX L = ldlt.matrixL();
@@ -102,19 +107,24 @@ void CompressMeasurement(MatX* H, VecX* r) {
 
 VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
   const MatX& P = s->P;
-  const MatX PHt = P * H.transpose();
-  MatX S = H * PHt;
+  // H's zero columns (the IMU block for feature rows) take no part in P H^T and H P H^T.
+  std::vector<int> used;
+  for (int c = 0; c < H.cols(); ++c)
+    if (!H.col(c).isZero(0.0)) used.push_back(c);
+  const MatX Hu = H(Eigen::all, used);
+  const MatX PHt = P(Eigen::all, used) * Hu.transpose();
+  MatX S = Hu * PHt(used, Eigen::all);
   S.diagonal() += noise_var;
   const MatX K = S.ldlt().solve(PHt.transpose()).transpose();
   // (I - K H) P (I - K H)^T + K R K^T expanded: P - K (P H^T)^T - (P H^T) K^T + K S K^T, the
   // same for any gain K, in O(n^2 m) instead of the products' O(n^3) (a state with SLAM features
-  // is 2-3x larger than the clones alone).
+  // is 2-3x larger than the clones alone). X = K (P H^T)^T gives the middle terms as X + X^T and
+  // K S K^T is symmetric: only the lower triangle is formed, then mirrored.
   const MatX KS = K * S;
-  MatX Pn = P;
-  Pn.noalias() -= K * PHt.transpose();
-  Pn.noalias() -= PHt * K.transpose();
-  Pn.noalias() += KS * K.transpose();
-  s->P = 0.5 * (Pn + Pn.transpose());
+  const MatX X = K * PHt.transpose();
+  MatX Pn = P - X - X.transpose();
+  Pn.triangularView<Eigen::Lower>() += KS * K.transpose();
+  s->P = Pn.selfadjointView<Eigen::Lower>();
   VecX dx = K * r;
   s->ApplyCorrection(dx);
   return dx;

@@ -25,6 +25,9 @@ double MahalanobisDistanceSparse(const MatX& H, const VecX& r, const MatX& P, do
 // equations (H'^T H' = H^T H, H'^T r' = H^T r): for isotropic noise the same update as the QR
 // compression Q^T [H r] of Mourikis & Roumeliotis (eq. 26), from a pivoted LDLT of H^T H.
 void CompressMeasurement(MatX* H, VecX* r);
+// The same from the normal equations A = H^T H (lower triangle read) and b = H^T r: at most
+// A.cols() rows H, r with H^T H = A, H^T r = b (for a positive semi-definite A).
+void CompressNormalEquations(const MatX& A, const VecX& b, MatX* H, VecX* r);
 
 // x += K r, P = (I - K H) P (I - K H)^T + K R K^T with R = diag(noise_var) (expanded, O(n^2 m)).
 // Returns K r.

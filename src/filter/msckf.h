@@ -39,6 +39,7 @@
 #include "filter/feature_triangulation.h"
 #include "filter/filter_state.h"
 #include "filter/msckf_options.h"
+#include "filter/null_space_information.h"
 #include "filter/slam_feature.h"
 
 namespace dkvins::filter {
@@ -94,8 +95,14 @@ class Msckf : public backend::VioEstimator {
   };
   // Rows of one frame's update, gated, before they are stacked.
   struct UpdateRows {
-    std::vector<FeatureLinearization> accepted;  // MSCKF features (null-space rows)
-    int rows = 0;
+    // MSCKF features: their null-space rows' normal equations A (lower triangle), b over
+    // CalibrationAndCloneColumns() (index_of: state column -> its index there, else -1).
+    MatX A;
+    VecX b;
+    std::vector<int> index_of;
+    int features = 0;
+    std::vector<FeatureLinearization> accepted;  // null-space rows of the SLAM initializations
+    int rows = 0;  // null-space rows of both
     std::vector<FeatureLinearization> slam_obs;  // observations of SLAM features
     int slam_rows = 0;
     std::vector<SlamInit> inits;
@@ -142,8 +149,8 @@ class Msckf : public backend::VioEstimator {
   void AddObservations(const FeatureFrame& frame);
   void UpdateWithFeatures(const FeatureFrame& frame);
   std::vector<Candidate> SelectFeatures(const FeatureFrame& frame, const std::map<Timestamp, int>& clone_of);
-  bool LinearizeCandidate(const Candidate& c, const GateCovariance& gate, FeatureLinearization* f,
-                          bool* low_parallax);
+  bool LinearizeCandidate(const Candidate& c, SparseFeatureRows* f, bool* low_parallax);
+  void AddMsckfFeature(const SparseFeatureRows& f, UpdateRows* u) const;
   Triangulation TriangulateCandidate(const Candidate& c) const;
   // While not excited, as if fixed: cam0's translation in mono, cam1's in stereo (it holds the rig;
   // cam0 is estimated against it through the stereo baseline).
@@ -156,9 +163,12 @@ class Msckf : public backend::VioEstimator {
   // Both extrinsics estimated: a stereo track is used as its cameras' two tracks while the
   // rotations are uncertain (per_camera_extrinsic_sigma_rad), and later when it failed.
   bool StereoGeometryUncertain() const;
-  bool AddPerCameraFeatures(const Candidate& c, const GateCovariance& gate, UpdateRows* u);
+  bool AddPerCameraFeatures(const Candidate& c, UpdateRows* u);
   // The chi-square gate of a null-space-projected feature (zero on the IMU columns).
   bool PassesGate(const FeatureLinearization& f, const GateCovariance& gate, FeatureId id);
+  // The same from the rows before the projection (null_space_information.h).
+  bool PassesGate(const SparseFeatureRows& f, FeatureId id);
+  bool GateAccepts(double d2, int dof, FeatureId id);
   void ApplyUpdate(UpdateRows* u);
 
   // msckf_slam.cpp: SLAM features (slam_feature.h).

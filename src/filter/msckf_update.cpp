@@ -105,25 +105,43 @@ bool Msckf::PassesGate(const FeatureLinearization& f, const GateCovariance& gate
   const MatX H = f.H_x(Eigen::all, gate.cols);
   const double d2 = gate.llt.info() == Eigen::Success ? MahalanobisDistance(H, f.r, gate.llt.matrixL(), sigma * sigma)
                                                       : MahalanobisDistance(H, f.r, gate.P, sigma * sigma);
+  return GateAccepts(d2, dof, id);
+}
+
+bool Msckf::PassesGate(const SparseFeatureRows& f, FeatureId id) {
+  const int dof = static_cast<int>(f.r.size()) - 3;
+  if (dof < 1) return false;
+  const double sigma = msckf_.pixel_sigma / options_.focal_px;
+  return GateAccepts(NullSpaceMahalanobis(f, s_.P, sigma * sigma), dof, id);
+}
+
+bool Msckf::GateAccepts(double d2, int dof, FeatureId id) {
   if (d2 <= Chi2Threshold(dof)) return true;
   spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", id, d2, Chi2Threshold(dof), dof);
   return false;
 }
 
-// Triangulates, linearizes, projects out the point and gates one feature. False: not usable
-// (*low_parallax: only because the rays are still too parallel).
-bool Msckf::LinearizeCandidate(const Candidate& c, const GateCovariance& gate,
-                               FeatureLinearization* f, bool* low_parallax) {
+// Triangulates, linearizes and gates one feature (its point projected out:
+// null_space_information.h). False: not usable (*low_parallax: only because the rays are still
+// too parallel).
+bool Msckf::LinearizeCandidate(const Candidate& c, SparseFeatureRows* f, bool* low_parallax) {
   const Triangulation tri = TriangulateCandidate(c);
   *low_parallax = tri.low_parallax;
   if (!tri.ok) return false;
-  if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, f)) return false;
-  WhitenByLens(c.obs, f);
-  HoldExtrinsicTranslations(f);
-  ProjectOutFeature(f);
-  if (!PassesGate(*f, gate, c.id)) return false;
+  FeatureLinearization lin;
+  if (!LinearizeFeature(s_, c.obs, tri.p_W, msckf_.first_estimate_jacobians, &lin)) return false;
+  WhitenByLens(c.obs, &lin);
+  HoldExtrinsicTranslations(&lin);
+  *f = MakeSparseFeatureRows(lin);
+  if (!PassesGate(*f, c.id)) return false;
   points_[c.id] = tri.p_W;
   return true;
+}
+
+void Msckf::AddMsckfFeature(const SparseFeatureRows& f, UpdateRows* u) const {
+  AddNullSpaceInformation(f, u->index_of, &u->A, &u->b);
+  u->rows += static_cast<int>(f.r.size()) - 3;
+  ++u->features;
 }
 
 void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
@@ -132,14 +150,20 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
   for (size_t i = 0; i < s_.clones.size(); ++i) clone_of[s_.clones[i].t] = static_cast<int>(i);
   const std::vector<Candidate> candidates = SelectFeatures(frame, clone_of);
   extrinsic_translations_free_ = s_.extrinsics_in_state > 0 && ExtrinsicTranslationsExcited();
-  GateCovariance gate;
+  int low_parallax = 0, room = msckf_.max_slam_features - static_cast<int>(s_.slam.size());
+  GateCovariance gate;  // for the SLAM initializations' projected rows
   gate.cols = CalibrationAndCloneColumns();
-  gate.P = s_.P(gate.cols, gate.cols);
-  gate.llt.compute(gate.P);
+  if (room > 0) {
+    gate.P = s_.P(gate.cols, gate.cols);
+    gate.llt.compute(gate.P);
+  }
   UpdateRows u;
+  u.index_of.assign(static_cast<size_t>(s_.dim()), -1);
+  for (size_t k = 0; k < gate.cols.size(); ++k) u.index_of[static_cast<size_t>(gate.cols[k])] = static_cast<int>(k);
+  u.A = MatX::Zero(gate.cols.size(), gate.cols.size());
+  u.b = VecX::Zero(gate.cols.size());
   LinearizeSlamObservations(frame, &u);
   const bool per_camera = StereoGeometryUncertain();
-  int low_parallax = 0, room = msckf_.max_slam_features - static_cast<int>(s_.slam.size());
   for (const Candidate& c : candidates) {
     // A track that spans the window (still seen, in the oldest clone) joins the state if there is room.
     if (!c.lost && room > 0 && LinearizeSlamInit(c, gate, &u)) {
@@ -147,23 +171,22 @@ void Msckf::UpdateWithFeatures(const FeatureFrame& frame) {
       tracks_.erase(c.id);
       continue;
     }
-    FeatureLinearization f;
+    SparseFeatureRows f;
     bool parallel = false;
     const bool stereo_track = std::any_of(c.obs.begin(), c.obs.end(), [](const FeatureObservation& o) { return o.cam == 1; });
     if (per_camera && stereo_track) {
-      const bool used = AddPerCameraFeatures(c, gate, &u);
+      const bool used = AddPerCameraFeatures(c, &u);
       if (!c.lost && used) tracks_.erase(c.id);
       continue;
     }
-    const bool ok = LinearizeCandidate(c, gate, &f, &parallel);
+    const bool ok = LinearizeCandidate(c, &f, &parallel);
     low_parallax += parallel;
     // A track still seen keeps waiting for parallax; otherwise its measurements are spent.
     if (!c.lost && (ok || !parallel)) tracks_.erase(c.id);
     if (ok) {
-      u.rows += static_cast<int>(f.r.size());
-      u.accepted.push_back(std::move(f));
+      AddMsckfFeature(f, &u);
     } else if (!parallel && stereo_track && s_.extrinsics_in_state == 2) {
-      AddPerCameraFeatures(c, gate, &u);
+      AddPerCameraFeatures(c, &u);
     }
   }
   spdlog::debug("msckf: t={} {} features: {} rows, {} low parallax; {} SLAM features ({} rows, +{} -{})", frame.t,
@@ -191,22 +214,21 @@ bool Msckf::StereoGeometryUncertain() const {
 }
 
 // False: neither camera's track was spent (each still too parallel, or too short).
-bool Msckf::AddPerCameraFeatures(const Candidate& c, const GateCovariance& gate, UpdateRows* u) {
+bool Msckf::AddPerCameraFeatures(const Candidate& c, UpdateRows* u) {
   bool used = false;
   for (int cam = 0; cam < 2; ++cam) {
     Candidate one{c.id, {}, c.lost};
     for (const auto& o : c.obs)
       if (o.cam == cam) one.obs.push_back(o);
     if (one.obs.size() == c.obs.size() || static_cast<int>(one.obs.size()) < msckf_.min_observations) continue;
-    FeatureLinearization f;
+    SparseFeatureRows f;
     bool parallel = false;
-    if (!LinearizeCandidate(one, gate, &f, &parallel)) {
+    if (!LinearizeCandidate(one, &f, &parallel)) {
       used = used || !parallel;
       continue;
     }
     used = true;
-    u->rows += static_cast<int>(f.r.size());
-    u->accepted.push_back(std::move(f));
+    AddMsckfFeature(f, u);
   }
   return used;
 }
@@ -218,30 +240,29 @@ std::vector<int> Msckf::CalibrationAndCloneColumns() const {
   return cols;
 }
 
-// Stacks the MSCKF rows over the calibration and clone columns (the others are zero there) and
-// compresses them, appends the SLAM features' rows and applies all; then the new SLAM features
-// join and the rejected ones leave.
+// Compresses the MSCKF rows over the calibration and clone columns (the others are zero there)
+// from their normal equations, appends the SLAM features' rows and applies all; then the new
+// SLAM features join and the rejected ones leave.
 void Msckf::ApplyUpdate(UpdateRows* u) {
-  if (u->accepted.empty() && u->slam_obs.empty()) {
+  if (u->features == 0 && u->accepted.empty() && u->slam_obs.empty()) {
     RemoveSlamFeatures(u->slam_rejected);
     return;
   }
   const std::vector<int> cols = CalibrationAndCloneColumns();
-  MatX Hc(u->rows, cols.size());
-  VecX rc(u->rows);
-  int row = 0;
   for (const auto& f : u->accepted) {
-    Hc.middleRows(row, f.r.size()) = f.H_x(Eigen::all, cols);
-    rc.segment(row, f.r.size()) = f.r;
-    row += static_cast<int>(f.r.size());
+    const MatX Hf = f.H_x(Eigen::all, cols);
+    u->A.selfadjointView<Eigen::Lower>().rankUpdate(Hf.transpose());
+    u->b.noalias() += Hf.transpose() * f.r;
   }
-  CompressMeasurement(&Hc, &rc);
+  MatX Hc(0, cols.size());
+  VecX rc(0);
+  if (u->rows > 0) CompressNormalEquations(u->A, u->b, &Hc, &rc);
   const int m = static_cast<int>(Hc.rows());
   MatX H = MatX::Zero(m + u->slam_rows, s_.dim());
   VecX r(m + u->slam_rows);
   for (size_t k = 0; k < cols.size(); ++k) H.col(cols[k]).head(m) = Hc.col(static_cast<Eigen::Index>(k));
   r.head(m) = rc;
-  row = m;
+  int row = m;
   for (const auto& f : u->slam_obs) {
     H.middleRows(row, f.r.size()) = f.H_x;
     r.segment(row, f.r.size()) = f.r;

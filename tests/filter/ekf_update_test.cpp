@@ -22,6 +22,27 @@ TEST(EkfUpdate, ChiSquareQuantilesMatchTables) {
   EXPECT_NEAR(ChiSquareQuantile(120, 0.025), 91.573, 1e-2);
 }
 
+TEST(EkfUpdate, NormalEquationsOfFewerRowsThanColumnsCompressToRowsWithTheSameInformation) {
+  // The MSCKF update compresses its features' normal equations (null_space_information.h) also
+  // when they come from fewer rows than columns: rank-deficient, one column unused.
+  std::mt19937 rng(2);
+  std::normal_distribution<double> g(0, 1);
+  MatX H(20, 45);
+  VecX r(20);
+  for (int i = 0; i < H.size(); ++i) H.data()[i] = g(rng);
+  for (int i = 0; i < r.size(); ++i) r(i) = g(rng);
+  H.col(17).setZero();
+  const MatX A = H.transpose() * H;
+  const VecX b = H.transpose() * r;
+  MatX Hc;
+  VecX rc;
+  CompressNormalEquations(MatX(A.triangularView<Eigen::Lower>()), b, &Hc, &rc);
+  EXPECT_EQ(Hc.rows(), 20);
+  EXPECT_LT((Hc.transpose() * Hc - A).norm(), 1e-10 * A.norm());
+  EXPECT_LT((Hc.transpose() * rc - b).norm(), 1e-10 * b.norm());
+  EXPECT_LT(Hc.col(17).norm(), 1e-12);
+}
+
 TEST(EkfUpdate, CompressionKeepsTheNormalEquationsAlsoWhenRankDeficient) {
   std::mt19937 rng(1);
   std::normal_distribution<double> g(0, 1);
