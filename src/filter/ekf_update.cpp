@@ -107,13 +107,14 @@ void CompressNormalEquations(const MatX& A, const VecX& b, MatX* H, VecX* r) {
 
 VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
   const MatX& P = s->P;
-  // H's zero columns (the IMU block for feature rows) take no part in P H^T and H P H^T.
-  std::vector<int> used;
-  for (int c = 0; c < H.cols(); ++c)
-    if (!H.col(c).isZero(0.0)) used.push_back(c);
-  const MatX Hu = H(Eigen::all, used);
-  const MatX PHt = P(Eigen::all, used) * Hu.transpose();
-  MatX S = Hu * PHt(used, Eigen::all);
+  // Only H's columns [first, last] non-zero (feature rows: not the IMU block) take part in
+  // P H^T and H P H^T (a contiguous block: no gather).
+  Eigen::Index first = 0, last = H.cols() - 1;
+  while (first < last && H.col(first).isZero(0.0)) ++first;
+  while (last > first && H.col(last).isZero(0.0)) --last;
+  const Eigen::Index used = last - first + 1;
+  const MatX PHt = P.middleCols(first, used) * H.middleCols(first, used).transpose();
+  MatX S = H.middleCols(first, used) * PHt.middleRows(first, used);
   S.diagonal() += noise_var;
   const MatX K = S.ldlt().solve(PHt.transpose()).transpose();
   // (I - K H) P (I - K H)^T + K R K^T expanded: P - K (P H^T)^T - (P H^T) K^T + K S K^T, the

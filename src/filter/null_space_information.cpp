@@ -28,19 +28,28 @@ SparseFeatureRows MakeSparseFeatureRows(const FeatureLinearization& f) {
 }
 
 double NullSpaceMahalanobis(const SparseFeatureRows& f, const MatX& P, double sigma2) {
-  const auto m = f.H.rows(), u = f.H.cols();
-  const MatX Pu = P(f.cols, f.cols);
-  // T = Pu H^T, then the lower triangle of S = H T + sigma2 I, each from H's non-zero entries.
-  MatX T = MatX::Zero(u, m);
+  const auto m = f.H.rows();
+  // Row i's non-zero entries as (state column, value).
+  std::vector<int> col(f.nz.size());
+  std::vector<double> val(f.nz.size());
   for (Eigen::Index i = 0; i < m; ++i)
-    for (int k = f.nz_start[i]; k < f.nz_start[i + 1]; ++k) T.col(i) += f.H(i, f.nz[k]) * Pu.col(f.nz[k]);
+    for (int k = f.nz_start[i]; k < f.nz_start[i + 1]; ++k) {
+      col[k] = f.cols[f.nz[k]];
+      val[k] = f.H(i, f.nz[k]);
+    }
+  // T = P H^T (P's whole columns: no gather), then the lower triangle of S = H T + sigma2 I.
+  MatX T = MatX::Zero(P.rows(), m);
+  for (Eigen::Index i = 0; i < m; ++i)
+    for (int k = f.nz_start[i]; k < f.nz_start[i + 1]; ++k) T.col(i).noalias() += val[k] * P.col(col[k]);
   MatX S(m, m);
-  for (Eigen::Index i = 0; i < m; ++i)
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const double* t = T.col(i).data();
     for (Eigen::Index j = i; j < m; ++j) {
       double sum = 0;
-      for (int k = f.nz_start[j]; k < f.nz_start[j + 1]; ++k) sum += f.H(j, f.nz[k]) * T(f.nz[k], i);
+      for (int k = f.nz_start[j]; k < f.nz_start[j + 1]; ++k) sum += val[k] * t[col[k]];
       S(j, i) = sum;
     }
+  }
   S.diagonal().array() += sigma2;
   MatX rhs(m, 4);
   rhs << f.r, f.H_f;
