@@ -116,15 +116,27 @@ VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& nois
   const MatX PHt = P.middleCols(first, used) * H.middleCols(first, used).transpose();
   MatX S = H.middleCols(first, used) * PHt.middleRows(first, used);
   S.diagonal() += noise_var;
-  const MatX K = S.ldlt().solve(PHt.transpose()).transpose();
   // (I - K H) P (I - K H)^T + K R K^T expanded: P - K (P H^T)^T - (P H^T) K^T + K S K^T, the
   // same for any gain K, in O(n^2 m) instead of the products' O(n^3) (a state with SLAM features
-  // is 2-3x larger than the clones alone). X = K (P H^T)^T gives the middle terms as X + X^T and
-  // K S K^T is symmetric: only the lower triangle is formed, then mirrored.
-  const MatX KS = K * S;
+  // is 2-3x larger than the clones alone). X = K (P H^T)^T gives the middle terms as X + X^T.
+  // With S = L L^T: W = P H^T L^-T, K = W L^-1 and K S K^T = W W^T (only its lower triangle
+  // formed, then mirrored).
+  MatX K = PHt, W;
+  const Eigen::LLT<MatX, Eigen::Lower> llt(S);
+  if (llt.info() == Eigen::Success) {
+    llt.matrixU().solveInPlace<Eigen::OnTheRight>(K);
+    W = K;
+    llt.matrixL().solveInPlace<Eigen::OnTheRight>(K);
+  } else {  // S not positive definite to working precision: the semi-definite factorization
+    K = S.ldlt().solve(PHt.transpose()).transpose();
+    W = K * S;  // K S K^T = (K S) K^T below
+  }
   const MatX X = K * PHt.transpose();
   MatX Pn = P - X - X.transpose();
-  Pn.triangularView<Eigen::Lower>() += KS * K.transpose();
+  if (llt.info() == Eigen::Success)
+    Pn.triangularView<Eigen::Lower>() += W * W.transpose();
+  else
+    Pn.triangularView<Eigen::Lower>() += W * K.transpose();
   s->P = Pn.selfadjointView<Eigen::Lower>();
   VecX dx = K * r;
   s->ApplyCorrection(dx);

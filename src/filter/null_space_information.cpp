@@ -37,10 +37,15 @@ double NullSpaceMahalanobis(const SparseFeatureRows& f, const MatX& P, double si
       col[k] = f.cols[f.nz[k]];
       val[k] = f.H(i, f.nz[k]);
     }
-  // T = P H^T (P's whole columns: no gather), then the lower triangle of S = H T + sigma2 I.
-  MatX T = MatX::Zero(P.rows(), m);
+  // T = P H^T on the rows [first, last] of the feature's columns (P's contiguous column
+  // segments: no gather), then the lower triangle of S = H T + sigma2 I.
+  const int first = f.cols.empty() ? 0 : f.cols.front();
+  const int len = f.cols.empty() ? 0 : f.cols.back() - first + 1;
+  MatX T = MatX::Zero(len, m);
   for (Eigen::Index i = 0; i < m; ++i)
-    for (int k = f.nz_start[i]; k < f.nz_start[i + 1]; ++k) T.col(i).noalias() += val[k] * P.col(col[k]);
+    for (int k = f.nz_start[i]; k < f.nz_start[i + 1]; ++k)
+      T.col(i).noalias() += val[k] * P.col(col[k]).segment(first, len);
+  for (int& c : col) c -= first;
   MatX S(m, m);
   for (Eigen::Index i = 0; i < m; ++i) {
     const double* t = T.col(i).data();
