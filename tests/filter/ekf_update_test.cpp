@@ -4,6 +4,8 @@
 
 #include <random>
 
+#include <Eigen/Eigenvalues>
+
 #include <gtest/gtest.h>
 
 #include "filter_test_math.h"
@@ -98,6 +100,38 @@ TEST(EkfUpdate, JosephUpdateMatchesTheStandardKalmanUpdate) {
   EXPECT_LT((s.clones[0].T_W_B.t() - before.clones[0].T_W_B.t() - dx.segment<3>(kImuDim + 3)).norm(), 1e-12);
   // The first estimates are not touched by an update.
   EXPECT_LT((s.clones[0].T_W_B_fej.t() - before.clones[0].T_W_B_fej.t()).norm(), 1e-15);
+}
+
+// Feature rows are zero on the IMU block (JosephUpdate then works on the other columns only);
+// an innovation covariance that is not positive definite (LLT fails) takes the LDLT path.
+TEST(EkfUpdate, JosephUpdateOnTheNonZeroColumnsAlsoWithAnIndefiniteInnovationMatchesTheKalmanForm) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  FilterState s;
+  s.imu_fej = s.imu;
+  s.P = 1e-2 * RandomSpd(kImuDim, rng);
+  s.AugmentClone();
+  s.AugmentClone();
+  s.P += 1e-3 * RandomSpd(s.dim(), rng);
+  const int n = s.dim();
+  MatX H = MatX::Zero(6, n);
+  for (int i = 0; i < 6; ++i)
+    for (int c = kImuDim; c < n; ++c) H(i, c) = g(rng);
+  VecX r(6);
+  for (int i = 0; i < r.size(); ++i) r(i) = 0.01 * g(rng);
+  const MatX P = s.P;
+  const Eigen::SelfAdjointEigenSolver<MatX> es(MatX(H * P * H.transpose()));
+  const double between = 0.5 * (es.eigenvalues()(2) + es.eigenvalues()(3));
+  for (const double v : {1e-3, -between}) {  // positive noise; then S with 3 negative eigenvalues
+    FilterState t = s;
+    const VecX var = VecX::Constant(6, v);
+    const MatX S = H * P * H.transpose() + MatX(var.asDiagonal());
+    const MatX K = P * H.transpose() * S.inverse();
+    const MatX P_std = P - K * S * K.transpose();
+    const VecX dx = JosephUpdate(&t, H, r, var);
+    EXPECT_LT((t.P - P_std).norm(), 1e-9 * P_std.norm()) << "noise " << v;
+    EXPECT_LT((dx - K * r).norm(), 1e-9 * (K * r).norm()) << "noise " << v;
+  }
 }
 
 TEST(EkfUpdate, SparseMahalanobisDistanceEqualsTheDenseOne) {
