@@ -73,12 +73,17 @@ double MahalanobisDistanceSparse(const MatX& H, const VecX& r, const MatX& P, do
 void CompressMeasurement(MatX* H, VecX* r) {
   const int rows = static_cast<int>(H->rows()), cols = static_cast<int>(H->cols());
   if (rows <= cols) return;
-  // H^T H = P^T L D L^T P (pivoted LDLT: positive semi-definite, the gauge directions give
-  // D ~ 0) and H' = D^1/2 L^T P, r' = D^-1/2 L^-1 P H^T r: H'^T H' = H^T H, H'^T r' = H^T r.
-  // The same update as Q^T [H r] of a QR (isotropic noise), at a quarter of the flops.
   MatX A = MatX::Zero(cols, cols);
   A.selfadjointView<Eigen::Lower>().rankUpdate(H->transpose());
   const VecX b = H->transpose() * (*r);
+  CompressNormalEquations(A, b, H, r);
+}
+
+void CompressNormalEquations(const MatX& A, const VecX& b, MatX* H, VecX* r) {
+  const int cols = static_cast<int>(A.cols());
+  // H^T H = P^T L D L^T P (pivoted LDLT: positive semi-definite, the gauge directions give
+  // D ~ 0) and H' = D^1/2 L^T P, r' = D^-1/2 L^-1 P H^T r: H'^T H' = H^T H, H'^T r' = H^T r.
+  // The same update as Q^T [H r] of a QR (isotropic noise), at a quarter of the flops.
   const Eigen::LDLT<MatX, Eigen::Lower> ldlt(A.selfadjointView<Eigen::Lower>());
   const VecX D = ldlt.vectorD();
   const MatX L = ldlt.matrixL();
@@ -102,19 +107,37 @@ void CompressMeasurement(MatX* H, VecX* r) {
 
 VecX JosephUpdate(FilterState* s, const MatX& H, const VecX& r, const VecX& noise_var) {
   const MatX& P = s->P;
-  const MatX PHt = P * H.transpose();
-  MatX S = H * PHt;
+  // Only H's columns [first, last] non-zero (feature rows: not the IMU block) take part in
+  // P H^T and H P H^T (a contiguous block: no gather).
+  Eigen::Index first = 0, last = H.cols() - 1;
+  while (first < last && H.col(first).isZero(0.0)) ++first;
+  while (last > first && H.col(last).isZero(0.0)) --last;
+  const Eigen::Index used = last - first + 1;
+  const MatX PHt = P.middleCols(first, used) * H.middleCols(first, used).transpose();
+  MatX S = H.middleCols(first, used) * PHt.middleRows(first, used);
   S.diagonal() += noise_var;
-  const MatX K = S.ldlt().solve(PHt.transpose()).transpose();
   // (I - K H) P (I - K H)^T + K R K^T expanded: P - K (P H^T)^T - (P H^T) K^T + K S K^T, the
   // same for any gain K, in O(n^2 m) instead of the products' O(n^3) (a state with SLAM features
-  // is 2-3x larger than the clones alone).
-  const MatX KS = K * S;
-  MatX Pn = P;
-  Pn.noalias() -= K * PHt.transpose();
-  Pn.noalias() -= PHt * K.transpose();
-  Pn.noalias() += KS * K.transpose();
-  s->P = 0.5 * (Pn + Pn.transpose());
+  // is 2-3x larger than the clones alone). X = K (P H^T)^T gives the middle terms as X + X^T.
+  // With S = L L^T: W = P H^T L^-T, K = W L^-1 and K S K^T = W W^T (only its lower triangle
+  // formed, then mirrored).
+  MatX K = PHt, W;
+  const Eigen::LLT<MatX, Eigen::Lower> llt(S);
+  if (llt.info() == Eigen::Success) {
+    llt.matrixU().solveInPlace<Eigen::OnTheRight>(K);
+    W = K;
+    llt.matrixL().solveInPlace<Eigen::OnTheRight>(K);
+  } else {  // S not positive definite to working precision: the semi-definite factorization
+    K = S.ldlt().solve(PHt.transpose()).transpose();
+    W = K * S;  // K S K^T = (K S) K^T below
+  }
+  const MatX X = K * PHt.transpose();
+  MatX Pn = P - X - X.transpose();
+  if (llt.info() == Eigen::Success)
+    Pn.triangularView<Eigen::Lower>() += W * W.transpose();
+  else
+    Pn.triangularView<Eigen::Lower>() += W * K.transpose();
+  s->P = Pn.selfadjointView<Eigen::Lower>();
   VecX dx = K * r;
   s->ApplyCorrection(dx);
   return dx;
