@@ -49,12 +49,6 @@ cv::Mat KltTracker::Preprocess(const cv::Mat& img, const Camera& cam, const char
 
 std::vector<cv::Mat> KltTracker::BuildPyramid(const cv::Mat& img) const { return BuildLkPyramid(img, opt_); }
 
-bool KltTracker::Inside(const cv::Point2f& p, const Camera& cam) const {
-  const double b = opt_.border_px;
-  return std::isfinite(p.x) && std::isfinite(p.y) && p.x >= b && p.y >= b && p.x <= cam.width() - 1 - b &&
-         p.y <= cam.height() - 1 - b;
-}
-
 std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv::Mat>& cur_pyr,
                                                            const std::optional<Mat3>& predicted_R) {
   std::vector<Feature> out;
@@ -63,16 +57,11 @@ std::vector<KltTracker::Feature> KltTracker::TrackTemporal(const std::vector<cv:
   for (size_t i = 0; i < prev_.size(); ++i) {
     p0[i] = prev_[i].uv;
     p1[i] = prev_[i].uv;
-    if (predicted_R) {  // rotate the bearing and project it (fisheye: also past 90 deg): the initial guess for LK
-      const Vec3 r = *predicted_R * Vec3(prev_[i].xy.x(), prev_[i].xy.y(), 1.0);
-      Vec2 uv;
-      if (cam0_.Project(r, &uv) && cam0_.InImage(uv))
-        p1[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
-    }
+    if (predicted_R) ProjectRotated(*predicted_R, prev_[i].xy, cam0_, &p1[i]);  // the initial guess for LK
   }
   const std::vector<char> ok = FollowLk(prev_pyr_, cur_pyr, p0, &p1, opt_, opt_.temporal_back_check);
   for (size_t i = 0; i < prev_.size(); ++i) {
-    if (!ok[i] || !Inside(p1[i], cam0_)) continue;
+    if (!ok[i] || !InsideBorder(p1[i], cam0_, opt_.border_px)) continue;
     Feature f = prev_[i];
     f.prev_xy = f.xy;
     f.uv = p1[i];
@@ -130,7 +119,7 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
   cv::goodFeaturesToTrack(img, corners, need, opt_.quality_level, opt_.min_distance, mask);
   int added = 0;
   for (const cv::Point2f& c : corners) {
-    if (!Inside(c, cam0_) || !grid.Free(c)) continue;
+    if (!InsideBorder(c, cam0_, opt_.border_px) || !grid.Free(c)) continue;
     Feature f;
     f.uv = c;
     if (!to_normalized_(cam0_, ToVec(c), &f.xy)) continue;
@@ -154,16 +143,11 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
   // Initial guess: where the point would appear at infinite depth (the inter-camera rotation
   // and the different intrinsics applied); the true match lies at a disparity from there.
   std::vector<cv::Point2f> pr = pl;
-  for (size_t i = 0; i < pl.size(); ++i) {
-    const Vec3 ray = pair_.R_10 * Vec3(out->features[i].xy0.x(), out->features[i].xy0.y(), 1.0);
-    Vec2 uv;
-    if (pair_.cam1.Project(ray, &uv) && pair_.cam1.InImage(uv))  // fisheye: the ray may be past 90 deg in cam1
-      pr[i] = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
-  }
+  for (size_t i = 0; i < pl.size(); ++i) ProjectRotated(pair_.R_10, out->features[i].xy0, pair_.cam1, &pr[i]);
   const std::vector<char> ok = FollowLk(left_pyr, right_pyr, pl, &pr, opt_, opt_.stereo_back_check);
   int rejected = 0;
   for (size_t i = 0; i < pl.size(); ++i) {
-    if (!ok[i] || !Inside(pr[i], pair_.cam1)) continue;
+    if (!ok[i] || !InsideBorder(pr[i], pair_.cam1, opt_.border_px)) continue;
     TrackedFeature& f = out->features[i];
     Vec2 xy1;
     if (!to_normalized_(pair_.cam1, ToVec(pr[i]), &xy1)) continue;

@@ -52,7 +52,6 @@ class KltTracker : public Tracker {
   // Fills the right observations of out->features from the preprocessed right image; returns
   // the number of LK matches rejected by the epipolar check.
   int MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, FeatureFrame* out) const;
-  bool Inside(const cv::Point2f& p, const Camera& cam) const;
 
   FrontendOptions opt_;
   Camera cam0_;

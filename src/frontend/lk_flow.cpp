@@ -1,5 +1,7 @@
 #include "frontend/lk_flow.h"
 
+#include <cmath>
+
 #include <opencv2/video/tracking.hpp>
 
 namespace dkvins::frontend {
@@ -35,6 +37,18 @@ std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vect
     ok[k] = st_fwd[k] && st_bwd[k] && !(dx * dx + dy * dy > fb2);
   }
   return ok;
+}
+
+bool ProjectRotated(const Mat3& R, const Vec2& xy, const Camera& cam, cv::Point2f* uv) {
+  Vec2 p;
+  if (!cam.Project(R * Vec3(xy.x(), xy.y(), 1.0), &p) || !cam.InImage(p)) return false;
+  *uv = cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y()));
+  return true;
+}
+
+bool InsideBorder(const cv::Point2f& p, const Camera& cam, double border_px) {
+  return std::isfinite(p.x) && std::isfinite(p.y) && p.x >= border_px && p.y >= border_px &&
+         p.x <= cam.width() - 1 - border_px && p.y <= cam.height() - 1 - border_px;
 }
 
 }  // namespace dkvins::frontend

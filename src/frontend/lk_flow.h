@@ -6,6 +6,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "camera/camera.h"
+#include "core/types.h"
 #include "frontend/frontend_options.h"
 
 namespace dkvins::frontend {
@@ -23,5 +25,13 @@ std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& o
 std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vector<cv::Mat>& to_pyr,
                            const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to,
                            const FrontendOptions& opt, bool back_check);
+
+// Where the normalized point xy appears after the rotation R, as an LK start (a gyro hint, or
+// the stereo pair's rotation at infinite depth); through the camera's model, so fisheye rays
+// past 90 deg too. False when the ray does not project or lands outside the image.
+bool ProjectRotated(const Mat3& R, const Vec2& xy, const Camera& cam, cv::Point2f* uv);
+
+// The bounds test of a followed point: finite and at least border_px inside cam's image.
+bool InsideBorder(const cv::Point2f& p, const Camera& cam, double border_px);
 
 }  // namespace dkvins::frontend

@@ -40,13 +40,6 @@ namespace {
 
 Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
 
-// Pixel in `cam` of the normalized point xy rotated by R (an LK start); false when the camera
-// cannot project the ray or it falls outside the image.
-bool ProjectRotated(const Mat3& R, const Vec2& xy, const Camera& cam, Vec2* uv) {
-  const Vec3 ray = R * Vec3(xy.x(), xy.y(), 1.0);
-  return cam.Project(ray, uv) && cam.InImage(*uv);  // fisheye: also past 90 deg
-}
-
 // Keypoints of one image with their normalized coordinates and track state.
 struct FrameState {
   ExtractedFeatures feats;
@@ -97,11 +90,7 @@ struct MatchingTracker::Impl {
       : opt(o), cam0(c0.camera), pre(o), follow_pre(o, o.EffectiveFollowEqualization()),
         follow_own(o.EffectiveFollowEqualization() != o.EffectiveEqualization()) {}
 
-  bool Inside(const cv::Point2f& p, const Camera& cam) const {
-    const double b = opt.border_px;
-    return std::isfinite(p.x) && std::isfinite(p.y) && p.x >= b && p.y >= b && p.x <= cam.width() - 1 - b &&
-           p.y <= cam.height() - 1 - b;
-  }
+  bool Inside(const cv::Point2f& p, const Camera& cam) const { return InsideBorder(p, cam, opt.border_px); }
 
   // Lucas-Kanade refinement: for each k, where the patch of `from` around a[k] lies in `to`,
   // starting at b[k]. refined[k] is empty when LK failed, left the image or moved the point
@@ -358,9 +347,7 @@ struct MatchingTracker::Impl {
       src.push_back(i);
       a.push_back(prev.feats.keypoints[i].pt);
       b.push_back(a.back());
-      Vec2 uv;  // the rotation hint gives the initial guess for LK
-      if (predicted_R && ProjectRotated(*predicted_R, prev.xy[i], cam0, &uv))
-        b.back() = cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+      if (predicted_R) ProjectRotated(*predicted_R, prev.xy[i], cam0, &b.back());  // the initial guess for LK
     }
     predicted_R.reset();
     const std::vector<char> ok = FollowLk(prev_pyr, pyr, a, &b, opt, opt.temporal_back_check);
@@ -427,8 +414,8 @@ struct MatchingTracker::Impl {
       if (prev.has_right[i]) {  // the previous disparity, moved with the left observation
         guess = prev.uv1[i] + (f.uv0 - ToVec(prev.feats.keypoints[i].pt));
       } else {  // infinite depth: the inter-camera rotation and the right intrinsics applied
-        Vec2 uv;
-        if (ProjectRotated(pair.R_10, f.xy0, pair.cam1, &uv)) guess = uv;
+        cv::Point2f uv;
+        if (ProjectRotated(pair.R_10, f.xy0, pair.cam1, &uv)) guess = ToVec(uv);
       }
       pr.emplace_back(static_cast<float>(guess.x()), static_cast<float>(guess.y()));
     }
