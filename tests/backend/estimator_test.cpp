@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "sim/feature_sim.h"
+#include "support/feature_sequence_run.h"
 
 namespace dkvins::backend {
 namespace {
@@ -46,7 +47,7 @@ void Feed(Estimator& e, const sim::FeatureSequence& s, int first, int last, int 
 
 TEST(Estimator, StaticStartGoesFromWaitingToTrackingAndFollowsGroundTruth) {
   const auto& s = Sequence();
-  Estimator e(EstimatorOptions{}, s.cameras, s.noise);
+  Estimator e(test::IterationBoundedOptions(), s.cameras, s.noise);
   EXPECT_EQ(e.init_state(), InitState::kWaiting);
   EXPECT_FALSE(e.LatestPose());
   Feed(e, s, 0, 1, -1);
@@ -73,7 +74,7 @@ TEST(Estimator, StaticStartGoesFromWaitingToTrackingAndFollowsGroundTruth) {
 
 TEST(Estimator, WindowKeyframeDataHasTheSameFramesAsWindowKeyframes) {
   const auto& s = Sequence();
-  Estimator e(EstimatorOptions{}, s.cameras, s.noise);
+  Estimator e(test::IterationBoundedOptions(), s.cameras, s.noise);
   e.EnableKeyframeData(true);
   Feed(e, s, 0, 50, -1);
   ASSERT_TRUE(e.initialized());
@@ -92,7 +93,7 @@ TEST(Estimator, WindowKeyframeDataHasTheSameFramesAsWindowKeyframes) {
 // checks (the last one before the gap), not from the one before it.
 TEST(Estimator, ImuGapRestartsFromTheNewestGoodFrame) {
   const auto& s = Sequence();
-  EstimatorOptions o;
+  EstimatorOptions o = test::IterationBoundedOptions();
   Estimator e(o, s.cameras, s.noise);
   const int before_gap = 50;  // moving at ~0.7 m/s by then
   Feed(e, s, 0, before_gap + 1, -1);
@@ -119,7 +120,7 @@ TEST(Estimator, ImuGapRestartsFromTheNewestGoodFrame) {
 }
 
 TEST(EstimatorOptions, NewThresholdsLoadSaveAndCheck) {
-  EstimatorOptions o;
+  EstimatorOptions o = test::IterationBoundedOptions();
   EXPECT_EQ(o.Check(), "");
   YAML::Node n;
   o.Save(n);
@@ -138,7 +139,7 @@ TEST(EstimatorOptions, NewThresholdsLoadSaveAndCheck) {
 }
 
 TEST(EstimatorOptions, TimeOffsetPriorFadeSavesAndMustLieInZeroToOne) {
-  EstimatorOptions o;
+  EstimatorOptions o = test::IterationBoundedOptions();
   YAML::Node n;
   o.Save(n);
   EXPECT_DOUBLE_EQ(n["td_prior_fade"].as<double>(), 0.97);

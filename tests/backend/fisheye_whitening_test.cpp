@@ -19,7 +19,7 @@ using dkvins::test::FisheyeRun;
 
 FisheyeRun RunKb4(bool whiten_by_lens) {
   const sim::FeatureSequence& s = dkvins::test::FisheyeFeatureSequence();
-  EstimatorOptions eo;  // configs/sim/stereo_imu_fisheye.yaml's scales
+  EstimatorOptions eo = test::IterationBoundedOptions();  // configs/sim/stereo_imu_fisheye.yaml's scales
   eo.focal_px = 190.0;
   eo.whiten_by_lens = whiten_by_lens;
   Estimator e(eo, s.cameras, s.noise);

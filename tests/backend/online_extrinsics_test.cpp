@@ -35,7 +35,7 @@ ExtrinsicRun RunPerturbed(sim::TrajectoryKind kind, bool estimate) {
   std::vector<CameraCalibration> cams = s.cameras;
   const SE3 truth = cams[0].T_B_C;
   cams[0].T_B_C = truth * kPerturbation;
-  EstimatorOptions eo;
+  EstimatorOptions eo = test::IterationBoundedOptions();
   eo.estimate_extrinsics = estimate;
   Estimator e(eo, cams, s.noise);
   const Trajectory est = test::RunOnFeatureSequence(s, &e);

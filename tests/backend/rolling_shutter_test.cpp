@@ -28,7 +28,7 @@ RsRun RunRollingShutter(double line_delay_us, bool line_delay_known, double shif
   std::vector<CameraCalibration> cameras = s.cameras;
   if (!line_delay_known)
     for (CameraCalibration& c : cameras) c.line_delay_s = 0.0;
-  EstimatorOptions eo;
+  EstimatorOptions eo = test::IterationBoundedOptions();
   eo.estimate_td = estimate_td;
   Estimator e(eo, cameras, s.noise);
   const Trajectory est = test::RunOnFeatureSequence(s, &e);

@@ -22,7 +22,7 @@ struct TdRun {
 TdRun RunShifted(double shift_ms, bool estimate_td, sim::SimOptions o = test::CalibrationSimOptions()) {
   o.cam_time_shift_ms = shift_ms;
   const sim::FeatureSequence s = sim::SimulateFeatures(o);
-  EstimatorOptions eo;
+  EstimatorOptions eo = test::IterationBoundedOptions();
   eo.estimate_td = estimate_td;
   Estimator e(eo, s.cameras, s.noise);
   const Trajectory est = test::RunOnFeatureSequence(s, &e);

@@ -23,6 +23,15 @@ inline sim::SimOptions CalibrationSimOptions() {
   return o;
 }
 
+// The sliding window's options with its solves bounded by iterations only, as `--deterministic`
+// runs are: the default wall-clock budget (max_solver_time_s, for live runs) would make a test's
+// result depend on the machine's load.
+inline backend::EstimatorOptions IterationBoundedOptions() {
+  backend::EstimatorOptions o;
+  o.max_solver_time_s = 1e6;
+  return o;
+}
+
 // Every frame's latest pose, in order.
 inline Trajectory RunOnFeatureSequence(const sim::FeatureSequence& s, backend::VioEstimator* e) {
   frontend::FeatureVelocity velocity;
