@@ -13,6 +13,7 @@
 namespace dkvins::filter {
 namespace {
 
+using test_math::RandomGaussian;
 using test_math::RandomSpd;
 
 TEST(EkfUpdate, ChiSquareQuantilesMatchTables) {
@@ -28,11 +29,8 @@ TEST(EkfUpdate, NormalEquationsOfFewerRowsThanColumnsCompressToRowsWithTheSameIn
   // The MSCKF update compresses its features' normal equations (null_space_information.h) also
   // when they come from fewer rows than columns: rank-deficient, one column unused.
   std::mt19937 rng(2);
-  std::normal_distribution<double> g(0, 1);
-  MatX H(20, 45);
-  VecX r(20);
-  for (int i = 0; i < H.size(); ++i) H.data()[i] = g(rng);
-  for (int i = 0; i < r.size(); ++i) r(i) = g(rng);
+  MatX H = RandomGaussian(20, 45, rng);
+  const VecX r = RandomGaussian(20, 1, rng);
   H.col(17).setZero();
   const MatX A = H.transpose() * H;
   const VecX b = H.transpose() * r;
@@ -47,11 +45,8 @@ TEST(EkfUpdate, NormalEquationsOfFewerRowsThanColumnsCompressToRowsWithTheSameIn
 
 TEST(EkfUpdate, CompressionKeepsTheNormalEquationsAlsoWhenRankDeficient) {
   std::mt19937 rng(1);
-  std::normal_distribution<double> g(0, 1);
-  MatX H(40, 9);
-  VecX r(40);
-  for (int i = 0; i < H.size(); ++i) H.data()[i] = g(rng);
-  for (int i = 0; i < r.size(); ++i) r(i) = g(rng);
+  MatX H = RandomGaussian(40, 9, rng);
+  const VecX r = RandomGaussian(40, 1, rng);
   MatX Hc = H;
   VecX rc = r;
   CompressMeasurement(&Hc, &rc);
@@ -74,13 +69,20 @@ TEST(EkfUpdate, CompressionKeepsTheNormalEquationsAlsoWhenRankDeficient) {
   EXPECT_EQ(Hs.rows(), 5);
 }
 
-TEST(EkfUpdate, JosephUpdateMatchesTheStandardKalmanUpdate) {
-  std::mt19937 rng(2);
-  std::normal_distribution<double> g(0, 1);
+// A state with `clones` clones of the IMU pose and a random covariance of the IMU block (the
+// clones' rows and columns copied from it by AugmentClone).
+FilterState StateWithClones(int clones, std::mt19937& rng) {
   FilterState s;
   s.imu_fej = s.imu;
   s.P = 1e-2 * RandomSpd(kImuDim, rng);
-  s.AugmentClone();
+  for (int k = 0; k < clones; ++k) s.AugmentClone();
+  return s;
+}
+
+TEST(EkfUpdate, JosephUpdateMatchesTheStandardKalmanUpdate) {
+  std::mt19937 rng(2);
+  std::normal_distribution<double> g(0, 1);
+  FilterState s = StateWithClones(1, rng);
   const int n = s.dim();
   MatX H(8, n);
   VecX r(8);
@@ -107,11 +109,7 @@ TEST(EkfUpdate, JosephUpdateMatchesTheStandardKalmanUpdate) {
 TEST(EkfUpdate, JosephUpdateOnTheNonZeroColumnsAlsoWithAnIndefiniteInnovationMatchesTheKalmanForm) {
   std::mt19937 rng(5);
   std::normal_distribution<double> g(0, 1);
-  FilterState s;
-  s.imu_fej = s.imu;
-  s.P = 1e-2 * RandomSpd(kImuDim, rng);
-  s.AugmentClone();
-  s.AugmentClone();
+  FilterState s = StateWithClones(2, rng);
   s.P += 1e-3 * RandomSpd(s.dim(), rng);
   const int n = s.dim();
   MatX H = MatX::Zero(6, n);

@@ -17,11 +17,17 @@ inline SE3 PerturbRight(const SE3& T, const Vec3& dth, const Vec3& dp) {
   return SE3(Mat3(T.R() * so3::Exp(dth)), Vec3(T.t() + dp));
 }
 
+// A rows x cols matrix of standard normal draws, in storage (column-major) order.
+inline MatX RandomGaussian(int rows, int cols, std::mt19937& rng) {
+  std::normal_distribution<double> g(0, 1);
+  MatX A(rows, cols);
+  for (int i = 0; i < A.size(); ++i) A.data()[i] = g(rng);
+  return A;
+}
+
 // A A^T + I for a Gaussian A: well conditioned.
 inline MatX RandomSpd(int n, std::mt19937& rng) {
-  std::normal_distribution<double> g(0, 1);
-  MatX A(n, n);
-  for (int i = 0; i < A.size(); ++i) A.data()[i] = g(rng);
+  const MatX A = RandomGaussian(n, n, rng);
   return A * A.transpose() + MatX::Identity(n, n);
 }
 
