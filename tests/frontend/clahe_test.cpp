@@ -3,10 +3,12 @@
 // in binary) land either side of the many exact half-way blends that integer weights round up.
 #include "frontend/clahe.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -98,6 +100,58 @@ TEST(Clahe, RefusesWrongImagesAndTiles) {
   EXPECT_THROW(clahe.Apply(cv::Mat(480, 752, CV_8UC3, cv::Scalar(0))), DataError);
   EXPECT_THROW(clahe.Apply(cv::Mat(480, 752, CV_16UC1, cv::Scalar(0))), DataError);
   EXPECT_THROW(clahe.Apply(cv::Mat(4, 4, CV_8UC1, cv::Scalar(0))), DataError);
+}
+
+// The SIMD blend (SSE2 builds) against the portable one, bit for bit: noise that fills every
+// grey level, a dark scene, bright and black images (the largest and smallest blends), sizes
+// whose spans leave SIMD tails, and tiles near the 16-bit limits (125 x 125 px: the largest
+// products; 128 x 128 falls back to the scalar blend).
+TEST(Clahe, SimdBlendEqualsTheScalarBlendBitForBit) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> grey(0, 255);
+  const auto noise = [&](int cols, int rows) {
+    cv::Mat img(rows, cols, CV_8UC1);
+    for (int y = 0; y < rows; ++y)
+      for (int x = 0; x < cols; ++x) img.at<uint8_t>(y, x) = static_cast<uint8_t>(grey(rng));
+    return img;
+  };
+  struct Case {
+    cv::Mat img;
+    int tiles;
+  };
+  const std::vector<Case> cases = {{noise(752, 480), 8},
+                                   {DarkNoisyScene(752, 480, 3), 8},
+                                   {cv::Mat(480, 752, CV_8UC1, cv::Scalar(255)), 8},
+                                   {cv::Mat(480, 752, CV_8UC1, cv::Scalar(0)), 8},
+                                   {noise(512, 512), 8},
+                                   {noise(37, 23), 4},
+                                   {noise(250, 250), 2},
+                                   {noise(256, 256), 2},
+                                   {DarkNoisyScene(1280, 1024, 4), 8}};
+  for (const Case& c : cases)
+    for (const double clip : {0.0, 2.0, 40.0}) {
+      const Clahe clahe(clip, c.tiles, c.tiles);
+      const cv::Mat simd = clahe.Apply(c.img), scalar = clahe.ApplyScalar(c.img);
+      ASSERT_EQ(simd.size(), scalar.size());
+      EXPECT_EQ(cv::countNonZero(simd != scalar), 0) << c.img.cols << "x" << c.img.rows << " tiles " << c.tiles
+                                                      << " clip " << clip;
+    }
+}
+
+// Every numerator of the domain (below 2^24 and below 2^15 d; a blend gives below 256 d) for
+// EuRoC's divisor (4 x 94 x 60, where the float estimate alone is one too small 34 times), the
+// 16-bit extremes and odd divisors.
+TEST(SimdFloorDivide, EqualsIntegerDivisionForEveryNumerator) {
+  std::vector<int32_t> m(1 << 24), q(m.size());
+  for (size_t i = 0; i < m.size(); ++i) m[i] = static_cast<int32_t>(i);
+  for (const int d : {4 * 94 * 60, 4 * 47 * 30, 4 * 125 * 125, 65535, 1, 3, 7919}) {
+    const size_t n = std::min<size_t>(m.size(), (size_t{1} << 15) * static_cast<size_t>(d));
+    if (!SimdFloorDivide(m.data(), n, d, q.data())) GTEST_SKIP() << "built without SSE2";
+    size_t wrong = 0, first = 0;
+    for (size_t i = 0; i < n; ++i)
+      if (q[i] != m[i] / d && wrong++ == 0) first = i;
+    EXPECT_EQ(wrong, 0u) << "d " << d << ", first at m = " << first << ": " << q[first];
+  }
 }
 
 TEST(RoundingDivider, RoundsEveryBlendValueLikeIntegerDivision) {
