@@ -17,11 +17,6 @@
 #include "frontend/temporal_ransac.h"
 
 namespace dkvins::frontend {
-namespace {
-
-Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
-
-}  // namespace
 
 KltTracker::KltTracker(const FrontendOptions& options, const CameraCalibration& cam0, const CameraCalibration* cam1)
     : opt_(options), cam0_(cam0.camera), preprocessor_(options), to_normalized_(options.max_ray_angle_deg) {

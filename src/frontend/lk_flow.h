@@ -31,6 +31,9 @@ std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vect
 // past 90 deg too. False when the ray does not project or lands outside the image.
 bool ProjectRotated(const Mat3& R, const Vec2& xy, const Camera& cam, cv::Point2f* uv);
 
+// An OpenCV point as the Eigen vector the rest of dkvins uses.
+inline Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
+
 // The bounds test of a followed point: finite and at least border_px inside cam's image.
 bool InsideBorder(const cv::Point2f& p, const Camera& cam, double border_px);
 

@@ -38,8 +38,6 @@
 namespace dkvins::frontend {
 namespace {
 
-Vec2 ToVec(const cv::Point2f& p) { return Vec2(p.x, p.y); }
-
 // Keypoints of one image with their normalized coordinates and track state.
 struct FrameState {
   ExtractedFeatures feats;
