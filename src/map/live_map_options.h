@@ -17,6 +17,9 @@ struct LiveMapOptions {
   int max_keyframes = 2000;         // mapped keyframes at most (exposure slots)
   int threads = 1;                  // rasterizer threads of the mapper
   int nice = 10;                    // the mapper thread's niceness: it takes what tracking leaves
+  // SCHED_IDLE for the mapper thread (Linux): it runs only on CPU time no other thread wants, where
+  // nice 10 still takes ~10 % of a core it shares with tracking (CFS weights 110 against 1024).
+  bool idle_priority = true;
   int grid_step = 3;                // seeding (seeding.h)
   double seed_size = 0.25;
   double dilation = 0.1;            // px^2 (raster_options.h)
@@ -33,6 +36,7 @@ struct LiveMapOptions {
     v("max_keyframes", &o.max_keyframes);
     v("threads", &o.threads);
     v("nice", &o.nice);
+    v("idle_priority", &o.idle_priority);
     v("grid_step", &o.grid_step);
     v("seed_size", &o.seed_size);
     v("dilation", &o.dilation);

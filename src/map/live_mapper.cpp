@@ -1,5 +1,6 @@
 #include "map/live_mapper.h"
 
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -27,6 +28,17 @@ MapBuildOptions BuildOptions(const LiveMapOptions& o) {
 }
 
 }  // namespace
+
+bool LowerThisThreadPriority(const LiveMapOptions& o) {
+  if (o.idle_priority) {
+    sched_param p{};
+    p.sched_priority = 0;
+    if (sched_setscheduler(0, SCHED_IDLE, &p) == 0) return true;  // 0: the calling thread (Linux)
+    spdlog::warn("map: SCHED_IDLE refused for the mapper thread; using nice {}", o.nice);
+  }
+  if (o.nice > 0) setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), o.nice);
+  return false;
+}
 
 LiveMapper::LiveMapper(const LiveMapOptions& options, StereoRectifier rectifier, StereoLoader load)
     : o_(options), build_(BuildOptions(options)), rect_(std::move(rectifier)), load_(std::move(load)) {
@@ -92,7 +104,11 @@ int LiveMapper::PickView() {
 }
 
 void LiveMapper::Run() {
-  if (o_.nice > 0) setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), o_.nice);
+  const bool idle = LowerThisThreadPriority(o_);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.idle_scheduled = idle;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   for (;;) {
     Pending next{};

@@ -6,7 +6,7 @@
 // trains whenever no keyframe waits: half the steps on the newest `recent_keyframes`, half on
 // any mapped keyframe. Finish() stops taking keyframes, seeds those still queued, moves the
 // splats with their keyframes to the loop-corrected poses (loop_deformation.h) and refines.
-// The thread runs at `nice` so that it takes the CPU tracking leaves. Its map depends on timing
+// The thread runs under SCHED_IDLE (or at `nice`) so that it takes only the CPU tracking leaves. Its map depends on timing
 // (how many steps fit between keyframes): it is not part of --deterministic's guarantee, which
 // is about the trajectory (the mapper never feeds back into tracking).
 #pragma once
@@ -36,7 +36,12 @@ struct LiveMapStats {
   long iterations = 0, final_iterations = 0;
   size_t seeded = 0, moved_by_loop = 0;
   double seconds = 0;  // mapper thread wall time
+  bool idle_scheduled = false;  // the mapper thread runs under SCHED_IDLE
 };
+
+// Lowers the calling thread's priority as `o` says: SCHED_IDLE when o.idle_priority (true when
+// that took effect; on failure, or without it, niceness o.nice).
+bool LowerThisThreadPriority(const LiveMapOptions& o);
 
 class LiveMapper {
  public:

@@ -52,7 +52,8 @@ void LiveMapObserver::Finish(const std::string& out_dir) {
                             {"iterations_during_run", s.iterations},
                             {"iterations_after_run", s.final_iterations},
                             {"moved_by_loop_correction", s.moved_by_loop},
-                            {"mapper_thread_seconds", s.seconds}};
+                            {"mapper_thread_seconds", s.seconds},
+                            {"mapper_sched_idle", s.idle_scheduled}};
   WriteFileAtomically((std::filesystem::path(out_dir) / "map_live.json").string(), j.dump(2) + "\n");
   spdlog::info("map: {} Gaussians from {} keyframes ({} dropped), {} steps during the run + {} after -> {}/map.ply",
                set.size(), s.mapped, s.dropped, s.iterations, s.final_iterations, out_dir);

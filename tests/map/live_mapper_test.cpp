@@ -7,6 +7,11 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <map>
 
@@ -119,6 +124,39 @@ TEST(MapLiveMapper, FinishMovesTheMapToTheLoopCorrectedPoses) {
   EXPECT_GT(mapper.stats().moved_by_loop, 500u);
   EXPECT_GT(PsnrAt(set, D * PlaneScene::Pose(4), scene.Left(4)), 25.0);
   EXPECT_LT(PsnrAt(set, PlaneScene::Pose(4), scene.Left(4)), 15.0);  // the old pose no longer fits
+}
+
+TEST(MapLiveMapper, LowerThisThreadPrioritySetsSchedIdleOrTheNiceness) {
+  int policy_idle = -1, policy_nice = -1, niceness = -1;
+  bool idle = false, not_idle = true;
+  std::thread([&] {
+    LiveMapOptions o;
+    idle = LowerThisThreadPriority(o);
+    policy_idle = sched_getscheduler(0);
+  }).join();
+  std::thread([&] {
+    LiveMapOptions o;
+    o.idle_priority = false;
+    o.nice = 7;
+    not_idle = LowerThisThreadPriority(o);
+    policy_nice = sched_getscheduler(0);
+    niceness = getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));
+  }).join();
+  EXPECT_TRUE(idle);
+  EXPECT_EQ(policy_idle, SCHED_IDLE);
+  EXPECT_FALSE(not_idle);
+  EXPECT_EQ(policy_nice, SCHED_OTHER);
+  EXPECT_EQ(niceness, 7);
+}
+
+TEST(MapLiveMapper, MapperThreadRunsUnderSchedIdleByDefault) {
+  const PlaneScene scene;
+  LiveMapOptions o = SmallOptions();
+  o.final_iterations = 0;
+  LiveMapper mapper(o, Rectified(), [&](Timestamp t, cv::Mat* l, cv::Mat* r) { return scene.Load(t, l, r); });
+  mapper.AddKeyframe(PlaneScene::Time(0), PlaneScene::Pose(0));
+  mapper.Finish({});
+  EXPECT_TRUE(mapper.stats().idle_scheduled);
 }
 
 }  // namespace
