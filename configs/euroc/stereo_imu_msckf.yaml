@@ -40,6 +40,17 @@ msckf:
   # 20 s calibration sim loses with it (ATE 4.3 -> 6.3 mm).
   init_covariance_from_window: false
 frontend:
+  # The KLT speed settings of stereo_imu.yaml / mono_imu.yaml (issue 14; the filter had kept the
+  # slower defaults: window 21, 0.01 px / 30 iterations, stereo back-check, corners every frame).
+  # Rendered 40 s, deterministic, msckf ATE cm seeds 1 / 2 / 3, defaults -> these: easy stereo
+  # 0.69 / 0.52 / 0.38 -> 0.52 / 0.60 / 0.45, aggressive 0.77 / 0.63 -> 0.60 / 0.81, easy mono
+  # 1.50 / 1.23 / 1.18 -> 1.28 / 1.36 / 1.16; CPU per frame 35-45 % less (easy stereo seed 1
+  # 22.4 -> 14.6 ms, mono 18.8 -> 10.6 ms; dkvins_bench_vio --backend msckf --deterministic).
+  klt_window: 15
+  klt_epsilon: 0.03
+  klt_max_iterations: 10
+  stereo_back_check: false
+  detect_min_missing: 10
   max_features: 150
   min_distance: 30
   stereo: true
