@@ -39,7 +39,7 @@ ceres::LinearSolverType LinearSolverType(const std::string& name) {
 
 Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCalibration>& cameras,
                      const ImuNoise& imu_noise)
-    : options_(options), cameras_(cameras), imu_noise_(imu_noise) {
+    : options_(options), cameras_(cameras), imu_noise_(imu_noise), frames_(std::max(1, options.window_size + 1)) {
   const std::string err = options_.Check();
   if (!err.empty()) throw ConfigError("estimator options: " + err);
   if (cameras_.empty()) throw ConfigError("estimator needs at least one camera");
@@ -49,7 +49,6 @@ Estimator::Estimator(const EstimatorOptions& options, const std::vector<CameraCa
   imu_noise_.accel_noise_density *= options_.accel_noise_scale;
   imu_noise_.gyro_noise_density *= options_.gyro_noise_scale;
   for (int c = 0; c < 2; ++c) PoseToBlock(cameras_[std::min<size_t>(c, cameras_.size() - 1)].T_B_C, ext_[c]);
-  frames_.resize(options_.window_size + 1);
   td_[0] = options_.td_s;
   td_in_factors_ = options_.estimate_td || options_.td_s != 0.0;
   rolling_shutter_ = cameras_[0].rolling_shutter() || (UsesStereo(options_.mode) && cameras_[1].rolling_shutter());
@@ -268,14 +267,12 @@ bool Estimator::StepInitialization() {
     return false;
   }
   // Keep only the newest frame until initialization succeeds.
-  if (count_ > 1) {
-    frames_[0] = frames_[count_ - 1];
-    frames_[0].pre = nullptr;
-    while (count_ > 1) {
-      features_.RemoveFrame(0, CurrentCameraPoses());
-      --count_;
-    }
+  while (count_ > 1) {
+    features_.RemoveFrame(0, CurrentCameraPoses());
+    frames_.Retire(0);
+    --count_;
   }
+  frames_[0].pre = nullptr;
   return false;
 }
 

@@ -24,6 +24,7 @@
 #include "backend/residual_term.h"
 #include "backend/window_solver.h"
 #include "backend/vio_estimator.h"
+#include "backend/window_slots.h"
 #include "camera/camera.h"
 #include "core/feature_frame.h"
 #include "core/measurements.h"
@@ -130,8 +131,8 @@ class Estimator : public VioEstimator {
   // r, or r with the old prior's td information faded (td_prior_fade), for the next prior.
   std::shared_ptr<const ceres::CostFunction> FadedTimeOffset(const Residual& r) const;
   void MarginalizeSecondNewest();
-  // Makes `prior` the window's prior after a shift; blocks of frame `from` now live at `to`.
-  void AdoptPrior(std::shared_ptr<MarginalizationPrior> prior, const std::vector<std::pair<int, int>>& old_to_new_frame);
+  // Makes `prior` the window's prior after a slide (its blocks kept their addresses).
+  void AdoptPrior(std::shared_ptr<MarginalizationPrior> prior);
   void RefinePoseByPnP(int frame);
   imu::NavState StateOf(int i) const;
   void SetState(int i, const imu::NavState& s);
@@ -177,7 +178,7 @@ class Estimator : public VioEstimator {
   std::vector<std::optional<FrameMotion>> frame_motion_;
   void RefreshFrameMotion();
 
-  std::vector<FrameState> frames_;  // fixed size window_size + 1: addresses stay stable
+  WindowSlots<FrameState> frames_;  // window_size + 1 slots; frame k is frames_[k], k < count_
   int count_ = 0;                   // frames in the window
   FeatureManager features_;
   std::shared_ptr<MarginalizationPrior> prior_;

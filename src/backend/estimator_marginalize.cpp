@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <unordered_map>
 #include <unordered_set>
 
 #include "backend/parameter_blocks.h"
@@ -68,45 +67,17 @@ void Estimator::MarginalizeOldest() {
     if (keyframe_data_) finished_data_.push_back(MakeKeyframeData(0, before));
     ++stats_.keyframes;
   }
-  for (int i = 0; i + 1 < count_; ++i) {
-    frames_[i].t = frames_[i + 1].t;
-    frames_[i].t_imu = frames_[i + 1].t_imu;
-    frames_[i].td_frame = frames_[i + 1].td_frame;
-    frames_[i].imu_end = frames_[i + 1].imu_end;
-    std::copy(frames_[i + 1].pose, frames_[i + 1].pose + 7, frames_[i].pose);
-    std::copy(frames_[i + 1].sb, frames_[i + 1].sb + 9, frames_[i].sb);
-    frames_[i].pre = frames_[i + 1].pre;
-    frames_[i].is_static = frames_[i + 1].is_static;
-  }
+  frames_.Retire(0);
   frames_[0].pre = nullptr;
   --count_;
   features_.RemoveFrame(0, before);
   if (init_prior_frame_ >= 0) --init_prior_frame_;  // frame 0's prior now lives in prior_
-  // 3. Re-point the prior to the shifted blocks.
-  std::vector<std::pair<int, int>> moved;
-  for (int i = 1; i <= count_; ++i) moved.emplace_back(i, i - 1);
-  AdoptPrior(prior, moved);
+  AdoptPrior(prior);
 }
 
-void Estimator::AdoptPrior(std::shared_ptr<MarginalizationPrior> prior,
-                           const std::vector<std::pair<int, int>>& old_to_new_frame) {
-  prior_.reset();
+void Estimator::AdoptPrior(std::shared_ptr<MarginalizationPrior> prior) {
+  prior_ = std::move(prior);
   last_residuals_.clear();
-  if (!prior) return;
-  std::unordered_map<const double*, double*> remap;
-  for (const auto& [from, to] : old_to_new_frame) {
-    remap[frames_[from].pose] = frames_[to].pose;
-    remap[frames_[from].sb] = frames_[to].sb;
-  }
-  remap[ext_[0]] = ext_[0];
-  remap[ext_[1]] = ext_[1];
-  remap[td_] = td_;
-  try {
-    prior->Remap(remap);
-    prior_ = std::move(prior);
-  } catch (const Error& e) {
-    spdlog::warn("estimator: prior remap failed ({}); prior dropped", e.what());
-  }
 }
 
 void Estimator::MarginalizeSecondNewest() {
@@ -143,22 +114,12 @@ void Estimator::MarginalizeSecondNewest() {
     frames_[n].pre = nullptr;
   }
   const CameraPoses before = CurrentCameraPoses();
-  frames_[s].t = frames_[n].t;
-  frames_[s].t_imu = frames_[n].t_imu;
-  frames_[s].td_frame = frames_[n].td_frame;
-  frames_[s].imu_end = frames_[n].imu_end;
-  std::copy(frames_[n].pose, frames_[n].pose + 7, frames_[s].pose);
-  std::copy(frames_[n].sb, frames_[n].sb + 9, frames_[s].sb);
-  frames_[s].pre = frames_[n].pre;
-  frames_[s].is_static = frames_[n].is_static;
+  frames_.Retire(s);  // the newest frame, with its addresses, is now frame s
   if (init_prior_frame_ == s) init_prior_frame_ = -1;
   if (init_prior_frame_ == n) init_prior_frame_ = s;
   --count_;
   features_.RemoveFrame(s, before);
-  std::vector<std::pair<int, int>> moved;
-  for (int i = 0; i < s; ++i) moved.emplace_back(i, i);
-  moved.emplace_back(n, s);
-  AdoptPrior(prior, moved);
+  AdoptPrior(prior);
 }
 
 }  // namespace dkvins::backend

@@ -21,7 +21,8 @@
 //   info.AddResidualBlock(cost, loss, {pose0, sb0, pose1, sb1}, {0, 1});  // drop pose0, sb0
 //   ... every factor that touches a dropped block (incl. the previous prior) ...
 //   std::shared_ptr<MarginalizationPrior> prior = info.Marginalize();   // reads values now
-//   shift the window (copy values to new addresses), then
+//   drop the marginalized states; the kept blocks stay where they are (the estimator's
+//   WindowSlots); a caller that copies kept blocks to new memory re-points the prior with
 //   prior->Remap({{old_addr, new_addr}, ...});  // every kept block, identity entries allowed
 //   problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, prior->parameter_blocks());
 #pragma once
