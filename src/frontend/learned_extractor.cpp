@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 
@@ -83,6 +84,8 @@ LearnedExtractor::LearnedExtractor(std::shared_ptr<const learned::KeypointModel>
   if (options_.subpixel_radius < 0 || options_.subpixel_radius > 8)
     throw ConfigError(fmt::format("learned extractor: subpixel_radius must be in [0, 8], got {}",
                                   options_.subpixel_radius));
+  if (!(options_.input_scale > 0.0 && options_.input_scale <= 1.0))
+    throw ConfigError(fmt::format("learned extractor: input_scale must be in (0, 1], got {}", options_.input_scale));
 }
 
 ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_features, const cv::Mat& mask) {
@@ -99,7 +102,17 @@ ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_feature
     f.descriptors = cv::Mat(0, 0, CV_32F);
     return f;
   }
-  const auto out = model_->Detect(gray, options_.candidate_factor * max_features, options_.score_threshold);
+  // The network's input and the map from its pixels back to the image's (per axis: the resized
+  // size is rounded).
+  cv::Mat input = gray;
+  if (options_.input_scale < 1.0) {
+    const cv::Size small(std::max(1, static_cast<int>(std::lround(gray.cols * options_.input_scale))),
+                         std::max(1, static_cast<int>(std::lround(gray.rows * options_.input_scale))));
+    cv::resize(gray, input, small, 0, 0, cv::INTER_AREA);
+  }
+  const float fx = static_cast<float>(gray.cols) / input.cols, fy = static_cast<float>(gray.rows) / input.rows;
+  auto to_image = [&](const cv::Point2f& p) { return cv::Point2f((p.x + 0.5f) * fx - 0.5f, (p.y + 0.5f) * fy - 0.5f); };
+  const auto out = model_->Detect(input, options_.candidate_factor * max_features, options_.score_threshold);
   const int cell = options_.grid_cell_px;
   const int cols = (gray.cols + cell - 1) / cell, rows = (gray.rows + cell - 1) / cell;
   std::vector<int> candidates;  // indices into out passing the mask
@@ -114,7 +127,7 @@ ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_feature
   }
   for (int i = 0; i < out.size(); ++i) {
     if (out.scores[i] < floor_score) continue;
-    const cv::Point2f& p = out.keypoints[i];
+    const cv::Point2f p = to_image(out.keypoints[i]);
     const int x = std::clamp(static_cast<int>(std::lround(p.x)), 0, gray.cols - 1);
     const int y = std::clamp(static_cast<int>(std::lround(p.y)), 0, gray.rows - 1);
     if (!mask.empty() && mask.at<uint8_t>(y, x) == 0) continue;
@@ -127,8 +140,8 @@ ExtractedFeatures LearnedExtractor::Extract(const cv::Mat& gray, int max_feature
   f.descriptors = cv::Mat(static_cast<int>(keep.size()), out.descriptors.cols, CV_32F);
   for (size_t k = 0; k < keep.size(); ++k) {
     const int i = candidates[keep[k]];
-    f.keypoints.emplace_back(RefineSubpixel(out.score_map, out.keypoints[i], options_.subpixel_radius),
-                             options_.keypoint_size, -1.0f, out.scores[i]);
+    f.keypoints.emplace_back(to_image(RefineSubpixel(out.score_map, out.keypoints[i], options_.subpixel_radius)),
+                             options_.keypoint_size * fx, -1.0f, out.scores[i]);
     out.descriptors.row(i).copyTo(f.descriptors.row(static_cast<int>(k)));
   }
   return f;

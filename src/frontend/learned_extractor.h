@@ -27,6 +27,10 @@ struct LearnedExtractorOptions {
   // non-negative (XFeat's heat): the soft-argmax of the score map in the (2r+1)^2 window around
   // each keypoint; 0 = off.
   int subpixel_radius = 0;
+  // The network sees the image resized by this factor (INTER_AREA), in (0, 1]; keypoints come
+  // back in full-resolution pixels (pixel centres map as (u + 0.5) / s - 0.5). 0.5 is ~4x less
+  // inference; the tracker's LK refinement (refine_lk) then works at full resolution.
+  double input_scale = 1.0;
 };
 
 class LearnedExtractor : public FeatureExtractor {

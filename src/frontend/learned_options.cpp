@@ -19,6 +19,8 @@ std::string LearnedOptions::Check() const {
     return fmt::format("learned.min_score_ratio must be in [0, 1], got {}", min_score_ratio);
   if (subpixel_radius < 0 || subpixel_radius > 8)
     return fmt::format("learned.subpixel_radius must be in [0, 8], got {}", subpixel_radius);
+  if (!(input_scale > 0.0 && input_scale <= 1.0))
+    return fmt::format("learned.input_scale must be in (0, 1], got {}", input_scale);
   if (grid_cell_px < 8) return fmt::format("learned.grid_cell_px must be >= 8, got {}", grid_cell_px);
   if (matcher != "nn" && matcher != "lightglue")
     return fmt::format("learned.matcher must be nn or lightglue, got '{}'", matcher);

@@ -27,6 +27,9 @@ struct LearnedOptions {
   // Soft-argmax window radius (px) refining XFeat's pixel-grid keypoints on its heat map; 0 = off.
   // Not applied to ALIKED (its model refines already) nor DISK (its score map is logits).
   int subpixel_radius = 2;
+  // The network runs on the image resized by this factor, in (0, 1]; keypoints are returned in
+  // full-resolution pixels (LearnedExtractorOptions::input_scale). 1 = full resolution.
+  double input_scale = 1.0;
   std::string matcher = "nn";   // "nn" (mutual nearest neighbour) or "lightglue"
   // L2 bound on unit descriptors for NN matches (0.6 = cosine >= 0.82, the XFeat authors' bound
   // for unconstrained matching). The tracker matches stereo inside the 1 px epipolar band and
@@ -52,6 +55,7 @@ struct LearnedOptions {
     v("candidate_factor", &o.candidate_factor);
     v("grid_cell_px", &o.grid_cell_px);
     v("subpixel_radius", &o.subpixel_radius);
+    v("input_scale", &o.input_scale);
     v("min_score_ratio", &o.min_score_ratio);
     v("matcher", &o.matcher);
     v("nn_max_distance", &o.nn_max_distance);

@@ -65,6 +65,7 @@ std::unique_ptr<FeatureExtractor> MakeLearnedExtractor(const FrontendOptions& op
   eo.candidate_factor = l.candidate_factor;
   eo.grid_cell_px = l.grid_cell_px;
   eo.min_score_ratio = l.min_score_ratio;
+  eo.input_scale = l.input_scale;
   // XFeat's keypoints lie on the pixel grid and its score map is a probability heat; ALIKED
   // refines in its model; DISK's score map is logits (a soft-argmax would need their softmax).
   if (options.tracker == "xfeat") eo.subpixel_radius = l.subpixel_radius;

@@ -129,6 +129,44 @@ TEST(LearnedExtractor, SpreadsTheBudgetAndHonoursTheMask) {
   EXPECT_EQ(ex.Extract(img, 0).size(), 0);
 }
 
+TEST(LearnedExtractor, InputScaleReturnsKeypointsInFullResolutionPixels) {
+  DKVINS_REQUIRE_TINY_MODELS(dir);
+  auto model = std::make_shared<const learned::KeypointModel>((dir / "tiny_extractor.pt").string(),
+                                                              learned::TorchModelOptions{});
+  // Bright 2x2 blocks at even corners: at half resolution each becomes one pixel, a local
+  // maximum of the tiny model, whose centre is the block's centre (x + 0.5, y + 0.5).
+  cv::Mat img(96, 130, CV_8U, cv::Scalar(10));
+  std::vector<cv::Point2f> centres;
+  for (int y = 8; y < 88; y += 20)
+    for (int x = 10; x < 120; x += 24) {
+      img(cv::Rect(x, y, 2, 2)).setTo(cv::Scalar(100 + x + y));
+      centres.emplace_back(x + 0.5f, y + 0.5f);
+    }
+  LearnedExtractorOptions o;
+  o.grid_cell_px = 32;
+  o.candidate_factor = 1;
+  o.score_threshold = 0.2;  // only the blocks
+  o.input_scale = 0.5;
+  const auto f = LearnedExtractor(model, o).Extract(img, static_cast<int>(centres.size()));
+  ASSERT_EQ(f.size(), static_cast<int>(centres.size()));
+  EXPECT_EQ(f.image_size, img.size());
+  for (const auto& k : f.keypoints) {
+    float best = 1e9f;
+    for (const auto& c : centres) best = std::min(best, static_cast<float>(cv::norm(k.pt - c)));
+    EXPECT_LT(best, 1e-4f) << "keypoint at " << k.pt.x << ", " << k.pt.y;
+  }
+  // The mask is read in full-resolution pixels: the right half forbidden.
+  cv::Mat mask(img.size(), CV_8U, cv::Scalar(255));
+  mask.colRange(65, 130).setTo(0);
+  const auto g = LearnedExtractor(model, o).Extract(img, static_cast<int>(centres.size()), mask);
+  ASSERT_GT(g.size(), 0);
+  for (const auto& k : g.keypoints) EXPECT_LT(k.pt.x, 65.0f);
+  for (double bad : {0.0, 1.5, -1.0}) {
+    o.input_scale = bad;
+    EXPECT_THROW(LearnedExtractor(model, o), ConfigError);
+  }
+}
+
 TEST(LearnedExtractor, RealXFeatSpreadsOverAnEurocImage) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
   DKVINS_REQUIRE_BUILT_MODEL(path, "xfeat.pt");
