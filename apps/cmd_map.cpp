@@ -40,10 +40,14 @@ struct MapArgs {
   double scale = 0.5, lr_colour = map::TrainOptions{}.lr_colour, lr_log_scale = map::TrainOptions{}.lr_log_scale;
   // 0.1 px^2, not 3DGS's 0.3: the simulator's texture has detail at the pixel scale (docs/map.md).
   double dilation = 0.1, seed_size = map::SeedOptions{}.size_factor;
-  int held_out_every = 8, iterations = 3000, threads = 2, grid_step = 2, keyframe_stride = 1, compare_frame = -1;
+  // Defaults: the half-resolution recipe of docs/map.md (sim `easy` 40 s: 25.23 dB in 6.4 min).
+  int held_out_every = 8, iterations = 1500, threads = 2, grid_step = 3, keyframe_stride = 4, compare_frame = -1;
   int max_frames = 0;  // 0: all
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
   bool loop_control = false;  // also the same iterations without the loop correction (a copy)
+  std::string loop_deform = "seed";  // seed | observers (loop_deformation.h)
+  bool loop_compare = false;  // also the other deformation rule (a copy)
+  int loop_pose_iterations = 0;  // pose-only steps on the frozen moved map before --loop-refine
   long sim_seed = -1;  // >= 0: the dataset is `dkvins sim --seed N`: depth error against its scene
   size_t max_gaussians = map::DensifyOptions{}.max_gaussians;
   // Keyframe pose refinement: auto = on with --poses estimated, off with ground truth.
@@ -171,21 +175,6 @@ nlohmann::json HeldOutDepthError(const MapArgs& a, const io::EurocDataset& ds, c
                    "accumulated opacity >= 0.5); then the median over frames"}};
 }
 
-// Held-out frames (indices into frames) on the revisited part of the trajectory: the camera is
-// within 0.5 m of where it was at least 10 s earlier.
-std::vector<int> RevisitedHeldOut(const std::vector<map::MapFrame>& frames) {
-  std::vector<int> out;
-  for (int i = 0; i < static_cast<int>(frames.size()); ++i) {
-    if (!frames[i].held_out) continue;
-    for (const map::MapFrame& g : frames)
-      if (g.t + 10'000'000'000LL <= frames[i].t && (g.T_W_C.t() - frames[i].T_W_C.t()).norm() < 0.5) {
-        out.push_back(i);
-        break;
-      }
-  }
-  return out;
-}
-
 // A run with loop closure wrote trajectory_loop.tum: the loop-corrected keyframe poses are the
 // better estimate, so the map (trained on the odometry poses, refined or not) moves to them: each
 // splat with the keyframe that seeded it, by D_k = T_W_C_loop_k T_W_C_map_k^-1 from the keyframe's
@@ -208,7 +197,7 @@ nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier&
     spdlog::info("map: trajectory_loop.tum moves no keyframe by 1 mm or more: no loop correction");
     return {{"applied", false}, {"max_pose_shift_m", max_shift}};
   }
-  const std::vector<int> revisited = RevisitedHeldOut(*frames);
+  const std::vector<int> revisited = map::RevisitedHeldOut(*frames);
   nlohmann::json j = {{"applied", true}, {"max_pose_shift_m", max_shift}, {"refine_iterations", a.loop_refine},
                       {"revisited_held_out_frames", revisited.size()}};
   if (a.loop_control) {  // the same refinement without the correction: what the extra iterations alone give
@@ -220,11 +209,26 @@ nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier&
     spdlog::info("map: control: {} refinement iterations without the loop correction: revisited held-out {:.2f} -> "
                  "{:.2f} dB", a.loop_refine, c.before.psnr, c.refined.psnr);
   }
+  if (a.loop_compare) {  // the other deformation rule, on a copy
+    std::vector<map::MapFrame> frames_copy = *frames;
+    map::MapBuildResult r_copy = *r;
+    map::MapBuildOptions other = o;
+    const bool observers = o.loop_deformation == map::LoopDeformation::kObservers;
+    other.loop_deformation = observers ? map::LoopDeformation::kSeedKeyframe : map::LoopDeformation::kObservers;
+    const map::LoopCorrectionResult c =
+        map::CorrectForLoop(corrected, revisited, a.loop_refine, rect.pinhole, other, &frames_copy, &r_copy);
+    j["other_deformation"] = {{"deformation", observers ? "seed" : "observers"}, {"deformed", MetricsJson(c.deformed)},
+                              {"refined", MetricsJson(c.refined)}, {"seconds", c.seconds}};
+    spdlog::info("map: the other deformation rule ({}): revisited held-out {:.2f} -> {:.2f} (moved) -> {:.2f} dB",
+                 observers ? "seed" : "observers", c.before.psnr, c.deformed.psnr, c.refined.psnr);
+  }
   const map::LoopCorrectionResult lc = map::CorrectForLoop(corrected, revisited, a.loop_refine, rect.pinhole, o, frames, r);
   spdlog::info("map: loop correction moved {} Gaussians (keyframes up to {:.3f} m); revisited held-out PSNR {:.2f} -> "
                "{:.2f} (moved) -> {:.2f} dB (refined, {} iterations)",
                lc.moved, max_shift, lc.before.psnr, lc.deformed.psnr, lc.refined.psnr, a.loop_refine);
   j["moved_gaussians"] = lc.moved;
+  j["deformation"] = a.loop_deform;
+  j["pose_iterations_on_frozen_map"] = a.loop_pose_iterations;
   j["before"] = MetricsJson(lc.before);
   j["deformed"] = MetricsJson(lc.deformed);
   j["refined"] = MetricsJson(lc.refined);
@@ -284,6 +288,8 @@ int RunBuild(const MapArgs& a) {
                       "--iterations >= 0, --held-out-pose-iterations >= 0");
   if (a.poses != "estimated" && a.poses != "loop-corrected" && a.poses != "ground-truth")
     throw ConfigError("--poses must be 'auto', 'estimated', 'loop-corrected' or 'ground-truth', not '" + a.poses + "'");
+  if (a.loop_deform != "seed" && a.loop_deform != "observers")
+    throw ConfigError("--loop-deform must be 'seed' or 'observers', not '" + a.loop_deform + "'");
   if (a.refine_poses != "auto" && a.refine_poses != "on" && a.refine_poses != "off")
     throw ConfigError("--refine-poses must be 'auto', 'on' or 'off', not '" + a.refine_poses + "'");
   const auto t0 = std::chrono::steady_clock::now();
@@ -311,11 +317,13 @@ int RunBuild(const MapArgs& a) {
   o.train.pose.lr_rotation = a.lr_pose_rotation;
   o.train.pose.prior_weight = a.pose_prior_weight;
   o.held_out_pose_iterations = o.train.pose.enabled ? a.held_out_pose_iterations : 0;
+  o.loop_pose_iterations = a.loop_pose_iterations;
+  o.loop_deformation = a.loop_deform == "observers" ? map::LoopDeformation::kObservers : map::LoopDeformation::kSeedKeyframe;
   map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
     spdlog::info("map: {}", s);
   });
   for (size_t i = 0; i < frames.size(); ++i) frames[i].T_W_C = r.frame_T_W_C[i];  // the map's poses
-  const std::vector<int> revisited = RevisitedHeldOut(frames);
+  const std::vector<int> revisited = map::RevisitedHeldOut(frames);
   nlohmann::json loop_json;
   if (a.poses == "estimated" && a.loop_refine >= 0 && fs::exists(fs::path(a.run) / "trajectory_loop.tum"))
     loop_json = ApplyLoopCorrection(a, rect, o, &frames, &r);
@@ -359,6 +367,10 @@ int RunBuild(const MapArgs& a) {
   j["held_out_frame_psnr_db"] = r.held_out.frame_psnr;
   j["held_out_revisited"] = MetricsJson(revisited_metrics);  // at the final poses (after any loop correction)
   j["held_out_revisited"]["what"] = "held-out frames within 0.5 m of the camera 10 s or more earlier";
+  if (loop_json.contains("before")) {  // the loop correction's own before / after on the same frames
+    j["held_out_revisited"]["before_loop_correction"] = loop_json["before"];
+    j["held_out_revisited"]["after_loop_correction"] = loop_json["refined"];
+  }
   if (!loop_json.is_null()) j["loop_correction"] = loop_json;
   j["dilation_px2"] = a.dilation;
   j["seed_size"] = a.seed_size;
@@ -465,6 +477,16 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
                   "with the run's trajectory_loop.tum: refinement iterations after moving the map to the corrected "
                   "poses (-1: ignore the loop-corrected poses)")
       ->capture_default_str();
+  cmd->add_option("--loop-deform", a->loop_deform,
+                  "with a loop correction: each splat moves with its seeding keyframe (seed) or with the blend of "
+                  "the keyframes that see it, each keyframe with what it sees (observers)")
+      ->capture_default_str();
+  cmd->add_option("--loop-pose-iterations", a->loop_pose_iterations,
+                  "with a loop correction and pose refinement: keyframe pose steps on the frozen moved map before "
+                  "--loop-refine's joint iterations")
+      ->capture_default_str();
+  cmd->add_flag("--loop-compare", a->loop_compare,
+                "with a loop correction: also report the other --loop-deform rule (on a copy)");
   cmd->add_flag("--loop-control", a->loop_control,
                 "with a loop correction: also report the same refinement iterations without it (on a copy)");
   cmd->add_option("--refine-poses", a->refine_poses,

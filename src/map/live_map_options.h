@@ -24,6 +24,12 @@ struct LiveMapOptions {
   double seed_size = 0.25;
   double dilation = 0.1;            // px^2 (raster_options.h)
   double scene_extent_m = 3.0;      // scales the mean learning rate and densification sizes
+  // After the run, with a loop correction: every 8th frame of trajectory_loop that was not mapped
+  // is scored on the revisited part (docs/map.md) before the correction, after moving, after the
+  // final iterations, and after the same iterations without the correction (on a copy: twice the
+  // final steps). Off by default: it loads ~100 frames and renders each four times.
+  bool loop_evaluation = false;
+  bool loop_blend_observers = false;  // loop_deformation.h: observers rule instead of seeding keyframe
 
   template <class Self, class V>
   static void VisitFields(Self& o, V& v) {
@@ -41,6 +47,8 @@ struct LiveMapOptions {
     v("seed_size", &o.seed_size);
     v("dilation", &o.dilation);
     v("scene_extent_m", &o.scene_extent_m);
+    v("loop_evaluation", &o.loop_evaluation);
+    v("loop_blend_observers", &o.loop_blend_observers);
   }
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n) { LoadFields(n, this); }  // SystemConfig::Check checks it

@@ -145,6 +145,44 @@ void LiveMapper::Run() {
   stats_.seconds = SecondsSince(t0);
 }
 
+void LiveMapper::TrainFinal(Trainer* trainer, std::mt19937_64 rng) {
+  std::uniform_int_distribution<int> any(0, static_cast<int>(views_.size()) - 1);
+  for (int i = 0; i < o_.final_iterations; ++i) trainer->Step(any(rng));
+}
+
+std::vector<MapFrame> LiveMapper::LoopEvaluationFrames(const Trajectory& trajectory_loop) {
+  std::vector<MapFrame> frames;  // candidates (held out) and the mapped keyframes, at the loop poses
+  for (size_t i = 0; i < trajectory_loop.size(); i += 8) {
+    const StampedPose& p = trajectory_loop[i];
+    const auto it = std::lower_bound(frames_.begin(), frames_.end(), p.t - 1'000'000,
+                                     [](const MapFrame& f, Timestamp t) { return f.t < t; });
+    if (it != frames_.end() && std::llabs(it->t - p.t) <= 1'000'000) continue;  // trained on
+    MapFrame f;
+    f.t = p.t;
+    f.T_W_C = p.T_W_B * rect_.T_B_C;
+    f.held_out = true;
+    frames.push_back(std::move(f));
+  }
+  for (const MapFrame& k : frames_) {
+    MapFrame f;
+    f.t = k.t;
+    f.T_W_C = k.T_W_C;
+    frames.push_back(std::move(f));
+  }
+  std::vector<MapFrame> out;
+  for (int i : RevisitedHeldOut(frames)) {
+    MapFrame f = frames[i];
+    cv::Mat left, right;
+    if (!load_(f.t, &left, &right) || left.empty() || right.empty()) continue;
+    RectifyPair(rect_, left, right, &f.left, &f.right);
+    f.image = ImageFromMat(f.left);
+    f.left.release();
+    f.right.release();
+    out.push_back(std::move(f));
+  }
+  return out;
+}
+
 const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
   std::deque<Pending> rest;
   {
@@ -160,21 +198,74 @@ const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
   for (const Pending& p : rest)
     if (!MapKeyframe(p)) ++stats_.not_loaded;
   if (views_.empty()) return set_;
-  if (!trajectory_loop.empty()) {
-    std::vector<SE3> old_poses, new_poses;
-    for (MapFrame& f : frames_) {
-      old_poses.push_back(f.T_W_C);
-      const auto it = std::lower_bound(trajectory_loop.begin(), trajectory_loop.end(), f.t,
-                                       [](const StampedPose& p, Timestamp t) { return p.t < t; });
-      if (it != trajectory_loop.end() && std::llabs(it->t - f.t) <= 1'000'000) f.T_W_C = it->T_W_B * rect_.T_B_C;
-      new_poses.push_back(f.T_W_C);
-    }
-    stats_.moved_by_loop = DeformWithKeyframes(old_poses, new_poses, &set_);
-    for (size_t i = 0; i < views_.size(); ++i) views_[i].view = MakeView(rect_.pinhole, frames_[i].T_W_C);
+  if (trajectory_loop.empty()) {
+    TrainFinal(trainer_.get(), rng_);
+    stats_.final_iterations = o_.final_iterations;
+    return set_;
   }
-  std::uniform_int_distribution<int> any(0, static_cast<int>(views_.size()) - 1);
-  for (int i = 0; i < o_.final_iterations; ++i) trainer_->Step(any(rng_));
+  std::vector<SE3> old_poses, new_poses;
+  std::vector<Timestamp> times;
+  for (const MapFrame& f : frames_) {
+    old_poses.push_back(f.T_W_C);
+    times.push_back(f.t);
+    const auto it = std::lower_bound(trajectory_loop.begin(), trajectory_loop.end(), f.t,
+                                     [](const StampedPose& p, Timestamp t) { return p.t < t; });
+    const bool found = it != trajectory_loop.end() && std::llabs(it->t - f.t) <= 1'000'000;
+    new_poses.push_back(found ? it->T_W_B * rect_.T_B_C : f.T_W_C);
+  }
+  // Evaluation frames: at the loop poses; before the correction at the pose the map had for
+  // them, the keyframes' world-frame correction interpolated in time undone.
+  std::vector<MapFrame> eval = o_.loop_evaluation ? LoopEvaluationFrames(trajectory_loop) : std::vector<MapFrame>{};
+  auto corrections = [&](const std::vector<SE3>& to) {
+    std::vector<SE3> d;
+    for (size_t k = 0; k < old_poses.size(); ++k) d.push_back(to[k] * old_poses[k].Inverse());
+    return d;
+  };
+  std::vector<SE3> eval_before, eval_after;
+  std::vector<int> which;
+  for (size_t i = 0; i < eval.size(); ++i) {
+    eval_before.push_back(InterpolateWorldCorrection(times, corrections(new_poses), eval[i].t).Inverse() * eval[i].T_W_C);
+    which.push_back(static_cast<int>(i));
+  }
+  auto score = [&](const GaussianSet& set, const Trainer& t, const std::vector<SE3>& poses) {
+    return Evaluate(set, eval, which, rect_.pinhole, times, t.exposures(), build_, &poses);
+  };
+  if (!eval.empty()) {
+    stats_.loop_before = score(set_, *trainer_, eval_before);
+    GaussianSet set_copy = set_;  // the control: the final iterations without the correction
+    std::vector<TrainingView> views_copy = views_;
+    Trainer control = *trainer_;
+    control.Rebind(&set_copy, &views_copy);
+    TrainFinal(&control, rng_);
+    stats_.loop_control = score(set_copy, control, eval_before);
+  }
+  if (o_.loop_blend_observers) {
+    std::vector<View> views;
+    for (const TrainingView& v : views_) views.push_back(v.view);
+    const ObserverDeformation d =
+        DeformWithObservers(old_poses, new_poses, ContributionWeights(set_, views, build_.train.raster), &set_);
+    stats_.moved_by_loop = d.moved;
+    new_poses = d.keyframe_poses;
+  } else {
+    stats_.moved_by_loop = DeformWithKeyframes(old_poses, new_poses, &set_);
+  }
+  for (size_t i = 0; i < views_.size(); ++i) {
+    frames_[i].T_W_C = new_poses[i];
+    views_[i].view = MakeView(rect_.pinhole, frames_[i].T_W_C);
+  }
+  const std::vector<SE3> moved = corrections(new_poses);
+  for (size_t i = 0; i < eval.size(); ++i)
+    eval_after.push_back(InterpolateWorldCorrection(times, moved, eval[i].t) * eval_before[i]);
+  if (!eval.empty()) stats_.loop_deformed = score(set_, *trainer_, eval_after);
+  TrainFinal(trainer_.get(), rng_);
   stats_.final_iterations = o_.final_iterations;
+  if (!eval.empty()) {
+    stats_.loop_refined = score(set_, *trainer_, eval_after);
+    spdlog::info("map: loop correction, {} revisited held-out frames: {:.2f} dB before, {:.2f} moved, {:.2f} after {} "
+                 "iterations ({:.2f} with the same iterations and no correction)",
+                 eval.size(), stats_.loop_before.psnr, stats_.loop_deformed.psnr, stats_.loop_refined.psnr,
+                 o_.final_iterations, stats_.loop_control.psnr);
+  }
   return set_;
 }
 

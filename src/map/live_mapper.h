@@ -36,6 +36,10 @@ struct LiveMapStats {
   long iterations = 0, final_iterations = 0;
   size_t seeded = 0, moved_by_loop = 0;
   double seconds = 0;  // mapper thread wall time
+  // options.loop_evaluation: revisited held-out frames (not mapped) before the loop correction (at
+  // the poses the mapper had), right after moving, after the final iterations, and the control
+  // (the final iterations without the correction); frames = 0 when not run.
+  ImageMetrics loop_before, loop_deformed, loop_refined, loop_control;
   bool idle_scheduled = false;  // the mapper thread runs under SCHED_IDLE
 };
 
@@ -64,6 +68,9 @@ class LiveMapper {
   };
   void Run();
   bool MapKeyframe(const Pending& p);
+  void TrainFinal(Trainer* trainer, std::mt19937_64 rng);  // final_iterations steps
+  // Held-out frames of trajectory_loop for options.loop_evaluation: T_W_C at the corrected poses.
+  std::vector<MapFrame> LoopEvaluationFrames(const Trajectory& trajectory_loop);
   int PickView();
 
   LiveMapOptions o_;

@@ -1,24 +1,93 @@
 #include "map/loop_deformation.h"
 
 #include "core/error.h"
+#include "map/rasterizer.h"
 
 namespace dkvins::map {
 
-size_t DeformWithKeyframes(const std::vector<SE3>& old_poses, const std::vector<SE3>& new_poses, GaussianSet* set) {
+namespace {
+
+std::vector<SE3> Corrections(const std::vector<SE3>& old_poses, const std::vector<SE3>& new_poses) {
   if (old_poses.size() != new_poses.size())
     throw Error("map loop deformation: " + std::to_string(old_poses.size()) + " old keyframe poses but " +
                 std::to_string(new_poses.size()) + " new ones");
   std::vector<SE3> delta(old_poses.size());
   for (size_t k = 0; k < old_poses.size(); ++k) delta[k] = new_poses[k] * old_poses[k].Inverse();
+  return delta;
+}
+
+void Move(const SE3& D, Gaussian* g) {
+  g->set_mean(D * g->mean());
+  g->set_rotation(D.so3() * g->rotation());
+}
+
+}  // namespace
+
+size_t DeformWithKeyframes(const std::vector<SE3>& old_poses, const std::vector<SE3>& new_poses, GaussianSet* set) {
+  const std::vector<SE3> delta = Corrections(old_poses, new_poses);
   size_t moved = 0;
   for (Gaussian& g : set->gaussians) {
     if (g.seed_keyframe < 0 || g.seed_keyframe >= static_cast<int>(delta.size())) continue;
-    const SE3& D = delta[g.seed_keyframe];
-    g.set_mean(D * g.mean());
-    g.set_rotation(D.so3() * g.rotation());
+    Move(delta[g.seed_keyframe], &g);
     ++moved;
   }
   return moved;
+}
+
+Contributions ContributionWeights(const GaussianSet& set, const std::vector<View>& views, const RasterOptions& o) {
+  Contributions out(views.size());
+  for (size_t k = 0; k < views.size(); ++k) {
+    const RenderResult r = Render(set, views[k], o);
+    Image ones = r.image;
+    for (double& v : ones.data) v = 0;
+    for (size_t p = 0; p < ones.data.size(); p += ones.channels) ones.data[p] = 1;  // channel 0
+    const RenderGradients g = RenderBackward(set, views[k], o, r, ones);
+    for (size_t i = 0; i < g.params.size(); ++i)
+      if (g.visible[i] && g.params[i][kColour] > 0) out[k].push_back({static_cast<int>(i), float(g.params[i][kColour])});
+  }
+  return out;
+}
+
+ObserverDeformation DeformWithObservers(const std::vector<SE3>& old_poses, const std::vector<SE3>& new_poses,
+                                        const Contributions& contributions, GaussianSet* set) {
+  const std::vector<SE3> delta = Corrections(old_poses, new_poses);
+  if (contributions.size() != delta.size())
+    throw Error("map loop deformation: " + std::to_string(contributions.size()) + " contribution lists for " +
+                std::to_string(delta.size()) + " keyframes");
+  const size_t n = set->size();
+  std::vector<Vec6> xi(n, Vec6::Zero());  // per Gaussian: sum_k w_ik Log(D_k), then the blend
+  std::vector<double> weight(n, 0.0);
+  for (size_t k = 0; k < delta.size(); ++k) {
+    const Vec6 log_k = delta[k].Log();
+    for (const auto& [i, w] : contributions[k]) {
+      if (i < 0 || static_cast<size_t>(i) >= n) throw Error("map loop deformation: contribution index out of range");
+      xi[i] += double(w) * log_k;
+      weight[i] += w;
+    }
+  }
+  ObserverDeformation res;
+  for (size_t i = 0; i < n; ++i) {
+    Gaussian& g = set->gaussians[i];
+    const bool seeded = g.seed_keyframe >= 0 && g.seed_keyframe < static_cast<int>(delta.size());
+    if (weight[i] > 0)
+      xi[i] /= weight[i];
+    else if (seeded)
+      xi[i] = delta[g.seed_keyframe].Log();
+    else
+      continue;
+    Move(SE3::Exp(xi[i]), &g);
+    ++res.moved;
+  }
+  for (size_t k = 0; k < delta.size(); ++k) {  // each keyframe moves with what it sees
+    Vec6 sum = Vec6::Zero();
+    double w_sum = 0;
+    for (const auto& [i, w] : contributions[k]) {
+      sum += double(w) * xi[i];
+      w_sum += w;
+    }
+    res.keyframe_poses.push_back((w_sum > 0 ? SE3::Exp(sum / w_sum) : delta[k]) * old_poses[k]);
+  }
+  return res;
 }
 
 }  // namespace dkvins::map

@@ -26,6 +26,9 @@ struct MapFrame {
   bool held_out = false;
 };
 
+// How the splats follow a loop correction (loop_deformation.h).
+enum class LoopDeformation { kSeedKeyframe, kObservers };
+
 struct MapBuildOptions {
   SeedOptions seed;
   TrainOptions train;
@@ -33,6 +36,11 @@ struct MapBuildOptions {
   // With train.pose.enabled: test-time pose fit steps per held-out frame (view_pose_fit.h), from
   // the pose interpolated between the refined keyframes; 0: the interpolated pose is scored.
   int held_out_pose_iterations = 0;
+  LoopDeformation loop_deformation = LoopDeformation::kSeedKeyframe;  // CorrectForLoop
+  // CorrectForLoop with train.pose enabled: steps of keyframe pose refinement with the map frozen
+  // (at the training's initial pose learning rates) before the short joint refinement, so that
+  // the keyframes settle on the moved map before the map adapts to them.
+  int loop_pose_iterations = 0;
   std::string Check() const;
 };
 
@@ -80,11 +88,17 @@ ImageMetrics Evaluate(const GaussianSet& set, const std::vector<MapFrame>& frame
                       const std::vector<Exposure>& exposures, const MapBuildOptions& options,
                       const std::vector<SE3>* T_W_C = nullptr);
 
-// Loop closure after the map was built (VIGS-SLAM's deformation): every Gaussian moves rigidly
-// with the training keyframe that seeded it from its pose in `frames` (the map's poses: VIO, or
-// refined) to `corrected[i]` (T_W_C; only the training keyframes' entries are used), the
-// keyframes take the corrected poses and each held-out frame moves with their world-frame
-// correction interpolated in time; then `refine_iterations` steps of training at the new poses
+// Held-out frames (indices into frames) on the revisited part of the trajectory: the camera is
+// within 0.5 m of where it was (any frame of `frames`) at least 10 s earlier.
+std::vector<int> RevisitedHeldOut(const std::vector<MapFrame>& frames);
+
+// Loop closure after the map was built (VIGS-SLAM's deformation): the training keyframes move
+// from their poses in `frames` (the map's poses: VIO, or refined) to `corrected[i]` (T_W_C;
+// only the training keyframes' entries are used) and the Gaussians with them by
+// options.loop_deformation (loop_deformation.h: with their seeding keyframe, the keyframes
+// ending at the corrected poses; or by the blend of their observers', the keyframes moving with
+// what they see); each held-out frame moves with the keyframes' world-frame correction
+// interpolated in time; then `refine_iterations` steps of training at the new poses
 // (no densification; with options.train.pose enabled the keyframe poses are refined again from
 // the corrected ones, and the held-out frames follow). `frames` and map->frame_T_W_C end at the
 // final poses.

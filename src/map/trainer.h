@@ -80,6 +80,12 @@ class Trainer {
   void Train(const std::function<void(const TrainProgress&)>& progress = {});
   // Called by the owner after it adds Gaussians to the set (seeding).
   void SyncWithSet();
+  // For a copy of this trainer: train copies of the set and views from this state on (the live
+  // map's control run). Both must outlive the trainer and match the originals' sizes.
+  void Rebind(GaussianSet* set, const std::vector<TrainingView>* views) {
+    set_ = set;
+    views_ = views;
+  }
 
   const std::vector<Exposure>& exposures() const { return exposures_; }
   // Starts from earlier exposures (one per slot; throws Error on a count mismatch).

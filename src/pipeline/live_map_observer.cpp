@@ -42,7 +42,7 @@ void LiveMapObserver::Finish(const std::string& out_dir) {
   const map::LiveMapStats s = mapper_->stats();
   if (out_dir.empty()) return;
   map::WritePly((std::filesystem::path(out_dir) / "map.ply").string(), set);
-  const nlohmann::json j = {{"gaussians", set.size()},
+  nlohmann::json j = {{"gaussians", set.size()},
                             {"keyframes_offered", s.offered},
                             {"keyframes_queued", s.queued},
                             {"keyframes_dropped", s.dropped},
@@ -54,6 +54,14 @@ void LiveMapObserver::Finish(const std::string& out_dir) {
                             {"moved_by_loop_correction", s.moved_by_loop},
                             {"mapper_thread_seconds", s.seconds},
                             {"mapper_sched_idle", s.idle_scheduled}};
+  if (s.loop_before.frames > 0) {  // map.loop_evaluation
+    auto m = [](const map::ImageMetrics& x) { return nlohmann::json{{"psnr_db", x.psnr}, {"ssim", x.ssim}}; };
+    j["held_out_revisited"] = {{"frames", s.loop_before.frames},
+                               {"before_loop_correction", m(s.loop_before)},
+                               {"moved", m(s.loop_deformed)},
+                               {"after_loop_correction", m(s.loop_refined)},
+                               {"control_without_correction", m(s.loop_control)}};
+  }
   WriteFileAtomically((std::filesystem::path(out_dir) / "map_live.json").string(), j.dump(2) + "\n");
   spdlog::info("map: {} Gaussians from {} keyframes ({} dropped), {} steps during the run + {} after -> {}/map.ply",
                set.size(), s.mapped, s.dropped, s.iterations, s.final_iterations, out_dir);

@@ -171,5 +171,38 @@ TEST(MapBuilder, LoopCorrectionAfterPoseRefinementMovesTheRefinedMapToTheCorrect
   EXPECT_EQ(r.frame_T_W_C[held_out[0]].t(), frames[held_out[0]].T_W_C.t());
 }
 
+// A loop correction that disagrees between keyframes that see the same surface (the first six
+// frames move by +8 mm across the view, the later ones by -8 mm: 1.6 px each way at 0.5 m, as
+// refined and loop-corrected poses differ by a few non-rigid mm): a held-out frame of the second
+// group moves with its neighbours but half of what it sees was seeded by the first group, so
+// moving each splat with its seeding keyframe misaligns it by 3.2 px there; blending the
+// corrections of the keyframes that see each splat (and moving each keyframe with what it sees)
+// keeps the map aligned with the frames.
+TEST(MapBuilder, LoopCorrectionThatDisagreesBetweenOverlappingKeyframesStaysAlignedWithTheObserversRule) {
+  std::vector<MapFrame> frames = StereoPlaneFrames();
+  frames[5].held_out = false;
+  frames[8].held_out = true;  // shifted 48 px from frame 0: half its view was seeded by frames 0-4
+  MapBuildOptions o = SmallOptions(60);
+  MapBuildResult r = BuildMap(frames, kPinhole, kBaseline, o);
+  std::vector<SE3> corrected;
+  for (size_t i = 0; i < frames.size(); ++i)
+    corrected.push_back(SE3(Quat::Identity(), Vec3(0, i < 6 ? 0.008 : -0.008, 0)) * frames[i].T_W_C);
+  const std::vector<int> evaluate = {8};
+  std::vector<MapFrame> seed_frames = frames;
+  MapBuildResult seed_map = r;
+  const LoopCorrectionResult seed = CorrectForLoop(corrected, evaluate, 0, kPinhole, o, &seed_frames, &seed_map);
+  MapBuildOptions blend = o;
+  blend.loop_deformation = LoopDeformation::kObservers;
+  const LoopCorrectionResult observers = CorrectForLoop(corrected, evaluate, 0, kPinhole, blend, &frames, &r);
+  EXPECT_EQ(observers.moved, seed.moved);
+  // Measured: 29.88 dB before, 19.22 with the seeding rule, 26.34 with the observers rule (its
+  // smooth deformation of the plane is not one rigid motion of the frame's view).
+  EXPECT_GT(observers.deformed.psnr, seed.deformed.psnr + 5.0)
+      << "before " << seed.before.psnr << ", seeding keyframe " << seed.deformed.psnr << ", observers "
+      << observers.deformed.psnr;
+  EXPECT_GT(observers.deformed.psnr, observers.before.psnr - 4.5);
+  EXPECT_LT((frames[3].T_W_C.t() - corrected[3].t()).norm(), 0.008);  // near the correction, not at it
+}
+
 }  // namespace
 }  // namespace dkvins::map
