@@ -45,9 +45,11 @@ struct MapArgs {
   int max_frames = 0;  // 0: all
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
   bool loop_control = false;  // also the same iterations without the loop correction (a copy)
-  std::string loop_deform = "seed";  // seed | observers (loop_deformation.h)
+  // auto | seed | observers (loop_deformation.h); auto: observers with pose refinement (the
+  // refined map tears under the seeding rule, docs/map.md round 7), seed without.
+  std::string loop_deform = "auto";
   bool loop_compare = false;  // also the other deformation rule (a copy)
-  int loop_pose_iterations = 0;  // pose-only steps on the frozen moved map before --loop-refine
+  int loop_blend_rounds = 3;  // observers rule: 3 rounds kept the revisited PSNR on `loop` (1: -0.16 dB)
   long sim_seed = -1;  // >= 0: the dataset is `dkvins sim --seed N`: depth error against its scene
   size_t max_gaussians = map::DensifyOptions{}.max_gaussians;
   // Keyframe pose refinement: auto = on with --poses estimated, off with ground truth.
@@ -227,8 +229,9 @@ nlohmann::json ApplyLoopCorrection(const MapArgs& a, const map::StereoRectifier&
                "{:.2f} (moved) -> {:.2f} dB (refined, {} iterations)",
                lc.moved, max_shift, lc.before.psnr, lc.deformed.psnr, lc.refined.psnr, a.loop_refine);
   j["moved_gaussians"] = lc.moved;
-  j["deformation"] = a.loop_deform;
-  j["pose_iterations_on_frozen_map"] = a.loop_pose_iterations;
+  const bool observers = o.loop_deformation == map::LoopDeformation::kObservers;
+  j["deformation"] = observers ? "observers" : "seed";
+  if (observers) j["blend_rounds"] = o.loop_blend_rounds;
   j["before"] = MetricsJson(lc.before);
   j["deformed"] = MetricsJson(lc.deformed);
   j["refined"] = MetricsJson(lc.refined);
@@ -288,8 +291,8 @@ int RunBuild(const MapArgs& a) {
                       "--iterations >= 0, --held-out-pose-iterations >= 0");
   if (a.poses != "estimated" && a.poses != "loop-corrected" && a.poses != "ground-truth")
     throw ConfigError("--poses must be 'auto', 'estimated', 'loop-corrected' or 'ground-truth', not '" + a.poses + "'");
-  if (a.loop_deform != "seed" && a.loop_deform != "observers")
-    throw ConfigError("--loop-deform must be 'seed' or 'observers', not '" + a.loop_deform + "'");
+  if (a.loop_deform != "auto" && a.loop_deform != "seed" && a.loop_deform != "observers")
+    throw ConfigError("--loop-deform must be 'auto', 'seed' or 'observers', not '" + a.loop_deform + "'");
   if (a.refine_poses != "auto" && a.refine_poses != "on" && a.refine_poses != "off")
     throw ConfigError("--refine-poses must be 'auto', 'on' or 'off', not '" + a.refine_poses + "'");
   const auto t0 = std::chrono::steady_clock::now();
@@ -317,8 +320,9 @@ int RunBuild(const MapArgs& a) {
   o.train.pose.lr_rotation = a.lr_pose_rotation;
   o.train.pose.prior_weight = a.pose_prior_weight;
   o.held_out_pose_iterations = o.train.pose.enabled ? a.held_out_pose_iterations : 0;
-  o.loop_pose_iterations = a.loop_pose_iterations;
-  o.loop_deformation = a.loop_deform == "observers" ? map::LoopDeformation::kObservers : map::LoopDeformation::kSeedKeyframe;
+  o.loop_blend_rounds = a.loop_blend_rounds;
+  const bool observers = a.loop_deform == "observers" || (a.loop_deform == "auto" && o.train.pose.enabled);
+  o.loop_deformation = observers ? map::LoopDeformation::kObservers : map::LoopDeformation::kSeedKeyframe;
   map::MapBuildResult r = map::BuildMap(frames, rect.pinhole, rect.baseline, o, [](const std::string& s) {
     spdlog::info("map: {}", s);
   });
@@ -479,11 +483,11 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str();
   cmd->add_option("--loop-deform", a->loop_deform,
                   "with a loop correction: each splat moves with its seeding keyframe (seed) or with the blend of "
-                  "the keyframes that see it, each keyframe with what it sees (observers)")
+                  "the keyframes that see it, each keyframe with what it sees (observers); auto: observers with pose "
+                  "refinement, else seed")
       ->capture_default_str();
-  cmd->add_option("--loop-pose-iterations", a->loop_pose_iterations,
-                  "with a loop correction and pose refinement: keyframe pose steps on the frozen moved map before "
-                  "--loop-refine's joint iterations")
+  cmd->add_option("--loop-blend-rounds", a->loop_blend_rounds,
+                  "--loop-deform observers: smoothing rounds (splats <- their observers' keyframe blends <- their splats)")
       ->capture_default_str();
   cmd->add_flag("--loop-compare", a->loop_compare,
                 "with a loop correction: also report the other --loop-deform rule (on a copy)");

@@ -29,7 +29,6 @@ struct LiveMapOptions {
   // final iterations, and after the same iterations without the correction (on a copy: twice the
   // final steps). Off by default: it loads ~100 frames and renders each four times.
   bool loop_evaluation = false;
-  bool loop_blend_observers = false;  // loop_deformation.h: observers rule instead of seeding keyframe
 
   template <class Self, class V>
   static void VisitFields(Self& o, V& v) {
@@ -48,7 +47,6 @@ struct LiveMapOptions {
     v("dilation", &o.dilation);
     v("scene_extent_m", &o.scene_extent_m);
     v("loop_evaluation", &o.loop_evaluation);
-    v("loop_blend_observers", &o.loop_blend_observers);
   }
   std::string Check() const;  // "" when valid
   void Load(const ConfigNode& n) { LoadFields(n, this); }  // SystemConfig::Check checks it

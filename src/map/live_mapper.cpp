@@ -198,11 +198,15 @@ const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
   for (const Pending& p : rest)
     if (!MapKeyframe(p)) ++stats_.not_loaded;
   if (views_.empty()) return set_;
-  if (trajectory_loop.empty()) {
+  if (trajectory_loop.empty())
     TrainFinal(trainer_.get(), rng_);
-    stats_.final_iterations = o_.final_iterations;
-    return set_;
-  }
+  else
+    CorrectForLoopAndTrain(trajectory_loop);
+  stats_.final_iterations = o_.final_iterations;
+  return set_;
+}
+
+void LiveMapper::CorrectForLoopAndTrain(const Trajectory& trajectory_loop) {
   std::vector<SE3> old_poses, new_poses;
   std::vector<Timestamp> times;
   for (const MapFrame& f : frames_) {
@@ -223,8 +227,9 @@ const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
   };
   std::vector<SE3> eval_before, eval_after;
   std::vector<int> which;
+  const std::vector<SE3> loop_d = corrections(new_poses);
   for (size_t i = 0; i < eval.size(); ++i) {
-    eval_before.push_back(InterpolateWorldCorrection(times, corrections(new_poses), eval[i].t).Inverse() * eval[i].T_W_C);
+    eval_before.push_back(InterpolateWorldCorrection(times, loop_d, eval[i].t).Inverse() * eval[i].T_W_C);
     which.push_back(static_cast<int>(i));
   }
   auto score = [&](const GaussianSet& set, const Trainer& t, const std::vector<SE3>& poses) {
@@ -239,16 +244,9 @@ const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
     TrainFinal(&control, rng_);
     stats_.loop_control = score(set_copy, control, eval_before);
   }
-  if (o_.loop_blend_observers) {
-    std::vector<View> views;
-    for (const TrainingView& v : views_) views.push_back(v.view);
-    const ObserverDeformation d =
-        DeformWithObservers(old_poses, new_poses, ContributionWeights(set_, views, build_.train.raster), &set_);
-    stats_.moved_by_loop = d.moved;
-    new_poses = d.keyframe_poses;
-  } else {
-    stats_.moved_by_loop = DeformWithKeyframes(old_poses, new_poses, &set_);
-  }
+  // The seeding rule: the live map moves from the odometry poses, where D_k is the loop's own
+  // (smooth) correction (docs/map.md round 7).
+  stats_.moved_by_loop = DeformWithKeyframes(old_poses, new_poses, &set_);
   for (size_t i = 0; i < views_.size(); ++i) {
     frames_[i].T_W_C = new_poses[i];
     views_[i].view = MakeView(rect_.pinhole, frames_[i].T_W_C);
@@ -258,7 +256,6 @@ const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
     eval_after.push_back(InterpolateWorldCorrection(times, moved, eval[i].t) * eval_before[i]);
   if (!eval.empty()) stats_.loop_deformed = score(set_, *trainer_, eval_after);
   TrainFinal(trainer_.get(), rng_);
-  stats_.final_iterations = o_.final_iterations;
   if (!eval.empty()) {
     stats_.loop_refined = score(set_, *trainer_, eval_after);
     spdlog::info("map: loop correction, {} revisited held-out frames: {:.2f} dB before, {:.2f} moved, {:.2f} after {} "
@@ -266,7 +263,6 @@ const GaussianSet& LiveMapper::Finish(const Trajectory& trajectory_loop) {
                  eval.size(), stats_.loop_before.psnr, stats_.loop_deformed.psnr, stats_.loop_refined.psnr,
                  o_.final_iterations, stats_.loop_control.psnr);
   }
-  return set_;
 }
 
 LiveMapStats LiveMapper::stats() const {

@@ -69,6 +69,9 @@ class LiveMapper {
   void Run();
   bool MapKeyframe(const Pending& p);
   void TrainFinal(Trainer* trainer, std::mt19937_64 rng);  // final_iterations steps
+  // Moves the map to trajectory_loop's poses (seeding rule), trains the final steps, and with
+  // options.loop_evaluation scores the revisited frames around it (stats_.loop_*).
+  void CorrectForLoopAndTrain(const Trajectory& trajectory_loop);
   // Held-out frames of trajectory_loop for options.loop_evaluation: T_W_C at the corrected poses.
   std::vector<MapFrame> LoopEvaluationFrames(const Trajectory& trajectory_loop);
   int PickView();

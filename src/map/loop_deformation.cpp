@@ -49,7 +49,8 @@ Contributions ContributionWeights(const GaussianSet& set, const std::vector<View
 }
 
 ObserverDeformation DeformWithObservers(const std::vector<SE3>& old_poses, const std::vector<SE3>& new_poses,
-                                        const Contributions& contributions, GaussianSet* set) {
+                                        const Contributions& contributions, GaussianSet* set, int rounds) {
+  if (rounds < 1) throw Error("map loop deformation: rounds must be >= 1");
   const std::vector<SE3> delta = Corrections(old_poses, new_poses);
   if (contributions.size() != delta.size())
     throw Error("map loop deformation: " + std::to_string(contributions.size()) + " contribution lists for " +
@@ -65,28 +66,43 @@ ObserverDeformation DeformWithObservers(const std::vector<SE3>& old_poses, const
       weight[i] += w;
     }
   }
+  std::vector<bool> blended(n, false);
+  for (size_t i = 0; i < n; ++i) {
+    const Gaussian& g = set->gaussians[i];
+    if (weight[i] > 0) {
+      xi[i] /= weight[i];
+      blended[i] = true;
+    } else if (g.seed_keyframe >= 0 && g.seed_keyframe < static_cast<int>(delta.size())) {
+      xi[i] = delta[g.seed_keyframe].Log();
+    }
+  }
+  // Each keyframe's correction: the blend of what it sees; further rounds smooth both in turn.
+  std::vector<Vec6> xk(delta.size());
+  for (int round = 0; round < rounds; ++round) {
+    for (size_t k = 0; k < delta.size(); ++k) {
+      Vec6 sum = Vec6::Zero();
+      double w_sum = 0;
+      for (const auto& [i, w] : contributions[k]) {
+        sum += double(w) * xi[i];
+        w_sum += w;
+      }
+      xk[k] = w_sum > 0 ? Vec6(sum / w_sum) : delta[k].Log();
+    }
+    if (round + 1 == rounds) break;
+    std::vector<Vec6> next(n, Vec6::Zero());
+    for (size_t k = 0; k < delta.size(); ++k)
+      for (const auto& [i, w] : contributions[k]) next[i] += double(w) * xk[k];
+    for (size_t i = 0; i < n; ++i)
+      if (blended[i]) xi[i] = next[i] / weight[i];
+  }
   ObserverDeformation res;
   for (size_t i = 0; i < n; ++i) {
     Gaussian& g = set->gaussians[i];
-    const bool seeded = g.seed_keyframe >= 0 && g.seed_keyframe < static_cast<int>(delta.size());
-    if (weight[i] > 0)
-      xi[i] /= weight[i];
-    else if (seeded)
-      xi[i] = delta[g.seed_keyframe].Log();
-    else
-      continue;
+    if (!blended[i] && !(g.seed_keyframe >= 0 && g.seed_keyframe < static_cast<int>(delta.size()))) continue;
     Move(SE3::Exp(xi[i]), &g);
     ++res.moved;
   }
-  for (size_t k = 0; k < delta.size(); ++k) {  // each keyframe moves with what it sees
-    Vec6 sum = Vec6::Zero();
-    double w_sum = 0;
-    for (const auto& [i, w] : contributions[k]) {
-      sum += double(w) * xi[i];
-      w_sum += w;
-    }
-    res.keyframe_poses.push_back((w_sum > 0 ? SE3::Exp(sum / w_sum) : delta[k]) * old_poses[k]);
-  }
+  for (size_t k = 0; k < delta.size(); ++k) res.keyframe_poses.push_back(SE3::Exp(xk[k]) * old_poses[k]);
   return res;
 }
 

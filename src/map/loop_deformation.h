@@ -39,8 +39,10 @@ struct ObserverDeformation {
   std::vector<SE3> keyframe_poses;  // new T_W_C per keyframe: (blend of its splats' D) old pose
 };
 // The observers rule; old_poses[k] is where keyframe k saw the set (`contributions` from views
-// at old_poses, same order). Throws Error on mismatched lengths.
+// at old_poses, same order). rounds > 1 smooths further: each splat takes the blend of its
+// observers' (blended) keyframe corrections, and the keyframes the blend of those, rounds - 1
+// more times. Throws Error on mismatched lengths or rounds < 1.
 ObserverDeformation DeformWithObservers(const std::vector<SE3>& old_poses, const std::vector<SE3>& new_poses,
-                                        const Contributions& contributions, GaussianSet* set);
+                                        const Contributions& contributions, GaussianSet* set, int rounds = 1);
 
 }  // namespace dkvins::map

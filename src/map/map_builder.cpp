@@ -18,7 +18,7 @@ std::string MapBuildOptions::Check() const {
   if (std::string e = train.Check(); !e.empty()) return e;
   if (!(min_scene_extent > 0)) return "min_scene_extent must be > 0";
   if (held_out_pose_iterations < 0) return "held_out_pose_iterations must be >= 0";
-  if (loop_pose_iterations < 0) return "loop_pose_iterations must be >= 0";
+  if (loop_blend_rounds < 1) return "loop_blend_rounds must be >= 1";
   return "";
 }
 
@@ -226,30 +226,6 @@ void MoveFramesWithKeyframes(const std::vector<SE3>& keyframe_poses, std::vector
     f.T_W_C = f.held_out ? InterpolateWorldCorrection(times, corrections, f.t) * f.T_W_C : keyframe_poses[k++];
 }
 
-// Keyframe poses refined against the frozen map (every learning rate but the poses' 0, the
-// exposures fixed), from the frames' poses with the prior towards them; the frames take the result.
-void RefinePosesOnFrozenMap(int iterations, const Pinhole& pinhole, const MapBuildOptions& o,
-                            std::vector<MapFrame>* frames, MapBuildResult* map) {
-  std::vector<TrainingView> views;
-  for (const MapFrame& f : *frames)
-    if (!f.held_out) views.push_back({MakeView(pinhole, f.T_W_C), f.image, static_cast<int>(views.size())});
-  if (views.empty() || iterations <= 0 || !o.train.pose.enabled) return;
-  TrainOptions frozen = o.train;
-  frozen.iterations = iterations;
-  frozen.densify_from = iterations + 1;
-  frozen.lr_mean_init = frozen.lr_mean_final = 0;
-  frozen.lr_log_scale = frozen.lr_rotation = frozen.lr_opacity = frozen.lr_colour = frozen.lr_exposure = 0;
-  frozen.optimize_exposure = false;
-  frozen.isotropy_weight = 0;
-  frozen.pose.start_iteration = 0;
-  Trainer trainer(&map->set, &views, static_cast<int>(views.size()), map->scene_extent, frozen);
-  trainer.SetExposures(map->exposures);
-  trainer.Train();
-  std::vector<SE3> refined;
-  for (size_t k = 0; k < views.size(); ++k) refined.push_back(trainer.TrainedPose(static_cast<int>(k)).Inverse());
-  MoveFramesWithKeyframes(refined, frames);
-}
-
 // The short refinement after a loop correction: no densification; with options.train.pose
 // enabled the keyframe poses are refined too, from the corrected poses and with the prior
 // towards them (the corrected poses are the better estimate), and the frames take the result.
@@ -305,7 +281,8 @@ LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std
     std::vector<View> views;
     for (const SE3& T : old_train) views.push_back(MakeView(pinhole, T));
     const ObserverDeformation d =
-        DeformWithObservers(old_train, new_train, ContributionWeights(map->set, views, o.train.raster), &map->set);
+        DeformWithObservers(old_train, new_train, ContributionWeights(map->set, views, o.train.raster), &map->set,
+                            o.loop_blend_rounds);
     res.moved = d.moved;
     new_train = d.keyframe_poses;
   } else {
@@ -313,7 +290,6 @@ LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std
   }
   MoveFramesWithKeyframes(new_train, frames);
   res.deformed = score();
-  RefinePosesOnFrozenMap(o.loop_pose_iterations, pinhole, o, frames, map);
   RefineAfterLoop(refine_iterations, pinhole, o, frames, map);
   res.refined = score();
   map->frame_T_W_C.clear();

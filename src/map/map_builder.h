@@ -37,10 +37,7 @@ struct MapBuildOptions {
   // the pose interpolated between the refined keyframes; 0: the interpolated pose is scored.
   int held_out_pose_iterations = 0;
   LoopDeformation loop_deformation = LoopDeformation::kSeedKeyframe;  // CorrectForLoop
-  // CorrectForLoop with train.pose enabled: steps of keyframe pose refinement with the map frozen
-  // (at the training's initial pose learning rates) before the short joint refinement, so that
-  // the keyframes settle on the moved map before the map adapts to them.
-  int loop_pose_iterations = 0;
+  int loop_blend_rounds = 1;  // the observers rule's smoothing rounds (loop_deformation.h)
   std::string Check() const;
 };
 

@@ -13,6 +13,9 @@ dkvins_cli_test(map_bad_poses EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
 dkvins_cli_test(map_bad_refine_poses EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
                 REGEX "dkvins: error: --refine-poses must be 'auto', 'on' or 'off', not 'yes'"
                 COMMAND ${dk} map --run ${map_cli_dir}/empty_run --dataset ${map_cli_dir} --refine-poses yes)
+dkvins_cli_test(map_bad_loop_deform EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE
+                REGEX "dkvins: error: --loop-deform must be 'auto', 'seed' or 'observers', not 'rigid'"
+                COMMAND ${dk} map --run ${map_cli_dir}/empty_run --dataset ${map_cli_dir} --loop-deform rigid)
 dkvins_cli_test(map_missing_dataset EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE REGEX "dkvins: error: .*nowhere"
                 COMMAND ${dk} map --run ${map_cli_dir}/empty_run --dataset ${map_cli_dir}/nowhere)
 dkvins_cli_test(map_render_without_map EXIT 2 SHORT_ERROR PREFIX map NO_FIXTURE

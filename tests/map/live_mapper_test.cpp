@@ -159,5 +159,37 @@ TEST(MapLiveMapper, MapperThreadRunsUnderSchedIdleByDefault) {
   EXPECT_TRUE(mapper.stats().idle_scheduled);
 }
 
+// map.loop_evaluation: the plane is flown twice, 12 s apart (frame i + 12 revisits frame i); the
+// frames of trajectory_loop that were not mapped and revisit the place (here only frame 16,
+// every 8th frame being a candidate) are scored before and after a rigid loop correction, which
+// the map follows exactly (moved = before), and after the final iterations with and without it.
+TEST(MapLiveMapper, LoopEvaluationScoresTheRevisitedFramesThatWereNotMapped) {
+  const PlaneScene scene;
+  LiveMapOptions o = SmallOptions();
+  o.loop_evaluation = true;
+  o.queue_capacity = 32;
+  constexpr Timestamp kSecond = 1'000'000'000LL;
+  LiveMapper mapper(o, Rectified(), [&](Timestamp t, cv::Mat* l, cv::Mat* r) {
+    return scene.Load(PlaneScene::Time(static_cast<int>(t / kSecond) % 12), l, r);
+  });
+  const SE3 D(Quat(Eigen::AngleAxisd(0.05, Vec3::UnitY())), Vec3(0.02, -0.01, 0.0));
+  Trajectory corrected;
+  for (int i = 0; i < 24; ++i) {
+    if (i != 16) mapper.AddKeyframe(i * kSecond, PlaneScene::Pose(i % 12));
+    corrected.push_back({i * kSecond, D * PlaneScene::Pose(i % 12)});
+  }
+  mapper.Finish(corrected);
+  const LiveMapStats s = mapper.stats();
+  EXPECT_EQ(s.mapped, 23);
+  EXPECT_EQ(s.loop_before.frames, 1);
+  EXPECT_GT(s.loop_before.psnr, 20.0);
+  // Not bit-equal: the plane's splats sit at one depth, and after the rotation rounding breaks
+  // their depth ties in another order (measured: 0.015 dB apart).
+  EXPECT_NEAR(s.loop_deformed.psnr, s.loop_before.psnr, 0.05);
+  EXPECT_EQ(s.loop_control.frames, 1);
+  EXPECT_EQ(s.loop_refined.frames, 1);
+  EXPECT_GT(s.loop_refined.psnr, s.loop_before.psnr - 0.5);
+}
+
 }  // namespace
 }  // namespace dkvins::map

@@ -73,6 +73,15 @@ TEST(MapLoopDeformation, ObserversRuleBlendsTheCorrectionsOfTheKeyframesThatSeeA
   EXPECT_NEAR(d.keyframe_poses[1].t().y(), (3 * -0.002 + 1 * -0.004) / 4.0, 1e-12);
   EXPECT_NEAR(d.keyframe_poses[1].t().x(), 1.0, 1e-12);
   EXPECT_THROW(DeformWithObservers(old_poses, new_poses, {{}}, &moved), Error);
+  // A second round: splats take their observers' keyframe blends (-0.002, -0.0025), the keyframes
+  // the blend of those.
+  GaussianSet smoothed = set;
+  const ObserverDeformation d2 = DeformWithObservers(old_poses, new_poses, c, &smoothed, 2);
+  EXPECT_NEAR(smoothed.gaussians[0].mean().y(), (1 * -0.002 + 3 * -0.0025) / 4, 1e-12);
+  EXPECT_NEAR(smoothed.gaussians[1].mean().y(), -0.0025, 1e-12);
+  EXPECT_NEAR(smoothed.gaussians[2].mean().y(), 0.004, 1e-12);
+  EXPECT_NEAR(d2.keyframe_poses[1].t().y(), (3 * -0.002375 + 1 * -0.0025) / 4, 1e-12);
+  EXPECT_THROW(DeformWithObservers(old_poses, new_poses, c, &smoothed, 0), Error);
 }
 
 // The contribution weights are the blending weights a_i T_i summed over the pixels: a large
