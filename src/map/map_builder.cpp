@@ -18,7 +18,21 @@ std::string MapBuildOptions::Check() const {
   if (std::string e = train.Check(); !e.empty()) return e;
   if (!(min_scene_extent > 0)) return "min_scene_extent must be > 0";
   if (held_out_pose_iterations < 0) return "held_out_pose_iterations must be >= 0";
+  if (loop_blend_rounds < 1) return "loop_blend_rounds must be >= 1";
   return "";
+}
+
+std::vector<int> RevisitedHeldOut(const std::vector<MapFrame>& frames) {
+  std::vector<int> out;
+  for (int i = 0; i < static_cast<int>(frames.size()); ++i) {
+    if (!frames[i].held_out) continue;
+    for (const MapFrame& g : frames)
+      if (g.t + 10'000'000'000LL <= frames[i].t && (g.T_W_C.t() - frames[i].T_W_C.t()).norm() < 0.5) {
+        out.push_back(i);
+        break;
+      }
+  }
+  return out;
 }
 
 View MakeView(const Pinhole& k, const SE3& T_W_C) {
@@ -263,7 +277,17 @@ LoopCorrectionResult CorrectForLoop(const std::vector<SE3>& corrected, const std
       old_train.push_back((*frames)[i].T_W_C);
       new_train.push_back(corrected[i]);
     }
-  res.moved = DeformWithKeyframes(old_train, new_train, &map->set);
+  if (o.loop_deformation == LoopDeformation::kObservers) {
+    std::vector<View> views;
+    for (const SE3& T : old_train) views.push_back(MakeView(pinhole, T));
+    const ObserverDeformation d =
+        DeformWithObservers(old_train, new_train, ContributionWeights(map->set, views, o.train.raster), &map->set,
+                            o.loop_blend_rounds);
+    res.moved = d.moved;
+    new_train = d.keyframe_poses;
+  } else {
+    res.moved = DeformWithKeyframes(old_train, new_train, &map->set);
+  }
   MoveFramesWithKeyframes(new_train, frames);
   res.deformed = score();
   RefineAfterLoop(refine_iterations, pinhole, o, frames, map);
