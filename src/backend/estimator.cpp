@@ -221,7 +221,7 @@ int Estimator::AddToWindow(const FeatureFrame& frame) {
   if (k > 0) {
     int n = 0;
     const double moved = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
-    cur.is_static = n >= 10 && moved < options_.static_parallax_px;
+    cur.is_static = n >= kMinFeaturesForParallax && moved < options_.static_parallax_px;
     stats_.static_frames += cur.is_static;
     spdlog::debug("frame {}: median parallax {:.3f} px over {} tracks{}", frame.t, moved, n, cur.is_static ? " (static)" : "");
   }
@@ -303,7 +303,7 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
   if (imu) {
     for (int k = 1; k < count_; ++k) {
       const auto& pre = frames_[k].pre;
-      if (!pre || pre->dt() > 10.0) continue;
+      if (!pre || pre->dt() > kMaxImuFactorSpanS) continue;
       out->push_back({std::make_shared<ImuFactor>(pre), nullptr,
                       {frames_[k - 1].pose, frames_[k - 1].sb, frames_[k].pose, frames_[k].sb}});
     }
@@ -315,7 +315,7 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
           // the platform did not move between them.
           int n = 0;
           const double parallax = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
-          if (n >= 10 && parallax < options_.static_parallax_px)
+          if (n >= kMinFeaturesForParallax && parallax < options_.static_parallax_px)
             out->push_back({std::make_shared<ZeroMotionFactor>(options_.zero_motion_sigma_m, options_.zero_motion_sigma_rad),
                             nullptr, {frames_[k - 1].pose, frames_[k].pose}});
         }
@@ -473,7 +473,7 @@ std::string Estimator::DetectFailure() {
     for (double v : frames_[i].sb)
       if (!std::isfinite(v)) return "non-finite velocity or bias";
   }
-  if (!std::isfinite(td_[0]) || std::abs(td_[0]) > 1.0) return "time offset estimate out of bounds";
+  if (!std::isfinite(td_[0]) || std::abs(td_[0]) > kMaxTimeOffsetS) return "time offset estimate out of bounds";
   const imu::NavState s = StateOf(k);
   if (UsesImu(options_.mode)) {
     if (s.v_W.norm() > options_.max_speed_mps) return "implausible speed " + std::to_string(s.v_W.norm()) + " m/s";
@@ -509,7 +509,7 @@ void Estimator::Reset(const std::string& reason, int newest_good) {
     s.ba.setZero();
     if (s.T_W_B.t().allFinite() && s.T_W_B.so3().coeffs().allFinite()) restart_state_ = s;
   }
-  if (!std::isfinite(td_[0]) || std::abs(td_[0]) > 1.0) td_[0] = options_.td_s;  // calibration survives otherwise
+  if (!std::isfinite(td_[0]) || std::abs(td_[0]) > kMaxTimeOffsetS) td_[0] = options_.td_s;  // calibration survives otherwise
   features_.Clear();
   prior_.reset();
   last_residuals_.clear();

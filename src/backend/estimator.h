@@ -103,6 +103,17 @@ class Estimator : public VioEstimator {
   };
   using Residual = ResidualTerm;
 
+  // Fixed bounds, with their units (not tuning options).
+  // Median parallax between two frames is trusted from this many shared features.
+  static constexpr int kMinFeaturesForParallax = 10;
+  // Preintegrated intervals longer than this (s; frames merged while at rest) are left out: the
+  // first-order bias correction and the noise model no longer hold over such spans.
+  static constexpr double kMaxImuFactorSpanS = 10.0;
+  // |td| beyond this (s) is a failed estimate, not a clock offset.
+  static constexpr double kMaxTimeOffsetS = 1.0;
+  // Mono+IMU dynamic initialization needs the window to span at least this long (s).
+  static constexpr double kMonoInitMinSpanS = 1.0;
+
   // Steps of ProcessFrame, in order.
   bool ImuGapForcesReset(Timestamp t);
   int AddToWindow(const FeatureFrame& frame);  // returns features tracked into the frame

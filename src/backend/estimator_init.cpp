@@ -53,7 +53,7 @@ bool Estimator::TryInitialize() {
     // bounded loosely.
     // Either the images confirm it, or the accelerometer is quiet enough on its own.
     const bool imu_at_rest = std::sqrt(acc_var) < options_.rest_max_accel_std &&
-                             std::abs(acc.norm() - 9.81) < options_.rest_gravity_tolerance &&
+                             std::abs(acc.norm() - kGravityMps2) < options_.rest_gravity_tolerance &&
                              gyr.norm() < options_.rest_max_gyro;
     const bool is_static = imu_at_rest && (frames_[k].is_static || std::sqrt(acc_var) < options_.rest_quiet_accel_std);
     s.T_W_B = SE3(GravityAlignedRotation(acc), Vec3::Zero());
@@ -94,7 +94,7 @@ bool Estimator::TryInitialize() {
 bool Estimator::TryInitializeMonoDynamic() {
   state_ = InitState::kCollectingSfm;
   if (count_ < options_.window_size + 1) return false;
-  if (ToSeconds(frames_[count_ - 1].t - frames_[0].t) < 1.0) return false;
+  if (ToSeconds(frames_[count_ - 1].t - frames_[0].t) < kMonoInitMinSpanS) return false;
   std::vector<std::shared_ptr<imu::Preintegration>> pres(count_);
   for (int k = 1; k < count_; ++k) {
     if (!frames_[k].pre) return false;

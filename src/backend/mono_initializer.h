@@ -23,6 +23,7 @@
 #include "backend/feature_manager.h"
 #include "backend/visual_sfm.h"
 #include "core/lie.h"
+#include "core/measurements.h"
 #include "imu/nav_state.h"
 #include "imu/preintegration.h"
 
@@ -30,7 +31,7 @@ namespace dkvins::backend {
 
 struct MonoInitOptions {
   SfmOptions sfm;
-  double gravity_norm = 9.81;          // m/s^2
+  double gravity_norm = kGravityMps2;  // m/s^2
   double max_gravity_norm_error = 1.0;  // | |g| from the linear solve - gravity_norm |, m/s^2
   int gravity_refine_iterations = 4;
   double min_scale = 1e-3;              // metres per SfM unit

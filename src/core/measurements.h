@@ -37,7 +37,8 @@ struct GroundTruthState {
   Vec3 accel_bias = Vec3::Zero();
 };
 
-// Gravity in the world frame (z up).
-inline Vec3 GravityW() { return Vec3(0.0, 0.0, -9.81); }
+// Magnitude of gravity (m/s^2), and gravity in the world frame (z up).
+constexpr double kGravityMps2 = 9.81;
+inline Vec3 GravityW() { return Vec3(0.0, 0.0, -kGravityMps2); }
 
 }  // namespace dkvins
