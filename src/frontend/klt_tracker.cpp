@@ -12,6 +12,7 @@
 #include "frontend/epipolar.h"
 #include "frontend/image_preprocess.h"
 #include "frontend/lk_flow.h"
+#include "frontend/masked_corners.h"
 #include "frontend/ray_angle_mask.h"
 #include "frontend/spacing_grid.h"
 #include "frontend/temporal_ransac.h"
@@ -110,8 +111,8 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
 
   const int need = opt_.max_features - static_cast<int>(features->size());
   if (need <= 0 || need < opt_.detect_min_missing) return 0;
-  std::vector<cv::Point2f> corners;
-  cv::goodFeaturesToTrack(img, corners, need, opt_.quality_level, opt_.min_distance, mask);
+  // cv::goodFeaturesToTrack's corners, scored only where the mask leaves room (masked_corners.h).
+  const std::vector<cv::Point2f> corners = GoodFeaturesInMask(img, mask, need, opt_.quality_level, opt_.min_distance);
   int added = 0;
   for (const cv::Point2f& c : corners) {
     if (!InsideBorder(c, cam0_, opt_.border_px) || !grid.Free(c)) continue;
