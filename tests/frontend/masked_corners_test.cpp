@@ -153,6 +153,8 @@ TEST(GoodFeaturesInMask, EqualsGoodFeaturesToTrackOnSyntheticImages) {
       const cv::Mat mask = TrackerMask(size, tracked, std::max(4, size.width / 12), 2, 5u + tracked);
       ExpectSameCorners(smooth, mask, 100, 0.01, 8.0, tag + " smooth, tracked " + std::to_string(tracked));
       ExpectSameCorners(noise, mask, 0, 0.2, 3.0, tag + " noise, tracked " + std::to_string(tracked));
+      // Quality 1: OpenCV keeps scores above the best one only, i.e. none.
+      ExpectSameCorners(smooth, mask, 0, 1.0, 0.0, tag + " quality 1, tracked " + std::to_string(tracked));
     }
   }
 }
