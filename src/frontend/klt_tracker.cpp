@@ -91,6 +91,19 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
     return a.length != b.length ? a.length > b.length : a.id < b.id;
   });
   SpacingGrid grid(opt_.min_distance);
+  std::vector<Feature> kept;
+  kept.reserve(features->size());
+  for (const Feature& f : *features) {
+    if (static_cast<int>(kept.size()) >= opt_.max_features) break;
+    if (!grid.Free(f.uv)) continue;
+    grid.Add(f.uv);
+    kept.push_back(f);
+  }
+  *features = std::move(kept);
+
+  const int need = opt_.max_features - static_cast<int>(features->size());
+  if (need <= 0 || need < opt_.detect_min_missing) return 0;
+  // The detector's mask (only on frames that detect): inside the border, away from the kept tracks.
   cv::Mat mask(img.size(), CV_8UC1, cv::Scalar(0));
   const int b = opt_.border_px;
   if (detect_mask_.size() == img.size())
@@ -98,19 +111,9 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
   else if (img.cols > 2 * b && img.rows > 2 * b)
     mask(cv::Rect(b, b, img.cols - 2 * b, img.rows - 2 * b)).setTo(cv::Scalar(255));
   const int radius = static_cast<int>(std::ceil(opt_.min_distance));
-  std::vector<Feature> kept;
-  kept.reserve(features->size());
-  for (const Feature& f : *features) {
-    if (static_cast<int>(kept.size()) >= opt_.max_features) break;
-    if (!grid.Free(f.uv)) continue;
-    grid.Add(f.uv);
-    if (radius > 0) cv::circle(mask, cv::Point(cvRound(f.uv.x), cvRound(f.uv.y)), radius, cv::Scalar(0), cv::FILLED);
-    kept.push_back(f);
-  }
-  *features = std::move(kept);
-
-  const int need = opt_.max_features - static_cast<int>(features->size());
-  if (need <= 0 || need < opt_.detect_min_missing) return 0;
+  if (radius > 0)
+    for (const Feature& f : *features)
+      cv::circle(mask, cv::Point(cvRound(f.uv.x), cvRound(f.uv.y)), radius, cv::Scalar(0), cv::FILLED);
   // cv::goodFeaturesToTrack's corners, scored only where the mask leaves room (masked_corners.h).
   const std::vector<cv::Point2f> corners = GoodFeaturesInMask(img, mask, need, opt_.quality_level, opt_.min_distance);
   int added = 0;

@@ -30,11 +30,6 @@ std::vector<std::uint8_t> ChunkFlags(const cv::Mat& need, int chunks) {
   return flags;
 }
 
-// Two floats at p as two doubles.
-inline __m128d Load2(const float* p) {
-  return _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
-}
-
 }  // namespace
 
 cv::Mat MinEigenValWhere(const cv::Mat& img, const cv::Mat& need) {
@@ -59,12 +54,11 @@ cv::Mat MinEigenValWhere(const cv::Mat& img, const cv::Mat& need) {
   eig.create(img.size(), CV_32FC1);
 
   const int chunks = (w + kChunk - 1) / kChunk, width = chunks * kChunk;
-  const size_t plane = static_cast<size_t>(width);
+  const size_t plane = static_cast<size_t>(width) + 4;  // per channel: 1 reflected pixel a side, padding
   const std::vector<std::uint8_t> eflag = ChunkFlags(need, chunks);
-  // Products of one row, padded by one reflected pixel a side (zeros up to the chunk grid).
-  std::vector<float> prod(3 * (plane + 4), 0.0f);
-  // Row sums of the products (double, 3 planes) of three rows (a ring), and the column sums.
-  std::vector<double> ring(9 * plane, 0.0), sum(3 * plane, 0.0);
+  // One row's products as doubles (3 planes, pixel x at x + 1), the row sums of three rows (a
+  // ring) and the column sums.
+  std::vector<double> prod(3 * plane, 0.0), ring(9 * plane, 0.0), sum(3 * plane, 0.0);
   auto row_sums = [&](int r) {  // row r's sums, r reflected into the image
     r = r < 0 ? -r : (r >= h ? 2 * h - 2 - r : r);
     return ring.data() + 3 * plane * (r % 3);
@@ -72,28 +66,34 @@ cv::Mat MinEigenValWhere(const cv::Mat& img, const cv::Mat& need) {
   auto compute_row = [&](int r) {
     const float* ux = dx.ptr<float>(r);
     const float* uy = dy.ptr<float>(r);
-    float* p[3] = {prod.data() + 1, prod.data() + plane + 5, prod.data() + 2 * (plane + 4) + 1};
+    double* p0 = prod.data() + 1;
+    double* p1 = p0 + plane;
+    double* p2 = p1 + plane;
     int x = 0;
     for (; x + 4 <= w; x += 4) {
       const __m128 a = _mm_loadu_ps(ux + x), b = _mm_loadu_ps(uy + x);
-      _mm_storeu_ps(p[0] + x, _mm_mul_ps(a, a));
-      _mm_storeu_ps(p[1] + x, _mm_mul_ps(a, b));
-      _mm_storeu_ps(p[2] + x, _mm_mul_ps(b, b));
+      const __m128 xx = _mm_mul_ps(a, a), xy = _mm_mul_ps(a, b), yy = _mm_mul_ps(b, b);
+      _mm_storeu_pd(p0 + x, _mm_cvtps_pd(xx));
+      _mm_storeu_pd(p0 + x + 2, _mm_cvtps_pd(_mm_movehl_ps(xx, xx)));
+      _mm_storeu_pd(p1 + x, _mm_cvtps_pd(xy));
+      _mm_storeu_pd(p1 + x + 2, _mm_cvtps_pd(_mm_movehl_ps(xy, xy)));
+      _mm_storeu_pd(p2 + x, _mm_cvtps_pd(yy));
+      _mm_storeu_pd(p2 + x + 2, _mm_cvtps_pd(_mm_movehl_ps(yy, yy)));
     }
     for (; x < w; ++x) {
-      p[0][x] = ux[x] * ux[x];
-      p[1][x] = ux[x] * uy[x];
-      p[2][x] = uy[x] * uy[x];
+      p0[x] = static_cast<double>(ux[x] * ux[x]);
+      p1[x] = static_cast<double>(ux[x] * uy[x]);
+      p2[x] = static_cast<double>(uy[x] * uy[x]);
     }
     double* out = row_sums(r);
     for (int c = 0; c < 3; ++c) {
-      float* q = p[c];
-      q[-1] = q[1];
-      q[w] = q[w - 2];
-      q -= 1;  // q[j] = the product at j - 1
+      double* q = prod.data() + c * plane;  // q[j] = the product at j - 1
+      q[0] = q[2];
+      q[w + 1] = q[w - 1];
       double* o = out + c * plane;
       for (int j = 0; j < width; j += 2)
-        _mm_storeu_pd(o + j, _mm_add_pd(_mm_add_pd(Load2(q + j), Load2(q + j + 1)), Load2(q + j + 2)));
+        _mm_storeu_pd(o + j, _mm_add_pd(_mm_add_pd(_mm_loadu_pd(q + j), _mm_loadu_pd(q + j + 1)),
+                                        _mm_loadu_pd(q + j + 2)));
     }
   };
 
@@ -111,28 +111,42 @@ cv::Mat MinEigenValWhere(const cv::Mat& img, const cv::Mat& need) {
     const double* sub = row_sums(y - 1);
     const std::uint8_t* flag = eflag.data() + static_cast<size_t>(y) * chunks;
     float* e = eig.ptr<float>(y);
-    for (int j = 0; j < width; j += 4) {
-      __m128 cov[3];
-      for (int c = 0; c < 3; ++c) {
-        double* sm = sum.data() + c * plane + j;
-        const size_t o = c * plane + j;
-        const __m128d lo = _mm_add_pd(_mm_loadu_pd(sm), _mm_loadu_pd(add + o));
-        const __m128d hi = _mm_add_pd(_mm_loadu_pd(sm + 2), _mm_loadu_pd(add + o + 2));
-        _mm_storeu_pd(sm, _mm_sub_pd(lo, _mm_loadu_pd(sub + o)));
-        _mm_storeu_pd(sm + 2, _mm_sub_pd(hi, _mm_loadu_pd(sub + o + 2)));
-        cov[c] = _mm_movelh_ps(_mm_cvtpd_ps(lo), _mm_cvtpd_ps(hi));
+    for (int k = 0; k < chunks; ++k) {
+      const int j0 = k * kChunk;
+      if (!flag[k]) {  // the running sums only
+        for (int c = 0; c < 3; ++c) {
+          double* sm = sum.data() + c * plane + j0;
+          const double* ad = add + c * plane + j0;
+          const double* sb = sub + c * plane + j0;
+          for (int j = 0; j < kChunk; j += 2)
+            _mm_storeu_pd(sm + j, _mm_sub_pd(_mm_add_pd(_mm_loadu_pd(sm + j), _mm_loadu_pd(ad + j)),
+                                             _mm_loadu_pd(sb + j)));
+        }
+        continue;
       }
-      if (!flag[j / kChunk]) continue;
-      // calcMinEigenVal: a = xx / 2, c = yy / 2, (a + c) - sqrt(xy^2 + (a - c)^2).
-      const __m128 a = _mm_mul_ps(cov[0], half), c = _mm_mul_ps(cov[2], half), t = _mm_sub_ps(a, c);
-      const __m128 r = _mm_add_ps(_mm_mul_ps(cov[1], cov[1]), _mm_mul_ps(t, t));
-      const __m128 v = _mm_sub_ps(_mm_add_ps(a, c), _mm_sqrt_ps(r));
-      if (j + 4 <= w) {
-        _mm_storeu_ps(e + j, v);
-      } else {
-        alignas(16) float tmp[4];
-        _mm_store_ps(tmp, v);
-        for (int i = 0; j + i < w; ++i) e[j + i] = tmp[i];
+      for (int j = j0; j < j0 + kChunk; j += 4) {
+        __m128 cov[3];
+        for (int c = 0; c < 3; ++c) {
+          double* sm = sum.data() + c * plane + j;
+          const double* ad = add + c * plane + j;
+          const double* sb = sub + c * plane + j;
+          const __m128d lo = _mm_add_pd(_mm_loadu_pd(sm), _mm_loadu_pd(ad));
+          const __m128d hi = _mm_add_pd(_mm_loadu_pd(sm + 2), _mm_loadu_pd(ad + 2));
+          _mm_storeu_pd(sm, _mm_sub_pd(lo, _mm_loadu_pd(sb)));
+          _mm_storeu_pd(sm + 2, _mm_sub_pd(hi, _mm_loadu_pd(sb + 2)));
+          cov[c] = _mm_movelh_ps(_mm_cvtpd_ps(lo), _mm_cvtpd_ps(hi));
+        }
+        // calcMinEigenVal: a = xx / 2, c = yy / 2, (a + c) - sqrt(xy^2 + (a - c)^2).
+        const __m128 a = _mm_mul_ps(cov[0], half), c = _mm_mul_ps(cov[2], half), t = _mm_sub_ps(a, c);
+        const __m128 r = _mm_add_ps(_mm_mul_ps(cov[1], cov[1]), _mm_mul_ps(t, t));
+        const __m128 v = _mm_sub_ps(_mm_add_ps(a, c), _mm_sqrt_ps(r));
+        if (j + 4 <= w) {
+          _mm_storeu_ps(e + j, v);
+        } else {
+          alignas(16) float tmp[4];
+          _mm_store_ps(tmp, v);
+          for (int i = 0; j + i < w; ++i) e[j + i] = tmp[i];
+        }
       }
     }
   }
@@ -141,22 +155,21 @@ cv::Mat MinEigenValWhere(const cv::Mat& img, const cv::Mat& need) {
 
 namespace {
 
-// Calls f(x) for each x in [x0, x1) with m[x] != 0, skipping zero bytes 8 at a time.
+// Calls f(x) for each x in [x0, x1) with m[x] != 0, 16 mask bytes at a time.
 template <typename F>
 void ForEachFree(const std::uint8_t* m, int x0, int x1, F&& f) {
+  const __m128i zero = _mm_setzero_si128();
   int x = x0;
-  while (x < x1) {
-    if (x + 8 <= x1) {
-      std::uint64_t v;
-      std::memcpy(&v, m + x, 8);
-      if (v == 0) {
-        x += 8;
-        continue;
-      }
+  for (; x + 16 <= x1; x += 16) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(m + x));
+    unsigned bits = ~static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, zero))) & 0xFFFFu;
+    while (bits) {
+      f(x + __builtin_ctz(bits));
+      bits &= bits - 1;
     }
-    if (m[x]) f(x);
-    ++x;
   }
+  for (; x < x1; ++x)
+    if (m[x]) f(x);
 }
 
 struct Candidate {
@@ -204,12 +217,13 @@ std::vector<cv::Point2f> GoodFeaturesInMask(const cv::Mat& img, const cv::Mat& m
     ForEachFree(m, 1, w - 1, [&](int x) {
       const float v = kept(e[x]);
       if (v == 0.0f) return;
-      float mx = v;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const float* r = eig.ptr<float>(y + dy);
-        for (int dx = -1; dx <= 1; ++dx) mx = std::max(mx, kept(r[x + dx]));
-      }
-      if (v == mx) cand.push_back({v, y * w + x});
+      // A local maximum of the thresholded scores over 3x3 (cv::dilate): no neighbour above v.
+      const float* up = e - eig.step1();
+      const float* dn = e + eig.step1();
+      if (kept(up[x - 1]) > v || kept(up[x]) > v || kept(up[x + 1]) > v || kept(e[x - 1]) > v ||
+          kept(e[x + 1]) > v || kept(dn[x - 1]) > v || kept(dn[x]) > v || kept(dn[x + 1]) > v)
+        return;
+      cand.push_back({v, y * w + x});
     });
   }
   std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
