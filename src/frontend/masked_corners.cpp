@@ -211,6 +211,7 @@ std::vector<cv::Point2f> GoodFeaturesInMask(const cv::Mat& img, const cv::Mat& m
 
   // Local maxima of the thresholded score (cv::dilate, 3x3) at free pixels off the image edge.
   std::vector<Candidate> cand;
+  const size_t stride = eig.step1();
   for (int y = 1; y < h - 1; ++y) {
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
     const float* e = eig.ptr<float>(y);
@@ -218,8 +219,8 @@ std::vector<cv::Point2f> GoodFeaturesInMask(const cv::Mat& img, const cv::Mat& m
       const float v = kept(e[x]);
       if (v == 0.0f) return;
       // A local maximum of the thresholded scores over 3x3 (cv::dilate): no neighbour above v.
-      const float* up = e - eig.step1();
-      const float* dn = e + eig.step1();
+      const float* up = e - stride;
+      const float* dn = e + stride;
       if (kept(up[x - 1]) > v || kept(up[x]) > v || kept(up[x + 1]) > v || kept(e[x - 1]) > v ||
           kept(e[x + 1]) > v || kept(dn[x - 1]) > v || kept(dn[x]) > v || kept(dn[x + 1]) > v)
         return;
