@@ -9,13 +9,9 @@
 
 namespace dkvins::frontend {
 
-// cv::cornerMinEigenVal(img, eig, 3, 3) bit for bit wherever need is non-zero (scored in chunks
-// of 8 pixels; the other pixels are left undefined). img, need: CV_8UC1 of one size.
-cv::Mat MinEigenValWhere(const cv::Mat& img, const cv::Mat& need);
-
 // The corners of cv::goodFeaturesToTrack(img, corners, max_corners, quality_level, min_distance,
 // mask) with its defaults (block 3, gradient 3, min-eigenvalue score), in the same order: the
-// score (MinEigenValWhere) at the free pixels and their neighbours only, then OpenCV's steps
+// score (MinEigenValWhere, min_eigen_val.h) at the free pixels and their neighbours only, then OpenCV's steps
 // (threshold relative to the best free score, 3x3 non-maximum suppression, sort by score with
 // ties by raster position, last first, the min-distance grid). img: CV_8UC1; mask: CV_8UC1 of
 // img's size (non-zero = free), or empty (all free). max_corners <= 0: no limit.

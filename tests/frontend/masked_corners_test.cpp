@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "frontend/masked_corners.h"
+#include "frontend/min_eigen_val.h"
 #include "support/test_paths.h"
 
 namespace dkvins::frontend {
