@@ -25,28 +25,16 @@ std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vect
   // No error output: OpenCV would spend one more pass over each window computing it.
   cv::calcOpticalFlowPyrLK(from_pyr, to_pyr, from, *to, st_fwd, cv::noArray(), win, opt.pyramid_levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
-  if (!back_check) {
-    for (size_t k = 0; k < from.size(); ++k) ok[k] = st_fwd[k];
-    return ok;
-  }
-  // Backward LK only for the points the forward LK kept (LK follows each point on its own, so
-  // leaving the others out changes no result).
-  std::vector<size_t> idx;
-  std::vector<cv::Point2f> start, back;
-  for (size_t k = 0; k < from.size(); ++k)
-    if (st_fwd[k]) {
-      idx.push_back(k);
-      start.push_back((*to)[k]);
-      back.push_back(from[k]);
-    }
-  if (idx.empty()) return ok;
-  cv::calcOpticalFlowPyrLK(to_pyr, from_pyr, start, back, st_bwd, cv::noArray(), win, opt.pyramid_levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::vector<cv::Point2f> back = from;
+  if (back_check)
+    cv::calcOpticalFlowPyrLK(to_pyr, from_pyr, *to, back, st_bwd, cv::noArray(), win, opt.pyramid_levels, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  else
+    st_bwd.assign(from.size(), 1);  // back == from: the distance check below passes
   const double fb2 = opt.fb_threshold_px * opt.fb_threshold_px;
-  for (size_t i = 0; i < idx.size(); ++i) {
-    const size_t k = idx[i];
-    const double dx = back[i].x - from[k].x, dy = back[i].y - from[k].y;
-    ok[k] = st_bwd[i] && !(dx * dx + dy * dy > fb2);
+  for (size_t k = 0; k < from.size(); ++k) {
+    const double dx = back[k].x - from[k].x, dy = back[k].y - from[k].y;
+    ok[k] = st_fwd[k] && st_bwd[k] && !(dx * dx + dy * dy > fb2);
   }
   return ok;
 }
