@@ -1,6 +1,7 @@
 // GoodFeaturesInMask against cv::goodFeaturesToTrack: the same corners in the same order, on real
 // EuRoC images and synthetic ones (ties, odd sizes, flat images), with the KLT tracker's kind of
-// masks (circles around tracked features, a border) and others.
+// masks (circles around tracked features, a border) and others; MinEigenValWhere against
+// cv::cornerMinEigenVal, bit for bit.
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
