@@ -115,6 +115,15 @@ void ExpectSameScores(const cv::Mat& img, const cv::Mat& need, const std::string
   EXPECT_EQ(differ, 0) << what << ": " << differ << " of " << checked << " scores differ";
 }
 
+// Uniform 8-bit noise, drawn row by row from rng.
+cv::Mat NoiseImage(cv::Size size, std::mt19937* rng) {
+  std::uniform_int_distribution<int> u8(0, 255);
+  cv::Mat noise(size, CV_8UC1);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) noise.at<uchar>(y, x) = static_cast<uchar>(u8(*rng));
+  return noise;
+}
+
 TEST(MinEigenValWhere, EqualsCornerMinEigenValBitForBit) {
   std::vector<cv::Mat> images;
   if (!test::SharedDir().empty() && fs::exists(test::SharedDir() / "data/euroc_v101_micro"))
@@ -122,11 +131,8 @@ TEST(MinEigenValWhere, EqualsCornerMinEigenValBitForBit) {
   else
     std::cout << "shared data 'data/euroc_v101_micro' not found: synthetic images only\n";
   std::mt19937 rng(3);
-  std::uniform_int_distribution<int> u8(0, 255);
   for (cv::Size size : {cv::Size(752, 480), cv::Size(203, 117), cv::Size(3, 3), cv::Size(9, 41)}) {
-    cv::Mat noise(size, CV_8UC1);
-    for (int y = 0; y < size.height; ++y)
-      for (int x = 0; x < size.width; ++x) noise.at<uchar>(y, x) = static_cast<uchar>(u8(rng));
+    const cv::Mat noise = NoiseImage(size, &rng);
     cv::Mat smooth;
     cv::GaussianBlur(noise, smooth, cv::Size(0, 0), 1.5);
     images.push_back(noise);
@@ -143,11 +149,8 @@ TEST(MinEigenValWhere, EqualsCornerMinEigenValBitForBit) {
 
 TEST(GoodFeaturesInMask, EqualsGoodFeaturesToTrackOnSyntheticImages) {
   std::mt19937 rng(11);
-  std::uniform_int_distribution<int> u8(0, 255);
   for (cv::Size size : {cv::Size(752, 480), cv::Size(203, 117), cv::Size(64, 64), cv::Size(37, 301)}) {
-    cv::Mat noise(size, CV_8UC1);
-    for (int y = 0; y < size.height; ++y)
-      for (int x = 0; x < size.width; ++x) noise.at<uchar>(y, x) = static_cast<uchar>(u8(rng));
+    const cv::Mat noise = NoiseImage(size, &rng);
     cv::Mat smooth;
     cv::GaussianBlur(noise, smooth, cv::Size(0, 0), 2.0);
     const std::string tag = std::to_string(size.width) + "x" + std::to_string(size.height);
