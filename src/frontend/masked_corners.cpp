@@ -4,7 +4,9 @@
 #include <cstdint>
 #include <cstring>
 
+#if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
 #include <opencv2/imgproc.hpp>
 
 #include "frontend/min_eigen_val.h"
@@ -12,11 +14,13 @@
 namespace dkvins::frontend {
 namespace {
 
-// Calls f(x) for each x in [x0, x1) with m[x] != 0, 16 mask bytes at a time.
+// Calls f(x) for each x in [x0, x1) with m[x] != 0, in increasing x; 16 mask bytes at a time
+// where SSE2 is available (ARM builds take the plain loop).
 template <typename F>
 void ForEachFree(const std::uint8_t* m, int x0, int x1, F&& f) {
-  const __m128i zero = _mm_setzero_si128();
   int x = x0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
   for (; x + 16 <= x1; x += 16) {
     const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(m + x));
     unsigned bits = ~static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(v, zero))) & 0xFFFFu;
@@ -25,6 +29,7 @@ void ForEachFree(const std::uint8_t* m, int x0, int x1, F&& f) {
       bits &= bits - 1;
     }
   }
+#endif
   for (; x < x1; ++x)
     if (m[x]) f(x);
 }
