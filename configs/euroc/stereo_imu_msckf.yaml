@@ -50,6 +50,13 @@ frontend:
   klt_epsilon: 0.03
   klt_max_iterations: 10
   stereo_back_check: false
+  # Stereo LK of a track matched in the previous frame starts at its last disparity and searches
+  # pyramid levels 0-1 (failures: the full search from infinite depth). 40 s sim, deterministic,
+  # loop off, ATE cm seeds 1 / 2 unchanged within 0.02 (stereo_imu easy 0.49 / 0.34 -> 0.49 / 0.35,
+  # aggressive 0.66 / 0.89 -> 0.66 / 0.88, stereo easy 0.97 / 0.73 -> 0.95 / 0.73; msckf easy 0.52 /
+  # 0.60, aggressive 0.60 / 0.81 -> 0.60 / 0.80); KLT 69.3 -> 61.3 M instructions per frame
+  # (callgrind, 200 frames of easy; bench/README.md).
+  stereo_seeded_levels: 1
   detect_min_missing: 10
   max_features: 150
   min_distance: 30

@@ -21,6 +21,9 @@ std::string FrontendOptions::Check() const {
     return fmt::format("klt_window must be an odd number >= 3, got {}", klt_window);
   if (pyramid_levels < 0 || pyramid_levels > 8)
     return fmt::format("pyramid_levels must be in [0, 8], got {}", pyramid_levels);
+  if (stereo_seeded_levels < -1 || stereo_seeded_levels > pyramid_levels)
+    return fmt::format("stereo_seeded_levels must be -1 (off) or in [0, pyramid_levels = {}], got {}", pyramid_levels,
+                       stereo_seeded_levels);
   if (klt_max_iterations < 1) return fmt::format("klt_max_iterations must be >= 1, got {}", klt_max_iterations);
   if (!(klt_epsilon > 0.0 && std::isfinite(klt_epsilon)))
     return fmt::format("klt_epsilon must be a finite number > 0, got {}", klt_epsilon);

@@ -35,6 +35,11 @@ struct FrontendOptions {
   // outliers are left to RANSAC and stereo ones to the epipolar check.
   bool temporal_back_check = true;
   bool stereo_back_check = true;
+  // KLT stereo: a track matched on the right in the previous frame starts its right LK at that
+  // disparity (moved with the left point) and searches only pyramid levels 0..stereo_seeded_levels
+  // (the disparity changes by a few px a frame); where that fails, and for the other points, LK
+  // starts at infinite depth on every level. -1: every point from infinite depth, every level.
+  int stereo_seeded_levels = -1;
   // Temporal outlier rejection: fundamental-matrix RANSAC on undistorted points mapped to a
   // virtual pinhole with focal length ransac_focal_px (so the threshold is in pixels).
   bool use_ransac = true;
@@ -108,6 +113,7 @@ struct FrontendOptions {
     v("fb_threshold_px", &o.fb_threshold_px);
     v("temporal_back_check", &o.temporal_back_check);
     v("stereo_back_check", &o.stereo_back_check);
+    v("stereo_seeded_levels", &o.stereo_seeded_levels);
     v("use_ransac", &o.use_ransac);
     v("ransac_threshold_px", &o.ransac_threshold_px);
     v("ransac_focal_px", &o.ransac_focal_px);

@@ -131,21 +131,32 @@ int KltTracker::EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>
   return added;
 }
 
-int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, FeatureFrame* out) const {
+int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, std::vector<Feature>* features,
+                            FeatureFrame* out) const {
   if (out->features.empty()) return 0;
   // LK tracks from the right image only for the backward check.
   const std::vector<cv::Mat> right_pyr =
       BuildLkPyramid(right, opt_, opt_.stereo_back_check ? LkPyramid::kWithDerivatives : LkPyramid::kImagesOnly);
-  std::vector<cv::Point2f> pl(out->features.size());
-  for (size_t i = 0; i < pl.size(); ++i)
+  const size_t n = out->features.size();
+  std::vector<cv::Point2f> pl(n), pr(n), seed(n);
+  std::vector<char> has_seed(n, 0);
+  for (size_t i = 0; i < n; ++i) {
     pl[i] = cv::Point2f(static_cast<float>(out->features[i].uv0.x()), static_cast<float>(out->features[i].uv0.y()));
-  // Initial guess: where the point would appear at infinite depth (the inter-camera rotation
-  // and the different intrinsics applied); the true match lies at a disparity from there.
-  std::vector<cv::Point2f> pr = pl;
-  for (size_t i = 0; i < pl.size(); ++i) ProjectRotated(pair_.R_10, out->features[i].xy0, pair_.cam1, &pr[i]);
-  const std::vector<char> ok = FollowLk(left_pyr, right_pyr, pl, &pr, opt_, opt_.stereo_back_check);
+    // Where the point would appear at infinite depth (the inter-camera rotation and the
+    // different intrinsics applied); the true match lies at a disparity from there.
+    pr[i] = pl[i];
+    ProjectRotated(pair_.R_10, out->features[i].xy0, pair_.cam1, &pr[i]);
+    // A track matched in the previous frame: its disparity, moved with the left point.
+    const Feature& f = (*features)[i];
+    has_seed[i] = opt_.stereo_seeded_levels >= 0 && f.has_disparity;
+    if (has_seed[i]) seed[i] = pl[i] + f.disparity;
+  }
+  const std::vector<char> ok =
+      FollowLkSeeded(left_pyr, right_pyr, pl, seed, has_seed, &pr, opt_, opt_.stereo_back_check, opt_.stereo_seeded_levels);
   int rejected = 0;
-  for (size_t i = 0; i < pl.size(); ++i) {
+  for (size_t i = 0; i < n; ++i) {
+    Feature& ft = (*features)[i];
+    ft.has_disparity = false;
     if (!ok[i] || !InsideBorder(pr[i], pair_.cam1, opt_.border_px)) continue;
     TrackedFeature& f = out->features[i];
     Vec2 xy1;
@@ -157,6 +168,8 @@ int KltTracker::MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat&
     f.has_right = true;
     f.uv1 = ToVec(pr[i]);
     f.xy1 = xy1;
+    ft.has_disparity = true;
+    ft.disparity = pr[i] - pl[i];
   }
   return rejected;
 }
@@ -184,7 +197,7 @@ FeatureFrame KltTracker::Track(Timestamp t, const cv::Mat& left, const cv::Mat& 
     tf.track_length = f.length;
     out.features.push_back(tf);
   }
-  if (use_right) out.num_rejected_epipolar = MatchStereo(pyr, right_img, &out);
+  if (use_right) out.num_rejected_epipolar = MatchStereo(pyr, right_img, &features, &out);
 
   prev_pyr_ = std::move(pyr);
   prev_ = std::move(features);

@@ -38,6 +38,9 @@ class KltTracker : public Tracker {
     Vec2 xy = Vec2::Zero();       // normalized undistorted coordinates in this frame
     Vec2 prev_xy = Vec2::Zero();  // ... in the previous frame (valid when length > 1)
     int length = 1;
+    // Right observation minus left one in the last frame that had a stereo match (stereo LK seed).
+    bool has_disparity = false;
+    cv::Point2f disparity;
   };
 
   cv::Mat Preprocess(const cv::Mat& img, const Camera& cam, const char* which, Timestamp t) const;
@@ -49,9 +52,11 @@ class KltTracker : public Tracker {
   int RejectWithRansac(std::vector<Feature>* features) const;
   // Drops features too close to longer tracks, then detects new corners up to max_features.
   int EnforceSpacingAndDetect(const cv::Mat& img, std::vector<Feature>* features);
-  // Fills the right observations of out->features from the preprocessed right image; returns
-  // the number of LK matches rejected by the epipolar check.
-  int MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, FeatureFrame* out) const;
+  // Fills the right observations of out->features (index-aligned with *features, whose disparity
+  // seeds it and is updated) from the preprocessed right image; returns the number of LK
+  // matches rejected by the epipolar check.
+  int MatchStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right, std::vector<Feature>* features,
+                  FeatureFrame* out) const;
 
   FrontendOptions opt_;
   Camera cam0_;

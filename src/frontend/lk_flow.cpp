@@ -15,19 +15,20 @@ std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& o
 
 std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vector<cv::Mat>& to_pyr,
                            const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to,
-                           const FrontendOptions& opt, bool back_check) {
+                           const FrontendOptions& opt, bool back_check, int max_level) {
   std::vector<char> ok(from.size(), 0);
   if (from.empty()) return ok;
+  const int levels = max_level < 0 ? opt.pyramid_levels : max_level;
   const cv::Size win(opt.klt_window, opt.klt_window);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.klt_max_iterations,
                               opt.klt_epsilon);
   std::vector<uchar> st_fwd, st_bwd;
   // No error output: OpenCV would spend one more pass over each window computing it.
-  cv::calcOpticalFlowPyrLK(from_pyr, to_pyr, from, *to, st_fwd, cv::noArray(), win, opt.pyramid_levels, crit,
+  cv::calcOpticalFlowPyrLK(from_pyr, to_pyr, from, *to, st_fwd, cv::noArray(), win, levels, crit,
                            cv::OPTFLOW_USE_INITIAL_FLOW);
   std::vector<cv::Point2f> back = from;
   if (back_check)
-    cv::calcOpticalFlowPyrLK(to_pyr, from_pyr, *to, back, st_bwd, cv::noArray(), win, opt.pyramid_levels, crit,
+    cv::calcOpticalFlowPyrLK(to_pyr, from_pyr, *to, back, st_bwd, cv::noArray(), win, levels, crit,
                              cv::OPTFLOW_USE_INITIAL_FLOW);
   else
     st_bwd.assign(from.size(), 1);  // back == from: the distance check below passes
@@ -35,6 +36,47 @@ std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vect
   for (size_t k = 0; k < from.size(); ++k) {
     const double dx = back[k].x - from[k].x, dy = back[k].y - from[k].y;
     ok[k] = st_fwd[k] && st_bwd[k] && !(dx * dx + dy * dy > fb2);
+  }
+  return ok;
+}
+
+namespace {
+
+// The rows `rows` of points as their own vector.
+std::vector<cv::Point2f> Rows(const std::vector<cv::Point2f>& points, const std::vector<size_t>& rows) {
+  std::vector<cv::Point2f> out;
+  out.reserve(rows.size());
+  for (size_t i : rows) out.push_back(points[i]);
+  return out;
+}
+
+}  // namespace
+
+std::vector<char> FollowLkSeeded(const std::vector<cv::Mat>& from_pyr, const std::vector<cv::Mat>& to_pyr,
+                                 const std::vector<cv::Point2f>& from, const std::vector<cv::Point2f>& seed,
+                                 const std::vector<char>& has_seed, std::vector<cv::Point2f>* to,
+                                 const FrontendOptions& opt, bool back_check, int seeded_levels) {
+  std::vector<char> ok(from.size(), 0);
+  std::vector<size_t> seeded, rest;
+  for (size_t i = 0; i < from.size(); ++i) (has_seed[i] ? seeded : rest).push_back(i);
+  if (!seeded.empty()) {
+    std::vector<cv::Point2f> s_to = Rows(seed, seeded);
+    const std::vector<char> s_ok = FollowLk(from_pyr, to_pyr, Rows(from, seeded), &s_to, opt, back_check, seeded_levels);
+    for (size_t k = 0; k < seeded.size(); ++k) {
+      if (!s_ok[k]) continue;
+      (*to)[seeded[k]] = s_to[k];
+      ok[seeded[k]] = 1;
+    }
+    rest.clear();
+    for (size_t i = 0; i < from.size(); ++i)
+      if (!ok[i]) rest.push_back(i);
+  }
+  if (rest.empty()) return ok;
+  std::vector<cv::Point2f> r_to = Rows(*to, rest);
+  const std::vector<char> r_ok = FollowLk(from_pyr, to_pyr, Rows(from, rest), &r_to, opt, back_check);
+  for (size_t k = 0; k < rest.size(); ++k) {
+    (*to)[rest[k]] = r_to[k];
+    ok[rest[k]] = r_ok[k];
   }
   return ok;
 }

@@ -401,6 +401,50 @@ TEST(KltTracker, FactoryRejectsBadOptions) {
   EXPECT_THROW(MakeTracker(o, PinholeCalibration(), nullptr), ConfigError);
 }
 
+// Right image of the blob plane at disparity d px (cam1 to the right: points move left).
+cv::Mat RightAtDisparity(const BlobTexture& tex, double d) {
+  Mat3 S = Mat3::Identity();
+  S(0, 2) = -d;
+  return View(tex, S);
+}
+
+// Counts the right matches of f and the largest error against disparity d.
+std::pair<int, double> StereoMatchesAt(const FeatureFrame& f, double d) {
+  int matched = 0;
+  double worst = 0.0;
+  for (const auto& t : f.features) {
+    if (!t.has_right) continue;
+    ++matched;
+    worst = std::max(worst, (t.uv1 - (t.uv0 - Vec2(d, 0.0))).norm());
+  }
+  return {matched, worst};
+}
+
+TEST(KltTracker, StereoSeededByThePreviousDisparityFollowsItBeyondTheSearchsReach) {
+  // No pyramid: LK from the infinite-depth guess reaches ~10 px, so a disparity that grows by
+  // 4 px a frame to 29 px is found only when each frame starts at the previous one.
+  const BlobTexture big(8);
+  const CameraCalibration cam0 = PinholeCalibration(), cam1 = PinholeCalibration(Vec3(0.1, 0, 0));
+  FrontendOptions o;
+  o.equalize = false;
+  o.pyramid_levels = 0;
+  o.stereo_back_check = false;
+  const cv::Mat left = View(big, Mat3::Identity());
+  for (const int seeded_levels : {0, -1}) {
+    o.stereo_seeded_levels = seeded_levels;
+    KltTracker tracker(o, cam0, &cam1);
+    FeatureFrame f;
+    for (int k = 0; k <= 6; ++k) f = tracker.Track(k * 50'000'000LL, left, RightAtDisparity(big, 5.0 + 4.0 * k));
+    const auto [matched, worst] = StereoMatchesAt(f, 29.0);
+    if (seeded_levels == 0) {
+      EXPECT_GE(matched, static_cast<int>(0.8 * f.features.size()));
+      EXPECT_LT(worst, 0.1);
+    } else {
+      EXPECT_LT(matched, static_cast<int>(0.2 * f.features.size()));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace dkvins::frontend
 

@@ -3,6 +3,8 @@
 #include <limits>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "frontend/lk_flow.h"
 
@@ -63,6 +65,54 @@ TEST(LkStart, InsideBorderKeepsTheBorderOnEverySide) {
   EXPECT_FALSE(InsideBorder(cv::Point2f(100.f, 475.1f), cam, b));
   EXPECT_FALSE(InsideBorder(cv::Point2f(std::numeric_limits<float>::quiet_NaN(), 100.f), cam, b));
   EXPECT_FALSE(InsideBorder(cv::Point2f(100.f, std::numeric_limits<float>::infinity()), cam, b));
+}
+
+// A smooth random texture and its copy moved right by `shift` whole pixels (exact: no resampling).
+std::pair<cv::Mat, cv::Mat> ShiftedTexturePair(int shift) {
+  cv::Mat noise(320, 400, CV_8UC1);
+  cv::setRNGSeed(7);
+  cv::randu(noise, 0, 255);
+  cv::Mat smooth;
+  cv::GaussianBlur(noise, smooth, cv::Size(0, 0), 2.0);
+  cv::normalize(smooth, smooth, 0, 255, cv::NORM_MINMAX);
+  const cv::Rect crop(40, 40, 320, 240);
+  return {smooth(crop).clone(), smooth(crop - cv::Point(shift, 0)).clone()};
+}
+
+std::vector<cv::Point2f> InteriorGrid() {
+  std::vector<cv::Point2f> p;
+  for (int y = 60; y <= 180; y += 30)
+    for (int x = 80; x <= 240; x += 40) p.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  return p;
+}
+
+TEST(FollowLkSeeded, SeedsAreSearchedOnTheFineLevelsAndFailedOnesFallBackToTheGuess) {
+  const int shift = 25;  // beyond one level's reach (21 px window) from a zero-motion guess
+  const auto [from_img, to_img] = ShiftedTexturePair(shift);
+  FrontendOptions opt;
+  const std::vector<cv::Point2f> from = InteriorGrid();
+  const size_t n = from.size();
+  std::vector<cv::Point2f> exact(n), off_image(n, cv::Point2f(-100.f, -100.f));
+  for (size_t i = 0; i < n; ++i) exact[i] = from[i] + cv::Point2f(shift, 0.f);
+  const auto run = [&](int pyramid_levels, const std::vector<cv::Point2f>& seed, bool seeded) {
+    opt.pyramid_levels = pyramid_levels;
+    const std::vector<cv::Mat> a = BuildLkPyramid(from_img, opt), b = BuildLkPyramid(to_img, opt);
+    std::vector<cv::Point2f> to = from;  // the guess: no motion
+    const std::vector<char> ok = FollowLkSeeded(a, b, from, seed, std::vector<char>(n, seeded), &to, opt, true, 0);
+    int good = 0;
+    for (size_t i = 0; i < n; ++i) good += ok[i] && std::hypot(to[i].x - exact[i].x, to[i].y - exact[i].y) < 0.05;
+    return good;
+  };
+  const int all = static_cast<int>(n);
+  // Without a pyramid the guess is out of reach, a good seed is not.
+  EXPECT_LT(run(0, exact, false), all / 4);
+  EXPECT_EQ(run(0, exact, true), all);
+  // A seed off the image fails; the full pyramid from the guess then finds the motion, as it
+  // does for unseeded points.
+  const int unseeded = run(3, exact, false);
+  EXPECT_GE(unseeded, all * 3 / 4);
+  EXPECT_EQ(run(3, off_image, true), unseeded);
+  EXPECT_LT(run(0, off_image, true), all / 4);
 }
 
 }  // namespace
