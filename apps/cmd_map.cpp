@@ -43,6 +43,10 @@ struct MapArgs {
   // Defaults: the half-resolution recipe of docs/map.md (sim `easy` 40 s: 25.23 dB in 6.4 min).
   int held_out_every = 8, iterations = 1500, threads = 2, grid_step = 3, keyframe_stride = 4, compare_frame = -1;
   int max_frames = 0;  // 0: all
+  // View-dependent colour (spherical_harmonics.h): degree 0 by default (docs/map.md: degree 1
+  // measured against it on `easy`).
+  int sh_degree = 0, sh_band_every = map::TrainOptions{}.sh_band_every;
+  double lr_sh_rest = map::TrainOptions{}.lr_sh_rest;
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
   bool loop_control = false;  // also the same iterations without the loop correction (a copy)
   // auto | seed | observers (loop_deformation.h); auto: observers with pose refinement (the
@@ -308,6 +312,9 @@ int RunBuild(const MapArgs& a) {
   o.train.raster.threads = a.threads;
   o.train.lr_colour = a.lr_colour;
   o.train.lr_log_scale = a.lr_log_scale;
+  o.sh_degree = a.sh_degree;
+  o.train.lr_sh_rest = a.lr_sh_rest;
+  o.train.sh_band_every = a.sh_band_every;
   o.seed.grid_step = a.grid_step;
   // A depth's disparity scales with the image: the SGBM range (64 px at half resolution) follows
   // --scale, so the nearest seeded depth is the same at any resolution.
@@ -377,6 +384,11 @@ int RunBuild(const MapArgs& a) {
   }
   if (!loop_json.is_null()) j["loop_correction"] = loop_json;
   j["dilation_px2"] = a.dilation;
+  j["sh_degree"] = a.sh_degree;
+  if (a.sh_degree > 0) {
+    j["lr_sh_rest"] = a.lr_sh_rest;
+    j["sh_band_every"] = a.sh_band_every;
+  }
   j["seed_size"] = a.seed_size;
   j["grid_step"] = a.grid_step;
   j["keyframe_stride"] = a.keyframe_stride;
@@ -471,6 +483,14 @@ CommandRegistrar reg("map", [](CLI::App& app) -> std::function<int()> {
   cmd->add_option("--lr-colour", a->lr_colour, "Adam learning rate of the colours (3DGS: 0.0025 over 30k iterations)")
       ->capture_default_str();
   cmd->add_option("--lr-log-scale", a->lr_log_scale, "Adam learning rate of the log scales")->capture_default_str();
+  cmd->add_option("--sh-degree", a->sh_degree, "spherical-harmonic degree of the view-dependent colour (0..3)")
+      ->check(CLI::Range(0, 3))
+      ->capture_default_str();
+  cmd->add_option("--lr-sh-rest", a->lr_sh_rest, "Adam learning rate of the SH bands >= 1 (3DGS: colour's / 20)")
+      ->capture_default_str();
+  cmd->add_option("--sh-band-every", a->sh_band_every,
+                  "SH band l trains from iteration l * N (3DGS: 1000 of 30k; 0: all bands from the start)")
+      ->capture_default_str();
   cmd->add_option("--dilation", a->dilation, "px^2 added to every splat's 2D covariance (3DGS: 0.3)")
       ->capture_default_str();
   cmd->add_option("--seed-size", a->seed_size, "seed sigma as a fraction of its neighbours' median distance")

@@ -7,9 +7,13 @@
 namespace dkvins::map {
 
 void GaussianAdam::Step(const std::vector<GaussianGrad>& grads, const std::vector<bool>& active,
-                        const std::array<double, kNumParams>& lr, GaussianSet* set) {
+                        const std::array<double, kNumParams>& lr, GaussianSet* set, const AdamRestStep& rest) {
   if (grads.size() != set->size() || m_.size() != set->size() || active.size() != set->size())
     throw Error("GaussianAdam: gradient, state and set sizes differ");
+  const size_t stride = rest.grads ? set->RestStride() : 0;
+  if (rest.grads && (stride != rest_stride_ || rest.grads->size() != set->size() * stride))
+    throw Error("GaussianAdam: SH gradient and state strides differ");
+  const int per_channel = ShRestPerChannel(set->sh_degree);
   for (size_t i = 0; i < set->size(); ++i) {
     if (!active[i]) continue;
     const int t = ++steps_[i];
@@ -21,12 +25,31 @@ void GaussianAdam::Step(const std::vector<GaussianGrad>& grads, const std::vecto
       v_[i][k] = o_.beta2 * v_[i][k] + (1 - o_.beta2) * g * g;
       p[k] -= lr[k] * (m_[i][k] / c1) / (std::sqrt(v_[i][k] / c2) + o_.epsilon);
     }
+    if (stride == 0 || rest.active <= 0) continue;
+    std::vector<double>& sh = set->gaussians[i].sh_rest;
+    if (sh.empty()) sh.assign(stride, 0.0);
+    for (int c = 0; c < set->channels; ++c)
+      for (int j = 0; j < std::min(rest.active, per_channel); ++j) {
+        const size_t k = c * per_channel + j, s = i * stride + k;
+        const double g = (*rest.grads)[s];
+        m_rest_[s] = o_.beta1 * m_rest_[s] + (1 - o_.beta1) * g;
+        v_rest_[s] = o_.beta2 * v_rest_[s] + (1 - o_.beta2) * g * g;
+        sh[k] -= rest.lr * (m_rest_[s] / c1) / (std::sqrt(v_rest_[s] / c2) + o_.epsilon);
+      }
   }
+}
+
+void GaussianAdam::SetRestStride(size_t stride) {
+  rest_stride_ = stride;
+  m_rest_.assign(m_.size() * stride, 0.0);
+  v_rest_.assign(m_.size() * stride, 0.0);
 }
 
 void GaussianAdam::Resize(size_t n) {
   m_.resize(n, GaussianGrad{});
   v_.resize(n, GaussianGrad{});
+  m_rest_.resize(n * rest_stride_, 0.0);
+  v_rest_.resize(n * rest_stride_, 0.0);
   steps_.resize(n, 0);
 }
 
@@ -36,12 +59,18 @@ void GaussianAdam::Keep(const std::vector<bool>& keep) {
     if (!keep[i]) continue;
     m_[j] = m_[i];
     v_[j] = v_[i];
+    for (size_t k = 0; k < rest_stride_; ++k) {
+      m_rest_[j * rest_stride_ + k] = m_rest_[i * rest_stride_ + k];
+      v_rest_[j * rest_stride_ + k] = v_rest_[i * rest_stride_ + k];
+    }
     steps_[j] = steps_[i];
     ++j;
   }
   Resize(j);
   m_.resize(j);
   v_.resize(j);
+  m_rest_.resize(j * rest_stride_);
+  v_rest_.resize(j * rest_stride_);
   steps_.resize(j);
 }
 

@@ -12,6 +12,14 @@ struct AdamOptions {
   double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-15;
 };
 
+// SH bands >= 1 (set->sh_degree > 0): grads has set->RestStride() values per Gaussian; only the
+// first `active` coefficients of each channel step (the active degree's), at rate lr.
+struct AdamRestStep {
+  const std::vector<double>* grads = nullptr;
+  double lr = 0;
+  int active = 0;
+};
+
 class GaussianAdam {
  public:
   explicit GaussianAdam(AdamOptions o = {}) : o_(o) {}
@@ -19,15 +27,20 @@ class GaussianAdam {
   // the others keep parameters and moments); lr[k] is parameter k's learning rate. Gradients
   // and the set must have the size of the optimizer's state (Resize/Keep after densification).
   void Step(const std::vector<GaussianGrad>& grads, const std::vector<bool>& active,
-            const std::array<double, kNumParams>& lr, GaussianSet* set);
+            const std::array<double, kNumParams>& lr, GaussianSet* set, const AdamRestStep& rest = {});
+  // Values per Gaussian of the SH state (GaussianSet::RestStride); resets that state.
+  void SetRestStride(size_t stride);
   void Resize(size_t n);                    // new entries start with zero moments
   void Keep(const std::vector<bool>& keep);  // drops the state of removed Gaussians
   void Append(size_t source);               // state for a copy of Gaussian `source` (zero moments)
   size_t size() const { return m_.size(); }
+  size_t rest_stride() const { return rest_stride_; }
 
  private:
   AdamOptions o_;
   std::vector<GaussianGrad> m_, v_;
+  size_t rest_stride_ = 0;
+  std::vector<double> m_rest_, v_rest_;  // rest_stride_ per Gaussian
   std::vector<int> steps_;  // per Gaussian (bias correction restarts for new Gaussians)
 };
 

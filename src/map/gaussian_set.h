@@ -6,12 +6,18 @@
 // the displayed intensity in [0, 1] per channel; grey sets use channel 0 only).
 // Covariance: Sigma = R S S^T R^T with S = diag(exp(log_scale)) (paper eq. 6); opacity =
 // sigmoid(logit). The PLY export converts colour to the SH DC coefficient (ply.h).
+// View-dependent colour (GaussianSet::sh_degree > 0, spherical_harmonics.h): the colour entries
+// are the band-0 term and `sh_rest` holds the higher bands, channels x ShRestPerChannel(degree)
+// values channel-major, or is empty (all zero: what seeding makes). Kept out of the fixed
+// vector so a degree-0 map pays nothing; its gradient and Adam state are flat arrays of the same
+// stride (RenderGradients::sh_rest, GaussianAdam).
 #pragma once
 #include <array>
 #include <cmath>
 #include <vector>
 
 #include "core/types.h"
+#include "map/spherical_harmonics.h"
 
 namespace dkvins::map {
 
@@ -20,6 +26,7 @@ inline constexpr int kMean = 0, kLogScale = 3, kRotation = 6, kOpacity = 10, kCo
 struct Gaussian {
   std::array<double, kNumParams> p{};
   int seed_keyframe = -1;  // index of the keyframe that seeded it (loop deformation), -1: none
+  std::vector<double> sh_rest;  // SH bands >= 1 (see above); empty: zero
 
   Vec3 mean() const { return {p[kMean], p[kMean + 1], p[kMean + 2]}; }
   Vec3 scale() const { return {std::exp(p[kLogScale]), std::exp(p[kLogScale + 1]), std::exp(p[kLogScale + 2])}; }
@@ -39,8 +46,11 @@ using GaussianGrad = std::array<double, kNumParams>;
 
 struct GaussianSet {
   int channels = 1;  // 1 (grey) or 3 (RGB)
+  int sh_degree = 0;  // 0..3 (kMaxShDegree)
   std::vector<Gaussian> gaussians;
   size_t size() const { return gaussians.size(); }
+  // Values per Gaussian in sh_rest (when not empty) and in the flat SH gradient / Adam arrays.
+  int RestStride() const { return channels * ShRestPerChannel(sh_degree); }
 };
 
 // A Gaussian at `mean` with isotropic size `scale`, identity rotation, the given opacity and

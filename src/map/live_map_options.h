@@ -24,6 +24,7 @@ struct LiveMapOptions {
   double seed_size = 0.25;
   double dilation = 0.1;            // px^2 (raster_options.h)
   double scene_extent_m = 3.0;      // scales the mean learning rate and densification sizes
+  int sh_degree = 0;                // view-dependent colour, SH degree 0..3 (docs/map.md)
   // After the run, with a loop correction: every 8th frame of trajectory_loop that was not mapped
   // is scored on the revisited part (docs/map.md) before the correction, after moving, after the
   // final iterations, and after the same iterations without the correction (on a copy: twice the
@@ -46,6 +47,7 @@ struct LiveMapOptions {
     v("seed_size", &o.seed_size);
     v("dilation", &o.dilation);
     v("scene_extent_m", &o.scene_extent_m);
+    v("sh_degree", &o.sh_degree);
     v("loop_evaluation", &o.loop_evaluation);
   }
   std::string Check() const;  // "" when valid

@@ -21,6 +21,7 @@ MapBuildOptions BuildOptions(const LiveMapOptions& o) {
   b.seed.grid_step = o.grid_step;
   b.seed.size_factor = o.seed_size;
   b.train.raster.dilation = o.dilation;
+  b.sh_degree = o.sh_degree;
   b.train.raster.threads = o.threads;
   b.train.iterations = 1'000'000'000;  // open-ended: the mean's learning rate stays at its start
   b.train.densify_until = b.train.iterations;
@@ -84,6 +85,7 @@ bool LiveMapper::MapKeyframe(const Pending& p) {
   RectifyPair(rect_, left, right, &f.left, &f.right);
   f.image = ImageFromMat(f.left);
   const int index = static_cast<int>(views_.size());
+  set_.sh_degree = build_.sh_degree;
   const size_t seeded = SeedKeyframe(f, rect_.pinhole, rect_.baseline, index, build_, &set_);
   f.right.release();  // only seeding needs it
   set_.channels = f.image.channels;

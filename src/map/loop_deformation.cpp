@@ -16,9 +16,11 @@ std::vector<SE3> Corrections(const std::vector<SE3>& old_poses, const std::vecto
   return delta;
 }
 
-void Move(const SE3& D, Gaussian* g) {
+// A rigid move of a splat turns its view-dependent colour with it (spherical_harmonics.h).
+void Move(const SE3& D, const GaussianSet& set, Gaussian* g) {
   g->set_mean(D * g->mean());
   g->set_rotation(D.so3() * g->rotation());
+  if (set.sh_degree > 0) RotateSh(set.sh_degree, set.channels, D.R(), &g->sh_rest);
 }
 
 }  // namespace
@@ -28,7 +30,7 @@ size_t DeformWithKeyframes(const std::vector<SE3>& old_poses, const std::vector<
   size_t moved = 0;
   for (Gaussian& g : set->gaussians) {
     if (g.seed_keyframe < 0 || g.seed_keyframe >= static_cast<int>(delta.size())) continue;
-    Move(delta[g.seed_keyframe], &g);
+    Move(delta[g.seed_keyframe], *set, &g);
     ++moved;
   }
   return moved;
@@ -36,12 +38,21 @@ size_t DeformWithKeyframes(const std::vector<SE3>& old_poses, const std::vector<
 
 Contributions ContributionWeights(const GaussianSet& set, const std::vector<View>& views, const RasterOptions& o) {
   Contributions out(views.size());
+  // The weights are the colour gradient of a degree-0 render (with SH a clamped colour passes
+  // none): the set without its higher bands.
+  GaussianSet flat;
+  if (set.sh_degree > 0) {
+    flat.channels = set.channels;
+    flat.gaussians = set.gaussians;
+    for (Gaussian& g : flat.gaussians) g.sh_rest.clear();
+  }
+  const GaussianSet& use = set.sh_degree > 0 ? flat : set;
   for (size_t k = 0; k < views.size(); ++k) {
-    const RenderResult r = Render(set, views[k], o);
+    const RenderResult r = Render(use, views[k], o);
     Image ones = r.image;
     for (double& v : ones.data) v = 0;
     for (size_t p = 0; p < ones.data.size(); p += ones.channels) ones.data[p] = 1;  // channel 0
-    const RenderGradients g = RenderBackward(set, views[k], o, r, ones);
+    const RenderGradients g = RenderBackward(use, views[k], o, r, ones);
     for (size_t i = 0; i < g.params.size(); ++i)
       if (g.visible[i] && g.params[i][kColour] > 0) out[k].push_back({static_cast<int>(i), float(g.params[i][kColour])});
   }
@@ -99,7 +110,7 @@ ObserverDeformation DeformWithObservers(const std::vector<SE3>& old_poses, const
   for (size_t i = 0; i < n; ++i) {
     Gaussian& g = set->gaussians[i];
     if (!blended[i] && !(g.seed_keyframe >= 0 && g.seed_keyframe < static_cast<int>(delta.size()))) continue;
-    Move(SE3::Exp(xi[i]), &g);
+    Move(SE3::Exp(xi[i]), *set, &g);
     ++res.moved;
   }
   for (size_t k = 0; k < delta.size(); ++k) res.keyframe_poses.push_back(SE3::Exp(xk[k]) * old_poses[k]);

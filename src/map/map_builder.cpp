@@ -19,6 +19,7 @@ std::string MapBuildOptions::Check() const {
   if (!(min_scene_extent > 0)) return "min_scene_extent must be > 0";
   if (held_out_pose_iterations < 0) return "held_out_pose_iterations must be >= 0";
   if (loop_blend_rounds < 1) return "loop_blend_rounds must be >= 1";
+  if (sh_degree < 0 || sh_degree > kMaxShDegree) return "sh_degree must be in [0, 3]";
   return "";
 }
 
@@ -168,6 +169,7 @@ MapBuildResult BuildMap(const std::vector<MapFrame>& frames, const Pinhole& pinh
   for (int i = 0; i < static_cast<int>(frames.size()); ++i) (frames[i].held_out ? test : train).push_back(i);
   if (train.empty()) throw Error("map: no training keyframes");
   res.set.channels = frames[train[0]].image.channels;
+  res.set.sh_degree = o.sh_degree;
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<TrainingView> views;
@@ -244,8 +246,10 @@ void RefineAfterLoop(int iterations, const Pinhole& pinhole, const MapBuildOptio
   // mean and poses at their final values, the rest at a tenth.
   refine.lr_mean_init = 10 * refine.lr_mean_final;
   for (double* lr :
-       {&refine.lr_log_scale, &refine.lr_rotation, &refine.lr_opacity, &refine.lr_colour, &refine.lr_exposure})
+       {&refine.lr_log_scale, &refine.lr_rotation, &refine.lr_opacity, &refine.lr_colour, &refine.lr_sh_rest,
+        &refine.lr_exposure})
     *lr *= 0.1;
+  refine.sh_band_every = 0;  // every band was trained already
   refine.pose.lr_translation *= refine.pose.final_lr_fraction;
   refine.pose.lr_rotation *= refine.pose.final_lr_fraction;
   refine.pose.final_lr_fraction = 1;

@@ -33,6 +33,7 @@ struct MapBuildOptions {
   SeedOptions seed;
   TrainOptions train;
   double min_scene_extent = 1.0;  // m: lower bound of the extent for near-static sequences
+  int sh_degree = 0;  // view-dependent colour: SH degree 0..3 (spherical_harmonics.h)
   // With train.pose.enabled: test-time pose fit steps per held-out frame (view_pose_fit.h), from
   // the pose interpolated between the refined keyframes; 0: the interpolated pose is scored.
   int held_out_pose_iterations = 0;

@@ -70,11 +70,10 @@ std::vector<TileSplat> TileSplats(const GaussianSet& set, const RenderResult& r,
   out.reserve(e - b);
   for (int k = b; k < e; ++k) {
     const Splat2D& s = r.splats[r.list[k]];
-    const Gaussian& g = set.gaussians[r.list[k]];
     TileSplat t{s.uv.x(), s.uv.y(), s.conic[0], s.conic[1], s.conic[2], s.opacity, {0, 0, 0}, k,
                 s.uv.x() - s.radius, s.uv.x() + s.radius, s.uv.y() - s.radius, s.uv.y() + s.radius,
                 std::log(min_alpha / s.opacity) - 1e-9};
-    for (int c = 0; c < set.channels; ++c) t.colour[c] = g.colour(c);
+    for (int c = 0; c < set.channels; ++c) t.colour[c] = s.colour[c];  // this view's (SH)
     out.push_back(t);
   }
   return out;
@@ -242,6 +241,21 @@ void BackwardTile(const GaussianSet& set, const RenderResult& r, const RasterOpt
   }
 }
 
+// The SH layout of the set (gaussian_set.h): a clear error instead of reading past sh_rest.
+void CheckColourModel(const GaussianSet& set) {
+  if (set.channels != 1 && set.channels != 3)
+    throw Error("map render: a set has 1 or 3 channels, not " + std::to_string(set.channels));
+  if (set.sh_degree < 0 || set.sh_degree > kMaxShDegree)
+    throw Error("map render: SH degree must be in [0, 3], not " + std::to_string(set.sh_degree));
+  if (set.sh_degree == 0) return;
+  const size_t stride = set.RestStride();
+  for (size_t i = 0; i < set.size(); ++i)
+    if (!set.gaussians[i].sh_rest.empty() && set.gaussians[i].sh_rest.size() != stride)
+      throw Error("map render: Gaussian " + std::to_string(i) + " has " +
+                  std::to_string(set.gaussians[i].sh_rest.size()) + " SH coefficients, the set's degree needs " +
+                  std::to_string(stride));
+}
+
 }  // namespace
 
 RenderResult Render(const GaussianSet& set, const View& view, const RasterOptions& o) {
@@ -251,9 +265,11 @@ RenderResult Render(const GaussianSet& set, const View& view, const RasterOption
   r.image = Image(W, H, C);
   r.transmittance.assign(size_t(W) * H, 1.0);
   r.last_entry.assign(size_t(W) * H, 0);
+  CheckColourModel(set);
   r.splats.resize(set.size());
+  const ColourModel cm = ColourModelOf(set);
   ParallelRange(set.size(), o.threads, [&](size_t b, size_t e) {
-    for (size_t i = b; i < e; ++i) r.splats[i] = ProjectGaussian(set.gaussians[i], view, o);
+    for (size_t i = b; i < e; ++i) r.splats[i] = ProjectGaussian(set.gaussians[i], view, o, cm);
   });
   const TileGrid grid = Grid(view, o);
   BuildTileLists(r.splats, grid, &r);
@@ -338,11 +354,15 @@ RenderGradients RenderBackward(const GaussianSet& set, const View& view, const R
   out.uv_norm.assign(n, 0.0);
   out.visible.assign(n, false);
   std::vector<Vec6> pose_share(want_pose ? n : 0, Vec6::Zero());
+  const ColourModel cm = ColourModelOf(set);
+  const size_t stride = set.RestStride();
+  out.sh_rest.assign(n * stride, 0.0);
   ParallelRange(n, o.threads, [&](size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) {
       if (!r.splats[i].visible) continue;
       out.visible[i] = true;
-      ProjectGaussianBackward(set.gaussians[i], view, o, g2[i], &out.params[i], want_pose ? &pose_share[i] : nullptr);
+      ProjectGaussianBackward(set.gaussians[i], view, o, g2[i], &out.params[i], want_pose ? &pose_share[i] : nullptr,
+                              cm, stride ? &out.sh_rest[i * stride] : nullptr);
       out.uv_norm[i] = std::hypot(g2[i].uv.x() * 0.5 * W, g2[i].uv.y() * 0.5 * H);
     }
   });

@@ -34,6 +34,7 @@ Image Coverage(const RenderResult& r);
 
 struct RenderGradients {
   std::vector<GaussianGrad> params;   // dL/d parameters, per Gaussian
+  std::vector<double> sh_rest;        // dL/d sh_rest, set.RestStride() values per Gaussian (SH degree > 0)
   std::vector<double> uv_norm;        // |dL/d uv| per Gaussian in NDC units (densification)
   std::vector<bool> visible;
   // With want_pose: dL / d xi for T_C_W <- Exp(xi) T_C_W, xi = (rho, phi) (splat_projection.h).

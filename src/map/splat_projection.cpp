@@ -16,9 +16,14 @@ Cov2 ProjectCovariance(const Mat23& J, const Mat3& cov_C, double dilation) {
   return {c(0, 0) + dilation, c(0, 1), c(1, 1) + dilation};
 }
 
+// World-frame vector from the camera centre to the mean (the SH direction, not normalized).
+Vec3 ViewDirection(const Gaussian& g, const View& view) {
+  return g.mean() + view.T_C_W.R().transpose() * view.T_C_W.t();
+}
+
 }  // namespace
 
-Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions& o) {
+Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions& o, const ColourModel& cm) {
   Splat2D s;
   const Vec3 p_C = view.T_C_W * g.mean();
   if (p_C.z() < o.near_plane) return s;
@@ -56,11 +61,17 @@ Splat2D ProjectGaussian(const Gaussian& g, const View& view, const RasterOptions
   s.conic[1] = -c.s01 / det;
   s.conic[2] = c.s00 / det;
   s.opacity = g.opacity();
+  if (cm.sh_degree == 0) {
+    for (int k = 0; k < 3; ++k) s.colour[k] = g.colour(k);
+  } else {
+    bool clamped[3];
+    ShColour(cm.sh_degree, cm.channels, &g.p[kColour], g.sh_rest, ViewDirection(g, view), s.colour, clamped);
+  }
   return s;
 }
 
 void ProjectGaussianBackward(const Gaussian& g, const View& view, const RasterOptions& o, const Splat2DGrad& d2,
-                             GaussianGrad* grad, Vec6* g_pose) {
+                             GaussianGrad* grad, Vec6* g_pose, const ColourModel& cm, double* g_rest) {
   GaussianGrad& out = *grad;
   const Vec3 p_C = view.T_C_W * g.mean();
   Vec2 uv;
@@ -76,8 +87,21 @@ void ProjectGaussianBackward(const Gaussian& g, const View& view, const RasterOp
   const Cov2 c = ProjectCovariance(J, cov_C, o.dilation);
   const double det = c.s00 * c.s11 - c.s01 * c.s01;
 
-  // Colour and opacity.
-  for (int k = 0; k < 3; ++k) out[kColour + k] += d2.colour[k];
+  // Colour and opacity. With SH: v = mean - centre, centre = -W^T t; the pose's left
+  // perturbation moves the centre by -W^T rho, so dL/d rho gets W dL/dv.
+  Vec3 g_dir = Vec3::Zero();
+  if (cm.sh_degree == 0) {
+    for (int k = 0; k < 3; ++k) out[kColour + k] += d2.colour[k];
+  } else {
+    const Vec3 v = ViewDirection(g, view);
+    double colour[3];
+    bool clamped[3];
+    ShColour(cm.sh_degree, cm.channels, &g.p[kColour], g.sh_rest, v, colour, clamped);
+    for (int k = 0; k < cm.channels; ++k)
+      if (!clamped[k]) out[kColour + k] += d2.colour[k];
+    double scratch[3 * ShRestPerChannel(kMaxShDegree)] = {};
+    g_dir = ShColourBackward(cm.sh_degree, cm.channels, g.sh_rest, v, d2.colour, clamped, g_rest ? g_rest : scratch);
+  }
   const double op = g.opacity();
   out[kOpacity] += d2.opacity * op * (1.0 - op);
 
@@ -100,9 +124,11 @@ void ProjectGaussianBackward(const Gaussian& g, const View& view, const RasterOp
   // Position: through uv and through J.
   Vec3 g_p = J.transpose() * d2.uv;
   for (int k = 0; k < 3; ++k) g_p[k] += (g_J.array() * dJ[k].array()).sum();
-  const Vec3 g_mean = W.transpose() * g_p;
+  Vec3 g_mean = W.transpose() * g_p;
+  if (cm.sh_degree > 0) g_mean += g_dir;
   for (int k = 0; k < 3; ++k) out[kMean + k] += g_mean[k];
   if (g_pose) {
+    if (cm.sh_degree > 0) g_pose->head<3>() += W * g_dir;
     // d p_C = rho + phi x p_C: g_rho = g_p, g_phi = p_C x g_p. d C = Hat(phi) C + C Hat(phi)^T:
     // dL = tr(G^T dC) = tr(A Hat(phi)) with A = C (G + G^T), whose vee part gives g_phi.
     const Mat3 A = cov_C * (g_covC + g_covC.transpose());

@@ -11,8 +11,10 @@ namespace dkvins::map {
 
 std::string TrainOptions::Check() const {
   if (iterations < 0) return "iterations must be >= 0";
-  for (double lr : {lr_mean_init, lr_mean_final, lr_log_scale, lr_rotation, lr_opacity, lr_colour, lr_exposure})
+  for (double lr : {lr_mean_init, lr_mean_final, lr_log_scale, lr_rotation, lr_opacity, lr_colour, lr_sh_rest,
+                    lr_exposure})
     if (!(lr >= 0)) return "learning rates must be >= 0";
+  if (sh_band_every < 0) return "sh_band_every must be >= 0";
   if (!(isotropy_weight >= 0)) return "isotropy_weight must be >= 0";
   if (densify_every < 1) return "densify_every must be >= 1";
   if (std::string e = densify.Check(); !e.empty()) return e;
@@ -73,6 +75,7 @@ void Trainer::SetExposures(const std::vector<Exposure>& exposures) {
 }
 
 void Trainer::SyncWithSet() {
+  if (adam_.rest_stride() != static_cast<size_t>(set_->RestStride())) adam_.SetRestStride(set_->RestStride());
   adam_.Resize(set_->size());
   if (stats_.grad_sum.size() != set_->size()) {
     stats_.grad_sum.resize(set_->size(), 0.0);
@@ -93,6 +96,11 @@ std::array<double, kNumParams> Trainer::LearningRates() const {
   for (int k = 0; k < 4; ++k) lr[kRotation + k] = o_.lr_rotation;
   lr[kOpacity] = o_.lr_opacity;
   return lr;
+}
+
+int Trainer::ActiveShDegree() const {
+  if (o_.sh_band_every == 0) return set_->sh_degree;
+  return std::min(set_->sh_degree, iteration_ / o_.sh_band_every);
 }
 
 double ExposedLoss(const Image& render, const Exposure& e, const Image& target, const LossOptions& options,
@@ -125,6 +133,7 @@ double Trainer::Step(int view_index) {
   if (poses_.size() < views_->size()) poses_.Resize(views_->size());  // views added since (live map)
   View view = tv.view;
   view.T_C_W = TrainedPose(view_index);
+  if (adam_.rest_stride() != static_cast<size_t>(set_->RestStride())) SyncWithSet();  // degree set after construction
   const RenderResult r = Render(*set_, view, o_.raster);
   Image dL_dimage;
   double g_log_gain = 0, g_bias = 0;
@@ -132,7 +141,8 @@ double Trainer::Step(int view_index) {
   const bool refine_pose = o_.pose.enabled && iteration_ >= o_.pose.start_iteration;
   RenderGradients g = RenderBackward(*set_, view, o_.raster, r, dL_dimage, refine_pose);
   IsotropyLoss(*set_, o_.isotropy_weight, &g.params, g.visible);
-  adam_.Step(g.params, g.visible, LearningRates(), set_);
+  adam_.Step(g.params, g.visible, LearningRates(), set_,
+             {set_->sh_degree > 0 ? &g.sh_rest : nullptr, o_.lr_sh_rest, ShRestPerChannel(ActiveShDegree())});
   if (refine_pose)
     poses_.Step(view_index, g.pose, o_.iterations > 0 ? double(iteration_) / o_.iterations : 1.0);
   if (o_.optimize_exposure) {

@@ -40,6 +40,11 @@ struct TrainOptions {
   // Colour and log scale 4x / 2x the 3DGS rates: ~1000 iterations here instead of 30k (measured on the
   // simulated 40 s sequence: held-out 18.4 dB instead of 17.6 dB).
   double lr_log_scale = 1e-2, lr_rotation = 1e-3, lr_opacity = 5e-2, lr_colour = 1e-2, lr_exposure = 1e-3;
+  // SH bands >= 1 (when the set's sh_degree > 0): 3DGS's lr_rest = lr_dc / 20 (of this lr_colour),
+  // and band l trains from iteration l * sh_band_every (3DGS: one band per 1000 of 30k; 0: all
+  // bands from the start).
+  double lr_sh_rest = 5e-4;
+  int sh_band_every = 250;
   bool optimize_exposure = true;
   double isotropy_weight = 10.0;
   int densify_from = 200, densify_until = 2000, densify_every = 100;
@@ -97,6 +102,7 @@ class Trainer {
 
  private:
   std::array<double, kNumParams> LearningRates() const;
+  int ActiveShDegree() const;  // the bands trained at this iteration
 
   GaussianSet* set_;
   const std::vector<TrainingView>* views_;

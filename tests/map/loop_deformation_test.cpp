@@ -38,6 +38,41 @@ TEST(MapLoopDeformation, RenderFromCorrectedPoseEqualsRenderFromOldPose) {
   EXPECT_GT(std::abs(moved.gaussians[0].mean().x() - set.gaussians[0].mean().x()), 0.1);
 }
 
+// With view-dependent colour the move also turns each splat's SH bands (degree 3, RGB): seen
+// from the moved camera, the moved map looks exactly as before.
+TEST(MapLoopDeformation, ShColourTurnsWithTheSplatsSoTheMovedViewRendersTheSame) {
+  GaussianSet set;
+  set.channels = 3;
+  set.sh_degree = 3;
+  for (int i = 0; i < 12; ++i) {
+    Gaussian g = MakeGaussian(Vec3(0.3 * (i % 4) - 0.45, 0.25 * (i / 4) - 0.25, 1.2 + 0.05 * i), 0.06, 0.7, 0.5);
+    g.seed_keyframe = 0;
+    g.sh_rest.resize(set.RestStride());
+    for (size_t k = 0; k < g.sh_rest.size(); ++k) g.sh_rest[k] = 0.15 * std::sin(1.7 * k + i);
+    set.gaussians.push_back(g);
+  }
+  const SE3 old_pose = SE3::Identity();
+  const SE3 new_pose(Quat(Eigen::AngleAxisd(0.8, Vec3(0.2, 1, 0.1).normalized())), Vec3(0.5, -0.2, 0.3));
+  View before, after;
+  before.pinhole = after.pinhole = {40, 40, 23.5, 15.5, 48, 32};
+  before.T_C_W = old_pose.Inverse();
+  after.T_C_W = new_pose.Inverse();
+  const Image expected = Render(set, before, RasterOptions{}).image;
+  GaussianSet moved = set;
+  DeformWithKeyframes({old_pose}, {new_pose}, &moved);
+  const Image got = Render(moved, after, RasterOptions{}).image;
+  double max_diff = 0;
+  for (size_t i = 0; i < got.data.size(); ++i) max_diff = std::max(max_diff, std::abs(got.data[i] - expected.data[i]));
+  EXPECT_LT(max_diff, 1e-9);
+  // Without turning the bands the colours differ (the test can fail).
+  GaussianSet unturned = moved;
+  for (size_t i = 0; i < set.size(); ++i) unturned.gaussians[i].sh_rest = set.gaussians[i].sh_rest;
+  const Image wrong = Render(unturned, after, RasterOptions{}).image;
+  double wrong_diff = 0;
+  for (size_t i = 0; i < got.data.size(); ++i) wrong_diff = std::max(wrong_diff, std::abs(wrong.data[i] - expected.data[i]));
+  EXPECT_GT(wrong_diff, 1e-2);
+}
+
 TEST(MapLoopDeformation, UnseededSplatsStayAndMismatchedPoseListsAreAnError) {
   GaussianSet set;
   set.gaussians.push_back(MakeGaussian(Vec3(1, 2, 3), 0.1, 0.5, 0.5));  // seed_keyframe -1
