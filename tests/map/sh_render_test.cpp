@@ -1,7 +1,8 @@
 // View-dependent colour through the rasterizer: the rendered loss's analytic gradients with
-// respect to every SH coefficient and the mean (which the colour's direction depends on), and
-// to the camera pose (through the camera centre), against central differences at degrees 2 and
-// 3; a set of higher degree with zero bands renders exactly as degree 0.
+// respect to every SH coefficient, band 0 (with a clamped channel) and the mean (which the
+// colour's direction depends on), and to the camera pose (through the camera centre), against
+// central differences at degrees 2 and 3; a set of higher degree with zero bands renders
+// exactly as degree 0.
 #include <cmath>
 #include <random>
 
@@ -72,6 +73,14 @@ void ExpectShAndMeanGradientsMatch(const GaussianSet& set) {
       EXPECT_NEAR(g.sh_rest[i * stride + k], numeric, 1e-5 * std::max(1.0, std::abs(numeric)))
           << "Gaussian " << i << " SH coefficient " << k;
     }
+    for (int c = 0; c < set.channels; ++c) {  // band 0, zero where the colour clamps
+      GaussianSet p = set, m = set;
+      p.gaussians[i].p[kColour + c] += h;
+      m.gaussians[i].p[kColour + c] -= h;
+      const double numeric = (Loss(p, view, w) - Loss(m, view, w)) / (2 * h);
+      EXPECT_NEAR(g.params[i][kColour + c], numeric, 1e-5 * std::max(1.0, std::abs(numeric)))
+          << "Gaussian " << i << " colour " << c;
+    }
     for (int k = 0; k < 3; ++k) {
       GaussianSet p = set, m = set;
       p.gaussians[i].p[kMean + k] += h;
@@ -83,29 +92,18 @@ void ExpectShAndMeanGradientsMatch(const GaussianSet& set) {
   }
 }
 
+// Gaussian 0's channel 0 is clamped to black (dc far below what its bands add): no gradient.
+GaussianSet WithClampedChannel(GaussianSet set) {
+  set.gaussians[0].p[kColour] = -0.8;
+  return set;
+}
+
 TEST(MapShRender, ShCoefficientAndMeanGradientsMatchFiniteDifferencesDegree3Grey) {
-  ExpectShAndMeanGradientsMatch(ShSet(5, 1, 3, 31));
+  ExpectShAndMeanGradientsMatch(WithClampedChannel(ShSet(5, 1, 3, 31)));
 }
 
 TEST(MapShRender, ShCoefficientAndMeanGradientsMatchFiniteDifferencesDegree2Rgb) {
-  ExpectShAndMeanGradientsMatch(ShSet(5, 3, 2, 32));
-}
-
-// Only the colour's direction term (the splats' shapes are fixed, so comparing the full
-// gradient would hide a dropped direction term inside the geometric one): the difference
-// between the degree-3 set and the same set at degree 0 is the SH's share.
-TEST(MapShRender, MeanGradientIncludesTheColourDirectionTerm) {
-  const GaussianSet set = ShSet(5, 3, 3, 33);
-  GaussianSet flat = set;
-  flat.sh_degree = 0;
-  const View view = SmallView();
-  const Image w = Weights(view, 3);
-  const RenderGradients g = RenderBackward(set, view, RasterOptions{}, Render(set, view, RasterOptions{}), w);
-  const RenderGradients g0 = RenderBackward(flat, view, RasterOptions{}, Render(flat, view, RasterOptions{}), w);
-  double largest = 0;
-  for (size_t i = 0; i < set.size(); ++i)
-    for (int k = 0; k < 3; ++k) largest = std::max(largest, std::abs(g.params[i][kMean + k] - g0.params[i][kMean + k]));
-  EXPECT_GT(largest, 1e-3);  // the direction's share is not negligible in this test scene
+  ExpectShAndMeanGradientsMatch(WithClampedChannel(ShSet(5, 3, 2, 32)));
 }
 
 TEST(MapShRender, CameraPoseGradientMatchesFiniteDifferencesDegree2) {

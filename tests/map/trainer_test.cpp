@@ -1,5 +1,6 @@
 // Optimization: isotropy regularizer gradient (finite differences), a perturbed set converging
-// back to the rendered target, affine exposure recovered, densification and pruning rules.
+// back to the rendered target, affine exposure recovered, view-dependent colour learnt by the SH
+// bands, densification and pruning rules (the SH bands travel with clones and splits).
 #include "map/trainer.h"
 
 #include <random>
@@ -97,6 +98,70 @@ TEST(MapTrainer, AffineExposureOfADarkerViewIsRecovered) {
   EXPECT_NEAR(trainer.exposures()[1].log_gain, darker.log_gain, 0.05);
   EXPECT_NEAR(trainer.exposures()[1].bias, darker.bias, 0.02);
   EXPECT_NEAR(trainer.exposures()[0].log_gain, 0.0, 0.02);
+}
+
+// Targets rendered from a degree-1 map whose colour changes with the viewing direction: trained
+// from zero bands (colour only, geometry frozen), degree 1 reproduces them, degree 0 cannot.
+TEST(MapTrainer, ShDegreeOneLearnsViewDependentColourThatDegreeZeroCannot) {
+  GaussianSet truth = GridSet(6);
+  truth.sh_degree = 1;
+  for (Gaussian& g : truth.gaussians) g.sh_rest = {0.0, 0.0, -0.8};  // colour + 0.8 C1 x_dir
+  std::vector<TrainingView> views;
+  for (double x : {-0.4, -0.15, 0.15, 0.4}) {
+    const View v = TestView(x);
+    views.push_back({v, Render(truth, v, RasterOptions{}).image, 0});
+  }
+  auto trained_psnr = [&](int degree) {
+    GaussianSet set = truth;
+    set.sh_degree = degree;
+    for (Gaussian& g : set.gaussians) g.sh_rest.clear();
+    TrainOptions o;
+    o.iterations = 300;
+    o.densify_from = 10000;
+    o.optimize_exposure = false;
+    o.lr_opacity = o.lr_log_scale = o.lr_rotation = o.lr_mean_init = o.lr_mean_final = 0;
+    o.lr_sh_rest = 0.01;
+    o.sh_band_every = 0;
+    Trainer trainer(&set, &views, 1, 1.0, o);
+    trainer.Train();
+    double s = 0;
+    for (const auto& v : views) s += Psnr(Render(set, v.view, RasterOptions{}).image, v.target);
+    return s / views.size();
+  };
+  const double flat = trained_psnr(0), sh = trained_psnr(1);
+  EXPECT_GT(sh, flat + 15.0) << "degree 0: " << flat << " dB, degree 1: " << sh << " dB";
+  EXPECT_GT(sh, 50.0);  // measured: 35.5 dB at degree 0, 64.1 at degree 1
+}
+
+TEST(MapDensify, ClonesAndSplitsCarryTheShBands) {
+  GaussianSet set;
+  set.sh_degree = 1;
+  set.gaussians.push_back(MakeGaussian(Vec3(0, 0, 2), 0.005, 0.8, 0.5));  // clone
+  set.gaussians.push_back(MakeGaussian(Vec3(1, 0, 2), 0.05, 0.8, 0.5));   // split
+  set.gaussians[0].sh_rest = {0.1, 0.2, 0.3};
+  set.gaussians[1].sh_rest = {-0.1, -0.2, -0.3};
+  GaussianAdam adam;
+  adam.SetRestStride(set.RestStride());
+  adam.Resize(set.size());
+  DensifyStats stats;
+  stats.Resize(set.size());
+  stats.Add({1e-3, 1e-3}, {true, true});
+  std::mt19937_64 rng(1);
+  DensifyAndPrune(DensifyOptions{}, 1.0, &rng, &stats, &set, &adam);
+  ASSERT_EQ(set.size(), 4u);  // the original small one, its clone, the large one's two children
+  int small = 0, children = 0;
+  for (const Gaussian& g : set.gaussians) {
+    if (g.scale().x() < 0.01) {
+      EXPECT_EQ(g.sh_rest, std::vector<double>({0.1, 0.2, 0.3}));
+      ++small;
+    } else {
+      EXPECT_EQ(g.sh_rest, std::vector<double>({-0.1, -0.2, -0.3}));
+      ++children;
+    }
+  }
+  EXPECT_EQ(small, 2);
+  EXPECT_EQ(children, 2);
+  EXPECT_EQ(adam.size(), set.size());
 }
 
 TEST(MapDensify, ClonesSmallSplitsLargePrunesTransparent) {
