@@ -1,9 +1,10 @@
 // dkvins_bench_map: speed of the Gaussian-splat rasterizer (forward, backward) and of the
 // L1 + D-SSIM loss at the map's half-resolution EuRoC size, on a synthetic set of N random
 // Gaussians in front of the camera; medians of --repeat runs, per thread count.
-//   build/dkvins_bench_map [--gaussians 50000] [--repeat 10] [--threads 1,2]
+//   build/dkvins_bench_map [--gaussians 50000] [--repeat 10] [--threads 1,2] [--sh-degree 0]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -52,8 +53,15 @@ int main(int argc, char** argv) {
   app.add_option("--gaussians", gaussians)->capture_default_str();
   app.add_option("--repeat", repeat)->capture_default_str();
   app.add_option("--threads", threads)->delimiter(',');
+  int sh_degree = 0;  // > 0: random view-dependent bands (spherical_harmonics.h)
+  app.add_option("--sh-degree", sh_degree)->check(CLI::Range(0, 3))->capture_default_str();
   CLI11_PARSE(app, argc, argv);
-  const GaussianSet set = RandomScene(gaussians, 1);
+  GaussianSet set = RandomScene(gaussians, 1);
+  set.sh_degree = sh_degree;
+  for (size_t i = 0; i < set.size(); ++i) {
+    set.gaussians[i].sh_rest.resize(set.RestStride());
+    for (size_t k = 0; k < set.gaussians[i].sh_rest.size(); ++k) set.gaussians[i].sh_rest[k] = 0.05 * std::sin(double(i + k));
+  }
   View view;
   view.pinhole = {229.0, 229.0, 187.5, 119.5, 376, 240};
   const Image target(376, 240, 1, 0.5);
