@@ -43,9 +43,9 @@ struct MapArgs {
   // Defaults: the half-resolution recipe of docs/map.md (sim `easy` 40 s: 25.23 dB in 6.4 min).
   int held_out_every = 8, iterations = 1500, threads = 2, grid_step = 3, keyframe_stride = 4, compare_frame = -1;
   int max_frames = 0;  // 0: all
-  // View-dependent colour (spherical_harmonics.h): degree 0 by default (docs/map.md: degree 1
-  // measured against it on `easy`).
-  int sh_degree = 0, sh_band_every = map::TrainOptions{}.sh_band_every;
+  // View-dependent colour (spherical_harmonics.h): degree 3 (docs/map.md: +0.53 / +0.51 dB held
+  // out on `easy` seeds 1 / 2 against degree 0, for ~7 % more time and ~150 MiB).
+  int sh_degree = 3, sh_band_every = map::TrainOptions{}.sh_band_every;
   double lr_sh_rest = map::TrainOptions{}.lr_sh_rest;
   int loop_refine = 100;  // iterations after moving the map to the loop-corrected poses
   bool loop_control = false;  // also the same iterations without the loop correction (a copy)
