@@ -40,7 +40,8 @@ struct MapArgs {
   double scale = 0.5, lr_colour = map::TrainOptions{}.lr_colour, lr_log_scale = map::TrainOptions{}.lr_log_scale;
   // 0.1 px^2, not 3DGS's 0.3: the simulator's texture has detail at the pixel scale (docs/map.md).
   double dilation = 0.1, seed_size = map::SeedOptions{}.size_factor;
-  // Defaults: the half-resolution recipe of docs/map.md (sim `easy` 40 s: 25.23 dB in 6.4 min).
+  // Defaults: the half-resolution recipe of docs/map.md (sim `easy` 40 s: 25.23 dB in 6.4 min at SH
+  // degree 0, 25.76 dB at the default degree 3).
   int held_out_every = 8, iterations = 1500, threads = 2, grid_step = 3, keyframe_stride = 4, compare_frame = -1;
   int max_frames = 0;  // 0: all
   // View-dependent colour (spherical_harmonics.h): degree 3 (docs/map.md: +0.53 / +0.51 dB held
