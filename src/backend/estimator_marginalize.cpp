@@ -44,8 +44,9 @@ void Estimator::MarginalizeOldest() {
   for (auto& [id, t] : features_.tracks())
     if (t.anchor() == 0) drop.insert(&t.inv_depth);
   MarginalizationInfo info;
+  std::vector<int> idx;
   for (const auto& r : last_residuals_) {
-    std::vector<int> idx;
+    idx.clear();
     for (size_t b = 0; b < r.blocks.size(); ++b)
       if (drop.count(r.blocks[b])) idx.push_back(static_cast<int>(b));
     if (idx.empty()) continue;

@@ -168,7 +168,7 @@ void MarginalizationInfo::AddResidualBlock(std::shared_ptr<const ceres::CostFunc
     if (d < 0 || d >= static_cast<int>(blocks.size()))
       throw Error(fmt::format("marginalization: drop index {} out of range [0, {})", d, blocks.size()));
   for (size_t k = 0; k < blocks.size(); ++k) {
-    if (size_of_.emplace(blocks[k], sizes[k]).second) order_.push_back(blocks[k]);
+    if (size_of_.try_emplace(blocks[k], sizes[k]).second) order_.push_back(blocks[k]);  // no node unless new
   }
   for (int d : drop_indices) dropped_.insert(blocks[d]);
   residuals_.push_back({std::move(cost), std::move(loss), std::move(blocks)});

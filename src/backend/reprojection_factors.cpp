@@ -47,6 +47,18 @@ Rigid RigidFromBlockUncached(const double* p) {
 // per-thread table keyed by the block's address remembers the last conversion; an entry is used
 // only when all 7 numbers are bit for bit the ones it was made from, so the result is exactly the
 // uncached one, whatever the solver did to the block in between.
+// The 7 doubles at a and b are the same bit for bit (memcmp's test, without its call).
+inline bool SameBits(const double* a, const double* b) {
+  uint64_t diff = 0;
+  for (int k = 0; k < 7; ++k) {
+    uint64_t x, y;
+    std::memcpy(&x, a + k, sizeof(x));
+    std::memcpy(&y, b + k, sizeof(y));
+    diff |= x ^ y;
+  }
+  return diff == 0;
+}
+
 Rigid RigidFromBlock(const double* p) {  // a copy: two blocks may share a slot
   struct Entry {
     const double* at = nullptr;
@@ -56,7 +68,7 @@ Rigid RigidFromBlock(const double* p) {  // a copy: two blocks may share a slot
   constexpr size_t kSlots = 64;
   thread_local Entry table[kSlots];
   Entry& e = table[(reinterpret_cast<uintptr_t>(p) / sizeof(double)) % kSlots];
-  if (e.at != p || std::memcmp(e.x, p, sizeof(e.x)) != 0) {
+  if (e.at != p || !SameBits(e.x, p)) {
     e.at = p;
     std::memcpy(e.x, p, sizeof(e.x));
     e.rigid = RigidFromBlockUncached(p);
@@ -88,15 +100,16 @@ Mat3 TimesHat(const Mat3& M, const Vec3& v) {
   return out;
 }
 
-Transfer ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, const Rigid& Tc, double rho,
-                         const Vec2& xy_i, const WantedDerivatives& want) {
+// Written into *out_ptr (a Transfer is 87 doubles: returning it by value cost a copy per residual).
+void ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, const Rigid& Tc, double rho,
+                     const Vec2& xy_i, const WantedDerivatives& want, Transfer* out_ptr) {
+  Transfer& out = *out_ptr;
   const Vec3 u(xy_i.x(), xy_i.y(), 1.0);
   const Vec3 hBi = T0.R * u + rho * T0.t;
   const Vec3 hW = Ti.R * hBi + rho * Ti.t;
   const Vec3 hBj = Tj.R.transpose() * (hW - rho * Tj.t);
-  Transfer out;
   out.h = Tc.R.transpose() * (hBj - rho * Tc.t);
-  if (!want.any()) return out;
+  if (!want.any()) return;
   const Mat3 Rc_t = Tc.R.transpose();
   const Mat3 Rcj = Rc_t * Tj.R.transpose();  // world -> camera c of frame j (rotation)
   const Mat3 Rcji = Rcj * Ti.R;              // body i -> camera c of frame j
@@ -117,7 +130,6 @@ Transfer ComputeTransfer(const Rigid& Ti, const Rigid& Tj, const Rigid& T0, cons
     out.d_exc.leftCols<3>() = -rho * Rc_t;
     out.d_exc.rightCols<3>() = Hat(out.h);
   }
-  return out;
 }
 
 // Residual from h; returns false (and a finite, clamped residual) for an invalid point.
@@ -188,15 +200,15 @@ LayoutEvaluation EvaluateLayout(ProjectionLayout L, double const* const* p, cons
   switch (L) {
     case ProjectionLayout::kTwoFrameOneCam: {
       const Rigid Tbc = RigidFromBlock(p[2]);
-      e.tr = ComputeTransfer(RigidFromBlock(p[0]), RigidFromBlock(p[1]), Tbc, Tbc, rho, xy_i, want);
+      ComputeTransfer(RigidFromBlock(p[0]), RigidFromBlock(p[1]), Tbc, Tbc, rho, xy_i, want, &e.tr);
       break;
     }
     case ProjectionLayout::kTwoFrameTwoCam:
-      e.tr = ComputeTransfer(RigidFromBlock(p[0]), RigidFromBlock(p[1]), RigidFromBlock(p[2]), RigidFromBlock(p[3]),
-                             rho, xy_i, want);
+      ComputeTransfer(RigidFromBlock(p[0]), RigidFromBlock(p[1]), RigidFromBlock(p[2]), RigidFromBlock(p[3]), rho,
+                      xy_i, want, &e.tr);
       break;
     case ProjectionLayout::kOneFrameTwoCam:
-      e.tr = ComputeTransfer(kIdentity, kIdentity, RigidFromBlock(p[0]), RigidFromBlock(p[1]), rho, xy_i, want);
+      ComputeTransfer(kIdentity, kIdentity, RigidFromBlock(p[0]), RigidFromBlock(p[1]), rho, xy_i, want, &e.tr);
       break;
   }
   e.valid = Project(e.tr.h, rho, xy_j, sqrt_info, residuals, &e.d_r_d_h);
@@ -291,9 +303,9 @@ template class ProjectionTdFactor<ProjectionLayout::kOneFrameTwoCam>;
 
 double FeatureDepthInTarget(const double* pose_i, const double* pose_j, const double* T_B_C0, const double* T_B_Cc,
                             double inv_depth, const Vec2& xy_i) {
-  const Transfer tr = ComputeTransfer(RigidFromBlockUncached(pose_i), RigidFromBlockUncached(pose_j),
-                                      RigidFromBlockUncached(T_B_C0), RigidFromBlockUncached(T_B_Cc), inv_depth, xy_i,
-                                      WantedDerivatives{});
+  Transfer tr;
+  ComputeTransfer(RigidFromBlockUncached(pose_i), RigidFromBlockUncached(pose_j), RigidFromBlockUncached(T_B_C0),
+                  RigidFromBlockUncached(T_B_Cc), inv_depth, xy_i, WantedDerivatives{}, &tr);
   if (inv_depth == 0.0)
     return tr.h.z() >= 0 ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
   return tr.h.z() / inv_depth;

@@ -47,9 +47,10 @@ void AddTransposeProduct(Dst&& dst, const A& Ja, const B& Jb) {
   dst.noalias() += Ja.transpose().lazyProduct(Jb);
 }
 
-// One residual with R rows (2: the reprojections, most of the window; Eigen::Dynamic: the rest).
-// The tangent Jacobian of a block is the first `tangent` columns of its ambient one (a pose's
-// PoseManifold::PlusJacobian is [I6; 0]); the loss correction is applied to those.
+// One residual with R rows (Eigen::Dynamic: the IMU factors and the other rare terms; the
+// two-row reprojections take LinearizeTwoRows below). The tangent Jacobian of a block is the first
+// `tangent` columns of its ambient one (a pose's PoseManifold::PlusJacobian is [I6; 0]); the loss
+// correction is applied to those.
 template <int R>
 bool LinearizeTerm(const Layout& L, const ResidualTerm& res, const int* code, Buffers<R>* buf, System* sys) {
   const int nr = res.cost->num_residuals();
@@ -119,6 +120,141 @@ bool LinearizeTerm(const Layout& L, const ResidualTerm& res, const int* code, Bu
         AddTransposeProduct(w.head<6>(), J[a].template leftCols<6>(), J[jl].col(0));
       else
         AddTransposeProduct(w.head(ta), Ja, J[jl].col(0));
+    }
+  }
+  return true;
+}
+
+// A two-row Jacobian block on its tangent: rows x0 and x1 (the cost function's row-major ambient
+// Jacobian, read in place; its columns past `t` are never read).
+struct TwoRows {
+  double* x0;
+  double* x1;
+  int t;
+};
+
+// out[k] += A0[k] b0 + A1[k] b1 for k < T (T: a fixed tangent size, or 0 for the runtime n):
+// J_a^T v for v = (b0, b1), coefficient for coefficient the sum Eigen's lazy product forms
+// (first row's product plus the second's, then added), so the result is the same to the bit.
+template <int T>
+inline void AddTransposeTimes(double* out, const double* A0, const double* A1, double b0, double b1, int n) {
+  if constexpr (T > 0) {  // Eigen's packets (the plain loop is not vectorized: the arrays may alias)
+    using V = Eigen::Matrix<double, T, 1>;
+    Eigen::Map<V>(out) += Eigen::Map<const V>(A0) * b0 + Eigen::Map<const V>(A1) * b1;
+  } else {
+    for (int k = 0; k < n; ++k) out[k] += A0[k] * b0 + A1[k] * b1;
+  }
+}
+
+// H_ab += J_a^T J_b into the column-major H (leading dimension ld) at (oa, ob).
+template <int Ta, int Tb>
+inline void AddBlockProduct(double* H, Eigen::Index ld, int oa, int ob, const TwoRows& a, const TwoRows& b) {
+  const int tb = Tb > 0 ? Tb : b.t;
+  for (int l = 0; l < tb; ++l)
+    AddTransposeTimes<Ta>(H + (ob + l) * ld + oa, a.x0, a.x1, b.x0[l], b.x1[l], a.t);
+}
+
+// The loss correction of J (robust_correction.h's CorrectJacobian) on the first t columns, in place.
+inline void CorrectTwoRows(const LossCorrection& c, const double r0, const double r1, TwoRows& J) {
+  for (int k = 0; k < J.t; ++k) {
+    if (c.no_information) {
+      J.x0[k] = J.x1[k] = 0.0;
+    } else if (c.alpha_over_s != 0.0) {
+      const double along_r = c.alpha_over_s * (r0 * J.x0[k] + r1 * J.x1[k]);
+      J.x0[k] = c.sqrt_rho1 * (J.x0[k] - along_r * r0);
+      J.x1[k] = c.sqrt_rho1 * (J.x1[k] - along_r * r1);
+    } else {
+      J.x0[k] *= c.sqrt_rho1;
+      J.x1[k] *= c.sqrt_rho1;
+    }
+  }
+}
+
+// Scratch of the two-row path: the ambient Jacobians as the cost functions write them.
+struct TwoRowBuffers {
+  std::vector<std::vector<double>> ambient;
+  std::vector<double*> jptr;
+  std::vector<TwoRows> rows;
+};
+
+// A residual of two rows (the reprojections: most of a window's terms), the same sums as
+// LinearizeTerm<2> in the same order, without its copies: the Jacobians are read in the cost
+// function's row-major layout, so J_a^T J_b runs along contiguous rows (vectorized), and the
+// pose blocks (6 tangent columns) take fixed-size loops. Bit-identical results.
+bool LinearizeTwoRows(const Layout& L, const ResidualTerm& res, const int* code, TwoRowBuffers* buf, System* sys) {
+  const size_t nb = res.blocks.size();
+  const std::vector<int32_t>& sizes = res.cost->parameter_block_sizes();
+  if (buf->ambient.size() < nb) {
+    buf->ambient.resize(nb);
+    buf->jptr.resize(nb);
+    buf->rows.resize(nb);
+  }
+  for (size_t j = 0; j < nb; ++j) {
+    buf->jptr[j] = nullptr;
+    if (code[j] == kConstant) continue;
+    std::vector<double>& a = buf->ambient[j];
+    if (a.size() < static_cast<size_t>(2 * sizes[j])) a.resize(static_cast<size_t>(2 * sizes[j]));
+    buf->jptr[j] = a.data();
+  }
+  double r[2];
+  if (!res.cost->Evaluate(res.blocks.data(), r, buf->jptr.data()) || !std::isfinite(r[0]) || !std::isfinite(r[1]))
+    return false;
+  std::vector<TwoRows>& J = buf->rows;
+  for (size_t j = 0; j < nb; ++j) {
+    if (!buf->jptr[j]) continue;
+    J[j] = {buf->jptr[j], buf->jptr[j] + sizes[j], code[j] <= kLandmark ? 1 : L.tangent[code[j]]};
+    for (int k = 0; k < J[j].t; ++k)
+      if (!std::isfinite(J[j].x0[k]) || !std::isfinite(J[j].x1[k])) return false;
+  }
+  const double s = r[0] * r[0] + r[1] * r[1];
+  sys->cost += 0.5 * LossOf(res, s);
+  if (res.loss) {
+    const LossCorrection c = CorrectionFor(*res.loss, s);
+    for (size_t j = 0; j < nb; ++j)
+      if (buf->jptr[j]) CorrectTwoRows(c, r[0], r[1], J[j]);
+    if (c.no_information) {
+      r[0] = r[1] = 0.0;
+    } else {
+      r[0] *= c.residual_scale;
+      r[1] *= c.residual_scale;
+    }
+  }
+  int landmark = -1;
+  size_t jl = 0;
+  for (size_t j = 0; j < nb; ++j)
+    if (code[j] <= kLandmark) landmark = LandmarkOf(code[j]), jl = j;
+  double l0 = 0.0, l1 = 0.0;  // the eliminated block's Jacobian column
+  if (landmark >= 0) {
+    l0 = J[jl].x0[0];
+    l1 = J[jl].x1[0];
+    sys->hll[landmark] += l0 * l0 + l1 * l1;
+    sys->gl[landmark] += l0 * r[0] + l1 * r[1];
+  }
+  double* H = sys->H.data();
+  const Eigen::Index ld = sys->H.rows();
+  for (size_t a = 0; a < nb; ++a) {
+    if (code[a] < 0) continue;
+    const int oa = L.offset[code[a]], ta = L.tangent[code[a]];
+    const TwoRows& Ja = J[a];
+    if (ta == 6)
+      AddTransposeTimes<6>(sys->g.data() + oa, Ja.x0, Ja.x1, r[0], r[1], 6);
+    else
+      AddTransposeTimes<0>(sys->g.data() + oa, Ja.x0, Ja.x1, r[0], r[1], ta);
+    for (size_t b = 0; b < nb; ++b) {
+      if (code[b] < 0) continue;
+      const int ob = L.offset[code[b]], tb = L.tangent[code[b]];
+      if (ob < oa) continue;  // upper blocks only
+      if (ta == 6 && tb == 6)
+        AddBlockProduct<6, 6>(H, ld, oa, ob, Ja, J[b]);
+      else
+        AddBlockProduct<0, 0>(H, ld, oa, ob, Ja, J[b]);
+    }
+    if (landmark >= 0) {
+      double* w = CouplingFor(sys->couplings[landmark], code[a]).w.data();
+      if (ta == 6)
+        AddTransposeTimes<6>(w, Ja.x0, Ja.x1, l0, l1, 6);
+      else
+        AddTransposeTimes<0>(w, Ja.x0, Ja.x1, l0, l1, ta);
     }
   }
   return true;
@@ -201,7 +337,7 @@ int Linearize(const Layout& L, const std::vector<ResidualTerm>& residuals, Syste
   sys->couplings.resize(nl);
   for (auto& c : sys->couplings) c.clear();
   sys->cost = 0.0;
-  Buffers<2> two_rows;
+  TwoRowBuffers two_rows;
   Buffers<Eigen::Dynamic> any_rows;
   for (size_t ri = 0; ri < residuals.size(); ++ri) {
     const ResidualTerm& res = residuals[ri];
@@ -210,7 +346,7 @@ int Linearize(const Layout& L, const std::vector<ResidualTerm>& residuals, Syste
     if (L.prior[ri])
       ok = AccumulatePrior(L, *L.prior[ri], res.blocks, code, sys);
     else if (res.cost->num_residuals() == 2)
-      ok = LinearizeTerm<2>(L, res, code, &two_rows, sys);
+      ok = LinearizeTwoRows(L, res, code, &two_rows, sys);
     else
       ok = LinearizeTerm<Eigen::Dynamic>(L, res, code, &any_rows, sys);
     if (!ok) return static_cast<int>(ri);
@@ -232,6 +368,28 @@ bool EvaluateCost(const std::vector<ResidualTerm>& residuals, double* cost) {
 
 double Damping(double h) { return std::clamp(h, 1e-6, 1e32); }
 
+namespace {
+
+// S(oa + k, ob + l) -= u[k] v[l] over a ta x tb block of the column-major S (leading dimension
+// ld); Ta, Tb fixed sizes, or 0 for the runtime ones.
+template <int Ta, int Tb>
+inline void SubtractOuter(double* S, Eigen::Index ld, int oa, int ob, const double* u, const double* v, int ta,
+                          int tb) {
+  const int n = Tb > 0 ? Tb : tb;
+  for (int l = 0; l < n; ++l) {
+    double* col = S + (ob + l) * ld + oa;
+    const double vl = v[l];
+    if constexpr (Ta > 0) {
+      using V = Eigen::Matrix<double, Ta, 1>;
+      Eigen::Map<V>(col) -= vl * Eigen::Map<const V>(u);
+    } else {
+      for (int k = 0; k < ta; ++k) col[k] -= vl * u[k];
+    }
+  }
+}
+
+}  // namespace
+
 void ReduceSystem(const Layout& L, const System& sys, double mu, double min_pivot, Eigen::MatrixXd* S_out,
                   Eigen::VectorXd* rhs_out, std::vector<double>* inv_out) {
   Eigen::MatrixXd& S = *S_out;
@@ -250,14 +408,17 @@ void ReduceSystem(const Layout& L, const System& sys, double mu, double min_pivo
     for (const System::Coupling& a : cs) {
       const int oa = L.offset[a.state], ta = L.tangent[a.state];
       rhs.segment(oa, ta).noalias() += a.w.head(ta) * (sys.gl[l] * inv[l]);
+      // S_ab -= (w_a / h_ll) w_b^T, the scaled w_a formed once per a (the same products Eigen's
+      // outer product forms per pair), column by column (same results).
+      Eigen::Matrix<double, kMaxTangent, 1> wa;
+      wa.head(ta) = a.w.head(ta) * inv[l];
       for (const System::Coupling& b : cs) {
         const int ob = L.offset[b.state], tb = L.tangent[b.state];
         if (ob < oa) continue;
-        if (ta == 6 && tb == 6) {
-          S.block<6, 6>(oa, ob).noalias() -= (a.w.head<6>() * inv[l]) * b.w.head<6>().transpose();
-        } else {
-          S.block(oa, ob, ta, tb).noalias() -= (a.w.head(ta) * inv[l]) * b.w.head(tb).transpose();
-        }
+        if (ta == 6 && tb == 6)
+          SubtractOuter<6, 6>(S.data(), S.rows(), oa, ob, wa.data(), b.w.data(), ta, tb);
+        else
+          SubtractOuter<0, 0>(S.data(), S.rows(), oa, ob, wa.data(), b.w.data(), ta, tb);
       }
     }
   }
