@@ -183,7 +183,8 @@ struct MarginalizationInfo::Reduced {
 bool MarginalizationInfo::FitsWindowSolver() const {
   auto dropped_scalar = [&](const double* b) { return dropped_.count(b) && size_of_.at(b) == 1; };
   for (const double* b : order_)
-    if (!dropped_scalar(b) && TangentSizeOf(size_of_.at(b)) > linearization::kMaxTangent) return false;
+    if (!dropped_scalar(b) && !constant_.count(b) && TangentSizeOf(size_of_.at(b)) > linearization::kMaxTangent)
+      return false;
   for (const ResidualTerm& res : residuals_) {
     const int scalars = static_cast<int>(std::count_if(res.blocks.begin(), res.blocks.end(), dropped_scalar));
     const bool prior = !res.loss && dynamic_cast<const MarginalizationFactor*>(res.cost.get());
@@ -200,10 +201,12 @@ MarginalizationInfo::Reduced MarginalizationInfo::LinearizeWithWindowSolver(doub
   for (const bool dropped : {true, false})
     for (double* b : order_) {
       const int size = size_of_.at(b);
-      if (dropped_.count(b) != static_cast<size_t>(dropped) || (dropped && size == 1)) continue;
+      if (dropped_.count(b) != static_cast<size_t>(dropped) || (dropped && size == 1) || constant_.count(b)) continue;
       states.push_back({b, size, IsPoseBlock(size), false});
       if (dropped) out.m += TangentSizeOf(size);
     }
+  for (double* b : order_)
+    if (constant_.count(b)) states.push_back({b, size_of_.at(b), IsPoseBlock(size_of_.at(b)), true});
   const linearization::Layout layout = linearization::MakeLayout(states, residuals_);
   linearization::System sys;
   const int failed = linearization::Linearize(layout, residuals_, &sys);
@@ -235,10 +238,11 @@ MarginalizationInfo::Reduced MarginalizationInfo::LinearizeDense(const std::unor
     if (J.size() < nb) J.resize(nb), Jt.resize(nb), jptr.resize(nb), off.resize(nb);
     int scalars_here = 0;
     for (size_t j = 0; j < nb; ++j) {
-      J[j].setZero(nr, size_of_.at(res.blocks[j]));
-      jptr[j] = J[j].data();
-      off[j] = offset.at(res.blocks[j]);
-      scalars_here += off[j] < dropped_scalars;
+      const auto at = offset.find(res.blocks[j]);
+      off[j] = at == offset.end() ? -1 : at->second;  // -1: a constant block
+      J[j].setZero(nr, off[j] < 0 ? 0 : size_of_.at(res.blocks[j]));
+      jptr[j] = off[j] < 0 ? nullptr : J[j].data();
+      scalars_here += off[j] >= 0 && off[j] < dropped_scalars;
     }
     if (scalars_here > 1) scalars_independent = false;
     if (!res.cost->Evaluate(res.blocks.data(), r.data(), jptr.data()))
@@ -248,6 +252,7 @@ MarginalizationInfo::Reduced MarginalizationInfo::LinearizeDense(const std::unor
     if (!finite) throw Error(fmt::format("marginalization: residual block {} is not finite", ri));
     if (res.loss) ApplyLoss(*res.loss, r, J, nb);
     for (size_t j = 0; j < nb; ++j) {
+      if (off[j] < 0) continue;
       if (IsPoseBlock(static_cast<int>(J[j].cols()))) {
         Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
         pose_manifold.PlusJacobian(res.blocks[j], P.data());
@@ -257,9 +262,10 @@ MarginalizationInfo::Reduced MarginalizationInfo::LinearizeDense(const std::unor
       }
     }
     for (size_t a = 0; a < nb; ++a) {
+      if (off[a] < 0) continue;
       const int ta = static_cast<int>(Jt[a].cols());
       for (size_t c = 0; c < nb; ++c) {
-        if (off[c] < off[a]) continue;  // lower triangle: mirrored at the end
+        if (off[c] < off[a]) continue;  // lower triangle: mirrored at the end; constants (-1) skipped
         H.block(off[a], off[c], ta, Jt[c].cols()).noalias() += Jt[a].transpose() * Jt[c];
       }
       b.segment(off[a], ta).noalias() -= Jt[a].transpose() * r;
@@ -302,9 +308,11 @@ std::shared_ptr<MarginalizationPrior> MarginalizationInfo::Marginalize(double ep
         dropped_dim += TangentSizeOf(size_of_.at(b));
         dropped_scalars += scalar;
       }
+  for (const double* b : constant_)
+    if (dropped_.count(b)) throw Error("marginalization: a block marked constant is dropped");
   int n = dropped_dim;
   for (double* b : order_)
-    if (!dropped_.count(b)) {
+    if (!dropped_.count(b) && !constant_.count(b)) {
       const int size = size_of_.at(b);
       offset[b] = n;
       prior->blocks_.push_back(b);

@@ -102,11 +102,19 @@ class MarginalizationInfo {
 
   int num_residual_blocks() const { return static_cast<int>(residuals_.size()); }
 
+  // A block the solves never move (e.g. a calibration held fixed for the whole run): read, neither
+  // dropped nor kept, its Jacobians not evaluated. The prior leaves it out; with the block at its
+  // value that is exactly the prior with it (the kept blocks' part of H* and b* does not depend on a
+  // block that is neither dropped nor moved), with fewer dimensions. Throws dkvins::Error at
+  // Marginalize() when a constant block is also dropped.
+  void SetConstant(const double* block) { constant_.insert(block); }
+
  private:
   std::vector<ResidualTerm> residuals_;
   std::vector<double*> order_;  // all blocks by first appearance
   std::unordered_map<const double*, int> size_of_;
   std::unordered_set<const double*> dropped_;
+  std::unordered_set<const double*> constant_;
   Linearization linearization_ = Linearization::kWindowSolver;
 
   // H (full symmetric) and b = -J^T r over the dropped blocks left for the dense Schur complement

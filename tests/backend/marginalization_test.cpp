@@ -510,6 +510,64 @@ TEST(Marginalization, PriorEqualsDenseSchurComplementWithRobustLoss) {
   EXPECT_GT((plain.Marginalize()->Information() - Hs).norm(), 1e-3 * Hs.norm());
 }
 
+// Blocks held constant (SetConstant: the estimator's fixed extrinsics) leave the prior of the other
+// kept blocks as it is with them kept: the same H* and b* on those rows, without the constant ones.
+TEST(MarginalizationInfo, ConstantBlocksLeaveTheOtherBlocksPriorUnchanged) {
+  for (const auto how : {MarginalizationInfo::Linearization::kWindowSolver, MarginalizationInfo::Linearization::kDense}) {
+    VisualProblem vp(31, 4);
+    VisualState s = vp.init;  // Huber active on the outliers
+    auto build = [&](bool constant_extrinsics) {
+      MarginalizationInfo info;
+      info.set_linearization(how);
+      if (constant_extrinsics) {
+        info.SetConstant(vp.ex0.data());
+        info.SetConstant(vp.ex1.data());
+      }
+      for (const auto& o : vp.obs) {
+        if (!VisualProblem::TouchesFirst(o)) continue;
+        const std::vector<double*> blocks = vp.Blocks(o, s);
+        std::vector<int> drop;
+        for (size_t k = 0; k < blocks.size(); ++k)
+          if (blocks[k] == s.pose[0].data() || (o.l >= 0 && blocks[k] == s.rho[o.l].data())) drop.push_back(k);
+        info.AddResidualBlock(o.cost, o.loss, blocks, drop);
+      }
+      return info.Marginalize();
+    };
+    const auto full = build(false), reduced = build(true);
+    // The full prior's rows of every block but the extrinsics, in the reduced prior's order.
+    std::vector<int> rows;
+    for (double* b : reduced->parameter_blocks()) {
+      ASSERT_NE(b, vp.ex0.data());
+      ASSERT_NE(b, vp.ex1.data());
+      const auto& fb = full->parameter_blocks();
+      const size_t k = std::find(fb.begin(), fb.end(), b) - fb.begin();
+      ASSERT_LT(k, fb.size());
+      for (int d = 0; d < full->tangent_sizes()[k]; ++d) rows.push_back(full->tangent_offsets()[k] + d);
+    }
+    ASSERT_EQ(static_cast<int>(rows.size()), reduced->tangent_dim());
+    ASSERT_EQ(reduced->tangent_dim(), full->tangent_dim() - 12);
+    const int k = reduced->tangent_dim();
+    const Eigen::VectorXd full_b = -full->jacobian().transpose() * full->residual();
+    const Eigen::VectorXd reduced_b = -reduced->jacobian().transpose() * reduced->residual();
+    Eigen::MatrixXd H(k, k);
+    Eigen::VectorXd b(k);
+    for (int i = 0; i < k; ++i) {
+      b(i) = full_b(rows[i]);
+      for (int j = 0; j < k; ++j) H(i, j) = full->Information()(rows[i], rows[j]);
+    }
+    EXPECT_LT((reduced->Information() - H).norm(), 1e-9 * H.norm());
+    EXPECT_LT((reduced_b - b).norm(), 1e-8 * std::max(1.0, b.norm()));
+  }
+  // A block cannot be both constant and dropped.
+  std::array<double, 3> a{}, c{};
+  MarginalizationInfo bad;
+  bad.AddResidualBlock(std::make_shared<LinearFactor>(Eigen::MatrixXd::Identity(3, 6), Eigen::VectorXd::Zero(3),
+                                                      std::vector<int>{3, 3}),
+                       nullptr, {a.data(), c.data()}, {0});
+  bad.SetConstant(a.data());
+  EXPECT_THROW(bad.Marginalize(), Error);
+}
+
 // ------------------------------------------------------------------ factor, remap, errors
 
 std::shared_ptr<MarginalizationPrior> SmallPosePrior(std::array<double, 7>& pose, std::array<double, 3>& v,
