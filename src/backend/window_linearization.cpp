@@ -156,14 +156,16 @@ inline void AddBlockProduct(double* H, Eigen::Index ld, int oa, int ob, const Tw
 
 // The loss correction of J (robust_correction.h's CorrectJacobian) on the first t columns, in place.
 inline void CorrectTwoRows(const LossCorrection& c, const double r0, const double r1, TwoRows& J) {
-  for (int k = 0; k < J.t; ++k) {
-    if (c.no_information) {
-      J.x0[k] = J.x1[k] = 0.0;
-    } else if (c.alpha_over_s != 0.0) {
+  if (c.no_information) {
+    for (int k = 0; k < J.t; ++k) J.x0[k] = J.x1[k] = 0.0;
+  } else if (c.alpha_over_s != 0.0) {
+    for (int k = 0; k < J.t; ++k) {
       const double along_r = c.alpha_over_s * (r0 * J.x0[k] + r1 * J.x1[k]);
       J.x0[k] = c.sqrt_rho1 * (J.x0[k] - along_r * r0);
       J.x1[k] = c.sqrt_rho1 * (J.x1[k] - along_r * r1);
-    } else {
+    }
+  } else {
+    for (int k = 0; k < J.t; ++k) {
       J.x0[k] *= c.sqrt_rho1;
       J.x1[k] *= c.sqrt_rho1;
     }
