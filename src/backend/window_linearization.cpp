@@ -29,9 +29,9 @@ System::Coupling& CouplingFor(std::vector<System::Coupling>& list, int state) {
 }
 
 // Per-residual scratch, reused across residuals: the ambient Jacobians as the cost functions write
-// them (row-major) and the tangent Jacobians with R rows (fixed for R = 2: no heap, unrolled
-// products) and kMaxTangent columns; those past a block's tangent size are never read (the loss
-// correction works column by column, so it may run over all of them with fixed sizes).
+// them (row-major) and the tangent Jacobians with R rows and kMaxTangent columns; those past a
+// block's tangent size are never read (the loss correction works column by column, so it may run
+// over all of them with fixed sizes). Only R = Eigen::Dynamic is used (two rows: TwoRowBuffers).
 template <int R>
 struct Buffers {
   std::vector<std::vector<double>> ambient;
