@@ -44,10 +44,6 @@ void Estimator::MarginalizeOldest() {
   for (auto& [id, t] : features_.tracks())
     if (t.anchor() == 0) drop.insert(&t.inv_depth);
   MarginalizationInfo info;
-  // Extrinsics never estimated stay at their values in every solve: the prior need not carry them
-  // (12 dimensions and their Jacobians in every marginalized reprojection).
-  if (!options_.estimate_extrinsics)
-    for (const auto& ext : ext_) info.SetConstant(ext);
   std::vector<int> idx;
   for (const auto& r : last_residuals_) {
     idx.clear();
