@@ -126,13 +126,18 @@ void Estimator::SetState(int i, const imu::NavState& s) {
   Eigen::Map<Vec3>(frames_[i].sb + 6) = s.ba;
 }
 
+int Estimator::WindowIndex(FrameKey key) const {
+  for (int i = 0; i < count_; ++i)
+    if (frames_[i].key == key) return i;
+  throw Error(fmt::format("estimator: no window frame has key {}", key));
+}
+
 CameraPoses Estimator::CurrentCameraPoses() const {
   CameraPoses c;
   const SE3 T_B_C0 = PoseFromBlock(ext_[0]), T_B_C1 = PoseFromBlock(ext_[1]);
   for (int i = 0; i < count_; ++i) {
     const SE3 T = PoseFromBlock(frames_[i].pose);
-    c.T_W_C0.push_back(T * T_B_C0);
-    c.T_W_C1.push_back(T * T_B_C1);
+    c.Add(frames_[i].key, T * T_B_C0, T * T_B_C1);
   }
   return c;
 }
@@ -207,6 +212,7 @@ int Estimator::AddToWindow(const FeatureFrame& frame) {
   const int k = count_;
   FrameState& cur = frames_[k];
   cur = FrameState();
+  cur.key = next_key_++;
   cur.t = frame.t;
   cur.t_imu = StateTime(frame.t);
   if (k > 0 && cur.t_imu <= frames_[k - 1].t_imu) cur.t_imu = frames_[k - 1].t_imu + 1;  // order kept
@@ -217,10 +223,10 @@ int Estimator::AddToWindow(const FeatureFrame& frame) {
     if (!cur.pre) spdlog::warn("estimator: no IMU between {} and {} ns", frames_[k - 1].t, frame.t);
   }
   ++count_;
-  const int tracked = features_.AddFrame(k, frame);
+  const int tracked = features_.AddFrame(cur.key, frame);
   if (k > 0) {
     int n = 0;
-    const double moved = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
+    const double moved = features_.MedianParallax(frames_[k - 1].key, cur.key, &n) * options_.focal_px;
     cur.is_static = n >= kMinFeaturesForParallax && moved < options_.static_parallax_px;
     stats_.static_frames += cur.is_static;
     spdlog::debug("frame {}: median parallax {:.3f} px over {} tracks{}", frame.t, moved, n, cur.is_static ? " (static)" : "");
@@ -243,7 +249,7 @@ void Estimator::DecideKeyframe(int tracked) {
     const Mat3 R_W_Cb = PoseFromBlock(frames_[k - 1].pose).R() * R_B_C;
     R_Cb_Ca = R_W_Cb.transpose() * R_W_Ca;
   }
-  const double parallax = features_.MeanParallax(k - 2, k - 1, R_Cb_Ca, &n) * options_.focal_px;
+  const double parallax = features_.MeanParallax(frames_[k - 2].key, frames_[k - 1].key, R_Cb_Ca, &n) * options_.focal_px;
   // A keyframe at least every max_keyframe_interval_s keeps IMU intervals short at rest.
   const double span_s = ToSeconds(frames_[k - 1].t - frames_[k - 2].t);
   marginalize_old_ = tracked < options_.keyframe_min_tracked || n < options_.keyframe_min_tracked ||
@@ -251,7 +257,7 @@ void Estimator::DecideKeyframe(int tracked) {
   // The frame that carries the initialization priors (speed/bias, gauge) stays a keyframe, so the
   // priors reach the marginalization prior when it leaves the window as the oldest frame (dropping
   // it as the second-newest would discard them).
-  if (init_prior_frame_ == k - 1) marginalize_old_ = true;
+  if (init_prior_key_ >= 0 && init_prior_key_ == frames_[k - 1].key) marginalize_old_ = true;
 }
 
 bool Estimator::StepInitialization() {
@@ -268,7 +274,7 @@ bool Estimator::StepInitialization() {
   }
   // Keep only the newest frame until initialization succeeds.
   while (count_ > 1) {
-    features_.RemoveFrame(0, CurrentCameraPoses());
+    features_.RemoveFrame(frames_[0].key, CurrentCameraPoses());
     frames_.Retire(0);
     --count_;
   }
@@ -296,9 +302,10 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
   const bool imu = UsesImu(options_.mode);
   auto loss = std::make_shared<ceres::CauchyLoss>(options_.robust_loss_px);
   if (prior_) out->push_back({std::make_shared<MarginalizationFactor>(prior_), nullptr, prior_->parameter_blocks()});
-  if (imu && init_prior_ && init_prior_frame_ >= 0 && init_prior_frame_ < count_) {
-    out->push_back({init_prior_, nullptr, {frames_[init_prior_frame_].sb}});
-    out->push_back({init_pose_prior_, nullptr, {frames_[init_prior_frame_].pose}});
+  if (imu && init_prior_ && init_prior_key_ >= 0) {
+    FrameState& f = frames_[WindowIndex(init_prior_key_)];
+    out->push_back({init_prior_, nullptr, {f.sb}});
+    out->push_back({init_pose_prior_, nullptr, {f.pose}});
   }
   if (imu) {
     for (int k = 1; k < count_; ++k) {
@@ -314,7 +321,7 @@ void Estimator::BuildResiduals(std::vector<Residual>* out) {
           // Frames k-1 and k (possibly far apart in time after merges) see the same image:
           // the platform did not move between them.
           int n = 0;
-          const double parallax = features_.MedianParallax(k - 1, k, &n) * options_.focal_px;
+          const double parallax = features_.MedianParallax(frames_[k - 1].key, frames_[k].key, &n) * options_.focal_px;
           if (n >= kMinFeaturesForParallax && parallax < options_.static_parallax_px)
             out->push_back({std::make_shared<ZeroMotionFactor>(options_.zero_motion_sigma_m, options_.zero_motion_sigma_rad),
                             nullptr, {frames_[k - 1].pose, frames_[k].pose}});
@@ -451,8 +458,9 @@ void Estimator::RemoveOutliers() {
       ++n;
     };
     for (const auto& o : t.obs) {
-      if (o.frame != t.anchor()) add(0, cams.T_W_C0[o.frame], CorrectedXy(o, false, p_W));
-      if (stereo && o.has_right) add(1, cams.T_W_C1[o.frame], CorrectedXy(o, true, p_W));
+      const size_t i = cams.Index(o.key);
+      if (o.key != t.anchor_key()) add(0, cams.T_W_C0[i], CorrectedXy(o, false, p_W));
+      if (stereo && o.has_right) add(1, cams.T_W_C1[i], CorrectedXy(o, true, p_W));
     }
     if (n > 0 && err / n > thr) bad.push_back(id);
   }
@@ -490,9 +498,10 @@ std::string Estimator::DetectFailure() {
 }
 
 int Estimator::FeaturesObservedIn(int frame) const {
+  const FrameKey key = frames_[frame].key;
   int n = 0;
   for (const auto& [id, t] : features_.tracks())
-    if (t.obs.back().frame == frame) ++n;
+    if (t.obs.back().key == key) ++n;
   return n;
 }
 
@@ -516,7 +525,7 @@ void Estimator::Reset(const std::string& reason, int newest_good) {
   state_ = InitState::kWaiting;
   count_ = 0;
   bad_frames_ = 0;
-  init_prior_frame_ = -1;
+  init_prior_key_ = -1;
   init_imu_.clear();
 }
 

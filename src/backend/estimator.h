@@ -92,7 +92,8 @@ class Estimator : public VioEstimator {
 
  private:
   struct FrameState {
-    Timestamp t = 0;      // camera time: the frame's key (frame_features_, front-end)
+    FrameKey key = 0;     // what the feature tracks' observations name the frame by (never renumbered)
+    Timestamp t = 0;      // camera time: the frame's key in frame_features_ and the front-end
     Timestamp t_imu = 0;  // IMU-clock time of the state: t + td_frame; its IMU intervals end here
     double td_frame = 0;  // time offset (s) when the frame was added (reprojection_factors.h)
     Timestamp imu_end = 0;  // newest IMU sample when `pre` was made: pre holds its last sample after it
@@ -128,6 +129,7 @@ class Estimator : public VioEstimator {
   bool TryInitialize();
   bool TryInitializeMonoDynamic();
   CameraPoses CurrentCameraPoses() const;
+  int WindowIndex(FrameKey key) const;  // the window position of the frame `key` (throws if none)
   void BuildResiduals(std::vector<Residual>* out);
   void Optimize();
   std::vector<SolverState> WindowStates();            // also decides which calibration blocks are free
@@ -191,6 +193,7 @@ class Estimator : public VioEstimator {
 
   WindowSlots<FrameState> frames_;  // window_size + 1 slots; frame k is frames_[k], k < count_
   int count_ = 0;                   // frames in the window
+  FrameKey next_key_ = 0;           // the key of the next frame to enter the window
   FeatureManager features_;
   std::shared_ptr<MarginalizationPrior> prior_;
   std::vector<Residual> last_residuals_;
@@ -200,9 +203,9 @@ class Estimator : public VioEstimator {
   bool marginalize_old_ = true;
   int bad_frames_ = 0;
   std::optional<imu::NavState> restart_state_;
-  // Prior on the velocity/biases of the frame where the estimator initialized (-1: none,
-  // or already marginalized into prior_).
-  int init_prior_frame_ = -1;
+  // Key of the frame where the estimator initialized, which carries the velocity/bias and gauge
+  // priors (-1: none, or already marginalized into prior_).
+  FrameKey init_prior_key_ = -1;
   std::shared_ptr<const ceres::CostFunction> init_prior_;       // velocity and biases
   std::shared_ptr<const ceres::CostFunction> init_pose_prior_;  // gauge: position and yaw
 

@@ -105,12 +105,13 @@ void Estimator::RefreshFrameMotion() {
 // The front-end's velocity is the fallback (no IMU, no rate, point behind the camera).
 Vec2 Estimator::ObservationVelocity(const FeatureObservation& o, bool right, const Vec3& p_W) const {
   const Vec2& measured = right ? o.vel1 : o.vel0;
-  if (o.frame >= static_cast<int>(frame_motion_.size()) || !frame_motion_[o.frame] || !p_W.allFinite()) return measured;
-  const SE3 T_W_B = PoseFromBlock(frames_[o.frame].pose);
+  const int i = WindowIndex(o.key);
+  if (i >= static_cast<int>(frame_motion_.size()) || !frame_motion_[i] || !p_W.allFinite()) return measured;
+  const SE3 T_W_B = PoseFromBlock(frames_[i].pose);
   const SE3 T_B_C = PoseFromBlock(ext_[right ? 1 : 0]);
-  const Vec3 v_B = T_W_B.R().transpose() * Eigen::Map<const Vec3>(frames_[o.frame].sb);
+  const Vec3 v_B = T_W_B.R().transpose() * Eigen::Map<const Vec3>(frames_[i].sb);
   const Vec3 p_B = T_W_B.Inverse() * p_W;
-  const Vec3 dp_C = T_B_C.R().transpose() * (-frame_motion_[o.frame]->w_B.cross(p_B) - v_B);
+  const Vec3 dp_C = T_B_C.R().transpose() * (-frame_motion_[i]->w_B.cross(p_B) - v_B);
   const Vec3 p_C = T_B_C.Inverse() * p_B;
   if (!(p_C.z() > 1e-3)) return measured;
   return (dp_C.head<2>() * p_C.z() - p_C.head<2>() * dp_C.z()) / (p_C.z() * p_C.z());
@@ -133,13 +134,14 @@ Vec2 Estimator::RowShift(const FeatureObservation& o, bool right, const Vec3& p_
   const double dt = RowTimeOffsetS(o, right);
   if (dt == 0.0) return Vec2::Zero();
   const Vec2 linear = -dt * ObservationVelocity(o, right, p_W);
-  if (o.frame >= static_cast<int>(frame_motion_.size()) || !frame_motion_[o.frame] || !p_W.allFinite()) return linear;
-  const FrameMotion& m = *frame_motion_[o.frame];
-  const SE3 T_W_B = PoseFromBlock(frames_[o.frame].pose);
+  const int i = WindowIndex(o.key);
+  if (i >= static_cast<int>(frame_motion_.size()) || !frame_motion_[i] || !p_W.allFinite()) return linear;
+  const FrameMotion& m = *frame_motion_[i];
+  const SE3 T_W_B = PoseFromBlock(frames_[i].pose);
   const SE3 T_B_C = PoseFromBlock(ext_[right ? 1 : 0]);
   const Vec3 a_W = T_W_B.R() * m.f_B + GravityW();
   const SE3 T_W_B_row(T_W_B.R() * so3::Exp(m.w_B * dt + 0.5 * dt * dt * m.dw_B),
-                      T_W_B.t() + dt * Eigen::Map<const Vec3>(frames_[o.frame].sb) + 0.5 * dt * dt * a_W);
+                      T_W_B.t() + dt * Eigen::Map<const Vec3>(frames_[i].sb) + 0.5 * dt * dt * a_W);
   const Vec3 p_C = (T_W_B * T_B_C).Inverse() * p_W, p_C_row = (T_W_B_row * T_B_C).Inverse() * p_W;
   if (!(p_C.z() > 1e-3 && p_C_row.z() > 1e-3)) return linear;
   return p_C.head<2>() / p_C.z() - p_C_row.head<2>() / p_C_row.z();
@@ -148,7 +150,8 @@ Vec2 Estimator::RowShift(const FeatureObservation& o, bool right, const Vec3& p_
 Vec2 Estimator::CorrectedXy(const FeatureObservation& o, bool right, const Vec3& p_W) const {
   const Vec2& xy = right ? o.xy1 : o.xy0;
   if (!ObservationsMove()) return xy;
-  return TimedObservation{xy, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame, RowShift(o, right, p_W)}
+  return TimedObservation{xy, ObservationVelocity(o, right, p_W), frames_[WindowIndex(o.key)].td_frame,
+                          RowShift(o, right, p_W)}
       .At(td_[0]);
 }
 
@@ -164,7 +167,7 @@ bool Estimator::TimeOffsetExcited() const {
   std::vector<double> speed;
   for (const auto& [id, t] : features_.tracks()) {
     const FeatureObservation& o = t.obs.back();
-    if (o.frame == count_ - 1 && o.vel0 != Vec2::Zero()) speed.push_back(o.vel0.norm());
+    if (o.key == frames_[count_ - 1].key && o.vel0 != Vec2::Zero()) speed.push_back(o.vel0.norm());
   }
   if (speed.size() < 10) return false;
   std::nth_element(speed.begin(), speed.begin() + speed.size() / 2, speed.end());
@@ -197,7 +200,7 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
   const CameraPoses cams = ObservationsMove() ? CurrentCameraPoses() : CameraPoses();
   Vec3 p_W = Vec3::Zero();
   auto timed = [&](const FeatureObservation& o, bool right) {
-    return TimedObservation{right ? o.xy1 : o.xy0, ObservationVelocity(o, right, p_W), frames_[o.frame].td_frame,
+    return TimedObservation{right ? o.xy1 : o.xy0, ObservationVelocity(o, right, p_W), frames_[WindowIndex(o.key)].td_frame,
                             RowShift(o, right, p_W)};
   };
   // td fixed in this solve (or not estimated): the observations at the current td, no td block.
@@ -211,7 +214,7 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
     if (n_obs < options_.min_observations) continue;
     if (ObservationsMove()) p_W = FeatureManager::PointInWorld(t, cams);
     const FeatureObservation& a = t.obs.front();
-    double* pa = frames_[a.frame].pose;
+    double* pa = frames_[WindowIndex(a.key)].pose;
     if (stereo && a.has_right) {
       if (td_free_)
         out->push_back({std::make_shared<ProjectionOneFrameTwoCamTdFactor>(timed(a, false), timed(a, true), W(a, true)),
@@ -222,7 +225,7 @@ void Estimator::AddVisualResiduals(const std::shared_ptr<const ceres::LossFuncti
     }
     for (size_t j = 1; j < t.obs.size(); ++j) {
       const FeatureObservation& o = t.obs[j];
-      double* po = frames_[o.frame].pose;
+      double* po = frames_[WindowIndex(o.key)].pose;
       if (td_free_)
         out->push_back({std::make_shared<ProjectionTwoFrameOneCamTdFactor>(timed(a, false), timed(o, false), W(o, false)),
                         loss, {pa, po, ext_[0], &t.inv_depth, td_}});

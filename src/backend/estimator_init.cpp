@@ -81,7 +81,7 @@ bool Estimator::TryInitialize() {
     // Position and yaw are unobservable: pin them; roll/pitch get a loose prior only.
     init_pose_prior_ = std::make_shared<PosePriorFactor>(s.T_W_B, options_.init_position_sigma_m,
                                                          options_.init_roll_pitch_sigma_rad, options_.init_yaw_sigma_rad);
-    init_prior_frame_ = k;
+    init_prior_key_ = frames_[k].key;
   }
   state_ = InitState::kTracking;
   ++stats_.initializations;
@@ -105,7 +105,9 @@ bool Estimator::TryInitializeMonoDynamic() {
   mo.max_interval_s = std::max(mo.max_interval_s, 2.0 * options_.max_keyframe_interval_s);
   ++stats_.dynamic_init_attempts;
   const SE3 T_B_C = PoseFromBlock(ext_[0]);
-  const MonoInitResult r = InitializeMonoInertial(ObservationsFromTracks(features_, count_), pres, T_B_C, mo);
+  std::vector<FrameKey> window;
+  for (int k = 0; k < count_; ++k) window.push_back(frames_[k].key);
+  const MonoInitResult r = InitializeMonoInertial(ObservationsFromTracks(features_, window), pres, T_B_C, mo);
   if (!r.ok) {
     stats_.last_init_failure = r.reason;
     spdlog::debug("estimator: dynamic mono initialization not yet possible: {}", r.reason);
@@ -115,7 +117,7 @@ bool Estimator::TryInitializeMonoDynamic() {
     SetState(k, r.states[k]);
     if (k > 0) frames_[k].pre = r.preintegrations[k];
   }
-  ApplyInitialDepths(r, T_B_C, &features_, options_.min_depth_m, options_.max_depth_m);
+  ApplyInitialDepths(r, T_B_C, window, &features_, options_.min_depth_m, options_.max_depth_m);
   stats_.init_method = fmt::format("dynamic: visual SfM over {} frames + visual-inertial alignment (scale {:.3f}, |g| {:.2f})",
                                    count_, r.scale, r.gravity_norm_linear);
   Eigen::Matrix<double, 9, 1> mean;
@@ -124,7 +126,7 @@ bool Estimator::TryInitializeMonoDynamic() {
                                                        options_.init_gyro_bias_sigma, options_.init_accel_bias_sigma);
   init_pose_prior_ = std::make_shared<PosePriorFactor>(r.states[0].T_W_B, options_.init_position_sigma_m,
                                                        options_.init_roll_pitch_sigma_rad, options_.init_yaw_sigma_rad);
-  init_prior_frame_ = 0;
+  init_prior_key_ = frames_[0].key;
   static_start_ = false;
   state_ = InitState::kTracking;
   ++stats_.initializations;
@@ -134,10 +136,11 @@ bool Estimator::TryInitializeMonoDynamic() {
 
 void Estimator::RefinePoseByPnP(int frame) {
   const CameraPoses cams = CurrentCameraPoses();
+  const FrameKey key = frames_[frame].key;
   std::vector<cv::Point3d> pts;
   std::vector<cv::Point2d> obs;
   for (const auto& [id, t] : features_.tracks()) {
-    if (!t.HasDepth() || t.anchor() >= frame || t.obs.back().frame != frame) continue;
+    if (!t.HasDepth() || t.anchor_key() >= key || t.obs.back().key != key) continue;
     const Vec3 p = FeatureManager::PointInWorld(t, cams);
     pts.emplace_back(p.x(), p.y(), p.z());
     obs.emplace_back(t.obs.back().xy0.x(), t.obs.back().xy0.y());

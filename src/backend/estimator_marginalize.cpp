@@ -42,7 +42,7 @@ void Estimator::MarginalizeOldest() {
   // 1. Linearize every residual touching frame 0 (and features anchored there) into a prior.
   std::unordered_set<const double*> drop = {frames_[0].pose, frames_[0].sb};
   for (auto& [id, t] : features_.tracks())
-    if (t.anchor() == 0) drop.insert(&t.inv_depth);
+    if (t.anchor_key() == frames_[0].key) drop.insert(&t.inv_depth);
   MarginalizationInfo info;
   std::vector<int> idx;
   for (const auto& r : last_residuals_) {
@@ -62,6 +62,7 @@ void Estimator::MarginalizeOldest() {
   }
   // 2. Shift the window by one frame.
   const CameraPoses before = CurrentCameraPoses();
+  const FrameKey leaving = frames_[0].key;
   if (initialized()) {
     finished_.push_back({frames_[0].t_imu, PoseFromBlock(frames_[0].pose)});
     stats_.calibration.td_history.emplace_back(frames_[0].t_imu, td_[0]);
@@ -71,8 +72,8 @@ void Estimator::MarginalizeOldest() {
   frames_.Retire(0);
   frames_[0].pre = nullptr;
   --count_;
-  features_.RemoveFrame(0, before);
-  if (init_prior_frame_ >= 0) --init_prior_frame_;  // frame 0's prior now lives in prior_
+  features_.RemoveFrame(leaving, before);
+  if (init_prior_key_ == leaving) init_prior_key_ = -1;  // its priors now live in prior_
   AdoptPrior(prior);
 }
 
@@ -115,11 +116,11 @@ void Estimator::MarginalizeSecondNewest() {
     frames_[n].pre = nullptr;
   }
   const CameraPoses before = CurrentCameraPoses();
+  const FrameKey leaving = frames_[s].key;
   frames_.Retire(s);  // the newest frame, with its addresses, is now frame s
-  if (init_prior_frame_ == s) init_prior_frame_ = -1;
-  if (init_prior_frame_ == n) init_prior_frame_ = s;
+  if (init_prior_key_ == leaving) init_prior_key_ = -1;
   --count_;
-  features_.RemoveFrame(s, before);
+  features_.RemoveFrame(leaving, before);
   AdoptPrior(prior);
 }
 

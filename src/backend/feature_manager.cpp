@@ -4,13 +4,31 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
+#include "core/error.h"
+
 namespace dkvins::backend {
 
-int FeatureManager::AddFrame(int frame, const FeatureFrame& ff) {
+void CameraPoses::Add(FrameKey key, const SE3& T_W_C0_k, const SE3& T_W_C1_k) {
+  if (!keys.empty() && key <= keys.back())
+    throw Error(fmt::format("CameraPoses: key {} after key {} (keys must increase)", key, keys.back()));
+  keys.push_back(key);
+  T_W_C0.push_back(T_W_C0_k);
+  T_W_C1.push_back(T_W_C1_k);
+}
+
+size_t CameraPoses::Index(FrameKey key) const {
+  const auto it = std::lower_bound(keys.begin(), keys.end(), key);
+  if (it == keys.end() || *it != key) throw Error(fmt::format("CameraPoses: no window frame has key {}", key));
+  return static_cast<size_t>(it - keys.begin());
+}
+
+int FeatureManager::AddFrame(FrameKey key, const FeatureFrame& ff) {
   int tracked = 0;
   for (const auto& f : ff.features) {
     if (!f.xy0.allFinite() || (f.has_right && !f.xy1.allFinite())) continue;
-    FeatureObservation o{frame, f.xy0, f.has_right, f.xy1, f.vel0, f.vel1, f.uv0.y(), f.uv1.y()};
+    FeatureObservation o{key, f.xy0, f.has_right, f.xy1, f.vel0, f.vel1, f.uv0.y(), f.uv1.y()};
     auto it = tracks_.find(f.id);
     if (it == tracks_.end()) {
       FeatureTrack t;
@@ -18,7 +36,7 @@ int FeatureManager::AddFrame(int frame, const FeatureFrame& ff) {
       t.obs.push_back(o);
       tracks_.emplace(f.id, std::move(t));
     } else {
-      if (it->second.obs.back().frame >= frame) continue;  // duplicate id in one frame
+      if (it->second.obs.back().key >= key) continue;  // duplicate id in one frame
       it->second.obs.push_back(o);
       ++tracked;
     }
@@ -27,13 +45,13 @@ int FeatureManager::AddFrame(int frame, const FeatureFrame& ff) {
 }
 
 namespace {
-std::vector<double> Parallaxes(const std::map<FeatureId, FeatureTrack>& tracks, int a, int b) {
+std::vector<double> Parallaxes(const std::map<FeatureId, FeatureTrack>& tracks, FrameKey a, FrameKey b) {
   std::vector<double> out;
   for (const auto& [id, t] : tracks) {
     const FeatureObservation *oa = nullptr, *ob = nullptr;
     for (const auto& o : t.obs) {
-      if (o.frame == a) oa = &o;
-      if (o.frame == b) ob = &o;
+      if (o.key == a) oa = &o;
+      if (o.key == b) ob = &o;
     }
     if (oa && ob) out.push_back((oa->xy0 - ob->xy0).norm());
   }
@@ -41,7 +59,7 @@ std::vector<double> Parallaxes(const std::map<FeatureId, FeatureTrack>& tracks, 
 }
 }  // namespace
 
-double FeatureManager::MedianParallax(int a, int b, int* count) const {
+double FeatureManager::MedianParallax(FrameKey a, FrameKey b, int* count) const {
   std::vector<double> p = Parallaxes(tracks_, a, b);
   if (count) *count = static_cast<int>(p.size());
   if (p.empty()) return 0.0;
@@ -49,19 +67,19 @@ double FeatureManager::MedianParallax(int a, int b, int* count) const {
   return p[p.size() / 2];
 }
 
-double FeatureManager::MeanParallax(int a, int b, int* count) const {
+double FeatureManager::MeanParallax(FrameKey a, FrameKey b, int* count) const {
   return MeanParallax(a, b, Mat3::Identity(), count);
 }
 
-double FeatureManager::MeanParallax(int a, int b, const Mat3& R_Cb_Ca, int* count) const {
+double FeatureManager::MeanParallax(FrameKey a, FrameKey b, const Mat3& R_Cb_Ca, int* count) const {
   const bool rotate = !R_Cb_Ca.isIdentity(0.0);
   double sum = 0.0;
   int n = 0;
   for (const auto& [id, t] : tracks_) {
     const FeatureObservation *oa = nullptr, *ob = nullptr;
     for (const auto& o : t.obs) {
-      if (o.frame == a) oa = &o;
-      if (o.frame == b) ob = &o;
+      if (o.key == a) oa = &o;
+      if (o.key == b) ob = &o;
     }
     if (!oa || !ob) continue;
     Vec2 xa = oa->xy0;
@@ -106,10 +124,11 @@ int FeatureManager::Triangulate(const CameraPoses& cams, double min_angle_rad, d
     std::vector<SE3> poses;
     std::vector<Vec2> xys;
     for (const auto& o : t.obs) {
-      poses.push_back(cams.T_W_C0[o.frame]);
+      const size_t i = cams.Index(o.key);
+      poses.push_back(cams.T_W_C0[i]);
       xys.push_back(o.xy0);
       if (o.has_right) {
-        poses.push_back(cams.T_W_C1[o.frame]);
+        poses.push_back(cams.T_W_C1[i]);
         xys.push_back(o.xy1);
       }
     }
@@ -136,30 +155,23 @@ int FeatureManager::Triangulate(const CameraPoses& cams, double min_angle_rad, d
 
 Vec3 FeatureManager::PointInWorld(const FeatureTrack& t, const CameraPoses& cams) {
   const Vec3 p_C = t.obs.front().xy0.homogeneous() / t.inv_depth;
-  return cams.T_W_C0[t.anchor()] * p_C;
+  return cams.C0(t.anchor_key()) * p_C;
 }
 
-void FeatureManager::RemoveFrame(int frame, const CameraPoses& cams_before) {
+void FeatureManager::RemoveFrame(FrameKey key, const CameraPoses& cams_before) {
   for (auto it = tracks_.begin(); it != tracks_.end();) {
     FeatureTrack& t = it->second;
-    const bool anchor_removed = t.anchor() == frame;
+    const bool anchor_removed = t.anchor_key() == key;
     Vec3 p_W = Vec3::Zero();
     if (anchor_removed && t.HasDepth()) p_W = PointInWorld(t, cams_before);
-    std::vector<FeatureObservation> kept;
-    int new_anchor_old_index = -1;
-    for (auto o : t.obs) {
-      if (o.frame == frame) continue;
-      if (new_anchor_old_index < 0) new_anchor_old_index = o.frame;
-      if (o.frame > frame) --o.frame;
-      kept.push_back(o);
-    }
-    if (kept.empty()) {
+    t.obs.erase(std::remove_if(t.obs.begin(), t.obs.end(), [key](const FeatureObservation& o) { return o.key == key; }),
+                t.obs.end());
+    if (t.obs.empty()) {
       it = tracks_.erase(it);
       continue;
     }
-    t.obs = std::move(kept);
     if (anchor_removed && t.HasDepth()) {
-      const double z = (cams_before.T_W_C0[new_anchor_old_index].Inverse() * p_W).z();
+      const double z = (cams_before.C0(t.anchor_key()).Inverse() * p_W).z();
       t.inv_depth = z > 0.05 ? 1.0 / z : -1.0;
     }
     ++it;

@@ -1,5 +1,6 @@
 #include "backend/mono_initializer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -318,15 +319,16 @@ MonoInitResult AlignVisualInertial(const SfmResult& sfm,
   return res;
 }
 
-int ApplyInitialDepths(const MonoInitResult& result, const SE3& T_B_C, FeatureManager* features, double min_depth,
-                       double max_depth) {
+int ApplyInitialDepths(const MonoInitResult& result, const SE3& T_B_C, const std::vector<FrameKey>& window,
+                       FeatureManager* features, double min_depth, double max_depth) {
   if (!result.ok || !features) return 0;
   int set = 0;
   for (auto& [id, t] : features->tracks()) {
     auto it = result.points_W.find(id);
     if (it == result.points_W.end() || t.obs.empty()) continue;
-    const int a = t.anchor();
-    if (a < 0 || a >= static_cast<int>(result.states.size())) continue;
+    const auto at = std::find(window.begin(), window.end(), t.anchor_key());
+    const size_t a = static_cast<size_t>(at - window.begin());
+    if (at == window.end() || a >= result.states.size()) continue;
     const SE3 T_W_C = result.states[a].T_W_B * T_B_C;
     const double z = (T_W_C.Inverse() * it->second).z();
     if (!(z > min_depth && z < max_depth)) continue;

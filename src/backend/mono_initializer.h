@@ -84,10 +84,11 @@ MonoInitResult AlignVisualInertial(const SfmResult& sfm,
                                    const SE3& T_B_C, const MonoInitOptions& options = {});
 
 // Sets the inverse depth (in the anchor's left camera, as FeatureManager stores it) of every track
-// whose id the initializer triangulated, using the initialized states (window index = input
-// frame index). Tracks whose point lands behind the anchor or outside [min_depth, max_depth] are
-// left without depth. Returns the number of depths set.
-int ApplyInitialDepths(const MonoInitResult& result, const SE3& T_B_C, FeatureManager* features,
-                       double min_depth = 0.1, double max_depth = 100.0);
+// whose id the initializer triangulated, using the initialized states: state i is the frame
+// window[i] (the keys given to ObservationsFromTracks). Tracks whose point lands behind the anchor
+// or outside [min_depth, max_depth], or whose anchor is not in `window`, are left without depth.
+// Returns the number of depths set.
+int ApplyInitialDepths(const MonoInitResult& result, const SE3& T_B_C, const std::vector<FrameKey>& window,
+                       FeatureManager* features, double min_depth = 0.1, double max_depth = 100.0);
 
 }  // namespace dkvins::backend

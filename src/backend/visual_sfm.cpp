@@ -36,11 +36,14 @@ FrameObservations ObservationsOf(const FeatureFrame& frame) {
   return o;
 }
 
-std::vector<FrameObservations> ObservationsFromTracks(const FeatureManager& features, int num_frames) {
-  std::vector<FrameObservations> out(std::max(0, num_frames));
+std::vector<FrameObservations> ObservationsFromTracks(const FeatureManager& features,
+                                                      const std::vector<FrameKey>& window) {
+  std::vector<FrameObservations> out(window.size());
   for (const auto& [id, t] : features.tracks())
-    for (const auto& o : t.obs)
-      if (o.frame >= 0 && o.frame < num_frames && o.xy0.allFinite()) out[o.frame].emplace(id, o.xy0);
+    for (const auto& o : t.obs) {
+      const auto at = std::find(window.begin(), window.end(), o.key);
+      if (at != window.end() && o.xy0.allFinite()) out[static_cast<size_t>(at - window.begin())].emplace(id, o.xy0);
+    }
   return out;
 }
 

@@ -60,8 +60,10 @@ SfmResult SolveVisualSfm(const std::vector<FrameObservations>& frames, const Sfm
 
 // Input helpers.
 FrameObservations ObservationsOf(const FeatureFrame& frame);
-// Observations of window frames 0 .. num_frames-1 from the estimator's feature tracks.
-std::vector<FrameObservations> ObservationsFromTracks(const FeatureManager& features, int num_frames);
+// Observations of the window frames with the keys `window` (in window order: element i of the
+// result is frame window[i]) from the estimator's feature tracks.
+std::vector<FrameObservations> ObservationsFromTracks(const FeatureManager& features,
+                                                      const std::vector<FrameKey>& window);
 
 // Mean parallax (normalized units) between two frames over common features, and their count.
 double MeanParallax(const FrameObservations& a, const FrameObservations& b, int* count);

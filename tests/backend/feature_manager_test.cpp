@@ -1,9 +1,13 @@
 // FeatureManager on its own: tracks, parallax (plain and rotation-compensated), triangulation
-// against the simulation's landmarks, and renumbering when a frame leaves the window.
+// against the simulation's landmarks, and a frame leaving the window (the others keep their keys).
 #include "backend/feature_manager.h"
 
 #include <gtest/gtest.h>
 
+#include <map>
+#include <vector>
+
+#include "core/error.h"
 #include "sim/feature_sim.h"
 
 namespace dkvins::backend {
@@ -23,13 +27,12 @@ const sim::FeatureSequence& Sequence() {
   return s;
 }
 
-// Ground-truth camera poses of the given sequence frames (window index = position in `frames`).
-CameraPoses TruePoses(const sim::FeatureSequence& s, const std::vector<int>& frames) {
+// Ground-truth camera poses of the given sequence frames under the keys `keys` (same length).
+CameraPoses TruePoses(const sim::FeatureSequence& s, const std::vector<int>& frames, const std::vector<FrameKey>& keys) {
   CameraPoses c;
-  for (int i : frames) {
-    const SE3 T = s.StateAt(s.frames[i].t)->T_W_B;
-    c.T_W_C0.push_back(T * s.cameras[0].T_B_C);
-    c.T_W_C1.push_back(T * s.cameras[1].T_B_C);
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const SE3 T = s.StateAt(s.frames[frames[k]].t)->T_W_B;
+    c.Add(keys[k], T * s.cameras[0].T_B_C, T * s.cameras[1].T_B_C);
   }
   return c;
 }
@@ -57,7 +60,7 @@ TEST(FeatureManager, RotationCompensatedParallaxRemovesTheRotation) {
   FeatureManager fm;
   fm.AddFrame(0, s.frames[a]);
   fm.AddFrame(1, s.frames[b]);
-  const CameraPoses c = TruePoses(s, {a, b});
+  const CameraPoses c = TruePoses(s, {a, b}, {0, 1});
   const Mat3 R_Cb_Ca = c.T_W_C0[1].R().transpose() * c.T_W_C0[0].R();
   int n = 0, m = 0;
   const double plain = fm.MeanParallax(0, 1, &n);
@@ -88,9 +91,10 @@ TEST(FeatureManager, RotationCompensatedParallaxRemovesTheRotation) {
 TEST(FeatureManager, TriangulatesLandmarksFromTruePosesAndKeepsThemWhenTheAnchorLeaves) {
   const auto& s = Sequence();
   const std::vector<int> frames = {30, 34, 38, 42};
+  const std::vector<FrameKey> keys = {10, 11, 13, 17};  // a window that has slid and dropped frames
   FeatureManager fm;
-  for (size_t w = 0; w < frames.size(); ++w) fm.AddFrame(static_cast<int>(w), s.frames[frames[w]]);
-  const CameraPoses c = TruePoses(s, frames);
+  for (size_t w = 0; w < frames.size(); ++w) fm.AddFrame(keys[w], s.frames[frames[w]]);
+  const CameraPoses c = TruePoses(s, frames, keys);
   const int n = fm.Triangulate(c, 0.3 * M_PI / 180.0, 0.1, 50.0);
   EXPECT_GT(n, 15);
   int checked = 0;
@@ -100,15 +104,40 @@ TEST(FeatureManager, TriangulatesLandmarksFromTruePosesAndKeepsThemWhenTheAnchor
     ++checked;
   }
   EXPECT_EQ(checked, n);
-  // Frame 0 leaves: depths anchored there move to the next observing frame, indices shift down.
-  fm.RemoveFrame(0, c);
-  const CameraPoses after = TruePoses(s, {34, 38, 42});
+  std::map<FeatureId, std::vector<FrameKey>> keys_before;
+  for (const auto& [id, t] : fm.tracks())
+    for (const auto& o : t.obs) keys_before[id].push_back(o.key);
+  // The oldest frame leaves: depths anchored there move to the next observing frame, and every
+  // other observation keeps its key.
+  fm.RemoveFrame(10, c);
+  const CameraPoses after = TruePoses(s, {34, 38, 42}, {11, 13, 17});
+  int moved = 0;
   for (const auto& [id, t] : fm.tracks()) {
-    for (const auto& o : t.obs) EXPECT_LT(o.frame, 3);
+    std::vector<FrameKey> expected;
+    for (FrameKey k : keys_before.at(id))
+      if (k != 10) expected.push_back(k);
+    std::vector<FrameKey> now;
+    for (const auto& o : t.obs) now.push_back(o.key);
+    EXPECT_EQ(now, expected) << id;
     if (t.HasDepth()) {
       EXPECT_LT((FeatureManager::PointInWorld(t, after) - s.landmarks[id - 1].p_W).norm(), 1e-3) << id;
+      moved += keys_before.at(id).front() == 10;
     }
   }
+  EXPECT_GT(moved, 5);  // depths did move to a new anchor
+  for (const auto& [id, before] : keys_before) {
+    if (before != std::vector<FrameKey>{10}) continue;
+    EXPECT_EQ(fm.tracks().count(id), 0u) << id;  // seen only in the frame that left
+  }
+}
+
+TEST(FeatureManager, CameraPosesRejectKeysOutOfOrderAndKeysNotInTheWindow) {
+  CameraPoses c;
+  c.Add(3, SE3(), SE3());
+  c.Add(8, SE3(), SE3());
+  EXPECT_EQ(c.Index(8), 1u);
+  EXPECT_THROW(c.Index(5), Error);
+  EXPECT_THROW(c.Add(8, SE3(), SE3()), Error);
 }
 
 }  // namespace

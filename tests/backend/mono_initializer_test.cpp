@@ -180,18 +180,23 @@ TEST(MonoInitializer, ApplyInitialDepthsSetsMetricDepths) {
   const sim::FeatureSequence& s = Sequence();
   const Window w = MakeWindow(s, 60, 10, 5);
   FeatureManager fm;
-  for (size_t k = 0; k < w.idx.size(); ++k) fm.AddFrame(static_cast<int>(k), s.frames.at(w.idx[k]));
-  const auto obs = ObservationsFromTracks(fm, static_cast<int>(w.idx.size()));
+  // Keys as a window that has slid: they start at 7 (state k is the frame with key 7 + k).
+  std::vector<FrameKey> window;
+  for (size_t k = 0; k < w.idx.size(); ++k) {
+    window.push_back(static_cast<FrameKey>(7 + k));
+    fm.AddFrame(window.back(), s.frames.at(w.idx[k]));
+  }
+  const auto obs = ObservationsFromTracks(fm, window);
   const SE3& T_B_C = s.cameras[0].T_B_C;
   const MonoInitResult r = InitializeMonoInertial(obs, w.pre, T_B_C);
   ASSERT_TRUE(r.ok) << r.reason;
-  const int set = ApplyInitialDepths(r, T_B_C, &fm);
+  const int set = ApplyInitialDepths(r, T_B_C, window, &fm);
   EXPECT_GT(set, 100);
   int checked = 0;
   double rel = 0.0;
   for (const auto& [id, t] : fm.tracks()) {
     if (!t.HasDepth()) continue;
-    const GroundTruthState* g = s.StateAt(s.frames.at(w.idx[t.anchor()]).t);
+    const GroundTruthState* g = s.StateAt(s.frames.at(w.idx[static_cast<size_t>(t.anchor_key() - 7)]).t);
     const double z_gt = ((g->T_W_B * T_B_C).Inverse() * s.landmarks.at(id - 1).p_W).z();
     rel += std::abs(1.0 / t.inv_depth / z_gt - 1.0);
     ++checked;
@@ -199,7 +204,7 @@ TEST(MonoInitializer, ApplyInitialDepthsSetsMetricDepths) {
   ASSERT_EQ(checked, set);
   EXPECT_LT(rel / checked, 0.05);
   MonoInitResult failed;
-  EXPECT_EQ(ApplyInitialDepths(failed, T_B_C, &fm), 0);
+  EXPECT_EQ(ApplyInitialDepths(failed, T_B_C, window, &fm), 0);
 }
 
 TEST(MonoInitializer, StaticStartFailsWithReason) {

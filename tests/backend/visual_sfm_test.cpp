@@ -155,8 +155,9 @@ TEST(VisualSfm, BadInputFailsCleanly) {
 TEST(VisualSfm, ObservationsFromTracksMatchFrames) {
   const SimWindow& w = EasyWindow();
   FeatureManager fm;
-  for (int k = 0; k < 3; ++k) fm.AddFrame(k, w.seq.frames.at(w.idx[k]));
-  const auto obs = ObservationsFromTracks(fm, 3);
+  const std::vector<FrameKey> window = {4, 5, 9};  // keys of a window that has slid and dropped frames
+  for (int k = 0; k < 3; ++k) fm.AddFrame(window[k], w.seq.frames.at(w.idx[k]));
+  const auto obs = ObservationsFromTracks(fm, window);
   ASSERT_EQ(obs.size(), 3u);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(obs[k], w.obs[k]) << k;
 }
