@@ -340,6 +340,7 @@ std::vector<SolverState> Estimator::WindowStates() {
     if (imu) states.push_back({frames_[i].sb, kSpeedBiasSize, false, false});
   }
   extrinsics_free_ = ExtrinsicsExcited();
+  extrinsics_in_prior_ = extrinsics_in_prior_ || extrinsics_free_;
   for (int c = 0; c < 2; ++c)
     states.push_back({ext_[c], kPoseSize, true, !extrinsics_free_ || (c == 1 && !UsesStereo(options_.mode))});
   td_free_ = TimeOffsetExcited();
@@ -521,6 +522,7 @@ void Estimator::Reset(const std::string& reason, int newest_good) {
   if (!std::isfinite(td_[0]) || std::abs(td_[0]) > kMaxTimeOffsetS) td_[0] = options_.td_s;  // calibration survives otherwise
   features_.Clear();
   prior_.reset();
+  extrinsics_in_prior_ = false;
   last_residuals_.clear();
   state_ = InitState::kWaiting;
   count_ = 0;

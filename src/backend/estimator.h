@@ -167,6 +167,10 @@ class Estimator : public VioEstimator {
   // (TimedObservation::row_shift, estimator_calibration.cpp); zero for a global shutter.
   Vec2 RowShift(const FeatureObservation& o, bool right, const Vec3& p_W) const;
   bool extrinsics_free_ = false;  // released in the current solve
+  // Released in some solve since the last reset, so the prior may carry them. Until then they are
+  // constant blocks of the marginalization too (the same prior over the other blocks, with 12
+  // fewer dimensions and no extrinsic Jacobians: MarginalizationInfo::SetConstant).
+  bool extrinsics_in_prior_ = false;
   bool td_free_ = false;          // td estimated in the current solve (estimate_td and the images move)
   std::shared_ptr<const ceres::CostFunction> td_prior_;
   std::shared_ptr<const ceres::CostFunction> ext_prior_[2];

@@ -44,6 +44,8 @@ void Estimator::MarginalizeOldest() {
   for (auto& [id, t] : features_.tracks())
     if (t.anchor_key() == frames_[0].key) drop.insert(&t.inv_depth);
   MarginalizationInfo info;
+  if (!extrinsics_in_prior_)
+    for (const double* ext : ext_) info.SetConstant(ext);
   std::vector<int> idx;
   for (const auto& r : last_residuals_) {
     idx.clear();
