@@ -45,6 +45,17 @@ if(DKVINS_BUILD_TESTS)
                        FAIL_REGULAR_EXPRESSION "n/a|ERROR"
                        SKIP_REGULAR_EXPRESSION "SKIPPED: absent"
                        LABELS bench TIMEOUT 300)
+  # Real-time playback (4x the real slice's clock): the latency and dropped-frame columns are filled.
+  add_test(NAME bench_vio_realtime_smoke
+           COMMAND dkvins_bench_vio --cases micro_stereo_imu --repeat 1 --realtime 4)
+  set_tests_properties(bench_vio_realtime_smoke PROPERTIES
+                       PASS_REGULAR_EXPRESSION "micro_stereo_imu [^\n]* [0-9]+\\.[0-9]+ / [0-9]+\\.[0-9]+ +[0-9]+ *\n(.|\n)*real-time playback at 4x(.|\n)* 0 case error"
+                       FAIL_REGULAR_EXPRESSION "n/a|ERROR"
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: absent"
+                       LABELS bench TIMEOUT 300)
+  add_test(NAME bench_vio_realtime_excludes_deterministic
+           COMMAND dkvins_bench_vio --cases micro_stereo_imu --realtime 1 --deterministic)
+  set_tests_properties(bench_vio_realtime_excludes_deterministic PROPERTIES WILL_FAIL TRUE LABELS bench)
 endif()
 
 # dkvins_bench_learned: speed and memory of the learned extractors and matchers (issues 4, 5).

@@ -15,6 +15,10 @@
 // resets, keyframes, and the targets with PASS/MISS. With --repeat N every number is the median
 // over the N runs (of the per-run medians for the timings). Timings are informative only: nothing
 // here asserts on them.
+// --realtime RATE plays each case at RATE x the dataset's clock (as `dkvins run --realtime`): the
+// system then waits for frames as on a robot instead of running flat out, so the stage times are
+// those of an unloaded pipeline, and the table adds the latency (frame due -> pose out) and the
+// frames dropped because the system was behind. The real-time factor is then the rate.
 #include <fmt/format.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -79,6 +83,7 @@ struct Settings {
   unsigned seed = 1;
   int repeat = 3;
   bool deterministic = false;
+  double realtime = 0;  // > 0: real-time playback at this rate
   bool in_process = false;
   bool verbose = false;
   bool prepare_only = false;
@@ -253,6 +258,7 @@ json RunCaseOnce(const Settings& s, const BenchCase& c) {
   SpanRecorder rec(*source);
   pipeline::RunOptions ro;
   ro.deterministic = s.deterministic;
+  ro.realtime_rate = s.realtime;
   if (!s.save_dir.empty()) ro.out_dir = fmt::format("{}/{}_{}", s.save_dir, c.name, ::getpid());
   const auto t0 = std::chrono::steady_clock::now();
   const pipeline::RunResult res = pipeline::RunVio(rec, config, ro);
@@ -266,6 +272,11 @@ json RunCaseOnce(const Settings& s, const BenchCase& c) {
   r["real_time_factor"] = wall_s > 0 ? seq_s / wall_s : 0.0;
   r["ms_median"] = st.timing.total_per_frame.median;
   r["ms_p99"] = st.timing.total_per_frame.p99;
+  if (s.realtime > 0) {
+    r["latency_ms_median"] = Median(st.counters.latency_ms);
+    r["latency_ms_p99"] = Percentile(st.counters.latency_ms, 0.99);
+    r["frames_dropped"] = st.counters.realtime_dropped;
+  }
   // Means of the stages (the real-time factor follows the mean; descriptor frames make medians lie).
   auto mean = [](const std::optional<pipeline::TimingSummary>& t) { return t ? t->mean : 0.0; };
   r["stage_mean_ms"] = {{"tracking", st.timing.tracking.mean},
@@ -316,6 +327,7 @@ json RunCaseInChild(const Settings& s, const BenchCase& c, int rep) {
                                    "--config-dir", s.config_dir, "--backend", s.backend};
   if (!s.config_file.empty()) args.insert(args.end(), {"--config", s.config_file});
   if (s.deterministic) args.push_back("--deterministic");
+  if (s.realtime > 0) args.insert(args.end(), {"--realtime", fmt::format("{}", s.realtime)});
   if (!s.save_dir.empty()) args.insert(args.end(), {"--save", s.save_dir});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
@@ -379,7 +391,7 @@ struct Row {
 const std::vector<std::string> kHeader = {"case",          "ground truth",    "frames", "ATE rmse [cm]", "ATE target",
                                           "ms/frame med",  "ms/frame p99",    "speed target", "CPU ms/frame", "RTF",
                                           "peak [MiB]",    "mem target",      "resets", "KFs",
-                                          "GT max dist from start [m]"};
+                                          "GT max dist from start [m]", "latency med / p99 [ms]", "dropped"};
 
 // Aggregates the runs of one case into rows (one per ground truth) and a JSON summary.
 std::vector<Row> Summarize(const BenchCase& c, const std::vector<json>& runs, json* summary) {
@@ -409,10 +421,14 @@ std::vector<Row> Summarize(const BenchCase& c, const std::vector<json>& runs, js
   const double rtf = MedianOf(runs, "real_time_factor"), mem = MedianOf(runs, "peak_memory_mib");
   const double cpu_ms = MedianOf(runs, "cpu_ms_per_frame");
   const double resets = MedianOf(runs, "resets"), kfs = MedianOf(runs, "keyframes"), frames = MedianOf(runs, "frames");
+  const double lat_med = MedianOf(runs, "latency_ms_median"), lat_p99 = MedianOf(runs, "latency_ms_p99");
+  const double dropped = MedianOf(runs, "frames_dropped");
   const bool mem_pass = mem * kMiB / 1e6 <= kMemoryTargetMB;
   j["median"] = {{"ms_median", ms_med}, {"ms_p99", ms_p99}, {"real_time_factor", rtf}, {"peak_memory_mib", mem},
                  {"cpu_ms_per_frame", std::isnan(cpu_ms) ? json(nullptr) : json(cpu_ms)},
                  {"resets", resets}, {"keyframes", kfs}, {"frames", frames}};
+  if (!std::isnan(lat_med))
+    j["median"].update({{"latency_ms_median", lat_med}, {"latency_ms_p99", lat_p99}, {"frames_dropped", dropped}});
   j["targets"] = {{"ate_m", c.ate_target_m}, {"ms_median", c.ms_target}, {"memory_mb", kMemoryTargetMB}};
   j["verdict"] = json::object();
   j["verdict"]["memory"] = Verdict(mem_pass);
@@ -462,7 +478,9 @@ std::vector<Row> Summarize(const BenchCase& c, const std::vector<json>& runs, js
                  fmt::format("<= {:.0f} MB {}", kMemoryTargetMB, Verdict(mem_pass)),
                  fmt::format("{:.0f}", resets),
                  fmt::format("{:.0f}", kfs),
-                 std::isnan(extent) || extent < 0 ? "n/a" : fmt::format("{:.3f}", extent)};
+                 std::isnan(extent) || extent < 0 ? "n/a" : fmt::format("{:.3f}", extent),
+                 std::isnan(lat_med) ? "-" : fmt::format("{:.2f} / {:.2f}", lat_med, lat_p99),
+                 std::isnan(dropped) ? "-" : fmt::format("{:.0f}", dropped)};
     if (ok < static_cast<int>(runs.size())) row.cells[0] += fmt::format(" ({}/{} runs ok)", ok, runs.size());
     rows.push_back(row);
   }
@@ -551,6 +569,9 @@ int Main(int argc, char** argv) {
   app.add_option("--seed", s.seed, "simulation seed")->capture_default_str();
   app.add_option("--repeat", s.repeat, "runs per case (medians are reported)")->capture_default_str()->check(CLI::Range(1, 1000));
   app.add_flag("--deterministic", s.deterministic, "single-threaded, iteration-bounded runs");
+  app.add_option("--realtime", s.realtime,
+                 "play each case at this rate x the dataset's clock (threaded; adds latency and dropped frames)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--json", s.json_out, "write all results as JSON");
   app.add_option("--markdown", s.markdown_out, "write the table as Markdown");
   app.add_option("--data-dir", s.data_dir, "cache of simulated sequences")->capture_default_str();
@@ -572,6 +593,7 @@ int Main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (!s.child_case.empty()) return RunChild(s);
   if (!(s.duration > 0)) throw ConfigError("--duration must be > 0");
+  if (s.realtime > 0 && s.deterministic) throw ConfigError("--realtime and --deterministic exclude each other");
 
   const auto cases = SelectCases(s);
   if (s.prepare_only) {
@@ -585,7 +607,7 @@ int Main(int argc, char** argv) {
   for (int k = 1; k < argc; ++k) command += std::string(" ") + argv[k];
   all["command"] = command;
   all["settings"] = {{"duration_s", s.duration}, {"seed", s.seed}, {"repeat", s.repeat},
-                     {"deterministic", s.deterministic}, {"in_process", s.in_process}};
+                     {"deterministic", s.deterministic}, {"realtime_rate", s.realtime}, {"in_process", s.in_process}};
   all["machine"] = MachineNote();
   const std::string revision = SourceRevision();
   all["revision"] = revision;
@@ -647,7 +669,11 @@ int Main(int argc, char** argv) {
       "estimator, wall clock); CPU ms/frame: user+system CPU time of the case's child process / frames (all "
       "threads, loading included); RTF = sequence duration / wall time; {}. "
       "Source: {}. Machine: {}. Timings are noisy on a shared machine.",
-      s.repeat, s.deterministic ? "deterministic" : "threaded", fmt::format("simulated {:g} s, seed {}", s.duration, s.seed),
+      s.repeat,
+      s.deterministic ? "deterministic"
+      : s.realtime > 0 ? fmt::format("threaded, real-time playback at {:g}x (latency: frame due -> pose out)", s.realtime)
+                       : "threaded, flat out",
+      fmt::format("simulated {:g} s, seed {}", s.duration, s.seed),
       s.in_process ? "peak memory: ru_maxrss of this one process (cumulative over the cases so far)"
                    : "peak memory: ru_maxrss of a child process running that case alone",
       revision, MachineNote());

@@ -19,7 +19,9 @@ RunTiming SummarizeFrames(const std::vector<FrameTiming>& frames, const backend:
       split = split || f.frontend.extract_ms > 0.0;
     }
     frame_ms.push_back(f.estimator_ms);
-    total_ms.push_back(f.tracking_ms + f.estimator_ms);
+    // Per frame processed: a skipped or dropped frame (--realtime behind) only buffers its IMU,
+    // and its ~0 ms would pull the median down by the share of such frames.
+    if (f.tracked) total_ms.push_back(f.tracking_ms + f.estimator_ms);
   }
   RunTiming t;
   t.tracking = Summarize(tracked_ms);

@@ -1,5 +1,6 @@
 // The runner's per-frame timing: one entry per frame read, tracking and estimator time of the same
-// frame side by side, skipped frames included (with no tracking time), in both runner modes.
+// frame side by side, skipped frames included (with no tracking time), in both runner modes; the
+// per-frame totals summarize the processed frames only.
 #include <gtest/gtest.h>
 
 #include <set>
@@ -67,7 +68,8 @@ void ExpectAlignedTiming(bool deterministic) {
   const nlohmann::json stats = pipeline::ToJson(r.stats);  // as stats.json has it
   const auto& timing = stats["timing"];
   EXPECT_EQ(stats["frames_skipped"].get<int>(), 2);
-  EXPECT_EQ(timing["total_per_frame"]["count"].get<int>(), n);
+  EXPECT_EQ(timing["total_per_frame"]["count"].get<int>(), n - 2) << "totals are of the processed frames";
+  EXPECT_EQ(timing["estimator_per_frame"]["count"].get<int>(), n) << "the estimator sees every frame's IMU";
   EXPECT_EQ(timing["tracking"]["count"].get<int>(), n - 2) << "tracking is summarized over tracked frames";
   EXPECT_EQ(stats["last_frame_t_ns"].get<Timestamp>(), seq.frames.back().t) << "the skipped last frame was read last";
 }
