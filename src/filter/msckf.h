@@ -74,6 +74,16 @@ class Msckf : public backend::VioEstimator {
   const FilterState& state() const { return s_; }
   // SLAM features initialized into the state since the start (diagnostics).
   int slam_features_initialized() const { return slam_initialized_; }
+  // The chi-square gate since the start: features tested, rejected, and the sum of their
+  // Mahalanobis distances d2 and degrees of freedom. With the noise the filter assumes, d2 / dof
+  // averages 1 and ~(1 - chi2_probability) are rejected; far below 1, the assumed pixel sigma
+  // overstates the residuals (and the gate rejects nothing).
+  struct GateStats {
+    long tested = 0, rejected = 0;
+    double sum_d2 = 0, sum_dof = 0;
+    double MeanD2PerDof() const { return sum_dof > 0 ? sum_d2 / sum_dof : 0.0; }
+  };
+  const GateStats& gate_stats() const { return gate_stats_; }
 
  private:
   struct TrackObservation {
@@ -158,8 +168,12 @@ class Msckf : public backend::VioEstimator {
   bool Cam0TranslationHeld() const;  // mono and not excited (SLAM anchors then give it no column)
   // Fisheye lenses: each observation's two rows (r, H_x, H_f) times W sigma, W its lens's square-root
   // information (backend/observation_whitening.h) and sigma = pixel_sigma / focal_px, so that every
-  // row keeps the one noise sigma^2 the gate and the update assume. Pinhole lenses: unchanged.
+  // row keeps the one noise sigma^2 the gate and the update assume. Pinhole lenses: unchanged,
+  // or by their lens too with msckf.whiten_pinhole_by_lens.
   void WhitenByLens(const std::vector<FeatureObservation>& obs, FeatureLinearization* f) const;
+  // sigma W of one observation (identity: the single W), with msckf.whiten_pinhole_by_lens for
+  // pinhole lenses too: J / focal_px, J = d uv / d xy of the lens there.
+  Mat2 LensWhitening(int cam, const Vec2& xy) const;
   // Both extrinsics estimated: a stereo track is used as its cameras' two tracks while the
   // rotations are uncertain (per_camera_extrinsic_sigma_rad), and later when it failed.
   bool StereoGeometryUncertain() const;
@@ -220,6 +234,7 @@ class Msckf : public backend::VioEstimator {
   backend::EstimatorStats stats_;
   std::vector<double> chi2_;  // by degrees of freedom
   int slam_initialized_ = 0;
+  GateStats gate_stats_;
 };
 
 }  // namespace dkvins::filter

@@ -20,6 +20,12 @@ struct MsckfOptions {
   double max_triangulation_rms_px = 3.0;  // triangulated features with a larger reprojection RMS are dropped
   double min_triangulation_angle_deg = 0.5;  // parallax between the rays (stereo included)
   double chi2_probability = 0.95;       // per-feature gate of the Mahalanobis test
+  // Pinhole lenses (radtan, none) too are whitened per observation by the lens Jacobian
+  // (backend/observation_whitening.h does it for fisheye lenses only): the front end's pixel noise
+  // is isotropic in the distorted image, and EuRoC's radtan (k1 -0.28) maps it to 1.4-2.4x the
+  // variance in the normalized plane towards the image edges (feature sim, true sigma: gate
+  // d2 / dof 1.75 with the single W, ~1 with this). Needs estimator.whiten_by_lens.
+  bool whiten_pinhole_by_lens = false;
   // Stereo with estimate_extrinsics: while either camera's extrinsic rotation sigma (largest axis)
   // is above this, each stereo track is used as its two cameras' tracks (msckf_update.cpp); 0: off.
   // Off by default: 0.02 recovers cam0 2 deg / 3 cm off on gentle motion with 1.4 instead of 4.8 cm
@@ -69,6 +75,7 @@ struct MsckfOptions {
     v("max_triangulation_rms_px", &o.max_triangulation_rms_px);
     v("min_triangulation_angle_deg", &o.min_triangulation_angle_deg);
     v("chi2_probability", &o.chi2_probability);
+    v("whiten_pinhole_by_lens", &o.whiten_pinhole_by_lens);
     v("per_camera_extrinsic_sigma_rad", &o.per_camera_extrinsic_sigma_rad);
     v("max_slam_features", &o.max_slam_features);
     v("zero_velocity_update", &o.zero_velocity_update);

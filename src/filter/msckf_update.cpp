@@ -85,11 +85,22 @@ void Msckf::HoldExtrinsicTranslations(FeatureLinearization* f) const {
 
 bool Msckf::Cam0TranslationHeld() const { return !extrinsic_translations_free_ && s_.extrinsics_in_state == 1; }
 
+Mat2 Msckf::LensWhitening(int cam, const Vec2& xy) const {
+  if (whitening_.PerObservation(cam)) return (msckf_.pixel_sigma / options_.focal_px) * whitening_.At(cam, xy);
+  Vec2 uv;
+  Mat2 J;
+  if (!msckf_.whiten_pinhole_by_lens || !options_.whiten_by_lens ||
+      !cameras_[static_cast<size_t>(cam)].camera.DistortFromNormalized(xy, &uv, &J) || !J.allFinite() ||
+      !(std::abs(J.determinant()) > 0.0))
+    return Mat2::Identity();
+  return J / options_.focal_px;
+}
+
 void Msckf::WhitenByLens(const std::vector<FeatureObservation>& obs, FeatureLinearization* f) const {
-  const double sigma = msckf_.pixel_sigma / options_.focal_px;
+  const bool any = msckf_.whiten_pinhole_by_lens && options_.whiten_by_lens;
   for (size_t k = 0; k < obs.size(); ++k) {
-    if (!whitening_.PerObservation(obs[k].cam)) continue;
-    const Mat2 S = sigma * whitening_.At(obs[k].cam, obs[k].xy);
+    if (!any && !whitening_.PerObservation(obs[k].cam)) continue;
+    const Mat2 S = LensWhitening(obs[k].cam, obs[k].xy);
     const auto rows = static_cast<Eigen::Index>(2 * k);
     f->H_x.middleRows<2>(rows) = S * f->H_x.middleRows<2>(rows);
     f->H_f.middleRows<2>(rows) = S * f->H_f.middleRows<2>(rows);
@@ -116,7 +127,11 @@ bool Msckf::PassesGate(const SparseFeatureRows& f, FeatureId id) {
 }
 
 bool Msckf::GateAccepts(double d2, int dof, FeatureId id) {
+  ++gate_stats_.tested;
+  gate_stats_.sum_d2 += d2;
+  gate_stats_.sum_dof += dof;
   if (d2 <= Chi2Threshold(dof)) return true;
+  ++gate_stats_.rejected;
   spdlog::trace("msckf: feature {} gated: {:.1f} > {:.1f} ({} dof)", id, d2, Chi2Threshold(dof), dof);
   return false;
 }
