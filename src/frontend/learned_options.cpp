@@ -21,6 +21,8 @@ std::string LearnedOptions::Check() const {
     return fmt::format("learned.subpixel_radius must be in [0, 8], got {}", subpixel_radius);
   if (!(input_scale > 0.0 && input_scale <= 1.0))
     return fmt::format("learned.input_scale must be in (0, 1], got {}", input_scale);
+  if (mmap_threshold_kb < 0 || mmap_threshold_kb > (1 << 20))
+    return fmt::format("learned.mmap_threshold_kb must be in [0, 1048576], got {}", mmap_threshold_kb);
   if (grid_cell_px < 8) return fmt::format("learned.grid_cell_px must be >= 8, got {}", grid_cell_px);
   if (matcher != "nn" && matcher != "lightglue")
     return fmt::format("learned.matcher must be nn or lightglue, got '{}'", matcher);

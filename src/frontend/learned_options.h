@@ -30,6 +30,10 @@ struct LearnedOptions {
   // The network runs on the image resized by this factor, in (0, 1]; keypoints are returned in
   // full-resolution pixels (LearnedExtractorOptions::input_scale). 1 = full resolution.
   double input_scale = 1.0;
+  // Allocations from this size (KiB) on are mmapped and go back to the OS on free, so that the
+  // network's activations do not stay in the heap (learned_memory.h; process-wide, set when the
+  // model is loaded). 0 = leave the process's malloc settings (core/heap_tuning.h) as they are.
+  int mmap_threshold_kb = 8192;
   std::string matcher = "nn";   // "nn" (mutual nearest neighbour) or "lightglue"
   // L2 bound on unit descriptors for NN matches (0.6 = cosine >= 0.82, the XFeat authors' bound
   // for unconstrained matching). The tracker matches stereo inside the 1 px epipolar band and
@@ -56,6 +60,7 @@ struct LearnedOptions {
     v("grid_cell_px", &o.grid_cell_px);
     v("subpixel_radius", &o.subpixel_radius);
     v("input_scale", &o.input_scale);
+    v("mmap_threshold_kb", &o.mmap_threshold_kb);
     v("min_score_ratio", &o.min_score_ratio);
     v("matcher", &o.matcher);
     v("nn_max_distance", &o.nn_max_distance);

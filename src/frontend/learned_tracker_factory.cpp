@@ -6,8 +6,11 @@
 #include <string>
 #include <vector>
 
+#include <spdlog/spdlog.h>
+
 #include "core/error.h"
 #include "frontend/learned_extractor.h"
+#include "frontend/learned_memory.h"
 #include "frontend/lightglue_matcher.h"
 #include "frontend/matching_tracker.h"
 #include "frontend/nn_matcher.h"
@@ -59,6 +62,9 @@ std::unique_ptr<FeatureExtractor> MakeLearnedExtractor(const FrontendOptions& op
   const LearnedOptions& l = options.learned;
   const std::string file = ExtractorModelFile(options.tracker, l.variant);
   auto model = std::make_shared<const learned::KeypointModel>(FindModel(l, file), TorchOptions(l));
+  // Before the first forward pass; see learned_memory.h.
+  if (!SetLargeBlockMmapThreshold(static_cast<std::size_t>(l.mmap_threshold_kb) << 10))
+    spdlog::warn("frontend: learned.mmap_threshold_kb has no effect with this C library");
   LearnedExtractorOptions eo;
   eo.name = file.substr(0, file.size() - 3);  // "xfeat", "aliked-n16", "disk"
   eo.score_threshold = l.score_threshold;
