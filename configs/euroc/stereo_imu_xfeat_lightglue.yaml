@@ -28,6 +28,13 @@ frontend:
   # (matching_tracker.cpp). Simulated easy 40 s, deterministic: XFeat+NN ATE 1.54 -> 0.73 cm
   # (KLT 0.91) at 41 CPU ms per frame instead of ~200 (scripts/bench_degraded_vio.sh, issue 16).
   describe_interval: 8
+  # LK between descriptor frames as the KLT config: 15 px window, stop at 0.03 px / 10 iterations
+  # (defaults 21 / 0.01 / 30; refine_lk keeps its refine_window with the same stop). 40 s, deterministic, ATE cm: clean seed 1 0.82 -> 0.72,
+  # seed 2 0.71 -> 0.44 (KLT 0.49 / 0.35); fast_blur 1.08 -> 1.26, low_light 0.58 -> 0.66, both
+  # still below KLT (1.55 / 0.70). docs/learned_frontends.md, "the levers measured".
+  klt_window: 15
+  klt_epsilon: 0.03
+  klt_max_iterations: 10
   describe_below_tracked: 0.5
   skip_ransac_for_learned_matcher: false
   learned:
