@@ -21,6 +21,20 @@
 namespace dkvins::frontend {
 namespace {
 
+#if defined(__SANITIZE_ADDRESS__)
+#define DKVINS_OWN_ALLOCATOR 1  // AddressSanitizer replaces glibc's malloc (and ignores mallopt)
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define DKVINS_OWN_ALLOCATOR 1
+#endif
+#endif
+#define DKVINS_SKIP_UNDER_OWN_ALLOCATOR()
+#if defined(DKVINS_OWN_ALLOCATOR)
+#undef DKVINS_SKIP_UNDER_OWN_ALLOCATOR
+#define DKVINS_SKIP_UNDER_OWN_ALLOCATOR() \
+  GTEST_SKIP() << "AddressSanitizer's allocator replaces glibc's: it has no mmap threshold to check"
+#endif
+
 #if defined(__GLIBC__)
 char* volatile g_sink = nullptr;  // keeps the compiler from eliding malloc / free pairs
 
@@ -40,6 +54,7 @@ constexpr std::size_t kMiB = 1 << 20;
 // A block is mmapped only when the heap's free space cannot serve it (glibc's sysmalloc), and
 // the pipeline's settings keep freed heap space: each check asks for more than was freed before.
 TEST(LearnedMemory, BlocksFromTheThresholdOnAreMmappedUnderThePipelineHeapSettings) {
+  DKVINS_SKIP_UNDER_OWN_ALLOCATOR();
   KeepFreedMemoryInHeap();  // what dkvins and its benchmarks run under
   EXPECT_EQ(MmappedGrowth(8 * kMiB), 0) << "the pipeline's settings serve 8 MiB from the heap";
   ASSERT_TRUE(SetLargeBlockMmapThreshold(4 * kMiB));
@@ -53,6 +68,7 @@ TEST(LearnedMemory, BlocksFromTheThresholdOnAreMmappedUnderThePipelineHeapSettin
 }
 
 TEST(LearnedMemory, MakeLearnedExtractorAppliesTheConfiguredThreshold) {
+  DKVINS_SKIP_UNDER_OWN_ALLOCATOR();
   DKVINS_REQUIRE_BUILT_MODEL(path, "xfeat.pt");
   FrontendOptions o;
   o.tracker = "xfeat";
