@@ -18,6 +18,18 @@ using test::ImuBetween;
 using test::MsckfType;
 using test::Simulate;
 
+// Starts the filter from the true state 1 s in (frame 20) and feeds it the rest of the sequence.
+void RunFromTheTrueState(const sim::FeatureSequence& s, Msckf* f) {
+  const int first = 20;
+  const GroundTruthState* g = s.StateAt(s.frames[first].t);
+  imu::NavState x;
+  x.T_W_B = g->T_W_B;
+  x.v_W = g->v_W;
+  f->ProcessFrame(s.frames[first - 1], ImuBetween(s.imu, s.imu.front().t - 1, s.frames[first].t));
+  f->StartFromState(x, s.frames[first].t);
+  Feed(*f, s, first + 1, -1);
+}
+
 // Pose NEES of the IMU at the end of a short run started from the true state.
 double FinalPoseNees(std::uint32_t seed, bool fej, int max_slam_features) {
   const auto s = Simulate(sim::TrajectoryKind::kEasy, 6.0, 0.0, seed);
@@ -30,14 +42,7 @@ double FinalPoseNees(std::uint32_t seed, bool fej, int max_slam_features) {
   mo.init_accel_bias_sigma = 0.03;
   mo.init_roll_pitch_sigma_rad = 1e-3;
   Msckf f(MsckfType(backend::SensorMode::kStereoImu), mo, s.cameras, s.noise);
-  const int first = 20;  // 1 s in
-  const GroundTruthState* g = s.StateAt(s.frames[first].t);
-  imu::NavState x;
-  x.T_W_B = g->T_W_B;
-  x.v_W = g->v_W;
-  f.ProcessFrame(s.frames[first - 1], ImuBetween(s.imu, s.imu.front().t - 1, s.frames[first].t));
-  f.StartFromState(x, s.frames[first].t);
-  Feed(f, s, first + 1, -1);
+  RunFromTheTrueState(s, &f);
   if (!f.tracking()) return 1e9;
   const ImuState& est = f.state().imu;
   const GroundTruthState* gt = s.StateAt(est.t);
@@ -71,14 +76,7 @@ Msckf::GateStats GateStatsOfRun(double pixel_sigma, bool whiten_pinhole_by_lens)
   mo.pixel_sigma = pixel_sigma;
   mo.whiten_pinhole_by_lens = whiten_pinhole_by_lens;
   Msckf f(MsckfType(backend::SensorMode::kStereoImu), mo, s.cameras, s.noise);
-  const int first = 20;
-  const GroundTruthState* g = s.StateAt(s.frames[first].t);
-  imu::NavState x;
-  x.T_W_B = g->T_W_B;
-  x.v_W = g->v_W;
-  f.ProcessFrame(s.frames[first - 1], ImuBetween(s.imu, s.imu.front().t - 1, s.frames[first].t));
-  f.StartFromState(x, s.frames[first].t);
-  Feed(f, s, first + 1, -1);
+  RunFromTheTrueState(s, &f);
   EXPECT_TRUE(f.tracking());
   const Msckf::GateStats st = f.gate_stats();
   std::printf("pixel_sigma %.2f, pinhole whitened %d: %ld features gated, %ld rejected, mean d2/dof %.3f\n", pixel_sigma,
