@@ -359,6 +359,14 @@ struct VisualProblem {
   }
   // Observations touching pose 0 or a landmark anchored in frame 0.
   static bool TouchesFirst(const Obs& o) { return o.i == 0 || o.j == 0 || (o.l >= 0 && Anchor(o.l) == 0); }
+  // Indices into Blocks(o, s) of what marginalizing frame 0 drops: pose 0 and o's landmark.
+  std::vector<int> FirstFrameDrops(const Obs& o, VisualState& s) {
+    const std::vector<double*> blocks = Blocks(o, s);
+    std::vector<int> drop;
+    for (size_t k = 0; k < blocks.size(); ++k)
+      if (blocks[k] == s.pose[0].data() || (o.l >= 0 && blocks[k] == s.rho[o.l].data())) drop.push_back(static_cast<int>(k));
+    return drop;
+  }
 
   void SetUpBlocks(ceres::Problem& problem, VisualState& s, PoseManifold* manifold, int first_pose) {
     for (int k = first_pose; k < kPoses; ++k) problem.SetManifold(s.pose[k - first_pose].data(), manifold);
@@ -391,10 +399,7 @@ TEST(Marginalization, VisualWindowMatchesFullBatchAtOptimum) {
     for (const auto& o : vp.obs) {
       if (!VisualProblem::TouchesFirst(o)) continue;
       const std::vector<double*> blocks = vp.Blocks(o, work);
-      std::vector<int> drop;
-      for (size_t k = 0; k < blocks.size(); ++k)
-        if (blocks[k] == work.pose[0].data() || (o.l >= 0 && blocks[k] == work.rho[o.l].data())) drop.push_back(k);
-      info.AddResidualBlock(o.cost, o.loss, blocks, drop);
+      info.AddResidualBlock(o.cost, o.loss, blocks, vp.FirstFrameDrops(o, work));
     }
     auto prior = info.Marginalize();
     // Kept: poses 1..4 and both extrinsics.
@@ -451,10 +456,7 @@ TEST(Marginalization, PriorEqualsDenseSchurComplementWithRobustLoss) {
   for (const auto& o : vp.obs) {
     if (!VisualProblem::TouchesFirst(o)) continue;
     const std::vector<double*> blocks = vp.Blocks(o, s);
-    std::vector<int> drop;
-    for (size_t k = 0; k < blocks.size(); ++k)
-      if (blocks[k] == s.pose[0].data() || (o.l >= 0 && blocks[k] == s.rho[o.l].data())) drop.push_back(k);
-    info.AddResidualBlock(o.cost, o.loss, blocks, drop);
+    info.AddResidualBlock(o.cost, o.loss, blocks, vp.FirstFrameDrops(o, s));
     ids.push_back(problem.AddResidualBlock(const_cast<ceres::CostFunction*>(o.cost.get()),
                                            const_cast<ceres::LossFunction*>(o.loss.get()), blocks));
   }
@@ -502,10 +504,7 @@ TEST(Marginalization, PriorEqualsDenseSchurComplementWithRobustLoss) {
   for (const auto& o : vp.obs) {
     if (!VisualProblem::TouchesFirst(o)) continue;
     const std::vector<double*> blocks = vp.Blocks(o, s);
-    std::vector<int> drop;
-    for (size_t q = 0; q < blocks.size(); ++q)
-      if (blocks[q] == s.pose[0].data() || (o.l >= 0 && blocks[q] == s.rho[o.l].data())) drop.push_back(q);
-    plain.AddResidualBlock(o.cost, nullptr, blocks, drop);
+    plain.AddResidualBlock(o.cost, nullptr, blocks, vp.FirstFrameDrops(o, s));
   }
   EXPECT_GT((plain.Marginalize()->Information() - Hs).norm(), 1e-3 * Hs.norm());
 }
@@ -526,10 +525,7 @@ TEST(MarginalizationInfo, ConstantBlocksLeaveTheOtherBlocksPriorUnchanged) {
       for (const auto& o : vp.obs) {
         if (!VisualProblem::TouchesFirst(o)) continue;
         const std::vector<double*> blocks = vp.Blocks(o, s);
-        std::vector<int> drop;
-        for (size_t k = 0; k < blocks.size(); ++k)
-          if (blocks[k] == s.pose[0].data() || (o.l >= 0 && blocks[k] == s.rho[o.l].data())) drop.push_back(k);
-        info.AddResidualBlock(o.cost, o.loss, blocks, drop);
+        info.AddResidualBlock(o.cost, o.loss, blocks, vp.FirstFrameDrops(o, s));
       }
       return info.Marginalize();
     };
