@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "backend/block_kernels.h"
 #include "backend/marginalization.h"
 #include "backend/parameter_blocks.h"
 #include "backend/robust_correction.h"
@@ -138,7 +139,9 @@ struct TwoRows {
 // (first row's product plus the second's, then added), so the result is the same to the bit.
 template <int T>
 inline void AddTransposeTimes(double* out, const double* A0, const double* A1, double b0, double b1, int n) {
-  if constexpr (T > 0) {  // Eigen's packets (the plain loop is not vectorized: the arrays may alias)
+  if constexpr (T == 6) {
+    kernels::AddTwoRowTimes6(out, A0, A1, b0, b1);  // the same sums, AVX2 where the CPU has it
+  } else if constexpr (T > 0) {  // Eigen's packets (the plain loop is not vectorized: the arrays may alias)
     using V = Eigen::Matrix<double, T, 1>;
     Eigen::Map<V>(out) += Eigen::Map<const V>(A0) * b0 + Eigen::Map<const V>(A1) * b1;
   } else {
@@ -149,9 +152,13 @@ inline void AddTransposeTimes(double* out, const double* A0, const double* A1, d
 // H_ab += J_a^T J_b into the column-major H (leading dimension ld) at (oa, ob).
 template <int Ta, int Tb>
 inline void AddBlockProduct(double* H, Eigen::Index ld, int oa, int ob, const TwoRows& a, const TwoRows& b) {
-  const int tb = Tb > 0 ? Tb : b.t;
-  for (int l = 0; l < tb; ++l)
-    AddTransposeTimes<Ta>(H + (ob + l) * ld + oa, a.x0, a.x1, b.x0[l], b.x1[l], a.t);
+  if constexpr (Ta == 6 && Tb == 6) {
+    kernels::AddTwoRowProduct6x6(H + ob * ld + oa, ld, a.x0, a.x1, b.x0, b.x1);
+  } else {
+    const int tb = Tb > 0 ? Tb : b.t;
+    for (int l = 0; l < tb; ++l)
+      AddTransposeTimes<Ta>(H + (ob + l) * ld + oa, a.x0, a.x1, b.x0[l], b.x1[l], a.t);
+  }
 }
 
 // The loss correction of J (robust_correction.h's CorrectJacobian) on the first t columns, in place.
@@ -377,15 +384,19 @@ namespace {
 template <int Ta, int Tb>
 inline void SubtractOuter(double* S, Eigen::Index ld, int oa, int ob, const double* u, const double* v, int ta,
                           int tb) {
-  const int n = Tb > 0 ? Tb : tb;
-  for (int l = 0; l < n; ++l) {
-    double* col = S + (ob + l) * ld + oa;
-    const double vl = v[l];
-    if constexpr (Ta > 0) {
-      using V = Eigen::Matrix<double, Ta, 1>;
-      Eigen::Map<V>(col) -= vl * Eigen::Map<const V>(u);
-    } else {
-      for (int k = 0; k < ta; ++k) col[k] -= vl * u[k];
+  if constexpr (Ta == 6 && Tb == 6) {
+    kernels::SubtractOuter6x6(S + ob * ld + oa, ld, u, v);  // the same products, AVX2 where the CPU has it
+  } else {
+    const int n = Tb > 0 ? Tb : tb;
+    for (int l = 0; l < n; ++l) {
+      double* col = S + (ob + l) * ld + oa;
+      const double vl = v[l];
+      if constexpr (Ta > 0) {
+        using V = Eigen::Matrix<double, Ta, 1>;
+        Eigen::Map<V>(col) -= vl * Eigen::Map<const V>(u);
+      } else {
+        for (int k = 0; k < ta; ++k) col[k] -= vl * u[k];
+      }
     }
   }
 }
