@@ -3,7 +3,14 @@
 # mav0/*/sensor.yaml files; this file holds only estimator and front-end settings.
 estimator:
   mode: stereo_imu
-  window_size: 10
+  # 7 keyframes (default 10; issue 14): the estimator takes 49.4 -> 33.6 M instructions per
+  # frame (callgrind, easy seed 1), and every stereo_imu case measured is more accurate but one
+  # (easy seed 2, +0.01 cm). 40 s sims, deterministic, loop off, ATE cm, window 10 -> 7: easy
+  # seeds 1/2/3 0.49/0.35/0.43 -> 0.44/0.36/0.37, aggressive 0.66/0.88/0.78 -> 0.57/0.85/0.76;
+  # the degraded renderings of scripts/bench_degraded_vio.sh (loop on) fast_blur 1.55 -> 1.35,
+  # low_light 0.69 -> 0.59, exposure_jumps 0.79 -> 0.73, low_texture 0.65 -> 0.61. mono_imu and
+  # stereo keep 10 (window 8 cost them 10-15 %).
+  window_size: 7
   keyframe_parallax_px: 10.0
   pixel_sigma: 1.5
   max_iterations: 8
