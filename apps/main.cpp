@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/heap_tuning.h"
 #include "core/log.h"
+#include "learned/omp_wait.h"
 
 namespace dkvins::app {
 std::vector<Command>& Commands() {
@@ -25,6 +26,7 @@ GlobalOptions& Globals() {
 
 int main(int argc, char** argv) {
   using namespace dkvins::app;
+  dkvins::learned::RestartWithPassiveOmpWait(argv);  // before anything else: libgomp is loaded already
   dkvins::KeepFreedMemoryInHeap();
   // Log lines (info, warnings about damaged input) go to stderr; stdout carries results only.
   spdlog::set_default_logger(spdlog::stderr_color_mt("dkvins"));

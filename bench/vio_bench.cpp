@@ -44,6 +44,7 @@
 #include "core/sample_stats.h"
 #include "eval/metrics.h"
 #include "io/trajectory_io.h"
+#include "learned/omp_wait.h"
 #include "pipeline/frame_source.h"
 #include "pipeline/stage_stats.h"
 #include "pipeline/system_config.h"
@@ -696,6 +697,7 @@ int Main(int argc, char** argv) {
 }  // namespace dkvins::bench
 
 int main(int argc, char** argv) {
+  dkvins::learned::RestartWithPassiveOmpWait(argv);  // as the dkvins CLI (learned/omp_wait.h); children inherit it
   dkvins::KeepFreedMemoryInHeap();  // as the dkvins CLI: the same allocator behaviour as a real run
   try {
     return dkvins::bench::Main(argc, argv);

@@ -35,6 +35,8 @@ std::string LearnedOptions::Check() const {
     return fmt::format("learned.width_confidence must be <= 1 (negative disables), got {}", width_confidence);
   if (!(filter_threshold >= 0.0 && filter_threshold < 1.0))
     return fmt::format("learned.filter_threshold must be in [0, 1), got {}", filter_threshold);
+  if (stereo_matching != "descriptor" && stereo_matching != "lk" && stereo_matching != "seeded")
+    return fmt::format("learned.stereo_matching must be descriptor, lk or seeded, got '{}'", stereo_matching);
   return "";
 }
 

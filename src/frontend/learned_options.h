@@ -46,6 +46,11 @@ struct LearnedOptions {
   double width_confidence = 0.99;  // point pruning threshold; -1 = never prune
   double filter_threshold = 0.1;   // minimum match score
   // Skipping temporal RANSAC with LightGlue: frontend.skip_ransac_for_learned_matcher.
+  // Right observations on descriptor frames (MatchingTracker): "descriptor" matches keypoints
+  // detected in the right image (refine_lk then moves them by LK); "lk" follows each left point
+  // into the right image by LK, as between descriptor frames and as the KLT tracker does (no
+  // network on the right image); "seeded" matches by descriptor and starts that LK at the match.
+  std::string stereo_matching = "descriptor";
 
   // The one list of the YAML keys (core/option_fields.h).
   template <class Self, class V>
@@ -68,6 +73,7 @@ struct LearnedOptions {
     v("depth_confidence", &o.depth_confidence);
     v("width_confidence", &o.width_confidence);
     v("filter_threshold", &o.filter_threshold);
+    v("stereo_matching", &o.stereo_matching);
   }
 
   std::string Check() const;  // "" when valid

@@ -16,6 +16,7 @@
 // observations from the left image, started at the previous disparity; no track starts there. A
 // track keeps its last descriptor frame's descriptor for the next descriptor frame's matching.
 // LK follows images equalised by follow_equalization (the extractor's own by default).
+// learned.stereo_matching lk / seeded: step (5) by that stereo LK too (seeded: from the match).
 #include "frontend/matching_tracker.h"
 
 #include <algorithm>
@@ -387,7 +388,15 @@ struct MatchingTracker::Impl {
       cur.length[j] = prev.length[kept_rows[j]] + 1;
       out.features.push_back(OutputFeature(cur, j));
     }
-    if (use_right) out.num_rejected_epipolar = FollowStereo(pyr, right_img, kept_rows, &cur, &out);
+    if (use_right) {  // right observations by LK from the left image
+      std::vector<cv::Point2f> guess;
+      for (size_t j = 0; j < out.features.size(); ++j) guess.push_back(StereoGuess(kept_rows[j], out.features[j]));
+      out.num_rejected_epipolar = StereoByLk(pyr, right_img, std::move(guess), &out);
+      for (size_t j = 0; j < out.features.size(); ++j) {
+        cur.has_right[j] = out.features[j].has_right;
+        cur.uv1[j] = out.features[j].uv1;
+      }
+    }
     prev = std::move(cur);
     prev_img = net_img;
     prev_pyr = std::move(pyr);
@@ -396,45 +405,68 @@ struct MatchingTracker::Impl {
     return out;
   }
 
-  // Right observations of a followed frame by LK from the left image; prev_rows[j] is the
-  // previous-frame keypoint of cur's keypoint j. Returns the number rejected by the epipolar check.
-  int FollowStereo(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right_img, const std::vector<int>& prev_rows,
-                   FrameState* cur, FeatureFrame* out) const {
+  // Where stereo LK starts for out feature f, the left keypoint i of prev moved there (-1: a new
+  // track): the previous disparity moved with the left observation when i had a right one, else
+  // infinite depth (the inter-camera rotation and the right intrinsics applied).
+  cv::Point2f StereoGuess(int i, const TrackedFeature& f) const {
+    Vec2 guess = f.uv0;
+    cv::Point2f uv;
+    if (i >= 0 && prev.has_right[i]) guess = prev.uv1[i] + (f.uv0 - ToVec(prev.feats.keypoints[i].pt));
+    else if (ProjectRotated(pair.R_10, f.xy0, pair.cam1, &uv)) guess = ToVec(uv);
+    return {static_cast<float>(guess.x()), static_cast<float>(guess.y())};
+  }
+
+  // Right observations of out->features by LK from the left image, feature j started at
+  // guess[j] (replacing any it had). Returns the number rejected by the epipolar / depth check.
+  int StereoByLk(const std::vector<cv::Mat>& left_pyr, const cv::Mat& right_img, std::vector<cv::Point2f> pr,
+                 FeatureFrame* out) const {
     if (out->features.empty()) return 0;
     const std::vector<cv::Mat> right_pyr = BuildLkPyramid(
         right_img, opt, opt.stereo_back_check ? LkPyramid::kWithDerivatives : LkPyramid::kImagesOnly);
-    std::vector<cv::Point2f> pl, pr;
-    for (size_t j = 0; j < out->features.size(); ++j) {
-      const TrackedFeature& f = out->features[j];
+    std::vector<cv::Point2f> pl;
+    for (const TrackedFeature& f : out->features)
       pl.emplace_back(static_cast<float>(f.uv0.x()), static_cast<float>(f.uv0.y()));
-      const int i = prev_rows[j];
-      Vec2 guess = f.uv0;
-      if (prev.has_right[i]) {  // the previous disparity, moved with the left observation
-        guess = prev.uv1[i] + (f.uv0 - ToVec(prev.feats.keypoints[i].pt));
-      } else {  // infinite depth: the inter-camera rotation and the right intrinsics applied
-        cv::Point2f uv;
-        if (ProjectRotated(pair.R_10, f.xy0, pair.cam1, &uv)) guess = ToVec(uv);
-      }
-      pr.emplace_back(static_cast<float>(guess.x()), static_cast<float>(guess.y()));
-    }
     const std::vector<char> ok = FollowLk(left_pyr, right_pyr, pl, &pr, opt, opt.stereo_back_check);
     int rejected = 0;
     for (size_t j = 0; j < pl.size(); ++j) {
+      TrackedFeature& f = out->features[j];
+      f.has_right = false;
       Vec2 xy1;
       if (!ok[j] || !Inside(pr[j], pair.cam1) || !to_normalized(pair.cam1, ToVec(pr[j]), &xy1)) continue;
-      TrackedFeature& f = out->features[j];
-      if (!(pair.EpipolarDistancePx(f.xy0, xy1) < opt.epipolar_threshold_px) ||
-          !InFrontOfBoth(f.xy0, xy1)) {
+      if (!(pair.EpipolarDistancePx(f.xy0, xy1) < opt.epipolar_threshold_px) || !InFrontOfBoth(f.xy0, xy1)) {
         ++rejected;
         continue;
       }
       f.has_right = true;
       f.uv1 = ToVec(pr[j]);
       f.xy1 = xy1;
-      cur->has_right[j] = 1;
-      cur->uv1[j] = f.uv1;
     }
     return rejected;
+  }
+
+  // Right observations of a descriptor frame (learned.stereo_matching): descriptor matches,
+  // LK from the left point, or LK started at the descriptor match (where there is none, at the
+  // previous disparity or infinite depth). left_pyr: LK pyramid of the follow_pre left image.
+  // Returns the number of right observations rejected by the epipolar / depth check.
+  int DescriptorFrameStereo(const cv::Mat& img, const cv::Mat& gray1, const std::vector<cv::Mat>& left_pyr,
+                            const FrameState& cur, const std::vector<int>& from_prev, const std::vector<int>& chosen,
+                            FeatureFrame* out) {
+    const std::string& how = opt.learned.stereo_matching;
+    const cv::Mat right_img = how == "lk" ? cv::Mat() : pre.Apply(gray1);
+    const int rejected = how == "lk" ? 0 : MatchStereo(img, right_img, cur, chosen, out);
+    if (how == "descriptor") return rejected;
+    std::vector<cv::Point2f> guess;
+    for (size_t s = 0; s < chosen.size(); ++s) {
+      const TrackedFeature& f = out->features[s];
+      if (f.has_right) {
+        guess.emplace_back(static_cast<float>(f.uv1.x()), static_cast<float>(f.uv1.y()));
+      } else {
+        const int i = from_prev[chosen[s]];
+        guess.push_back(StereoGuess(i >= 0 && prev.id[i] != 0 ? i : -1, f));
+      }
+    }
+    const cv::Mat follow_right = follow_own || right_img.empty() ? follow_pre.Apply(gray1) : right_img;
+    return StereoByLk(left_pyr, follow_right, std::move(guess), out);
   }
 
   FeatureFrame Track(Timestamp t, const cv::Mat& left, const cv::Mat& right) {
@@ -453,8 +485,6 @@ struct MatchingTracker::Impl {
     const cv::Mat gray1 = use_right ? CheckedGray(right, pair.cam1, who, "right", t) : cv::Mat();
     if (!DescribeThisFrame())
       return FollowFrame(std::move(out), follow_img, use_right ? follow_pre.Apply(gray1) : cv::Mat(), img, use_right);
-    const cv::Mat right_img = use_right ? pre.Apply(gray1) : cv::Mat();
-
     FrameState cur;
     const auto t_extract = std::chrono::steady_clock::now();
     cur.feats = extractor->Extract(img, opt.match_candidates, mask0);
@@ -495,7 +525,9 @@ struct MatchingTracker::Impl {
     if (opt.refine_lk && have_prev && !prev_img.empty()) RefineTemporal(img, from_prev, chosen, &cur);
     out.features.reserve(chosen.size());
     for (int j : chosen) out.features.push_back(OutputFeature(cur, j));
-    if (use_right) out.num_rejected_epipolar = MatchStereo(img, right_img, cur, chosen, &out);
+    std::vector<cv::Mat> pyr;  // follow_img's LK pyramid: stereo LK, and the next followed frame's start
+    if (follow || opt.learned.stereo_matching != "descriptor") pyr = BuildLkPyramid(follow_img, opt);
+    if (use_right) out.num_rejected_epipolar = DescriptorFrameStereo(img, gray1, pyr, cur, from_prev, chosen, &out);
     for (size_t s = 0; s < chosen.size(); ++s) {
       cur.has_right[chosen[s]] = out.features[s].has_right;
       cur.uv1[chosen[s]] = out.features[s].uv1;
@@ -503,7 +535,7 @@ struct MatchingTracker::Impl {
 
     prev = std::move(cur);
     if (opt.refine_lk || follow) prev_img = img;
-    if (follow) prev_pyr = BuildLkPyramid(follow_img, opt);
+    if (follow) prev_pyr = std::move(pyr);
     have_prev = true;
     frames_since_described = 0;
     tracks_when_described = static_cast<int>(chosen.size());

@@ -1,7 +1,7 @@
 # Runtime of the exported TorchScript models. LibTorch is not linked into dkvins: it lives in a
 # plugin, libdkvins_torch.so (plugin/torch_plugin.cpp, the only file that includes torch headers),
 # which TorchModel loads with dlopen on first use (learned/torch_plugin.h says why).
-dkvins_module(learned SOURCES host_tensor.cpp keypoint_model.cpp lightglue_model.cpp torch_model.cpp
+dkvins_module(learned SOURCES host_tensor.cpp keypoint_model.cpp lightglue_model.cpp omp_wait.cpp torch_model.cpp
               DEPS dkvins_core opencv_core)
 target_link_libraries(dkvins_learned PRIVATE fmt::fmt ${CMAKE_DL_LIBS})
 # Last place searched for models: the build tree's models/ (written by the `models` target).

@@ -483,5 +483,65 @@ TEST(MatchingTracker, FollowEqualizationKeepsTracksThroughAGainChange) {
   EXPECT_THROW(MakeOrb(bad, Pinhole(), nullptr), ConfigError);
 }
 
+// learned.stereo_matching on descriptor frames (here every frame, describe_interval 1, refine_lk
+// off): "descriptor" takes the right ORB keypoint matched (quantised to its pyramid level),
+// "lk" follows the left point by LK and runs no extractor on the right image, "seeded" starts
+// that LK at the match. Disparity 20 px exactly.
+class CountingExtractor : public FeatureExtractor {
+ public:
+  CountingExtractor(std::unique_ptr<FeatureExtractor> inner, int* calls) : inner_(std::move(inner)), calls_(calls) {}
+  std::string name() const override { return inner_->name(); }
+  DescriptorType descriptor_type() const override { return inner_->descriptor_type(); }
+  ExtractedFeatures Extract(const cv::Mat& gray, int max_features, const cv::Mat& mask) override {
+    ++*calls_;
+    return inner_->Extract(gray, max_features, mask);
+  }
+
+ private:
+  std::unique_ptr<FeatureExtractor> inner_;
+  int* calls_;
+};
+
+TEST(MatchingTracker, StereoMatchingByLkFindsExactDisparitiesWithoutRightExtraction) {
+  const CameraCalibration cam0 = Pinhole(), cam1 = Pinhole(Vec3(0.1, 0.0, 0.0));
+  std::map<std::string, double> median;
+  std::map<std::string, int> stereo, total, calls;
+  for (const std::string how : {"descriptor", "lk", "seeded"}) {
+    FrontendOptions o = OrbOptions();
+    o.learned.stereo_matching = how;
+    MatchingTracker tracker(o, cam0, &cam1,
+                            std::make_unique<CountingExtractor>(std::make_unique<OpenCvExtractor>("orb", o.descriptor), &calls[how]),
+                            std::make_unique<BruteForceMatcher>(o.descriptor.ratio, false),
+                            std::make_unique<BruteForceMatcher>(o.descriptor.ratio, false));
+    std::vector<double> err;
+    for (int k = 0; k < 4; ++k) {
+      const FeatureFrame f = tracker.Track(1000 * k, Frame(5 * k, -3 * k), Frame(5 * k - 20, -3 * k));
+      for (const auto& a : f.features) {
+        ++total[how];
+        if (!a.has_right) continue;
+        ++stereo[how];
+        err.push_back((a.uv1 - (a.uv0 - Vec2(20.0, 0.0))).norm());
+        EXPECT_NEAR(a.xy1.x(), (a.uv1.x() - 320.0) / kF, 1e-9);
+      }
+    }
+    median[how] = MedianOf(err);
+    std::cout << how << ": stereo " << stereo[how] << " of " << total[how] << ", median disparity error "
+              << median[how] << " px, extractor calls " << calls[how] << "\n";
+  }
+  EXPECT_GT(median["descriptor"], 0.3);  // the matched keypoints alone are not sub-pixel accurate
+  EXPECT_LT(median["lk"], 0.05);
+  EXPECT_LT(median["seeded"], 0.05);
+  EXPECT_EQ(calls["lk"], 4);  // left images only
+  EXPECT_EQ(calls["descriptor"], 8);
+  EXPECT_EQ(calls["seeded"], 8);
+  // LK from the left point finds a right observation for nearly every track (the texture is
+  // everywhere), the descriptor match only where the right detector fired.
+  EXPECT_GE(stereo["lk"], 0.9 * total["lk"]);
+  EXPECT_GE(stereo["seeded"], 0.9 * total["seeded"]);
+  FrontendOptions bad = OrbOptions();
+  bad.learned.stereo_matching = "flow";
+  EXPECT_THROW(MakeOrb(bad, cam0, &cam1), ConfigError);
+}
+
 }  // namespace
 }  // namespace dkvins::frontend
