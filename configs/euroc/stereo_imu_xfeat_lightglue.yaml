@@ -53,6 +53,12 @@ frontend:
     depth_confidence: 0.95
     width_confidence: 0.99
     filter_threshold: 0.1
+    # Right observations on descriptor frames by LK from the left point (as between them and as
+    # KLT), not by LighterGlue on right keypoints: the network runs on the left image only. 40 s,
+    # deterministic, ATE cm: clean seeds 1 / 2 / 3 0.72 / 0.44 / 0.79 -> 0.70 / 0.44 / 0.70 (KLT
+    # 0.49 / 0.35 / 0.43), fast_blur 1.26 -> 1.21, low_light 0.66 -> 0.65 (KLT 1.55 / 0.70).
+    # docs/learned_frontends.md, "the clean gap: stereo by LK, the remaining levers".
+    stereo_matching: lk
 loop:
   # Loop closure and relocalization (OUT/trajectory_loop.tum). The default vocabulary
   # vocab/orb_default.bin is built by `bash scripts/build.sh` (target vocab_default) and found next

@@ -26,6 +26,7 @@ TEST(LearnedOptions, DefaultsValidAndRoundTrip) {
   a.grid_cell_px = 32;
   a.subpixel_radius = 1;
   a.min_score_ratio = 0.5;
+  a.stereo_matching = "lk";
   YAML::Node n;
   a.Save(n);
   LearnedOptions b;
@@ -50,6 +51,9 @@ TEST(LearnedOptions, InvalidValuesAreNamed) {
   o = LearnedOptions();
   o.min_score_ratio = -0.1;
   EXPECT_NE(o.Check().find("min_score_ratio"), std::string::npos);
+  o = LearnedOptions();
+  o.stereo_matching = "flow";
+  EXPECT_NE(o.Check().find("stereo_matching"), std::string::npos);
   EXPECT_THROW(LearnedOptions().Load(ConfigNode::LoadString("treads: 2\n", "c.yaml")), ConfigError);
 }
 
