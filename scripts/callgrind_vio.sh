@@ -20,7 +20,8 @@ if [ -n "$hwy" ]; then
   python3 -c "import sys; b=open(sys.argv[1],'rb').read(); open(sys.argv[2],'wb').write(b.replace(b'\x0f\x01\xf9', b'\x0f\x31\x90'))" \
     "$hwy" "$work/lib/libhwy.so.1"
 fi
-LD_LIBRARY_PATH="$work/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" valgrind --tool=callgrind \
+# OMP_WAIT_POLICY set: the program then does not restart itself to set it (learned/omp_wait.h).
+OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE} LD_LIBRARY_PATH="$work/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}" valgrind --tool=callgrind \
   --callgrind-out-file="$work/callgrind.out" ./build/dkvins run --dataset "$dataset" --config "$config" \
   --deterministic --no-stream --max-frames "$frames" --out "$work/run" --quiet 2> "$work/valgrind.log"
 n=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['frames'])" "$work/run/stats.json")

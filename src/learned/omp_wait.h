@@ -11,8 +11,9 @@ namespace dkvins::learned {
 
 // When OMP_WAIT_POLICY is not set: sets it to PASSIVE and re-executes the running program
 // (/proc/self/exe) with argv, which then finds it set; does not return then. Returns at once
-// when the user has set it (any value is kept), and also when the re-exec fails (the program
-// then runs with libgomp's default policy).
+// when the user has set it (any value is kept), under valgrind (whose /proc/self/exe is its own
+// tool: scripts/callgrind_vio.sh sets the variable), and when the re-exec fails (the program then
+// runs with libgomp's default policy).
 void RestartWithPassiveOmpWait(char** argv);
 
 }  // namespace dkvins::learned

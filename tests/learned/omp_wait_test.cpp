@@ -40,13 +40,14 @@ const bool kProbed = [] {
 
 // Runs RestartWithPassiveOmpWait in a child with OMP_WAIT_POLICY = policy (nullptr: unset);
 // returns the child's exit status (3: the call returned) and the probe's output ("" if none).
-int RunChild(const char* policy, std::string* probe) {
+int RunChild(const char* policy, std::string* probe, const char* ld_preload = nullptr) {
   const std::string out = testing::TempDir() + "dkvins_omp_probe_" + std::to_string(::getpid()) + ".txt";
   std::remove(out.c_str());
   const pid_t pid = ::fork();
   if (pid == 0) {
     if (policy != nullptr) ::setenv("OMP_WAIT_POLICY", policy, 1); else ::unsetenv("OMP_WAIT_POLICY");
     ::unsetenv("GOMP_SPINCOUNT");
+    if (ld_preload != nullptr) ::setenv("LD_PRELOAD", ld_preload, 1);
     ::setenv("DKVINS_OMP_PROBE", out.c_str(), 1);
     char name[] = "test_learned";
     char* argv[] = {name, nullptr};
@@ -75,6 +76,14 @@ TEST(OmpWait, UnsetPolicyRestartsTheProgramWithLibgompPassive) {
 TEST(OmpWait, PolicySetByTheUserIsKeptWithoutARestart) {
   std::string probe;
   EXPECT_EQ(RunChild("ACTIVE", &probe), 3);
+  EXPECT_TRUE(probe.empty()) << probe;
+}
+
+// Valgrind's preload library in LD_PRELOAD (a missing path here: a restart would warn and run on
+// without it, exit status 0): no restart, the call returns.
+TEST(OmpWait, NoRestartUnderValgrind) {
+  std::string probe;
+  EXPECT_EQ(RunChild(nullptr, &probe, "/nonexistent/vgpreload_core-amd64-linux.so"), 3);
   EXPECT_TRUE(probe.empty()) << probe;
 }
 
