@@ -29,6 +29,8 @@ std::string FrontendOptions::Check() const {
     return fmt::format("klt_epsilon must be a finite number > 0, got {}", klt_epsilon);
   if (!(fb_threshold_px > 0.0 && std::isfinite(fb_threshold_px)))
     return fmt::format("fb_threshold_px must be a finite number > 0, got {}", fb_threshold_px);
+  if (lk_implementation != "opencv" && lk_implementation != "own")
+    return fmt::format("lk_implementation must be opencv or own, got '{}'", lk_implementation);
   if (!(ransac_threshold_px > 0.0 && std::isfinite(ransac_threshold_px)))
     return fmt::format("ransac_threshold_px must be a finite number > 0, got {}", ransac_threshold_px);
   if (!(ransac_focal_px > 0.0 && std::isfinite(ransac_focal_px)))

@@ -31,6 +31,11 @@ struct FrontendOptions {
   int klt_max_iterations = 30;
   double klt_epsilon = 0.01;     // px, LK termination
   double fb_threshold_px = 0.5;  // forward-backward consistency bound
+  // Whose pyramidal LK runs (FollowLk, temporal and stereo): "opencv" (cv::calcOpticalFlowPyrLK)
+  // or "own" (lk_core.h: the same algorithm and units, window sums as exact integers, AVX2 where
+  // the CPU has it). Both stop at klt_epsilon px / klt_max_iterations and drop a point whose
+  // gradient matrix has a smallest eigenvalue under 1e-4 (OpenCV's units) or that leaves the image.
+  std::string lk_implementation = "opencv";
   // KLT: run the backward LK of that check (each doubles the LK cost of its stage); off, temporal
   // outliers are left to RANSAC and stereo ones to the epipolar check.
   bool temporal_back_check = true;
@@ -111,6 +116,7 @@ struct FrontendOptions {
     v("klt_max_iterations", &o.klt_max_iterations);
     v("klt_epsilon", &o.klt_epsilon);
     v("fb_threshold_px", &o.fb_threshold_px);
+    v("lk_implementation", &o.lk_implementation);
     v("temporal_back_check", &o.temporal_back_check);
     v("stereo_back_check", &o.stereo_back_check);
     v("stereo_seeded_levels", &o.stereo_seeded_levels);

@@ -4,6 +4,8 @@
 
 #include <opencv2/video/tracking.hpp>
 
+#include "frontend/lk_core.h"
+
 namespace dkvins::frontend {
 
 std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& opt, LkPyramid kind) {
@@ -13,23 +15,41 @@ std::vector<cv::Mat> BuildLkPyramid(const cv::Mat& img, const FrontendOptions& o
   return pyr;
 }
 
+namespace {
+
+// One pyramidal LK pass from `from` (guesses and results in *to) by opt.lk_implementation.
+void PyramidalLk(const std::vector<cv::Mat>& from_pyr, const std::vector<cv::Mat>& to_pyr,
+                 const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to, std::vector<uchar>* status,
+                 const FrontendOptions& opt, int levels) {
+  if (opt.lk_implementation == "own") {
+    LkParams p;
+    p.window = opt.klt_window;
+    p.max_level = levels;
+    p.max_iterations = opt.klt_max_iterations;
+    p.epsilon = opt.klt_epsilon;
+    *status = TrackLkPyramid(from_pyr, to_pyr, from, to, p);
+    return;
+  }
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.klt_max_iterations,
+                              opt.klt_epsilon);
+  // No error output: OpenCV would spend one more pass over each window computing it.
+  cv::calcOpticalFlowPyrLK(from_pyr, to_pyr, from, *to, *status, cv::noArray(),
+                           cv::Size(opt.klt_window, opt.klt_window), levels, crit, cv::OPTFLOW_USE_INITIAL_FLOW);
+}
+
+}  // namespace
+
 std::vector<char> FollowLk(const std::vector<cv::Mat>& from_pyr, const std::vector<cv::Mat>& to_pyr,
                            const std::vector<cv::Point2f>& from, std::vector<cv::Point2f>* to,
                            const FrontendOptions& opt, bool back_check, int max_level) {
   std::vector<char> ok(from.size(), 0);
   if (from.empty()) return ok;
   const int levels = max_level < 0 ? opt.pyramid_levels : max_level;
-  const cv::Size win(opt.klt_window, opt.klt_window);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, opt.klt_max_iterations,
-                              opt.klt_epsilon);
   std::vector<uchar> st_fwd, st_bwd;
-  // No error output: OpenCV would spend one more pass over each window computing it.
-  cv::calcOpticalFlowPyrLK(from_pyr, to_pyr, from, *to, st_fwd, cv::noArray(), win, levels, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  PyramidalLk(from_pyr, to_pyr, from, to, &st_fwd, opt, levels);
   std::vector<cv::Point2f> back = from;
   if (back_check)
-    cv::calcOpticalFlowPyrLK(to_pyr, from_pyr, *to, back, st_bwd, cv::noArray(), win, levels, crit,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    PyramidalLk(to_pyr, from_pyr, *to, &back, &st_bwd, opt, levels);
   else
     st_bwd.assign(from.size(), 1);  // back == from: the distance check below passes
   const double fb2 = opt.fb_threshold_px * opt.fb_threshold_px;
