@@ -16,6 +16,7 @@
 
 #include "frontend/frontend_options.h"
 #include "frontend/lk_core.h"
+#include "frontend/lk_core_kernels.h"
 #include "support/test_paths.h"
 
 namespace dkvins::frontend {
@@ -137,20 +138,33 @@ TEST(LkCore, RecoversKnownShiftsAndRotationOfARealImageAndAgreesWithOpenCv) {
   }
 }
 
-TEST(LkCore, StopsAfterTheIterationCountAsOpenCvDoes) {
+// The stops (the iteration count, the step length, the half step when the steps oscillate) are
+// OpenCV's: on a dense grid over the real image, weak texture included (where Gauss-Newton
+// oscillates), the points agree with OpenCV's to 0.001 px (OpenCV sums in float, dkvins in
+// integers: they differ by ~1e-4 px at most).
+TEST(LkCore, StopsWhereOpenCvStops) {
   DKVINS_REQUIRE_SHARED("data/euroc_v101_micro");
-  const cv::Mat img = EurocImage();
+  cv::Mat img = EurocImage();
   ASSERT_FALSE(img.empty());
-  const std::vector<cv::Point2f> from = Corners(img, 30);
-  const cv::Matx23d M(1, 0, 2.63, 0, 1, 1.48);
-  // One or two Gauss-Newton steps per level leave a visible residual: both must stop at the same one.
-  for (int iterations : {1, 2}) {
-    const LkParams p = Params(21, 3, iterations, 0.01);
-    const std::vector<cv::Mat> a = Pyramid(img, p.window, p.max_level), b = Pyramid(Warp(img, M), p.window, p.max_level);
-    const LkRun own = Own(a, b, from, from, p), ref = OpenCv(a, b, from, from, p);
-    size_t near_cv = 0;
-    for (size_t i = 0; i < from.size(); ++i) near_cv += Distance(own.pts[i], ref.pts[i]) <= 0.05;
-    EXPECT_GE(near_cv, 0.95 * from.size()) << iterations << " iterations: " << near_cv << " of " << from.size();
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.0);
+  std::vector<cv::Point2f> from;
+  for (int y = 30; y < img.rows - 30; y += 5)
+    for (int x = 30; x < img.cols - 30; x += 5) from.emplace_back(x + 0.3f, y + 0.6f);
+  for (const cv::Matx23d& M : {Motions(img)[1], Motions(img)[3]}) {
+    const std::vector<cv::Mat> a = Pyramid(img, 21, 3), b = Pyramid(Warp(img, M), 21, 3);
+    for (const LkParams& p : {Params(21, 3, 1, 0.01), Params(21, 3, 2, 0.01), Params(15, 3, 10, 0.03),
+                              Params(21, 3, 30, 0.01)}) {
+      const LkRun own = Own(a, b, from, from, p), ref = OpenCv(a, b, from, from, p);
+      size_t both = 0, agree = 0;
+      for (size_t i = 0; i < from.size(); ++i) {
+        if (!own.status[i] || !ref.status[i]) continue;
+        ++both;
+        agree += Distance(own.pts[i], ref.pts[i]) <= 1e-3;
+      }
+      EXPECT_GE(both, from.size() / 2);
+      EXPECT_GE(agree, 0.99 * both) << p.max_iterations << " iterations, " << p.epsilon << " px: " << agree << " of "
+                                     << both << " within 0.001 px of OpenCV";
+    }
   }
 }
 
@@ -227,6 +241,48 @@ TEST(LkCore, Avx2AndPortableKernelsGiveTheSameBits) {
       tracked += fast.status[i];
     }
     EXPECT_GT(tracked, from.size() / 2) << "window " << win;
+  }
+}
+
+// The largest values the fixed point can hold in every pixel at once (intensity 255 against 0,
+// derivatives +-4080 = 16 x 255): the sums are exact, in the AVX2 kernels too (int32 lanes
+// added into int64 before they can overflow), for windows of 65 rows.
+TEST(LkCore, KernelsSumTheLargestFixedPointValuesExactly) {
+  for (int win : {15, 65}) {
+    SCOPED_TRACE(::testing::Message() << "window " << win);
+    const int stride = lk::kLanes * ((win + lk::kLanes - 1) / lk::kLanes);
+    const int cols = stride + 2, rows = win + 1;  // what the kernels may read
+    std::vector<uint8_t> bright(static_cast<size_t>(rows) * cols, 255);
+    std::vector<int16_t> deriv(2 * static_cast<size_t>(rows) * cols);
+    for (size_t k = 0; k < deriv.size(); ++k) deriv[k] = k % 2 ? -4080 : 4080;
+    std::vector<int16_t> buf(3 * static_cast<size_t>(win) * stride);
+    lk::Window t;
+    t.win = win;
+    t.stride = stride;
+    t.I = buf.data();
+    t.Ix = t.I + static_cast<size_t>(win) * stride;
+    t.Iy = t.Ix + static_cast<size_t>(win) * stride;
+    const lk::Weights w{4096, 4096, 4096, 4096};
+    const int64_t n = static_cast<int64_t>(win) * win, d2 = 4080 * 4080;
+    std::vector<lk::ExtractFn> extract = {lk::ExtractPortable};
+    std::vector<lk::MismatchFn> mismatch = {lk::MismatchPortable};
+#if DKVINS_LK_AVX2
+    if (LkAvx2Available()) {
+      extract.push_back(lk::ExtractAvx2);
+      mismatch.push_back(lk::MismatchAvx2);
+    }
+#endif
+    for (size_t k = 0; k < extract.size(); ++k) {
+      const lk::GradientSums g = extract[k](bright.data(), cols, deriv.data(), 2 * cols, w, &t);
+      EXPECT_EQ(g.xx, n * d2) << "kernel " << k;
+      EXPECT_EQ(g.xy, -n * d2) << "kernel " << k;
+      EXPECT_EQ(g.yy, n * d2) << "kernel " << k;
+      // Against an image of zeros: J - I = -8160 (255 x 32) everywhere.
+      const std::vector<uint8_t> dark(bright.size(), 0);
+      const lk::MismatchSums m = mismatch[k](dark.data(), cols, w, t);
+      EXPECT_EQ(m.x, -n * 8160 * 4080) << "kernel " << k;
+      EXPECT_EQ(m.y, n * 8160 * 4080) << "kernel " << k;
+    }
   }
 }
 
