@@ -66,7 +66,7 @@ class ChangeField {
   bool Change(std::string* s) {
     // Free text, then names that the enumerated string options accept (a new enumerated string
     // option none of these fits makes the round-trip test fail naming its key: add one of its names).
-    const char* values[] = {"x", "orb", "msckf", "sparse_schur", "none", "cuda", "lightglue", "ceres"};
+    const char* values[] = {"x", "orb", "msckf", "sparse_schur", "none", "cuda", "lightglue", "ceres", "own"};
     int found = 0;
     for (const char* v : values) {
       if (*s == v || found++ != attempt_) continue;
