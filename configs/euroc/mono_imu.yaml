@@ -31,10 +31,10 @@ frontend:
   # Whose LK: opencv (cv::calcOpticalFlowPyrLK) or own (lk_core.h: the same algorithm, stops and
   # units, exact integer sums, AVX2). own: LK 32.0 -> 5.6 M instructions per frame, whole process
   # 137.8 -> 110.5 (callgrind, 200 frames of easy), points within ~1e-4 px of OpenCV's; the
-  # deterministic ATE moves as for any change of a few tracks (seeds 1-3, cm: stereo_imu easy
-  # 0.49 / 0.35 / 0.43 -> 0.53 / 0.34 / 0.64, aggressive 0.66 / 0.88 / 0.78 -> 0.74 / 1.01 / 0.61;
-  # opencv with klt_epsilon 0.0299: -40 % to +29 %; bench/README.md): not all within +10 %, so
-  # opencv stays the default.
+  # deterministic ATE moves as for any change of a few tracks (seeds 1-4, cm: stereo_imu easy
+  # 0.49 / 0.35 / 0.43 / 0.32 -> 0.53 / 0.34 / 0.64 / 0.38, aggressive 0.66 / 0.88 / 0.78 / 0.92 ->
+  # 0.74 / 1.01 / 0.61 / 0.95; opencv with klt_epsilon 0.0299: -40 % to +29 %; bench/README.md):
+  # not all within +10 %, so opencv stays the default.
   lk_implementation: opencv
   stereo_back_check: false
   detect_min_missing: 10
