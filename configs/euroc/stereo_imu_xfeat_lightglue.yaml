@@ -5,7 +5,10 @@
 # Calibration is read from the dataset's mav0/*/sensor.yaml files.
 estimator:
   mode: stereo_imu
-  window_size: 10
+  # 7 keyframes as stereo_imu.yaml (issue 14). 40 s, deterministic, ATE cm, window 10 -> 7:
+  # clean seeds 1 / 2 / 3 0.70 / 0.44 / 0.70 -> 0.64 / 0.40 / 0.76, fast_blur 1.21 -> 1.15,
+  # low_light 0.65 -> 0.59 (KLT at 7: 0.44 / 0.36 / 0.37, 1.35, 0.59).
+  window_size: 7
   keyframe_parallax_px: 10.0
   pixel_sigma: 1.5
   max_iterations: 8
