@@ -73,7 +73,7 @@ const YamlFault kFaults[] = {
     {"ImuCsvNoUsableRow", "imu0/data.csv", "", "#timestamp\n1,2,3\n", "no usable IMU rows"},
     {"FeaturesNoUsableRow", "features0/data.csv", "", "garbage\n", "no usable feature rows"},
     {"ConfigUnknownKey", "CONFIG", "estimator:\n", "estimator:\n  bogus: 1\n", "unknown key 'estimator.bogus'"},
-    {"ConfigWrongType", "CONFIG", "window_size: 10", "window_size: ten", "key 'estimator.window_size': expected integer"},
+    {"ConfigWrongType", "CONFIG", "window_size: 7", "window_size: ten", "key 'estimator.window_size': expected integer"},
     {"ConfigBadEnum", "CONFIG", "mode: stereo_imu", "mode: foo", "key 'estimator.mode': unknown sensor mode 'foo'"},
     {"ConfigYamlSyntax", "CONFIG", "", "estimator: [1, 2\n", "line 2: malformed YAML"},
 };
