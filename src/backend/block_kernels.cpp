@@ -1,5 +1,7 @@
 #include "backend/block_kernels.h"
 
+#include "core/cpu_features.h"
+
 #if defined(__GNUC__) && defined(__x86_64__)
 #define DKVINS_HAS_AVX2_KERNELS 1
 #include <immintrin.h>
@@ -76,7 +78,7 @@ constexpr Table kPortable{AddTwoRowTimes6Portable, AddTwoRowProduct6x6Portable, 
 
 Table LoadTimeChoice() {
 #if DKVINS_HAS_AVX2_KERNELS
-  if (__builtin_cpu_supports("avx2")) return {AddTwoRowTimes6Avx2, AddTwoRowProduct6x6Avx2, SubtractOuter6x6Avx2, true};
+  if (CpuHasAvx2()) return {AddTwoRowTimes6Avx2, AddTwoRowProduct6x6Avx2, SubtractOuter6x6Avx2, true};
 #endif
   return kPortable;
 }

@@ -10,6 +10,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/cpu_features.h"
 #include "frontend/lk_core_kernels.h"
 
 namespace dkvins::frontend {
@@ -208,8 +209,7 @@ uint8_t TrackPoint(const std::vector<Level>& from, const std::vector<Level>& to,
 
 bool LkAvx2Available() {
 #if DKVINS_LK_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  return avx2;
+  return CpuHasAvx2();
 #else
   return false;
 #endif
